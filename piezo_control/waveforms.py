@@ -1,0 +1,133 @@
+"""Reference commands xm(t) with exact first and second derivatives (what eq. (15) consumes).
+
+Every waveform is ``offset + amplitude * shape(t)`` with ``shape`` in [-1, 1], as on a function
+generator: the paper's "square 0-50 um" is ``amplitude = offset = 25e-6`` m, its "sine +/-50 um"
+is ``amplitude = 50e-6``, ``offset = 0``.
+
+Edges are smoothed so that xm'' stays finite: each square edge and each triangle corner follows
+the quintic smoothstep E(s) = 10 s^3 - 15 s^4 + 6 s^5 over ``edge_time`` seconds, whose first and
+second derivatives vanish at both ends (position, velocity and acceleration are continuous; the
+peak acceleration of a square edge is 5.77 * 2 * amplitude / edge_time^2).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+WAVEFORMS = ("sine", "square", "triangle", "step", "constant")
+DEFAULT_EDGE_TIME = 0.01  # [s]
+
+
+@dataclass(frozen=True)
+class ReferencePoint:
+    """xm [m], xm' [m/s], xm'' [m/s^2] at one instant."""
+
+    position: float
+    velocity: float
+    acceleration: float
+
+
+def smoothstep(s: float) -> tuple[float, float, float]:
+    """Quintic smoothstep E(s) and its first two derivatives, clamped outside [0, 1]."""
+    if s <= 0.0:
+        return 0.0, 0.0, 0.0
+    if s >= 1.0:
+        return 1.0, 0.0, 0.0
+    s2 = s * s
+    return (
+        s2 * s * (10.0 - 15.0 * s + 6.0 * s2),
+        30.0 * s2 * (1.0 - 2.0 * s + s2),
+        60.0 * s * (1.0 - 3.0 * s + 2.0 * s2),
+    )
+
+
+def smoothstep_integral(s: float) -> float:
+    """Integral of E from 0 to s, for s in [0, 1]: s^6 - 3 s^5 + 2.5 s^4."""
+    return s**4 * (2.5 - 3.0 * s + s * s)
+
+
+@dataclass(frozen=True)
+class Waveform:
+    """A periodic reference; ``evaluate(t)`` gives the point at time t [s] from the start."""
+
+    kind: str
+    amplitude: float  # [m]
+    offset: float  # [m]
+    frequency: float  # [Hz]
+    edge_time: float = DEFAULT_EDGE_TIME  # [s]
+
+    def __post_init__(self) -> None:
+        if self.kind not in WAVEFORMS:
+            raise ValueError(f"unknown waveform {self.kind!r}; known: {', '.join(WAVEFORMS)}")
+        for name in ("amplitude", "offset", "frequency", "edge_time"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"{name} must be finite, got {getattr(self, name)}")
+        if self.kind in ("sine", "square", "triangle") and not self.frequency > 0.0:
+            raise ValueError(f"frequency must be > 0 for a {self.kind}, got {self.frequency}")
+        if self.kind in ("square", "triangle", "step") and not self.edge_time > 0.0:
+            raise ValueError(f"edge_time must be > 0, got {self.edge_time}")
+        if self.kind in ("square", "triangle") and not self.edge_time < 0.5 / self.frequency:
+            raise ValueError(
+                f"edge_time {self.edge_time} s must be shorter than half a period"
+                f" ({0.5 / self.frequency} s)"
+            )
+
+    def evaluate(self, t: float) -> ReferencePoint:
+        shape, rate, curvature = getattr(self, f"_{self.kind}")(t)
+        a = self.amplitude
+        return ReferencePoint(self.offset + a * shape, a * rate, a * curvature)
+
+    def _sine(self, t: float) -> tuple[float, float, float]:
+        w = 2.0 * math.pi * self.frequency
+        s, c = math.sin(w * t), math.cos(w * t)
+        return s, w * c, -w * w * s
+
+    def _square(self, t: float) -> tuple[float, float, float]:
+        """Low for the first half period, high for the second; each edge starts at its instant."""
+        period = 1.0 / self.frequency
+        cycle, phase = divmod(t, period)
+        tau = self.edge_time
+        if phase >= 0.5 * period:
+            e, de, dde = smoothstep((phase - 0.5 * period) / tau)
+            sign = 1.0
+        elif cycle >= 1.0:  # the falling edge at the start of every period but the first
+            e, de, dde = smoothstep(phase / tau)
+            e, sign = 1.0 - e, -1.0
+        else:
+            return -1.0, 0.0, 0.0
+        return 2.0 * e - 1.0, sign * 2.0 * de / tau, sign * 2.0 * dde / tau**2
+
+    def _triangle(self, t: float) -> tuple[float, float, float]:
+        """Velocity is a smoothed square with edges centred on the corners; starts at rest at -1."""
+        period = 1.0 / self.frequency
+        half, tau = 0.5 * period, self.edge_time
+        phase = t % period
+        falling = phase > half
+        p = period - phase if falling else phase  # mirror: the falling half retraces the rising
+        mirrored = p > 0.5 * half  # the rising half is point-symmetric about its middle
+        q = half - p if mirrored else p
+        if q < 0.5 * tau:  # inside the corner's second half-edge: v = 2 E(1/2 + q/tau) - 1
+            s = 0.5 + q / tau
+            e, de, _ = smoothstep(s)
+            rise = 2.0 * tau * (smoothstep_integral(s) - smoothstep_integral(0.5)) - q
+            speed, accel = 2.0 * e - 1.0, 2.0 * de / tau
+        else:
+            corner = 2.0 * tau * (smoothstep_integral(1.0) - smoothstep_integral(0.5)) - 0.5 * tau
+            rise, speed, accel = corner + q - 0.5 * tau, 1.0, 0.0
+        span = 2.0 * (2.0 * tau * (smoothstep_integral(1.0) - smoothstep_integral(0.5)) - tau
+                      + 0.5 * half)  # raw rise from the minimum to the maximum
+        if mirrored:
+            rise, accel = span - rise, -accel
+        if falling:
+            speed = -speed
+        scale = 2.0 / span
+        return -1.0 + scale * rise, scale * speed, scale * accel
+
+    def _step(self, t: float) -> tuple[float, float, float]:
+        e, de, dde = smoothstep(t / self.edge_time)
+        tau = self.edge_time
+        return 2.0 * e - 1.0, 2.0 * de / tau, 2.0 * dde / tau**2
+
+    def _constant(self, t: float) -> tuple[float, float, float]:
+        return 0.0, 0.0, 0.0
