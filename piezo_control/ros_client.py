@@ -1,0 +1,114 @@
+"""A small rclpy client for the nodes' standard services: what `ros2 param` and `ros2 service` do."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import GetParameters, SetParameters, SetParametersAtomically
+from rclpy.executors import TimeoutException
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from std_srvs.srv import Trigger
+
+
+def to_parameter_value(value: Any) -> ParameterValue:
+    """A Python value as a ParameterValue of the matching type (bool before int: bool is an int)."""
+    if isinstance(value, bool):
+        return ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=value)
+    if isinstance(value, int):
+        return ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
+    if isinstance(value, float):
+        return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+    if isinstance(value, str):
+        return ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
+    raise TypeError(f"unsupported parameter value {value!r}")
+
+
+def from_parameter_value(value: ParameterValue) -> Any:
+    fields = {ParameterType.PARAMETER_BOOL: "bool_value",
+              ParameterType.PARAMETER_INTEGER: "integer_value",
+              ParameterType.PARAMETER_DOUBLE: "double_value",
+              ParameterType.PARAMETER_STRING: "string_value",
+              ParameterType.PARAMETER_NOT_SET: None}
+    name = fields.get(value.type)
+    return None if name is None else getattr(value, name)
+
+
+class RosClient:
+    """One node and one reused EventsExecutor, spun with spin_once as this rclpy build needs."""
+
+    def __init__(self, name: str = "piezo_client") -> None:
+        if not rclpy.ok():
+            rclpy.init()
+        self.node = Node(name)
+        self.executor = EventsExecutor()
+        self.executor.add_node(self.node)
+        self._clients: dict[tuple[type, str], Any] = {}
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+    def spin_for(self, seconds: float) -> None:
+        deadline = time.monotonic() + seconds
+        while (left := deadline - time.monotonic()) > 0:
+            self.spin_once(min(left, 0.05))
+
+    def spin_once(self, timeout: float) -> None:
+        try:
+            self.executor.spin_once(timeout_sec=timeout)
+        except TimeoutException:
+            pass
+
+    def spin_until(self, done: Callable[[], bool], timeout: float) -> bool:
+        deadline = time.monotonic() + timeout
+        while not done():
+            if time.monotonic() > deadline:
+                return False
+            self.spin_once(0.01)
+        return True
+
+    def call(self, kind: type, service: str, request: Any, timeout: float = 5.0) -> Any:
+        key = (kind, service)
+        if key not in self._clients:
+            self._clients[key] = self.node.create_client(kind, service)
+        client = self._clients[key]
+        if not self.spin_until(client.service_is_ready, timeout):
+            raise TimeoutError(f"service {service} is not available")
+        future = client.call_async(request)
+        if not self.spin_until(future.done, timeout):
+            raise TimeoutError(f"service {service} did not answer in {timeout} s")
+        return future.result()
+
+    def set_parameters(self, node: str, values: Mapping[str, Any],
+                       atomically: bool = False) -> list[tuple[bool, str]]:
+        """(successful, reason) per parameter (one shared result when atomic)."""
+        params = [Parameter(name=name, value=to_parameter_value(value))
+                  for name, value in values.items()]
+        if atomically:
+            result = self.call(SetParametersAtomically, f"{node}/set_parameters_atomically",
+                               SetParametersAtomically.Request(parameters=params)).result
+            return [(result.successful, result.reason)]
+        response = self.call(SetParameters, f"{node}/set_parameters",
+                             SetParameters.Request(parameters=params))
+        return [(r.successful, r.reason) for r in response.results]
+
+    def set_or_raise(self, node: str, values: Mapping[str, Any]) -> None:
+        for (ok, reason), name in zip(self.set_parameters(node, values), values):
+            if not ok:
+                raise ValueError(f"{node}: setting {name} failed: {reason}")
+
+    def get_parameters(self, node: str, names: list[str]) -> dict[str, Any]:
+        response = self.call(GetParameters, f"{node}/get_parameters",
+                             GetParameters.Request(names=names))
+        return {name: from_parameter_value(v) for name, v in zip(names, response.values)}
+
+    def trigger(self, service: str) -> str:
+        response = self.call(Trigger, service, Trigger.Request())
+        if not response.success:
+            raise RuntimeError(f"{service} failed: {response.message}")
+        return response.message
