@@ -1,0 +1,115 @@
+"""controller: one command per displacement sample, PI or adaptive, gains live as parameters.
+
+Subscribes ``displacement`` (sensor_msgs/JointState) and ``reference``
+(trajectory_msgs/JointTrajectory); publishes ``voltage_command`` (std_msgs/Float64) and
+``controller_state`` (sensor_msgs/JointState: name = STATE_FIELDS, position = their values,
+stamp = the sample's). Malformed input is dropped and counted, never acted on.
+"""
+
+from __future__ import annotations
+
+import math
+
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
+
+from piezo_control import ros_common
+from piezo_control.control_laws import STATE_FIELDS, Controller
+from piezo_control.parameters import CONTROLLER_PARAMS, Value
+from piezo_control.waveforms import ReferencePoint
+
+JOINT = "stage"
+MAX_GAP_PERIODS = 5  # a stamp gap above this many periods (a pause, a restart) uses the nominal
+
+
+def _component(values: list[float], index: int) -> float:
+    """A trajectory field that may be left empty (e.g. positions only): empty means 0."""
+    return float(values[index]) if len(values) > index else 0.0
+
+
+class ControllerNode(ros_common.PiezoNode):
+    def __init__(self) -> None:
+        super().__init__("controller")
+        # The binding validates the launch values; its set callback is live only from here on.
+        self.params = ros_common.ParameterBinding(self, CONTROLLER_PARAMS, self._configure)
+        self.controller = Controller(self.params.values)
+        self.period = float(self.params.values["period"])
+        self.reference: ReferencePoint | None = None
+        self.previous_stamp_ns: int | None = None
+        self.samples = self.dropped_displacement = self.dropped_reference = 0
+        self.command_publisher = self.create_publisher(Float64, "voltage_command", 10)
+        self.state_publisher = self.create_publisher(JointState, "controller_state", 10)
+        self.create_subscription(JointState, "displacement", self._on_displacement, 10)
+        self.create_subscription(JointTrajectory, "reference", self._on_reference, 10)
+        self.create_service(Trigger, "~/reset", self._on_reset)
+
+    def _configure(self, changes: dict[str, Value]) -> None:
+        # Runs in the executor thread between two samples, so a set is applied between them.
+        self.controller.configure(changes)
+
+    def _on_reference(self, msg: JointTrajectory) -> None:
+        if JOINT not in msg.joint_names or not msg.points:
+            self.dropped_reference += 1
+            return
+        index = list(msg.joint_names).index(JOINT)
+        point = msg.points[0]
+        if len(point.positions) <= index:
+            self.dropped_reference += 1
+            return
+        candidate = ReferencePoint(_component(point.positions, index),
+                                   _component(point.velocities, index),
+                                   _component(point.accelerations, index))
+        if not all(map(math.isfinite, vars(candidate).values())):
+            self.dropped_reference += 1
+            return
+        self.reference = candidate
+
+    def _on_displacement(self, msg: JointState) -> None:
+        x1 = self._position(msg)
+        stamp_ns = ros_common.stamp_to_ns(msg.header.stamp)
+        if x1 is None or (self.previous_stamp_ns is not None
+                          and stamp_ns <= self.previous_stamp_ns):
+            self.dropped_displacement += 1  # malformed, duplicate or out of order
+            return
+        dt = self.period
+        if self.previous_stamp_ns is not None:
+            gap = (stamp_ns - self.previous_stamp_ns) * 1e-9
+            if gap <= MAX_GAP_PERIODS * self.period:
+                dt = gap
+        self.previous_stamp_ns = stamp_ns
+        # Until a reference arrives, hold the stage where it is (bumpless start).
+        reference = self.reference if self.reference is not None else ReferencePoint(x1, 0.0, 0.0)
+        u = self.controller.step(reference, x1, dt)
+        self.command_publisher.publish(Float64(data=u))
+        state = self.controller.state()
+        out = JointState(name=list(STATE_FIELDS), position=[state[f] for f in STATE_FIELDS])
+        out.header.stamp = msg.header.stamp
+        out.header.frame_id = JOINT
+        self.state_publisher.publish(out)
+        self.samples += 1
+
+    @staticmethod
+    def _position(msg: JointState) -> float | None:
+        if JOINT not in msg.name:
+            return None
+        index = list(msg.name).index(JOINT)
+        if len(msg.position) <= index or not math.isfinite(msg.position[index]):
+            return None
+        return float(msg.position[index])
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        self.controller.reset()
+        self.samples = self.dropped_displacement = self.dropped_reference = 0
+        response.success = True
+        response.message = "integrator and estimates reset, output 0 V"
+        return response
+
+
+def main(args: list[str] | None = None) -> int:
+    return ros_common.main(ControllerNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

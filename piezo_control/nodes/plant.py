@@ -1,0 +1,103 @@
+"""plant: the simulated stage at a fixed rate; applies the latest voltage_command (zero-order hold).
+
+Publishes ``displacement`` (sensor_msgs/JointState, joint 'stage', stamp = sampling instant) at
+t_k = t0 + k / rate, k = 0 being the initial state; subscribes ``voltage_command``
+(std_msgs/Float64). Service ``~/reset`` (std_srvs/Trigger).
+"""
+
+from __future__ import annotations
+
+import math
+
+from rclpy.time import Time
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
+
+from piezo_control import ros_common
+from piezo_control.parameters import ParamSpec, Value, spec_table
+from piezo_sim.presets import PRESETS, Preset, get_preset
+from piezo_sim.stage import Stage
+
+JOINT = "stage"
+
+PLANT_PARAMS = spec_table([
+    ParamSpec("preset", "px300", "", "plant model", choices=tuple(sorted(PRESETS)),
+              read_only=True),
+    ParamSpec("rate", 1000.0, "Hz", "sample rate of the simulation and of displacement",
+              1.0, 1e5, read_only=True),
+    ParamSpec("load_force", 0.0, "N", "external load F_L of eq. (5)", -50.0, 50.0),
+    ParamSpec("signal_chain", True, "",
+              "simulate D/A, amplifier, sensor and A/D; false: command = actuator volts",
+              read_only=True),
+    ParamSpec("sensor_noise", 0.0, "V", "white sensor noise, standard deviation", 0.0, 5.0,
+              read_only=True),
+    ParamSpec("seed", 0, "", "seed of the sensor noise", 0, 2**31 - 1, read_only=True),
+])
+
+
+def build_preset(values: dict[str, Value]) -> Preset:
+    preset = get_preset(str(values["preset"]))
+    if not values["signal_chain"]:
+        preset = preset.without_chain()
+    if float(values["sensor_noise"]) > 0.0:
+        preset = preset.with_sensor_noise(float(values["sensor_noise"]))
+    return preset
+
+
+class PlantNode(ros_common.PiezoNode):
+    def __init__(self) -> None:
+        super().__init__("plant")
+        self.params = ros_common.ParameterBinding(self, PLANT_PARAMS, self._apply)
+        values = self.params.values
+        self.stage = Stage(build_preset(values), seed=int(values["seed"]))
+        self.stage.load_force = float(values["load_force"])
+        self.period = 1.0 / float(values["rate"])
+        self.command = 0.0
+        self.fresh = False  # a command arrived since the previous step
+        self.samples = self.stale = self.dropped = 0
+        self.publisher = self.create_publisher(JointState, "displacement", 10)
+        self.create_subscription(Float64, "voltage_command", self._on_command, 10)
+        self.create_service(Trigger, "~/reset", self._on_reset)
+        self.loop = ros_common.DeadlineLoop(self, float(values["rate"]), self._tick)
+
+    def _apply(self, changes: dict[str, Value]) -> None:
+        if "load_force" in changes:
+            self.stage.load_force = float(changes["load_force"])
+
+    def _on_command(self, msg: Float64) -> None:
+        if not math.isfinite(msg.data):  # never drive the stage with NaN/inf
+            self.dropped += 1
+            return
+        self.command = msg.data
+        self.fresh = True
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        self.stage.reset()
+        self.stage.load_force = float(self.params.values["load_force"])
+        self.command = 0.0
+        self.fresh = False
+        self.samples = self.stale = self.dropped = 0
+        response.success = True
+        response.message = "stage at rest at 0 V, counters cleared"
+        return response
+
+    def _tick(self, k: int, stamp: Time) -> None:
+        if k > 0:
+            if not self.fresh:
+                self.stale += 1
+            self.stage.step(self.command, self.period)
+            self.fresh = False
+        msg = JointState(name=[JOINT], position=[self.stage.measure()])
+        msg.header.stamp = stamp.to_msg()
+        msg.header.frame_id = JOINT
+        self.publisher.publish(msg)
+        self.samples += 1
+
+
+def main(args: list[str] | None = None) -> int:
+    return ros_common.main(PlantNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,67 @@
+"""reference_generator: publishes the reference xm, xm', xm'' at a fixed rate.
+
+``reference`` is trajectory_msgs/JointTrajectory with one point for joint 'stage'. Time runs from
+node start and is never restarted, so changing the waveform live keeps the phase continuous.
+"""
+
+from __future__ import annotations
+
+from builtin_interfaces.msg import Duration
+from rclpy.time import Time
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from piezo_control import ros_common
+from piezo_control.parameters import ParamSpec, Value, spec_table
+from piezo_control.waveforms import DEFAULT_EDGE_TIME, WAVEFORMS, Waveform
+
+JOINT = "stage"
+_WAVEFORM_FIELDS = ("amplitude", "offset", "frequency", "edge_time")
+
+REFERENCE_PARAMS = spec_table([
+    ParamSpec("waveform", "sine", "", "reference shape", choices=WAVEFORMS),
+    ParamSpec("amplitude", 0.0, "m", "half the peak-to-peak excursion", -1.0, 1.0),
+    ParamSpec("offset", 0.0, "m", "centre of the excursion, from the sensor's zero", -1.0, 1.0),
+    ParamSpec("frequency", 1.0, "Hz", "repetition frequency", 0.0, 1e4),
+    ParamSpec("edge_time", DEFAULT_EDGE_TIME, "s", "duration of a smoothed square edge or corner",
+              0.0, 10.0),
+    ParamSpec("rate", 1000.0, "Hz", "publication rate of reference", 1.0, 1e5, read_only=True),
+])
+
+
+def make_waveform(values: dict[str, Value]) -> Waveform:
+    """The Waveform of a full parameter set; ValueError if the combination is invalid."""
+    return Waveform(str(values["waveform"]), *(float(values[name]) for name in _WAVEFORM_FIELDS))
+
+
+class ReferenceGeneratorNode(ros_common.PiezoNode):
+    def __init__(self) -> None:
+        super().__init__("reference_generator")
+        self.params = ros_common.ParameterBinding(self, REFERENCE_PARAMS, self._apply)
+        self.waveform = make_waveform(self.params.values)
+        self.period = 1.0 / float(self.params.values["rate"])
+        self.publisher = self.create_publisher(JointTrajectory, "reference", 10)
+        self.loop = ros_common.DeadlineLoop(self, float(self.params.values["rate"]), self._tick)
+
+    def _apply(self, changes: dict[str, Value]) -> None:
+        # Checks combinations one value cannot, e.g. edge_time against half the period.
+        self.waveform = make_waveform({**self.params.values, **changes})
+
+    def _tick(self, k: int, stamp: Time) -> None:
+        t = k * self.period
+        point = self.waveform.evaluate(t)
+        ns = round(t * 1e9)
+        msg = JointTrajectory(joint_names=[JOINT], points=[JointTrajectoryPoint(
+            positions=[point.position], velocities=[point.velocity],
+            accelerations=[point.acceleration],
+            time_from_start=Duration(sec=ns // 10**9, nanosec=ns % 10**9),
+        )])
+        msg.header.stamp = stamp.to_msg()
+        self.publisher.publish(msg)
+
+
+def main(args: list[str] | None = None) -> int:
+    return ros_common.main(ReferenceGeneratorNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,185 @@
+"""What every node shares: parameters from ParamSpec tables, the executor, the deadline loop, main.
+
+All nodes run ONE reused ``EventsExecutor`` driven by ``spin_once(timeout_sec=...)``: on this
+build the default executor loses replies at 1 kHz and ``EventsExecutor.spin()`` runs no
+callbacks and ignores SIGTERM, so the nodes own the loop and their own signal handling.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
+from rclpy.executors import Executor
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
+from rclpy.time import Time
+
+from piezo_control.parameters import ParamSpec, Value, validated
+
+_INT64_MAX = 2**63 - 1
+FINE_WINDOW = 2e-4  # [s] before a deadline: short waits only, so a late wake-up stays small
+FINE_TIMEOUT = 5e-5  # [s]
+IDLE_TIMEOUT = 0.1  # [s] longest wait of an event-driven node (bounds the reaction to a signal)
+
+
+def descriptor(spec: ParamSpec) -> ParameterDescriptor:
+    """ROS descriptor of a ParamSpec: description with unit and range, numeric range, read-only."""
+    desc = ParameterDescriptor(
+        name=spec.name, description=spec.describe(), read_only=spec.read_only
+    )
+    if spec.low is None and spec.high is None:
+        return desc
+    if spec.kind is float:
+        desc.floating_point_range = [FloatingPointRange(
+            from_value=-math.inf if spec.low is None else float(spec.low),
+            to_value=math.inf if spec.high is None else float(spec.high),
+        )]
+    elif spec.kind is int:
+        desc.integer_range = [IntegerRange(
+            from_value=-_INT64_MAX if spec.low is None else int(spec.low),
+            to_value=_INT64_MAX if spec.high is None else int(spec.high),
+        )]
+    return desc
+
+
+class ParameterBinding:
+    """Declares a ParamSpec table on a node and applies changes atomically, or refuses them.
+
+    ``apply(changes)`` receives the validated changes of one set request (all of an atomic set)
+    and must either take all of them or raise ValueError having changed nothing; the request is
+    then refused with that reason and the stored parameters stay as they were.
+    """
+
+    def __init__(
+        self, node: Node, table: Mapping[str, ParamSpec],
+        apply: Callable[[dict[str, Value]], None],
+    ) -> None:
+        self._table = table
+        self._apply = apply
+        for spec in table.values():
+            node.declare_parameter(spec.name, spec.default, descriptor(spec))
+        # Launch-time values (-p, --params-file) may set read-only parameters; still validated.
+        self.values: dict[str, Value] = validated(
+            table, {name: node.get_parameter(name).value for name in table}, allow_read_only=True
+        )
+        # Registered after declaring: rclpy also runs these callbacks for declarations.
+        node.add_on_set_parameters_callback(self._on_set)
+
+    def _on_set(self, parameters: Sequence[Parameter]) -> SetParametersResult:
+        try:
+            changes = validated(self._table, {p.name: p.value for p in parameters})
+            self._apply(changes)
+        except ValueError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        self.values.update(changes)
+        return SetParametersResult(successful=True)
+
+
+class StopFlag:
+    """Set by SIGINT or SIGTERM; the loops check it between two waits."""
+
+    def __init__(self) -> None:
+        self.stopped = False
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, self._handle)
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        self.stopped = True
+
+    def __bool__(self) -> bool:
+        return self.stopped or not rclpy.ok()
+
+
+def stamp_to_ns(stamp: Any) -> int:
+    """builtin_interfaces/Time to integer nanoseconds (exact, unlike a float of seconds)."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+class DeadlineLoop:
+    """Calls ``tick(k, stamp)`` at t_k = t0 + k / rate on the monotonic clock, spinning between.
+
+    Deadlines are absolute, so the rate does not drift with the work done per tick. ``stamp`` is
+    the node clock's time at the deadline (not at the late wake-up), i.e. the sampling instant.
+    If the loop falls more than ``max_lag`` periods behind (a stall, a suspended process) it
+    skips the missed ticks instead of bursting through them; ``skipped`` counts them.
+    """
+
+    def __init__(
+        self, node: Node, rate: float, tick: Callable[[int, Time], None], max_lag: int = 10
+    ) -> None:
+        self.node = node
+        self.period = 1.0 / rate
+        self.tick = tick
+        self.max_lag = max_lag
+        self.skipped = 0
+
+    def run(self, executor: Executor, stop: StopFlag) -> None:
+        clock_origin = self.node.get_clock().now()
+        t0 = time.monotonic()
+        k = 0
+        while not stop:
+            deadline = t0 + k * self.period
+            remaining = deadline - time.monotonic()
+            while remaining > 0.0 and not stop:
+                wait = remaining - FINE_WINDOW if remaining > FINE_WINDOW else FINE_TIMEOUT
+                executor.spin_once(timeout_sec=min(wait, remaining))
+                remaining = deadline - time.monotonic()
+            if stop:
+                return
+            if -remaining > self.max_lag * self.period:
+                behind = int(-remaining / self.period)
+                self.skipped += behind
+                k += behind
+                deadline = t0 + k * self.period
+            offset_ns = round((deadline - t0) * 1e9)
+            self.tick(k, Time(nanoseconds=clock_origin.nanoseconds + offset_ns,
+                              clock_type=clock_origin.clock_type))
+            k += 1
+
+
+class PiezoNode(Node):
+    """A node that owns its loop: its DeadlineLoop if it set one, else it serves callbacks."""
+
+    loop: DeadlineLoop | None = None
+
+    def run(self, executor: Executor, stop: StopFlag) -> None:
+        if self.loop is not None:
+            self.loop.run(executor, stop)
+            return
+        while not stop:
+            executor.spin_once(timeout_sec=IDLE_TIMEOUT)
+
+
+def main(node_class: Callable[[], PiezoNode], args: list[str] | None = None) -> int:
+    """Init, run one node on one EventsExecutor until SIGINT/SIGTERM, shut down cleanly."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopFlag()
+    executor = EventsExecutor()
+    node: PiezoNode | None = None
+    try:
+        node = node_class()
+        executor.add_node(node)
+        node.run(executor, stop)
+    except ValueError as error:  # a bad launch-time parameter: say which and exit non-zero
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    finally:
+        executor.shutdown()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

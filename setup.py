@@ -1,0 +1,42 @@
+"""ament_python package piezo_control: ROS 2 nodes plus the pure-Python core (piezo_sim)."""
+
+from glob import glob
+
+from setuptools import setup
+
+PACKAGE = "piezo_control"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=[PACKAGE, f"{PACKAGE}.nodes", "piezo_sim"],
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/launch", glob("launch/*.py")),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+    ],
+    python_requires=">=3.10",
+    # Only numpy: rclpy and the message packages come from the ROS install (or from the
+    # 'ros' extra / requirements-ros.txt without one), never as a hard pip dependency.
+    install_requires=["numpy"],
+    extras_require={
+        "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces", "PyYAML"],
+        "analysis": ["mcap", "rosbags", "matplotlib", "scipy"],
+        "test": ["pytest", "hypothesis", "scipy", "ruff", "PyYAML"],
+    },
+    zip_safe=True,
+    maintainer="piezo_control maintainers",
+    maintainer_email="piezo_control@example.com",
+    description="Simulation and adaptive displacement control of a piezo nanopositioning stage",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [
+            "plant = piezo_control.nodes.plant:main",
+            "controller = piezo_control.nodes.controller:main",
+            "reference_generator = piezo_control.nodes.reference_generator:main",
+            "piezo = piezo_control.cli:main",
+        ],
+    },
+)
