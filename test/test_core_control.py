@@ -1,0 +1,322 @@
+"""Core tests of the control laws (paper Section III) by hand: PI with anti-windup, the adaptive
+command eq. (15), one adaptation step eq. (16)-(17), projections, sgn smoothing, dead zone,
+parameter validation and atomic configure, bumpless mode switches."""
+
+from __future__ import annotations
+
+import math
+import random
+
+import pytest
+
+from piezo_control.control_laws import (
+    AdaptiveLaw,
+    Controller,
+    Estimates,
+    PILaw,
+    VelocityEstimator,
+    smoothed_sign,
+)
+from piezo_control.parameters import CONTROLLER_PARAMS, ParamSpec, defaults, validated
+from piezo_control.waveforms import ReferencePoint
+
+DT = 1e-3
+
+
+# --------------------------------------------------------------------------------------------
+# PI
+# --------------------------------------------------------------------------------------------
+
+def test_pi_output_by_hand():
+    pi = PILaw()
+    kp, ki = 12501.0, 4.17e6
+    errors = [1e-6, 2e-6, -0.5e-6]
+    integral = 0.0
+    for e in errors:
+        integral += ki * e * DT  # integrator holds volts: sum of ki e dt
+        u = pi.command(e, kp, ki, DT, -7.5, 7.5)
+        assert u == pytest.approx(kp * e + integral, rel=1e-12, abs=1e-15)
+    # explicit numbers: integral = 4.17e6 * 1e-3 * (1 + 2 - 0.5) e-6 = 0.010425 V
+    assert pi.state.integrator == pytest.approx(0.010425, rel=1e-12)
+    assert u == pytest.approx(12501.0 * -0.5e-6 + 0.010425, rel=1e-12)
+
+
+def test_pi_anti_windup_exact():
+    pi = PILaw()
+    kp, ki, low, high = 2.0, 100.0, -1.0, 1.0
+    # long saturated error: 20 V of proportional alone, for 5 s
+    for _ in range(5000):
+        assert pi.command(10.0, kp, ki, DT, low, high) == high
+    assert pi.state.integrator == 0.0  # every step would have gone deeper: none integrated
+    # error reverses: leaves saturation on the first sample, exactly kp e + ki e dt
+    u = pi.command(-0.1, kp, ki, DT, low, high)
+    assert u == pytest.approx(2.0 * -0.1 + 100.0 * -0.1 * DT, rel=1e-14)  # -0.21 V
+
+
+def test_pi_anti_windup_with_a_charged_integrator():
+    pi = PILaw()
+    kp, ki, low, high = 1.0, 1000.0, -1.0, 1.0
+    # charge to 0.8 V with an unsaturated error: 0.1 * 1000 * 1e-3 = 0.1 V per sample
+    for _ in range(8):
+        pi.command(0.1, kp, ki, DT, low, high)
+    assert pi.state.integrator == pytest.approx(0.8, rel=1e-12)
+    # saturate hard for a long time: integrator frozen at 0.8
+    for _ in range(3000):
+        assert pi.command(5.0, kp, ki, DT, low, high) == high
+    assert pi.state.integrator == pytest.approx(0.8, rel=1e-12)
+    # error -0.5: unsaturated = -0.5 + 0.8 - 0.5 = -0.2 -> out of saturation at once
+    assert pi.command(-0.5, kp, ki, DT, low, high) == pytest.approx(-0.2, rel=1e-12)
+    # a windup-free integrator moving the way out of saturation does integrate
+    pi2 = PILaw()
+    pi2.state.integrator = 3.0  # e.g. after a gain change: above the limit
+    u = pi2.command(-0.1, kp, ki, DT, low, high)  # -0.1 + 3.0 - 0.1 = 2.8 > high, step < 0
+    assert u == high and pi2.state.integrator == pytest.approx(2.9, rel=1e-14)
+
+
+def test_pi_output_limits_always_hold():
+    rng = random.Random(3)
+    pi = PILaw()
+    for _ in range(5000):
+        low = rng.uniform(-10.0, 0.0)
+        high = low + rng.uniform(1e-3, 10.0)
+        u = pi.command(rng.uniform(-1e-3, 1e-3), rng.uniform(0, 1e5), rng.uniform(0, 1e8),
+                       DT, low, high)
+        assert low <= u <= high
+
+
+# --------------------------------------------------------------------------------------------
+# Adaptive law
+# --------------------------------------------------------------------------------------------
+
+def cfg(**changes):
+    c = defaults(CONTROLLER_PARAMS)
+    c.update(changes)
+    return c
+
+
+REF = ReferencePoint(1e-5, 2e-4, -3e-3)
+EST = Estimates(ke=0.5, theta0=0.2, theta1=1000.0, theta2=3.0, theta3=-0.1)
+
+
+def test_adaptive_command_is_eq15_by_hand():
+    k1, k2 = 11.0, 110.0
+    x1, x2 = 1.2e-5, 1e-4
+    law = AdaptiveLaw(EST)
+    u = law.command(REF, x1, x2, cfg(k1=k1, k2=k2), DT)
+    z1 = x1 - REF.position                      # (11) = 2e-6
+    z2 = x2 + k1 * z1 - REF.velocity            # (12) = -7.8e-5
+    assert z1 == pytest.approx(2e-6) and z2 == pytest.approx(-7.8e-5)
+    # (15): u = [k1^2 z1 - k1 z2 + xm'' - z1 - k2 z2 + th0 sgn x2 + th1 x1 + th2 x2 + th3] / KE
+    expected = (k1**2 * z1 - k1 * z2 + REF.acceleration - z1 - k2 * z2
+                + 0.2 * 1.0 + 1000.0 * x1 + 3.0 * x2 - 0.1) / 0.5
+    assert u == pytest.approx(expected, rel=1e-12)
+    # the same with numbers: [2.42e-4 + 8.58e-4 - 3e-3 - 2e-6 + 8.58e-3 + 0.2 + 0.012 + 3e-4 - 0.1]/0.5
+    assert u == pytest.approx(0.237956, rel=1e-12)
+    assert law.terms.z1 == pytest.approx(z1) and law.terms.z2 == pytest.approx(z2)
+    assert law.terms.regressor == (1.0, x1, x2, 1.0)
+
+
+def test_adaptation_step_is_eq16_eq17_forward_euler():
+    k1, k2 = 11.0, 110.0
+    x1, x2 = 1.2e-5, -1e-4  # x2 < 0: sgn = -1
+    betas = dict(beta_k=11.0, beta_0=1e5, beta_1=1e-3, beta_2=2.0, beta_3=5.0)
+    law = AdaptiveLaw(EST)
+    u = law.command(REF, x1, x2, cfg(k1=k1, k2=k2, **betas), DT)
+    z1 = x1 - REF.position
+    z2 = x2 + k1 * z1 - REF.velocity  # -2.78e-4
+    phi = (-1.0, x1, x2, 1.0)
+    est = law.estimates
+    assert est.ke == pytest.approx(0.5 + 11.0 * z2 * u * DT, rel=1e-13)        # (16)
+    assert est.theta0 == pytest.approx(0.2 - 1e5 * z2 * phi[0] * DT, rel=1e-13)  # (17)
+    assert est.theta1 == pytest.approx(1000.0 - 1e-3 * z2 * x1 * DT, rel=1e-13)
+    assert est.theta2 == pytest.approx(3.0 - 2.0 * z2 * x2 * DT, rel=1e-13)
+    assert est.theta3 == pytest.approx(-0.1 - 5.0 * z2 * DT, rel=1e-13)
+    # signs: z2 < 0 and sgn x2 < 0 -> theta0 decreases by 1e5 * 2.78e-4 * 1e-3 = 0.0278
+    assert est.theta0 == pytest.approx(0.2 - 0.0278, rel=1e-9)
+    # the command used the estimates before the update
+    expected_u = (k1**2 * z1 - k1 * z2 + REF.acceleration - z1 - k2 * z2
+                  - 0.2 + 1000.0 * x1 + 3.0 * x2 - 0.1) / 0.5
+    assert u == pytest.approx(expected_u, rel=1e-12)
+
+
+def test_ke_projection_floor_and_ceiling():
+    law = AdaptiveLaw(Estimates(ke=0.01))
+    # z2 = x2 = -0.01, u = -(k1 + k2) z2 / ke = 121 V: KE_hat' = beta z2 u < 0, below the floor
+    c = cfg(beta_k=1e6, ke_min=0.005, ke_max=1.0, voltage_min=-1e4, voltage_max=1e4)
+    u = law.command(ReferencePoint(0.0, 0.0, 0.0), 0.0, -1e-2, c, DT)
+    assert u > 0.0
+    assert 0.01 + 1e6 * -1e-2 * u * DT < 0.005  # the raw Euler step would cross the floor
+    assert law.estimates.ke == 0.005
+    # ceiling: z2 = 0.01, u = (-(k1 + k2) z2 + th3) / ke = (-1.21 + 5) / 0.9 > 0
+    law = AdaptiveLaw(Estimates(ke=0.9, theta3=5.0))
+    u = law.command(ReferencePoint(0.0, 0.0, 0.0), 0.0, 1e-2, c, DT)
+    assert u == pytest.approx((-1.21 + 5.0) / 0.9, rel=1e-12)
+    assert 0.9 + 1e6 * 1e-2 * u * DT > 1.0
+    assert law.estimates.ke == 1.0
+
+
+def test_theta_bounds():
+    # |theta_i| <= theta_bound * max(1, |theta_i_initial|)
+    c = cfg(beta_0=1e9, beta_3=1e9, theta_bound=2.0, theta0_initial=5.0, theta3_initial=0.1,
+            voltage_min=-1e6, voltage_max=1e6)
+    law = AdaptiveLaw(Estimates(ke=1.0, theta0=5.0, theta3=0.1))
+    law.command(ReferencePoint(0.0, 0.0, 0.0), 0.0, 1e-2, c, DT)  # z2 = 0.01 > 0: thetas fall
+    assert law.estimates.theta0 == -10.0  # 2 * max(1, 5)
+    assert law.estimates.theta3 == -2.0   # 2 * max(1, 0.1)
+    law.command(ReferencePoint(0.0, 0.0, 0.0), 0.0, -1e-2, c, DT)  # sgn = -1, z2 < 0
+    assert law.estimates.theta0 == -10.0  # -beta0 sgn(x2) z2 < 0 again
+    assert law.estimates.theta3 == 2.0
+
+
+@pytest.mark.parametrize("v, width, expected", [
+    (0.0, 0.0, 0.0), (1e-9, 0.0, 1.0), (-1e-9, 0.0, -1.0),
+    (2e-4, 1e-3, 0.2), (-5e-4, 1e-3, -0.5), (3e-3, 1e-3, 1.0), (-3e-3, 1e-3, -1.0),
+])
+def test_smoothed_sign(v, width, expected):
+    assert smoothed_sign(v, width) == pytest.approx(expected, rel=1e-14)
+
+
+def test_sgn_width_enters_eq15():
+    law = AdaptiveLaw(Estimates(ke=1.0, theta0=2.0))
+    u = law.command(ReferencePoint(0.0, 0.0, 0.0), 0.0, 2e-4, cfg(sgn_width=1e-3), DT)
+    z2 = 2e-4
+    assert u == pytest.approx(-11.0 * z2 - 110.0 * z2 + 2.0 * 0.2, rel=1e-12)
+    assert law.terms.regressor[0] == pytest.approx(0.2)
+
+
+def test_dead_zone_pauses_adaptation():
+    c = cfg(beta_k=10.0, beta_0=10.0, beta_1=10.0, beta_2=10.0, beta_3=10.0, dead_zone=1e-6)
+    law = AdaptiveLaw(EST)
+    law.command(ReferencePoint(1e-5, 0.0, 0.0), 1e-5 + 0.9e-6, 1e-4, c, DT)  # |z1| < dead zone
+    assert vars(law.estimates) == vars(EST)
+    law.command(ReferencePoint(1e-5, 0.0, 0.0), 1e-5 + 1.1e-6, 1e-4, c, DT)
+    assert law.estimates.theta3 != EST.theta3 and law.estimates.ke != EST.ke
+
+
+def test_saturation_pauses_adaptation():
+    c = cfg(beta_k=10.0, beta_0=10.0, beta_1=10.0, beta_2=10.0, beta_3=10.0,
+            voltage_min=-0.1, voltage_max=0.1)
+    law = AdaptiveLaw(EST)
+    u = law.command(REF, 1.2e-5, 1e-4, c, DT)  # unsaturated 0.237 V > 0.1
+    assert u == 0.1
+    assert vars(law.estimates) == vars(EST)
+
+
+def test_velocity_estimator_by_hand():
+    est = VelocityEstimator()
+    assert est.update(1e-6, DT, 200.0) == 0.0  # first sample: no difference yet
+    alpha = 1.0 - math.exp(-2.0 * math.pi * 200.0 * DT)
+    v1 = alpha * (3e-6 - 1e-6) / DT
+    assert est.update(3e-6, DT, 200.0) == pytest.approx(v1, rel=1e-13)
+    v2 = v1 + alpha * ((2e-6 - 3e-6) / DT - v1)
+    assert est.update(2e-6, DT, 200.0) == pytest.approx(v2, rel=1e-13)
+
+
+# --------------------------------------------------------------------------------------------
+# Parameters, configure atomicity
+# --------------------------------------------------------------------------------------------
+
+BAD_VALUES = [
+    ("kp", math.nan), ("ki", math.inf), ("k1", -math.inf), ("kp", "12"), ("k2", True),
+    ("mode", "pid"), ("mode", 1.0), ("k1", 0.0), ("kp", -1.0), ("dead_zone", 2.0),
+    ("voltage_min", -5.0), ("voltage_max", 5.0), ("period", 0.002),
+]
+
+
+@pytest.mark.parametrize("name, value", BAD_VALUES)
+def test_configure_refuses_bad_values_atomically(name, value):
+    ctl = Controller({"kp": 1.0, "ki": 2.0})
+    before = dict(ctl.config)
+    with pytest.raises(ValueError, match=name):
+        ctl.configure({"kp": 5.0, "ki": 7.0, "mode": "adaptive", name: value})
+    assert ctl.config == before
+
+
+def test_configure_unknown_name_and_cross_checks():
+    ctl = Controller()
+    before = dict(ctl.config)
+    with pytest.raises(ValueError, match="bogus"):
+        ctl.configure({"kp": 5.0, "bogus": 1.0})
+    with pytest.raises(ValueError, match="ke_initial"):
+        ctl.configure({"kp": 5.0, "ke_min": 2.0})  # ke_initial = 1 no longer in [ke_min, ke_max]
+    assert ctl.config == before
+    ctl.configure({"kp": 5, "ki": 7.5})  # int accepted for a float
+    assert ctl.config["kp"] == 5.0 and isinstance(ctl.config["kp"], float)
+    assert ctl.config["ki"] == 7.5
+
+
+def test_construction_allows_read_only_and_checks_limits():
+    ctl = Controller({"voltage_min": -7.5, "voltage_max": 7.5})
+    assert (ctl.config["voltage_min"], ctl.config["voltage_max"]) == (-7.5, 7.5)
+    with pytest.raises(ValueError, match="voltage_min"):
+        Controller({"voltage_min": 1.0, "voltage_max": 1.0})
+
+
+def test_param_spec_validate_and_describe():
+    spec = ParamSpec("gain", 1.0, "V/m", "a gain", 0.0, 10.0)
+    assert spec.validate(3) == 3.0
+    assert "[V/m]" in spec.describe() and "range [0, 10]" in spec.describe()
+    for bad in (math.nan, 11.0, -0.1, "1", False):
+        with pytest.raises(ValueError, match="gain"):
+            spec.validate(bad)
+    assert validated(CONTROLLER_PARAMS, {"voltage_min": -1.0}, allow_read_only=True) == {
+        "voltage_min": -1.0}
+
+
+def test_controller_output_is_always_finite_and_in_limits():
+    rng = random.Random(11)
+    ctl = Controller({"mode": "adaptive", "voltage_min": -7.5, "voltage_max": 7.5,
+                      "beta_k": 1e3, "beta_0": 1e5, "beta_3": 1e3, "ke_min": 1e-6,
+                      "ke_initial": 1e-3})
+    for k in range(3000):
+        ref = ReferencePoint(rng.uniform(-1e-4, 1e-4), rng.uniform(-1e-2, 1e-2),
+                             rng.uniform(-1.0, 1.0))
+        u = ctl.step(ref, rng.uniform(-1.2e-4, 1.2e-4), DT)
+        assert math.isfinite(u) and -7.5 <= u <= 7.5
+        if k == 1500:
+            ctl.configure({"mode": "pi", "kp": 1e5, "ki": 1e7})
+
+
+# --------------------------------------------------------------------------------------------
+# Bumpless mode switch
+# --------------------------------------------------------------------------------------------
+
+ADAPTIVE = {"k1": 11.0, "k2": 110.0, "beta_k": 11.0, "beta_0": 1e3, "beta_1": 1e-3,
+            "beta_2": 1e-3, "beta_3": 1e2, "ke_initial": 2.0, "theta0_initial": 0.05,
+            "theta1_initial": 300.0}
+
+
+def test_bumpless_pi_to_adaptive():
+    ctl = Controller({"kp": 12501.0, "ki": 4.17e6, **ADAPTIVE})
+    ref, x1 = ReferencePoint(3e-5, 1e-4, -2e-3), 2.9e-5
+    for _ in range(20):
+        before = ctl.step(ref, x1, DT)
+    assert -10.0 < before < 10.0 and ctl.pi.state.integrator != 0.0
+    ctl.configure({"mode": "adaptive"})
+    after = ctl.step(ref, x1, DT)
+    assert after == pytest.approx(before, abs=1e-12)
+
+
+def test_bumpless_adaptive_to_pi():
+    """After the switch the PI output for the same inputs must equal the last adaptive output.
+
+    PILaw.align sets integrator = command - kp e, but PILaw.command then adds ki e dt before
+    the output, so the first PI output is command + ki e dt (here 4.17e6 * 1e-6 * 1e-3 = 4.2 mV).
+    """
+    ctl = Controller({"mode": "adaptive", "kp": 12501.0, "ki": 4.17e6, **ADAPTIVE})
+    ref, x1 = ReferencePoint(3e-5, 1e-4, -2e-3), 2.9e-5
+    for _ in range(20):
+        before = ctl.step(ref, x1, DT)
+    assert -10.0 < before < 10.0
+    ctl.configure({"mode": "pi"})
+    after = ctl.step(ref, x1, DT)
+    assert after == pytest.approx(before, abs=1e-12)
+
+
+def test_bumpless_adaptive_to_pi_without_integral_gain():
+    ctl = Controller({"mode": "adaptive", "kp": 12501.0, "ki": 0.0, **ADAPTIVE})
+    ref, x1 = ReferencePoint(3e-5, 1e-4, -2e-3), 2.9e-5
+    for _ in range(20):
+        before = ctl.step(ref, x1, DT)
+    ctl.configure({"mode": "pi"})
+    assert ctl.step(ref, x1, DT) == pytest.approx(before, abs=1e-12)
