@@ -293,6 +293,10 @@ def read_bag(path: str | os.PathLike[str],
     from rosbags.rosbag2 import Reader
 
     wanted = None if topics is None else set(topics)
+    unfinished = _unfinished_mcap(Path(path))
+    if unfinished is not None:  # left by a killed writer: read its intact records in file order
+        yield from _scan(unfinished, wanted)
+        return
     with Reader(Path(path)) as reader:
         connections = [c for c in reader.connections if wanted is None or c.topic in wanted]
         for connection, log_time, data in reader.messages(connections=connections):
@@ -308,6 +312,27 @@ def _intact_records(file: Path) -> Iterator[Schema | Channel | Message]:
                     yield record
         except (McapError, EOFError, ValueError, OSError, KeyError):
             return  # a truncated last record: everything before it was yielded
+
+
+def _scan(file: Path, wanted: set[str] | None) -> Iterator[tuple[str, str, int, bytes]]:
+    schemas: dict[int, str] = {}
+    channels: dict[int, tuple[str, str]] = {}
+    for record in _intact_records(file):
+        if isinstance(record, Schema):
+            schemas[record.id] = record.name
+        elif isinstance(record, Channel):
+            channels[record.id] = (record.topic, schemas[record.schema_id])
+        elif wanted is None or channels[record.channel_id][0] in wanted:
+            topic, msgtype = channels[record.channel_id]
+            yield topic, msgtype, record.log_time, record.data
+
+
+def _unfinished_mcap(path: Path) -> Path | None:
+    """The MCAP file of a bag directory (or the file itself) if it lacks its footer."""
+    files = sorted(path.glob("*.mcap")) if path.is_dir() else [path]
+    if len(files) == 1 and files[0].suffix == ".mcap" and not is_complete(files[0]):
+        return files[0]
+    return None
 
 
 def is_complete(file: Path) -> bool:

@@ -1,0 +1,155 @@
+"""recorder: writes topics to a rosbag2 bag (MCAP storage), as ``ros2 bag record`` would.
+
+Subscribes each topic of ``topics`` (relative names resolve in the node's namespace) once a
+publisher of it appears, so topics that start later are recorded from then on. Messages are
+taken serialized (raw), never deserialized, and written with the reception time as log (and
+publish) time. The subscription QoS follows the
+publishers as rosbag2 does: reliable / transient local only if every publisher offers it.
+On SIGINT or SIGTERM the bag is closed and the count per topic printed as ``TOPIC: COUNT``.
+See piezo_control.bag for what a SIGKILL leaves.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from collections.abc import Sequence
+from functools import partial
+from typing import Any
+
+from rclpy.executors import Executor
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+)
+from rclpy.topic_endpoint_info import TopicEndpointInfo
+
+from piezo_control import ros_common
+from piezo_control.bag import PACKAGE_TOPICS, BagWriter, format_qos
+from piezo_control.parameters import ParamSpec, spec_table
+
+DISCOVERY_PERIOD = 0.5  # [s] how often the graph is checked for topics not yet recorded
+POLL_PERIOD = 0.1  # [s] how often an idle chunk is checked for its age (see BagWriter.poll)
+
+RECORDER_PARAMS = spec_table([
+    ParamSpec("output", "", "", "bag directory; empty: recording_<YYYY_MM_DD-HH_MM_SS>",
+              read_only=True),
+    ParamSpec("topics", list(PACKAGE_TOPICS), "",  # type: ignore[arg-type]
+              "topics to record; relative names resolve in the node's namespace",
+              read_only=True),
+    ParamSpec("qos_depth", 1000, "", "history depth of each subscription (messages)",
+              1, 100000, read_only=True),
+])
+
+
+def message_class(msgtype: str) -> type:
+    """The Python class of 'pkg/msg/Name' (needed for its type support, even when raw)."""
+    package, namespace, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{package}.{namespace}"), name)
+
+
+def _duration(nanoseconds: int) -> dict[str, int]:
+    return {"sec": nanoseconds // 1_000_000_000, "nsec": nanoseconds % 1_000_000_000}
+
+
+def qos_dict(qos: QoSProfile) -> dict[str, Any]:
+    """A QoS profile in the form of rosbag2's metadata version 9."""
+    return {
+        "history": qos.history.name.lower(),
+        "depth": qos.depth,
+        "reliability": qos.reliability.name.lower(),
+        "durability": qos.durability.name.lower(),
+        "deadline": _duration(qos.deadline.nanoseconds),
+        "lifespan": _duration(qos.lifespan.nanoseconds),
+        "liveliness": qos.liveliness.name.lower(),
+        "liveliness_lease_duration": _duration(qos.liveliness_lease_duration.nanoseconds),
+        "avoid_ros_namespace_conventions": qos.avoid_ros_namespace_conventions,
+    }
+
+
+def subscription_qos(publishers: Sequence[TopicEndpointInfo], depth: int) -> QoSProfile:
+    """Reliable and transient local only if all publishers are, so every publisher matches."""
+    offered = [info.qos_profile for info in publishers]
+    reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+    latched = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+class RecorderNode(ros_common.PiezoNode):
+    def __init__(self) -> None:
+        super().__init__("recorder")
+        # All parameters are read-only: they fix the bag for the node's lifetime.
+        self.params = ros_common.ParameterBinding(self, RECORDER_PARAMS, lambda changes: None)
+        values = self.params.values
+        self.wanted = [self.resolve_topic_name(str(name)) for name in values["topics"]]
+        self.depth = int(values["qos_depth"])
+        output = str(values["output"]) or time.strftime("recording_%Y_%m_%d-%H_%M_%S")
+        try:
+            self.writer = BagWriter(output)
+        except FileExistsError as error:
+            raise ValueError(str(error)) from error  # ros_common.main: message, exit code 2
+        self.cpu_start = time.process_time()
+        self.create_timer(DISCOVERY_PERIOD, self._discover)
+        self.create_timer(POLL_PERIOD, self.writer.poll)
+        self.get_logger().info(f"recording {', '.join(self.wanted)} to {self.writer.path}")
+        self._discover()
+
+    def _discover(self) -> None:
+        types = dict(self.get_topic_names_and_types())
+        for topic in self.wanted:
+            if topic in self.writer.counts or topic not in types:
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue  # only subscribers so far: wait for a publisher to follow its QoS
+            msgtype = types[topic][0]
+            if len(types[topic]) > 1:
+                self.get_logger().warning(f"{topic} has several types {types[topic]}; "
+                                          f"recording {msgtype}")
+            try:
+                cls = message_class(msgtype)
+            except (ImportError, AttributeError, ValueError):
+                self.get_logger().error(f"{topic}: type {msgtype} not installed, not recorded")
+                self.wanted.remove(topic)
+                continue
+            self.writer.add_topic(
+                topic, msgtype, format_qos([qos_dict(p.qos_profile) for p in publishers]),
+                str(publishers[0].topic_type_hash))
+            self.create_subscription(cls, topic, partial(self._on_message, topic),
+                                     subscription_qos(publishers, self.depth), raw=True)
+            self.get_logger().info(f"recording {topic} ({msgtype})")
+
+    def _on_message(self, topic: str, data: bytes) -> None:
+        # Reception time on the system clock, as rosbag2's log time. The middleware's own
+        # timestamps (message info) would be better, but the EventsExecutor of this rclpy
+        # build fails on callbacks that take the message info.
+        self.writer.write(topic, data, time.time_ns())
+
+    def run(self, executor: Executor, stop: ros_common.StopFlag) -> None:
+        try:
+            super().run(executor, stop)
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        counts = self.writer.close()
+        total = sum(counts.values())
+        cpu = time.process_time() - self.cpu_start
+        print(f"bag {self.writer.path}: {total} messages", flush=True)
+        for topic, count in counts.items():
+            print(f"{topic}: {count}", flush=True)
+        if total:
+            print(f"cpu per message: {cpu / total * 1e6:.1f} us", flush=True)
+
+
+def main(args: list[str] | None = None) -> int:
+    return ros_common.main(RecorderNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

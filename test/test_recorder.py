@@ -1,0 +1,223 @@
+"""The recorder against a 1 kHz publisher of known messages on the four package topics.
+
+Every process runs on a random ROS_DOMAIN_ID limited to localhost, so parallel test runs and
+other machines do not cross-talk. Run as a script (``publish``), this module is that publisher.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("rclpy")
+pytest.importorskip("rosbags")
+
+from mcap.reader import make_reader  # noqa: E402
+from rosbags.rosbag2 import Reader  # noqa: E402
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore  # noqa: E402
+
+from piezo_control import bag  # noqa: E402
+from piezo_control.processes import stop  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+RATE = 1000.0  # [Hz] per topic
+TYPES = {"/displacement": "sensor_msgs/msg/JointState",
+         "/reference": "trajectory_msgs/msg/JointTrajectory",
+         "/voltage_command": "std_msgs/msg/Float64",
+         "/controller_state": "sensor_msgs/msg/JointState"}
+STATE_NAMES = ["reference", "displacement", "error", "command"]
+COUNT_LINE = re.compile(r"^(/\S+): (\d+)$", re.MULTILINE)
+
+
+def publish(duration: float) -> None:
+    """Publish message k = 0, 1, ... at t0 + k / RATE on the four topics; value k everywhere,
+    header stamp = the wall time of publication. Waits for a subscriber on each topic first."""
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    rclpy.init()
+    node = rclpy.create_node("test_publisher")
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)  # as the package's nodes
+    classes = {"sensor_msgs/msg/JointState": JointState,
+               "trajectory_msgs/msg/JointTrajectory": JointTrajectory,
+               "std_msgs/msg/Float64": Float64}
+    publishers = {topic: node.create_publisher(classes[msgtype], topic, qos)
+                  for topic, msgtype in TYPES.items()}
+    deadline = time.monotonic() + 30.0
+    while any(p.get_subscription_count() == 0 for p in publishers.values()):
+        if time.monotonic() > deadline:
+            raise SystemExit("no subscriber appeared")
+        time.sleep(0.05)
+    time.sleep(0.5)  # the subscriptions' reliable matching completes after the graph shows them
+    t0 = time.monotonic()
+    print(f"start {time.time_ns()}", flush=True)
+    k = 0
+    while (now := time.monotonic()) < t0 + duration:
+        if now < t0 + k / RATE:
+            time.sleep(t0 + k / RATE - now)
+        stamp = node.get_clock().now().to_msg()
+        value = float(k)
+        displacement = JointState(name=["stage"], position=[value])
+        displacement.header.stamp = stamp
+        publishers["/displacement"].publish(displacement)
+        trajectory = JointTrajectory(joint_names=["stage"], points=[JointTrajectoryPoint(
+            positions=[value], velocities=[2 * value], accelerations=[3 * value])])
+        trajectory.header.stamp = stamp
+        publishers["/reference"].publish(trajectory)
+        publishers["/voltage_command"].publish(Float64(data=value))
+        state = JointState(name=STATE_NAMES, position=[value + i for i in range(4)])
+        state.header.stamp = stamp
+        publishers["/controller_state"].publish(state)
+        k += 1
+    print(f"published {k}", flush=True)
+    time.sleep(1.0)  # let reliable delivery finish before the publishers go away
+    node.destroy_node()
+    rclpy.shutdown()
+
+
+@pytest.fixture
+def ros_env() -> dict[str, str]:
+    env = dict(os.environ)
+    env.update(ROS_DOMAIN_ID=str(random.randint(100, 200)),
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               PYTHONPATH=os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH")])))
+    return env
+
+
+def start_recorder(output: Path, env: dict[str, str], log: Path) -> subprocess.Popen:
+    with open(log, "w") as stream:
+        return subprocess.Popen(
+            [sys.executable, "-m", "piezo_control.nodes.recorder", "--ros-args",
+             "-p", f"output:={output}"],
+            env=env, stdout=stream, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+
+
+def start_publisher(duration: float, env: dict[str, str]) -> tuple[subprocess.Popen, int]:
+    """The publisher process and the wall time [ns] at which it started publishing."""
+    process = subprocess.Popen([sys.executable, __file__, "publish", str(duration)], env=env,
+                               stdout=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
+    line = process.stdout.readline()
+    assert line.startswith("start "), f"publisher failed: {line!r}"
+    return process, int(line.split()[1])
+
+
+def finish_publisher(process: subprocess.Popen) -> int:
+    """Messages published per topic."""
+    output, _ = process.communicate(timeout=60)
+    assert process.returncode == 0
+    return int(re.search(r"published (\d+)", output).group(1))
+
+
+def mcap_counts(file: Path) -> dict[str, int]:
+    counts: dict[str, int] = {}
+    with open(file, "rb") as stream:
+        reader = make_reader(stream)
+        assert reader.get_header().profile == "ros2"
+        for schema, channel, _ in reader.iter_messages():
+            assert (schema.encoding, channel.message_encoding) == ("ros2msg", "cdr")
+            assert schema.name == TYPES[channel.topic]
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+    return counts
+
+
+def check_contents(run: dict) -> dict[str, int]:
+    """Message k of each topic carries the value k in every field, k = 0, 1, ... without a gap;
+    returns the count per topic."""
+    def ramp(values, scale: float = 1.0, offset: float = 0.0) -> bool:
+        return values.tolist() == [scale * k + offset for k in range(len(values))]
+
+    assert ramp(run["displacement"]["position"])
+    assert ramp(run["reference"]["position"])
+    assert ramp(run["reference"]["velocity"], 2.0)
+    assert ramp(run["reference"]["acceleration"], 3.0)
+    assert ramp(run["voltage_command"]["value"])
+    for i, name in enumerate(STATE_NAMES):
+        assert ramp(run["controller_state"][name], offset=float(i))
+    stamps = run["displacement"]["stamp"]
+    assert (stamps[1:] > stamps[:-1]).all()
+    assert (run["displacement"]["log_time"] >= stamps).all()  # received after it was sent
+    return {f"/{topic}": len(table["log_time"]) for topic, table in run.items()}
+
+
+def test_records_everything_at_1khz(tmp_path: Path, ros_env: dict[str, str]) -> None:
+    output = tmp_path / "run"
+    recorder = start_recorder(output, ros_env, tmp_path / "recorder.log")
+    try:
+        publisher, _ = start_publisher(3.0, ros_env)
+        published = finish_publisher(publisher)
+        time.sleep(0.5)  # settle: the last messages reach the recorder
+    finally:
+        assert stop(recorder, timeout=10.0) == 0
+    log = (tmp_path / "recorder.log").read_text()
+    printed = {topic: int(n) for topic, n in COUNT_LINE.findall(log)}
+    assert published >= 0.95 * 3.0 * RATE
+    assert printed == dict.fromkeys(TYPES, published), log  # nothing lost
+
+    metadata = bag.yaml.safe_load((output / bag.METADATA_FILE).read_text())
+    info = metadata["rosbag2_bagfile_information"]
+    assert (info["version"], info["storage_identifier"]) == (9, "mcap")
+    assert {t["topic_metadata"]["name"]: t["message_count"]
+            for t in info["topics_with_message_count"]} == printed
+    assert all(t["topic_metadata"]["type_description_hash"].startswith("RIHS01_")
+               for t in info["topics_with_message_count"])
+
+    with Reader(output) as reader:
+        assert {c.topic: c.msgcount for c in reader.connections} == printed
+        assert sum(1 for _ in reader.messages()) == 4 * published
+        for connection in reader.connections:  # the stored definitions parse to the real types
+            types = get_types_from_msg(connection.msgdef.data, connection.msgtype)
+            jazzy = get_typestore(Stores.ROS2_JAZZY).fielddefs
+            assert {name: types[name] for name in types} == {name: jazzy[name] for name in types}
+    assert mcap_counts(output / f"{output.name}_0.mcap") == printed
+    assert check_contents(bag.load_run(output)) == printed
+
+
+def test_sigkill_loses_at_most_the_last_second(tmp_path: Path, ros_env: dict[str, str]) -> None:
+    output = tmp_path / "killed"
+    recorder = start_recorder(output, ros_env, tmp_path / "recorder.log")
+    try:
+        publisher, started = start_publisher(4.0, ros_env)
+        time.sleep(2.5)
+        killed = time.time_ns()
+        recorder.send_signal(signal.SIGKILL)
+        recorder.wait()
+        finish_publisher(publisher)
+    finally:
+        stop(recorder)
+
+    mcap_file = output / f"{output.name}_0.mcap"
+    assert not bag.is_complete(mcap_file)
+    # Readable as it is: metadata.yaml of the last flush, the intact chunks by a scan.
+    written = bag.yaml.safe_load((output / bag.METADATA_FILE).read_text())
+    flushed = {t["topic_metadata"]["name"]: t["message_count"]
+               for t in written["rosbag2_bagfile_information"]["topics_with_message_count"]}
+    survived = check_contents(bag.load_run(output))  # a gapless prefix of what was published
+    run = bag.load_run(output)
+    for topic in TYPES:
+        lost = killed - run[topic.lstrip("/")]["log_time"][-1]
+        assert lost <= 1_000_000_000, f"{topic}: lost {lost / 1e9:.2f} s"
+        assert flushed[topic] <= survived[topic]
+        assert survived[topic] >= (killed - started) / 1e9 * RATE - RATE
+
+    counts = bag.repair(output)
+    assert bag.is_complete(mcap_file)
+    assert counts == survived
+    with Reader(output) as reader:
+        assert {c.topic: c.msgcount for c in reader.connections} == counts
+    assert mcap_counts(mcap_file) == counts
+    assert check_contents(bag.load_run(output)) == survived
+
+
+if __name__ == "__main__" and sys.argv[1:2] == ["publish"]:
+    publish(float(sys.argv[2]))
