@@ -22,12 +22,12 @@
     # stage only saturates, so the limits stop there and the integrator cannot wind up.
     voltage_min: -7.5
     voltage_max: 7.5
-    # PI in the paper's signal domain, rescaled to SI by the sensor's 41.67e3 V/m:
-    # kp = 0.3 V/V -> 12501 V/m, ki = 100 V/(V s) -> 4.167e6 V/(m s). The printed kP = 1.5 is
+    # PI in the paper's signal domain, rescaled to SI by the sensor's 41.67e+3 V/m:
+    # kp = 0.3 V/V -> 12501 V/m, ki = 100 V/(V s) -> 4.167e+6 V/(m s). The printed kP = 1.5 is
     # a loop gain of 1.5 on a stage that settles within one 1 ms sample, so it oscillates
     # (docs/reproduction.md); 0.3 is the largest value that keeps a good margin.
     kp: 12501.0
-    ki: 4.167e6
+    ki: 4.167e+6
     # Adaptive law eq. (15)-(17). Initial estimates are the nominal px300 values of eq. (10):
     # KE = K_E * 10 (amplifier) / m, theta0 = fc / m, theta1 = k / m, theta2 = sigma2 / m.
     ke_initial: 10.431
@@ -36,15 +36,17 @@
     theta2_initial: 16.299
     theta3_initial: 0.0
     # The printed k1 = 11, k2 = 110 give a closed-loop stiffness of (1 + k1 k2) = 1211 1/s^2
-    # against a stage stiffness k/m of 6.5e5 1/s^2: the hysteresis force then moves the stage by
-    # millimetres. k1 = 300, k2 = 1000 are the stiffest pair that the 1 ms sampling and the
-    # 170 Hz resonance tolerate (offline sweep, docs/reproduction.md).
+    # against a stage stiffness k/m of 6.5e+5 1/s^2: the hysteresis force then moves the stage by
+    # millimetres. k1 = 300, k2 = 300 (closed-loop stiffness 9e+4 1/s^2) came out of an offline
+    # sweep as the stiffest pair that stays stable with up to two samples of extra delay and a
+    # reference that starts mid-cycle; k2 = 1000 tracks 10 % better but goes unstable with one
+    # late command.
     k1: 300.0
-    k2: 1000.0
+    k2: 300.0
     beta_k: 0.0
-    beta_0: 1.0e4
+    beta_0: 1.0e+4
     beta_1: 0.0
     beta_2: 0.0
-    beta_3: 1.0e5
+    beta_3: 1.0e+5
     sgn_width: 1.0e-4    # [m/s] boundary layer of sgn(x2)
-    velocity_cutoff: 200.0
+    velocity_cutoff: 100.0  # [Hz] low-pass of the velocity estimate x2

@@ -51,9 +51,10 @@ class PILaw:
             self.state.integrator += step
         return clamp(proportional + self.state.integrator, low, high)
 
-    def align(self, command: float, error: float, kp: float) -> None:
-        """Bumpless transfer: make the next output equal ``command`` for the same error."""
-        self.state.integrator = command - kp * error
+    def align(self, command: float, error: float, kp: float, ki: float, dt: float) -> None:
+        """Bumpless transfer: make the next output, one step of dt later, equal ``command``
+        for the same error (that step integrates ki e dt before it outputs)."""
+        self.state.integrator = command - kp * error - ki * error * dt
 
 
 @dataclass
@@ -210,7 +211,8 @@ class Controller:
         """Seed the law being switched to so its first output equals the last one."""
         error = self.last_reference.position - self.last_x1
         if new["mode"] == "pi":
-            self.pi.align(self.last_command, error, float(new["kp"]))
+            self.pi.align(self.last_command, error, float(new["kp"]), float(new["ki"]),
+                          float(new["period"]))
         else:
             self.adaptive.align(self.last_command, self.last_reference, self.last_x1,
                                 self.velocity.velocity, new)

@@ -1,8 +1,9 @@
 """`piezo demo`: the closed loop over DDS in three processes, PI against adaptive, one table.
 
 The nodes start once with config/px300_demo.yaml; each case is then selected live through the
-nodes' parameter services (as `ros2 param set` would) and both nodes' ~/reset, and its tracking
-error is read from the controller's controller_state stream.
+nodes' parameter services (as `ros2 param set` would): the reference's waveform and the
+controller's mode change on the running loop, bumplessly. After one period for the transient,
+the tracking error is read from the controller's controller_state stream.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from piezo_control.metrics import max_abs, rms, window
+from piezo_control.metrics import max_abs, rms
 from piezo_control.processes import config_file, running
 
 
@@ -64,17 +65,14 @@ def run_case(client, recorder: StateRecorder, case: DemoCase, periods: int) -> d
                         {"waveform": case.waveform, "amplitude": case.amplitude,
                          "offset": case.offset, "frequency": case.frequency})
     client.set_or_raise("/controller", {"mode": case.mode})
-    client.trigger("/plant/reset")
-    client.trigger("/controller/reset")
-    recorder.take()
     period = 1.0 / case.frequency
-    client.spin_for((periods + 1) * period)
-    data = recorder.take()
-    stamps, error, command = data.T
-    settled = window(stamps, stamps[0] + period) if stamps.size else np.zeros(0, bool)
+    client.spin_for(period)  # the switch's transient
+    recorder.take()
+    client.spin_for(periods * period)
+    stamps, error, command = recorder.take().T
     span = (stamps[-1] - stamps[0]) if stamps.size > 1 else float("nan")
-    return {"rms_error": rms(error[settled]), "max_error": max_abs(error[settled]),
-            "rms_command": rms(command[settled]), "samples": float(stamps.size),
+    return {"rms_error": rms(error), "max_error": max_abs(error),
+            "rms_command": rms(command), "samples": float(stamps.size),
             "rate": (stamps.size - 1) / span}
 
 

@@ -21,8 +21,8 @@ def config_file(name: str) -> Path:
         from ament_index_python.packages import get_package_share_directory
 
         candidates.append(Path(get_package_share_directory(PACKAGE)) / "config" / name)
-    except (ImportError, LookupError):
-        pass  # no ament index: a pip install without ROS
+    except (ImportError, LookupError, OSError):
+        pass  # no ament index (AMENT_PREFIX_PATH unset): a pip install without ROS
     for path in candidates:
         if path.is_file():
             return path

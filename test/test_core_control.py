@@ -298,11 +298,8 @@ def test_bumpless_pi_to_adaptive():
 
 
 def test_bumpless_adaptive_to_pi():
-    """After the switch the PI output for the same inputs must equal the last adaptive output.
-
-    PILaw.align sets integrator = command - kp e, but PILaw.command then adds ki e dt before
-    the output, so the first PI output is command + ki e dt (here 4.17e6 * 1e-6 * 1e-3 = 4.2 mV).
-    """
+    """After the switch the PI output for the same inputs must equal the last adaptive output
+    (the seeded integrator allows for the ki e dt that the first PI step adds)."""
     ctl = Controller({"mode": "adaptive", "kp": 12501.0, "ki": 4.17e6, **ADAPTIVE})
     ref, x1 = ReferencePoint(3e-5, 1e-4, -2e-3), 2.9e-5
     for _ in range(20):
