@@ -33,6 +33,9 @@ from piezo_control.parameters import ParamSpec, Value, validated
 _INT64_MAX = 2**63 - 1
 FINE_WINDOW = 2e-4  # [s] before a deadline: short waits only, so a late wake-up stays small
 FINE_TIMEOUT = 5e-5  # [s]
+# Publisher history of the 1 kHz streams: 100 ms of slack for a slow subscriber (a recorder, a
+# plotter) before reliable delivery overwrites samples it has not acknowledged yet.
+STREAM_DEPTH = 100
 IDLE_TIMEOUT = 0.1  # [s] longest wait of an event-driven node (bounds the reaction to a signal)
 
 
@@ -116,15 +119,19 @@ class DeadlineLoop:
     the node clock's time at the deadline (not at the late wake-up), i.e. the sampling instant.
     If the loop falls more than ``max_lag`` periods behind (a stall, a suspended process) it
     skips the missed ticks instead of bursting through them; ``skipped`` counts them.
+    ``precise=False`` drops the short waits before each deadline: less CPU, wake-ups up to the
+    scheduler's latency late (enough for a node whose output carries its own time).
     """
 
     def __init__(
-        self, node: Node, rate: float, tick: Callable[[int, Time], None], max_lag: int = 10
+        self, node: Node, rate: float, tick: Callable[[int, Time], None], max_lag: int = 10,
+        precise: bool = True,
     ) -> None:
         self.node = node
         self.period = 1.0 / rate
         self.tick = tick
         self.max_lag = max_lag
+        self.fine_window = FINE_WINDOW if precise else 0.0
         self.skipped = 0
 
     def run(self, executor: Executor, stop: StopFlag) -> None:
@@ -135,7 +142,8 @@ class DeadlineLoop:
             deadline = t0 + k * self.period
             remaining = deadline - time.monotonic()
             while remaining > 0.0 and not stop:
-                wait = remaining - FINE_WINDOW if remaining > FINE_WINDOW else FINE_TIMEOUT
+                fine = remaining <= self.fine_window
+                wait = FINE_TIMEOUT if fine else remaining - self.fine_window
                 executor.spin_once(timeout_sec=min(wait, remaining))
                 remaining = deadline - time.monotonic()
             if stop:

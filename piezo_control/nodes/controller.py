@@ -18,6 +18,7 @@ from trajectory_msgs.msg import JointTrajectory
 from piezo_control import ros_common
 from piezo_control.control_laws import STATE_FIELDS, Controller
 from piezo_control.parameters import CONTROLLER_PARAMS, Value
+from piezo_control.ros_common import STREAM_DEPTH
 from piezo_control.waveforms import ReferencePoint
 
 JOINT = "stage"
@@ -39,8 +40,8 @@ class ControllerNode(ros_common.PiezoNode):
         self.reference: ReferencePoint | None = None
         self.previous_stamp_ns: int | None = None
         self.samples = self.dropped_displacement = self.dropped_reference = 0
-        self.command_publisher = self.create_publisher(Float64, "voltage_command", 10)
-        self.state_publisher = self.create_publisher(JointState, "controller_state", 10)
+        self.command_publisher = self.create_publisher(Float64, "voltage_command", STREAM_DEPTH)
+        self.state_publisher = self.create_publisher(JointState, "controller_state", STREAM_DEPTH)
         self.create_subscription(JointState, "displacement", self._on_displacement, 10)
         self.create_subscription(JointTrajectory, "reference", self._on_reference, 10)
         self.create_service(Trigger, "~/reset", self._on_reset)
@@ -79,8 +80,11 @@ class ControllerNode(ros_common.PiezoNode):
             if gap <= MAX_GAP_PERIODS * self.period:
                 dt = gap
         self.previous_stamp_ns = stamp_ns
-        # Until a reference arrives, hold the stage where it is (bumpless start).
-        reference = self.reference if self.reference is not None else ReferencePoint(x1, 0.0, 0.0)
+        # Until a reference arrives, hold the stage where the first sample found it: a fixed
+        # target, so the integrator and the estimates cannot drift (following x1 would).
+        if self.reference is None:
+            self.reference = ReferencePoint(x1, 0.0, 0.0)
+        reference = self.reference
         u = self.controller.step(reference, x1, dt)
         self.command_publisher.publish(Float64(data=u))
         state = self.controller.state()

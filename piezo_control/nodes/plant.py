@@ -16,6 +16,7 @@ from std_srvs.srv import Trigger
 
 from piezo_control import ros_common
 from piezo_control.parameters import ParamSpec, Value, spec_table
+from piezo_control.ros_common import STREAM_DEPTH
 from piezo_sim.presets import PRESETS, Preset, get_preset
 from piezo_sim.stage import Stage
 
@@ -56,7 +57,7 @@ class PlantNode(ros_common.PiezoNode):
         self.command = 0.0
         self.fresh = False  # a command arrived since the previous step
         self.samples = self.stale = self.dropped = 0
-        self.publisher = self.create_publisher(JointState, "displacement", 10)
+        self.publisher = self.create_publisher(JointState, "displacement", STREAM_DEPTH)
         self.create_subscription(Float64, "voltage_command", self._on_command, 10)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.loop = ros_common.DeadlineLoop(self, float(values["rate"]), self._tick)

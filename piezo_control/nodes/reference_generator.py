@@ -12,6 +12,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from piezo_control import ros_common
 from piezo_control.parameters import ParamSpec, Value, spec_table
+from piezo_control.ros_common import STREAM_DEPTH
 from piezo_control.waveforms import DEFAULT_EDGE_TIME, WAVEFORMS, Waveform
 
 JOINT = "stage"
@@ -39,8 +40,11 @@ class ReferenceGeneratorNode(ros_common.PiezoNode):
         self.params = ros_common.ParameterBinding(self, REFERENCE_PARAMS, self._apply)
         self.waveform = make_waveform(self.params.values)
         self.period = 1.0 / float(self.params.values["rate"])
-        self.publisher = self.create_publisher(JointTrajectory, "reference", 10)
-        self.loop = ros_common.DeadlineLoop(self, float(self.params.values["rate"]), self._tick)
+        self.publisher = self.create_publisher(JointTrajectory, "reference", STREAM_DEPTH)
+        # Each point carries xm, xm' and xm'' of its nominal instant, so wake-up jitter does no
+        # harm here: the coarse wait leaves the CPU to the plant and the controller.
+        self.loop = ros_common.DeadlineLoop(self, float(self.params.values["rate"]), self._tick,
+                                            precise=False)
 
     def _apply(self, changes: dict[str, Value]) -> None:
         # Checks combinations one value cannot, e.g. edge_time against half the period.

@@ -1,0 +1,79 @@
+"""Helpers of the tests over real DDS: node processes of one axis, JointState topic logs."""
+
+from __future__ import annotations
+
+import subprocess
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+STARTUP_TIMEOUT = 30.0  # [s] process start, imports and DDS discovery on a loaded 2-core machine
+
+
+class TopicLog:
+    """Every JointState of a topic as (stamp [s], {name: value}); names as in the message."""
+
+    def __init__(self, client: object, topic: str) -> None:
+        from sensor_msgs.msg import JointState
+
+        self.names: list[str] = []
+        self.rows: list[tuple[float, ...]] = []
+        self.origin_ns: int | None = None  # stamps relative to the first: float keeps ns
+        self.subscription = client.node.create_subscription(JointState, topic, self._receive,
+                                                            1000)
+
+    def _receive(self, msg: object) -> None:
+        self.names = list(msg.name)
+        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if self.origin_ns is None:
+            self.origin_ns = stamp_ns
+        self.rows.append((1e-9 * (stamp_ns - self.origin_ns), *msg.position))
+
+    def take(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Everything received since the last take: stamps [s] and one array per name."""
+        rows, self.rows = self.rows, []
+        data = np.array(rows, dtype=float).reshape(-1, 1 + len(self.names))
+        return data[:, 0], {name: data[:, 1 + i] for i, name in enumerate(self.names)}
+
+
+def demo_params() -> dict[str, dict[str, object]]:
+    """config/px300_demo.yaml's ros__parameters per node name (the '/**/' prefix dropped)."""
+    import yaml
+
+    text = yaml.safe_load((ROOT / "config" / "px300_demo.yaml").read_text())
+    return {key.rsplit("/", 1)[-1]: value["ros__parameters"] for key, value in text.items()}
+
+
+def start_axis(namespace: str, env: dict[str, str], log_dir: Path,
+               extra: dict[str, Sequence[str]] | None = None) -> list[subprocess.Popen]:
+    """plant, reference_generator and controller of one axis, with the demo parameter file."""
+    from piezo_control.processes import start_node
+
+    processes = []
+    for name in ("plant", "reference_generator", "controller"):
+        ros_args = ["--params-file", str(ROOT / "config" / "px300_demo.yaml")]
+        if namespace:
+            ros_args += ["-r", f"__ns:={namespace}"]
+        ros_args += list((extra or {}).get(name, ()))
+        log = log_dir / f"{namespace.strip('/') or 'root'}_{name}.log"
+        processes.append(start_node(name, ros_args, env, log))
+    return processes
+
+
+def stop_all(processes: Sequence[subprocess.Popen]) -> list[int]:
+    from piezo_control.processes import stop
+
+    return [stop(process) for process in processes]
+
+
+def wait_for_loop(client: object, log: TopicLog, processes: Sequence[subprocess.Popen],
+                  log_dir: Path) -> None:
+    """Until the closed loop runs (controller_state flows), or fail with the nodes' logs."""
+    if client.spin_until(lambda: len(log.rows) > 200, STARTUP_TIMEOUT):
+        return
+    logs = "\n".join(f"--- {p.name}\n{p.read_text()}" for p in sorted(log_dir.glob("*.log")))
+    exited = [p.args[4] for p in processes if p.poll() is not None]
+    pytest.fail(f"loop not closed after {STARTUP_TIMEOUT} s; exited: {exited}\n{logs}")

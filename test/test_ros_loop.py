@@ -1,0 +1,196 @@
+"""One axis over real DDS: plant, reference_generator and controller in three processes.
+
+The tests share one running system (starting it costs seconds) and run in file order; each puts
+back what it changed. Gains and reference are those of config/px300_demo.yaml (1 Hz, +/-50 um).
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+from ros_helpers import ROOT, TopicLog, demo_params, start_axis, stop_all, wait_for_loop
+
+CONTROLLER = "/controller"
+SETTLE = 1.0  # [s] discarded at the start of a tracking window
+# Offline (piezo_control.simulation, same gains) the RMS errors are about 3.6 um (PI) and 1 um
+# (adaptive); the bounds leave room for the stale samples a loaded machine causes.
+RMS_BOUND = {"pi": 7.5e-6, "adaptive": 7.5e-6}  # [m]
+
+
+@dataclass
+class System:
+    client: object
+    state: TopicLog
+    processes: list[subprocess.Popen]
+
+
+@pytest.fixture(scope="module")
+def system(ros_env: dict[str, str], ros_client: object,
+           tmp_path_factory: pytest.TempPathFactory) -> Iterator[System]:
+    log_dir = tmp_path_factory.mktemp("loop_logs")
+    state = TopicLog(ros_client, "/controller_state")
+    processes = start_axis("", ros_env, log_dir)
+    try:
+        wait_for_loop(ros_client, state, processes, log_dir)
+        yield System(ros_client, state, processes)
+    finally:
+        codes = stop_all(processes)
+        ros_client.node.destroy_subscription(state.subscription)
+    assert codes == [0, 0, 0], "nodes must exit cleanly on SIGINT"
+
+
+def record(system: System, seconds: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    system.state.take()
+    system.client.spin_for(seconds)
+    return system.state.take()
+
+
+def settled_rms(stamps: np.ndarray, state: dict[str, np.ndarray]) -> float:
+    keep = stamps >= stamps[0] + SETTLE
+    return float(np.sqrt(np.mean(state["error"][keep] ** 2)))
+
+
+def get(system: System, *names: str) -> dict[str, object]:
+    return system.client.get_parameters(CONTROLLER, list(names))
+
+
+def test_rate_and_pi_tracking(system: System, topic_log) -> None:
+    displacement = topic_log("/displacement")
+    system.client.spin_for(0.5)  # discovery of the new subscription
+    displacement.take()
+    stamps, state = record(system, 3.0)
+    received, _ = displacement.take()
+    print(f"\nreceived in 3 s: {received.size} displacement, {stamps.size} controller_state")
+    span = received[-1] - received[0]
+    rate = (received.size - 1) / span
+    steps = np.diff(received) / 1e-3
+    print(f"displacement: {rate:.1f} Hz of stamps; {np.sum(steps > 1.5)} gaps (longest"
+          f" {steps.max():.0f} ms) in what this process received")
+    assert received.size / 3.0 > 800.0
+    # Stamps are the nominal sampling instants k * period, whatever the wake-up jitter.
+    assert np.allclose(steps, np.round(steps), rtol=0.0, atol=1e-6) and steps.min() > 0.5
+    assert np.all(state["adaptive"] == 0.0)
+    rms = settled_rms(stamps, state)
+    print(f"PI tracking, sine +/-50 um 1 Hz: RMS error {1e6 * rms:.3f} um")
+    assert rms < RMS_BOUND["pi"]
+
+
+def test_gain_change_takes_effect_between_samples(system: System) -> None:
+    before = get(system, "kp", "ki")
+    # With kp = ki = 0 the PI output is its frozen integrator: every command from the next
+    # sample on is one constant value, which no other gain would give.
+    assert system.client.set_parameters(CONTROLLER, {"kp": 0.0, "ki": 0.0},
+                                        atomically=True) == [(True, "")]
+    stamps, state = record(system, 0.3)
+    assert np.ptp(state["command"]) == 0.0
+    assert np.ptp(state["integrator"]) == 0.0
+    system.client.set_or_raise(CONTROLLER, before)
+    _, state = record(system, 0.3)
+    assert np.ptp(state["command"]) > 0.0
+    assert get(system, "kp", "ki") == before
+
+
+@pytest.mark.parametrize(("changes", "reason"), [
+    ({"kp": "fast"}, "type"),
+    ({"kp": 1}, "type"),  # an integer for a double, as ros2 param set 1 would send
+    ({"ki": math.nan}, "range"),
+    ({"kp": -1.0}, "range"),
+    ({"mode": "pid"}, "must be one of"),
+    ({"voltage_max": 5.0}, "read-only"),
+    ({"period": 0.002}, "read-only"),
+    ({"no_such_gain": 1.0}, "undeclared"),
+])
+def test_invalid_value_refused_and_nothing_changes(system: System, changes: dict,
+                                                   reason: str) -> None:
+    names = ["kp", "ki", "mode", "voltage_max", "period"]
+    before = get(system, *names)
+    [(successful, text)] = system.client.set_parameters(CONTROLLER, changes)
+    assert not successful
+    assert reason in text.lower()
+    assert get(system, *names) == before
+
+
+def test_atomic_set_with_one_bad_value_changes_none(system: System) -> None:
+    before = get(system, "kp", "ki", "k1")
+    bad = {"kp": 2.0 * float(before["kp"]), "k1": 50.0, "ki": -1.0}
+    [(successful, reason)] = system.client.set_parameters(CONTROLLER, bad, atomically=True)
+    assert not successful and reason
+    assert get(system, "kp", "ki", "k1") == before
+    stamps, state = record(system, 0.2)
+    assert stamps.size > 100 and np.all(np.isfinite(state["command"]))
+
+
+def test_malformed_input_is_dropped_and_nodes_survive(system: System) -> None:
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    node = system.client.node
+    displacement = node.create_publisher(JointState, "/displacement", 10)
+    reference = node.create_publisher(JointTrajectory, "/reference", 10)
+    command = node.create_publisher(Float64, "/voltage_command", 10)
+    system.client.spin_for(0.5)  # discovery of the new publishers
+    for msg in (JointState(name=["stage"], position=[math.nan]), JointState(name=["stage"]),
+                JointState(name=["other"], position=[1e-3]),
+                JointState(name=["stage"], position=[1e-3])):  # stamp 0: out of order
+        displacement.publish(msg)
+    for point in (JointTrajectoryPoint(positions=[math.nan]), JointTrajectoryPoint()):
+        reference.publish(JointTrajectory(joint_names=["stage"], points=[point]))
+    reference.publish(JointTrajectory(joint_names=["stage"]))
+    command.publish(Float64(data=math.inf))
+    stamps, state = record(system, 1.5)
+    for publisher in (displacement, reference, command):
+        node.destroy_publisher(publisher)
+    assert all(p.poll() is None for p in system.processes)
+    assert stamps.size > 1000 and np.all(np.isfinite(state["command"]))
+    assert np.max(np.abs(state["error"])) < 50e-6
+
+
+def test_mode_switch_is_bumpless_and_adaptive_tracks(system: System) -> None:
+    system.state.take()
+    system.client.spin_for(0.5)
+    system.client.set_or_raise(CONTROLLER, {"mode": "adaptive"})
+    system.client.spin_for(0.5)
+    stamps, state = system.state.take()
+    switch = int(np.argmax(state["adaptive"] == 1.0))
+    assert switch > 0, "the switch happened inside the window"
+    steps = np.abs(np.diff(state["command"]))
+    jump = steps[switch - 1]
+
+    typical = float(np.percentile(steps[:switch - 1], 99))
+    print(f"\nmode switch: command step {1e3 * jump:.3f} mV across it,"
+          f" 99th percentile before {1e3 * typical:.3f} mV")
+    assert jump < max(3.0 * typical, 5e-3)
+    try:
+        stamps, state = record(system, 3.0)
+        assert np.all(state["adaptive"] == 1.0)
+        rms = settled_rms(stamps, state)
+        print(f"adaptive tracking, sine +/-50 um 1 Hz: RMS error {1e6 * rms:.3f} um")
+        assert rms < RMS_BOUND["adaptive"]
+    finally:
+        system.client.set_or_raise(CONTROLLER, {"mode": "pi"})
+
+
+def test_cli_param_set_and_get(system: System, ros_env: dict[str, str]) -> None:
+    def piezo(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "piezo_control.cli", "param", *args],
+                              capture_output=True, text=True, env=ros_env, timeout=60,
+                              cwd=Path(ROOT))
+
+    kp = float(demo_params()["controller"]["kp"])
+    result = piezo("set", CONTROLLER, "kp", "1.5e4")
+    assert (result.returncode, result.stdout.strip()) == (0, "Set parameter successful")
+    result = piezo("get", CONTROLLER, "kp")
+    assert result.stdout.strip() == "Double value is: 15000.0"
+    result = piezo("set", CONTROLLER, "voltage_max", "1.0")
+    assert result.returncode == 1
+    assert result.stderr.startswith("Setting parameter failed: ")
+    assert piezo("set", CONTROLLER, "kp", str(kp)).returncode == 0
+    assert get(system, "kp") == {"kp": kp}
