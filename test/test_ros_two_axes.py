@@ -10,9 +10,11 @@ REFERENCES = {
     "/x": {"amplitude": 50e-6, "offset": 0.0, "frequency": 1.0},
     "/y": {"amplitude": 20e-6, "offset": 10e-6, "frequency": 2.0},
 }
-# PI: six nodes on two cores delay commands by samples at times, which PI tolerates (see
-# test_ros_loop for the adaptive law over DDS).
-RMS_BOUND = 7.5e-6  # [m]
+# Six nodes on two cores: the references at 250 Hz (the controller holds the latest) to save
+# CPU, PI which tolerates the commands that arrive samples late, and a loose bound (one axis
+# alone: test_ros_loop). What this test is about is that each axis follows its own reference.
+REFERENCE_RATE = 250.0  # [Hz]
+RMS_BOUND = 0.4  # of the axis's amplitude
 
 
 def test_two_namespaced_axes_track_their_own_reference(ros_env, ros_client, tmp_path) -> None:
@@ -20,7 +22,8 @@ def test_two_namespaced_axes_track_their_own_reference(ros_env, ros_client, tmp_
     processes = []
     try:
         for ns, ref in REFERENCES.items():
-            extra = [arg for name, value in ref.items() for arg in ("-p", f"{name}:={value!r}")]
+            extra = [arg for name, value in {**ref, "rate": REFERENCE_RATE}.items()
+                     for arg in ("-p", f"{name}:={value!r}")]
             processes += start_axis(ns, ros_env, tmp_path, {"reference_generator": extra,
                                                             "controller": ["-p", "mode:=pi"]})
         for log in logs.values():
@@ -38,7 +41,8 @@ def test_two_namespaced_axes_track_their_own_reference(ros_env, ros_client, tmp_
                   f"{1e6 * reference.max():.1f} um, RMS error {1e6 * rms:.3f} um")
             assert np.isclose(reference.max(), ref["offset"] + ref["amplitude"], atol=2e-6)
             assert np.isclose(reference.min(), ref["offset"] - ref["amplitude"], atol=2e-6)
-            assert rms < RMS_BOUND
+            assert rms < RMS_BOUND * ref["amplitude"]
+            assert np.corrcoef(reference, state["displacement"][keep])[0, 1] > 0.95
     finally:
         codes = stop_all(processes)
         for log in logs.values():
