@@ -36,6 +36,7 @@ setup(
             "plant = piezo_control.nodes.plant:main",
             "controller = piezo_control.nodes.controller:main",
             "reference_generator = piezo_control.nodes.reference_generator:main",
+            "recorder = piezo_control.nodes.recorder:main",
             "piezo = piezo_control.cli:main",
         ],
     },

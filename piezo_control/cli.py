@@ -17,6 +17,7 @@ NODES = {
     "plant": "piezo_control.nodes.plant",
     "controller": "piezo_control.nodes.controller",
     "reference_generator": "piezo_control.nodes.reference_generator",
+    "recorder": "piezo_control.nodes.recorder",
 }
 
 COMMANDS = {
