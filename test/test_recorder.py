@@ -112,9 +112,9 @@ def start_publisher(duration: float, env: dict[str, str]) -> tuple[subprocess.Po
     return process, int(line.split()[1])
 
 
-def finish_publisher(process: subprocess.Popen) -> int:
+def finish_publisher(process: subprocess.Popen, timeout: float = 60.0) -> int:
     """Messages published per topic."""
-    output, _ = process.communicate(timeout=60)
+    output, _ = process.communicate(timeout=timeout)
     assert process.returncode == 0
     return int(re.search(r"published (\d+)", output).group(1))
 
