@@ -19,8 +19,8 @@ from ros_helpers import ROOT, TopicLog, demo_params, start_axis, stop_all, wait_
 
 CONTROLLER = "/controller"
 SETTLE = 1.0  # [s] discarded at the start of a tracking window
-# Offline (piezo_control.simulation, same gains) the RMS errors are about 3.6 um (PI) and 1 um
-# (adaptive); the bounds leave room for the stale samples a loaded machine causes.
+# Offline (piezo_control.simulation, same gains) the RMS errors are about 3.6 um (PI) and 1.6 um
+# (adaptive); the bounds leave room for the late commands of a loaded machine.
 RMS_BOUND = {"pi": 7.5e-6, "adaptive": 7.5e-6}  # [m]
 
 
@@ -164,10 +164,15 @@ def test_mode_switch_is_bumpless_and_adaptive_tracks(system: System) -> None:
     steps = np.abs(np.diff(state["command"]))
     jump = steps[switch - 1]
 
-    typical = float(np.percentile(steps[:switch - 1], 99))
-    print(f"\nmode switch: command step {1e3 * jump:.3f} mV across it,"
-          f" 99th percentile before {1e3 * typical:.3f} mV")
-    assert jump < max(3.0 * typical, 5e-3)
+    assert np.isclose(stamps[switch] - stamps[switch - 1], 1e-3), "two consecutive samples"
+    # Bumpless: the step across the switch is one of the usual steps of the two laws. (The
+    # adaptive law's own steps are large: its sgn(x2) term follows the noise of the velocity
+    # estimate, so they are the yardstick, not the PI's.)
+    before, after = (float(np.percentile(part, 99)) for part in (steps[:switch - 1],
+                                                                 steps[switch:]))
+    print(f"\nmode switch: command step {1e3 * jump:.1f} mV across it; 99th percentile of the"
+          f" steps {1e3 * before:.1f} mV before (PI), {1e3 * after:.1f} mV after (adaptive)")
+    assert jump < 1.5 * max(before, after)
     try:
         stamps, state = record(system, 3.0)
         assert np.all(state["adaptive"] == 1.0)
