@@ -199,3 +199,12 @@ def test_cli_param_set_and_get(system: System, ros_env: dict[str, str]) -> None:
     assert result.stderr.startswith("Setting parameter failed: ")
     assert piezo("set", CONTROLLER, "kp", str(kp)).returncode == 0
     assert get(system, "kp") == {"kp": kp}
+
+
+def test_reset_services(system: System) -> None:
+    # Last: it restarts the stage under the running loop.
+    assert "reset" in system.client.trigger("/controller/reset")
+    assert "rest" in system.client.trigger("/plant/reset")
+    stamps, state = record(system, 2.0)
+    assert stamps.size > 1000 and np.all(np.isfinite(state["command"]))
+    assert settled_rms(stamps, state) < RMS_BOUND["pi"]
