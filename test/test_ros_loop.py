@@ -63,7 +63,8 @@ def get(system: System, *names: str) -> dict[str, object]:
 
 def test_rate_and_pi_tracking(system: System, topic_log) -> None:
     displacement = topic_log("/displacement")
-    system.client.spin_for(0.5)  # discovery of the new subscription
+    # Count only once the new subscription is matched (discovery can take a second).
+    assert system.client.spin_until(lambda: len(displacement.rows) > 50, 10.0)
     displacement.take()
     stamps, state = record(system, 3.0)
     received, _ = displacement.take()
