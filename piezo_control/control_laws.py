@@ -42,7 +42,9 @@ class PILaw:
     def __init__(self) -> None:
         self.state = PIState()
 
-    def command(self, error: float, kp: float, ki: float, dt: float, low: float, high: float) -> float:
+    def command(
+        self, error: float, kp: float, ki: float, dt: float, low: float, high: float
+    ) -> float:
         proportional = kp * error
         step = ki * error * dt
         unsaturated = proportional + self.state.integrator + step
@@ -99,7 +101,11 @@ class AdaptiveLaw:
         self.terms = AdaptiveTerms()
 
     def command(
-        self, reference: ReferencePoint, x1: float, x2: float, cfg: Mapping[str, Value],
+        self,
+        reference: ReferencePoint,
+        x1: float,
+        x2: float,
+        cfg: Mapping[str, Value],
         dt: float,
     ) -> float:
         k1, k2 = float(cfg["k1"]), float(cfg["k2"])
@@ -108,8 +114,14 @@ class AdaptiveLaw:
         phi = (smoothed_sign(x2, float(cfg["sgn_width"])), x1, x2, 1.0)
         est = self.estimates
         thetas = (est.theta0, est.theta1, est.theta2, est.theta3)
-        numerator = (k1 * k1 * z1 - k1 * z2 + reference.acceleration - z1 - k2 * z2
-                     + sum(t * p for t, p in zip(thetas, phi)))
+        numerator = (
+            k1 * k1 * z1
+            - k1 * z2
+            + reference.acceleration
+            - z1
+            - k2 * z2
+            + sum(t * p for t, p in zip(thetas, phi))
+        )
         low, high = float(cfg["voltage_min"]), float(cfg["voltage_max"])
         unsaturated = numerator / est.ke
         u = clamp(unsaturated, low, high)
@@ -119,12 +131,17 @@ class AdaptiveLaw:
         return u
 
     def _adapt(
-        self, z2: float, u: float, phi: tuple[float, float, float, float],
-        cfg: Mapping[str, Value], dt: float,
+        self,
+        z2: float,
+        u: float,
+        phi: tuple[float, float, float, float],
+        cfg: Mapping[str, Value],
+        dt: float,
     ) -> None:
         est = self.estimates
-        est.ke = clamp(est.ke + float(cfg["beta_k"]) * z2 * u * dt,
-                       float(cfg["ke_min"]), float(cfg["ke_max"]))
+        est.ke = clamp(
+            est.ke + float(cfg["beta_k"]) * z2 * u * dt, float(cfg["ke_min"]), float(cfg["ke_max"])
+        )
         bound = float(cfg["theta_bound"])
         for i, phi_i in enumerate(phi):
             name = f"theta{i}"
@@ -132,12 +149,26 @@ class AdaptiveLaw:
             value = getattr(est, name) - float(cfg[f"beta_{i}"]) * z2 * phi_i * dt
             setattr(est, name, clamp(value, -limit, limit))
 
-    def align(self, command: float, reference: ReferencePoint, x1: float, x2: float,
-              cfg: Mapping[str, Value]) -> None:
+    def align(
+        self,
+        command: float,
+        reference: ReferencePoint,
+        x1: float,
+        x2: float,
+        cfg: Mapping[str, Value],
+    ) -> None:
         """Bumpless transfer: theta3_hat (the lumped constant term) absorbs the difference."""
         self.estimates.theta3 = 0.0
-        probe = dict(cfg, beta_k=0.0, beta_0=0.0, beta_1=0.0, beta_2=0.0, beta_3=0.0,
-                     voltage_min=-math.inf, voltage_max=math.inf)
+        probe = dict(
+            cfg,
+            beta_k=0.0,
+            beta_0=0.0,
+            beta_1=0.0,
+            beta_2=0.0,
+            beta_3=0.0,
+            voltage_min=-math.inf,
+            voltage_max=math.inf,
+        )
         without_constant = self.command(reference, x1, x2, probe, 0.0)
         self.estimates.theta3 = (command - without_constant) * self.estimates.ke
 
@@ -168,8 +199,20 @@ class VelocityEstimator:
 
 
 STATE_FIELDS = (
-    "reference", "reference_velocity", "displacement", "velocity", "error", "command",
-    "integrator", "z1", "z2", "ke_hat", "theta0_hat", "theta1_hat", "theta2_hat", "theta3_hat",
+    "reference",
+    "reference_velocity",
+    "displacement",
+    "velocity",
+    "error",
+    "command",
+    "integrator",
+    "z1",
+    "z2",
+    "ke_hat",
+    "theta0_hat",
+    "theta1_hat",
+    "theta2_hat",
+    "theta3_hat",
     "adaptive",
 )
 
@@ -193,13 +236,14 @@ class Controller:
         self.pi = PILaw()
         self.adaptive = AdaptiveLaw(initial_estimates(self.config))
         self.velocity = VelocityEstimator()
-        self.last_command = clamp(0.0, float(self.config["voltage_min"]),
-                                  float(self.config["voltage_max"]))
+        self.last_command = clamp(
+            0.0, float(self.config["voltage_min"]), float(self.config["voltage_max"])
+        )
         self.last_reference = ReferencePoint(0.0, 0.0, 0.0)
         self.last_x1 = 0.0
 
     def configure(self, changes: Mapping[str, Value]) -> None:
-        """Apply a set of parameter changes atomically; ValueError (nothing changed) if any is bad."""
+        """Apply a set of changes atomically; ValueError, with nothing changed, if any is bad."""
         clean = validated(CONTROLLER_PARAMS, changes)
         new = dict(self.config, **clean)
         check_limits(new)
@@ -211,19 +255,22 @@ class Controller:
         """Seed the law being switched to so its first output equals the last one."""
         error = self.last_reference.position - self.last_x1
         if new["mode"] == "pi":
-            self.pi.align(self.last_command, error, float(new["kp"]), float(new["ki"]),
-                          float(new["period"]))
+            self.pi.align(
+                self.last_command, error, float(new["kp"]), float(new["ki"]), float(new["period"])
+            )
         else:
-            self.adaptive.align(self.last_command, self.last_reference, self.last_x1,
-                                self.velocity.velocity, new)
+            self.adaptive.align(
+                self.last_command, self.last_reference, self.last_x1, self.velocity.velocity, new
+            )
 
     def step(self, reference: ReferencePoint, x1: float, dt: float) -> float:
         cfg = self.config
         x2 = self.velocity.update(x1, dt, float(cfg["velocity_cutoff"]))
         low, high = float(cfg["voltage_min"]), float(cfg["voltage_max"])
         if cfg["mode"] == "pi":
-            u = self.pi.command(reference.position - x1, float(cfg["kp"]), float(cfg["ki"]), dt,
-                                low, high)
+            u = self.pi.command(
+                reference.position - x1, float(cfg["kp"]), float(cfg["ki"]), dt, low, high
+            )
         else:
             u = self.adaptive.command(reference, x1, x2, cfg, dt)
         if not math.isfinite(u):  # a degenerate estimate must never reach the amplifier
@@ -235,21 +282,37 @@ class Controller:
     def state(self) -> dict[str, float]:
         """The named fields of controller_state, in STATE_FIELDS order."""
         est, terms = self.adaptive.estimates, self.adaptive.terms
-        return dict(zip(STATE_FIELDS, (
-            self.last_reference.position, self.last_reference.velocity, self.last_x1,
-            self.velocity.velocity, self.last_reference.position - self.last_x1,
-            self.last_command, self.pi.state.integrator, terms.z1, terms.z2, est.ke,
-            est.theta0, est.theta1, est.theta2, est.theta3,
-            1.0 if self.config["mode"] == "adaptive" else 0.0,
-        )))
+        return dict(
+            zip(
+                STATE_FIELDS,
+                (
+                    self.last_reference.position,
+                    self.last_reference.velocity,
+                    self.last_x1,
+                    self.velocity.velocity,
+                    self.last_reference.position - self.last_x1,
+                    self.last_command,
+                    self.pi.state.integrator,
+                    terms.z1,
+                    terms.z2,
+                    est.ke,
+                    est.theta0,
+                    est.theta1,
+                    est.theta2,
+                    est.theta3,
+                    1.0 if self.config["mode"] == "adaptive" else 0.0,
+                ),
+            )
+        )
 
 
 def check_limits(cfg: Mapping[str, Value]) -> None:
     if not float(cfg["voltage_min"]) < float(cfg["voltage_max"]):
         raise ValueError(
-            f"voltage_min ({cfg['voltage_min']}) must be below voltage_max ({cfg['voltage_max']})")
+            f"voltage_min ({cfg['voltage_min']}) must be below voltage_max ({cfg['voltage_max']})"
+        )
     if not float(cfg["ke_min"]) <= float(cfg["ke_initial"]) <= float(cfg["ke_max"]):
         raise ValueError(
             f"ke_initial ({cfg['ke_initial']}) must lie in [ke_min, ke_max]"
-            f" = [{cfg['ke_min']}, {cfg['ke_max']}]")
-
+            f" = [{cfg['ke_min']}, {cfg['ke_max']}]"
+        )

@@ -52,8 +52,9 @@ class StateRecorder:
         if not self._index:
             self._index = {name: i for i, name in enumerate(msg.name)}
         stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        self.rows.append((stamp, msg.position[self._index["error"]],
-                          msg.position[self._index["command"]]))
+        self.rows.append(
+            (stamp, msg.position[self._index["error"]], msg.position[self._index["command"]])
+        )
 
     def take(self) -> np.ndarray:
         rows, self.rows = self.rows, []
@@ -61,9 +62,15 @@ class StateRecorder:
 
 
 def run_case(client, recorder: StateRecorder, case: DemoCase, periods: int) -> dict[str, float]:
-    client.set_or_raise("/reference_generator",
-                        {"waveform": case.waveform, "amplitude": case.amplitude,
-                         "offset": case.offset, "frequency": case.frequency})
+    client.set_or_raise(
+        "/reference_generator",
+        {
+            "waveform": case.waveform,
+            "amplitude": case.amplitude,
+            "offset": case.offset,
+            "frequency": case.frequency,
+        },
+    )
     client.set_or_raise("/controller", {"mode": case.mode})
     period = 1.0 / case.frequency
     client.spin_for(period)  # the switch's transient
@@ -71,30 +78,48 @@ def run_case(client, recorder: StateRecorder, case: DemoCase, periods: int) -> d
     client.spin_for(periods * period)
     stamps, error, command = recorder.take().T
     span = (stamps[-1] - stamps[0]) if stamps.size > 1 else float("nan")
-    return {"rms_error": rms(error), "max_error": max_abs(error),
-            "rms_command": rms(command), "samples": float(stamps.size),
-            "rate": (stamps.size - 1) / span}
+    return {
+        "rms_error": rms(error),
+        "max_error": max_abs(error),
+        "rms_command": rms(command),
+        "samples": float(stamps.size),
+        "rate": (stamps.size - 1) / span,
+    }
 
 
 def print_table(results: list[tuple[DemoCase, dict[str, float]]]) -> None:
-    header = (f"{'controller':<10} {'reference':<22} {'RMS error':>11} {'max error':>11}"
-              f" {'RMS/ampl.':>9} {'RMS cmd':>8} {'rate':>8}")
+    header = (
+        f"{'controller':<10} {'reference':<22} {'RMS error':>11} {'max error':>11}"
+        f" {'RMS/ampl.':>9} {'RMS cmd':>8} {'rate':>8}"
+    )
     print(header)
     print("-" * len(header))
     for case, m in results:
-        ref = (f"{case.waveform} {1e6 * (case.offset - case.amplitude):+.0f}.."
-               f"{1e6 * (case.offset + case.amplitude):+.0f} um {case.frequency:g} Hz")
-        print(f"{case.mode:<10} {ref:<22} {1e6 * m['rms_error']:8.3f} um {1e6 * m['max_error']:8.3f}"
-              f" um {100 * m['rms_error'] / case.amplitude:8.2f}% {m['rms_command']:6.3f} V"
-              f" {m['rate']:6.1f}Hz")
+        ref = (
+            f"{case.waveform} {1e6 * (case.offset - case.amplitude):+.0f}.."
+            f"{1e6 * (case.offset + case.amplitude):+.0f} um {case.frequency:g} Hz"
+        )
+        print(
+            f"{case.mode:<10} {ref:<22} {1e6 * m['rms_error']:8.3f} um {1e6 * m['max_error']:8.3f}"
+            f" um {100 * m['rms_error'] / case.amplitude:8.2f}% {m['rms_command']:6.3f} V"
+            f" {m['rate']:6.1f}Hz"
+        )
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="piezo demo", description=__doc__)
-    parser.add_argument("--periods", type=int, default=3,
-                        help="reference periods measured per case, after one settling period")
-    parser.add_argument("--params-file", type=Path, default=None,
-                        help="ROS parameter file for the three nodes (default px300_demo.yaml)")
+    parser.add_argument(
+        "--periods",
+        type=int,
+        default=3,
+        help="reference periods measured per case, after one settling period",
+    )
+    parser.add_argument(
+        "--params-file",
+        type=Path,
+        default=None,
+        help="ROS parameter file for the three nodes (default px300_demo.yaml)",
+    )
     parser.add_argument("--log-dir", type=Path, default=None, help="keep the nodes' logs here")
     args = parser.parse_args(argv)
     params = args.params_file or config_file("px300_demo.yaml")
@@ -113,8 +138,10 @@ def main(argv: list[str] | None = None) -> int:
             started = time.monotonic()
             if not client.spin_until(lambda: len(recorder.rows) > 100, 30.0):
                 dead = [p.args[4] for p in processes if p.poll() is not None]
-                print(f"no controller_state after 30 s (exited: {dead}); see {log_dir}",
-                      file=sys.stderr)
+                print(
+                    f"no controller_state after 30 s (exited: {dead}); see {log_dir}",
+                    file=sys.stderr,
+                )
                 return 1
             print(f"loop closed after {time.monotonic() - started:.1f} s")
             results = []

@@ -88,42 +88,87 @@ def defaults(table: Mapping[str, ParamSpec]) -> dict[str, Value]:
 
 _BIG = 1e12  # ranges wide enough for any plausible SI gain, finite so NaN/inf stay excluded
 
-CONTROLLER_PARAMS = spec_table([
-    ParamSpec("mode", "pi", "", "control law: PI, or the adaptive law eq. (15)-(17)",
-              choices=("pi", "adaptive")),
-    ParamSpec("kp", 0.0, "V/m", "PI proportional gain", 0.0, _BIG),
-    ParamSpec("ki", 0.0, "V/(m s)", "PI integral gain", 0.0, _BIG),
-    ParamSpec("k1", 11.0, "1/s", "adaptive law error gain k1, eq. (12), (15)", 1e-6, 1e6),
-    ParamSpec("k2", 110.0, "1/s", "adaptive law error gain k2, eq. (15)", 1e-6, 1e6),
-    ParamSpec("beta_k", 0.0, "1/(s^2 V^2)", "adaptation rate of KE_hat, eq. (16)", 0.0, _BIG),
-    ParamSpec("beta_0", 0.0, "1/s^2", "adaptation rate of theta0_hat (friction), eq. (17)",
-              0.0, _BIG),
-    ParamSpec("beta_1", 0.0, "1/(m^2 s^2)", "adaptation rate of theta1_hat (stiffness), eq. (17)",
-              0.0, _BIG),
-    ParamSpec("beta_2", 0.0, "1/m^2", "adaptation rate of theta2_hat (viscous), eq. (17)",
-              0.0, _BIG),
-    ParamSpec("beta_3", 0.0, "1/s^2", "adaptation rate of theta3_hat (load), eq. (17)",
-              0.0, _BIG),
-    ParamSpec("ke_initial", 1.0, "m/(s^2 V)", "initial KE_hat = K_E/m per command volt",
-              1e-12, _BIG),
-    ParamSpec("theta0_initial", 0.0, "m/s^2", "initial theta0_hat = sigma0 h / m", -_BIG, _BIG),
-    ParamSpec("theta1_initial", 0.0, "1/s^2", "initial theta1_hat = k / m", -_BIG, _BIG),
-    ParamSpec("theta2_initial", 0.0, "1/s", "initial theta2_hat = sigma2 / m", -_BIG, _BIG),
-    ParamSpec("theta3_initial", 0.0, "m/s^2", "initial theta3_hat = F_L / m", -_BIG, _BIG),
-    ParamSpec("ke_min", 1e-3, "m/(s^2 V)", "projection: KE_hat never falls below this", 1e-12, _BIG),
-    ParamSpec("ke_max", 1e9, "m/(s^2 V)", "projection: KE_hat never exceeds this", 1e-12, _BIG),
-    ParamSpec("theta_bound", 1e9, "SI of each theta",
-              "projection: |theta_i_hat| <= theta_bound * max(1, |theta_i_initial|)", 0.0, _BIG),
-    ParamSpec("sgn_width", 0.0, "m/s",
-              "sgn(x2) smoothing: x2/sgn_width saturated at +/-1; 0 is the pure sign", 0.0, 1e3),
-    ParamSpec("dead_zone", 0.0, "m", "no adaptation while |z1| is below this", 0.0, 1.0),
-    ParamSpec("velocity_cutoff", 200.0, "Hz",
-              "low-pass corner of the velocity estimate x2 from displacement differences",
-              0.1, 1e5),
-    ParamSpec("period", 0.001, "s", "nominal sample period, used when stamps are missing or jump",
-              1e-6, 1.0, read_only=True),
-    ParamSpec("voltage_min", -10.0, "V", "lowest command ever published", -1e4, 1e4,
-              read_only=True),
-    ParamSpec("voltage_max", 10.0, "V", "highest command ever published", -1e4, 1e4,
-              read_only=True),
-])
+CONTROLLER_PARAMS = spec_table(
+    [
+        ParamSpec(
+            "mode",
+            "pi",
+            "",
+            "control law: PI, or the adaptive law eq. (15)-(17)",
+            choices=("pi", "adaptive"),
+        ),
+        ParamSpec("kp", 0.0, "V/m", "PI proportional gain", 0.0, _BIG),
+        ParamSpec("ki", 0.0, "V/(m s)", "PI integral gain", 0.0, _BIG),
+        ParamSpec("k1", 11.0, "1/s", "adaptive law error gain k1, eq. (12), (15)", 1e-6, 1e6),
+        ParamSpec("k2", 110.0, "1/s", "adaptive law error gain k2, eq. (15)", 1e-6, 1e6),
+        ParamSpec("beta_k", 0.0, "1/(s^2 V^2)", "adaptation rate of KE_hat, eq. (16)", 0.0, _BIG),
+        ParamSpec(
+            "beta_0", 0.0, "1/s^2", "adaptation rate of theta0_hat (friction), eq. (17)", 0.0, _BIG
+        ),
+        ParamSpec(
+            "beta_1",
+            0.0,
+            "1/(m^2 s^2)",
+            "adaptation rate of theta1_hat (stiffness), eq. (17)",
+            0.0,
+            _BIG,
+        ),
+        ParamSpec(
+            "beta_2", 0.0, "1/m^2", "adaptation rate of theta2_hat (viscous), eq. (17)", 0.0, _BIG
+        ),
+        ParamSpec(
+            "beta_3", 0.0, "1/s^2", "adaptation rate of theta3_hat (load), eq. (17)", 0.0, _BIG
+        ),
+        ParamSpec(
+            "ke_initial", 1.0, "m/(s^2 V)", "initial KE_hat = K_E/m per command volt", 1e-12, _BIG
+        ),
+        ParamSpec("theta0_initial", 0.0, "m/s^2", "initial theta0_hat = sigma0 h / m", -_BIG, _BIG),
+        ParamSpec("theta1_initial", 0.0, "1/s^2", "initial theta1_hat = k / m", -_BIG, _BIG),
+        ParamSpec("theta2_initial", 0.0, "1/s", "initial theta2_hat = sigma2 / m", -_BIG, _BIG),
+        ParamSpec("theta3_initial", 0.0, "m/s^2", "initial theta3_hat = F_L / m", -_BIG, _BIG),
+        ParamSpec(
+            "ke_min", 1e-3, "m/(s^2 V)", "projection: KE_hat never falls below this", 1e-12, _BIG
+        ),
+        ParamSpec("ke_max", 1e9, "m/(s^2 V)", "projection: KE_hat never exceeds this", 1e-12, _BIG),
+        ParamSpec(
+            "theta_bound",
+            1e9,
+            "SI of each theta",
+            "projection: |theta_i_hat| <= theta_bound * max(1, |theta_i_initial|)",
+            0.0,
+            _BIG,
+        ),
+        ParamSpec(
+            "sgn_width",
+            0.0,
+            "m/s",
+            "sgn(x2) smoothing: x2/sgn_width saturated at +/-1; 0 is the pure sign",
+            0.0,
+            1e3,
+        ),
+        ParamSpec("dead_zone", 0.0, "m", "no adaptation while |z1| is below this", 0.0, 1.0),
+        ParamSpec(
+            "velocity_cutoff",
+            200.0,
+            "Hz",
+            "low-pass corner of the velocity estimate x2 from displacement differences",
+            0.1,
+            1e5,
+        ),
+        ParamSpec(
+            "period",
+            0.001,
+            "s",
+            "nominal sample period, used when stamps are missing or jump",
+            1e-6,
+            1.0,
+            read_only=True,
+        ),
+        ParamSpec(
+            "voltage_min", -10.0, "V", "lowest command ever published", -1e4, 1e4, read_only=True
+        ),
+        ParamSpec(
+            "voltage_max", 10.0, "V", "highest command ever published", -1e4, 1e4, read_only=True
+        ),
+    ]
+)

@@ -1,4 +1,4 @@
-"""A small rclpy client for the nodes' standard services: what `ros2 param` and `ros2 service` do."""
+"""A small rclpy client of the nodes' standard services: what `ros2 param`/`ros2 service` do."""
 
 from __future__ import annotations
 

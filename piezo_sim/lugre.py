@@ -85,15 +85,17 @@ def friction_force(p: LuGreParams, v: Any, z: Any, xp: Any = SCALAR) -> Any:
 def derivatives(
     p: LuGreParams, x: Any, v: Any, z: Any, volts: Any, load: Any, xp: Any = SCALAR
 ) -> tuple[Any, Any, Any]:
-    """(dx/dt, dv/dt, dz/dt) of eq. (5)-(7) with the restoring force: m v' = K_E u - F_H - k x - F_L."""
-    accel = (p.force_per_volt * volts - friction_force(p, v, z, xp) - p.stiffness * x - load) / p.mass
+    """(dx/dt, dv/dt, dz/dt) of eq. (5)-(7) with the spring: m v' = K_E u - F_H - k x - F_L."""
+    accel = (
+        p.force_per_volt * volts - friction_force(p, v, z, xp) - p.stiffness * x - load
+    ) / p.mass
     return v, accel, bristle_rate(p, v, z, xp)
 
 
 def implicit_step(
     p: LuGreParams, x: Any, v: Any, z: Any, volts: Any, load: Any, dt: float, xp: Any = SCALAR
 ) -> tuple[Any, Any, Any]:
-    """One backward-Euler step of eq. (1), (2), (5) with |v|/h(v) and sigma1(v) frozen at the step's start.
+    """One backward-Euler step of eq. (1), (2), (5), |v|/h(v) and sigma1(v) frozen at its start.
 
     Frozen coefficients make the implicit system linear, so it is solved in closed form:
     with a = |v0|/h(v0) and p = 1/(1 + a dt), the bristle update is z1 = p (z0 + dt v1) and

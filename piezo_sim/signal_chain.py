@@ -55,7 +55,7 @@ class Sensor:
 
 @dataclass(frozen=True)
 class SignalChain:
-    """D/A -> amplifier -> stage -> sensor -> A/D. The controller sees metres and commands D/A volts."""
+    """D/A -> amplifier -> stage -> sensor -> A/D; the controller reads metres, commands volts."""
 
     dac: Converter | None = None
     amplifier: Amplifier | None = None

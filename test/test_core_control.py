@@ -110,7 +110,8 @@ def test_adaptive_command_is_eq15_by_hand():
     expected = (k1**2 * z1 - k1 * z2 + REF.acceleration - z1 - k2 * z2
                 + 0.2 * 1.0 + 1000.0 * x1 + 3.0 * x2 - 0.1) / 0.5
     assert u == pytest.approx(expected, rel=1e-12)
-    # the same with numbers: [2.42e-4 + 8.58e-4 - 3e-3 - 2e-6 + 8.58e-3 + 0.2 + 0.012 + 3e-4 - 0.1]/0.5
+    # in numbers:
+    # [2.42e-4 + 8.58e-4 - 3e-3 - 2e-6 + 8.58e-3 + 0.2 + 0.012 + 3e-4 - 0.1] / 0.5
     assert u == pytest.approx(0.237956, rel=1e-12)
     assert law.terms.z1 == pytest.approx(z1) and law.terms.z2 == pytest.approx(z2)
     assert law.terms.regressor == (1.0, x1, x2, 1.0)

@@ -17,7 +17,6 @@ from scipy.integrate import solve_ivp
 
 from piezo_sim.lugre import (
     LuGreParams,
-    bristle_rate,
     derivatives,
     friction_force,
     implicit_step,
@@ -32,6 +31,7 @@ PERIOD = 1e-3
 # --------------------------------------------------------------------------------------------
 # eq. (1)-(5) by hand
 # --------------------------------------------------------------------------------------------
+
 
 def test_paper_preset_values_are_the_printed_ones():
     p = PAPER.lugre
@@ -74,15 +74,23 @@ STATES = [
 def test_derivatives_are_eq4_eq5_by_hand(preset, state):
     p = preset.lugre
     x, v, z, u, load = state
-    h = (p.coulomb_force + (p.stiction_force - p.coulomb_force)
-         * math.exp(-((v / p.stribeck_velocity) ** 2))) / p.sigma0          # (3)
-    zdot = v - abs(v) * z / h                                                # (1)
+    h = (
+        p.coulomb_force
+        + (p.stiction_force - p.coulomb_force) * math.exp(-((v / p.stribeck_velocity) ** 2))
+    ) / p.sigma0  # (3)
+    zdot = v - abs(v) * z / h  # (1)
     f_h = p.sigma0 * z - p.sigma1 * z * abs(v) / h + (p.sigma1 + p.sigma2) * v  # (4)
-    accel = (p.force_per_volt * u - f_h - p.stiffness * x - load) / p.mass     # (5) + spring
+    accel = (p.force_per_volt * u - f_h - p.stiffness * x - load) / p.mass  # (5) + spring
     dx, dv, dz = derivatives(p, x, v, z, u, load)
     assert dx == v
-    scale_a = (abs(p.force_per_volt * u) + abs(p.sigma0 * z) + abs(p.sigma1 * v)
-               + abs(p.stiffness * x) + abs(load) + 1e-12) / p.mass
+    scale_a = (
+        abs(p.force_per_volt * u)
+        + abs(p.sigma0 * z)
+        + abs(p.sigma1 * v)
+        + abs(p.stiffness * x)
+        + abs(load)
+        + 1e-12
+    ) / p.mass
     assert dv == pytest.approx(accel, abs=1e-13 * scale_a)
     assert dz == pytest.approx(zdot, abs=1e-15 * (abs(v) + 1e-12))
     # (2) and (4) are the same force
@@ -121,17 +129,31 @@ def test_implicit_step_solves_the_frozen_backward_euler_system(preset, dt):
         x1, v1, z1 = implicit_step(p, x0, v0, z0, u, load, dt)
         a = abs(v0) / stribeck_h(p, v0)
         assert x1 == pytest.approx(x0 + dt * v1, abs=1e-15 * (abs(x0) + abs(dt * v1)) + 1e-300)
-        assert z1 - z0 == pytest.approx(dt * (v1 - a * z1), abs=1e-12 * (abs(z0) + abs(dt * v1)) + 1e-300)
-        force = (p.force_per_volt * u - load - p.stiffness * x1
-                 - (p.sigma0 * z1 + p.sigma1 * (v1 - a * z1) + p.sigma2 * v1))
-        scale = (abs(p.force_per_volt * u) + abs(load) + abs(p.stiffness * x1) + p.sigma0 * abs(z1)
-                 + p.sigma1 * abs(v1) + p.mass * abs(v0) / dt + 1e-9)
+        assert z1 - z0 == pytest.approx(
+            dt * (v1 - a * z1), abs=1e-12 * (abs(z0) + abs(dt * v1)) + 1e-300
+        )
+        force = (
+            p.force_per_volt * u
+            - load
+            - p.stiffness * x1
+            - (p.sigma0 * z1 + p.sigma1 * (v1 - a * z1) + p.sigma2 * v1)
+        )
+        scale = (
+            abs(p.force_per_volt * u)
+            + abs(load)
+            + abs(p.stiffness * x1)
+            + p.sigma0 * abs(z1)
+            + p.sigma1 * abs(v1)
+            + p.mass * abs(v0) / dt
+            + 1e-9
+        )
         assert p.mass * (v1 - v0) / dt == pytest.approx(force, abs=1e-11 * scale)
 
 
 # --------------------------------------------------------------------------------------------
 # Stage vs a tight Radau reference
 # --------------------------------------------------------------------------------------------
+
 
 def radau_reference(params: LuGreParams, y0, volts_per_period, period=PERIOD):
     """Absolute x after every period, each period integrated with its held voltage."""
@@ -140,7 +162,11 @@ def radau_reference(params: LuGreParams, y0, volts_per_period, period=PERIOD):
     for k, u in enumerate(volts_per_period):
         sol = solve_ivp(
             lambda t, s, u=u: derivatives(params, float(s[0]), float(s[1]), float(s[2]), u, 0.0),
-            (k * period, (k + 1) * period), y, method="Radau", rtol=1e-10, atol=1e-13,
+            (k * period, (k + 1) * period),
+            y,
+            method="Radau",
+            rtol=1e-10,
+            atol=1e-13,
         )
         assert sol.success, sol.message
         y = sol.y[:, -1]
@@ -193,6 +219,7 @@ def test_stage_matches_radau_on_px300_without_chain():
 # Stiffness: large fast inputs at 1 ms periods
 # --------------------------------------------------------------------------------------------
 
+
 def _check_bounded_run(preset, commands):
     p = preset.lugre
     z_max = p.stiction_force / p.sigma0  # max over v of h(v): h(0) = fs / sigma0
@@ -210,8 +237,10 @@ def _check_bounded_run(preset, commands):
 
 @pytest.mark.parametrize("frequency", [0.5, 10.0, 100.0, 500.0])
 def test_paper_square_100V_stays_finite_and_bristle_bounded(frequency):
-    commands = [100.0 if math.sin(2.0 * math.pi * frequency * k * PERIOD + 1e-9) >= 0.0 else -100.0
-                for k in range(2000)]
+    commands = [
+        100.0 if math.sin(2.0 * math.pi * frequency * k * PERIOD + 1e-9) >= 0.0 else -100.0
+        for k in range(2000)
+    ]
     worst_v = _check_bounded_run(PAPER, commands)
     assert worst_v > 0.05  # sliding at 50 mm/s or faster: bristle time constant <= 0.2 ms
 

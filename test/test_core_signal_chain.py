@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from piezo_sim.presets import PAPER, PX300
-from piezo_sim.signal_chain import Amplifier, Converter, SignalChain
+from piezo_sim.signal_chain import Converter, SignalChain
 from piezo_sim.stage import Stage
 
 DAC_LSB = 20.0 / 65535.0  # 16 bit over -10..+10 V
@@ -34,11 +34,16 @@ def test_px300_chain_is_the_paper_hardware():
     assert (PX300.command_min, PX300.command_max) == (-7.5, 7.5)
 
 
-@pytest.mark.parametrize("volts, code", [
-    (-10.0, 0), (10.0, 65535), (0.0, 32768),  # 32767.5 + 0.5 rounds up
-    (1.0, 36044),  # 11 * 65535 / 20 = 36044.25
-    (-2.5, 24576),  # 7.5 * 65535 / 20 = 24575.625 -> nearest 24576
-])
+@pytest.mark.parametrize(
+    "volts, code",
+    [
+        (-10.0, 0),
+        (10.0, 65535),
+        (0.0, 32768),  # 32767.5 + 0.5 rounds up
+        (1.0, 36044),  # 11 * 65535 / 20 = 36044.25
+        (-2.5, 24576),  # 7.5 * 65535 / 20 = 24575.625 -> nearest 24576
+    ],
+)
 def test_dac_codes_by_hand(volts, code):
     # nearest code to (v + 10) / LSB, ties up
     expected_code = math.floor((volts + 10.0) / DAC_LSB + 0.5)
@@ -56,7 +61,9 @@ def test_dac_specific_values():
     assert dac.convert(-10.0) == -10.0
 
 
-@pytest.mark.parametrize("volts, expected", [(12.0, 10.0), (1e9, 10.0), (-10.5, -10.0), (-1e9, -10.0)])
+@pytest.mark.parametrize(
+    "volts, expected", [(12.0, 10.0), (1e9, 10.0), (-10.5, -10.0), (-1e9, -10.0)]
+)
 def test_dac_clamps(volts, expected):
     assert PX300.chain.dac.convert(volts) == pytest.approx(expected, abs=1e-12)
 
@@ -91,10 +98,20 @@ def test_converter_numpy_batch_matches_scalar():
     assert np.allclose(batch, [dac.convert(float(v)) for v in vs], rtol=0, atol=1e-12)
 
 
-@pytest.mark.parametrize("volts, expected", [
-    (0.0, 75.0), (2.0, 95.0), (-3.0, 45.0), (7.5, 150.0), (-7.5, 0.0),
-    (8.0, 150.0), (100.0, 150.0), (-8.0, 0.0), (-100.0, 0.0),
-])
+@pytest.mark.parametrize(
+    "volts, expected",
+    [
+        (0.0, 75.0),
+        (2.0, 95.0),
+        (-3.0, 45.0),
+        (7.5, 150.0),
+        (-7.5, 0.0),
+        (8.0, 150.0),
+        (100.0, 150.0),
+        (-8.0, 0.0),
+        (-100.0, 0.0),
+    ],
+)
 def test_amplifier_gain_offset_clamp(volts, expected):
     assert PX300.chain.amplifier.amplify(volts) == pytest.approx(expected, abs=1e-12)
 

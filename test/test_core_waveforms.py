@@ -96,7 +96,9 @@ def test_smoothstep_by_hand():
     assert e == 0.5 and de == pytest.approx(1.875) and dde == pytest.approx(0.0, abs=1e-15)
     s = 0.3  # 10 s^3 - 15 s^4 + 6 s^5 = 0.27 - 0.1215 + 0.01458
     assert smoothstep(s)[0] == pytest.approx(0.16308, rel=1e-12)
-    assert smoothstep_integral(1.0) == pytest.approx(0.5) and smoothstep_integral(0.5) == pytest.approx(0.078125)
+    assert smoothstep_integral(1.0) == pytest.approx(0.5) and smoothstep_integral(
+        0.5
+    ) == pytest.approx(0.078125)
 
 
 @pytest.mark.parametrize("amp, off, f, tau", [(25e-6, 25e-6, 0.5, 0.01), (1.0, -2.0, 3.0, 0.05)])
@@ -116,7 +118,9 @@ def test_square_levels(amp, off, f, tau):
     assert p.position == pytest.approx(off, abs=1e-12 * (1 + abs(off)))
     assert p.velocity == pytest.approx(2 * amp * 1.875 / tau, rel=1e-9)
     # falls at the start of the second period, low again after the edge
-    assert w.evaluate(period + 0.5 * tau).velocity == pytest.approx(-2 * amp * 1.875 / tau, rel=1e-9)
+    assert w.evaluate(period + 0.5 * tau).velocity == pytest.approx(
+        -2 * amp * 1.875 / tau, rel=1e-9
+    )
     assert w.evaluate(period + tau + 1e-9).position == pytest.approx(low, abs=1e-12)
     assert w.evaluate(1.25 * period).position == pytest.approx(low, abs=1e-12)
 
@@ -159,18 +163,21 @@ def test_sine_step_constant_by_hand():
     assert (c.evaluate(3.7).velocity, c.evaluate(3.7).acceleration) == (0.0, 0.0)
 
 
-@pytest.mark.parametrize("kwargs", [
-    dict(kind="saw", amplitude=1.0, offset=0.0, frequency=1.0),
-    dict(kind="sine", amplitude=math.nan, offset=0.0, frequency=1.0),
-    dict(kind="sine", amplitude=1.0, offset=math.inf, frequency=1.0),
-    dict(kind="sine", amplitude=1.0, offset=0.0, frequency=0.0),
-    dict(kind="square", amplitude=1.0, offset=0.0, frequency=-1.0),
-    dict(kind="triangle", amplitude=1.0, offset=0.0, frequency=math.nan),
-    dict(kind="square", amplitude=1.0, offset=0.0, frequency=1.0, edge_time=0.0),
-    dict(kind="step", amplitude=1.0, offset=0.0, frequency=0.0, edge_time=-0.01),
-    dict(kind="square", amplitude=1.0, offset=0.0, frequency=50.0, edge_time=0.01),  # = T/2
-    dict(kind="triangle", amplitude=1.0, offset=0.0, frequency=60.0, edge_time=0.01),
-])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(kind="saw", amplitude=1.0, offset=0.0, frequency=1.0),
+        dict(kind="sine", amplitude=math.nan, offset=0.0, frequency=1.0),
+        dict(kind="sine", amplitude=1.0, offset=math.inf, frequency=1.0),
+        dict(kind="sine", amplitude=1.0, offset=0.0, frequency=0.0),
+        dict(kind="square", amplitude=1.0, offset=0.0, frequency=-1.0),
+        dict(kind="triangle", amplitude=1.0, offset=0.0, frequency=math.nan),
+        dict(kind="square", amplitude=1.0, offset=0.0, frequency=1.0, edge_time=0.0),
+        dict(kind="step", amplitude=1.0, offset=0.0, frequency=0.0, edge_time=-0.01),
+        dict(kind="square", amplitude=1.0, offset=0.0, frequency=50.0, edge_time=0.01),  # = T/2
+        dict(kind="triangle", amplitude=1.0, offset=0.0, frequency=60.0, edge_time=0.01),
+    ],
+)
 def test_invalid_arguments_raise(kwargs):
     with pytest.raises(ValueError):
         Waveform(**kwargs)
