@@ -30,7 +30,6 @@ setup(
     maintainer_email="piezo_control@example.com",
     description="Simulation and adaptive displacement control of a piezo nanopositioning stage",
     license="Apache-2.0",
-    tests_require=["pytest"],
     entry_points={
         "console_scripts": [
             "plant = piezo_control.nodes.plant:main",
