@@ -37,16 +37,18 @@
     theta3_initial: 0.0
     # The printed k1 = 11, k2 = 110 give a closed-loop stiffness of (1 + k1 k2) = 1211 1/s^2
     # against a stage stiffness k/m of 6.5e+5 1/s^2: the hysteresis force then moves the stage by
-    # millimetres. k1 = 300, k2 = 300 (closed-loop stiffness 9e+4 1/s^2) came out of an offline
-    # sweep as the stiffest pair that stays stable with up to two samples of extra delay and a
-    # reference that starts mid-cycle; k2 = 1000 tracks 10 % better but goes unstable with one
-    # late command.
+    # millimetres. The law as printed cancels the spring with theta1_hat x1 from the latest
+    # sample, which goes unstable with 3 samples of command delay (a loaded machine); the
+    # desired-compensation regressor (xm, xm' in place of x1, x2) leaves the spring in place and
+    # holds with 6. With it, an offline sweep picked k1 = 300, k2 = 100 (stiffness 3e+4 1/s^2 on
+    # top of the spring) and a sgn boundary layer of 1 mm/s, above the velocity estimate's noise.
+    regressor: desired
     k1: 300.0
-    k2: 300.0
+    k2: 100.0
     beta_k: 0.0
     beta_0: 1.0e+4
     beta_1: 0.0
     beta_2: 0.0
     beta_3: 1.0e+5
-    sgn_width: 1.0e-4    # [m/s] boundary layer of sgn(x2)
+    sgn_width: 1.0e-3    # [m/s] boundary layer of sgn
     velocity_cutoff: 100.0  # [Hz] low-pass of the velocity estimate x2

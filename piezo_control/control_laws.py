@@ -79,6 +79,19 @@ class AdaptiveTerms:
     regressor: tuple[float, float, float, float] = field(default=(0.0, 0.0, 0.0, 0.0))
 
 
+def regressor(
+    reference: ReferencePoint, x1: float, x2: float, cfg: Mapping[str, Value]
+) -> tuple[float, float, float, float]:
+    """phi = (sgn x2, x1, x2, 1) of eq. (10), or with ``regressor = desired`` the same built
+    from the reference (xm, xm'): the desired-compensation variant (Sadegh and Horowitz,
+    1990), whose feedforward carries no measurement delay or noise."""
+    width = float(cfg["sgn_width"])
+    if cfg["regressor"] == "desired":
+        return (smoothed_sign(reference.velocity, width), reference.position,
+                reference.velocity, 1.0)
+    return (smoothed_sign(x2, width), x1, x2, 1.0)
+
+
 class AdaptiveLaw:
     """Adaptive displacement control, control law eq. (15), adaptation eq. (16)-(17).
 
@@ -111,7 +124,7 @@ class AdaptiveLaw:
         k1, k2 = float(cfg["k1"]), float(cfg["k2"])
         z1 = x1 - reference.position
         z2 = x2 + k1 * z1 - reference.velocity
-        phi = (smoothed_sign(x2, float(cfg["sgn_width"])), x1, x2, 1.0)
+        phi = regressor(reference, x1, x2, cfg)
         est = self.estimates
         thetas = (est.theta0, est.theta1, est.theta2, est.theta3)
         numerator = (

@@ -139,6 +139,13 @@ CONTROLLER_PARAMS = spec_table(
             _BIG,
         ),
         ParamSpec(
+            "regressor",
+            "measured",
+            "",
+            "regressor of eq. (15), (17): measured (x1, x2, as printed) or desired (xm, xm')",
+            choices=("measured", "desired"),
+        ),
+        ParamSpec(
             "sgn_width",
             0.0,
             "m/s",

@@ -117,6 +117,19 @@ def test_adaptive_command_is_eq15_by_hand():
     assert law.terms.regressor == (1.0, x1, x2, 1.0)
 
 
+def test_desired_regressor_takes_the_reference_in_place_of_the_measurement():
+    k1, k2 = 11.0, 110.0
+    x1, x2 = 1.2e-5, -1e-4  # measured velocity negative, reference velocity positive
+    law = AdaptiveLaw(EST)
+    u = law.command(REF, x1, x2, cfg(k1=k1, k2=k2, regressor="desired"), DT)
+    z1, z2 = x1 - REF.position, x2 + k1 * (x1 - REF.position) - REF.velocity
+    # phi = (sgn xm', xm, xm', 1): 0.2 * 1 + 1000 * 1e-5 + 3 * 2e-4 - 0.1
+    expected = (k1**2 * z1 - k1 * z2 + REF.acceleration - z1 - k2 * z2
+                + 0.2 + 1000.0 * 1e-5 + 3.0 * 2e-4 - 0.1) / 0.5
+    assert u == pytest.approx(expected, rel=1e-12)
+    assert law.terms.regressor == (1.0, REF.position, REF.velocity, 1.0)
+
+
 def test_adaptation_step_is_eq16_eq17_forward_euler():
     k1, k2 = 11.0, 110.0
     x1, x2 = 1.2e-5, -1e-4  # x2 < 0: sgn = -1
