@@ -92,8 +92,20 @@ def derivatives(
     return v, accel, bristle_rate(p, v, z, xp)
 
 
+def frozen_terms(
+    p: LuGreParams, x: Any, v: Any, z: Any, volts: Any, load: Any, xp: Any = SCALAR
+) -> tuple[Any, Any, Any, Any]:
+    """What a backward-Euler step from (x, v, z) freezes, whatever its length: a = |v|/h(v),
+    sigma1(v), the explicit force K_E u - F_L - k x and the bristle's (sigma0 - sigma1 a) z."""
+    a = abs(v) / stribeck_h(p, v, xp)
+    damping = bristle_damping(p, v, xp)
+    return a, damping, p.force_per_volt * volts - load - p.stiffness * x, (
+        p.sigma0 - damping * a) * z
+
+
 def implicit_step(
-    p: LuGreParams, x: Any, v: Any, z: Any, volts: Any, load: Any, dt: float, xp: Any = SCALAR
+    p: LuGreParams, x: Any, v: Any, z: Any, volts: Any, load: Any, dt: float, xp: Any = SCALAR,
+    frozen: tuple[Any, Any, Any, Any] | None = None,
 ) -> tuple[Any, Any, Any]:
     """One backward-Euler step of eq. (1), (2), (5), |v|/h(v) and sigma1(v) frozen at its start.
 
@@ -104,18 +116,14 @@ def implicit_step(
              / [m/dt + k dt + (sigma0 dt + sigma1) p + sigma2].
 
     The step is L-stable, so the stiff bristle (time constant h/|v| down to 0.2 ms) and the
-    stiff presliding ring never make it blow up, whatever dt.
+    stiff presliding ring never make it blow up, whatever dt. ``frozen`` passes
+    :func:`frozen_terms` of this start state when the caller has them already (steps of
+    several lengths from one state share them).
     """
-    a = abs(v) / stribeck_h(p, v, xp)
-    damping = bristle_damping(p, v, xp)
+    a, damping, drive, pull = (
+        frozen_terms(p, x, v, z, volts, load, xp) if frozen is None else frozen)
     shrink = 1.0 / (1.0 + a * dt)
-    numerator = (
-        p.mass * v / dt
-        + p.force_per_volt * volts
-        - load
-        - p.stiffness * x
-        - (p.sigma0 - damping * a) * shrink * z
-    )
-    denominator = p.mass / dt + p.stiffness * dt + (p.sigma0 * dt + damping) * shrink + p.sigma2
-    v1 = numerator / denominator
+    mass_rate = p.mass / dt
+    v1 = (mass_rate * v + drive - pull * shrink) / (
+        mass_rate + p.stiffness * dt + (p.sigma0 * dt + damping) * shrink + p.sigma2)
     return x + dt * v1, v1, shrink * (z + dt * v1)

@@ -7,6 +7,7 @@ namespace ``xp`` like :mod:`piezo_sim.lugre`, so scalars and numpy batches share
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 from piezo_sim.lugre import SCALAR
@@ -20,7 +21,7 @@ class Converter:
     low: float  # [V]
     high: float  # [V]
 
-    @property
+    @cached_property  # on the 1 kHz path: computed once, not per conversion
     def lsb(self) -> float:
         """Quantisation step [V]."""
         return (self.high - self.low) / (2**self.bits - 1)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import random
 from typing import Any
 
-from piezo_sim.lugre import SCALAR, LuGreParams, implicit_step
+from piezo_sim.lugre import SCALAR, LuGreParams, frozen_terms, implicit_step
 from piezo_sim.presets import Preset
 
 
@@ -20,8 +20,10 @@ def extrapolated_step(
     p: LuGreParams, x: Any, v: Any, z: Any, volts: Any, load: Any, dt: float, xp: Any = SCALAR
 ) -> tuple[Any, Any, Any]:
     """One sub-step of dt, Richardson-extrapolated backward Euler (second order)."""
-    coarse = implicit_step(p, x, v, z, volts, load, dt, xp)
-    half = implicit_step(p, x, v, z, volts, load, 0.5 * dt, xp)
+    # The full step and the first half step start from the same state: freeze it once.
+    frozen = frozen_terms(p, x, v, z, volts, load, xp)
+    coarse = implicit_step(p, x, v, z, volts, load, dt, xp, frozen)
+    half = implicit_step(p, x, v, z, volts, load, 0.5 * dt, xp, frozen)
     fine = implicit_step(p, *half, volts, load, 0.5 * dt, xp)
     return (
         2.0 * fine[0] - coarse[0],
