@@ -24,6 +24,10 @@ COMMANDS = {
     "run": "piezo_control.cli:run_main",
     "param": "piezo_control.cli_param:main",
     "demo": "piezo_control.demo:main",
+    "record": "piezo_control.nodes.recorder:main",
+    "analyze": "piezo_control.analyze:main",
+    "identify": "piezo_control.identify:main",
+    "reproduce": "piezo_control.reproduce:main",
 }
 
 

@@ -3,6 +3,11 @@
 Conventions: x1 is the measured displacement [m] (from the sensor's zero), x2 its velocity
 [m/s], u the command [V] the controller publishes. Everything here is plain Python: the ROS
 controller node, the offline simulator and the analysis all run this code.
+
+The laws take an array namespace ``xp`` as piezo_sim.lugre does: ``SCALAR`` for the 1 kHz loop,
+numpy for a batch of N loops at once (signals and states are then arrays of N values; the
+configuration, gains included, is shared by the batch), so branches on signals are written as
+``xp.where``.
 """
 
 from __future__ import annotations
@@ -10,25 +15,27 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 from piezo_control.parameters import CONTROLLER_PARAMS, Value, defaults, validated
 from piezo_control.waveforms import ReferencePoint
+from piezo_sim.lugre import SCALAR
 
 
 def clamp(value: float, low: float, high: float) -> float:
     return low if value < low else high if value > high else value
 
 
-def smoothed_sign(v: float, width: float) -> float:
+def smoothed_sign(v: Any, width: float, xp: Any = SCALAR) -> Any:
     """sgn(v) of eq. (10), (15), (17); with width > 0 the boundary layer v/width saturated at 1."""
     if width > 0.0:
-        return clamp(v / width, -1.0, 1.0)
-    return float((v > 0.0) - (v < 0.0))
+        return xp.clip(v / width, -1.0, 1.0)
+    return xp.sign(v)
 
 
 @dataclass
 class PIState:
-    integrator: float = 0.0  # the integral term's share of the output [V]
+    integrator: Any = 0.0  # the integral term's share of the output [V]
 
 
 class PILaw:
@@ -39,19 +46,19 @@ class PILaw:
     direction that leaves saturation, so it never winds up.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, xp: Any = SCALAR) -> None:
         self.state = PIState()
+        self.xp = xp
 
     def command(
-        self, error: float, kp: float, ki: float, dt: float, low: float, high: float
-    ) -> float:
+        self, error: Any, kp: float, ki: float, dt: float, low: float, high: float
+    ) -> Any:
         proportional = kp * error
         step = ki * error * dt
         unsaturated = proportional + self.state.integrator + step
-        deeper = (unsaturated > high and step > 0.0) or (unsaturated < low and step < 0.0)
-        if not deeper:
-            self.state.integrator += step
-        return clamp(proportional + self.state.integrator, low, high)
+        deeper = ((unsaturated > high) & (step > 0.0)) | ((unsaturated < low) & (step < 0.0))
+        self.state.integrator = self.state.integrator + self.xp.where(deeper, 0.0, step)
+        return self.xp.clip(proportional + self.state.integrator, low, high)
 
     def align(self, command: float, error: float, kp: float, ki: float, dt: float) -> None:
         """Bumpless transfer: make the next output, one step of dt later, equal ``command``
@@ -63,33 +70,33 @@ class PILaw:
 class Estimates:
     """KE_hat [m/(s^2 V)] and theta_hat_0..3 of eq. (10), (16), (17)."""
 
-    ke: float = 1.0
-    theta0: float = 0.0
-    theta1: float = 0.0
-    theta2: float = 0.0
-    theta3: float = 0.0
+    ke: Any = 1.0
+    theta0: Any = 0.0
+    theta1: Any = 0.0
+    theta2: Any = 0.0
+    theta3: Any = 0.0
 
 
 @dataclass
 class AdaptiveTerms:
     """The signals of one adaptive step, kept for controller_state."""
 
-    z1: float = 0.0
-    z2: float = 0.0
-    regressor: tuple[float, float, float, float] = field(default=(0.0, 0.0, 0.0, 0.0))
+    z1: Any = 0.0
+    z2: Any = 0.0
+    regressor: tuple[Any, Any, Any, Any] = field(default=(0.0, 0.0, 0.0, 0.0))
 
 
 def regressor(
-    reference: ReferencePoint, x1: float, x2: float, cfg: Mapping[str, Value]
-) -> tuple[float, float, float, float]:
+    reference: ReferencePoint, x1: Any, x2: Any, cfg: Mapping[str, Value], xp: Any = SCALAR
+) -> tuple[Any, Any, Any, Any]:
     """phi = (sgn x2, x1, x2, 1) of eq. (10), or with ``regressor = desired`` the same built
     from the reference (xm, xm'): the desired-compensation variant (Sadegh and Horowitz,
     1990), whose feedforward carries no measurement delay or noise."""
     width = float(cfg["sgn_width"])
     if cfg["regressor"] == "desired":
-        return (smoothed_sign(reference.velocity, width), reference.position,
+        return (smoothed_sign(reference.velocity, width, xp), reference.position,
                 reference.velocity, 1.0)
-    return (smoothed_sign(x2, width), x1, x2, 1.0)
+    return (smoothed_sign(x2, width, xp), x1, x2, 1.0)
 
 
 class AdaptiveLaw:
@@ -109,22 +116,23 @@ class AdaptiveLaw:
     Adaptation pauses while the output is saturated: eq. (16) assumes the computed u is applied.
     """
 
-    def __init__(self, initial: Estimates) -> None:
+    def __init__(self, initial: Estimates, xp: Any = SCALAR) -> None:
         self.estimates = Estimates(**vars(initial))
         self.terms = AdaptiveTerms()
+        self.xp = xp
 
     def command(
         self,
         reference: ReferencePoint,
-        x1: float,
-        x2: float,
+        x1: Any,
+        x2: Any,
         cfg: Mapping[str, Value],
         dt: float,
-    ) -> float:
+    ) -> Any:
         k1, k2 = float(cfg["k1"]), float(cfg["k2"])
         z1 = x1 - reference.position
         z2 = x2 + k1 * z1 - reference.velocity
-        phi = regressor(reference, x1, x2, cfg)
+        phi = regressor(reference, x1, x2, cfg, self.xp)
         est = self.estimates
         thetas = (est.theta0, est.theta1, est.theta2, est.theta3)
         numerator = (
@@ -137,30 +145,33 @@ class AdaptiveLaw:
         )
         low, high = float(cfg["voltage_min"]), float(cfg["voltage_max"])
         unsaturated = numerator / est.ke
-        u = clamp(unsaturated, low, high)
+        u = self.xp.clip(unsaturated, low, high)
         self.terms = AdaptiveTerms(z1, z2, phi)
-        if u == unsaturated and abs(z1) >= float(cfg["dead_zone"]):
-            self._adapt(z2, u, phi, cfg, dt)
+        adapting = (u == unsaturated) & (abs(z1) >= float(cfg["dead_zone"]))
+        self._adapt(z2, u, phi, cfg, dt, adapting)
         return u
 
     def _adapt(
         self,
-        z2: float,
-        u: float,
-        phi: tuple[float, float, float, float],
+        z2: Any,
+        u: Any,
+        phi: tuple[Any, Any, Any, Any],
         cfg: Mapping[str, Value],
         dt: float,
+        adapting: Any,
     ) -> None:
-        est = self.estimates
-        est.ke = clamp(
+        """One forward-Euler step of eq. (16), (17) where ``adapting``; elsewhere no change."""
+        est, where, clip = self.estimates, self.xp.where, self.xp.clip
+        ke = clip(
             est.ke + float(cfg["beta_k"]) * z2 * u * dt, float(cfg["ke_min"]), float(cfg["ke_max"])
         )
-        bound = float(cfg["theta_bound"])
+        est.ke = where(adapting, ke, est.ke)
         for i, phi_i in enumerate(phi):
             name = f"theta{i}"
-            limit = bound * max(1.0, abs(float(cfg[f"theta{i}_initial"])))
-            value = getattr(est, name) - float(cfg[f"beta_{i}"]) * z2 * phi_i * dt
-            setattr(est, name, clamp(value, -limit, limit))
+            limit = theta_limit(cfg, i)
+            old = getattr(est, name)
+            value = clip(old - float(cfg[f"beta_{i}"]) * z2 * phi_i * dt, -limit, limit)
+            setattr(est, name, where(adapting, value, old))
 
     def align(
         self,
@@ -170,7 +181,8 @@ class AdaptiveLaw:
         x2: float,
         cfg: Mapping[str, Value],
     ) -> None:
-        """Bumpless transfer: theta3_hat (the lumped constant term) absorbs the difference."""
+        """Bumpless transfer: theta3_hat (the lumped constant term) absorbs the difference,
+        as far as its projection bound allows (an estimate never leaves its bound)."""
         self.estimates.theta3 = 0.0
         probe = dict(
             cfg,
@@ -183,7 +195,14 @@ class AdaptiveLaw:
             voltage_max=math.inf,
         )
         without_constant = self.command(reference, x1, x2, probe, 0.0)
-        self.estimates.theta3 = (command - without_constant) * self.estimates.ke
+        limit = theta_limit(cfg, 3)
+        self.estimates.theta3 = clamp((command - without_constant) * self.estimates.ke,
+                                      -limit, limit)
+
+
+def theta_limit(cfg: Mapping[str, Value], i: int) -> float:
+    """Projection bound of theta_i_hat: theta_bound * max(1, |theta_i_initial|)."""
+    return float(cfg["theta_bound"]) * max(1.0, abs(float(cfg[f"theta{i}_initial"])))
 
 
 def initial_estimates(cfg: Mapping[str, Value]) -> Estimates:
@@ -200,13 +219,14 @@ class VelocityEstimator:
         self.reset()
 
     def reset(self) -> None:
-        self.previous: float | None = None
-        self.velocity = 0.0
+        self.previous: Any = None
+        self.velocity: Any = 0.0
 
-    def update(self, x1: float, dt: float, cutoff: float) -> float:
+    def update(self, x1: Any, dt: float, cutoff: float) -> Any:
         if self.previous is not None and dt > 0.0:
             raw = (x1 - self.previous) / dt
-            self.velocity += (1.0 - math.exp(-2.0 * math.pi * cutoff * dt)) * (raw - self.velocity)
+            gain = 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
+            self.velocity = self.velocity + gain * (raw - self.velocity)
         self.previous = x1
         return self.velocity
 
@@ -214,6 +234,7 @@ class VelocityEstimator:
 STATE_FIELDS = (
     "reference",
     "reference_velocity",
+    "reference_acceleration",
     "displacement",
     "velocity",
     "error",
@@ -237,17 +258,18 @@ class Controller:
     inside [voltage_min, voltage_max].
     """
 
-    def __init__(self, overrides: Mapping[str, Value] | None = None) -> None:
+    def __init__(self, overrides: Mapping[str, Value] | None = None, xp: Any = SCALAR) -> None:
         cfg = defaults(CONTROLLER_PARAMS)
         cfg.update(validated(CONTROLLER_PARAMS, overrides or {}, allow_read_only=True))
         check_limits(cfg)
         self.config: dict[str, Value] = cfg
+        self.xp = xp  # numpy: the laws run batches (see piezo_control.simulation.simulate_batch)
         self.reset()
 
     def reset(self) -> None:
         """Integrator to zero, estimates to their initial values, output to the safe 0 V."""
-        self.pi = PILaw()
-        self.adaptive = AdaptiveLaw(initial_estimates(self.config))
+        self.pi = PILaw(self.xp)
+        self.adaptive = AdaptiveLaw(initial_estimates(self.config), self.xp)
         self.velocity = VelocityEstimator()
         self.last_command = clamp(
             0.0, float(self.config["voltage_min"]), float(self.config["voltage_max"])
@@ -276,7 +298,45 @@ class Controller:
                 self.last_command, self.last_reference, self.last_x1, self.velocity.velocity, new
             )
 
+    def resume_from(self, command: float, reference: ReferencePoint, x1: float) -> None:
+        """After an outage of the input (a watchdog hold at ``command``): restart the velocity
+        estimate at x1, so no difference is taken across the gap, and seed the current law as
+        in a mode switch, so its next output for (reference, x1) equals ``command``. Nothing
+        was integrated while no samples came, so nothing is wound up."""
+        self.velocity.reset()
+        self.velocity.update(x1, 0.0, float(self.config["velocity_cutoff"]))
+        self.last_command, self.last_reference, self.last_x1 = command, reference, x1
+        self._align(self.config)
+
+    def _saved(self) -> tuple[float | None, float, float, Estimates, AdaptiveTerms]:
+        return (self.velocity.previous, self.velocity.velocity, self.pi.state.integrator,
+                Estimates(**vars(self.adaptive.estimates)), self.adaptive.terms)
+
+    def _restore(self, saved: tuple[float | None, float, float, Estimates, AdaptiveTerms]) -> None:
+        (self.velocity.previous, self.velocity.velocity, self.pi.state.integrator,
+         self.adaptive.estimates, self.adaptive.terms) = saved
+
     def step(self, reference: ReferencePoint, x1: float, dt: float) -> float:
+        """One command from one sample. An unusable sample (a non-finite value, dt < 0), or one
+        whose step would leave a non-finite state (an overflow, 0 * inf), holds the last command
+        and changes nothing: one bad value must not poison the filter or the estimates."""
+        if dt < 0.0 or not all(map(math.isfinite, (x1, dt, *vars(reference).values()))):
+            return self.last_command
+        saved = self._saved()
+        cfg = self.config
+        low, high = float(cfg["voltage_min"]), float(cfg["voltage_max"])
+        u, x2 = self._law_command(reference, x1, dt)
+        terms, est = self.adaptive.terms, self.adaptive.estimates
+        if not all(map(math.isfinite, (u, x2, self.pi.state.integrator, terms.z1, terms.z2,
+                                       *vars(est).values()))):
+            self._restore(saved)  # a degenerate step must never reach the amplifier
+            return self.last_command
+        self.last_command = clamp(u, low, high)
+        self.last_reference, self.last_x1 = reference, x1
+        return self.last_command
+
+    def _law_command(self, reference: ReferencePoint, x1: Any, dt: float) -> tuple[Any, Any]:
+        """(u, x2): the velocity estimate's update and the current law's command, unchecked."""
         cfg = self.config
         x2 = self.velocity.update(x1, dt, float(cfg["velocity_cutoff"]))
         low, high = float(cfg["voltage_min"]), float(cfg["voltage_max"])
@@ -286,9 +346,15 @@ class Controller:
             )
         else:
             u = self.adaptive.command(reference, x1, x2, cfg, dt)
-        if not math.isfinite(u):  # a degenerate estimate must never reach the amplifier
-            u = self.last_command
-        self.last_command = clamp(u, low, high)
+        return u, x2
+
+    def step_batch(self, reference: ReferencePoint, x1: Any, dt: float) -> Any:
+        """``step`` for a batch (``xp`` = numpy, x1 an array of N samples): a loop whose command
+        is not finite holds its last command; mode switches and resets stay per batch."""
+        low, high = float(self.config["voltage_min"]), float(self.config["voltage_max"])
+        u, _ = self._law_command(reference, x1, dt)
+        u = self.xp.where(self.xp.isfinite(u), u, self.last_command)
+        self.last_command = self.xp.clip(u, low, high)
         self.last_reference, self.last_x1 = reference, x1
         return self.last_command
 
@@ -301,6 +367,7 @@ class Controller:
                 (
                     self.last_reference.position,
                     self.last_reference.velocity,
+                    self.last_reference.acceleration,
                     self.last_x1,
                     self.velocity.velocity,
                     self.last_reference.position - self.last_x1,
@@ -329,3 +396,9 @@ def check_limits(cfg: Mapping[str, Value]) -> None:
             f"ke_initial ({cfg['ke_initial']}) must lie in [ke_min, ke_max]"
             f" = [{cfg['ke_min']}, {cfg['ke_max']}]"
         )
+    for i in range(4):  # else the first adaptation step would jump onto the bound
+        if abs(float(cfg[f"theta{i}_initial"])) > theta_limit(cfg, i):
+            raise ValueError(
+                f"theta{i}_initial ({cfg[f'theta{i}_initial']}) must lie within its bound"
+                f" theta_bound * max(1, |theta{i}_initial|) = {theta_limit(cfg, i)}"
+            )

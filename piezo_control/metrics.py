@@ -58,8 +58,9 @@ def square_edges(time: np.ndarray, reference: np.ndarray, displacement: np.ndarr
     for start, end in zip(bounds[:-1], bounds[1:]):
         if end - start < 2:
             continue
-        target = float(reference[end - 1])
-        previous = low if target == high else high
+        # Just after a mid-level crossing the reference is on the side it is heading for.
+        rising = bool(above[start])
+        target, previous = (high, low) if rising else (low, high)
         span = target - previous
         response = displacement[start:end]
         beyond = (response - target) * np.sign(span)
@@ -139,3 +140,18 @@ def _two_level(reference: np.ndarray) -> bool:
         return False
     at_levels = (np.abs(reference - low) < 1e-3 * span) | (np.abs(reference - high) < 1e-3 * span)
     return bool(np.mean(at_levels) > 0.9)
+
+
+def recovery_time(time: np.ndarray, error: np.ndarray, start: float, end: float,
+                  band: float) -> float:
+    """Seconds from ``start`` until |error| stays within ``band`` up to ``end``; NaN if never."""
+    mask = window(time, start, end)
+    t, e = time[mask], np.abs(error[mask])
+    if t.size == 0:
+        return float("nan")
+    outside = np.flatnonzero(e > band)
+    if outside.size == 0:
+        return 0.0
+    if outside[-1] == t.size - 1:
+        return float("nan")
+    return float(t[outside[-1] + 1] - start)

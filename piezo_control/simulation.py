@@ -23,7 +23,7 @@ class Scenario:
     """One closed-loop run: plant preset, controller parameters, reference and load schedule."""
 
     preset: Preset
-    controller: Mapping[str, Value]
+    controller: Mapping[str, Value] | None  # None: open loop, the waveform is the command [V]
     waveform: Waveform
     duration: float  # [s]
     period: float = 1e-3  # [s]
@@ -56,23 +56,26 @@ def load_at(load_steps: Sequence[tuple[float, float]], t: float) -> float:
 
 
 def simulate(scenario: Scenario, progress: Callable[[int, int], None] | None = None) -> Run:
+    """Run the scenario; open loop (no controller) holds the waveform's value as the command."""
     stage = Stage(scenario.preset, seed=scenario.seed)
-    controller = Controller(scenario.controller)
+    controller = None if scenario.controller is None else Controller(scenario.controller)
     n, period = scenario.samples, scenario.period
     columns = {name: np.empty(n) for name in ("time", "reference", "displacement", "command",
                                               "load_force")}
-    state = {name: np.empty(n) for name in STATE_FIELDS}
+    state = {} if controller is None else {name: np.empty(n) for name in STATE_FIELDS}
     for k in range(n):
         t = k * period
         stage.load_force = load_at(scenario.load_steps, t)
         measured = stage.measure()
         reference = scenario.waveform.evaluate(t)
-        u = controller.step(reference, measured, period)
-        for name, value in controller.state().items():
-            state[name][k] = value
-        for name, value in (("time", t), ("reference", reference.position),
-                            ("displacement", measured), ("command", u),
-                            ("load_force", stage.load_force)):
+        if controller is None:
+            u, target = reference.position, float("nan")
+        else:
+            u, target = controller.step(reference, measured, period), reference.position
+            for name, value in controller.state().items():
+                state[name][k] = value
+        for name, value in (("time", t), ("reference", target), ("displacement", measured),
+                            ("command", u), ("load_force", stage.load_force)):
             columns[name][k] = value
         stage.step(u, period)
         if progress is not None and (k % 1000 == 0 or k == n - 1):

@@ -1,0 +1,143 @@
+"""`piezo analyze BAG [BAG ...]`: metrics table (Markdown, JSON) and paper-style figures (PNG).
+
+Reads bags written by our recorder, by the offline core or by `ros2 bag record` of the same
+topics. Metrics are taken after the first reference period (``--skip`` seconds otherwise);
+each row says its window. Several bags go side by side in one table and one figure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from piezo_control.metrics import Metrics, tracking_metrics
+from piezo_control.simulation import Run
+
+MICRO = 1e6
+
+
+@dataclass(frozen=True)
+class Analysed:
+    label: str
+    run: Run
+    metrics: Metrics | None  # None for an open-loop run (no reference)
+
+
+def analyse(label: str, run: Run, skip: float,
+            voltage_limits: tuple[float, float] | None = None) -> Analysed:
+    if np.all(np.isnan(run.reference)):
+        return Analysed(label, run, None)
+    return Analysed(label, run, tracking_metrics(run.time, run.reference, run.displacement,
+                                                 run.command, skip, None, voltage_limits))
+
+
+def markdown_table(rows: Sequence[Analysed]) -> str:
+    head = ("| run | window [s] | RMS error [um] | max error [um] | IAE [um s] | overshoot [%] "
+            "| settling 2 % [ms] | steady-state [um] | RMS cmd [V] | peak cmd [V] "
+            "| saturated [s] |")
+    lines = [head, "|" + "---|" * 11]
+    for row in rows:
+        m = row.metrics
+        if m is None:
+            lines.append(f"| {row.label} | open loop | | | | | | | {rms_text(row.run.command)}"
+                         f" | {np.max(np.abs(row.run.command)):.3f} | |")
+            continue
+        lines.append(
+            f"| {row.label} | {m.window_start:.3f}-{m.window_end:.3f} "
+            f"| {m.rms_error * MICRO:.3f} | {m.max_error * MICRO:.3f} | {m.iae * MICRO:.3f} "
+            f"| {fmt(100 * m.overshoot, 1)} | {fmt(1e3 * m.settling_time, 0)} "
+            f"| {fmt(m.steady_state_error * MICRO, 3)} | {m.rms_command:.3f} "
+            f"| {m.peak_command:.3f} | {fmt(m.saturated_time, 3)} |")
+    return "\n".join(lines)
+
+
+def rms_text(values: np.ndarray) -> str:
+    return f"{math.sqrt(float(np.mean(np.square(values)))):.3f}"
+
+
+def fmt(value: float, digits: int) -> str:
+    return "-" if value is None or math.isnan(value) else f"{value:.{digits}f}"
+
+
+def figure(rows: Sequence[Analysed], path: Path, title: str = "") -> Path:
+    """Response over reference, error and control effort per run (one column each), or the
+    displacement-versus-voltage loop for an open-loop run."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    closed = [r for r in rows if r.metrics is not None]
+    opened = [r for r in rows if r.metrics is None]
+    columns = max(1, len(closed) + len(opened))
+    fig, axes = plt.subplots(3, columns, figsize=(4.2 * columns, 7.5), squeeze=False,
+                             sharex="col")
+    for col, row in enumerate(closed):
+        run, ax = row.run, axes[:, col]
+        ax[0].plot(run.time, run.reference * MICRO, "k--", lw=1, label="reference")
+        ax[0].plot(run.time, run.displacement * MICRO, "C0", lw=1, label="displacement")
+        ax[0].set_ylabel("displacement [um]")
+        ax[0].legend(loc="best", fontsize=7)
+        ax[1].plot(run.time, (run.reference - run.displacement) * MICRO, "C3", lw=1)
+        ax[1].set_ylabel("error [um]")
+        ax[2].plot(run.time, run.command, "C2", lw=1)
+        ax[2].set_ylabel("command [V]")
+        ax[2].set_xlabel("time [s]")
+        ax[0].set_title(row.label, fontsize=9)
+    for offset, row in enumerate(opened):
+        col = len(closed) + offset
+        ax = axes[:, col]
+        ax[0].plot(row.run.command, row.run.displacement * MICRO, "C0", lw=1)
+        ax[0].set_xlabel("command [V]")
+        ax[0].set_ylabel("displacement [um]")
+        ax[0].set_title(f"{row.label}: hysteresis loop", fontsize=9)
+        ax[1].plot(row.run.time, row.run.displacement * MICRO, "C0", lw=1)
+        ax[1].set_ylabel("displacement [um]")
+        ax[2].plot(row.run.time, row.run.command, "C2", lw=1)
+        ax[2].set_ylabel("command [V]")
+        ax[2].set_xlabel("time [s]")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="piezo analyze", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("bags", nargs="+", type=Path, help="rosbag2 bag directories")
+    parser.add_argument("--out", type=Path, default=Path("analysis"), help="output directory")
+    parser.add_argument("--skip", type=float, default=1.0,
+                        help="seconds left out at the start of each run (default 1 s)")
+    parser.add_argument("--namespace", default="/", help="namespace the topics were under")
+    parser.add_argument("--voltage-limits", type=float, nargs=2, default=None,
+                        metavar=("LOW", "HIGH"), help="command limits [V] for saturated time")
+    args = parser.parse_args(argv)
+    from piezo_control.run_bag import read_run
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    rows = [analyse(bag.name, read_run(bag, args.namespace), args.skip,
+                    tuple(args.voltage_limits) if args.voltage_limits else None)
+            for bag in args.bags]
+    table = markdown_table(rows)
+    (args.out / "metrics.md").write_text(table + "\n")
+    (args.out / "metrics.json").write_text(json.dumps(
+        {row.label: None if row.metrics is None else row.metrics.as_dict() for row in rows},
+        indent=2))
+    png = figure(rows, args.out / "figure.png")
+    print(table)
+    print(f"wrote {args.out / 'metrics.md'}, {args.out / 'metrics.json'} and {png}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

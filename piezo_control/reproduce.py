@@ -1,0 +1,274 @@
+"""`piezo reproduce --out DIR`: every experiment of the paper (SPEC section 5), recorded as bags,
+analysed, and reported as DIR/report.md and DIR/summary.json.
+
+Steps: (1) record an open-loop excitation of the px300 stage and identify eq. (10) from it
+(`piezo identify`), (2) run each case (Figs. 2 and 5 open loop; Figs. 7-10 closed loop, with a
+PI twin of every adaptive sine) under three controller configurations: "tuned"
+(config/px300_reproduction.yaml plus the identified estimates), "interpreted" (the printed
+gains read in the paper's signal domain, see INTERPRETED) and "printed" (the paper's numbers
+taken literally in SI units), (3) analyse every bag with `piezo analyze`'s code and
+draw the figures. Closed-loop cases run through the real nodes unless --offline is given; the
+open-loop cases always run in the core (there is no controller node in an open loop).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shutil
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from piezo_control.analyze import Analysed, analyse
+from piezo_control.identify import Identification, excitation, fit, write_parameter_file
+from piezo_control.metrics import recovery_time
+from piezo_control.processes import config_file
+from piezo_control.run_bag import read_run, write_run
+from piezo_control.simulation import Run, Scenario, simulate
+from piezo_control.waveforms import Waveform
+from piezo_sim.presets import Preset, get_preset
+from piezo_sim.stage import Stage
+
+UM = 1e-6
+LOAD_FORCE = -10.0  # [N], pushes the mover forward: the 0-50 um square stays within the
+#                     amplifier's range at its top level (see docs/reproduction.md)
+PRINTED = {  # Section IV-B, taken literally in SI units; the paper gives no initial estimates
+    "kp": 1.5, "ki": 25.0, "k1": 11.0, "k2": 110.0, "beta_k": 11.0, "beta_0": 1e5,
+    "beta_1": 1e-3, "beta_2": 1e-3, "beta_3": 1e-3, "regressor": "measured", "sgn_width": 0.0,
+    "theta0_initial": 0.0, "theta1_initial": 0.0, "theta2_initial": 0.0, "theta3_initial": 0.0,
+}
+SENSOR_GAIN = 41.67e3  # [V/m]
+AMPLIFIER_GAIN = 10.0
+# The printed gains under the reading that makes them behave as the paper says: PI error in
+# sensor volts, output in actuator volts; the adaptive law with its printed gains, seeded with
+# the identified estimates and built on the desired-compensation regressor.
+INTERPRETED = {
+    **PRINTED,
+    "kp": 1.5 * SENSOR_GAIN / AMPLIFIER_GAIN, "ki": 25.0 * SENSOR_GAIN / AMPLIFIER_GAIN,
+    "regressor": "desired",
+}
+CONFIGURATIONS = ("tuned", "interpreted", "printed")
+
+
+@dataclass(frozen=True)
+class Case:
+    figure: str
+    controller: str  # "pi", "adaptive" or "open_loop"
+    configuration: str  # "tuned", "printed" or "-" (open loop)
+    preset: str
+    waveform: Waveform  # metres, or volts for an open loop
+    periods: int = 3
+    load_steps: tuple[tuple[float, float], ...] = ()
+
+    @property
+    def duration(self) -> float:
+        return self.periods / self.waveform.frequency
+
+    @property
+    def name(self) -> str:
+        w = self.waveform
+        unit, scale = ("V", 1.0) if self.controller == "open_loop" else ("um", 1e6)
+        span = f"{scale * (w.offset - w.amplitude):g}to{scale * (w.offset + w.amplitude):g}{unit}"
+        load = "_load" if self.load_steps else ""
+        return (f"fig{self.figure}_{self.controller}_{self.configuration}_{w.kind}_{span}_"
+                f"{w.frequency:g}Hz{load}").replace("-", "m").replace("_m_", "_")
+
+    @property
+    def load_force(self) -> float:
+        return self.load_steps[-1][1] if self.load_steps else 0.0
+
+
+def square(span: float, frequency: float) -> Waveform:
+    """The paper's square 0..span: amplitude and offset span/2."""
+    return Waveform("square", span / 2, span / 2, frequency)
+
+
+def cases(configurations: tuple[str, ...] = CONFIGURATIONS) -> list[Case]:
+    out = [Case("2", "open_loop", "-", "paper", Waveform("sine", 5.0, 0.0, 1.0), periods=2),
+           Case("5", "open_loop", "-", "px300", Waveform("sine", 7.5, 0.0, 1.0), periods=2)]
+    for config in configurations:
+        for span in (50 * UM, 10 * UM):
+            for frequency in (0.5, 1.0):
+                out += [Case("7", "pi", config, "px300", square(span, frequency)),
+                        Case("8", "adaptive", config, "px300", square(span, frequency))]
+        for amplitude in (50 * UM, 10 * UM):
+            for frequency in (0.5, 1.0):
+                sine = Waveform("sine", amplitude, 0.0, frequency)
+                out += [Case("9", "adaptive", config, "px300", sine),
+                        Case("9", "pi", config, "px300", sine)]
+        # The load comes on halfway through the second high level and stays.
+        load = ((3.5, LOAD_FORCE),)
+        out += [Case("10", mode, config, "px300", square(50 * UM, 0.5), load_steps=load)
+                for mode in ("pi", "adaptive")]
+    return out
+
+
+def controller_parameters(case: Case, identified: Identification) -> dict[str, object]:
+    params = yaml.safe_load(config_file("px300_reproduction.yaml").read_text())
+    cfg = dict(params["/**/controller"]["ros__parameters"])
+    cfg.update(identified.parameters())
+    if case.configuration == "printed":
+        cfg.update(PRINTED, ke_initial=identified.ke)  # KE_hat must start somewhere: eq. (15)
+    elif case.configuration == "interpreted":
+        cfg.update({k: v for k, v in INTERPRETED.items() if not k.endswith("_initial")})
+    cfg["mode"] = case.controller
+    return cfg
+
+
+def scenario(case: Case, identified: Identification | None) -> Scenario:
+    preset: Preset = get_preset(case.preset)
+    controller = None if case.controller == "open_loop" else controller_parameters(case, identified)
+    return Scenario(preset, controller, case.waveform, case.duration,
+                    load_steps=case.load_steps)
+
+
+def identification_run(duration: float = 6.0) -> Run:
+    """The open-loop excitation of identify.excitation() on the px300 stage, as a Run."""
+    commands = excitation(duration)
+    stage = Stage(get_preset("px300"))
+    measured = np.empty(commands.size)
+    for k, command in enumerate(commands):
+        measured[k] = stage.measure()
+        stage.step(float(command), 1e-3)
+    time_axis = np.arange(commands.size) * 1e-3
+    return Run(time=time_axis, reference=np.full(commands.size, np.nan),
+               displacement=measured, command=commands, load_force=np.zeros(commands.size))
+
+
+@dataclass
+class Outcome:
+    case: Case
+    bag: Path
+    analysed: Analysed
+    extra: dict[str, float] = field(default_factory=dict)
+
+
+def load_recovery(case: Case, run: Run) -> dict[str, float]:
+    """Fig. 10: time until the error is back within 2 % of the span after the load step."""
+    if not case.load_steps:
+        return {}
+    start = case.load_steps[-1][0]
+    half = 0.5 / case.waveform.frequency
+    level_end = (math.floor(start / half) + 1) * half  # the next edge
+    span = 2 * case.waveform.amplitude
+    error = run.reference - run.displacement
+    return {"load_recovery_time": recovery_time(run.time, error, start, level_end, 0.02 * span),
+            "load_peak_error": float(np.max(np.abs(error[(run.time >= start)
+                                                          & (run.time < level_end)])))}
+
+
+class Progress:
+    """A one-line text progress bar on stderr."""
+
+    def __init__(self, total: int) -> None:
+        self.total, self.done, self.started = total, 0, time.monotonic()
+
+    def step(self, label: str) -> None:
+        self.done += 1
+        filled = int(30 * self.done / self.total)
+        elapsed = time.monotonic() - self.started
+        sys.stderr.write(f"\r[{'#' * filled}{'.' * (30 - filled)}] {self.done}/{self.total}"
+                         f" {elapsed:5.1f} s {label[:48]:<48}")
+        sys.stderr.flush()
+        if self.done == self.total:
+            sys.stderr.write("\n")
+
+
+RunCase = Callable[[Case, Scenario, Path], Run]
+
+
+def run_offline(case: Case, scene: Scenario, bag: Path) -> Run:
+    write_run(simulate(scene), bag)
+    return read_run(bag)
+
+
+def ros_runner(lockstep: bool, log_dir: Path) -> RunCase:
+    from piezo_control.ros_run import run_nodes
+
+    def run(case: Case, scene: Scenario, bag: Path) -> Run:
+        if case.controller == "open_loop":
+            return run_offline(case, scene, bag)
+        run_nodes(scene, bag, lockstep=lockstep, log_dir=log_dir)
+        return read_run(bag)
+
+    return run
+
+
+def reproduce(out: Path, runner: RunCase, configurations: tuple[str, ...],
+              figures: tuple[str, ...] | None = None) -> list[Outcome]:
+    bags = out / "bags"
+    if bags.exists():
+        shutil.rmtree(bags)
+    bags.mkdir(parents=True)
+    write_run(identification_run(), bags / "identification")
+    ident_run = read_run(bags / "identification")
+    identified = fit(ident_run.time, ident_run.displacement, ident_run.command)
+    write_parameter_file(identified, out / "identified.yaml")
+    todo = [c for c in cases(configurations) if figures is None or c.figure in figures]
+    progress = Progress(len(todo))
+    outcomes = []
+    for case in todo:
+        bag = bags / case.name
+        run = runner(case, scenario(case, identified), bag)
+        limits = None if case.controller == "open_loop" else (-7.5, 7.5)
+        analysed = analyse(case.name, run, 1.0 / case.waveform.frequency, limits)
+        outcomes.append(Outcome(case, bag, analysed, load_recovery(case, run)))
+        progress.step(case.name)
+    (out / "identification.json").write_text(json.dumps(vars(identified), indent=2))
+    return outcomes
+
+
+def summary(outcomes: list[Outcome], out: Path) -> list[dict[str, object]]:
+    entries = []
+    for o in outcomes:
+        w = o.case.waveform
+        metrics = {} if o.analysed.metrics is None else o.analysed.metrics.as_dict()
+        entries.append({
+            "figure": o.case.figure, "controller": o.case.controller,
+            "configuration": o.case.configuration, "preset": o.case.preset,
+            "waveform": w.kind, "amplitude": w.amplitude, "offset": w.offset,
+            "frequency": w.frequency, "load_force": o.case.load_force,
+            "bag": str(o.bag.relative_to(out)), "metrics": {**metrics, **o.extra},
+        })
+    return entries
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="piezo reproduce", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", type=Path, required=True, help="output directory")
+    parser.add_argument("--offline", action="store_true",
+                        help="run the closed loops in the core instead of the nodes")
+    parser.add_argument("--realtime", action="store_true",
+                        help="nodes in real time rather than in lockstep (slower, not exact)")
+    parser.add_argument("--configurations", nargs="+", choices=CONFIGURATIONS,
+                        default=list(CONFIGURATIONS))
+    parser.add_argument("--figures", nargs="+", choices=("2", "5", "7", "8", "9", "10"),
+                        default=None, help="only these figures' cases (default all)")
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    started = time.monotonic()
+    runner = run_offline if args.offline else ros_runner(not args.realtime, args.out / "logs")
+    outcomes = reproduce(args.out, runner, tuple(args.configurations),
+                         None if args.figures is None else tuple(args.figures))
+    entries = summary(outcomes, args.out)
+    (args.out / "summary.json").write_text(json.dumps(entries, indent=2))
+    from piezo_control.report import write_report
+
+    write_report(outcomes, args.out, mode="offline" if args.offline
+                 else "nodes, realtime" if args.realtime else "nodes, lockstep",
+                 seconds=time.monotonic() - started)
+    print(f"wrote {args.out / 'report.md'} and {args.out / 'summary.json'}"
+          f" in {time.monotonic() - started:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

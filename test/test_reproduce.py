@@ -1,0 +1,80 @@
+"""Bags of offline runs, `piezo analyze`, `piezo identify` and `piezo reproduce --offline`."""
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from piezo_control import analyze, identify
+from piezo_control.metrics import tracking_metrics
+from piezo_control.report import write_report
+from piezo_control.reproduce import identification_run, reproduce, run_offline, summary
+from piezo_control.run_bag import read_run, write_run
+from piezo_control.simulation import Scenario, simulate
+from piezo_control.waveforms import Waveform
+from piezo_sim.presets import PX300
+
+PI = {"mode": "pi", "kp": 12501.0, "ki": 4.167e6, "voltage_min": -7.5, "voltage_max": 7.5}
+
+
+@pytest.fixture(scope="module")
+def pi_run():
+    return simulate(Scenario(PX300, PI, Waveform("square", 25e-6, 25e-6, 1.0), 2.0))
+
+
+def test_a_run_survives_the_bag_round_trip(pi_run, tmp_path):
+    bag = write_run(pi_run, tmp_path / "pi")
+    back = read_run(bag)
+    for name in ("time", "reference", "displacement", "command"):
+        np.testing.assert_allclose(getattr(back, name), getattr(pi_run, name), rtol=0,
+                                   atol=1e-12)
+    assert set(back.state) == set(pi_run.state)
+
+
+def test_analyze_writes_the_metrics_of_the_run(pi_run, tmp_path):
+    bag = write_run(pi_run, tmp_path / "pi")
+    out = tmp_path / "analysis"
+    assert analyze.main([str(bag), "--out", str(out), "--skip", "1.0",
+                         "--voltage-limits", "-7.5", "7.5"]) == 0
+    expected = tracking_metrics(pi_run.time, pi_run.reference, pi_run.displacement,
+                                pi_run.command, 1.0, None, (-7.5, 7.5)).as_dict()
+    got = json.loads((out / "metrics.json").read_text())["pi"]
+    assert got == pytest.approx(expected, nan_ok=True)
+    assert got["edges"] == 2  # in [1 s, 2 s): the fall at 1 s and the rise at 1.5 s
+    assert (out / "figure.png").stat().st_size > 10_000
+    assert "| pi |" in (out / "metrics.md").read_text()
+
+
+def test_identify_recovers_the_static_gain_and_seeds_the_controller(tmp_path):
+    bag = write_run(identification_run(), tmp_path / "excitation")
+    out = tmp_path / "identified.yaml"
+    assert identify.main([str(bag), "--output", str(out)]) == 0
+    params = yaml.safe_load(out.read_text())["/**/controller"]["ros__parameters"]
+    lugre = PX300.lugre
+    # quasi-static: KE / theta1 = displacement per command volt = K_E * 10 / k
+    static_gain = lugre.force_per_volt * PX300.chain.amplifier.gain / lugre.stiffness
+    assert params["ke_initial"] / params["theta1_initial"] == pytest.approx(static_gain, rel=0.05)
+    # the mass: theta1 between k/m and (k + sigma0)/m (presliding stiffens the stage)
+    assert lugre.stiffness / lugre.mass < params["theta1_initial"] < (
+        (lugre.stiffness + lugre.sigma0) / lugre.mass)
+
+
+def test_reproduce_offline_writes_summary_report_and_bags(tmp_path):
+    outcomes = reproduce(tmp_path, run_offline, ("tuned",), figures=("9",))
+    assert len(outcomes) == 8  # 2 amplitudes x 2 frequencies x (adaptive, PI twin)
+    entries = summary(outcomes, tmp_path)
+    write_report(outcomes, tmp_path, mode="offline", seconds=0.0)
+    keys = {"figure", "controller", "waveform", "amplitude", "offset", "frequency",
+            "load_force", "bag", "metrics"}
+    for entry in entries:
+        assert keys <= set(entry)
+        assert (tmp_path / entry["bag"] / "metadata.yaml").is_file()
+        assert entry["metrics"]["rms_error"] < entry["amplitude"]
+    pi = {(e["amplitude"], e["frequency"]): e for e in entries if e["controller"] == "pi"}
+    for e in entries:
+        if e["controller"] == "adaptive":  # the paper's claim, on every sine
+            twin = pi[(e["amplitude"], e["frequency"])]
+            assert e["metrics"]["rms_error"] * 2 < twin["metrics"]["rms_error"]
+    report = (tmp_path / "report.md").read_text()
+    assert "PI against adaptive" in report and "figures/" in report
