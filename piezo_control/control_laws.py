@@ -4,10 +4,10 @@ Conventions: x1 is the measured displacement [m] (from the sensor's zero), x2 it
 [m/s], u the command [V] the controller publishes. Everything here is plain Python: the ROS
 controller node, the offline simulator and the analysis all run this code.
 
-The laws take an array namespace ``xp`` as piezo_sim.lugre does: ``SCALAR`` for the 1 kHz loop,
-numpy for a batch of N loops at once (signals and states are then arrays of N values; the
-configuration, gains included, is shared by the batch), so branches on signals are written as
-``xp.where``.
+The laws take an array namespace ``xp`` as piezo_sim.lugre does: ``SCALAR`` for the 1 kHz
+loop, ``BATCH`` (numpy) for N loops at once (signals and states are then arrays of N values;
+the configuration, gains included, is shared by the batch), so branches on signals are
+written as ``xp.where``.
 """
 
 from __future__ import annotations
@@ -263,7 +263,7 @@ class Controller:
         cfg.update(validated(CONTROLLER_PARAMS, overrides or {}, allow_read_only=True))
         check_limits(cfg)
         self.config: dict[str, Value] = cfg
-        self.xp = xp  # numpy: the laws run batches (see piezo_control.simulation.simulate_batch)
+        self.xp = xp  # BATCH: the laws run batches (see piezo_control.simulation.simulate_batch)
         self.reset()
 
     def reset(self) -> None:
@@ -287,7 +287,9 @@ class Controller:
         self.config = new
 
     def _align(self, new: Mapping[str, Value]) -> None:
-        """Seed the law being switched to so its first output equals the last one."""
+        """Seed the law being switched to so its first output equals the last one (unless the
+        seed would not be finite: then the law starts from its state as it is)."""
+        saved = self._saved()
         error = self.last_reference.position - self.last_x1
         if new["mode"] == "pi":
             self.pi.align(
@@ -297,6 +299,8 @@ class Controller:
             self.adaptive.align(
                 self.last_command, self.last_reference, self.last_x1, self.velocity.velocity, new
             )
+        if not self._finite_state():
+            self._restore(saved)
 
     def resume_from(self, command: float, reference: ReferencePoint, x1: float) -> None:
         """After an outage of the input (a watchdog hold at ``command``): restart the velocity
@@ -312,6 +316,11 @@ class Controller:
         return (self.velocity.previous, self.velocity.velocity, self.pi.state.integrator,
                 Estimates(**vars(self.adaptive.estimates)), self.adaptive.terms)
 
+    def _finite_state(self) -> bool:
+        terms, est = self.adaptive.terms, self.adaptive.estimates
+        return all(map(math.isfinite, (self.velocity.velocity, self.pi.state.integrator,
+                                       terms.z1, terms.z2, *vars(est).values())))
+
     def _restore(self, saved: tuple[float | None, float, float, Estimates, AdaptiveTerms]) -> None:
         (self.velocity.previous, self.velocity.velocity, self.pi.state.integrator,
          self.adaptive.estimates, self.adaptive.terms) = saved
@@ -326,9 +335,7 @@ class Controller:
         cfg = self.config
         low, high = float(cfg["voltage_min"]), float(cfg["voltage_max"])
         u, x2 = self._law_command(reference, x1, dt)
-        terms, est = self.adaptive.terms, self.adaptive.estimates
-        if not all(map(math.isfinite, (u, x2, self.pi.state.integrator, terms.z1, terms.z2,
-                                       *vars(est).values()))):
+        if not (math.isfinite(u) and self._finite_state()):
             self._restore(saved)  # a degenerate step must never reach the amplifier
             return self.last_command
         self.last_command = clamp(u, low, high)
@@ -349,7 +356,7 @@ class Controller:
         return u, x2
 
     def step_batch(self, reference: ReferencePoint, x1: Any, dt: float) -> Any:
-        """``step`` for a batch (``xp`` = numpy, x1 an array of N samples): a loop whose command
+        """``step`` for a batch (``xp`` = BATCH, x1 an array of N samples): a loop whose command
         is not finite holds its last command; mode switches and resets stay per batch."""
         low, high = float(self.config["voltage_min"]), float(self.config["voltage_max"])
         u, _ = self._law_command(reference, x1, dt)

@@ -7,13 +7,15 @@ controller with the reference at t_k; the command u_k is held by the plant over 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
 
 import numpy as np
 
 from piezo_control.control_laws import STATE_FIELDS, Controller
 from piezo_control.parameters import Value
 from piezo_control.waveforms import Waveform
+from piezo_sim.lugre import BATCH, SCALAR, LuGreParams
 from piezo_sim.presets import Preset
 from piezo_sim.stage import Stage
 
@@ -47,11 +49,11 @@ class Run:
     state: dict[str, np.ndarray] = field(default_factory=dict)
 
 
-def load_at(load_steps: Sequence[tuple[float, float]], t: float) -> float:
+def load_at(load_steps: Sequence[tuple[float, float]], t: Any, xp: Any = SCALAR) -> Any:
+    """The load at time t [s] (numpy: t an array of times, the loads at each)."""
     force = 0.0
     for start, value in load_steps:
-        if t >= start - 1e-12:
-            force = value
+        force = xp.where(t >= start - 1e-12, value, force)
     return force
 
 
@@ -81,3 +83,57 @@ def simulate(scenario: Scenario, progress: Callable[[int, int], None] | None = N
         if progress is not None and (k % 1000 == 0 or k == n - 1):
             progress(k + 1, n)
     return Run(**columns, state=state)
+
+
+def stacked_params(params: Sequence[LuGreParams]) -> LuGreParams:
+    """One LuGreParams for a batch: each field one value if all agree, else an array of them."""
+    values: dict[str, Any] = {}
+    for f in fields(LuGreParams):
+        column = [getattr(p, f.name) for p in params]
+        if all(value == column[0] for value in column):
+            values[f.name] = column[0]
+        elif f.name in ("stiffness", "damping_velocity"):  # Stage.reset and sigma1(v) branch
+            raise ValueError(f"a batch shares one {f.name}; got {sorted(set(column))}")
+        else:
+            values[f.name] = np.array(column, dtype=float)
+    return LuGreParams(**values)
+
+
+def simulate_batch(scenarios: Sequence[Scenario]) -> Run:
+    """N closed loops at once on numpy arrays (parameter sweeps, Monte Carlo robustness).
+
+    The stage, the signal chain and the control laws are the scalar code run with xp = BATCH.
+    The scenarios may differ in their plant physics (``preset.lugre``: mass, K_E, friction,
+    ...; one stiffness) and their load steps; all else must be equal. Returns a Run whose
+    columns are (samples, N) arrays (``time`` stays (samples,)): column i equals
+    ``simulate(scenarios[i])`` to rounding. Sensor noise, if on, is drawn from one numpy
+    generator seeded with the first scenario's seed, so it differs from the scalar runs'.
+    """
+    first = scenarios[0]
+    if first.controller is None:
+        raise ValueError("simulate_batch runs closed loops: the scenarios need a controller")
+    for other in scenarios[1:]:
+        same_preset = replace(other.preset, lugre=first.preset.lugre) == first.preset
+        if not same_preset or replace(other, preset=first.preset,
+                                      load_steps=first.load_steps) != first:
+            raise ValueError("batch scenarios may differ only in preset.lugre and load_steps")
+    size, n, period = len(scenarios), first.samples, first.period
+    preset = replace(first.preset, lugre=stacked_params([s.preset.lugre for s in scenarios]))
+    stage = Stage(preset, seed=first.seed, size=size)
+    controller = Controller(first.controller, xp=BATCH)
+    time = np.arange(n) * period
+    loads = np.stack([np.broadcast_to(load_at(s.load_steps, time, np), n) for s in scenarios],
+                     axis=1)
+    columns = {name: np.empty((n, size)) for name in ("reference", "displacement", "command")}
+    state = {name: np.empty((n, size)) for name in STATE_FIELDS}
+    for k in range(n):
+        stage.load_force = loads[k]
+        measured = stage.measure()
+        reference = first.waveform.evaluate(k * period)  # the same t as simulate's
+        u = controller.step_batch(reference, measured, period)
+        for name, value in controller.state().items():
+            state[name][k] = value
+        columns["reference"][k], columns["displacement"][k] = reference.position, measured
+        columns["command"][k] = u
+        stage.step(u, period)
+    return Run(time=time, load_force=loads, **columns, state=state)

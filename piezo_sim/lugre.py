@@ -3,8 +3,8 @@
 State: displacement x [m], velocity v [m/s], bristle deflection z [m].
 
 Every function here takes an array namespace ``xp`` (``math``-like for Python floats via
-:data:`SCALAR`, or :mod:`numpy`) so that one implementation serves the 1 kHz scalar loop and the
-vectorised batch runs.
+:data:`SCALAR`, or numpy arrays via :data:`BATCH`) so that one implementation serves the 1 kHz
+scalar loop and the vectorised batch runs.
 """
 
 from __future__ import annotations
@@ -14,13 +14,33 @@ from dataclasses import dataclass, replace
 from types import SimpleNamespace
 from typing import Any
 
+import numpy as np
+
 #: Array namespace for Python floats: the operations the equations use, at scalar speed.
 SCALAR = SimpleNamespace(
     exp=math.exp,
-    sign=lambda v: (v > 0.0) - (v < 0.0),
+    sign=lambda v: float((v > 0.0) - (v < 0.0)),
     floor=math.floor,
     clip=lambda v, low, high: min(max(v, low), high),
+    where=lambda condition, a, b: a if condition else b,
+    isfinite=math.isfinite,
 )
+
+#: Array namespace for batches of N values on numpy; clip as minimum/maximum, which numpy
+#: runs several times faster than np.clip on arrays of a thousand values.
+BATCH = SimpleNamespace(
+    exp=np.exp,
+    sign=np.sign,
+    floor=np.floor,
+    clip=lambda v, low, high: np.minimum(np.maximum(v, low), high),
+    where=np.where,
+    isfinite=np.isfinite,
+)
+
+
+def everywhere(condition: Any) -> bool:
+    """True if a comparison holds: for a float, or for every element of an array of a batch."""
+    return bool(condition.all()) if hasattr(condition, "all") else bool(condition)
 
 
 @dataclass(frozen=True)
@@ -45,13 +65,14 @@ class LuGreParams:
     damping_velocity: float | None = None  # vd [m/s]
 
     def __post_init__(self) -> None:
+        # Fields may be numpy arrays (one value per loop of a batch run): checked elementwise.
         for name in ("sigma0", "coulomb_force", "stiction_force", "stribeck_velocity", "mass"):
-            if not getattr(self, name) > 0.0:
+            if not everywhere(getattr(self, name) > 0.0):
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
         for name in ("sigma1", "sigma2", "stiffness"):
-            if not getattr(self, name) >= 0.0:
+            if not everywhere(getattr(self, name) >= 0.0):
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
-        if self.damping_velocity is not None and not self.damping_velocity > 0.0:
+        if self.damping_velocity is not None and not everywhere(self.damping_velocity > 0.0):
             raise ValueError(f"damping_velocity must be > 0 or None, got {self.damping_velocity}")
 
     def with_changes(self, **changes: float | None) -> LuGreParams:

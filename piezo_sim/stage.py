@@ -10,9 +10,12 @@ backward Euler needs 10 sub-steps for 0.08 %.
 from __future__ import annotations
 
 import random
+from functools import partial
 from typing import Any
 
-from piezo_sim.lugre import SCALAR, LuGreParams, frozen_terms, implicit_step
+import numpy as np
+
+from piezo_sim.lugre import BATCH, SCALAR, LuGreParams, frozen_terms, implicit_step
 from piezo_sim.presets import Preset
 
 
@@ -44,15 +47,25 @@ def advance(
 
 
 class Stage:
-    """One simulated axis: command volts in, measured displacement [m] out, one period at a time."""
+    """One simulated axis: command volts in, measured displacement [m] out, one period at a time.
 
-    def __init__(self, preset: Preset, seed: int | None = 0) -> None:
+    With ``size`` = N it simulates N independent stages at once on numpy arrays (the same
+    equations, ``xp`` = BATCH): ``preset.lugre`` may then hold arrays of N values (e.g. varied
+    mass, K_E, friction), ``load_force`` an array of N loads; ``stiffness`` stays one value.
+    """
+
+    def __init__(self, preset: Preset, seed: int | None = 0, size: int | None = None) -> None:
         self.preset = preset
         self.params = preset.lugre
         self.chain = preset.chain
         self.substeps = preset.substeps
-        self._rng = random.Random(seed)
-        self.load_force = 0.0
+        if size is None:
+            self.xp: Any = SCALAR
+            self._gauss = partial(random.Random(seed).gauss, 0.0, 1.0)
+        else:
+            self.xp = BATCH
+            self._gauss = partial(np.random.default_rng(seed).standard_normal, size)
+        self.load_force: Any = 0.0
         self.reset()
 
     def reset(self, command: float = 0.0) -> None:
@@ -62,26 +75,27 @@ class Stage:
         self.command = command
         k = self.params.stiffness
         force = self.params.force_per_volt * self.actuator_voltage(command)
-        self.state = (force / k if k > 0.0 else 0.0, 0.0, 0.0)
+        x = force / k if k > 0.0 else 0.0 * force
+        self.state = (x, 0.0 * x, 0.0 * x)
 
-    def actuator_voltage(self, command: float) -> float:
-        return self.chain.actuator_voltage(command)
+    def actuator_voltage(self, command: Any) -> Any:
+        return self.chain.actuator_voltage(command, self.xp)
 
-    def step(self, command: float, period: float) -> None:
+    def step(self, command: Any, period: float) -> None:
         """Hold ``command`` [V] for ``period`` [s]."""
         self.command = command
         self.state = advance(
             self.params, self.state, self.actuator_voltage(command), self.load_force, period,
-            self.substeps,
+            self.substeps, self.xp,
         )
         self.time += period
 
-    def measure(self) -> float:
+    def measure(self) -> Any:
         """The sensor reading now [m], from the sensor's zero (mid-travel on px300)."""
-        noise = self._rng.gauss(0.0, 1.0) if self.chain.noisy else 0.0
-        return self.chain.measurement(self.state[0], noise)
+        noise = self._gauss() if self.chain.noisy else 0.0
+        return self.chain.measurement(self.state[0], noise, self.xp)
 
     @property
-    def displacement(self) -> float:
+    def displacement(self) -> Any:
         """True displacement from the sensor's zero [m], without sensor effects."""
         return self.state[0] - self.chain.sensor_zero
