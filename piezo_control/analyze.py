@@ -77,8 +77,7 @@ def figure(rows: Sequence[Analysed], path: Path, title: str = "") -> Path:
     closed = [r for r in rows if r.metrics is not None]
     opened = [r for r in rows if r.metrics is None]
     columns = max(1, len(closed) + len(opened))
-    fig, axes = plt.subplots(3, columns, figsize=(4.2 * columns, 7.5), squeeze=False,
-                             sharex="col")
+    fig, axes = plt.subplots(3, columns, figsize=(4.2 * columns, 7.5), squeeze=False)
     for col, row in enumerate(closed):
         run, ax = row.run, axes[:, col]
         ax[0].plot(run.time, run.reference * MICRO, "k--", lw=1, label="reference")
