@@ -1,0 +1,158 @@
+"""Core tests of piezo_control.safety: watchdogs, sample checks and drop counts, the safe output
+and the bumpless resume after an outage, on the offline PX300 stage (no ROS)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from ros_helpers import demo_params
+
+from piezo_control.control_laws import Controller
+from piezo_control.safety import (
+    DUPLICATE,
+    EMPTY,
+    NON_FINITE,
+    OK,
+    OUT_OF_ORDER,
+    WARN,
+    WRONG_JOINT,
+    CommandInput,
+    DisplacementInput,
+    Watchdog,
+    joint_value,
+)
+from piezo_control.waveforms import ReferencePoint
+from piezo_sim.presets import PX300
+from piezo_sim.stage import Stage
+
+DT = 1e-3
+MS = 1_000_000  # [ns]
+GAINS = demo_params()["controller"]
+
+
+def test_watchdog_arms_on_the_first_input_and_trips_once_per_outage():
+    dog = Watchdog(0.1)
+    assert dog.waiting and not dog.check(100.0)  # nothing received yet: nothing to lose
+    assert not dog.feed(0.0)
+    assert not dog.check(0.1)  # silent for exactly the timeout: still alive
+    assert dog.check(0.1001) and dog.expired
+    assert not dog.check(5.0)  # one trip per outage
+    assert dog.feed(5.0) and not dog.expired  # this input ends the outage
+    assert dog.check(5.2) and dog.trips == 2
+
+
+@pytest.mark.parametrize(("names", "values", "expected"), [
+    (["stage"], [1e-6], 1e-6),
+    (["other", "stage"], [0.0, 2e-6], 2e-6),
+    (["other"], [1e-6], WRONG_JOINT),
+    ([], [], WRONG_JOINT),
+    (["stage"], [], EMPTY),
+    (["stage"], [math.nan], NON_FINITE),
+    (["stage"], [-math.inf], NON_FINITE),
+])
+def test_joint_value(names, values, expected):
+    assert joint_value(names, values, "stage") == expected
+
+
+def test_displacement_input_drops_and_counts_each_fault():
+    inp = DisplacementInput(Controller(), "stage", timeout=0.1, period=DT)
+    assert inp.accept(["stage"], [1e-6], 10 * MS, 0.0) == (1e-6, DT)  # first: nominal dt
+    assert inp.accept(["stage"], [math.nan], 11 * MS, 0.0) is None
+    assert inp.accept(["stage"], [math.inf], 11 * MS, 0.0) is None
+    assert inp.accept(["stage"], [], 11 * MS, 0.0) is None
+    assert inp.accept(["x"], [1e-6], 11 * MS, 0.0) is None
+    assert inp.accept(["stage"], [1e-6], 10 * MS, 0.0) is None  # the same stamp again
+    assert inp.accept(["stage"], [1e-6], 9 * MS, 0.0) is None  # older
+    assert inp.accept(["stage"], [2e-6], 12 * MS, 0.0) == (2e-6, pytest.approx(2e-3))
+    assert inp.accept(["stage"], [2e-6], 30 * MS, 0.0) == (2e-6, DT)  # a gap: nominal dt
+    assert dict(inp.dropped) == {NON_FINITE: 2, EMPTY: 1, WRONG_JOINT: 1, DUPLICATE: 1,
+                                 OUT_OF_ORDER: 1}
+    report = inp.report(dropped_reference=3)
+    assert report.level == OK
+    assert report.values["dropped_non_finite"] == "2"
+    assert report.values["dropped_reference"] == "3"
+    assert "9 messages dropped" in report.message
+
+
+def test_after_an_outage_any_stamp_restarts_the_stream():
+    """A restarted plant may restart its (simulated) clock: its samples must be taken."""
+    inp = DisplacementInput(Controller(), "stage", timeout=0.1, period=DT)
+    inp.accept(["stage"], [0.0], 5000 * MS, 0.0)
+    assert inp.check(0.2)
+    assert inp.accept(["stage"], [0.0], 1 * MS, 0.3) == (0.0, DT)
+    assert inp.accept(["stage"], [0.0], 1 * MS, 0.3) is None  # then the checks apply again
+
+
+def test_reports_waiting_holding_and_running():
+    inp = DisplacementInput(Controller({"voltage_min": 1.0, "voltage_max": 5.0}), "stage",
+                            timeout=0.05, period=DT)
+    assert inp.report(0).level == WARN and "waiting" in inp.report(0).message
+    inp.accept(["stage"], [0.0], MS, 0.0)
+    assert inp.report(0).level == OK
+    assert inp.check(0.06)
+    report = inp.report(0)
+    # 0 V is outside [1, 5] V here: the safe output is the nearest limit
+    assert report.level == WARN and "holding 1 V" in report.message
+    assert report.values["displacement_timeouts"] == "1" and report.values["holding"] == "True"
+
+
+def closed_loop_outage(mode: str) -> tuple[np.ndarray, np.ndarray]:
+    """The px300 stage held at 50 um, displacement lost for 0.5 s from t = 1 s (the plant
+    drops to 0 V 0.1 s into it, the stage falls back to 0 um), then back: command, x."""
+    controller = Controller(dict(GAINS, mode=mode))
+    inp = DisplacementInput(controller, "stage", timeout=0.1, period=DT)
+    stage, reference = Stage(PX300), ReferencePoint(50e-6, 0.0, 0.0)
+    commands, positions, u = [], [], 0.0
+    for k in range(2500):
+        now = k * DT
+        if 1000 <= k < 1500:
+            if inp.check(now):
+                u = inp.safe_output  # the node publishes it once; the plant applies it
+        else:
+            x1, dt = inp.accept(["stage"], [stage.measure()], k * MS, now)
+            u = inp.command(reference, x1, dt)
+        commands.append(u)
+        positions.append(stage.measure())
+        stage.step(u, DT)
+    return np.array(commands), np.array(positions)
+
+
+@pytest.mark.parametrize("mode", ["pi", "adaptive"])
+def test_resume_after_an_outage_without_jump_or_windup(mode):
+    """'No jump': the first command after the outage is the held 0 V, the command then moves
+    by the law's own per-sample steps, and the stage returns to 50 um without overshoot. The
+    unguarded loop (the law's state from before the outage, the velocity differenced across
+    it) jumps from 0 to about 4 V in one sample and overshoots to about 89 um."""
+    commands, x = closed_loop_outage(mode)
+    assert commands[1099] == pytest.approx(3.125, abs=0.01)  # holding 50 um: 4 N of spring
+    assert commands[1100] == 0.0  # the watchdog's hold
+    assert commands[1500] == pytest.approx(0.0, abs=1e-9)  # resumed exactly from it
+    steps = np.abs(np.diff(commands[1500:]))
+    print(f"\n{mode}: largest command step after the resume {steps.max():.3f} V, peak"
+          f" {1e6 * x[1500:].max():.2f} um")
+    assert steps.max() < 0.25  # measured 0.21 V (PI: ki e dt at 50 um), 0.14 V (adaptive)
+    assert x[1500:].max() < 53e-6  # measured 51.8 um (PI), 51.1 um (adaptive)
+    settled = np.flatnonzero(np.abs(x[1500:] - 50e-6) < 1e-6)[0] * DT
+    assert settled < 0.2  # measured 52 ms (PI), 76 ms (adaptive)
+
+
+def test_command_input_holds_counts_and_drops_to_zero():
+    cmd = CommandInput(timeout=0.1)
+    assert cmd.take(0.0) == 0.0 and cmd.stale == 1  # nothing received: 0 V
+    assert cmd.report().level == WARN
+    cmd.receive(math.nan, 0.0)
+    cmd.receive(math.inf, 0.0)
+    assert cmd.dropped == 2 and cmd.take(0.001) == 0.0
+    cmd.receive(4.0, 0.002)
+    assert cmd.take(0.002) == 4.0 and cmd.report().level == OK
+    assert cmd.take(0.05) == 4.0 and cmd.stale == 3  # held (zero-order hold), counted stale
+    assert cmd.take(0.103) == 0.0 and cmd.watchdog.trips == 1  # dead controller: 0 V
+    report = cmd.report()
+    assert report.level == WARN and report.values["command_timeouts"] == "1"
+    cmd.receive(-1.0, 0.2)
+    assert cmd.take(0.2) == -1.0 and not cmd.watchdog.expired
+    assert cmd.report().values["stale_share"] == f"{4 / 6:.6f}"
+    cmd.reset()
+    assert (cmd.steps, cmd.stale, cmd.dropped, cmd.take(0.3)) == (0, 0, 0, 0.0)
