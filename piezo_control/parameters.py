@@ -172,6 +172,15 @@ CONTROLLER_PARAMS = spec_table(
             read_only=True,
         ),
         ParamSpec(
+            "displacement_timeout",
+            0.1,
+            "s",
+            "watchdog: no displacement for this long and the controller holds 0 V (WARN)",
+            1e-3,
+            60.0,
+            read_only=True,
+        ),
+        ParamSpec(
             "voltage_min", -10.0, "V", "lowest command ever published", -1e4, 1e4, read_only=True
         ),
         ParamSpec(

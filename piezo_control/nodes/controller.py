@@ -9,20 +9,22 @@ stamp = the sample's). Malformed input is dropped and counted, never acted on.
 from __future__ import annotations
 
 import math
+import time
 
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from piezo_control import ros_common
+from piezo_control import ros_common, safety
 from piezo_control.control_laws import STATE_FIELDS, Controller
 from piezo_control.parameters import CONTROLLER_PARAMS, Value
 from piezo_control.ros_common import STREAM_DEPTH
+from piezo_control.ros_diagnostics import DiagnosticsPublisher
 from piezo_control.waveforms import ReferencePoint
 
 JOINT = "stage"
-MAX_GAP_PERIODS = 5  # a stamp gap above this many periods (a pause, a restart) uses the nominal
+WATCHDOG_CHECK = 0.01  # [s] the hold comes at most this late after displacement_timeout
 
 
 def _component(values: list[float], index: int) -> float:
@@ -38,13 +40,26 @@ class ControllerNode(ros_common.PiezoNode):
         self.controller = Controller(self.params.values)
         self.period = float(self.params.values["period"])
         self.reference: ReferencePoint | None = None
-        self.previous_stamp_ns: int | None = None
-        self.samples = self.dropped_displacement = self.dropped_reference = 0
+        self.input = self._new_input()
+        self.dropped_reference = 0
         self.command_publisher = self.create_publisher(Float64, "voltage_command", STREAM_DEPTH)
         self.state_publisher = self.create_publisher(JointState, "controller_state", STREAM_DEPTH)
         self.create_subscription(JointState, "displacement", self._on_displacement, 10)
         self.create_subscription(JointTrajectory, "reference", self._on_reference, 10)
         self.create_service(Trigger, "~/reset", self._on_reset)
+        self.create_timer(WATCHDOG_CHECK, self._check_watchdog)
+        self.diagnostics = DiagnosticsPublisher(
+            self, lambda: self.input.report(self.dropped_reference), JOINT)
+
+    def _new_input(self) -> safety.DisplacementInput:
+        return safety.DisplacementInput(self.controller, JOINT,
+                                        float(self.params.values["displacement_timeout"]),
+                                        self.period)
+
+    def _check_watchdog(self) -> None:
+        if self.input.check(time.monotonic()):  # displacement stopped: the stage goes safe
+            self.command_publisher.publish(Float64(data=self.input.safe_output))
+            self.get_logger().warning(self.input.report(self.dropped_reference).message)
 
     def _configure(self, changes: dict[str, Value]) -> None:
         # Runs in the executor thread between two samples, so a set is applied between them.
@@ -68,44 +83,28 @@ class ControllerNode(ros_common.PiezoNode):
         self.reference = candidate
 
     def _on_displacement(self, msg: JointState) -> None:
-        x1 = self._position(msg)
         stamp_ns = ros_common.stamp_to_ns(msg.header.stamp)
-        if x1 is None or (self.previous_stamp_ns is not None
-                          and stamp_ns <= self.previous_stamp_ns):
-            self.dropped_displacement += 1  # malformed, duplicate or out of order
-            return
-        dt = self.period
-        if self.previous_stamp_ns is not None:
-            gap = (stamp_ns - self.previous_stamp_ns) * 1e-9
-            if gap <= MAX_GAP_PERIODS * self.period:
-                dt = gap
-        self.previous_stamp_ns = stamp_ns
+        sample = self.input.accept(msg.name, msg.position, stamp_ns, time.monotonic())
+        if sample is None:
+            return  # malformed, duplicate or out of order: counted, never acted on
+        x1, dt = sample
         # Until a reference arrives, hold the stage where the first sample found it: a fixed
         # target, so the integrator and the estimates cannot drift (following x1 would).
         if self.reference is None:
             self.reference = ReferencePoint(x1, 0.0, 0.0)
         reference = self.reference
-        u = self.controller.step(reference, x1, dt)
+        u = self.input.command(reference, x1, dt)
         self.command_publisher.publish(Float64(data=u))
         state = self.controller.state()
         out = JointState(name=list(STATE_FIELDS), position=[state[f] for f in STATE_FIELDS])
         out.header.stamp = msg.header.stamp
         out.header.frame_id = JOINT
         self.state_publisher.publish(out)
-        self.samples += 1
-
-    @staticmethod
-    def _position(msg: JointState) -> float | None:
-        if JOINT not in msg.name:
-            return None
-        index = list(msg.name).index(JOINT)
-        if len(msg.position) <= index or not math.isfinite(msg.position[index]):
-            return None
-        return float(msg.position[index])
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self.controller.reset()
-        self.samples = self.dropped_displacement = self.dropped_reference = 0
+        self.input = self._new_input()
+        self.dropped_reference = 0
         response.success = True
         response.message = "integrator and estimates reset, output 0 V"
         return response
