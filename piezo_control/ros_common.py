@@ -8,6 +8,7 @@ callbacks and ignores SIGTERM, so the nodes own the loop and their own signal ha
 from __future__ import annotations
 
 import math
+import os
 import signal
 import sys
 import time
@@ -21,7 +22,7 @@ from rcl_interfaces.msg import (
     ParameterDescriptor,
     SetParametersResult,
 )
-from rclpy.executors import Executor
+from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -176,7 +177,9 @@ def main(node_class: Callable[[], PiezoNode], args: list[str] | None = None) -> 
     """Init, run one node on one EventsExecutor until SIGINT/SIGTERM, shut down cleanly."""
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = StopFlag()
-    executor = EventsExecutor()
+    # PIEZO_EXECUTOR=single: the default executor, only as `piezo bench`'s naive baseline.
+    single = os.environ.get("PIEZO_EXECUTOR") == "single"
+    executor = SingleThreadedExecutor() if single else EventsExecutor()
     node: PiezoNode | None = None
     try:
         node = node_class()

@@ -18,6 +18,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from piezo_control import ros_common, safety
 from piezo_control.control_laws import STATE_FIELDS, Controller
+from piezo_control.lockstep import ReferenceBuffer
 from piezo_control.parameters import CONTROLLER_PARAMS, Value
 from piezo_control.ros_common import STREAM_DEPTH
 from piezo_control.ros_diagnostics import DiagnosticsPublisher
@@ -40,6 +41,11 @@ class ControllerNode(ros_common.PiezoNode):
         self.controller = Controller(self.params.values)
         self.period = float(self.params.values["period"])
         self.reference: ReferencePoint | None = None
+        # Under sim time (lockstep) sample t_k takes the reference stamped t_k; a sample that
+        # comes before its reference waits here. In real time the latest reference is used.
+        self.sim_time = bool(self.get_parameter("use_sim_time").value)
+        self.references = ReferenceBuffer()
+        self.pending: JointState | None = None
         self.input = self._new_input()
         self.dropped_reference = 0
         self.command_publisher = self.create_publisher(Float64, "voltage_command", STREAM_DEPTH)
@@ -81,9 +87,18 @@ class ControllerNode(ros_common.PiezoNode):
             self.dropped_reference += 1
             return
         self.reference = candidate
+        if self.sim_time:
+            self.references.add(ros_common.stamp_to_ns(msg.header.stamp), candidate)
+            if self.pending is not None and self.references.ready(
+                    ros_common.stamp_to_ns(self.pending.header.stamp)):
+                pending, self.pending = self.pending, None
+                self._on_displacement(pending)
 
     def _on_displacement(self, msg: JointState) -> None:
         stamp_ns = ros_common.stamp_to_ns(msg.header.stamp)
+        if self.sim_time and not self.references.ready(stamp_ns):
+            self.pending = msg  # its reference is on the way (lockstep)
+            return
         sample = self.input.accept(msg.name, msg.position, stamp_ns, time.monotonic())
         if sample is None:
             return  # malformed, duplicate or out of order: counted, never acted on
@@ -92,7 +107,7 @@ class ControllerNode(ros_common.PiezoNode):
         # target, so the integrator and the estimates cannot drift (following x1 would).
         if self.reference is None:
             self.reference = ReferencePoint(x1, 0.0, 0.0)
-        reference = self.reference
+        reference = self.references.take(stamp_ns) if self.sim_time else self.reference
         u = self.input.command(reference, x1, dt)
         self.command_publisher.publish(Float64(data=u))
         state = self.controller.state()

@@ -2,21 +2,24 @@
 
 Publishes ``displacement`` (sensor_msgs/JointState, joint 'stage', stamp = sampling instant) at
 t_k = t0 + k / rate, k = 0 being the initial state; subscribes ``voltage_command``
-(std_msgs/Float64). Service ``~/reset`` (std_srvs/Trigger).
+(std_msgs/Float64). Service ``~/reset`` (std_srvs/Trigger). With no command for
+``command_timeout`` the stage gets 0 V: a dead controller must not leave its last voltage on.
+Stale steps (no fresh command), dropped commands and timeouts are reported on /diagnostics.
 """
 
 from __future__ import annotations
 
-import math
+import time
 
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
-from piezo_control import ros_common
+from piezo_control import ros_common, safety
 from piezo_control.parameters import ParamSpec, Value, spec_table
 from piezo_control.ros_common import STREAM_DEPTH
+from piezo_control.ros_diagnostics import DiagnosticsPublisher
 from piezo_sim.presets import PRESETS, Preset, get_preset
 from piezo_sim.stage import Stage
 
@@ -34,6 +37,9 @@ PLANT_PARAMS = spec_table([
     ParamSpec("sensor_noise", 0.0, "V", "white sensor noise, standard deviation", 0.0, 5.0,
               read_only=True),
     ParamSpec("seed", 0, "", "seed of the sensor noise", 0, 2**31 - 1, read_only=True),
+    ParamSpec("command_timeout", 0.1, "s",
+              "watchdog: no voltage_command for this long and the stage gets 0 V (WARN)",
+              1e-3, 60.0, read_only=True),
 ])
 
 
@@ -54,12 +60,12 @@ class PlantNode(ros_common.PiezoNode):
         self.stage = Stage(build_preset(values), seed=int(values["seed"]))
         self.stage.load_force = float(values["load_force"])
         self.period = 1.0 / float(values["rate"])
-        self.command = 0.0
-        self.fresh = False  # a command arrived since the previous step
-        self.samples = self.stale = self.dropped = 0
+        self.input = safety.CommandInput(float(values["command_timeout"]))
+        self.samples = 0
         self.publisher = self.create_publisher(JointState, "displacement", STREAM_DEPTH)
         self.create_subscription(Float64, "voltage_command", self._on_command, 10)
         self.create_service(Trigger, "~/reset", self._on_reset)
+        self.diagnostics = DiagnosticsPublisher(self, self.input.report, JOINT)
         self.loop = ros_common.DeadlineLoop(self, float(values["rate"]), self._tick)
 
     def _apply(self, changes: dict[str, Value]) -> None:
@@ -67,28 +73,20 @@ class PlantNode(ros_common.PiezoNode):
             self.stage.load_force = float(changes["load_force"])
 
     def _on_command(self, msg: Float64) -> None:
-        if not math.isfinite(msg.data):  # never drive the stage with NaN/inf
-            self.dropped += 1
-            return
-        self.command = msg.data
-        self.fresh = True
+        self.input.receive(msg.data, time.monotonic())
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self.stage.reset()
         self.stage.load_force = float(self.params.values["load_force"])
-        self.command = 0.0
-        self.fresh = False
-        self.samples = self.stale = self.dropped = 0
+        self.input.reset()
+        self.samples = 0
         response.success = True
         response.message = "stage at rest at 0 V, counters cleared"
         return response
 
     def _tick(self, k: int, stamp: Time) -> None:
         if k > 0:
-            if not self.fresh:
-                self.stale += 1
-            self.stage.step(self.command, self.period)
-            self.fresh = False
+            self.stage.step(self.input.take(time.monotonic()), self.period)
         msg = JointState(name=[JOINT], position=[self.stage.measure()])
         msg.header.stamp = stamp.to_msg()
         msg.header.frame_id = JOINT

@@ -2,12 +2,17 @@
 
 ``reference`` is trajectory_msgs/JointTrajectory with one point for joint 'stage'. Time runs from
 node start and is never restarted, so changing the waveform live keeps the phase continuous.
+
+With ``use_sim_time: true`` (lockstep, see piezo_control.lockstep) it has no loop of its own:
+each ``/clock`` t_k is answered with the references of t_k and t_k+1, stamped with their
+instants and evaluated there, the waveform's time being sim time (as in the offline core).
 """
 
 from __future__ import annotations
 
 from builtin_interfaces.msg import Duration
 from rclpy.time import Time
+from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from piezo_control import ros_common
@@ -41,10 +46,21 @@ class ReferenceGeneratorNode(ros_common.PiezoNode):
         self.waveform = make_waveform(self.params.values)
         self.period = 1.0 / float(self.params.values["rate"])
         self.publisher = self.create_publisher(JointTrajectory, "reference", STREAM_DEPTH)
+        if self.get_parameter("use_sim_time").value:
+            self.published_k = -1  # the last sample whose reference is out
+            self.create_subscription(Clock, "/clock", self._on_clock, STREAM_DEPTH)
+            return
         # Each point carries xm, xm' and xm'' of its nominal instant, so wake-up jitter does no
         # harm here: the coarse wait leaves the CPU to the plant and the controller.
         self.loop = ros_common.DeadlineLoop(self, float(self.params.values["rate"]), self._tick,
                                             precise=False)
+
+    def _on_clock(self, msg: Clock) -> None:
+        # One sample ahead, so the controller has the next reference before its sample.
+        now_k = round(ros_common.stamp_to_ns(msg.clock) * 1e-9 / self.period)
+        for k in range(max(self.published_k + 1, now_k), now_k + 2):
+            self._tick(k, Time(nanoseconds=round(k * self.period * 1e9)))
+        self.published_k = max(self.published_k, now_k + 1)
 
     def _apply(self, changes: dict[str, Value]) -> None:
         # Checks combinations one value cannot, e.g. edge_time against half the period.

@@ -1,0 +1,133 @@
+"""Lockstep simulation: the plant owns sim time and steps only once its command has come back.
+
+Protocol (plant ``clock_mode: lockstep``, every other node ``use_sim_time: true``):
+
+1. the plant waits until its own links are matched (``lockstep_subscribers`` subscriptions of
+   ``displacement``, a publisher of ``voltage_command``, a subscription of ``/clock``), then
+   leaves discovery ``SETTLE`` seconds to match the other nodes' links among themselves;
+2. for k = 0, 1, ...: it publishes ``/clock`` = t_k = k T (T = 1 / rate, from 0) and the
+   sample stamped t_k; the reference generator answers each ``/clock`` with the references
+   stamped t_k and t_k+1 (so the next one is already there when its sample comes); the
+   controller computes u_k from the sample and the reference of the same stamp;
+3. the plant steps to t_k+1 once a command has arrived after it published sample k, or after
+   ``lockstep_timeout`` seconds with the held command: counted in ``timeouts`` and logged;
+4. with ``lockstep_duration`` set it exits once the command of its last sample is in, printing
+   ``lockstep: N samples, M timeouts``.
+
+Without a timeout every sample gets the command computed from it, whatever the load of the
+machine, so a run equals the offline core's (piezo_control.simulation) and repeats exactly.
+A command that arrives after its timeout is taken as the next sample's (Float64 carries no
+stamp to tell), so a run with timeouts is neither: ros_run treats it as failed.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from collections.abc import Callable
+
+from rclpy.executors import Executor
+from rclpy.node import Node
+from rclpy.time import Time
+from rosgraph_msgs.msg import Clock
+
+from piezo_control.ros_common import STREAM_DEPTH, StopFlag
+from piezo_control.waveforms import ReferencePoint
+
+SETTLE = 0.5  # [s] after the plant's links match, for the links among the other nodes
+POLL = 0.01  # [s] spin timeout while waiting for peers
+TIMEOUT_LOG_EVERY = 5.0  # [s] at most one timeout warning per this long (the count is exact)
+
+
+class LockstepLoop:
+    """Calls ``tick(k, stamp)`` with stamp t_k = k T on sim time, each once ``answered()``.
+
+    The same contract as ros_common.DeadlineLoop, so the plant's tick serves both clocks.
+    """
+
+    def __init__(self, node: Node, rate: float, tick: Callable[[int, Time], None],
+                 answered: Callable[[], bool], peers_ready: Callable[[], bool],
+                 timeout: float, samples: int = 0) -> None:
+        self.node = node
+        self.period_ns = round(1e9 / rate)
+        self.tick = tick
+        self.answered = answered
+        self.peers_ready = peers_ready
+        self.timeout = timeout
+        self.samples = samples  # run k = 0 .. samples-1, then return; 0: until stopped
+        self.timeouts = 0
+        self.clock_publisher = node.create_publisher(Clock, "/clock", STREAM_DEPTH)
+        self._last_warning = -float("inf")
+
+    def run(self, executor: Executor, stop: StopFlag) -> None:
+        if not self._wait_for_peers(executor, stop):
+            return
+        k = 0
+        try:
+            while not stop:
+                if k > 0 and not self._wait_for_answer(executor, stop):
+                    if stop:
+                        return
+                    self._timed_out(k)
+                if k == self.samples > 0:  # the last sample's command is in: done
+                    return
+                stamp = Time(nanoseconds=k * self.period_ns)
+                self.clock_publisher.publish(Clock(clock=stamp.to_msg()))
+                self.tick(k, stamp)
+                k += 1
+        finally:  # the summary ros_run reads from the log: a timeout must not go unnoticed
+            print(f"lockstep: {k} samples, {self.timeouts} timeouts", flush=True)
+
+    def _wait_for_peers(self, executor: Executor, stop: StopFlag) -> bool:
+        logger = self.node.get_logger()
+        logger.info("lockstep: waiting for the controller and the reference generator")
+        while not stop and not (self.peers_ready()
+                                and self.clock_publisher.get_subscription_count() > 0):
+            executor.spin_once(timeout_sec=POLL)
+        settle_end = time.monotonic() + SETTLE
+        while not stop and (left := settle_end - time.monotonic()) > 0.0:
+            executor.spin_once(timeout_sec=min(left, POLL))
+        if not stop:
+            logger.info("lockstep: peers matched, sim time starts at 0")
+        return not stop
+
+    def _wait_for_answer(self, executor: Executor, stop: StopFlag) -> bool:
+        deadline = time.monotonic() + self.timeout
+        while not self.answered():
+            left = deadline - time.monotonic()
+            if left <= 0.0 or stop:
+                return False
+            executor.spin_once(timeout_sec=left)
+        return True
+
+    def _timed_out(self, k: int) -> None:
+        self.timeouts += 1
+        now = time.monotonic()
+        if now - self._last_warning >= TIMEOUT_LOG_EVERY:
+            self._last_warning = now
+            self.node.get_logger().warning(
+                f"lockstep: no command for sample {k - 1} within {self.timeout} s; stepping with"
+                f" the held command ({self.timeouts} timeouts so far)")
+
+
+class ReferenceBuffer:
+    """References by stamp, for the controller under sim time: sample t_k takes reference t_k.
+
+    ``ready(t)`` once a reference stamped t or later is in; ``take(t)`` gives the latest stamped
+    at or before t (the exact one in lockstep) and forgets the older ones. References come in
+    stamp order (one publisher), so a deque suffices.
+    """
+
+    def __init__(self, depth: int = STREAM_DEPTH) -> None:
+        self._items: deque[tuple[int, ReferencePoint]] = deque(maxlen=depth)
+
+    def add(self, stamp_ns: int, point: ReferencePoint) -> None:
+        self._items.append((stamp_ns, point))
+
+    def ready(self, stamp_ns: int) -> bool:
+        return bool(self._items) and self._items[-1][0] >= stamp_ns
+
+    def take(self, stamp_ns: int) -> ReferencePoint:
+        while len(self._items) > 1 and self._items[1][0] <= stamp_ns:
+            self._items.popleft()
+        return self._items[0][1]
