@@ -5,10 +5,15 @@ t_k = t0 + k / rate, k = 0 being the initial state; subscribes ``voltage_command
 (std_msgs/Float64). Service ``~/reset`` (std_srvs/Trigger). With no command for
 ``command_timeout`` the stage gets 0 V: a dead controller must not leave its last voltage on.
 Stale steps (no fresh command), dropped commands and timeouts are reported on /diagnostics.
+
+``clock_mode: lockstep`` runs on sim time instead (see piezo_control.lockstep): the plant
+publishes ``/clock``, stamps t_k = k / rate from 0 and steps once the command of the previous
+sample has arrived, as fast as the loop allows.
 """
 
 from __future__ import annotations
 
+import math
 import time
 
 from rclpy.time import Time
@@ -17,9 +22,11 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from piezo_control import ros_common, safety
+from piezo_control.lockstep import LockstepLoop
 from piezo_control.parameters import ParamSpec, Value, spec_table
 from piezo_control.ros_common import STREAM_DEPTH
 from piezo_control.ros_diagnostics import DiagnosticsPublisher
+from piezo_control.timing import TimingProbe
 from piezo_sim.presets import PRESETS, Preset, get_preset
 from piezo_sim.stage import Stage
 
@@ -40,7 +47,37 @@ PLANT_PARAMS = spec_table([
     ParamSpec("command_timeout", 0.1, "s",
               "watchdog: no voltage_command for this long and the stage gets 0 V (WARN)",
               1e-3, 60.0, read_only=True),
+    ParamSpec("clock_mode", "realtime", "",
+              "realtime: sample on the wall clock; lockstep: publish /clock, step on each command",
+              choices=("realtime", "lockstep"), read_only=True),
+    ParamSpec("lockstep_timeout", 1.0, "s",
+              "lockstep: longest wait for a command before stepping with the held one (counted)",
+              1e-3, 3600.0, read_only=True),
+    ParamSpec("lockstep_duration", 0.0, "s",
+              "lockstep: sim time to run, then exit after the last sample's command; 0: no end",
+              0.0, 1e6, read_only=True),
+    ParamSpec("lockstep_subscribers", 1, "",
+              "lockstep: displacement subscriptions (controller, recorders) to wait for first",
+              1, 100, read_only=True),
+    ParamSpec("load_schedule", "", "",
+              "load steps 'TIME:FORCE ...' [s:N] on the plant's sample time; overrides load_force"
+              " from each TIME on", read_only=True),
+    ParamSpec("timing_output", "", "",
+              "benchmarks: write sample and command arrival times to this .npz at exit",
+              read_only=True),
 ])
+
+
+def parse_load_schedule(text: str) -> list[tuple[float, float]]:
+    """'0.5:10 1.5:0' -> [(0.5, 10.0), (1.5, 0.0)], the Scenario.load_steps form, time ordered."""
+    try:
+        steps = [(float(t), float(f)) for t, f in (item.split(":") for item in text.split())]
+    except ValueError:
+        raise ValueError(f"load_schedule must be 'TIME:FORCE ...', got {text!r}") from None
+    if any(b[0] < a[0] for a, b in zip(steps, steps[1:])) or not all(
+            math.isfinite(v) for step in steps for v in step):
+        raise ValueError(f"load_schedule times must be finite and ordered, got {text!r}")
+    return steps
 
 
 def build_preset(values: dict[str, Value]) -> Preset:
@@ -63,10 +100,27 @@ class PlantNode(ros_common.PiezoNode):
         self.input = safety.CommandInput(float(values["command_timeout"]))
         self.samples = 0
         self.publisher = self.create_publisher(JointState, "displacement", STREAM_DEPTH)
-        self.create_subscription(Float64, "voltage_command", self._on_command, 10)
+        self.command_subscription = self.create_subscription(
+            Float64, "voltage_command", self._on_command, 10)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.diagnostics = DiagnosticsPublisher(self, self.input.report, JOINT)
-        self.loop = ros_common.DeadlineLoop(self, float(values["rate"]), self._tick)
+        self.load_schedule = parse_load_schedule(str(values["load_schedule"]))
+        self.next_load = 0  # index of the first load step not applied yet
+        if values["clock_mode"] == "lockstep":
+            self.loop = LockstepLoop(
+                self, float(values["rate"]), self._tick, lambda: self.input.fresh,
+                self._peers_ready,
+                float(values["lockstep_timeout"]),
+                round(float(values["lockstep_duration"]) * float(values["rate"])))
+        else:
+            self.loop = ros_common.DeadlineLoop(self, float(values["rate"]), self._tick)
+        if values["timing_output"]:
+            self.loop.tick = TimingProbe(self, str(values["timing_output"])).wrap(self.loop.tick)
+
+    def _peers_ready(self) -> bool:
+        return (self.publisher.get_subscription_count()
+                >= int(self.params.values["lockstep_subscribers"])
+                and self.command_subscription.get_publisher_count() > 0)
 
     def _apply(self, changes: dict[str, Value]) -> None:
         if "load_force" in changes:
@@ -87,6 +141,11 @@ class PlantNode(ros_common.PiezoNode):
     def _tick(self, k: int, stamp: Time) -> None:
         if k > 0:
             self.stage.step(self.input.take(time.monotonic()), self.period)
+        # The load of [t_k, t_k+1), set at t_k as the offline core does (simulation.load_at).
+        while (self.next_load < len(self.load_schedule)
+               and k * self.period >= self.load_schedule[self.next_load][0] - 1e-12):
+            self.stage.load_force = self.load_schedule[self.next_load][1]
+            self.next_load += 1
         msg = JointState(name=[JOINT], position=[self.stage.measure()])
         msg.header.stamp = stamp.to_msg()
         msg.header.frame_id = JOINT
