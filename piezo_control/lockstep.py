@@ -7,8 +7,9 @@ Protocol (plant ``clock_mode: lockstep``, every other node ``use_sim_time: true`
    leaves discovery ``SETTLE`` seconds to match the other nodes' links among themselves;
 2. for k = 0, 1, ...: it publishes ``/clock`` = t_k = k T (T = 1 / rate, from 0) and the
    sample stamped t_k; the reference generator answers each ``/clock`` with the references
-   stamped t_k and t_k+1 (so the next one is already there when its sample comes); the
-   controller computes u_k from the sample and the reference of the same stamp;
+   stamped t_k and t_k+1 (so the next one is already there when its sample comes; ``/clock``
+   is repeated while the plant waits, in case a link matched late); the controller computes
+   u_k from the sample and the reference of the same stamp;
 3. the plant steps to t_k+1 once a command has arrived after it published sample k, or after
    ``lockstep_timeout`` seconds with the held command: counted in ``timeouts`` and logged;
 4. with ``lockstep_duration`` set it exits once the command of its last sample is in, printing
@@ -36,6 +37,9 @@ from piezo_control.waveforms import ReferencePoint
 
 SETTLE = 0.5  # [s] after the plant's links match, for the links among the other nodes
 POLL = 0.01  # [s] spin timeout while waiting for peers
+# [s] while a command is awaited, /clock is repeated this often: a reference generator whose
+# /clock link matched late (graph counts run ahead of matching) still gets every tick.
+CLOCK_REPEAT = 0.02
 TIMEOUT_LOG_EVERY = 5.0  # [s] at most one timeout warning per this long (the count is exact)
 
 
@@ -57,6 +61,7 @@ class LockstepLoop:
         self.samples = samples  # run k = 0 .. samples-1, then return; 0: until stopped
         self.timeouts = 0
         self.clock_publisher = node.create_publisher(Clock, "/clock", STREAM_DEPTH)
+        self.clock = Clock()
         self._last_warning = -float("inf")
 
     def run(self, executor: Executor, stop: StopFlag) -> None:
@@ -72,7 +77,8 @@ class LockstepLoop:
                 if k == self.samples > 0:  # the last sample's command is in: done
                     return
                 stamp = Time(nanoseconds=k * self.period_ns)
-                self.clock_publisher.publish(Clock(clock=stamp.to_msg()))
+                self.clock = Clock(clock=stamp.to_msg())
+                self.clock_publisher.publish(self.clock)
                 self.tick(k, stamp)
                 k += 1
         finally:  # the summary ros_run reads from the log: a timeout must not go unnoticed
@@ -93,11 +99,15 @@ class LockstepLoop:
 
     def _wait_for_answer(self, executor: Executor, stop: StopFlag) -> bool:
         deadline = time.monotonic() + self.timeout
+        repeat = time.monotonic() + CLOCK_REPEAT
         while not self.answered():
-            left = deadline - time.monotonic()
-            if left <= 0.0 or stop:
+            now = time.monotonic()
+            if now >= deadline or stop:
                 return False
-            executor.spin_once(timeout_sec=left)
+            if now >= repeat:
+                self.clock_publisher.publish(self.clock)
+                repeat = now + CLOCK_REPEAT
+            executor.spin_once(timeout_sec=min(deadline, repeat) - now)
         return True
 
     def _timed_out(self, k: int) -> None:

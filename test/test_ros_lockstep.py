@@ -1,0 +1,63 @@
+"""Lockstep through the real nodes: the offline core's run exactly, and the same bag twice."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+pytest.importorskip("rosbags")
+
+from piezo_control.bag import read_bag  # noqa: E402
+from piezo_control.metrics import tracking_metrics  # noqa: E402
+from piezo_control.ros_run import run_nodes  # noqa: E402
+from piezo_control.simulation import Scenario, simulate  # noqa: E402
+from piezo_control.waveforms import Waveform  # noqa: E402
+from piezo_sim.presets import PX300  # noqa: E402
+
+# The demo's adaptive gains (config/px300_demo.yaml), a square with a load step inside the run.
+SCENARIO = Scenario(
+    PX300,
+    dict(mode="adaptive", voltage_min=-7.5, voltage_max=7.5, regressor="desired",
+         ke_initial=10.431, theta0_initial=8.149, theta1_initial=651958.0, theta2_initial=16.299,
+         k1=300.0, k2=100.0, beta_0=1e4, beta_3=1e5, sgn_width=1e-3, velocity_cutoff=100.0),
+    Waveform("square", 25e-6, 25e-6, 2.0), 1.2, load_steps=[(0.7, 3.0)])
+
+
+def contents(bag) -> dict[str, list[bytes]]:
+    """Every message's CDR bytes per topic, in order; the receive (log) times left out."""
+    topics: dict[str, list[bytes]] = defaultdict(list)
+    for topic, _, _, data in read_bag(bag):
+        topics[topic].append(data)
+    return dict(topics)
+
+
+@pytest.fixture(scope="module")
+def two_runs(ros_env, tmp_path_factory):
+    out = tmp_path_factory.mktemp("lockstep")
+    return [(run_nodes(SCENARIO, out / f"bag{i}", log_dir=out / f"logs{i}"), out / f"bag{i}")
+            for i in range(2)]
+
+
+def test_lockstep_equals_the_offline_core(two_runs):
+    run, _ = two_runs[0]
+    offline = simulate(SCENARIO)
+    assert run.time.size == offline.time.size == SCENARIO.samples
+    for name in ("reference", "displacement", "command"):
+        assert np.allclose(getattr(run, name), getattr(offline, name), rtol=1e-9, atol=0.0), name
+    assert np.array_equal(run.load_force, offline.load_force)
+    ours, theirs = (tracking_metrics(r.time, r.reference, r.displacement, r.command, 0.2,
+                                     voltage_limits=(-7.5, 7.5)).as_dict()
+                    for r in (run, offline))
+    for key, value in theirs.items():
+        assert ours[key] == pytest.approx(value, rel=1e-9, abs=1e-15, nan_ok=True), key
+
+
+def test_two_lockstep_runs_record_identical_messages(two_runs):
+    (_, first), (_, second) = two_runs
+    a, b = contents(first), contents(second)
+    assert set(a) == {"/displacement", "/reference", "/voltage_command", "/controller_state"}
+    assert {topic: len(m) for topic, m in a.items()} == {topic: len(m) for topic, m in b.items()}
+    assert a == b
