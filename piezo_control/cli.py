@@ -28,6 +28,7 @@ COMMANDS = {
     "analyze": "piezo_control.analyze:main",
     "identify": "piezo_control.identify:main",
     "reproduce": "piezo_control.reproduce:main",
+    "bench": "piezo_control.bench:main",
 }
 
 

@@ -13,7 +13,7 @@ Protocol (plant ``clock_mode: lockstep``, every other node ``use_sim_time: true`
 3. the plant steps to t_k+1 once a command has arrived after it published sample k, or after
    ``lockstep_timeout`` seconds with the held command: counted in ``timeouts`` and logged;
 4. with ``lockstep_duration`` set it exits once the command of its last sample is in, printing
-   ``lockstep: N samples, M timeouts``.
+   ``lockstep: N samples, M timeouts, W s`` (W: wall time since sim time 0).
 
 Without a timeout every sample gets the command computed from it, whatever the load of the
 machine, so a run equals the offline core's (piezo_control.simulation) and repeats exactly.
@@ -67,7 +67,7 @@ class LockstepLoop:
     def run(self, executor: Executor, stop: StopFlag) -> None:
         if not self._wait_for_peers(executor, stop):
             return
-        k = 0
+        k, start = 0, time.monotonic()
         try:
             while not stop:
                 if k > 0 and not self._wait_for_answer(executor, stop):
@@ -82,7 +82,8 @@ class LockstepLoop:
                 self.tick(k, stamp)
                 k += 1
         finally:  # the summary ros_run reads from the log: a timeout must not go unnoticed
-            print(f"lockstep: {k} samples, {self.timeouts} timeouts", flush=True)
+            print(f"lockstep: {k} samples, {self.timeouts} timeouts,"
+                  f" {time.monotonic() - start:.3f} s", flush=True)
 
     def _wait_for_peers(self, executor: Executor, stop: StopFlag) -> bool:
         logger = self.node.get_logger()

@@ -29,7 +29,7 @@ from piezo_control.run_bag import read_run
 from piezo_control.simulation import Run, Scenario, load_at
 
 STARTUP_TIMEOUT = 60.0  # [s] process start, imports and discovery on a loaded 2-core machine
-SUMMARY = re.compile(r"lockstep: (\d+) samples, (\d+) timeouts")
+SUMMARY = re.compile(r"lockstep: (\d+) samples, (\d+) timeouts, ([\d.]+) s")
 REALTIME_STARTUP = 5.0  # [s] of wall clock before a real-time run's samples count
 RECORDER_GRACE = 0.5  # [s] for the recorder to take the last messages before it is stopped
 

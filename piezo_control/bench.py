@@ -1,0 +1,327 @@
+"""`piezo bench loop|plant|offline|lockstep`: the timing figures of docs/performance.md.
+
+Each prints a table and writes it as JSON (``--json``, default ``bench_<name>.json``), and runs
+the naive way beside the package's: the default SingleThreadedExecutor instead of the
+EventsExecutor (loop, lockstep), plain backward Euler with 10 sub-steps instead of the
+extrapolated integrator (plant), one scalar loop after the other instead of the batch (offline).
+Figures are measured, never asserted: the tests only run short versions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from piezo_control.simulation import Scenario, simulate, simulate_batch
+from piezo_control.waveforms import Waveform
+from piezo_sim.lugre import implicit_step
+from piezo_sim.presets import PRESETS, PX300
+from piezo_sim.stage import Stage
+
+PERIOD = 1e-3  # [s]
+NAIVE_SUBSTEPS = 10  # plain backward Euler: 0.08 % on Fig. 2 (piezo_sim.stage's docstring)
+WARMUP = 2.0  # [s] of a running loop before the loop benchmark measures
+# The demo's adaptive gains (config/px300_demo.yaml), the loop the offline figures run.
+ADAPTIVE = dict(mode="adaptive", voltage_min=-7.5, voltage_max=7.5, regressor="desired",
+                ke_initial=10.431, theta0_initial=8.149, theta1_initial=651958.0,
+                theta2_initial=16.299, k1=300.0, k2=100.0, beta_0=1e4, beta_3=1e5,
+                sgn_width=1e-3, velocity_cutoff=100.0)
+
+
+def scenario(duration: float) -> Scenario:
+    return Scenario(PX300, ADAPTIVE, Waveform("sine", 50e-6, 0.0, 1.0), duration)
+
+
+def machine() -> dict[str, Any]:
+    """What the figures came from."""
+    model = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text()
+                  .splitlines() if line.startswith("model name")), platform.processor())
+    try:
+        from importlib.metadata import version
+
+        rclpy_version = version("ros-jazzy-rclpy")
+    except Exception:  # noqa: BLE001 - any packaging trouble: just say so
+        rclpy_version = "unknown"
+    return {"nproc": os.cpu_count(), "cpu": model, "python": platform.python_version(),
+            "rclpy": rclpy_version, "numpy": np.__version__}
+
+
+def print_table(title: str, rows: Sequence[dict[str, Any]]) -> None:
+    print(f"\n{title}")
+    keys = list(rows[0])
+    cells = [[f"{row[k]:.4g}" if isinstance(row[k], float) else str(row[k]) for k in keys]
+             for row in rows]
+    widths = [max(len(k), *(len(c[i]) for c in cells)) for i, k in enumerate(keys)]
+    print("  ".join(k.rjust(w) for k, w in zip(keys, widths)))
+    print("  ".join("-" * w for w in widths))
+    for c in cells:
+        print("  ".join(v.rjust(w) for v, w in zip(c, widths)))
+
+
+def finish(name: str, rows: list[dict[str, Any]], path: Path | None, **extra: Any) -> int:
+    print_table(f"piezo bench {name}", rows)
+    path = path or Path(f"bench_{name}.json")
+    path.write_text(json.dumps({"benchmark": name, "machine": machine(), "rows": rows, **extra},
+                               indent=2))
+    print(f"\nwritten to {path}")
+    return 0
+
+
+# --- plant -----------------------------------------------------------------------------------
+
+def cpu_per_period(step: Callable[[float], None], periods: int) -> float:
+    """CPU microseconds per simulated period, driving a 1 Hz full-range sine command."""
+    commands = [5.0 * np.sin(2.0 * np.pi * k * PERIOD) for k in range(periods)]
+    start = time.process_time()
+    for u in commands:
+        step(u)
+    return (time.process_time() - start) / periods * 1e6
+
+
+def naive_step(stage: Stage) -> Callable[[float], None]:
+    """Stage.step with plain backward Euler, NAIVE_SUBSTEPS sub-steps, no extrapolation."""
+    def step(command: float) -> None:
+        volts, dt = stage.actuator_voltage(command), PERIOD / NAIVE_SUBSTEPS
+        state = stage.state
+        for _ in range(NAIVE_SUBSTEPS):
+            state = implicit_step(stage.params, *state, volts, stage.load_force, dt)
+        stage.state = state
+        stage.measure()
+    return step
+
+
+def bench_plant(args: argparse.Namespace) -> int:
+    rows = []
+    for name, preset in sorted(PRESETS.items()):
+        stage = Stage(preset)
+
+        def ours(command: float, stage: Stage = stage) -> None:
+            stage.step(command, PERIOD)
+            stage.measure()
+
+        rows.append({"preset": name, "integrator": f"extrapolated BE x{preset.substeps}",
+                     "us_per_period": cpu_per_period(ours, args.periods), "target_us": 20.0})
+        rows.append({"preset": name, "integrator": f"naive BE x{NAIVE_SUBSTEPS}",
+                     "us_per_period": cpu_per_period(naive_step(Stage(preset)), args.periods),
+                     "target_us": 20.0})
+    return finish("plant", rows, args.json)
+
+
+# --- offline ---------------------------------------------------------------------------------
+
+def varied(size: int, duration: float) -> list[Scenario]:
+    """N loops with mass, K_E and friction spread by +/-20 % and loads of 0..5 N."""
+    rng = np.random.default_rng(1)
+    base, p = scenario(duration), PX300.lugre
+    out = []
+    for _ in range(size):
+        f = rng.uniform(0.8, 1.2, 3)
+        lugre = p.with_changes(mass=p.mass * f[0], force_per_volt=p.force_per_volt * f[1],
+                               coulomb_force=p.coulomb_force * f[2])
+        out.append(replace(base, preset=replace(PX300, lugre=lugre),
+                           load_steps=[(0.5 * duration, float(rng.uniform(0.0, 5.0)))]))
+    return out
+
+
+def bench_offline(args: argparse.Namespace) -> int:
+    start = time.perf_counter()
+    simulate(scenario(args.duration))
+    scalar = time.perf_counter() - start
+    samples = round(args.duration / PERIOD)
+    batch = varied(args.batch, args.batch_duration)
+    start = time.perf_counter()
+    simulate_batch(batch)
+    vector = time.perf_counter() - start
+    batch_samples = args.batch * round(args.batch_duration / PERIOD)
+    rows = [
+        {"run": "one loop, scalar", "loops": 1, "samples_per_s": samples / scalar,
+         "x_real_time": args.duration / scalar, "target": "500x"},
+        {"run": f"naive sweep: {args.batch} scalar loops in turn", "loops": args.batch,
+         "samples_per_s": samples / scalar, "x_real_time": args.duration / scalar,
+         "target": "-"},
+        {"run": f"batch of {args.batch}", "loops": args.batch,
+         "samples_per_s": batch_samples / vector,
+         "x_real_time": args.batch * args.batch_duration / vector, "target": "2e6 samples/s"},
+    ]
+    return finish("offline", rows, args.json)
+
+
+# --- lockstep --------------------------------------------------------------------------------
+
+@contextmanager
+def environment(**values: str) -> Iterator[None]:
+    saved = {key: os.environ.get(key) for key in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+
+
+def bench_lockstep(args: argparse.Namespace) -> int:
+    from piezo_control.ros_run import SUMMARY, run_nodes
+
+    rows = []
+    for executor in ("events", "single"):
+        log_dir = Path(tempfile.mkdtemp(prefix=f"piezo_bench_lockstep_{executor}_"))
+        with environment(PIEZO_EXECUTOR=executor):
+            run_nodes(scenario(args.duration), log_dir=log_dir)
+        summary = SUMMARY.search((log_dir / "3_plant.log").read_text())
+        wall = float(summary.group(3))
+        rows.append({"executor": "EventsExecutor" if executor == "events"
+                     else "SingleThreadedExecutor (naive)", "sim_s": args.duration,
+                     "wall_s": wall, "x_real_time": args.duration / wall,
+                     "timeouts": int(summary.group(2)), "target": "3x"})
+    return finish("lockstep", rows, args.json)
+
+
+# --- loop ------------------------------------------------------------------------------------
+
+def cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime + stime
+
+
+def peak_rss_mb(pid: int) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024.0
+    return float("nan")
+
+
+def loop_statistics(ticks: np.ndarray, arrivals: np.ndarray, start: float,
+                    end: float) -> dict[str, Any]:
+    """Rate, period deviation, latency and stale share of the samples taken in [start, end).
+
+    The n-th command answers the n-th sample the controller saw; the samples published before
+    its subscription matched got none, so commands are aligned to the sample taken last before
+    the first command arrived. A controller that skips samples (the naive baseline does) breaks
+    that count: then each command is charged to the last sample before it ("last-sample"
+    pairing, a lower bound of the latency) and a sample is stale if no command came since the
+    previous one.
+    """
+    inside = np.flatnonzero((ticks >= start) & (ticks < end))
+    t = ticks[inside]
+    in_window = np.count_nonzero((arrivals >= start) & (arrivals < end))
+    if in_window >= 0.99 * t.size:
+        pairing = "count"
+        offset = int(np.searchsorted(ticks, arrivals[0])) - 1
+        answered = min(ticks.size - offset, arrivals.size)
+        answer = np.full(ticks.size, np.inf)  # arrival of the command computed from a sample
+        answer[offset:offset + answered] = arrivals[:answered]
+        latency = answer[inside] - t
+        latency = latency[np.isfinite(latency)]  # samples taken before the controller listened
+        # Stale: when sample k was taken, the command computed from sample k-1 was not in yet.
+        stale = answer[inside[1:] - 1] > ticks[inside[1:]]
+    else:
+        pairing = "last-sample"
+        charged = np.searchsorted(ticks, arrivals, side="right") - 1
+        mine = (charged >= inside[0]) & (charged <= inside[-1])
+        latency = arrivals[mine] - ticks[charged[mine]]
+        stale = np.bincount(charged[charged >= 0], minlength=ticks.size)[inside[1:] - 1] == 0
+    deviation = np.abs(np.diff(t) - PERIOD) * 1e3
+    latency = latency * 1e3
+    return {"rate_hz": (t.size - 1) / (t[-1] - t[0]),
+            "period_dev_p50_ms": float(np.percentile(deviation, 50)),
+            "period_dev_p99_ms": float(np.percentile(deviation, 99)),
+            "period_dev_max_ms": float(deviation.max()),
+            "latency_p50_ms": float(np.percentile(latency, 50)),
+            "latency_p99_ms": float(np.percentile(latency, 99)),
+            "latency_max_ms": float(latency.max()),
+            "stale_pct": 100.0 * float(np.mean(stale)),
+            "commands_per_sample": in_window / t.size, "pairing": pairing}
+
+
+def measure_loop(duration: float, executor: str, load: bool, log_dir: Path) -> dict[str, Any]:
+    from piezo_control.processes import config_file, running
+    from piezo_control.ros_client import RosClient
+
+    params = ["--params-file", str(config_file("px300_demo.yaml"))]
+    timing = log_dir / f"timing_{executor}_{int(load)}.npz"
+    nodes = [("plant", [*params, "-p", f"timing_output:={timing}"]),
+             ("reference_generator", params), ("controller", params)]
+    busy = subprocess.Popen([sys.executable, "-c", "while True: pass"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) if load else None
+    try:
+        with environment(PIEZO_EXECUTOR=executor), running(nodes, log_dir=log_dir) as processes:
+            client = RosClient("piezo_bench")
+            try:
+                if not client.spin_until(
+                        lambda: client.node.count_publishers("/voltage_command") > 0
+                        and client.node.count_subscribers("/displacement") > 0, 60.0):
+                    raise RuntimeError(f"loop did not start; see {log_dir}")
+            finally:
+                client.close()
+            time.sleep(WARMUP)
+            cpu0 = [cpu_seconds(p.pid) for p in processes]
+            start = time.monotonic()
+            time.sleep(duration)
+            end = time.monotonic()
+            cpu = [(cpu_seconds(p.pid) - c) / (end - start) for p, c in zip(processes, cpu0)]
+            rss = [peak_rss_mb(p.pid) for p in processes]
+    finally:
+        if busy is not None:
+            busy.kill()
+            busy.wait()
+    data = np.load(timing)
+    row: dict[str, Any] = {"executor": executor, "load": "1 core busy" if load else "idle"}
+    row.update(loop_statistics(data["ticks"], data["arrivals"], start, end))
+    for (name, _), share, peak in zip(nodes, cpu, rss):
+        row[f"cpu_{name}_pct"] = 100.0 * share
+        row[f"rss_{name}_mb"] = peak
+    return row
+
+
+def bench_loop(args: argparse.Namespace) -> int:
+    log_dir = Path(tempfile.mkdtemp(prefix="piezo_bench_loop_"))
+    rows = []
+    for executor in ("events", "single"):
+        for load in (False, True):
+            print(f"loop: {executor} executor, {'under load' if load else 'idle'},"
+                  f" {args.duration:g} s ...", flush=True)
+            rows.append(measure_loop(args.duration, executor, load, log_dir))
+    targets = {"rate_hz": ">= 999", "stale_pct": "<= 0.1 (<= 1 under load)",
+               "latency_p99_ms": "<= 0.5", "period_dev_p99_ms": "<= 0.1"}
+    return finish("loop", rows, args.json, targets=targets, logs=str(log_dir))
+
+
+BENCHMARKS = {"loop": bench_loop, "plant": bench_plant, "offline": bench_offline,
+              "lockstep": bench_lockstep}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="piezo bench", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("name", choices=sorted(BENCHMARKS))
+    parser.add_argument("--duration", type=float, default=None,
+                        help="seconds per case: loop 60 (wall), offline 10, lockstep 10 (sim)")
+    parser.add_argument("--periods", type=int, default=20000, help="plant: periods per preset")
+    parser.add_argument("--batch", type=int, default=1000, help="offline: loops in the batch")
+    parser.add_argument("--batch-duration", type=float, default=1.0,
+                        help="offline: simulated seconds of each batch loop")
+    parser.add_argument("--json", type=Path, default=None, help="where to write the JSON")
+    args = parser.parse_args(argv)
+    if args.duration is None:
+        args.duration = 60.0 if args.name == "loop" else 10.0
+    return BENCHMARKS[args.name](args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,65 @@
+"""Short runs of every `piezo bench` command: they run, print their table and write JSON.
+The figures themselves are not asserted (docs/performance.md has them, from full runs)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from piezo_control import bench, cli
+
+
+def run(capsys, tmp_path, *argv: str) -> dict:
+    out = tmp_path / "bench.json"
+    assert cli.main(["bench", *argv, "--json", str(out)]) == 0
+    assert "piezo bench" in capsys.readouterr().out
+    data = json.loads(out.read_text())
+    assert data["machine"]["nproc"] >= 1 and data["rows"]
+    return data
+
+
+def test_bench_plant_and_offline(capsys, tmp_path):
+    plant = run(capsys, tmp_path, "plant", "--periods", "200")
+    assert {row["preset"] for row in plant["rows"]} == {"paper", "px300"}
+    offline = run(capsys, tmp_path, "offline", "--duration", "0.2", "--batch", "20",
+                  "--batch-duration", "0.1")
+    assert all(row["samples_per_s"] > 0 for row in offline["rows"])
+
+
+def test_loop_statistics_pairs_commands_with_their_samples():
+    # samples every 1 ms; the controller's first command answers sample 2, 0.3 ms after it;
+    # the command of sample 500 comes 1.2 ms late: sample 501 steps without it (stale)
+    ticks = np.arange(1000) * 1e-3
+    arrivals = ticks[2:] + 3e-4
+    arrivals[498] = ticks[500] + 1.2e-3
+    stats = bench.loop_statistics(ticks, arrivals, 0.0, 1.0)
+    assert stats["pairing"] == "count"
+    assert stats["rate_hz"] == pytest.approx(1000.0)
+    assert stats["latency_p50_ms"] == pytest.approx(0.3)
+    assert stats["latency_max_ms"] == pytest.approx(1.2)
+    assert stats["stale_pct"] == pytest.approx(100.0 * 3 / 999)  # samples 1, 2 and 501
+    # a controller that answers every other sample only: charged to the last sample before
+    skipping = bench.loop_statistics(ticks, ticks[::2] + 3e-4, 0.0, 1.0)
+    assert skipping["pairing"] == "last-sample"
+    assert skipping["latency_max_ms"] == pytest.approx(0.3)
+    assert skipping["stale_pct"] == pytest.approx(100.0 * 499 / 999)
+
+
+@pytest.mark.slow
+def test_bench_loop_and_lockstep(ros_env, tmp_path):
+    # In child processes: rclpy needs real file descriptors, which pytest's capture replaces.
+    rows = {}
+    for name, duration in (("loop", "1"), ("lockstep", "0.5")):
+        out = tmp_path / f"{name}.json"
+        done = subprocess.run([sys.executable, "-m", "piezo_control.cli", "bench", name,
+                               "--duration", duration, "--json", str(out)], env=ros_env,
+                              capture_output=True, text=True, timeout=600)
+        assert done.returncode == 0, done.stdout + done.stderr
+        assert f"piezo bench {name}" in done.stdout
+        rows[name] = json.loads(out.read_text())["rows"]
+    assert len(rows["loop"]) == 4 and all(r["rate_hz"] > 0 for r in rows["loop"])
+    assert [row["timeouts"] for row in rows["lockstep"]] == [0, 0]
