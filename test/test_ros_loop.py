@@ -103,14 +103,20 @@ def test_gain_change_takes_effect_between_samples(system: System) -> None:
     ({"kp": 1}, "type"),  # an integer for a double, as ros2 param set 1 would send
     ({"ki": math.nan}, "range"),
     ({"kp": -1.0}, "range"),
+    ({"ki": math.inf}, "range"),
+    ({"beta_0": -1e3}, "range"),  # a negative adaptation rate would unlearn
+    ({"k1": 0.0}, "range"),
     ({"mode": "pid"}, "must be one of"),
     ({"voltage_max": 5.0}, "read-only"),
+    ({"voltage_max": 100.0}, "read-only"),  # widening the limits at run time
+    ({"voltage_min": -100.0}, "read-only"),
+    ({"displacement_timeout": 10.0}, "read-only"),
     ({"period": 0.002}, "read-only"),
     ({"no_such_gain": 1.0}, "undeclared"),
 ])
 def test_invalid_value_refused_and_nothing_changes(system: System, changes: dict,
                                                    reason: str) -> None:
-    names = ["kp", "ki", "mode", "voltage_max", "period"]
+    names = ["kp", "ki", "mode", "voltage_min", "voltage_max", "period", "beta_0", "k1"]
     before = get(system, *names)
     [(successful, text)] = system.client.set_parameters(CONTROLLER, changes)
     assert not successful
@@ -152,6 +158,42 @@ def test_malformed_input_is_dropped_and_nodes_survive(system: System) -> None:
     assert all(p.poll() is None for p in system.processes)
     assert stamps.size > 1000 and np.all(np.isfinite(state["command"]))
     assert np.max(np.abs(state["error"])) < 50e-6
+
+
+def test_reference_generator_refuses_bad_values_and_keeps_publishing(system: System) -> None:
+    node = "/reference_generator"
+    names = ["waveform", "amplitude", "frequency"]
+    before = system.client.get_parameters(node, names)
+    for changes, reason in (({"waveform": "sawtooth"}, "must be one of"),
+                            ({"amplitude": math.inf}, "range"),
+                            ({"frequency": -1.0}, "range"),
+                            ({"rate": 10.0}, "read-only")):
+        [(successful, text)] = system.client.set_parameters(node, changes)
+        assert not successful and reason in text.lower(), (changes, text)
+    [(successful, _)] = system.client.set_parameters(
+        node, {"amplitude": 10e-6, "waveform": "sawtooth"}, atomically=True)
+    assert not successful
+    assert system.client.get_parameters(node, names) == before
+    stamps, state = record(system, 0.5)
+    assert stamps.size > 300 and np.ptp(state["reference"]) > 50e-6  # still the 50 um sine
+
+
+def test_limits_are_never_widened_at_run_time(system: System) -> None:
+    """An unreachable reference saturates the output at exactly the launch limits (+/-7.5 V),
+    after every attempt to widen them was refused (single, atomic, with a valid gain)."""
+    client = system.client
+    for values in ({"voltage_max": 10.0}, {"voltage_min": -10.0, "voltage_max": 10.0},
+                   {"kp": 20000.0, "voltage_max": 10.0}):
+        assert not client.set_parameters(CONTROLLER, values, atomically=True)[0][0]
+    client.set_or_raise("/reference_generator", {"amplitude": 1e-3})  # +/-1 mm: unreachable
+    try:
+        _, state = record(system, 1.0)
+    finally:
+        client.set_or_raise("/reference_generator", {"amplitude": 50e-6})
+    client.spin_for(1.0)  # settle again on the sine
+    assert state["command"].max() == 7.5 and state["command"].min() == -7.5
+    assert client.get_parameters(CONTROLLER, ["voltage_min", "voltage_max"]) == {
+        "voltage_min": -7.5, "voltage_max": 7.5}
 
 
 def test_mode_switch_is_bumpless_and_adaptive_tracks(system: System) -> None:
