@@ -2,6 +2,7 @@
 
     piezo run NAME [--ros-args ...]        same as `ros2 run piezo_control NAME ...`
     piezo param list|get|set|describe ...  same as `ros2 param ...`
+    piezo bag repair BAG                   complete a bag left by a killed recorder
 
 Adding a command: put ``name: "module:function"`` in COMMANDS; ``function(argv) -> int`` gets
 the arguments after the command name and parses them itself (its own argparse parser).
@@ -23,6 +24,7 @@ NODES = {
 COMMANDS = {
     "run": "piezo_control.cli:run_main",
     "param": "piezo_control.cli_param:main",
+    "bag": "piezo_control.cli_bag:main",
     "demo": "piezo_control.demo:main",
     "record": "piezo_control.nodes.recorder:main",
     "analyze": "piezo_control.analyze:main",
