@@ -210,7 +210,11 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path: Path, ros_env: dict[str
         assert flushed[topic] <= survived[topic]
         assert survived[topic] >= (killed - started) / 1e9 * RATE - RATE
 
-    counts = bag.repair(output)
+    repaired = subprocess.run([sys.executable, "-m", "piezo_control.cli", "bag", "repair",
+                               str(output)], capture_output=True, text=True, env=ros_env,
+                              timeout=60)
+    assert repaired.returncode == 0, repaired.stdout + repaired.stderr
+    counts = {topic: int(n) for topic, n in COUNT_LINE.findall(repaired.stdout)}
     assert bag.is_complete(mcap_file)
     assert counts == survived
     with Reader(output) as reader:
