@@ -56,7 +56,8 @@ def machine() -> dict[str, Any]:
     except Exception:  # noqa: BLE001 - any packaging trouble: just say so
         rclpy_version = "unknown"
     return {"nproc": os.cpu_count(), "cpu": model, "python": platform.python_version(),
-            "rclpy": rclpy_version, "numpy": np.__version__}
+            "rclpy": rclpy_version, "numpy": np.__version__,
+            "load_average": os.getloadavg()}  # other work on the machine skews the figures
 
 
 def print_table(title: str, rows: Sequence[dict[str, Any]]) -> None:
@@ -182,7 +183,10 @@ def bench_lockstep(args: argparse.Namespace) -> int:
     for executor in ("events", "single"):
         log_dir = Path(tempfile.mkdtemp(prefix=f"piezo_bench_lockstep_{executor}_"))
         with environment(PIEZO_EXECUTOR=executor):
-            run_nodes(scenario(args.duration), log_dir=log_dir)
+            try:
+                run_nodes(scenario(args.duration), log_dir=log_dir)
+            except RuntimeError as error:  # timeouts: reported in the table, not fatal here
+                print(f"{executor}: {error}", flush=True)
         summary = SUMMARY.search((log_dir / "3_plant.log").read_text())
         wall = float(summary.group(3))
         rows.append({"executor": "EventsExecutor" if executor == "events"
