@@ -149,16 +149,9 @@ class DisplacementInput:
     def report(self, dropped_reference: int) -> Report:
         total = sum(self.dropped.values()) + dropped_reference
         values = {"samples": str(self.samples), "dropped_reference": str(dropped_reference),
-                  **{f"dropped_{reason}": str(n) for reason, n in self.dropped.items()},
-                  "displacement_timeouts": str(self.watchdog.trips),
-                  "displacement_timeout": f"{self.watchdog.timeout:g}",
-                  "holding": str(self.watchdog.expired)}
-        if self.watchdog.waiting:
-            return Report(WARN, "waiting for displacement", values)
-        if self.watchdog.expired:
-            return Report(WARN, f"displacement stopped for over {self.watchdog.timeout:g} s:"
-                          f" holding {self.safe_output:g} V", values)
-        return Report(OK, f"running; {total} messages dropped in all", values)
+                  **{f"dropped_{reason}": str(n) for reason, n in self.dropped.items()}}
+        return watched_report(self.watchdog, "displacement", self.safe_output, values,
+                              f"running; {total} messages dropped in all")
 
 
 class CommandInput:
@@ -198,13 +191,19 @@ class CommandInput:
     def report(self) -> Report:
         share = self.stale / self.steps if self.steps else 0.0
         values = {"steps": str(self.steps), "stale": str(self.stale),
-                  "stale_share": f"{share:.6f}", "dropped_commands": str(self.dropped),
-                  "command_timeouts": str(self.watchdog.trips),
-                  "command_timeout": f"{self.watchdog.timeout:g}",
-                  "holding": str(self.watchdog.expired)}
-        if self.watchdog.waiting:
-            return Report(WARN, "no voltage_command yet: holding 0 V", values)
-        if self.watchdog.expired:
-            return Report(WARN, f"voltage_command stopped for over {self.watchdog.timeout:g} s:"
-                          " holding 0 V", values)
-        return Report(OK, "running", values)
+                  "stale_share": f"{share:.6f}", "dropped_commands": str(self.dropped)}
+        return watched_report(self.watchdog, "command", 0.0, values, "running")
+
+
+def watched_report(watchdog: Watchdog, stream: str, held: float, values: dict[str, str],
+                   running: str) -> Report:
+    """WARN before the first input and while holding ``held`` volts, else OK with ``running``;
+    the values gain the watchdog's (``<stream>_timeouts``, ``<stream>_timeout``, holding)."""
+    values = {**values, f"{stream}_timeouts": str(watchdog.trips),
+              f"{stream}_timeout": f"{watchdog.timeout:g}", "holding": str(watchdog.expired)}
+    if watchdog.waiting:
+        return Report(WARN, f"waiting for {stream}: holding {held:g} V", values)
+    if watchdog.expired:
+        return Report(WARN, f"{stream} stopped for over {watchdog.timeout:g} s: holding {held:g} V",
+                      values)
+    return Report(OK, running, values)
