@@ -195,7 +195,7 @@ def ros_runner(lockstep: bool, log_dir: Path) -> RunCase:
     def run(case: Case, scene: Scenario, bag: Path) -> Run:
         if case.controller == "open_loop":
             return run_offline(case, scene, bag)
-        run_nodes(scene, bag, lockstep=lockstep, log_dir=log_dir)
+        run_nodes(scene, bag, lockstep=lockstep, log_dir=log_dir / case.name)
         return read_run(bag)
 
     return run

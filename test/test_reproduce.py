@@ -7,9 +7,18 @@ import pytest
 import yaml
 
 from piezo_control import analyze, identify
+from piezo_control.identify import Identification
 from piezo_control.metrics import tracking_metrics
 from piezo_control.report import write_report
-from piezo_control.reproduce import identification_run, reproduce, run_offline, summary
+from piezo_control.reproduce import (
+    Case,
+    identification_run,
+    reproduce,
+    ros_runner,
+    run_offline,
+    scenario,
+    summary,
+)
 from piezo_control.run_bag import read_run, write_run
 from piezo_control.simulation import Scenario, simulate
 from piezo_control.waveforms import Waveform
@@ -78,3 +87,20 @@ def test_reproduce_offline_writes_summary_report_and_bags(tmp_path):
             assert e["metrics"]["rms_error"] * 2 < twin["metrics"]["rms_error"]
     report = (tmp_path / "report.md").read_text()
     assert "PI against adaptive" in report and "figures/" in report
+
+
+def test_reproduce_through_the_nodes_gives_the_offline_metrics(ros_env, tmp_path):
+    """One Fig. 9 case through `piezo reproduce`'s node runner (lockstep) and offline."""
+    pytest.importorskip("rclpy")
+    case = Case("9", "adaptive", "tuned", "px300", Waveform("sine", 50e-6, 0.0, 2.0), periods=2)
+    identified = Identification(ke=11.7, theta0=0.8, theta1=7.5e5, theta2=190.0, theta3=0.3,
+                                fit_rms=0.0, simulation_rms=0.0, samples=0)
+    scene = scenario(case, identified)
+    offline = run_offline(case, scene, tmp_path / "offline")
+    nodes = ros_runner(lockstep=True, log_dir=tmp_path / "logs")(case, scene, tmp_path / "nodes")
+    skip = 1.0 / case.waveform.frequency
+    expected = tracking_metrics(offline.time, offline.reference, offline.displacement,
+                                offline.command, skip).as_dict()
+    got = tracking_metrics(nodes.time, nodes.reference, nodes.displacement, nodes.command,
+                           skip).as_dict()
+    assert got == pytest.approx(expected, rel=1e-9, nan_ok=True)
