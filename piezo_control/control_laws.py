@@ -112,7 +112,8 @@ class AdaptiveLaw:
     integrated by forward Euler over the sample period. What the paper leaves out and a discrete
     law needs, each a parameter: sgn smoothing (``sgn_width``), a dead zone on |z1|
     (``dead_zone``), projection of KE_hat onto [ke_min, ke_max] so it never reaches zero, and
-    projection of each theta_hat onto |theta_i| <= theta_bound * max(1, |theta_i_initial|).
+    projection of each theta_hat onto |theta_i| <= theta_bound * max(1, |theta_i_initial|),
+    and a leakage towards the initial estimates (sigma-modification, Ioannou and Kokotovic).
     Adaptation pauses while the output is saturated: eq. (16) assumes the computed u is applied.
     """
 
@@ -170,7 +171,11 @@ class AdaptiveLaw:
             name = f"theta{i}"
             limit = theta_limit(cfg, i)
             old = getattr(est, name)
-            value = clip(old - float(cfg[f"beta_{i}"]) * z2 * phi_i * dt, -limit, limit)
+            # eq. (17), plus the leakage (sigma-modification) towards the initial estimate
+            # that keeps a noisy or unmodelled z2 from walking the estimate away
+            rate = (float(cfg[f"beta_{i}"]) * z2 * phi_i
+                    + float(cfg["leakage"]) * (old - float(cfg[f"theta{i}_initial"])))
+            value = clip(old - rate * dt, -limit, limit)
             setattr(est, name, where(adapting, value, old))
 
     def align(

@@ -139,6 +139,15 @@ CONTROLLER_PARAMS = spec_table(
             _BIG,
         ),
         ParamSpec(
+            "leakage",
+            0.0,
+            "1/s",
+            "sigma-modification of eq. (17): theta_i_hat' -= leakage (theta_i_hat -"
+            " theta_i_initial); 0 is the law as printed",
+            0.0,
+            1e3,
+        ),
+        ParamSpec(
             "regressor",
             "measured",
             "",

@@ -153,6 +153,20 @@ def test_adaptation_step_is_eq16_eq17_forward_euler():
     assert u == pytest.approx(expected_u, rel=1e-12)
 
 
+def test_leakage_pulls_each_estimate_towards_its_initial_value():
+    x1, x2 = 1.2e-5, -1e-4
+    initial = dict(theta0_initial=0.1, theta1_initial=900.0, theta2_initial=2.0,
+                   theta3_initial=0.0)
+    law = AdaptiveLaw(EST)  # estimates 0.2, 1000, 3, -0.1: each away from its initial value
+    law.command(REF, x1, x2, cfg(beta_0=0.0, beta_3=0.0, leakage=4.0, **initial), DT)
+    # no adaptation rate: theta_i' = -leakage (theta_i - theta_i_initial), one Euler step
+    est = law.estimates
+    assert est.theta0 == pytest.approx(0.2 - 4.0 * (0.2 - 0.1) * DT, rel=1e-13)
+    assert est.theta1 == pytest.approx(1000.0 - 4.0 * (1000.0 - 900.0) * DT, rel=1e-13)
+    assert est.theta2 == pytest.approx(3.0 - 4.0 * (3.0 - 2.0) * DT, rel=1e-13)
+    assert est.theta3 == pytest.approx(-0.1 - 4.0 * (-0.1 - 0.0) * DT, rel=1e-13)
+
+
 def test_ke_projection_floor_and_ceiling():
     law = AdaptiveLaw(Estimates(ke=0.01))
     # z2 = x2 = -0.01, u = -(k1 + k2) z2 / ke = 121 V: KE_hat' = beta z2 u < 0, below the floor

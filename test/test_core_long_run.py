@@ -53,8 +53,6 @@ def test_long_run_stays_finite_bounded_and_tracks(run: Run) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="theta0_hat drifts about +12 m/s^2 per load cycle with"
-                   " the demo gains: no leakage, and the projection bound is 1e9 (docs/safety.md)")
 def test_long_run_friction_estimate_does_not_drift(run: Run) -> None:
     ends = per_minute(run, "theta0_hat")[:, -1]
     assert np.ptp(ends[1:]) < 0.5 * abs(ends[0])
