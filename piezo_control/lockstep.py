@@ -125,8 +125,8 @@ class ReferenceBuffer:
     """References by stamp, for the controller under sim time: sample t_k takes reference t_k.
 
     ``ready(t)`` once a reference stamped t or later is in; ``take(t)`` gives the latest stamped
-    at or before t (the exact one in lockstep) and forgets the older ones. References come in
-    stamp order (one publisher), so a deque suffices.
+    at or before t, advanced to t (the exact one in lockstep), and forgets the older ones.
+    References come in stamp order (one publisher), so a deque suffices.
     """
 
     def __init__(self, depth: int = STREAM_DEPTH) -> None:
@@ -139,6 +139,9 @@ class ReferenceBuffer:
         return bool(self._items) and self._items[-1][0] >= stamp_ns
 
     def take(self, stamp_ns: int) -> ReferencePoint:
+        """The latest reference at or before ``stamp_ns``, advanced to it (unchanged when the
+        stamps match, as in lockstep at the plant's rate)."""
         while len(self._items) > 1 and self._items[1][0] <= stamp_ns:
             self._items.popleft()
-        return self._items[0][1]
+        stamp, point = self._items[0]
+        return point if stamp == stamp_ns else point.extrapolated(max(stamp_ns - stamp, 0) * 1e-9)

@@ -32,8 +32,12 @@ from rclpy.time import Time
 from piezo_control.parameters import ParamSpec, Value, validated
 
 _INT64_MAX = 2**63 - 1
-FINE_WINDOW = 2e-4  # [s] before a deadline: short waits only, so a late wake-up stays small
-FINE_TIMEOUT = 5e-5  # [s]
+# A blocking spin_once overshoots its timeout by about 0.2 ms here (0.4 ms for a 0.2 ms wait),
+# so the last FINE_WINDOW before a deadline polls without blocking and the sample goes out close
+# to its instant. A longer window polls longer and takes the CPU the controller needs on two
+# cores: 0.3 ms measured best (stale commands 5-6 % against 11-13 % at 0.6 ms).
+FINE_WINDOW = 3e-4  # [s]
+FINE_TIMEOUT = 0.0  # [s] poll
 # Publisher history of the 1 kHz streams: 100 ms of slack for a slow subscriber (a recorder, a
 # plotter) before reliable delivery overwrites samples it has not acknowledged yet.
 STREAM_DEPTH = 100
@@ -173,8 +177,19 @@ class PiezoNode(Node):
             executor.spin_once(timeout_sec=IDLE_TIMEOUT)
 
 
+def reduce_timer_slack() -> None:
+    """Linux wakes a sleeping process up to 50 us late by default (timer slack); 1 ns here, so
+    the executor's waits end when asked. Elsewhere nothing changes."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        pr_set_timerslack = 29
+        ctypes.CDLL(None, use_errno=True).prctl(pr_set_timerslack, 1, 0, 0, 0)
+
+
 def main(node_class: Callable[[], PiezoNode], args: list[str] | None = None) -> int:
     """Init, run one node on one EventsExecutor until SIGINT/SIGTERM, shut down cleanly."""
+    reduce_timer_slack()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = StopFlag()
     # PIEZO_EXECUTOR=single: the default executor, only as `piezo bench`'s naive baseline.

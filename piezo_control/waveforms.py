@@ -27,6 +27,15 @@ class ReferencePoint:
     velocity: float
     acceleration: float
 
+    def extrapolated(self, dt: float) -> ReferencePoint:
+        """The point dt seconds later by its second-order Taylor expansion (a reference that
+        arrives at a lower rate than the samples, or between them, is advanced to the sample)."""
+        return ReferencePoint(
+            self.position + dt * (self.velocity + 0.5 * dt * self.acceleration),
+            self.velocity + dt * self.acceleration,
+            self.acceleration,
+        )
+
 
 def smoothstep(s: float) -> tuple[float, float, float]:
     """Quintic smoothstep E(s) and its first two derivatives, clamped outside [0, 1]."""

@@ -26,6 +26,8 @@ from piezo_control.waveforms import ReferencePoint
 
 JOINT = "stage"
 WATCHDOG_CHECK = 0.01  # [s] the hold comes at most this late after displacement_timeout
+# A reference older than this is held, not extrapolated further (its generator has stopped).
+MAX_EXTRAPOLATION = 0.02  # [s]
 
 
 def _component(values: list[float], index: int) -> float:
@@ -41,6 +43,7 @@ class ControllerNode(ros_common.PiezoNode):
         self.controller = Controller(self.params.values)
         self.period = float(self.params.values["period"])
         self.reference: ReferencePoint | None = None
+        self.reference_stamp_ns = 0
         # Under sim time (lockstep) sample t_k takes the reference stamped t_k; a sample that
         # comes before its reference waits here. In real time the latest reference is used.
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
@@ -50,6 +53,9 @@ class ControllerNode(ros_common.PiezoNode):
         self.dropped_reference = 0
         self.command_publisher = self.create_publisher(Float64, "voltage_command", STREAM_DEPTH)
         self.state_publisher = self.create_publisher(JointState, "controller_state", STREAM_DEPTH)
+        self.command_message = Float64()
+        self.state_message = JointState(name=list(STATE_FIELDS))
+        self.state_message.header.frame_id = JOINT
         self.create_subscription(JointState, "displacement", self._on_displacement, 10)
         self.create_subscription(JointTrajectory, "reference", self._on_reference, 10)
         self.create_service(Trigger, "~/reset", self._on_reset)
@@ -87,6 +93,7 @@ class ControllerNode(ros_common.PiezoNode):
             self.dropped_reference += 1
             return
         self.reference = candidate
+        self.reference_stamp_ns = ros_common.stamp_to_ns(msg.header.stamp)
         if self.sim_time:
             self.references.add(ros_common.stamp_to_ns(msg.header.stamp), candidate)
             if self.pending is not None and self.references.ready(
@@ -106,15 +113,19 @@ class ControllerNode(ros_common.PiezoNode):
         # Until a reference arrives, hold the stage where the first sample found it: a fixed
         # target, so the integrator and the estimates cannot drift (following x1 would).
         if self.reference is None:
-            self.reference = ReferencePoint(x1, 0.0, 0.0)
-        reference = self.references.take(stamp_ns) if self.sim_time else self.reference
+            self.reference, self.reference_stamp_ns = ReferencePoint(x1, 0.0, 0.0), stamp_ns
+        if self.sim_time:
+            reference = self.references.take(stamp_ns)
+        else:  # the latest reference, advanced to this sample's instant
+            ahead = (stamp_ns - self.reference_stamp_ns) * 1e-9
+            reference = self.reference.extrapolated(min(max(ahead, 0.0), MAX_EXTRAPOLATION))
         u = self.input.command(reference, x1, dt)
-        self.command_publisher.publish(Float64(data=u))
-        state = self.controller.state()
-        out = JointState(name=list(STATE_FIELDS), position=[state[f] for f in STATE_FIELDS])
-        out.header.stamp = msg.header.stamp
-        out.header.frame_id = JOINT
-        self.state_publisher.publish(out)
+        self.command_message.data = u
+        self.command_publisher.publish(self.command_message)
+        # One message object reused: the names are converted once, not on every sample.
+        self.state_message.position = list(self.controller.state().values())
+        self.state_message.header.stamp = msg.header.stamp
+        self.state_publisher.publish(self.state_message)
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self.controller.reset()

@@ -30,7 +30,10 @@ REFERENCE_PARAMS = spec_table([
     ParamSpec("frequency", 1.0, "Hz", "repetition frequency", 0.0, 1e4),
     ParamSpec("edge_time", DEFAULT_EDGE_TIME, "s", "duration of a smoothed square edge or corner",
               0.0, 10.0),
-    ParamSpec("rate", 1000.0, "Hz", "publication rate of reference", 1.0, 1e5, read_only=True),
+    ParamSpec("rate", 250.0, "Hz",
+              "publication rate in real time (the controller advances each reference to its"
+              " sample by its derivatives); under sim time every /clock tick is answered",
+              1.0, 1e5, read_only=True),
 ])
 
 
@@ -46,6 +49,8 @@ class ReferenceGeneratorNode(ros_common.PiezoNode):
         self.waveform = make_waveform(self.params.values)
         self.period = 1.0 / float(self.params.values["rate"])
         self.publisher = self.create_publisher(JointTrajectory, "reference", STREAM_DEPTH)
+        self.message = JointTrajectory(joint_names=[JOINT])
+        self.point_message = JointTrajectoryPoint()
         if self.get_parameter("use_sim_time").value:
             self.published_k = -1  # the last sample whose reference is out
             self.create_subscription(Clock, "/clock", self._on_clock, STREAM_DEPTH)
@@ -70,13 +75,13 @@ class ReferenceGeneratorNode(ros_common.PiezoNode):
         t = k * self.period
         point = self.waveform.evaluate(t)
         ns = round(t * 1e9)
-        msg = JointTrajectory(joint_names=[JOINT], points=[JointTrajectoryPoint(
-            positions=[point.position], velocities=[point.velocity],
-            accelerations=[point.acceleration],
-            time_from_start=Duration(sec=ns // 10**9, nanosec=ns % 10**9),
-        )])
-        msg.header.stamp = stamp.to_msg()
-        self.publisher.publish(msg)
+        out = self.point_message  # reused: the names are converted once, not per sample
+        out.positions, out.velocities = [point.position], [point.velocity]
+        out.accelerations = [point.acceleration]
+        out.time_from_start = Duration(sec=ns // 10**9, nanosec=ns % 10**9)
+        self.message.points = [out]
+        self.message.header.stamp = stamp.to_msg()
+        self.publisher.publish(self.message)
 
 
 def main(args: list[str] | None = None) -> int:
