@@ -17,7 +17,7 @@ import math
 import numpy as np
 import pytest
 
-from piezo_control.waveforms import Waveform, smoothstep, smoothstep_integral
+from piezo_control.waveforms import ReferencePoint, Waveform, smoothstep, smoothstep_integral
 
 EPS = np.finfo(float).eps
 H = 1e-7
@@ -181,3 +181,15 @@ def test_sine_step_constant_by_hand():
 def test_invalid_arguments_raise(kwargs):
     with pytest.raises(ValueError):
         Waveform(**kwargs)
+
+
+def test_reference_point_extrapolation_is_the_second_order_taylor_step():
+    point = ReferencePoint(1.0, 2.0, 4.0).extrapolated(0.5)
+    # x + v dt + a dt^2 / 2 = 1 + 1 + 0.5; v + a dt = 4; a unchanged
+    assert (point.position, point.velocity, point.acceleration) == (2.5, 4.0, 4.0)
+    assert ReferencePoint(1.0, 2.0, 4.0).extrapolated(0.0) == ReferencePoint(1.0, 2.0, 4.0)
+    # on a sine, 4 ms ahead (the reference generator's period) is off by ~ A w^3 dt^3 / 6
+    sine = Waveform("sine", 50e-6, 0.0, 1.0)
+    ahead = sine.evaluate(0.3).extrapolated(4e-3)
+    assert abs(ahead.position - sine.evaluate(0.304).position) < 50e-6 * (2 * math.pi) ** 3 * (
+        4e-3) ** 3 / 6 * 1.01
