@@ -214,32 +214,19 @@ def loop_statistics(ticks: np.ndarray, arrivals: np.ndarray, start: float,
                     end: float) -> dict[str, Any]:
     """Rate, period deviation, latency and stale share of the samples taken in [start, end).
 
-    The n-th command answers the n-th sample the controller saw; the samples published before
-    its subscription matched got none, so commands are aligned to the sample taken last before
-    the first command arrived. A controller that skips samples (the naive baseline does) breaks
-    that count: then each command is charged to the last sample before it ("last-sample"
-    pairing, a lower bound of the latency) and a sample is stale if no command came since the
-    previous one.
+    Float64 commands carry no stamp, so each command is charged to the last sample taken before
+    it arrived: the latency is that of the freshest possible pairing (a lower bound when the
+    controller falls behind), and a sample is stale if no command came in the period after the
+    previous one, which is what the plant's own stale count sees. (Counting commands against
+    samples instead mispairs the whole run after a single lost message.)
     """
     inside = np.flatnonzero((ticks >= start) & (ticks < end))
     t = ticks[inside]
     in_window = np.count_nonzero((arrivals >= start) & (arrivals < end))
-    if in_window >= 0.99 * t.size:
-        pairing = "count"
-        offset = int(np.searchsorted(ticks, arrivals[0])) - 1
-        answered = min(ticks.size - offset, arrivals.size)
-        answer = np.full(ticks.size, np.inf)  # arrival of the command computed from a sample
-        answer[offset:offset + answered] = arrivals[:answered]
-        latency = answer[inside] - t
-        latency = latency[np.isfinite(latency)]  # samples taken before the controller listened
-        # Stale: when sample k was taken, the command computed from sample k-1 was not in yet.
-        stale = answer[inside[1:] - 1] > ticks[inside[1:]]
-    else:
-        pairing = "last-sample"
-        charged = np.searchsorted(ticks, arrivals, side="right") - 1
-        mine = (charged >= inside[0]) & (charged <= inside[-1])
-        latency = arrivals[mine] - ticks[charged[mine]]
-        stale = np.bincount(charged[charged >= 0], minlength=ticks.size)[inside[1:] - 1] == 0
+    charged = np.searchsorted(ticks, arrivals, side="right") - 1
+    mine = (charged >= inside[0]) & (charged <= inside[-1])
+    latency = arrivals[mine] - ticks[charged[mine]]
+    stale = np.bincount(charged[charged >= 0], minlength=ticks.size)[inside[1:] - 1] == 0
     deviation = np.abs(np.diff(t) - PERIOD) * 1e3
     latency = latency * 1e3
     return {"rate_hz": (t.size - 1) / (t[-1] - t[0]),
@@ -250,7 +237,7 @@ def loop_statistics(ticks: np.ndarray, arrivals: np.ndarray, start: float,
             "latency_p99_ms": float(np.percentile(latency, 99)),
             "latency_max_ms": float(latency.max()),
             "stale_pct": 100.0 * float(np.mean(stale)),
-            "commands_per_sample": in_window / t.size, "pairing": pairing}
+            "commands_per_sample": in_window / t.size}
 
 
 def measure_loop(duration: float, executor: str, load: bool, log_dir: Path) -> dict[str, Any]:

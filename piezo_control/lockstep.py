@@ -51,7 +51,8 @@ class LockstepLoop:
 
     def __init__(self, node: Node, rate: float, tick: Callable[[int, Time], None],
                  answered: Callable[[], bool], peers_ready: Callable[[], bool],
-                 timeout: float, samples: int = 0) -> None:
+                 timeout: float, samples: int = 0,
+                 resend: Callable[[], None] = lambda: None) -> None:
         self.node = node
         self.period_ns = round(1e9 / rate)
         self.tick = tick
@@ -59,6 +60,7 @@ class LockstepLoop:
         self.peers_ready = peers_ready
         self.timeout = timeout
         self.samples = samples  # run k = 0 .. samples-1, then return; 0: until stopped
+        self.resend = resend  # publishes the last sample again (its stamp makes it idempotent)
         self.timeouts = 0
         self.clock_publisher = node.create_publisher(Clock, "/clock", STREAM_DEPTH)
         self.clock = Clock()
@@ -107,6 +109,7 @@ class LockstepLoop:
                 return False
             if now >= repeat:
                 self.clock_publisher.publish(self.clock)
+                self.resend()  # the controller drops a sample it has seen (same stamp)
                 repeat = now + CLOCK_REPEAT
             executor.spin_once(timeout_sec=min(deadline, repeat) - now)
         return True

@@ -32,19 +32,18 @@ def test_bench_plant_and_offline(capsys, tmp_path):
 
 def test_loop_statistics_pairs_commands_with_their_samples():
     # samples every 1 ms; the controller's first command answers sample 2, 0.3 ms after it;
-    # the command of sample 500 comes 1.2 ms late: sample 501 steps without it (stale)
+    # the command of sample 500 comes 1.2 ms late: sample 501 steps without it (stale), and the
+    # late command is charged to sample 501, 0.2 ms after it (the freshest possible pairing)
     ticks = np.arange(1000) * 1e-3
     arrivals = ticks[2:] + 3e-4
     arrivals[498] = ticks[500] + 1.2e-3
     stats = bench.loop_statistics(ticks, arrivals, 0.0, 1.0)
-    assert stats["pairing"] == "count"
     assert stats["rate_hz"] == pytest.approx(1000.0)
     assert stats["latency_p50_ms"] == pytest.approx(0.3)
-    assert stats["latency_max_ms"] == pytest.approx(1.2)
+    assert stats["latency_max_ms"] == pytest.approx(0.3)
     assert stats["stale_pct"] == pytest.approx(100.0 * 3 / 999)  # samples 1, 2 and 501
-    # a controller that answers every other sample only: charged to the last sample before
+    # a controller that answers every other sample only
     skipping = bench.loop_statistics(ticks, ticks[::2] + 3e-4, 0.0, 1.0)
-    assert skipping["pairing"] == "last-sample"
     assert skipping["latency_max_ms"] == pytest.approx(0.3)
     assert skipping["stale_pct"] == pytest.approx(100.0 * 499 / 999)
 

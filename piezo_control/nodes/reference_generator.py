@@ -63,7 +63,10 @@ class ReferenceGeneratorNode(ros_common.PiezoNode):
     def _on_clock(self, msg: Clock) -> None:
         # One sample ahead, so the controller has the next reference before its sample.
         now_k = round(ros_common.stamp_to_ns(msg.clock) * 1e-9 / self.period)
-        for k in range(max(self.published_k + 1, now_k), now_k + 2):
+        # A repeated tick (the plant still waits) is answered again: the first answer may have
+        # gone out before the controller's subscription had matched.
+        first = now_k if now_k + 1 <= self.published_k else max(self.published_k + 1, now_k)
+        for k in range(first, now_k + 2):
             self._tick(k, Time(nanoseconds=round(k * self.period * 1e9)))
         self.published_k = max(self.published_k, now_k + 1)
 
