@@ -40,6 +40,7 @@ POLL = 0.01  # [s] spin timeout while waiting for peers
 # [s] while a command is awaited, /clock is repeated this often: a reference generator whose
 # /clock link matched late (graph counts run ahead of matching) still gets every tick.
 CLOCK_REPEAT = 0.02
+FIRST_ANSWER_TIMEOUT = 10.0  # [s]
 TIMEOUT_LOG_EVERY = 5.0  # [s] at most one timeout warning per this long (the count is exact)
 
 
@@ -72,7 +73,7 @@ class LockstepLoop:
         k, start = 0, time.monotonic()
         try:
             while not stop:
-                if k > 0 and not self._wait_for_answer(executor, stop):
+                if k > 0 and not self._wait_for_answer(executor, stop, k == 1):
                     if stop:
                         return
                     self._timed_out(k)
@@ -100,8 +101,11 @@ class LockstepLoop:
             logger.info("lockstep: peers matched, sim time starts at 0")
         return not stop
 
-    def _wait_for_answer(self, executor: Executor, stop: StopFlag) -> bool:
-        deadline = time.monotonic() + self.timeout
+    def _wait_for_answer(self, executor: Executor, stop: StopFlag, first: bool = False) -> bool:
+        # The first answer also waits for discovery: the controller's time source can match
+        # /clock a second or more before the reference generator's does, and sample 0 needs both.
+        timeout = max(self.timeout, FIRST_ANSWER_TIMEOUT) if first else self.timeout
+        deadline = time.monotonic() + timeout
         repeat = time.monotonic() + CLOCK_REPEAT
         while not self.answered():
             now = time.monotonic()
