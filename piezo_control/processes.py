@@ -44,7 +44,7 @@ def start_node(executable: str, ros_args: Sequence[str] = (), env: dict[str, str
                             stdout=output, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
 
 
-def stop(process: subprocess.Popen, timeout: float = 5.0) -> int:
+def stop(process: subprocess.Popen, timeout: float = 10.0) -> int:
     """SIGINT, then SIGKILL if the node does not exit in ``timeout`` seconds."""
     if process.poll() is None:
         process.send_signal(signal.SIGINT)

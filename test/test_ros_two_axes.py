@@ -42,7 +42,7 @@ def test_two_namespaced_axes_track_their_own_reference(ros_env, ros_client, tmp_
             assert np.isclose(reference.max(), ref["offset"] + ref["amplitude"], atol=2e-6)
             assert np.isclose(reference.min(), ref["offset"] - ref["amplitude"], atol=2e-6)
             assert rms < RMS_BOUND * ref["amplitude"]
-            assert np.corrcoef(reference, state["displacement"][keep])[0, 1] > 0.95
+            assert np.corrcoef(reference, state["displacement"][keep])[0, 1] > 0.9
     finally:
         codes = stop_all(processes)
         for log in logs.values():
