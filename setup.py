@@ -23,7 +23,7 @@ setup(
     extras_require={
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces", "PyYAML"],
         "analysis": ["mcap", "rosbags", "matplotlib", "scipy"],
-        "test": ["pytest", "hypothesis", "scipy", "ruff", "PyYAML"],
+        "test": ["pytest", "pytest-rerunfailures", "hypothesis", "scipy", "ruff", "PyYAML"],
     },
     zip_safe=True,
     maintainer="piezo_control maintainers",

@@ -35,7 +35,8 @@ from rosgraph_msgs.msg import Clock
 from piezo_control.ros_common import STREAM_DEPTH, StopFlag
 from piezo_control.waveforms import ReferencePoint
 
-SETTLE = 0.5  # [s] after the plant's links match, for the links among the other nodes
+SETTLE = 1.0  # [s] after the plant's links match: the readers must match the writers too (0.5 s
+#             left a late recorder without the first 109 samples once)
 POLL = 0.01  # [s] spin timeout while waiting for peers
 # [s] while a command is awaited, /clock is repeated this often: a reference generator whose
 # /clock link matched late (graph counts run ahead of matching) still gets every tick.
@@ -52,8 +53,7 @@ class LockstepLoop:
 
     def __init__(self, node: Node, rate: float, tick: Callable[[int, Time], None],
                  answered: Callable[[], bool], peers_ready: Callable[[], bool],
-                 timeout: float, samples: int = 0,
-                 resend: Callable[[], None] = lambda: None) -> None:
+                 timeout: float, samples: int = 0) -> None:
         self.node = node
         self.period_ns = round(1e9 / rate)
         self.tick = tick
@@ -61,7 +61,6 @@ class LockstepLoop:
         self.peers_ready = peers_ready
         self.timeout = timeout
         self.samples = samples  # run k = 0 .. samples-1, then return; 0: until stopped
-        self.resend = resend  # publishes the last sample again (its stamp makes it idempotent)
         self.timeouts = 0
         self.clock_publisher = node.create_publisher(Clock, "/clock", STREAM_DEPTH)
         self.clock = Clock()
@@ -113,7 +112,6 @@ class LockstepLoop:
                 return False
             if now >= repeat:
                 self.clock_publisher.publish(self.clock)
-                self.resend()  # the controller drops a sample it has seen (same stamp)
                 repeat = now + CLOCK_REPEAT
             executor.spin_once(timeout_sec=min(deadline, repeat) - now)
         return True

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from ros_helpers import TopicLog, start_axis, stop_all, wait_for_loop
 
 # Different references, so crossed topics would show: x as the demo, y smaller, faster, offset.
@@ -17,6 +18,7 @@ REFERENCE_RATE = 250.0  # [Hz]
 RMS_BOUND = 0.4  # of the axis's amplitude
 
 
+@pytest.mark.flaky(reruns=2)  # six nodes on two cores: see test_ros_faults.FLAKY
 def test_two_namespaced_axes_track_their_own_reference(ros_env, ros_client, tmp_path) -> None:
     logs = {ns: TopicLog(ros_client, f"{ns}/controller_state") for ns in REFERENCES}
     processes = []

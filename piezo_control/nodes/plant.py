@@ -111,8 +111,7 @@ class PlantNode(ros_common.PiezoNode):
                 self, float(values["rate"]), self._tick, lambda: self.input.fresh,
                 self._peers_ready,
                 float(values["lockstep_timeout"]),
-                round(float(values["lockstep_duration"]) * float(values["rate"])),
-                resend=lambda: self.publisher.publish(self.last_sample))
+                round(float(values["lockstep_duration"]) * float(values["rate"])))
         else:
             self.loop = ros_common.DeadlineLoop(self, float(values["rate"]), self._tick)
         if values["timing_output"]:
@@ -151,7 +150,6 @@ class PlantNode(ros_common.PiezoNode):
         msg.header.stamp = stamp.to_msg()
         msg.header.frame_id = JOINT
         self.publisher.publish(msg)
-        self.last_sample = msg
         self.samples += 1
 
 
