@@ -26,8 +26,9 @@ from piezo_control.waveforms import ReferencePoint
 
 JOINT = "stage"
 WATCHDOG_CHECK = 0.01  # [s] the hold comes at most this late after displacement_timeout
-# A reference older than this is held, not extrapolated further (its generator has stopped).
-MAX_EXTRAPOLATION = 0.02  # [s]
+# A reference older than this is held, not extrapolated further: its generator has stopped or
+# stalled, and a square edge's jerk makes long extrapolations wrong.
+MAX_EXTRAPOLATION = 0.002  # [s]
 
 
 def _component(values: list[float], index: int) -> float:

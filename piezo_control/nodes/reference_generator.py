@@ -30,7 +30,9 @@ REFERENCE_PARAMS = spec_table([
     ParamSpec("frequency", 1.0, "Hz", "repetition frequency", 0.0, 1e4),
     ParamSpec("edge_time", DEFAULT_EDGE_TIME, "s", "duration of a smoothed square edge or corner",
               0.0, 10.0),
-    ParamSpec("rate", 250.0, "Hz",
+    # 1 kHz: the controller advances a reference to its sample by its derivatives, and across a
+    # 10 ms square edge (jerk up to 3000 m/s^3 at 50 um) 4 ms of that is 32 um wrong, 1 ms 0.5.
+    ParamSpec("rate", 1000.0, "Hz",
               "publication rate in real time (the controller advances each reference to its"
               " sample by its derivatives); under sim time every /clock tick is answered",
               1.0, 1e5, read_only=True),
