@@ -32,12 +32,8 @@ from rclpy.time import Time
 from piezo_control.parameters import ParamSpec, Value, validated
 
 _INT64_MAX = 2**63 - 1
-# A blocking spin_once overshoots its timeout by about 0.2 ms here (0.4 ms for a 0.2 ms wait),
-# so the last FINE_WINDOW before a deadline polls without blocking and the sample goes out close
-# to its instant. A longer window polls longer and takes the CPU the controller needs on two
-# cores: 0.3 ms measured best (stale commands 5-6 % against 11-13 % at 0.6 ms).
-FINE_WINDOW = 3e-4  # [s]
-FINE_TIMEOUT = 0.0  # [s] poll
+FINE_WINDOW = 2e-4  # [s] before a deadline: short waits only, so a late wake-up stays small
+FINE_TIMEOUT = 5e-5  # [s] (polling with 0 s took the CPU the other nodes needed at start-up)
 # Publisher history of the 1 kHz streams: 100 ms of slack for a slow subscriber (a recorder, a
 # plotter) before reliable delivery overwrites samples it has not acknowledged yet.
 STREAM_DEPTH = 100
