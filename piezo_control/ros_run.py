@@ -2,7 +2,7 @@
 processes over DDS, recorded as a bag and read back as a Run.
 
 In lockstep (plant ``clock_mode: lockstep``, the others ``use_sim_time: true``; see
-piezo_control.lockstep) the run equals ``simulation.simulate(scenario)`` and repeats exactly, as
+piezo_control.ros_lockstep) the run equals ``simulation.simulate(scenario)`` and repeats exactly, as
 fast as the loop allows. ``lockstep=False`` runs it on the wall clock instead, as deployed.
 
 Scenario -> parameters: ``preset`` -> plant ``preset``, ``signal_chain``, ``sensor_noise``;

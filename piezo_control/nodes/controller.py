@@ -18,10 +18,10 @@ from trajectory_msgs.msg import JointTrajectory
 
 from piezo_control import ros_common, safety
 from piezo_control.control_laws import STATE_FIELDS, Controller
-from piezo_control.lockstep import ReferenceBuffer
 from piezo_control.parameters import CONTROLLER_PARAMS, Value
 from piezo_control.ros_common import STREAM_DEPTH
 from piezo_control.ros_diagnostics import DiagnosticsPublisher
+from piezo_control.ros_lockstep import ReferenceBuffer
 from piezo_control.waveforms import ReferencePoint
 
 JOINT = "stage"

@@ -6,7 +6,7 @@ t_k = t0 + k / rate, k = 0 being the initial state; subscribes ``voltage_command
 ``command_timeout`` the stage gets 0 V: a dead controller must not leave its last voltage on.
 Stale steps (no fresh command), dropped commands and timeouts are reported on /diagnostics.
 
-``clock_mode: lockstep`` runs on sim time instead (see piezo_control.lockstep): the plant
+``clock_mode: lockstep`` runs on sim time instead (see piezo_control.ros_lockstep): the plant
 publishes ``/clock``, stamps t_k = k / rate from 0 and steps once the command of the previous
 sample has arrived, as fast as the loop allows.
 """
@@ -22,11 +22,11 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from piezo_control import ros_common, safety
-from piezo_control.lockstep import LockstepLoop
 from piezo_control.parameters import ParamSpec, Value, spec_table
 from piezo_control.ros_common import STREAM_DEPTH
 from piezo_control.ros_diagnostics import DiagnosticsPublisher
-from piezo_control.timing import TimingProbe
+from piezo_control.ros_lockstep import LockstepLoop
+from piezo_control.ros_timing import TimingProbe
 from piezo_sim.presets import PRESETS, Preset, get_preset
 from piezo_sim.stage import Stage
 

@@ -3,7 +3,7 @@
 ``reference`` is trajectory_msgs/JointTrajectory with one point for joint 'stage'. Time runs from
 node start and is never restarted, so changing the waveform live keeps the phase continuous.
 
-With ``use_sim_time: true`` (lockstep, see piezo_control.lockstep) it has no loop of its own:
+With ``use_sim_time: true`` (lockstep, see piezo_control.ros_lockstep) it has no loop of its own:
 each ``/clock`` t_k is answered with the references of t_k and t_k+1, stamped with their
 instants and evaluated there, the waveform's time being sim time (as in the offline core).
 """
