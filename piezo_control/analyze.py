@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from piezo_control.metrics import Metrics, tracking_metrics
+from piezo_control.metrics import Metrics, rms, tracking_metrics
 from piezo_control.simulation import Run
 
 MICRO = 1e6
@@ -46,7 +46,7 @@ def markdown_table(rows: Sequence[Analysed]) -> str:
     for row in rows:
         m = row.metrics
         if m is None:
-            lines.append(f"| {row.label} | open loop | | | | | | | {rms_text(row.run.command)}"
+            lines.append(f"| {row.label} | open loop | | | | | | | {rms(row.run.command):.3f}"
                          f" | {np.max(np.abs(row.run.command)):.3f} | |")
             continue
         lines.append(
@@ -56,10 +56,6 @@ def markdown_table(rows: Sequence[Analysed]) -> str:
             f"| {fmt(m.steady_state_error * MICRO, 3)} | {m.rms_command:.3f} "
             f"| {m.peak_command:.3f} | {fmt(m.saturated_time, 3)} |")
     return "\n".join(lines)
-
-
-def rms_text(values: np.ndarray) -> str:
-    return f"{math.sqrt(float(np.mean(np.square(values)))):.3f}"
 
 
 def fmt(value: float, digits: int) -> str:

@@ -33,7 +33,7 @@ from piezo_control.processes import config_file
 from piezo_control.run_bag import read_run, write_run
 from piezo_control.simulation import Run, Scenario, simulate
 from piezo_control.waveforms import Waveform
-from piezo_sim.presets import Preset, get_preset
+from piezo_sim.presets import PX300_AMPLIFIER_GAIN, PX300_SENSOR_GAIN, Preset, get_preset
 from piezo_sim.stage import Stage
 
 UM = 1e-6
@@ -44,14 +44,13 @@ PRINTED = {  # Section IV-B, taken literally in SI units; the paper gives no ini
     "beta_1": 1e-3, "beta_2": 1e-3, "beta_3": 1e-3, "regressor": "measured", "sgn_width": 0.0,
     "theta0_initial": 0.0, "theta1_initial": 0.0, "theta2_initial": 0.0, "theta3_initial": 0.0,
 }
-SENSOR_GAIN = 41.67e3  # [V/m]
-AMPLIFIER_GAIN = 10.0
 # The printed gains under the reading that makes them behave as the paper says: PI error in
 # sensor volts, output in actuator volts; the adaptive law with its printed gains, seeded with
 # the identified estimates and built on the desired-compensation regressor.
 INTERPRETED = {
     **PRINTED,
-    "kp": 1.5 * SENSOR_GAIN / AMPLIFIER_GAIN, "ki": 25.0 * SENSOR_GAIN / AMPLIFIER_GAIN,
+    "kp": 1.5 * PX300_SENSOR_GAIN / PX300_AMPLIFIER_GAIN,
+    "ki": 25.0 * PX300_SENSOR_GAIN / PX300_AMPLIFIER_GAIN,
     "regressor": "desired",
 }
 CONFIGURATIONS = ("tuned", "interpreted", "printed")
