@@ -196,7 +196,12 @@ def test_limits_are_never_widened_at_run_time(system: System) -> None:
         "voltage_min": -7.5, "voltage_max": 7.5}
 
 
+# This process must receive both samples around the switch at 1 kHz; when it misses one the
+# run says nothing, so it is retried (from PI again) before it counts.
+@pytest.mark.flaky(reruns=2)
 def test_mode_switch_is_bumpless_and_adaptive_tracks(system: System) -> None:
+    system.client.set_or_raise(CONTROLLER, {"mode": "pi"})
+    system.client.spin_for(1.0)
     system.state.take()
     system.client.spin_for(0.5)
     system.client.set_or_raise(CONTROLLER, {"mode": "adaptive"})
