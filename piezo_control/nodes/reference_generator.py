@@ -6,6 +6,7 @@ node start and is never restarted, so changing the waveform live keeps the phase
 With ``use_sim_time: true`` (lockstep, see piezo_control.ros_lockstep) it has no loop of its own:
 each ``/clock`` t_k is answered with the references of t_k and t_k+1, stamped with their
 instants and evaluated there, the waveform's time being sim time (as in the offline core).
+A /clock that goes back starts the answers again from there (a new lockstep episode).
 """
 
 from __future__ import annotations
@@ -65,6 +66,8 @@ class ReferenceGeneratorNode(ros_common.PiezoNode):
     def _on_clock(self, msg: Clock) -> None:
         # One sample ahead, so the controller has the next reference before its sample.
         now_k = round(ros_common.stamp_to_ns(msg.clock) * 1e-9 / self.period)
+        if now_k + 1 < self.published_k:  # sim time went back (a new lockstep episode)
+            self.published_k = -1
         # A repeated tick (the plant still waits) is answered again: the first answer may have
         # gone out before the controller's subscription had matched.
         first = now_k if now_k + 1 <= self.published_k else max(self.published_k + 1, now_k)
