@@ -5,20 +5,27 @@ Protocol (plant ``clock_mode: lockstep``, every other node ``use_sim_time: true`
 1. the plant waits until its own links are matched (``lockstep_subscribers`` subscriptions of
    ``displacement``, a publisher of ``voltage_command``, a subscription of ``/clock``), then
    leaves discovery ``SETTLE`` seconds to match the other nodes' links among themselves;
-2. for k = 0, 1, ...: it publishes ``/clock`` = t_k = k T (T = 1 / rate, from 0) and the
-   sample stamped t_k; the reference generator answers each ``/clock`` with the references
-   stamped t_k and t_k+1 (so the next one is already there when its sample comes; ``/clock``
-   is repeated while the plant waits, in case a link matched late); the controller computes
-   u_k from the sample and the reference of the same stamp;
+2. an episode: for k = 0, 1, ...: it publishes ``/clock`` = t_k = k T (T = 1 / rate, from 0)
+   and the sample stamped t_k; the reference generator answers each ``/clock`` with the
+   references stamped t_k and t_k+1 (so the next one is already there when its sample comes;
+   ``/clock`` is repeated while the plant waits, in case a link matched late); the controller
+   computes u_k from the sample and the reference of the same stamp;
 3. the plant steps to t_k+1 once a command has arrived after it published sample k, or after
    ``lockstep_timeout`` seconds with the held command: counted in ``timeouts`` and logged;
-4. with ``lockstep_duration`` set it exits once the command of its last sample is in, printing
-   ``lockstep: N samples, M timeouts, W s`` (W: wall time since sim time 0).
+4. an episode of N samples ends once the command of sample N-1 is in; the plant prints
+   ``lockstep: N samples, M timeouts, W s`` (W: wall time since sim time 0) and publishes the
+   same on ``~/lockstep_episode`` (diagnostic_msgs/DiagnosticStatus, latched).
+
+Episodes start either once, when the peers are matched (``lockstep_start: on_peers``; with
+``lockstep_duration`` set the plant exits after it), or on each ``~/run_episode`` call
+(``on_request``): the plant then resets its stage and sim time restarts from 0, so one set of
+running nodes serves many runs (``piezo_control.ros_session``). The controller and the
+reference generator take a /clock that goes back to 0 as a new run.
 
 Without a timeout every sample gets the command computed from it, whatever the load of the
 machine, so a run equals the offline core's (piezo_control.simulation) and repeats exactly.
 A command that arrives after its timeout is taken as the next sample's (Float64 carries no
-stamp to tell), so a run with timeouts is neither: ros_run treats it as failed.
+stamp to tell), so a run with timeouts is neither: ros_session treats it as failed.
 """
 
 from __future__ import annotations
@@ -26,9 +33,12 @@ from __future__ import annotations
 import time
 from collections import deque
 from collections.abc import Callable
+from dataclasses import dataclass
 
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.executors import Executor
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 
@@ -43,32 +53,87 @@ POLL = 0.01  # [s] spin timeout while waiting for peers
 CLOCK_REPEAT = 0.02
 FIRST_ANSWER_TIMEOUT = 10.0  # [s]
 TIMEOUT_LOG_EVERY = 5.0  # [s] at most one timeout warning per this long (the count is exact)
+# The last episode's summary waits for a late subscriber, as a latched topic does in ROS 1.
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+@dataclass(frozen=True)
+class EpisodeSummary:
+    """How one lockstep episode went: what ros_session checks before it trusts a run."""
+
+    episode: int  # 1, 2, ... per plant process
+    samples: int
+    timeouts: int
+    wall_time: float  # [s] from sim time 0 to the last command
+
+    def __str__(self) -> str:
+        return f"lockstep: {self.samples} samples, {self.timeouts} timeouts, {self.wall_time:.3f} s"
+
+    def to_status(self, name: str) -> DiagnosticStatus:
+        values = {"episode": self.episode, "samples": self.samples, "timeouts": self.timeouts,
+                  "wall_time": self.wall_time}
+        return DiagnosticStatus(
+            level=DiagnosticStatus.WARN if self.timeouts else DiagnosticStatus.OK, name=name,
+            message=str(self), values=[KeyValue(key=k, value=repr(v)) for k, v in values.items()])
+
+    @classmethod
+    def from_status(cls, status: DiagnosticStatus) -> EpisodeSummary:
+        values = {kv.key: kv.value for kv in status.values}
+        return cls(int(values["episode"]), int(values["samples"]), int(values["timeouts"]),
+                   float(values["wall_time"]))
 
 
 class LockstepLoop:
     """Calls ``tick(k, stamp)`` with stamp t_k = k T on sim time, each once ``answered()``.
 
     The same contract as ros_common.DeadlineLoop, so the plant's tick serves both clocks.
+    ``on_request=False``: one episode of ``samples`` once the peers are matched, then ``run``
+    returns (``samples`` = 0: until stopped). ``on_request=True``: an episode per
+    ``request(samples)``, until stopped (the caller resets what the episode starts from).
     """
 
     def __init__(self, node: Node, rate: float, tick: Callable[[int, Time], None],
                  answered: Callable[[], bool], peers_ready: Callable[[], bool],
-                 timeout: float, samples: int = 0) -> None:
+                 timeout: float, samples: int = 0, on_request: bool = False) -> None:
         self.node = node
         self.period_ns = round(1e9 / rate)
         self.tick = tick
         self.answered = answered
         self.peers_ready = peers_ready
         self.timeout = timeout
-        self.samples = samples  # run k = 0 .. samples-1, then return; 0: until stopped
+        self.on_request = on_request
+        self.requested: int | None = None if on_request else samples
+        self.running = False
+        self.episodes = 0
         self.timeouts = 0
         self.clock_publisher = node.create_publisher(Clock, "/clock", STREAM_DEPTH)
+        self.episode_publisher = node.create_publisher(DiagnosticStatus, "~/lockstep_episode",
+                                                       LATCHED)
         self.clock = Clock()
         self._last_warning = -float("inf")
+
+    def request(self, samples: int) -> None:
+        """Start an episode of ``samples`` (> 0) from sim time 0; RuntimeError if one runs."""
+        if self.running or self.requested is not None:
+            raise RuntimeError("an episode is already running")
+        self.requested = samples
 
     def run(self, executor: Executor, stop: StopFlag) -> None:
         if not self._wait_for_peers(executor, stop):
             return
+        while not stop:
+            if self.requested is None:
+                executor.spin_once(timeout_sec=POLL)
+                continue
+            samples, self.requested = self.requested, None
+            self._episode(executor, stop, samples)
+            if not self.on_request:
+                return
+
+    def _episode(self, executor: Executor, stop: StopFlag, samples: int) -> None:
+        self.running, self.timeouts = True, 0
+        self.episodes += 1
         k, start = 0, time.monotonic()
         try:
             while not stop:
@@ -76,16 +141,18 @@ class LockstepLoop:
                     if stop:
                         return
                     self._timed_out(k)
-                if k == self.samples > 0:  # the last sample's command is in: done
+                if k == samples > 0:  # the last sample's command is in: done
                     return
                 stamp = Time(nanoseconds=k * self.period_ns)
                 self.clock = Clock(clock=stamp.to_msg())
                 self.clock_publisher.publish(self.clock)
                 self.tick(k, stamp)
                 k += 1
-        finally:  # the summary ros_run reads from the log: a timeout must not go unnoticed
-            print(f"lockstep: {k} samples, {self.timeouts} timeouts,"
-                  f" {time.monotonic() - start:.3f} s", flush=True)
+        finally:  # a timeout must not go unnoticed: in the log and on the topic
+            self.running = False
+            summary = EpisodeSummary(self.episodes, k, self.timeouts, time.monotonic() - start)
+            print(summary, flush=True)
+            self.episode_publisher.publish(summary.to_status(self.node.get_fully_qualified_name()))
 
     def _wait_for_peers(self, executor: Executor, stop: StopFlag) -> bool:
         logger = self.node.get_logger()

@@ -4,6 +4,10 @@ Subscribes ``displacement`` (sensor_msgs/JointState) and ``reference``
 (trajectory_msgs/JointTrajectory); publishes ``voltage_command`` (std_msgs/Float64) and
 ``controller_state`` (sensor_msgs/JointState: name = STATE_FIELDS, position = their values,
 stamp = the sample's). Malformed input is dropped and counted, never acted on.
+
+The displacement watchdog runs on the node's clock under sim time (a lockstep plant that pauses
+between episodes stops time, nothing is late), on the monotonic clock otherwise. ``~/reset``
+(std_srvs/Trigger) clears the integrator, the estimates and the references: a new run.
 """
 
 from __future__ import annotations
@@ -48,6 +52,7 @@ class ControllerNode(ros_common.PiezoNode):
         # Under sim time (lockstep) sample t_k takes the reference stamped t_k; a sample that
         # comes before its reference waits here. In real time the latest reference is used.
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
+        self.now = self._sim_now if self.sim_time else time.monotonic
         self.references = ReferenceBuffer()
         self.pending: JointState | None = None
         self.input = self._new_input()
@@ -69,8 +74,11 @@ class ControllerNode(ros_common.PiezoNode):
                                         float(self.params.values["displacement_timeout"]),
                                         self.period)
 
+    def _sim_now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
     def _check_watchdog(self) -> None:
-        if self.input.check(time.monotonic()):  # displacement stopped: the stage goes safe
+        if self.input.check(self.now()):  # displacement stopped: the stage goes safe
             self.command_publisher.publish(Float64(data=self.input.safe_output))
             self.get_logger().warning(self.input.report(self.dropped_reference).message)
 
@@ -107,7 +115,7 @@ class ControllerNode(ros_common.PiezoNode):
         if self.sim_time and not self.references.ready(stamp_ns):
             self.pending = msg  # its reference is on the way (lockstep)
             return
-        sample = self.input.accept(msg.name, msg.position, stamp_ns, time.monotonic())
+        sample = self.input.accept(msg.name, msg.position, stamp_ns, self.now())
         if sample is None:
             return  # malformed, duplicate or out of order: counted, never acted on
         x1, dt = sample
@@ -132,8 +140,9 @@ class ControllerNode(ros_common.PiezoNode):
         self.controller.reset()
         self.input = self._new_input()
         self.dropped_reference = 0
+        self.reference, self.references, self.pending = None, ReferenceBuffer(), None
         response.success = True
-        response.message = "integrator and estimates reset, output 0 V"
+        response.message = "integrator, estimates and references reset, output 0 V"
         return response
 
 

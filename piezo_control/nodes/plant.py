@@ -8,7 +8,9 @@ Stale steps (no fresh command), dropped commands and timeouts are reported on /d
 
 ``clock_mode: lockstep`` runs on sim time instead (see piezo_control.ros_lockstep): the plant
 publishes ``/clock``, stamps t_k = k / rate from 0 and steps once the command of the previous
-sample has arrived, as fast as the loop allows.
+sample has arrived, as fast as the loop allows. With ``lockstep_start: on_request`` it runs one
+episode per ``~/run_episode`` call (std_srvs/Trigger): the stage reset with the current
+``seed`` and ``load_schedule``, ``lockstep_duration`` of sim time from 0.
 """
 
 from __future__ import annotations
@@ -43,7 +45,8 @@ PLANT_PARAMS = spec_table([
               read_only=True),
     ParamSpec("sensor_noise", 0.0, "V", "white sensor noise, standard deviation", 0.0, 5.0,
               read_only=True),
-    ParamSpec("seed", 0, "", "seed of the sensor noise", 0, 2**31 - 1, read_only=True),
+    ParamSpec("seed", 0, "", "seed of the sensor noise (taken at start and at each reset)",
+              0, 2**31 - 1),
     ParamSpec("command_timeout", 0.1, "s",
               "watchdog: no voltage_command for this long and the stage gets 0 V (WARN)",
               1e-3, 60.0, read_only=True),
@@ -53,15 +56,20 @@ PLANT_PARAMS = spec_table([
     ParamSpec("lockstep_timeout", 1.0, "s",
               "lockstep: longest wait for a command before stepping with the held one (counted)",
               1e-3, 3600.0, read_only=True),
+    ParamSpec("lockstep_start", "on_peers", "",
+              "lockstep: on_peers: one episode once the peers are matched; on_request: one per"
+              " ~/run_episode call, the stage reset and sim time from 0 each time",
+              choices=("on_peers", "on_request"), read_only=True),
     ParamSpec("lockstep_duration", 0.0, "s",
-              "lockstep: sim time to run, then exit after the last sample's command; 0: no end",
-              0.0, 1e6, read_only=True),
+              "lockstep: sim time of an episode (read at its start); on_peers: the node exits"
+              " after it, 0: no end",
+              0.0, 1e6),
     ParamSpec("lockstep_subscribers", 1, "",
               "lockstep: displacement subscriptions (controller, recorders) to wait for first",
               1, 100, read_only=True),
     ParamSpec("load_schedule", "", "",
               "load steps 'TIME:FORCE ...' [s:N] on the plant's sample time; overrides load_force"
-              " from each TIME on", read_only=True),
+              " from each TIME on (taken at start and at each reset)"),
     ParamSpec("timing_output", "", "",
               "benchmarks: write sample and command arrival times to this .npz at exit",
               read_only=True),
@@ -94,24 +102,23 @@ class PlantNode(ros_common.PiezoNode):
         super().__init__("plant")
         self.params = ros_common.ParameterBinding(self, PLANT_PARAMS, self._apply)
         values = self.params.values
-        self.stage = Stage(build_preset(values), seed=int(values["seed"]))
-        self.stage.load_force = float(values["load_force"])
+        self.preset = build_preset(values)
         self.period = 1.0 / float(values["rate"])
         self.input = safety.CommandInput(float(values["command_timeout"]))
-        self.samples = 0
+        self._restart()
         self.publisher = self.create_publisher(JointState, "displacement", STREAM_DEPTH)
         self.command_subscription = self.create_subscription(
             Float64, "voltage_command", self._on_command, 10)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.diagnostics = DiagnosticsPublisher(self, self.input.report, JOINT)
-        self.load_schedule = parse_load_schedule(str(values["load_schedule"]))
-        self.next_load = 0  # index of the first load step not applied yet
         if values["clock_mode"] == "lockstep":
+            on_request = values["lockstep_start"] == "on_request"
             self.loop = LockstepLoop(
                 self, float(values["rate"]), self._tick, lambda: self.input.fresh,
-                self._peers_ready,
-                float(values["lockstep_timeout"]),
-                round(float(values["lockstep_duration"]) * float(values["rate"])))
+                self._peers_ready, float(values["lockstep_timeout"]),
+                self._episode_samples(), on_request)
+            if on_request:
+                self.create_service(Trigger, "~/run_episode", self._on_run_episode)
         else:
             self.loop = ros_common.DeadlineLoop(self, float(values["rate"]), self._tick)
         if values["timing_output"]:
@@ -123,19 +130,52 @@ class PlantNode(ros_common.PiezoNode):
                 and self.command_subscription.get_publisher_count() > 0)
 
     def _apply(self, changes: dict[str, Value]) -> None:
+        if "load_schedule" in changes:
+            parse_load_schedule(str(changes["load_schedule"]))  # refused here if malformed
         if "load_force" in changes:
             self.stage.load_force = float(changes["load_force"])
+
+    def _restart(self) -> None:
+        """The stage at rest at 0 V with a fresh noise sequence, the load schedule from its
+        start, counters cleared: the state a new run starts from."""
+        values = self.params.values
+        self.stage = Stage(self.preset, seed=int(values["seed"]))
+        self.stage.load_force = float(values["load_force"])
+        self.load_schedule = parse_load_schedule(str(values["load_schedule"]))
+        self.next_load = 0  # index of the first load step not applied yet
+        self.input.reset()
+        self.samples = 0
+
+    def _episode_samples(self) -> int:
+        return round(float(self.params.values["lockstep_duration"])
+                     * float(self.params.values["rate"]))
 
     def _on_command(self, msg: Float64) -> None:
         self.input.receive(msg.data, time.monotonic())
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        self.stage.reset()
-        self.stage.load_force = float(self.params.values["load_force"])
-        self.input.reset()
-        self.samples = 0
+        if isinstance(self.loop, LockstepLoop) and self.loop.running:
+            response.message = "refused: a lockstep episode is running"
+            return response
+        self._restart()
         response.success = True
         response.message = "stage at rest at 0 V, counters cleared"
+        return response
+
+    def _on_run_episode(self, request: Trigger.Request,
+                        response: Trigger.Response) -> Trigger.Response:
+        samples = self._episode_samples()
+        if samples <= 0:
+            response.message = "refused: lockstep_duration is 0"
+            return response
+        try:
+            self.loop.request(samples)
+        except RuntimeError as error:
+            response.message = f"refused: {error}"
+            return response
+        self._restart()
+        response.success = True
+        response.message = f"episode {self.loop.episodes + 1}: {samples} samples from sim time 0"
         return response
 
     def _tick(self, k: int, stamp: Time) -> None:
