@@ -26,6 +26,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore  # noqa: E
 
 from piezo_control import bag  # noqa: E402
 from piezo_control.processes import stop  # noqa: E402
+from piezo_control.ros_common import STREAM_DEPTH  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 RATE = 1000.0  # [Hz] per topic
@@ -48,7 +49,7 @@ def publish(duration: float) -> None:
 
     rclpy.init()
     node = rclpy.create_node("test_publisher")
-    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)  # as the package's nodes
+    qos = QoSProfile(depth=STREAM_DEPTH, reliability=ReliabilityPolicy.RELIABLE)  # as the nodes
     classes = {"sensor_msgs/msg/JointState": JointState,
                "trajectory_msgs/msg/JointTrajectory": JointTrajectory,
                "std_msgs/msg/Float64": Float64}
@@ -221,6 +222,40 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path: Path, ros_env: dict[str
         assert {c.topic: c.msgcount for c in reader.connections} == counts
     assert mcap_counts(mcap_file) == counts
     assert check_contents(bag.load_run(output)) == survived
+
+
+def param_set(value: str, env: dict[str, str]) -> subprocess.CompletedProcess:
+    """`piezo param set /recorder output VALUE`, as a user would (ros2 param set)."""
+    return subprocess.run([sys.executable, "-m", "piezo_control.cli", "param", "set",
+                           "/recorder", "output", value], capture_output=True, text=True,
+                          env=env, timeout=60, stdin=subprocess.DEVNULL)
+
+
+def test_a_new_output_closes_the_bag_and_records_on_in_the_next(
+        tmp_path: Path, ros_env: dict[str, str]) -> None:
+    first, second = tmp_path / "first", tmp_path / "second"
+    recorder = start_recorder(first, ros_env, tmp_path / "recorder.log")
+    try:
+        publisher, _ = start_publisher(6.0, ros_env)  # the two CLI calls take 1-3 s each
+        time.sleep(1.0)
+        switched = param_set(str(second), ros_env)
+        assert switched.returncode == 0, switched.stdout + switched.stderr
+        refused = param_set(str(first), ros_env)  # exists: refused, recording goes on
+        assert refused.returncode != 0 and "exists" in refused.stdout + refused.stderr
+        published = finish_publisher(publisher)
+        time.sleep(0.5)
+    finally:
+        assert stop(recorder, timeout=10.0) == 0
+    assert published >= 0.95 * 6.0 * RATE
+    assert bag.is_complete(first / "first_0.mcap")  # closed at the switch, before the stop
+    before = check_contents(bag.load_run(first))
+    after = bag.load_run(second)
+    for topic in TYPES:
+        assert before[topic] + len(after[topic.lstrip("/")]["log_time"]) == published, topic
+    assert after["voltage_command"]["value"].tolist() == [  # gapless: on where it stopped
+        float(k) for k in range(before["/voltage_command"], published)]
+    assert {t: n for t, n in COUNT_LINE.findall((tmp_path / "recorder.log").read_text())} == {
+        t: str(published - before[t]) for t in TYPES}  # the last bag's counts, printed at stop
 
 
 if __name__ == "__main__" and sys.argv[1:2] == ["publish"]:

@@ -8,6 +8,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from piezo_control.nodes.plant import PLANT_PARAMS
+from piezo_control.nodes.recorder import RECORDER_PARAMS
 from piezo_control.nodes.reference_generator import REFERENCE_PARAMS
 from piezo_control.parameters import CONTROLLER_PARAMS, ParamSpec
 
@@ -30,7 +31,8 @@ def table(title: str, specs: Mapping[str, ParamSpec]) -> str:
 def tables() -> str:
     return "\n\n".join([table("plant", PLANT_PARAMS),
                         table("reference_generator", REFERENCE_PARAMS),
-                        table("controller", CONTROLLER_PARAMS)])
+                        table("controller", CONTROLLER_PARAMS),
+                        table("recorder", RECORDER_PARAMS)])
 
 
 if __name__ == "__main__":

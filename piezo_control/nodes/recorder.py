@@ -6,6 +6,10 @@ taken serialized (raw), never deserialized, and written with the reception time 
 publish) time. The subscription QoS follows the
 publishers as rosbag2 does: reliable / transient local only if every publisher offers it.
 On SIGINT or SIGTERM the bag is closed and the count per topic printed as ``TOPIC: COUNT``.
+Setting ``output`` while recording closes the bag the same way and goes on in the new one
+(``ros2 param set /recorder output NEW_DIR``): one recorder serves a series of runs.
+``~/message_counts`` (std_srvs/Trigger) answers the current bag's counts as ``TOPIC: COUNT``
+lines, so a caller can wait for the last messages of a run before it closes the bag.
 See piezo_control.bag for what a SIGKILL leaves.
 """
 
@@ -25,17 +29,19 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 from rclpy.topic_endpoint_info import TopicEndpointInfo
+from std_srvs.srv import Trigger
 
 from piezo_control import ros_common
 from piezo_control.bag import PACKAGE_TOPICS, BagWriter, format_qos
-from piezo_control.parameters import ParamSpec, spec_table
+from piezo_control.parameters import ParamSpec, Value, spec_table
 
 DISCOVERY_PERIOD = 0.5  # [s] how often the graph is checked for topics not yet recorded
 POLL_PERIOD = 0.1  # [s] how often an idle chunk is checked for its age (see BagWriter.poll)
 
 RECORDER_PARAMS = spec_table([
-    ParamSpec("output", "", "", "bag directory; empty: recording_<YYYY_MM_DD-HH_MM_SS>",
-              read_only=True),
+    ParamSpec("output", "", "",
+              "bag directory; empty: recording_<YYYY_MM_DD-HH_MM_SS>; a new value closes the"
+              " current bag and records on in the new one"),
     ParamSpec("topics", list(PACKAGE_TOPICS), "",  # type: ignore[arg-type]
               "topics to record; relative names resolve in the node's namespace",
               read_only=True),
@@ -83,26 +89,47 @@ def subscription_qos(publishers: Sequence[TopicEndpointInfo], depth: int) -> QoS
 class RecorderNode(ros_common.PiezoNode):
     def __init__(self) -> None:
         super().__init__("recorder")
-        # All parameters are read-only: they fix the bag for the node's lifetime.
-        self.params = ros_common.ParameterBinding(self, RECORDER_PARAMS, lambda changes: None)
+        self.params = ros_common.ParameterBinding(self, RECORDER_PARAMS, self._apply)
         values = self.params.values
         self.wanted = [self.resolve_topic_name(str(name)) for name in values["topics"]]
         self.depth = int(values["qos_depth"])
-        output = str(values["output"]) or time.strftime("recording_%Y_%m_%d-%H_%M_%S")
-        try:
-            self.writer = BagWriter(output)
-        except FileExistsError as error:
-            raise ValueError(str(error)) from error  # ros_common.main: message, exit code 2
+        # topic -> BagWriter.add_topic's arguments, for the next bag when output changes
+        self.recorded: dict[str, tuple[str, str, str]] = {}
+        self.writer = self._open(str(values["output"]))  # ros_common.main: message, exit 2
         self.cpu_start = time.process_time()
         self.create_timer(DISCOVERY_PERIOD, self._discover)
-        self.create_timer(POLL_PERIOD, self.writer.poll)
+        self.create_timer(POLL_PERIOD, lambda: self.writer.poll())
+        self.create_service(Trigger, "~/message_counts", self._on_message_counts)
         self.get_logger().info(f"recording {', '.join(self.wanted)} to {self.writer.path}")
         self._discover()
+
+    def _open(self, output: str) -> BagWriter:
+        """A new bag with the topics recorded so far; ValueError if ``output`` exists."""
+        try:
+            writer = BagWriter(output or time.strftime("recording_%Y_%m_%d-%H_%M_%S"))
+        except FileExistsError as error:
+            raise ValueError(str(error)) from error
+        for topic, info in self.recorded.items():
+            writer.add_topic(topic, *info)
+        return writer
+
+    def _apply(self, changes: dict[str, Value]) -> None:
+        if "output" in changes:
+            writer = self._open(str(changes["output"]))
+            self._close(self.writer)
+            self.writer = writer
+            self.get_logger().info(f"recording to {writer.path}")
+
+    def _on_message_counts(self, request: Trigger.Request,
+                           response: Trigger.Response) -> Trigger.Response:
+        response.success = True
+        response.message = "\n".join(f"{t}: {n}" for t, n in self.writer.counts.items())
+        return response
 
     def _discover(self) -> None:
         types = dict(self.get_topic_names_and_types())
         for topic in self.wanted:
-            if topic in self.writer.counts or topic not in types:
+            if topic in self.recorded or topic not in types:
                 continue
             publishers = self.get_publishers_info_by_topic(topic)
             if not publishers:
@@ -117,9 +144,10 @@ class RecorderNode(ros_common.PiezoNode):
                 self.get_logger().error(f"{topic}: type {msgtype} not installed, not recorded")
                 self.wanted.remove(topic)
                 continue
-            self.writer.add_topic(
-                topic, msgtype, format_qos([qos_dict(p.qos_profile) for p in publishers]),
-                str(publishers[0].topic_type_hash))
+            self.recorded[topic] = (msgtype,
+                                    format_qos([qos_dict(p.qos_profile) for p in publishers]),
+                                    str(publishers[0].topic_type_hash))
+            self.writer.add_topic(topic, *self.recorded[topic])
             self.create_subscription(cls, topic, partial(self._on_message, topic),
                                      subscription_qos(publishers, self.depth), raw=True)
             self.get_logger().info(f"recording {topic} ({msgtype})")
@@ -134,13 +162,14 @@ class RecorderNode(ros_common.PiezoNode):
         try:
             super().run(executor, stop)
         finally:
-            self.close()
+            self._close(self.writer)
 
-    def close(self) -> None:
-        counts = self.writer.close()
+    def _close(self, writer: BagWriter) -> None:
+        """Close ``writer``'s bag and print its counts and the CPU spent on it per message."""
+        counts = writer.close()
         total = sum(counts.values())
-        cpu = time.process_time() - self.cpu_start
-        print(f"bag {self.writer.path}: {total} messages", flush=True)
+        cpu, self.cpu_start = time.process_time() - self.cpu_start, time.process_time()
+        print(f"bag {writer.path}: {total} messages", flush=True)
         for topic, count in counts.items():
             print(f"{topic}: {count}", flush=True)
         if total:
