@@ -177,22 +177,23 @@ def environment(**values: str) -> Iterator[None]:
 
 
 def bench_lockstep(args: argparse.Namespace) -> int:
-    from piezo_control.ros_run import SUMMARY, run_nodes
+    from piezo_control.ros_session import LockstepSession
 
     rows = []
+    scene = scenario(args.duration)
     for executor in ("events", "single"):
         log_dir = Path(tempfile.mkdtemp(prefix=f"piezo_bench_lockstep_{executor}_"))
-        with environment(PIEZO_EXECUTOR=executor):
+        with environment(PIEZO_EXECUTOR=executor), LockstepSession(scene, log_dir) as session:
             try:
-                run_nodes(scenario(args.duration), log_dir=log_dir)
+                session.run(scene, log_dir / "bag")
             except RuntimeError as error:  # timeouts: reported in the table, not fatal here
                 print(f"{executor}: {error}", flush=True)
-        summary = SUMMARY.search((log_dir / "3_plant.log").read_text())
-        wall = float(summary.group(3))
+            summary = session.summary
+        assert summary is not None  # run() raises before the episode's end otherwise
         rows.append({"executor": "EventsExecutor" if executor == "events"
                      else "SingleThreadedExecutor (naive)", "sim_s": args.duration,
-                     "wall_s": wall, "x_real_time": args.duration / wall,
-                     "timeouts": int(summary.group(2)), "target": "3x"})
+                     "wall_s": summary.wall_time, "x_real_time": args.duration / summary.wall_time,
+                     "timeouts": summary.timeouts, "target": "3x"})
     return finish("lockstep", rows, args.json)
 
 

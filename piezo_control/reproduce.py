@@ -22,6 +22,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
@@ -188,16 +189,39 @@ def run_offline(case: Case, scene: Scenario, bag: Path) -> Run:
     return read_run(bag)
 
 
-def ros_runner(lockstep: bool, log_dir: Path) -> RunCase:
-    from piezo_control.ros_run import run_nodes
+class NodeRunner:
+    """Closed-loop cases through the nodes: in lockstep all through one LockstepSession (one
+    start-up for all cases, a new session only when a case needs other fixed parameters), in
+    real time each with its own processes. Open loops run in the core (no controller node)."""
 
-    def run(case: Case, scene: Scenario, bag: Path) -> Run:
+    def __init__(self, lockstep: bool, log_dir: Path) -> None:
+        self.lockstep = lockstep
+        self.log_dir = log_dir
+        self.session: Any = None
+        self.sessions = 0
+
+    def __call__(self, case: Case, scene: Scenario, bag: Path) -> Run:
         if case.controller == "open_loop":
             return run_offline(case, scene, bag)
-        run_nodes(scene, bag, lockstep=lockstep, log_dir=log_dir / case.name)
-        return read_run(bag)
+        if not self.lockstep:
+            from piezo_control.ros_run import run_nodes
 
-    return run
+            return run_nodes(scene, bag, lockstep=False, log_dir=self.log_dir / case.name)
+        if self.session is not None:
+            try:
+                return self.session.run(scene, bag)
+            except ValueError:  # fixed parameters differ: this case needs its own session
+                self.close()
+        from piezo_control.ros_session import LockstepSession
+
+        self.sessions += 1
+        self.session = LockstepSession(scene, self.log_dir / f"session_{self.sessions}").start()
+        return self.session.run(scene, bag)
+
+    def close(self) -> None:
+        if self.session is not None:
+            self.session.close()
+            self.session = None
 
 
 def reproduce(out: Path, runner: RunCase, configurations: tuple[str, ...],
@@ -254,9 +278,13 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     started = time.monotonic()
-    runner = run_offline if args.offline else ros_runner(not args.realtime, args.out / "logs")
-    outcomes = reproduce(args.out, runner, tuple(args.configurations),
-                         None if args.figures is None else tuple(args.figures))
+    runner = run_offline if args.offline else NodeRunner(not args.realtime, args.out / "logs")
+    try:
+        outcomes = reproduce(args.out, runner, tuple(args.configurations),
+                             None if args.figures is None else tuple(args.figures))
+    finally:
+        if isinstance(runner, NodeRunner):
+            runner.close()
     entries = summary(outcomes, args.out)
     (args.out / "summary.json").write_text(json.dumps(entries, indent=2))
     from piezo_control.report import write_report

@@ -72,11 +72,17 @@ class RosClient:
             self.spin_once(0.01)
         return True
 
-    def call(self, kind: type, service: str, request: Any, timeout: float = 5.0) -> Any:
+    def _client(self, kind: type, service: str) -> Any:
         key = (kind, service)
         if key not in self._clients:
             self._clients[key] = self.node.create_client(kind, service)
-        client = self._clients[key]
+        return self._clients[key]
+
+    def service_ready(self, kind: type, service: str) -> bool:
+        return self._client(kind, service).service_is_ready()
+
+    def call(self, kind: type, service: str, request: Any, timeout: float = 5.0) -> Any:
+        client = self._client(kind, service)
         if not self.spin_until(client.service_is_ready, timeout):
             raise TimeoutError(f"service {service} is not available")
         future = client.call_async(request)
@@ -97,8 +103,9 @@ class RosClient:
                              SetParameters.Request(parameters=params))
         return [(r.successful, r.reason) for r in response.results]
 
-    def set_or_raise(self, node: str, values: Mapping[str, Any]) -> None:
-        for (ok, reason), name in zip(self.set_parameters(node, values), values):
+    def set_or_raise(self, node: str, values: Mapping[str, Any], atomically: bool = False) -> None:
+        names = [", ".join(values)] if atomically else list(values)
+        for (ok, reason), name in zip(self.set_parameters(node, values, atomically), names):
             if not ok:
                 raise ValueError(f"{node}: setting {name} failed: {reason}")
 

@@ -12,9 +12,9 @@ from piezo_control.metrics import tracking_metrics
 from piezo_control.report import write_report
 from piezo_control.reproduce import (
     Case,
+    NodeRunner,
     identification_run,
     reproduce,
-    ros_runner,
     run_offline,
     scenario,
     summary,
@@ -97,7 +97,11 @@ def test_reproduce_through_the_nodes_gives_the_offline_metrics(ros_env, tmp_path
                                 fit_rms=0.0, simulation_rms=0.0, samples=0)
     scene = scenario(case, identified)
     offline = run_offline(case, scene, tmp_path / "offline")
-    nodes = ros_runner(lockstep=True, log_dir=tmp_path / "logs")(case, scene, tmp_path / "nodes")
+    runner = NodeRunner(lockstep=True, log_dir=tmp_path / "logs")
+    try:
+        nodes = runner(case, scene, tmp_path / "nodes")
+    finally:
+        runner.close()
     skip = 1.0 / case.waveform.frequency
     expected = tracking_metrics(offline.time, offline.reference, offline.displacement,
                                 offline.command, skip).as_dict()

@@ -1,8 +1,10 @@
-"""Lockstep through the real nodes: the offline core's run exactly, and the same bag twice."""
+"""Lockstep through the real nodes: the offline core's runs exactly, run after run in one session,
+and the same bag twice (in one session, and in fresh processes)."""
 
 from __future__ import annotations
 
 from collections import defaultdict
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -13,17 +15,22 @@ pytest.importorskip("rosbags")
 from piezo_control.bag import read_bag  # noqa: E402
 from piezo_control.metrics import tracking_metrics  # noqa: E402
 from piezo_control.ros_run import run_nodes  # noqa: E402
+from piezo_control.ros_session import LockstepSession  # noqa: E402
 from piezo_control.simulation import Scenario, simulate  # noqa: E402
 from piezo_control.waveforms import Waveform  # noqa: E402
 from piezo_sim.presets import PX300  # noqa: E402
 
 # The demo's adaptive gains (config/px300_demo.yaml), a square with a load step inside the run.
+NOISY = PX300.with_sensor_noise(0.002)  # [V]: the seed matters, and each run must reset it
 SCENARIO = Scenario(
-    PX300,
+    NOISY,
     dict(mode="adaptive", voltage_min=-7.5, voltage_max=7.5, regressor="desired",
          ke_initial=10.431, theta0_initial=8.149, theta1_initial=651958.0, theta2_initial=16.299,
          k1=300.0, k2=100.0, beta_0=1e4, beta_3=1e5, sgn_width=1e-3, velocity_cutoff=100.0),
     Waveform("square", 25e-6, 25e-6, 2.0), 1.2, load_steps=[(0.7, 3.0)])
+# Between two runs of SCENARIO in one session: other mode, gains, waveform, seed and no load.
+OTHER = Scenario(NOISY, dict(mode="pi", voltage_min=-7.5, voltage_max=7.5, kp=12501.0,
+                             ki=4.167e6), Waveform("sine", 20e-6, 5e-6, 3.0), 0.8, seed=7)
 
 
 def contents(bag) -> dict[str, list[bytes]]:
@@ -35,16 +42,27 @@ def contents(bag) -> dict[str, list[bytes]]:
 
 
 @pytest.fixture(scope="module")
-def two_runs(ros_env, tmp_path_factory):
+def session_runs(ros_env, tmp_path_factory):
+    """SCENARIO, OTHER and SCENARIO again through one session, SCENARIO in a fresh one."""
     out = tmp_path_factory.mktemp("lockstep")
-    return [(run_nodes(SCENARIO, out / f"bag{i}", log_dir=out / f"logs{i}"), out / f"bag{i}")
-            for i in range(2)]
+    order = [SCENARIO, OTHER, SCENARIO]
+    with LockstepSession(SCENARIO, out / "logs") as session:
+        runs = [(session.run(scene, out / f"bag{i}"), out / f"bag{i}")
+                for i, scene in enumerate(order)]
+        with pytest.raises(ValueError, match="voltage_max"):
+            session.run(replace(OTHER, controller={**OTHER.controller, "voltage_max": 5.0}),
+                        out / "refused")
+    fresh = out / "fresh"
+    runs.append((run_nodes(SCENARIO, fresh, log_dir=out / "fresh_logs"), fresh))
+    return runs
 
 
-def test_lockstep_equals_the_offline_core(two_runs):
-    run, _ = two_runs[0]
-    offline = simulate(SCENARIO)
-    assert run.time.size == offline.time.size == SCENARIO.samples
+@pytest.mark.parametrize("index", [0, 1])
+def test_lockstep_equals_the_offline_core(session_runs, index):
+    run, _ = session_runs[index]
+    scenario = (SCENARIO, OTHER)[index]
+    offline = simulate(scenario)
+    assert run.time.size == offline.time.size == scenario.samples
     for name in ("reference", "displacement", "command"):
         assert np.allclose(getattr(run, name), getattr(offline, name), rtol=1e-9, atol=0.0), name
     assert np.array_equal(run.load_force, offline.load_force)
@@ -55,9 +73,9 @@ def test_lockstep_equals_the_offline_core(two_runs):
         assert ours[key] == pytest.approx(value, rel=1e-9, abs=1e-15, nan_ok=True), key
 
 
-def test_two_lockstep_runs_record_identical_messages(two_runs):
-    (_, first), (_, second) = two_runs
-    a, b = contents(first), contents(second)
+@pytest.mark.parametrize("again", [2, 3], ids=["same session", "fresh processes"])
+def test_two_lockstep_runs_record_identical_messages(session_runs, again):
+    a, b = contents(session_runs[0][1]), contents(session_runs[again][1])
     assert set(a) == {"/displacement", "/reference", "/voltage_command", "/controller_state"}
     assert {topic: len(m) for topic, m in a.items()} == {topic: len(m) for topic, m in b.items()}
     assert a == b
