@@ -241,31 +241,50 @@ def loop_statistics(ticks: np.ndarray, arrivals: np.ndarray, start: float,
             "commands_per_sample": in_window / t.size}
 
 
-def measure_loop(duration: float, executor: str, load: bool, log_dir: Path) -> dict[str, Any]:
+def cpu_times() -> tuple[int, int]:
+    """(steal, total) clock ticks of the whole machine since boot (/proc/stat)."""
+    fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+    return fields[7], sum(fields[:8])  # user nice system idle iowait irq softirq steal
+
+
+def measure_loop(duration: float, executor: str, load: bool, log_dir: Path,
+                 realtime: bool = True) -> dict[str, Any]:
+    from std_msgs.msg import Float64
+
     from piezo_control.processes import config_file, running
     from piezo_control.ros_client import RosClient
 
     params = ["--params-file", str(config_file("px300_demo.yaml"))]
-    timing = log_dir / f"timing_{executor}_{int(load)}.npz"
+    timing = log_dir / f"timing_{executor}_{int(realtime)}_{int(load)}.npz"
     nodes = [("plant", [*params, "-p", f"timing_output:={timing}"]),
              ("reference_generator", params), ("controller", params)]
+    # A domain of its own unless one is set: another loop on the machine (a test, a demo) on
+    # the same domain would answer this plant too (seen: 1.3 commands per sample).
+    domain = os.environ.get("ROS_DOMAIN_ID") or str(201 + os.getpid() % 30)
     busy = subprocess.Popen([sys.executable, "-c", "while True: pass"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) if load else None
     try:
-        with environment(PIEZO_EXECUTOR=executor), running(nodes, log_dir=log_dir) as processes:
-            client = RosClient("piezo_bench")
+        with environment(PIEZO_EXECUTOR=executor, PIEZO_REALTIME=str(int(realtime)),
+                         ROS_DOMAIN_ID=domain), \
+                running(nodes, log_dir=log_dir) as processes:
+            # Started once a command comes: the graph's counts can still hold the previous
+            # case's endpoints (then a slow start-up was measured from its import on, and the
+            # plant, stopped before it ran, wrote no timing file).
+            client, commands = RosClient("piezo_bench"), []
             try:
-                if not client.spin_until(
-                        lambda: client.node.count_publishers("/voltage_command") > 0
-                        and client.node.count_subscribers("/displacement") > 0, 60.0):
+                client.node.create_subscription(Float64, "/voltage_command", commands.append, 10)
+                if not client.spin_until(lambda: len(commands) > 0, 60.0):
                     raise RuntimeError(f"loop did not start; see {log_dir}")
             finally:
                 client.close()
             time.sleep(WARMUP)
+            load_average = os.getloadavg()[0]
             cpu0 = [cpu_seconds(p.pid) for p in processes]
+            steal0, total0 = cpu_times()
             start = time.monotonic()
             time.sleep(duration)
             end = time.monotonic()
+            steal1, total1 = cpu_times()
             cpu = [(cpu_seconds(p.pid) - c) / (end - start) for p, c in zip(processes, cpu0)]
             rss = [peak_rss_mb(p.pid) for p in processes]
     finally:
@@ -273,22 +292,31 @@ def measure_loop(duration: float, executor: str, load: bool, log_dir: Path) -> d
             busy.kill()
             busy.wait()
     data = np.load(timing)
-    row: dict[str, Any] = {"executor": executor, "load": "1 core busy" if load else "idle"}
+    row: dict[str, Any] = {"executor": executor, "realtime": realtime,
+                           "load": "1 core busy" if load else "idle"}
     row.update(loop_statistics(data["ticks"], data["arrivals"], start, end))
     for (name, _), share, peak in zip(nodes, cpu, rss):
         row[f"cpu_{name}_pct"] = 100.0 * share
         row[f"rss_{name}_mb"] = peak
+    # What the figures depend on besides the loop: other work, and (in a virtual machine) the
+    # time the host gave the vCPUs to others.
+    row["load_average"] = load_average
+    row["steal_pct"] = 100.0 * (steal1 - steal0) / max(total1 - total0, 1)
     return row
 
 
 def bench_loop(args: argparse.Namespace) -> int:
     log_dir = Path(tempfile.mkdtemp(prefix="piezo_bench_loop_"))
+    # The package's way (SCHED_FIFO for plant and controller, ros_common.REALTIME_PRIORITY;
+    # PIEZO_REALTIME=0 in the environment measures it without), then the naive way: the
+    # default executor at normal priority.
+    realtime = os.environ.get("PIEZO_REALTIME", "1") != "0"
     rows = []
-    for executor in ("events", "single"):
+    for executor, fifo in (("events", realtime), ("single", False)):
         for load in (False, True):
-            print(f"loop: {executor} executor, {'under load' if load else 'idle'},"
-                  f" {args.duration:g} s ...", flush=True)
-            rows.append(measure_loop(args.duration, executor, load, log_dir))
+            print(f"loop: {executor} executor, {'SCHED_FIFO' if fifo else 'normal priority'},"
+                  f" {'under load' if load else 'idle'}, {args.duration:g} s ...", flush=True)
+            rows.append(measure_loop(args.duration, executor, load, log_dir, fifo))
     targets = {"rate_hz": ">= 999", "stale_pct": "<= 0.1 (<= 1 under load)",
                "latency_p99_ms": "<= 0.5", "period_dev_p99_ms": "<= 0.1"}
     return finish("loop", rows, args.json, targets=targets, logs=str(log_dir))
