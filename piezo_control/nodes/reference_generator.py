@@ -11,7 +11,6 @@ A /clock that goes back starts the answers again from there (a new lockstep epis
 
 from __future__ import annotations
 
-from builtin_interfaces.msg import Duration
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
@@ -52,8 +51,10 @@ class ReferenceGeneratorNode(ros_common.PiezoNode):
         self.waveform = make_waveform(self.params.values)
         self.period = 1.0 / float(self.params.values["rate"])
         self.publisher = self.create_publisher(JointTrajectory, "reference", STREAM_DEPTH)
-        self.message = JointTrajectory(joint_names=[JOINT])
-        self.point_message = JointTrajectoryPoint()
+        # One message, reused: _tick writes its numbers in place (names converted once).
+        self.point_message = JointTrajectoryPoint(positions=[0.0], velocities=[0.0],
+                                                  accelerations=[0.0])
+        self.message = JointTrajectory(joint_names=[JOINT], points=[self.point_message])
         if self.get_parameter("use_sim_time").value:
             self.published_k = -1  # the last sample whose reference is out
             self.create_subscription(Clock, "/clock", self._on_clock, STREAM_DEPTH)
@@ -83,12 +84,14 @@ class ReferenceGeneratorNode(ros_common.PiezoNode):
         t = k * self.period
         point = self.waveform.evaluate(t)
         ns = round(t * 1e9)
-        out = self.point_message  # reused: the names are converted once, not per sample
-        out.positions, out.velocities = [point.position], [point.velocity]
-        out.accelerations = [point.acceleration]
-        out.time_from_start = Duration(sec=ns // 10**9, nanosec=ns % 10**9)
-        self.message.points = [out]
-        self.message.header.stamp = stamp.to_msg()
+        # Written in place: assigning a field validates and converts its value, and a new list,
+        # Duration and stamp per sample cost 5 of the 30 us this took.
+        out = self.point_message
+        out.positions[0], out.velocities[0] = point.position, point.velocity
+        out.accelerations[0] = point.acceleration
+        out.time_from_start.sec, out.time_from_start.nanosec = divmod(ns, 10**9)
+        header_stamp = self.message.header.stamp
+        header_stamp.sec, header_stamp.nanosec = divmod(stamp.nanoseconds, 10**9)
         self.publisher.publish(self.message)
 
 
