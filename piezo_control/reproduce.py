@@ -199,6 +199,7 @@ class NodeRunner:
         self.log_dir = log_dir
         self.session: Any = None
         self.sessions = 0
+        self.repeated: list[str] = []  # cases run again after a broken run, with the reason
 
     def __call__(self, case: Case, scene: Scenario, bag: Path) -> Run:
         if case.controller == "open_loop":
@@ -207,16 +208,28 @@ class NodeRunner:
             from piezo_control.ros_run import run_nodes
 
             return run_nodes(scene, bag, lockstep=False, log_dir=self.log_dir / case.name)
-        if self.session is not None:
-            try:
-                return self.session.run(scene, bag)
-            except ValueError:  # fixed parameters differ: this case needs its own session
-                self.close()
-        from piezo_control.ros_session import LockstepSession
+        if self.session is not None and not self.session.accepts(scene):
+            self.close()  # fixed parameters differ: this case needs its own session
+        if self.session is None:
+            from piezo_control.ros_session import LockstepSession
 
-        self.sessions += 1
-        self.session = LockstepSession(scene, self.log_dir / f"session_{self.sessions}").start()
-        return self.session.run(scene, bag)
+            self.sessions += 1
+            self.session = LockstepSession(scene,
+                                           self.log_dir / f"session_{self.sessions}").start()
+        try:
+            return self.session.run(scene, bag)
+        except RuntimeError as error:  # e.g. a recorder starved on a loaded machine: once more
+            self.repeated.append(f"{case.name}: {error}")
+            print(f"\n{case.name}: {error}; running it again", file=sys.stderr, flush=True)
+            shutil.rmtree(bag, ignore_errors=True)
+            return self.session.run(scene, bag)
+
+    def describe(self) -> str:
+        if not self.lockstep:
+            return "nodes, realtime"
+        return (f"nodes, lockstep, {self.sessions} session(s) of running nodes,"
+                f" {len(self.repeated)} run(s) repeated after a broken run"
+                + "".join(f"; {reason}" for reason in self.repeated))
 
     def close(self) -> None:
         if self.session is not None:
@@ -289,8 +302,8 @@ def main(argv: list[str] | None = None) -> int:
     (args.out / "summary.json").write_text(json.dumps(entries, indent=2))
     from piezo_control.report import write_report
 
-    write_report(outcomes, args.out, mode="offline" if args.offline
-                 else "nodes, realtime" if args.realtime else "nodes, lockstep",
+    write_report(outcomes, args.out,
+                 mode=runner.describe() if isinstance(runner, NodeRunner) else "offline",
                  seconds=time.monotonic() - started)
     print(f"wrote {args.out / 'report.md'} and {args.out / 'summary.json'}"
           f" in {time.monotonic() - started:.0f} s")

@@ -8,7 +8,8 @@ Protocol (plant ``clock_mode: lockstep``, every other node ``use_sim_time: true`
 2. an episode: for k = 0, 1, ...: it publishes ``/clock`` = t_k = k T (T = 1 / rate, from 0)
    and the sample stamped t_k; the reference generator answers each ``/clock`` with the
    references stamped t_k and t_k+1 (so the next one is already there when its sample comes;
-   ``/clock`` is repeated while the plant waits, in case a link matched late); the controller
+   ``/clock`` is repeated while the plant waits for sample 0's command, in case a link
+   matched late, and only then: a repeat is answered again and recorded twice); the controller
    computes u_k from the sample and the reference of the same stamp;
 3. the plant steps to t_k+1 once a command has arrived after it published sample k, or after
    ``lockstep_timeout`` seconds with the held command: counted in ``timeouts`` and logged;
@@ -48,8 +49,8 @@ from piezo_control.waveforms import ReferencePoint
 SETTLE = 1.0  # [s] after the plant's links match: the readers must match the writers too (0.5 s
 #             left a late recorder without the first 109 samples once)
 POLL = 0.01  # [s] spin timeout while waiting for peers
-# [s] while a command is awaited, /clock is repeated this often: a reference generator whose
-# /clock link matched late (graph counts run ahead of matching) still gets every tick.
+# [s] while sample 0's command is awaited, /clock is repeated this often: a reference generator
+# whose /clock link matched late (graph counts run ahead of matching) still gets its tick.
 CLOCK_REPEAT = 0.02
 FIRST_ANSWER_TIMEOUT = 10.0  # [s]
 TIMEOUT_LOG_EVERY = 5.0  # [s] at most one timeout warning per this long (the count is exact)
@@ -172,7 +173,7 @@ class LockstepLoop:
         # /clock a second or more before the reference generator's does, and sample 0 needs both.
         timeout = max(self.timeout, FIRST_ANSWER_TIMEOUT) if first else self.timeout
         deadline = time.monotonic() + timeout
-        repeat = time.monotonic() + CLOCK_REPEAT
+        repeat = time.monotonic() + CLOCK_REPEAT if first else float("inf")
         while not self.answered():
             now = time.monotonic()
             if now >= deadline or stop:

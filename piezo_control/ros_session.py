@@ -41,6 +41,7 @@ WARMUP_DURATION = 0.02  # [s] of sim time per warm-up episode
 WARMUP_ATTEMPTS = 50
 IDLE_BAG = "between_runs_"
 RECORDER_TIMEOUT = 30.0  # [s] for the recorder to take a run's last messages
+RECORDER_POLL = 0.01  # [s] between two questions to the recorder (each costs it CPU)
 NODES = ("recorder", "controller", "reference_generator", "plant")
 # Written by the plant for every sample, hence one message per sample in a complete bag.
 PER_SAMPLE_TOPICS = ("/displacement", "/voltage_command", "/controller_state")
@@ -219,7 +220,7 @@ class LockstepSession:
             if (all(counts.get(t, 0) >= samples for t in PER_SAMPLE_TOPICS)
                     or time.monotonic() > deadline):
                 return counts
-            self.client.spin_once(0.002)
+            self.client.spin_once(RECORDER_POLL)
 
     def _idle_bag(self) -> Path:
         """Where the recorder writes between two runs: nothing should come, and it goes."""
@@ -238,19 +239,27 @@ class LockstepSession:
     def _close_bag(self) -> None:
         self._record_to(self._idle_bag())
 
+    def fixed_differences(self, scenario: Scenario) -> list[str]:
+        """The parameters fixed at start in which ``scenario`` differs from the session."""
+        controller = controller_parameters(scenario)
+        plant = plant_parameters(scenario)
+        return sorted([name for name, value in controller.items()
+                       if CONTROLLER_PARAMS[name].read_only and value != self.controller[name]]
+                      + [name for name in ("preset", "signal_chain", "sensor_noise", "rate")
+                         if plant[name] != self.launch["plant"][name]])
+
+    def accepts(self, scenario: Scenario) -> bool:
+        return not self.fixed_differences(scenario)
+
     def run(self, scenario: Scenario, bag_dir: Path) -> Run:
         """Run ``scenario``, record ``bag_dir`` and return its Run (``load_force`` from the
         scenario's schedule). RuntimeError if the run is not the scenario: a lockstep timeout
         (later commands paired with the wrong samples) or samples missing from the bag."""
         assert self.client is not None
-        controller = controller_parameters(scenario)
-        fixed = sorted(name for name, value in controller.items()
-                       if CONTROLLER_PARAMS[name].read_only and value != self.controller[name])
-        plant = plant_parameters(scenario)
-        fixed += [name for name in ("preset", "signal_chain", "sensor_noise", "rate")
-                  if plant[name] != self.launch["plant"][name]]
+        fixed = self.fixed_differences(scenario)
         if fixed:
             raise ValueError(f"{', '.join(fixed)} differ from the session's: start a new one")
+        controller = controller_parameters(scenario)
         changed = {name: value for name, value in controller.items()
                    if value != self.controller[name]}
         if changed:
