@@ -34,9 +34,10 @@ from piezo_control.parameters import ParamSpec, Value, validated
 _INT64_MAX = 2**63 - 1
 FINE_WINDOW = 2e-4  # [s] before a deadline: short waits only, so a late wake-up stays small
 FINE_TIMEOUT = 5e-5  # [s] (polling with 0 s took the CPU the other nodes needed at start-up)
-# Publisher history of the 1 kHz streams: 100 ms of slack for a slow subscriber (a recorder, a
-# plotter) before reliable delivery overwrites samples it has not acknowledged yet.
-STREAM_DEPTH = 100
+# Publisher history of the 1 kHz streams: 1 s of slack for a slow subscriber (a recorder, a
+# plotter) before reliable delivery overwrites samples it has not acknowledged yet (100 ms lost
+# recorder messages in lockstep runs on a machine loaded to 10 runnable processes).
+STREAM_DEPTH = 1000
 IDLE_TIMEOUT = 0.1  # [s] longest wait of an event-driven node (bounds the reaction to a signal)
 
 
