@@ -176,24 +176,37 @@ def environment(**values: str) -> Iterator[None]:
                 os.environ[key] = value
 
 
-def bench_lockstep(args: argparse.Namespace) -> int:
+def lockstep_row(label: str, scene: Scenario, executor: str, session_per_run: bool
+                 ) -> dict[str, Any]:
+    """One lockstep run; its x real time (the plant's episode) and the wall time around it:
+    the parameter calls and the recorder's bag switch of a session, or with a session per
+    run, also the processes' start-up, the warm-up and the shutdown."""
     from piezo_control.ros_session import LockstepSession
 
-    rows = []
-    scene = scenario(args.duration)
-    for executor in ("events", "single"):
-        log_dir = Path(tempfile.mkdtemp(prefix=f"piezo_bench_lockstep_{executor}_"))
-        with environment(PIEZO_EXECUTOR=executor), LockstepSession(scene, log_dir) as session:
+    log_dir = Path(tempfile.mkdtemp(prefix=f"piezo_bench_lockstep_{executor}_"))
+    with environment(PIEZO_EXECUTOR=executor):
+        started = time.monotonic()
+        with LockstepSession(scene, log_dir) as session:
+            if not session_per_run:
+                started = time.monotonic()
             try:
                 session.run(scene, log_dir / "bag")
             except RuntimeError as error:  # timeouts: reported in the table, not fatal here
-                print(f"{executor}: {error}", flush=True)
+                print(f"{label}: {error}", flush=True)
+            ran = time.monotonic()
             summary = session.summary
-        assert summary is not None  # run() raises before the episode's end otherwise
-        rows.append({"executor": "EventsExecutor" if executor == "events"
-                     else "SingleThreadedExecutor (naive)", "sim_s": args.duration,
-                     "wall_s": summary.wall_time, "x_real_time": args.duration / summary.wall_time,
-                     "timeouts": summary.timeouts, "target": "3x"})
+        wall = (time.monotonic() if session_per_run else ran) - started
+    assert summary is not None  # run() raises before the episode's end otherwise
+    return {"way": label, "sim_s": scene.duration, "episode_wall_s": summary.wall_time,
+            "x_real_time": scene.duration / summary.wall_time, "timeouts": summary.timeouts,
+            "overhead_per_run_s": wall - summary.wall_time, "target": "3x"}
+
+
+def bench_lockstep(args: argparse.Namespace) -> int:
+    scene = scenario(args.duration)
+    rows = [lockstep_row("EventsExecutor, runs through one session", scene, "events", False),
+            lockstep_row("naive: SingleThreadedExecutor", scene, "single", False),
+            lockstep_row("naive: new processes per run", scene, "events", True)]
     return finish("lockstep", rows, args.json)
 
 

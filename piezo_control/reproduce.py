@@ -16,10 +16,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import multiprocessing
 import shutil
 import sys
 import time
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -181,12 +183,19 @@ class Progress:
             sys.stderr.write("\n")
 
 
-RunCase = Callable[[Case, Scenario, Path], Run]
+RecordCase = Callable[[Case, Scenario, Path], None]  # runs a case and records it as a bag
 
 
-def run_offline(case: Case, scene: Scenario, bag: Path) -> Run:
+def run_offline(case: Case, scene: Scenario, bag: Path) -> None:
     write_run(simulate(scene), bag)
-    return read_run(bag)
+
+
+def analyse_case(case: Case, bag: Path) -> Outcome:
+    """A recorded case's metrics, from its bag (in a worker process, beside the next run)."""
+    run = read_run(bag)
+    limits = None if case.controller == "open_loop" else (-7.5, 7.5)
+    analysed = analyse(case.name, run, 1.0 / case.waveform.frequency, limits)
+    return Outcome(case, bag, analysed, load_recovery(case, run))
 
 
 class NodeRunner:
@@ -201,13 +210,15 @@ class NodeRunner:
         self.sessions = 0
         self.repeated: list[str] = []  # cases run again after a broken run, with the reason
 
-    def __call__(self, case: Case, scene: Scenario, bag: Path) -> Run:
+    def __call__(self, case: Case, scene: Scenario, bag: Path) -> None:
         if case.controller == "open_loop":
-            return run_offline(case, scene, bag)
+            run_offline(case, scene, bag)
+            return
         if not self.lockstep:
             from piezo_control.ros_run import run_nodes
 
-            return run_nodes(scene, bag, lockstep=False, log_dir=self.log_dir / case.name)
+            run_nodes(scene, bag, lockstep=False, log_dir=self.log_dir / case.name)
+            return
         if self.session is not None and not self.session.accepts(scene):
             self.close()  # fixed parameters differ: this case needs its own session
         if self.session is None:
@@ -217,12 +228,12 @@ class NodeRunner:
             self.session = LockstepSession(scene,
                                            self.log_dir / f"session_{self.sessions}").start()
         try:
-            return self.session.run(scene, bag)
+            self.session.record(scene, bag)
         except RuntimeError as error:  # e.g. a recorder starved on a loaded machine: once more
             self.repeated.append(f"{case.name}: {error}")
             print(f"\n{case.name}: {error}; running it again", file=sys.stderr, flush=True)
             shutil.rmtree(bag, ignore_errors=True)
-            return self.session.run(scene, bag)
+            self.session.record(scene, bag)
 
     def describe(self) -> str:
         if not self.lockstep:
@@ -237,7 +248,7 @@ class NodeRunner:
             self.session = None
 
 
-def reproduce(out: Path, runner: RunCase, configurations: tuple[str, ...],
+def reproduce(out: Path, runner: RecordCase, configurations: tuple[str, ...],
               figures: tuple[str, ...] | None = None) -> list[Outcome]:
     bags = out / "bags"
     if bags.exists():
@@ -249,14 +260,15 @@ def reproduce(out: Path, runner: RunCase, configurations: tuple[str, ...],
     write_parameter_file(identified, out / "identified.yaml")
     todo = [c for c in cases(configurations) if figures is None or c.figure in figures]
     progress = Progress(len(todo))
-    outcomes = []
-    for case in todo:
-        bag = bags / case.name
-        run = runner(case, scenario(case, identified), bag)
-        limits = None if case.controller == "open_loop" else (-7.5, 7.5)
-        analysed = analyse(case.name, run, 1.0 / case.waveform.frequency, limits)
-        outcomes.append(Outcome(case, bag, analysed, load_recovery(case, run)))
-        progress.step(case.name)
+    # Spawned, not forked: this process may run DDS threads (the node runner's client).
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as analyst:
+        analyses = []
+        for case in todo:
+            bag = bags / case.name
+            runner(case, scenario(case, identified), bag)
+            analyses.append(analyst.submit(analyse_case, case, bag))
+            progress.step(case.name)
+        outcomes = [analysis.result() for analysis in analyses]
     (out / "identification.json").write_text(json.dumps(vars(identified), indent=2))
     return outcomes
 

@@ -5,8 +5,8 @@ Protocol (plant ``clock_mode: lockstep``, every other node ``use_sim_time: true`
 1. the plant waits until its own links are matched (``lockstep_subscribers`` subscriptions of
    ``displacement``, a publisher of ``voltage_command``, a subscription of ``/clock``), then
    leaves discovery ``SETTLE`` seconds to match the other nodes' links among themselves;
-2. an episode: for k = 0, 1, ...: it publishes ``/clock`` = t_k = k T (T = 1 / rate, from 0)
-   and the sample stamped t_k; the reference generator answers each ``/clock`` with the
+2. an episode: for k = 0, 1, ...: it publishes the sample stamped t_k = k T (T = 1 / rate,
+   from 0), then ``/clock`` = t_k; the reference generator answers each ``/clock`` with the
    references stamped t_k and t_k+1 (so the next one is already there when its sample comes;
    ``/clock`` is repeated while the plant waits for sample 0's command, in case a link
    matched late, and only then: a repeat is answered again and recorded twice); the controller
@@ -145,9 +145,11 @@ class LockstepLoop:
                 if k == samples > 0:  # the last sample's command is in: done
                     return
                 stamp = Time(nanoseconds=k * self.period_ns)
+                # The sample first: the controller waits for it; /clock only asks the
+                # reference generator for the next sample's reference.
+                self.tick(k, stamp)
                 self.clock = Clock(clock=stamp.to_msg())
                 self.clock_publisher.publish(self.clock)
-                self.tick(k, stamp)
                 k += 1
         finally:  # a timeout must not go unnoticed: in the log and on the topic
             self.running = False

@@ -252,9 +252,16 @@ class LockstepSession:
         return not self.fixed_differences(scenario)
 
     def run(self, scenario: Scenario, bag_dir: Path) -> Run:
-        """Run ``scenario``, record ``bag_dir`` and return its Run (``load_force`` from the
-        scenario's schedule). RuntimeError if the run is not the scenario: a lockstep timeout
-        (later commands paired with the wrong samples) or samples missing from the bag."""
+        """``record`` it, then its Run from the bag (``load_force`` from the scenario)."""
+        self.record(scenario, bag_dir)
+        run = read_run(bag_dir)
+        run.load_force = load_at(scenario.load_steps, run.time, np) + 0.0 * run.time
+        return run
+
+    def record(self, scenario: Scenario, bag_dir: Path) -> EpisodeSummary:
+        """Run ``scenario`` and record it in ``bag_dir``. RuntimeError if the run is not the
+        scenario: a lockstep timeout (later commands paired with the wrong samples) or
+        samples missing from the bag."""
         assert self.client is not None
         fixed = self.fixed_differences(scenario)
         if fixed:
@@ -277,6 +284,4 @@ class LockstepSession:
         if summary.timeouts or summary.samples != scenario.samples or missing:
             raise RuntimeError(f"lockstep run broken: {summary}, of {scenario.samples} samples;"
                                f" per-sample messages missing from the bag: {missing or 'none'}")
-        run = read_run(bag_dir)
-        run.load_force = load_at(scenario.load_steps, run.time, np) + 0.0 * run.time
-        return run
+        return summary

@@ -61,4 +61,5 @@ def test_bench_loop_and_lockstep(ros_env, tmp_path):
         assert f"piezo bench {name}" in done.stdout
         rows[name] = json.loads(out.read_text())["rows"]
     assert len(rows["loop"]) == 4 and all(r["rate_hz"] > 0 for r in rows["loop"])
-    assert [row["timeouts"] for row in rows["lockstep"]] == [0, 0]
+    assert [row["timeouts"] for row in rows["lockstep"]] == [0, 0, 0]
+    assert all(row["overhead_per_run_s"] > 0 for row in rows["lockstep"])

@@ -96,12 +96,13 @@ def test_reproduce_through_the_nodes_gives_the_offline_metrics(ros_env, tmp_path
     identified = Identification(ke=11.7, theta0=0.8, theta1=7.5e5, theta2=190.0, theta3=0.3,
                                 fit_rms=0.0, simulation_rms=0.0, samples=0)
     scene = scenario(case, identified)
-    offline = run_offline(case, scene, tmp_path / "offline")
+    run_offline(case, scene, tmp_path / "offline")
     runner = NodeRunner(lockstep=True, log_dir=tmp_path / "logs")
     try:
-        nodes = runner(case, scene, tmp_path / "nodes")
+        runner(case, scene, tmp_path / "nodes")
     finally:
         runner.close()
+    offline, nodes = read_run(tmp_path / "offline"), read_run(tmp_path / "nodes")
     skip = 1.0 / case.waveform.frequency
     expected = tracking_metrics(offline.time, offline.reference, offline.displacement,
                                 offline.command, skip).as_dict()
