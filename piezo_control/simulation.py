@@ -89,6 +89,8 @@ def stacked_params(params: Sequence[LuGreParams]) -> LuGreParams:
     """One LuGreParams for a batch: each field one value if all agree, else an array of them."""
     values: dict[str, Any] = {}
     for f in fields(LuGreParams):
+        if not f.init:  # derived in __post_init__
+            continue
         column = [getattr(p, f.name) for p in params]
         if all(value == column[0] for value in column):
             values[f.name] = column[0]

@@ -10,9 +10,9 @@ scalar loop and the vectorised batch runs.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from types import SimpleNamespace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -21,7 +21,7 @@ SCALAR = SimpleNamespace(
     exp=math.exp,
     sign=lambda v: float((v > 0.0) - (v < 0.0)),
     floor=math.floor,
-    clip=lambda v, low, high: min(max(v, low), high),
+    clip=lambda v, low, high: low if v < low else high if v > high else v,  # NaN stays NaN
     where=lambda condition, a, b: a if condition else b,
     isfinite=math.isfinite,
 )
@@ -63,6 +63,12 @@ class LuGreParams:
     force_per_volt: float  # K_E [N/V]
     stiffness: float = 0.0  # k [N/m]
     damping_velocity: float | None = None  # vd [m/s]
+    # eq. (3)'s constants, derived in __post_init__: h(v) runs twice per sub-step, and on a
+    # batch each operation saved is one numpy call less. (Not cached properties: writing to
+    # the instance's __dict__ makes every attribute lookup on the hot path 3x slower.)
+    sliding_h: Any = field(init=False, repr=False, compare=False)  # fc / sigma0 [m]
+    stiction_excess_h: Any = field(init=False, repr=False, compare=False)  # (fs - fc)/sigma0 [m]
+    stribeck_exponent: Any = field(init=False, repr=False, compare=False)  # -1/vs^2 [s^2/m^2]
 
     def __post_init__(self) -> None:
         # Fields may be numpy arrays (one value per loop of a batch run): checked elementwise.
@@ -74,6 +80,10 @@ class LuGreParams:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
         if self.damping_velocity is not None and not everywhere(self.damping_velocity > 0.0):
             raise ValueError(f"damping_velocity must be > 0 or None, got {self.damping_velocity}")
+        derive = object.__setattr__  # the dataclass is frozen
+        derive(self, "sliding_h", self.coulomb_force / self.sigma0)
+        derive(self, "stiction_excess_h", (self.stiction_force - self.coulomb_force) / self.sigma0)
+        derive(self, "stribeck_exponent", -1.0 / (self.stribeck_velocity * self.stribeck_velocity))
 
     def with_changes(self, **changes: float | None) -> LuGreParams:
         return replace(self, **changes)
@@ -81,8 +91,7 @@ class LuGreParams:
 
 def stribeck_h(p: LuGreParams, v: Any, xp: Any = SCALAR) -> Any:
     """h(v) [m] from the Stribeck curve, eq. (3): sigma0 h(v) = fc + (fs - fc) exp(-(v/vs)^2)."""
-    r = v / p.stribeck_velocity
-    return (p.coulomb_force + (p.stiction_force - p.coulomb_force) * xp.exp(-r * r)) / p.sigma0
+    return p.sliding_h + p.stiction_excess_h * xp.exp(p.stribeck_exponent * (v * v))
 
 
 def bristle_damping(p: LuGreParams, v: Any, xp: Any = SCALAR) -> Any:
@@ -103,30 +112,47 @@ def friction_force(p: LuGreParams, v: Any, z: Any, xp: Any = SCALAR) -> Any:
     return p.sigma0 * z + bristle_damping(p, v, xp) * bristle_rate(p, v, z, xp) + p.sigma2 * v
 
 
+def applied_force(p: LuGreParams, volts: Any, load: Any) -> Any:
+    """K_E u - F_L [N]: the actuator's force less the load, eq. (5)."""
+    return p.force_per_volt * volts - load
+
+
 def derivatives(
     p: LuGreParams, x: Any, v: Any, z: Any, volts: Any, load: Any, xp: Any = SCALAR
 ) -> tuple[Any, Any, Any]:
     """(dx/dt, dv/dt, dz/dt) of eq. (5)-(7) with the spring: m v' = K_E u - F_H - k x - F_L."""
-    accel = (
-        p.force_per_volt * volts - friction_force(p, v, z, xp) - p.stiffness * x - load
-    ) / p.mass
+    accel = (applied_force(p, volts, load) - friction_force(p, v, z, xp) - p.stiffness * x) / p.mass
     return v, accel, bristle_rate(p, v, z, xp)
 
 
+class StepConstants(NamedTuple):
+    """What a backward-Euler step of length dt needs of the parameters, whatever its state:
+    worked out once per sample period, not once per step."""
+
+    dt: float  # [s]
+    mass_rate: Any  # m / dt [kg/s]
+    resistance: Any  # m / dt + k dt + sigma2 [N s/m]
+    bristle_dt: Any  # sigma0 dt [N s/m]
+
+
+def step_constants(p: LuGreParams, dt: float) -> StepConstants:
+    mass_rate = p.mass / dt
+    return StepConstants(dt, mass_rate, mass_rate + p.stiffness * dt + p.sigma2, p.sigma0 * dt)
+
+
 def frozen_terms(
-    p: LuGreParams, x: Any, v: Any, z: Any, volts: Any, load: Any, xp: Any = SCALAR
+    p: LuGreParams, x: Any, v: Any, z: Any, force: Any, xp: Any = SCALAR
 ) -> tuple[Any, Any, Any, Any]:
     """What a backward-Euler step from (x, v, z) freezes, whatever its length: a = |v|/h(v),
-    sigma1(v), the explicit force K_E u - F_L - k x and the bristle's (sigma0 - sigma1 a) z."""
+    sigma1(v), the explicit force K_E u - F_L - k x (``force`` is :func:`applied_force`) and
+    the bristle's (sigma0 - sigma1 a) z."""
     a = abs(v) / stribeck_h(p, v, xp)
     damping = bristle_damping(p, v, xp)
-    return a, damping, p.force_per_volt * volts - load - p.stiffness * x, (
-        p.sigma0 - damping * a) * z
+    return a, damping, force - p.stiffness * x, (p.sigma0 - damping * a) * z
 
 
-def implicit_step(
-    p: LuGreParams, x: Any, v: Any, z: Any, volts: Any, load: Any, dt: float, xp: Any = SCALAR,
-    frozen: tuple[Any, Any, Any, Any] | None = None,
+def frozen_step(
+    constants: StepConstants, x: Any, v: Any, z: Any, frozen: tuple[Any, Any, Any, Any]
 ) -> tuple[Any, Any, Any]:
     """One backward-Euler step of eq. (1), (2), (5), |v|/h(v) and sigma1(v) frozen at its start.
 
@@ -137,14 +163,21 @@ def implicit_step(
              / [m/dt + k dt + (sigma0 dt + sigma1) p + sigma2].
 
     The step is L-stable, so the stiff bristle (time constant h/|v| down to 0.2 ms) and the
-    stiff presliding ring never make it blow up, whatever dt. ``frozen`` passes
-    :func:`frozen_terms` of this start state when the caller has them already (steps of
-    several lengths from one state share them).
+    stiff presliding ring never make it blow up, whatever dt. ``frozen`` is
+    :func:`frozen_terms` of the start state (steps of several lengths from one state share
+    them), ``constants`` the :func:`step_constants` of dt.
     """
-    a, damping, drive, pull = (
-        frozen_terms(p, x, v, z, volts, load, xp) if frozen is None else frozen)
+    dt, mass_rate, resistance, bristle_dt = constants
+    a, damping, drive, pull = frozen
     shrink = 1.0 / (1.0 + a * dt)
-    mass_rate = p.mass / dt
-    v1 = (mass_rate * v + drive - pull * shrink) / (
-        mass_rate + p.stiffness * dt + (p.sigma0 * dt + damping) * shrink + p.sigma2)
-    return x + dt * v1, v1, shrink * (z + dt * v1)
+    v1 = (mass_rate * v + drive - pull * shrink) / (resistance + (bristle_dt + damping) * shrink)
+    travel = dt * v1
+    return x + travel, v1, shrink * (z + travel)
+
+
+def implicit_step(
+    p: LuGreParams, x: Any, v: Any, z: Any, volts: Any, load: Any, dt: float, xp: Any = SCALAR
+) -> tuple[Any, Any, Any]:
+    """:func:`frozen_step` of dt from (x, v, z) under actuator ``volts`` and ``load`` [N]."""
+    frozen = frozen_terms(p, x, v, z, applied_force(p, volts, load), xp)
+    return frozen_step(step_constants(p, dt), x, v, z, frozen)

@@ -6,8 +6,7 @@ namespace ``xp`` like :mod:`piezo_sim.lugre`, so scalars and numpy batches share
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from functools import cached_property
+from dataclasses import dataclass, field
 from typing import Any
 
 from piezo_sim.lugre import SCALAR
@@ -20,11 +19,12 @@ class Converter:
     bits: int
     low: float  # [V]
     high: float  # [V]
+    # Quantisation step [V], on the 1 kHz path: computed once, not per conversion. (Not a
+    # cached property: writing to the instance's __dict__ makes every attribute lookup slower.)
+    lsb: float = field(init=False, repr=False, compare=False)
 
-    @cached_property  # on the 1 kHz path: computed once, not per conversion
-    def lsb(self) -> float:
-        """Quantisation step [V]."""
-        return (self.high - self.low) / (2**self.bits - 1)
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "lsb", (self.high - self.low) / (2**self.bits - 1))  # frozen
 
     def convert(self, volts: Any, xp: Any = SCALAR) -> Any:
         """Clamp to the range and round to the nearest code."""
