@@ -13,8 +13,8 @@ written as ``xp.where``.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from piezo_control.parameters import CONTROLLER_PARAMS, Value, defaults, validated
@@ -86,17 +86,61 @@ class AdaptiveTerms:
     regressor: tuple[Any, Any, Any, Any] = field(default=(0.0, 0.0, 0.0, 0.0))
 
 
+@dataclass(frozen=True)
+class AdaptiveGains:
+    """The adaptive law's parameters as it reads them every sample: taken from the parameter
+    mapping once per change of it (:meth:`from_config`), not once per sample."""
+
+    k1: float  # [1/s], eq. (12), (15)
+    k2: float  # [1/s], eq. (15)
+    sgn_width: float  # [m/s]
+    desired_regressor: bool  # phi built from the reference instead of the measurement
+    voltage_min: float  # [V]
+    voltage_max: float  # [V]
+    dead_zone: float  # [m]
+    beta_k: float  # eq. (16)
+    ke_min: float
+    ke_max: float
+    betas: tuple[float, float, float, float]  # beta_0..3 of eq. (17)
+    leakage: float  # [1/s]
+    initials: tuple[float, float, float, float]  # theta_i_initial
+    limits: tuple[float, float, float, float]  # the projection bounds, theta_limit
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Value]) -> AdaptiveGains:
+        return cls(
+            k1=float(cfg["k1"]),
+            k2=float(cfg["k2"]),
+            sgn_width=float(cfg["sgn_width"]),
+            desired_regressor=cfg["regressor"] == "desired",
+            voltage_min=float(cfg["voltage_min"]),
+            voltage_max=float(cfg["voltage_max"]),
+            dead_zone=float(cfg["dead_zone"]),
+            beta_k=float(cfg["beta_k"]),
+            ke_min=float(cfg["ke_min"]),
+            ke_max=float(cfg["ke_max"]),
+            betas=_four(float(cfg[f"beta_{i}"]) for i in range(4)),
+            leakage=float(cfg["leakage"]),
+            initials=_four(float(cfg[f"theta{i}_initial"]) for i in range(4)),
+            limits=_four(theta_limit(cfg, i) for i in range(4)),
+        )
+
+
+def _four(values: Iterable[float]) -> tuple[float, float, float, float]:
+    a, b, c, d = values
+    return a, b, c, d
+
+
 def regressor(
-    reference: ReferencePoint, x1: Any, x2: Any, cfg: Mapping[str, Value], xp: Any = SCALAR
+    reference: ReferencePoint, x1: Any, x2: Any, gains: AdaptiveGains, xp: Any = SCALAR
 ) -> tuple[Any, Any, Any, Any]:
     """phi = (sgn x2, x1, x2, 1) of eq. (10), or with ``regressor = desired`` the same built
     from the reference (xm, xm'): the desired-compensation variant (Sadegh and Horowitz,
     1990), whose feedforward carries no measurement delay or noise."""
-    width = float(cfg["sgn_width"])
-    if cfg["regressor"] == "desired":
-        return (smoothed_sign(reference.velocity, width, xp), reference.position,
+    if gains.desired_regressor:
+        return (smoothed_sign(reference.velocity, gains.sgn_width, xp), reference.position,
                 reference.velocity, 1.0)
-    return (smoothed_sign(x2, width, xp), x1, x2, 1.0)
+    return (smoothed_sign(x2, gains.sgn_width, xp), x1, x2, 1.0)
 
 
 class AdaptiveLaw:
@@ -123,33 +167,24 @@ class AdaptiveLaw:
         self.xp = xp
 
     def command(
-        self,
-        reference: ReferencePoint,
-        x1: Any,
-        x2: Any,
-        cfg: Mapping[str, Value],
-        dt: float,
+        self, reference: ReferencePoint, x1: Any, x2: Any, gains: AdaptiveGains, dt: float
     ) -> Any:
-        k1, k2 = float(cfg["k1"]), float(cfg["k2"])
-        z1 = x1 - reference.position
-        z2 = x2 + k1 * z1 - reference.velocity
-        phi = regressor(reference, x1, x2, cfg, self.xp)
+        k1 = gains.k1
+        z1 = x1 - reference.position  # (11)
+        z2 = x2 + k1 * z1 - reference.velocity  # (12)
+        phi = regressor(reference, x1, x2, gains, self.xp)
         est = self.estimates
-        thetas = (est.theta0, est.theta1, est.theta2, est.theta3)
-        numerator = (
-            k1 * k1 * z1
-            - k1 * z2
-            + reference.acceleration
-            - z1
-            - k2 * z2
-            + sum(t * p for t, p in zip(thetas, phi))
-        )
-        low, high = float(cfg["voltage_min"]), float(cfg["voltage_max"])
+        # (15) with its like terms collected: (k1^2 - 1) z1 - (k1 + k2) z2 + xm'' + theta . phi
+        numerator = ((k1 * k1 - 1.0) * z1 - (k1 + gains.k2) * z2 + reference.acceleration
+                     + est.theta0 * phi[0] + est.theta1 * phi[1] + est.theta2 * phi[2]
+                     + est.theta3 * phi[3])
         unsaturated = numerator / est.ke
-        u = self.xp.clip(unsaturated, low, high)
+        u = self.xp.clip(unsaturated, gains.voltage_min, gains.voltage_max)
         self.terms = AdaptiveTerms(z1, z2, phi)
-        adapting = (u == unsaturated) & (abs(z1) >= float(cfg["dead_zone"]))
-        self._adapt(z2, u, phi, cfg, dt, adapting)
+        adapting = u == unsaturated
+        if gains.dead_zone > 0.0:  # |z1| >= 0 always holds: no dead zone, nothing to compare
+            adapting = adapting & (abs(z1) >= gains.dead_zone)
+        self._adapt(z2, u, phi, gains, dt, adapting)
         return u
 
     def _adapt(
@@ -157,26 +192,36 @@ class AdaptiveLaw:
         z2: Any,
         u: Any,
         phi: tuple[Any, Any, Any, Any],
-        cfg: Mapping[str, Value],
+        gains: AdaptiveGains,
         dt: float,
         adapting: Any,
     ) -> None:
-        """One forward-Euler step of eq. (16), (17) where ``adapting``; elsewhere no change."""
+        """One forward-Euler step of eq. (16), (17) where ``adapting``; elsewhere no change.
+
+        An estimate with no adaptation rate (and no leakage) stays as it is: it lies within
+        its bound already (:meth:`project`), so its step would change nothing."""
         est, where, clip = self.estimates, self.xp.where, self.xp.clip
-        ke = clip(
-            est.ke + float(cfg["beta_k"]) * z2 * u * dt, float(cfg["ke_min"]), float(cfg["ke_max"])
-        )
-        est.ke = where(adapting, ke, est.ke)
-        for i, phi_i in enumerate(phi):
-            name = f"theta{i}"
-            limit = theta_limit(cfg, i)
-            old = getattr(est, name)
-            # eq. (17), plus the leakage (sigma-modification) towards the initial estimate
-            # that keeps a noisy or unmodelled z2 from walking the estimate away
-            rate = (float(cfg[f"beta_{i}"]) * z2 * phi_i
-                    + float(cfg["leakage"]) * (old - float(cfg[f"theta{i}_initial"])))
-            value = clip(old - rate * dt, -limit, limit)
-            setattr(est, name, where(adapting, value, old))
+        z2_dt = z2 * dt
+        if gains.beta_k != 0.0:
+            ke = clip(est.ke + gains.beta_k * (z2_dt * u), gains.ke_min, gains.ke_max)
+            est.ke = where(adapting, ke, est.ke)
+        leak_dt = gains.leakage * dt
+        thetas = (est.theta0, est.theta1, est.theta2, est.theta3)
+        est.theta0, est.theta1, est.theta2, est.theta3 = (
+            old if beta == 0.0 and leak_dt == 0.0 else where(adapting, clip(
+                # eq. (17), plus the leakage (sigma-modification) towards the initial estimate
+                # that keeps a noisy or unmodelled z2 from walking the estimate away
+                old - z2_dt * (beta * phi_i) - leak_dt * (old - initial), -limit, limit), old)
+            for old, phi_i, beta, initial, limit
+            in zip(thetas, phi, gains.betas, gains.initials, gains.limits))
+
+    def project(self, gains: AdaptiveGains) -> None:
+        """Clamp each estimate into its bound: bounds hold from the moment they are set."""
+        est, clip = self.estimates, self.xp.clip
+        est.ke = clip(est.ke, gains.ke_min, gains.ke_max)
+        est.theta0, est.theta1, est.theta2, est.theta3 = (
+            clip(theta, -limit, limit) for theta, limit
+            in zip((est.theta0, est.theta1, est.theta2, est.theta3), gains.limits))
 
     def align(
         self,
@@ -184,23 +229,15 @@ class AdaptiveLaw:
         reference: ReferencePoint,
         x1: float,
         x2: float,
-        cfg: Mapping[str, Value],
+        gains: AdaptiveGains,
     ) -> None:
         """Bumpless transfer: theta3_hat (the lumped constant term) absorbs the difference,
         as far as its projection bound allows (an estimate never leaves its bound)."""
         self.estimates.theta3 = 0.0
-        probe = dict(
-            cfg,
-            beta_k=0.0,
-            beta_0=0.0,
-            beta_1=0.0,
-            beta_2=0.0,
-            beta_3=0.0,
-            voltage_min=-math.inf,
-            voltage_max=math.inf,
-        )
+        probe = replace(gains, beta_k=0.0, betas=(0.0, 0.0, 0.0, 0.0), leakage=0.0,
+                        voltage_min=-math.inf, voltage_max=math.inf)
         without_constant = self.command(reference, x1, x2, probe, 0.0)
-        limit = theta_limit(cfg, 3)
+        limit = gains.limits[3]
         self.estimates.theta3 = clamp((command - without_constant) * self.estimates.ke,
                                       -limit, limit)
 
@@ -267,31 +304,41 @@ class Controller:
         cfg = defaults(CONTROLLER_PARAMS)
         cfg.update(validated(CONTROLLER_PARAMS, overrides or {}, allow_read_only=True))
         check_limits(cfg)
-        self.config: dict[str, Value] = cfg
         self.xp = xp  # BATCH: the laws run batches (see piezo_control.simulation.simulate_batch)
+        self._take(cfg, AdaptiveGains.from_config(cfg))
         self.reset()
+
+    def _take(self, cfg: dict[str, Value], gains: AdaptiveGains) -> None:
+        """Make ``cfg`` the configuration, with the values the laws read every sample."""
+        self.config = cfg
+        self.gains = gains
+        self.adaptive_mode = cfg["mode"] == "adaptive"
+        self.pi_gains = float(cfg["kp"]), float(cfg["ki"])
+        self.voltage_limits = gains.voltage_min, gains.voltage_max
+        self.velocity_cutoff = float(cfg["velocity_cutoff"])
 
     def reset(self) -> None:
         """Integrator to zero, estimates to their initial values, output to the safe 0 V."""
         self.pi = PILaw(self.xp)
         self.adaptive = AdaptiveLaw(initial_estimates(self.config), self.xp)
         self.velocity = VelocityEstimator()
-        self.last_command = clamp(
-            0.0, float(self.config["voltage_min"]), float(self.config["voltage_max"])
-        )
+        self.last_command = clamp(0.0, *self.voltage_limits)
         self.last_reference = ReferencePoint(0.0, 0.0, 0.0)
         self.last_x1 = 0.0
 
     def configure(self, changes: Mapping[str, Value]) -> None:
-        """Apply a set of changes atomically; ValueError, with nothing changed, if any is bad."""
+        """Apply a set of changes atomically; ValueError, with nothing changed, if any is bad.
+        Changed projection bounds clamp the estimates at once."""
         clean = validated(CONTROLLER_PARAMS, changes)
         new = dict(self.config, **clean)
         check_limits(new)
+        gains = AdaptiveGains.from_config(new)
+        self.adaptive.project(gains)
         if new["mode"] != self.config["mode"]:
-            self._align(new)
-        self.config = new
+            self._align(new, gains)
+        self._take(new, gains)
 
-    def _align(self, new: Mapping[str, Value]) -> None:
+    def _align(self, new: Mapping[str, Value], gains: AdaptiveGains) -> None:
         """Seed the law being switched to so its first output equals the last one (unless the
         seed would not be finite: then the law starts from its state as it is)."""
         saved = self._saved()
@@ -302,7 +349,7 @@ class Controller:
             )
         else:
             self.adaptive.align(
-                self.last_command, self.last_reference, self.last_x1, self.velocity.velocity, new
+                self.last_command, self.last_reference, self.last_x1, self.velocity.velocity, gains
             )
         if not self._finite_state():
             self._restore(saved)
@@ -313,89 +360,85 @@ class Controller:
         in a mode switch, so its next output for (reference, x1) equals ``command``. Nothing
         was integrated while no samples came, so nothing is wound up."""
         self.velocity.reset()
-        self.velocity.update(x1, 0.0, float(self.config["velocity_cutoff"]))
+        self.velocity.update(x1, 0.0, self.velocity_cutoff)
         self.last_command, self.last_reference, self.last_x1 = command, reference, x1
-        self._align(self.config)
+        self._align(self.config, self.gains)
 
-    def _saved(self) -> tuple[float | None, float, float, Estimates, AdaptiveTerms]:
+    def _saved(self) -> tuple[Any, ...]:
+        """What a step changes, to undo it: velocity filter, integrator, terms, estimates."""
+        est = self.adaptive.estimates
         return (self.velocity.previous, self.velocity.velocity, self.pi.state.integrator,
-                Estimates(**vars(self.adaptive.estimates)), self.adaptive.terms)
+                self.adaptive.terms, est.ke, est.theta0, est.theta1, est.theta2, est.theta3)
 
     def _finite_state(self) -> bool:
         terms, est = self.adaptive.terms, self.adaptive.estimates
         return all(map(math.isfinite, (self.velocity.velocity, self.pi.state.integrator,
-                                       terms.z1, terms.z2, *vars(est).values())))
+                                       terms.z1, terms.z2, est.ke, est.theta0, est.theta1,
+                                       est.theta2, est.theta3)))
 
-    def _restore(self, saved: tuple[float | None, float, float, Estimates, AdaptiveTerms]) -> None:
+    def _restore(self, saved: tuple[Any, ...]) -> None:
+        est = self.adaptive.estimates
         (self.velocity.previous, self.velocity.velocity, self.pi.state.integrator,
-         self.adaptive.estimates, self.adaptive.terms) = saved
+         self.adaptive.terms, est.ke, est.theta0, est.theta1, est.theta2, est.theta3) = saved
 
     def step(self, reference: ReferencePoint, x1: float, dt: float) -> float:
         """One command from one sample. An unusable sample (a non-finite value, dt < 0), or one
         whose step would leave a non-finite state (an overflow, 0 * inf), holds the last command
         and changes nothing: one bad value must not poison the filter or the estimates."""
-        if dt < 0.0 or not all(map(math.isfinite, (x1, dt, *vars(reference).values()))):
+        finite = math.isfinite
+        if not (dt >= 0.0 and finite(x1) and finite(dt) and finite(reference.position)
+                and finite(reference.velocity) and finite(reference.acceleration)):
             return self.last_command
         saved = self._saved()
-        cfg = self.config
-        low, high = float(cfg["voltage_min"]), float(cfg["voltage_max"])
-        u, x2 = self._law_command(reference, x1, dt)
-        if not (math.isfinite(u) and self._finite_state()):
+        u = self._law_command(reference, x1, dt)
+        if not (finite(u) and self._finite_state()):
             self._restore(saved)  # a degenerate step must never reach the amplifier
             return self.last_command
-        self.last_command = clamp(u, low, high)
+        self.last_command = clamp(u, *self.voltage_limits)
         self.last_reference, self.last_x1 = reference, x1
         return self.last_command
 
-    def _law_command(self, reference: ReferencePoint, x1: Any, dt: float) -> tuple[Any, Any]:
-        """(u, x2): the velocity estimate's update and the current law's command, unchecked."""
-        cfg = self.config
-        x2 = self.velocity.update(x1, dt, float(cfg["velocity_cutoff"]))
-        low, high = float(cfg["voltage_min"]), float(cfg["voltage_max"])
-        if cfg["mode"] == "pi":
-            u = self.pi.command(
-                reference.position - x1, float(cfg["kp"]), float(cfg["ki"]), dt, low, high
-            )
-        else:
-            u = self.adaptive.command(reference, x1, x2, cfg, dt)
-        return u, x2
+    def _law_command(self, reference: ReferencePoint, x1: Any, dt: float) -> Any:
+        """The velocity estimate's update and the current law's command, unchecked."""
+        x2 = self.velocity.update(x1, dt, self.velocity_cutoff)
+        if self.adaptive_mode:
+            return self.adaptive.command(reference, x1, x2, self.gains, dt)
+        return self.pi.command(reference.position - x1, *self.pi_gains, dt, *self.voltage_limits)
 
     def step_batch(self, reference: ReferencePoint, x1: Any, dt: float) -> Any:
         """``step`` for a batch (``xp`` = BATCH, x1 an array of N samples): a loop whose command
         is not finite holds its last command; mode switches and resets stay per batch."""
-        low, high = float(self.config["voltage_min"]), float(self.config["voltage_max"])
-        u, _ = self._law_command(reference, x1, dt)
+        u = self._law_command(reference, x1, dt)
         u = self.xp.where(self.xp.isfinite(u), u, self.last_command)
-        self.last_command = self.xp.clip(u, low, high)
+        self.last_command = self.xp.clip(u, *self.voltage_limits)
         self.last_reference, self.last_x1 = reference, x1
         return self.last_command
 
+    def state_values(self) -> tuple[Any, ...]:
+        """The fields of controller_state, in STATE_FIELDS order."""
+        est, terms, reference = self.adaptive.estimates, self.adaptive.terms, self.last_reference
+        return (
+            reference.position,
+            reference.velocity,
+            reference.acceleration,
+            self.last_x1,
+            self.velocity.velocity,
+            reference.position - self.last_x1,
+            self.last_command,
+            self.pi.state.integrator,
+            terms.z1,
+            terms.z2,
+            est.ke,
+            est.theta0,
+            est.theta1,
+            est.theta2,
+            est.theta3,
+            1.0 if self.adaptive_mode else 0.0,
+        )
+
     def state(self) -> dict[str, float]:
         """The named fields of controller_state, in STATE_FIELDS order."""
-        est, terms = self.adaptive.estimates, self.adaptive.terms
-        return dict(
-            zip(
-                STATE_FIELDS,
-                (
-                    self.last_reference.position,
-                    self.last_reference.velocity,
-                    self.last_reference.acceleration,
-                    self.last_x1,
-                    self.velocity.velocity,
-                    self.last_reference.position - self.last_x1,
-                    self.last_command,
-                    self.pi.state.integrator,
-                    terms.z1,
-                    terms.z2,
-                    est.ke,
-                    est.theta0,
-                    est.theta1,
-                    est.theta2,
-                    est.theta3,
-                    1.0 if self.config["mode"] == "adaptive" else 0.0,
-                ),
-            )
-        )
+        return dict(zip(STATE_FIELDS, self.state_values()))
 
 
 def check_limits(cfg: Mapping[str, Value]) -> None:

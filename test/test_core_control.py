@@ -10,6 +10,7 @@ import random
 import pytest
 
 from piezo_control.control_laws import (
+    AdaptiveGains,
     AdaptiveLaw,
     Controller,
     Estimates,
@@ -89,9 +90,10 @@ def test_pi_output_limits_always_hold():
 # --------------------------------------------------------------------------------------------
 
 def cfg(**changes):
+    """The adaptive law's gains: the defaults with ``changes``."""
     c = defaults(CONTROLLER_PARAMS)
     c.update(changes)
-    return c
+    return AdaptiveGains.from_config(c)
 
 
 REF = ReferencePoint(1e-5, 2e-4, -3e-3)
