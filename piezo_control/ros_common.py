@@ -39,6 +39,15 @@ FINE_TIMEOUT = 5e-5  # [s] (polling with 0 s took the CPU the other nodes needed
 # recorder messages in lockstep runs on a machine loaded to 10 runnable processes).
 STREAM_DEPTH = 1000
 IDLE_TIMEOUT = 0.1  # [s] longest wait of an event-driven node (bounds the reaction to a signal)
+# With PIEZO_REALTIME=1 in the environment, the SCHED_FIFO priority of the nodes on the loop's
+# critical path (sample -> command -> step), by executable; the plant's deadline comes first.
+# A FIFO thread runs until it blocks, so no normal process (a test, a build, a busy loop)
+# delays its wake-up: on the loaded 2-core machine the stale share fell from 25-44 % to 0.6-2 %
+# (docs/performance.md). Not the default: the rest of the machine then shares what the loop
+# leaves (about one core), which on a machine shared by several loops and test runs starved
+# the test processes. Where it is not permitted (not root, no rtprio limit) the node says so
+# and runs normally; in lockstep it is given up (nothing is late there).
+REALTIME_PRIORITY = {"plant": 50, "controller": 49}
 
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
@@ -184,9 +193,47 @@ def reduce_timer_slack() -> None:
         ctypes.CDLL(None, use_errno=True).prctl(pr_set_timerslack, 1, 0, 0, 0)
 
 
+def set_realtime_priority(executable: str) -> int | None:
+    """SCHED_FIFO at REALTIME_PRIORITY[executable] for this thread and the threads it starts
+    later: call before rclpy.init, so DDS's receive threads, which hand each sample and command
+    to the executor, inherit it. Returns the priority set, None if none applies or it is
+    refused. (Not SCHED_RESET_ON_FORK: it resets new threads too.)"""
+    priority = REALTIME_PRIORITY.get(executable)
+    if priority is None or os.environ.get("PIEZO_REALTIME", "0") != "1" \
+            or not hasattr(os, "SCHED_FIFO"):
+        return None
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except OSError as error:  # EPERM: not root and no rtprio limit
+        print(f"{executable}: normal scheduling, SCHED_FIFO refused ({error.strerror}); the"
+              " loop is then open to delays by any other process", file=sys.stderr)
+        return None
+    return priority
+
+
+def on_deadlines(node: Node) -> bool:
+    """Whether the node runs on the wall clock: in lockstep (sim time) nothing is late, so a
+    real-time priority would only take the CPU from everything else for the whole run."""
+    if node.get_parameter("use_sim_time").value:
+        return False
+    return not (node.has_parameter("clock_mode")
+                and node.get_parameter("clock_mode").value != "realtime")
+
+
+def release_realtime_priority() -> None:
+    """Every thread of this process back to the normal policy."""
+    for tid in os.listdir("/proc/self/task"):
+        try:
+            os.sched_setscheduler(int(tid), os.SCHED_OTHER, os.sched_param(0))
+        except OSError:  # the thread has ended
+            pass
+
+
 def main(node_class: Callable[[], PiezoNode], args: list[str] | None = None) -> int:
     """Init, run one node on one EventsExecutor until SIGINT/SIGTERM, shut down cleanly."""
     reduce_timer_slack()
+    # The node modules are piezo_control.nodes.<executable>.
+    realtime = set_realtime_priority(node_class.__module__.rsplit(".", 1)[-1]) is not None
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = StopFlag()
     # PIEZO_EXECUTOR=single: the default executor, only as `piezo bench`'s naive baseline.
@@ -195,6 +242,8 @@ def main(node_class: Callable[[], PiezoNode], args: list[str] | None = None) -> 
     node: PiezoNode | None = None
     try:
         node = node_class()
+        if realtime and not on_deadlines(node):
+            release_realtime_priority()
         executor.add_node(node)
         node.run(executor, stop)
     except ValueError as error:  # a bad launch-time parameter: say which and exit non-zero
