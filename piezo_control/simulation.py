@@ -6,6 +6,7 @@ controller with the reference at t_k; the command u_k is held by the plant over 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
@@ -62,27 +63,28 @@ def simulate(scenario: Scenario, progress: Callable[[int, int], None] | None = N
     stage = Stage(scenario.preset, seed=scenario.seed)
     controller = None if scenario.controller is None else Controller(scenario.controller)
     n, period = scenario.samples, scenario.period
-    columns = {name: np.empty(n) for name in ("time", "reference", "displacement", "command",
-                                              "load_force")}
-    state = {} if controller is None else {name: np.empty(n) for name in STATE_FIELDS}
-    for k in range(n):
-        t = k * period
-        stage.load_force = load_at(scenario.load_steps, t)
+    time = np.arange(n) * period  # t_k = k T, as the nodes stamp them
+    loads = np.broadcast_to(load_at(scenario.load_steps, time, np), n)
+    # One tuple per sample, one array at the end: cheaper than a numpy store per value.
+    rows: list[tuple[float, ...]] = []
+    for k, (t, load) in enumerate(zip(time.tolist(), loads.tolist())):
+        stage.load_force = load
         measured = stage.measure()
         reference = scenario.waveform.evaluate(t)
         if controller is None:
-            u, target = reference.position, float("nan")
+            u = reference.position
+            rows.append((math.nan, measured, u))
         else:
-            u, target = controller.step(reference, measured, period), reference.position
-            for name, value in controller.state().items():
-                state[name][k] = value
-        for name, value in (("time", t), ("reference", target), ("displacement", measured),
-                            ("command", u), ("load_force", stage.load_force)):
-            columns[name][k] = value
+            u = controller.step(reference, measured, period)
+            rows.append((reference.position, measured, u, *controller.state_values()))
         stage.step(u, period)
         if progress is not None and (k % 1000 == 0 or k == n - 1):
             progress(k + 1, n)
-    return Run(**columns, state=state)
+    width = 3 if controller is None else 3 + len(STATE_FIELDS)
+    columns = np.array(rows, dtype=float).reshape(n, width).T.copy()
+    state = {} if controller is None else dict(zip(STATE_FIELDS, columns[3:]))
+    return Run(time=time, reference=columns[0], displacement=columns[1], command=columns[2],
+               load_force=np.array(loads), state=state)
 
 
 def stacked_params(params: Sequence[LuGreParams]) -> LuGreParams:
@@ -126,16 +128,16 @@ def simulate_batch(scenarios: Sequence[Scenario]) -> Run:
     time = np.arange(n) * period
     loads = np.stack([np.broadcast_to(load_at(s.load_steps, time, np), n) for s in scenarios],
                      axis=1)
-    columns = {name: np.empty((n, size)) for name in ("reference", "displacement", "command")}
     state = {name: np.empty((n, size)) for name in STATE_FIELDS}
-    for k in range(n):
+    rows = list(state.values())
+    for k, t in enumerate(time.tolist()):  # the same t as simulate's
         stage.load_force = loads[k]
         measured = stage.measure()
-        reference = first.waveform.evaluate(k * period)  # the same t as simulate's
-        u = controller.step_batch(reference, measured, period)
-        for name, value in controller.state().items():
-            state[name][k] = value
-        columns["reference"][k], columns["displacement"][k] = reference.position, measured
-        columns["command"][k] = u
+        u = controller.step_batch(first.waveform.evaluate(t), measured, period)
+        for row, value in zip(rows, controller.state_values()):
+            row[k] = value
         stage.step(u, period)
-    return Run(time=time, load_force=loads, **columns, state=state)
+    # reference, measurement and command are in controller_state already
+    return Run(time=time, reference=state["reference"].copy(),
+               displacement=state["displacement"].copy(), command=state["command"].copy(),
+               load_force=loads, state=state)
