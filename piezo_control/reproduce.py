@@ -17,10 +17,13 @@ import argparse
 import json
 import math
 import multiprocessing
+import os
+import queue
 import shutil
 import sys
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -183,11 +186,18 @@ class Progress:
             sys.stderr.write("\n")
 
 
-RecordCase = Callable[[Case, Scenario, Path], None]  # runs a case and records it as a bag
+Job = tuple[Case, Scenario, Path]  # a case, its scenario and the bag to record it in
 
 
 def run_offline(case: Case, scene: Scenario, bag: Path) -> None:
     write_run(simulate(scene), bag)
+
+
+def record_offline(jobs: list[Job]) -> Iterator[Job]:
+    """Every job in the core, in order; each yielded once its bag is written."""
+    for job in jobs:
+        run_offline(*job)
+        yield job
 
 
 def analyse_case(case: Case, bag: Path) -> Outcome:
@@ -199,56 +209,98 @@ def analyse_case(case: Case, bag: Path) -> Outcome:
 
 
 class NodeRunner:
-    """Closed-loop cases through the nodes: in lockstep all through one LockstepSession (one
-    start-up for all cases, a new session only when a case needs other fixed parameters), in
-    real time each with its own processes. Open loops run in the core (no controller node)."""
+    """Closed-loop cases through the nodes; open loops in the core (no controller node).
 
-    def __init__(self, lockstep: bool, log_dir: Path) -> None:
+    In lockstep, ``lanes`` LockstepSessions run cases side by side, lane i on ROS domain
+    ROS_DOMAIN_ID + i (two lanes fill the two cores a single serial loop leaves half idle); each
+    lane starts its nodes once and runs all its cases through them, with a new session only for
+    a case that needs other fixed parameters. In real time, each case gets its own processes,
+    one case at a time (timing is the point there).
+    """
+
+    def __init__(self, lockstep: bool, log_dir: Path, lanes: int = 2) -> None:
         self.lockstep = lockstep
         self.log_dir = log_dir
-        self.session: Any = None
-        self.sessions = 0
+        self.lanes = lanes if lockstep else 1
+        self.base_domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
+        self.sessions: list[Any] = []  # every session started, for close()
         self.repeated: list[str] = []  # cases run again after a broken run, with the reason
 
-    def __call__(self, case: Case, scene: Scenario, bag: Path) -> None:
-        if case.controller == "open_loop":
-            run_offline(case, scene, bag)
-            return
+    def record(self, jobs: list[Job]) -> Iterator[Job]:
+        """Each job once its bag is written, in the order they finish."""
+        closed = []
+        for job in jobs:
+            if job[0].controller == "open_loop":
+                run_offline(*job)
+                yield job
+            else:
+                closed.append(job)
         if not self.lockstep:
             from piezo_control.ros_run import run_nodes
 
-            run_nodes(scene, bag, lockstep=False, log_dir=self.log_dir / case.name)
+            for case, scene, bag in closed:
+                run_nodes(scene, bag, lockstep=False, log_dir=self.log_dir / case.name)
+                yield case, scene, bag
             return
-        if self.session is not None and not self.session.accepts(scene):
-            self.close()  # fixed parameters differ: this case needs its own session
-        if self.session is None:
-            from piezo_control.ros_session import LockstepSession
+        todo: queue.Queue[Job] = queue.Queue()
+        for job in closed:
+            todo.put(job)
+        done: queue.Queue[Job | BaseException] = queue.Queue()
+        lanes = [threading.Thread(target=self._lane, args=(i, todo, done), daemon=True)
+                 for i in range(min(self.lanes, len(closed)))]
+        for lane in lanes:
+            lane.start()
+        for _ in closed:
+            finished = done.get()
+            if isinstance(finished, BaseException):
+                raise finished
+            yield finished
 
-            self.sessions += 1
-            self.session = LockstepSession(scene,
-                                           self.log_dir / f"session_{self.sessions}").start()
+    def _lane(self, index: int, todo: queue.Queue[Job],
+              done: queue.Queue[Job | BaseException]) -> None:
+        from piezo_control.ros_session import LockstepSession
+
+        session: Any = None
         try:
-            self.session.record(scene, bag)
-        except RuntimeError as error:  # e.g. a recorder starved on a loaded machine: once more
-            self.repeated.append(f"{case.name}: {error}")
-            print(f"\n{case.name}: {error}; running it again", file=sys.stderr, flush=True)
-            shutil.rmtree(bag, ignore_errors=True)
-            self.session.record(scene, bag)
+            while True:
+                try:
+                    case, scene, bag = todo.get_nowait()
+                except queue.Empty:
+                    return
+                if session is not None and not session.accepts(scene):
+                    session.close()  # fixed parameters differ: a new session for this case
+                    session = None
+                if session is None:
+                    log = self.log_dir / f"lane_{index}_session_{len(self.sessions) + 1}"
+                    session = LockstepSession(scene, log, (self.base_domain + index) % 233)
+                    self.sessions.append(session)
+                    session.start()
+                try:
+                    session.record(scene, bag)
+                except RuntimeError as error:  # e.g. a recorder starved on a loaded machine
+                    self.repeated.append(f"{case.name}: {error}")
+                    print(f"\n{case.name}: {error}; running it again", file=sys.stderr,
+                          flush=True)
+                    shutil.rmtree(bag, ignore_errors=True)
+                    session.record(scene, bag)
+                done.put((case, scene, bag))
+        except BaseException as error:  # to the caller's thread, which raises it
+            done.put(error)
 
     def describe(self) -> str:
         if not self.lockstep:
             return "nodes, realtime"
-        return (f"nodes, lockstep, {self.sessions} session(s) of running nodes,"
-                f" {len(self.repeated)} run(s) repeated after a broken run"
+        return (f"nodes, lockstep, {self.lanes} lane(s), {len(self.sessions)} session(s) of"
+                f" running nodes, {len(self.repeated)} run(s) repeated after a broken run"
                 + "".join(f"; {reason}" for reason in self.repeated))
 
     def close(self) -> None:
-        if self.session is not None:
-            self.session.close()
-            self.session = None
+        for session in self.sessions:
+            session.close()
 
 
-def reproduce(out: Path, runner: RecordCase, configurations: tuple[str, ...],
+def reproduce(out: Path, record: Callable[[list[Job]], Iterator[Job]],
+              configurations: tuple[str, ...],
               figures: tuple[str, ...] | None = None) -> list[Outcome]:
     bags = out / "bags"
     if bags.exists():
@@ -262,13 +314,12 @@ def reproduce(out: Path, runner: RecordCase, configurations: tuple[str, ...],
     progress = Progress(len(todo))
     # Spawned, not forked: this process may run DDS threads (the node runner's client).
     with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as analyst:
-        analyses = []
-        for case in todo:
-            bag = bags / case.name
-            runner(case, scenario(case, identified), bag)
-            analyses.append(analyst.submit(analyse_case, case, bag))
+        analyses = {}
+        jobs = [(case, scenario(case, identified), bags / case.name) for case in todo]
+        for case, _, bag in record(jobs):
+            analyses[case.name] = analyst.submit(analyse_case, case, bag)
             progress.step(case.name)
-        outcomes = [analysis.result() for analysis in analyses]
+        outcomes = [analyses[case.name].result() for case in todo]
     (out / "identification.json").write_text(json.dumps(vars(identified), indent=2))
     return outcomes
 
@@ -296,6 +347,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="run the closed loops in the core instead of the nodes")
     parser.add_argument("--realtime", action="store_true",
                         help="nodes in real time rather than in lockstep (slower, not exact)")
+    parser.add_argument("--lanes", type=int, default=2,
+                        help="lockstep: sets of nodes running cases side by side, lane i on"
+                             " ROS_DOMAIN_ID + i (default 2)")
     parser.add_argument("--configurations", nargs="+", choices=CONFIGURATIONS,
                         default=list(CONFIGURATIONS))
     parser.add_argument("--figures", nargs="+", choices=("2", "5", "7", "8", "9", "10"),
@@ -303,19 +357,21 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     started = time.monotonic()
-    runner = run_offline if args.offline else NodeRunner(not args.realtime, args.out / "logs")
+    runner = None if args.offline else NodeRunner(not args.realtime, args.out / "logs",
+                                                   args.lanes)
     try:
-        outcomes = reproduce(args.out, runner, tuple(args.configurations),
+        outcomes = reproduce(args.out, record_offline if runner is None else runner.record,
+                             tuple(args.configurations),
                              None if args.figures is None else tuple(args.figures))
     finally:
-        if isinstance(runner, NodeRunner):
+        if runner is not None:
             runner.close()
     entries = summary(outcomes, args.out)
     (args.out / "summary.json").write_text(json.dumps(entries, indent=2))
     from piezo_control.report import write_report
 
     write_report(outcomes, args.out,
-                 mode=runner.describe() if isinstance(runner, NodeRunner) else "offline",
+                 mode="offline" if runner is None else runner.describe(),
                  seconds=time.monotonic() - started)
     print(f"wrote {args.out / 'report.md'} and {args.out / 'summary.json'}"
           f" in {time.monotonic() - started:.0f} s")

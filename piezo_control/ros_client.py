@@ -9,6 +9,7 @@ from typing import Any
 import rclpy
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters, SetParametersAtomically
+from rclpy.context import Context
 from rclpy.executors import TimeoutException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -39,19 +40,29 @@ def from_parameter_value(value: ParameterValue) -> Any:
 
 
 class RosClient:
-    """One node and one reused EventsExecutor, spun with spin_once as this rclpy build needs."""
+    """One node and one reused EventsExecutor, spun with spin_once as this rclpy build needs.
 
-    def __init__(self, name: str = "piezo_client") -> None:
-        if not rclpy.ok():
+    On the process's default context, or with ``domain_id`` on a context of its own in that
+    ROS domain (several clients in one process can then talk to separate sets of nodes).
+    """
+
+    def __init__(self, name: str = "piezo_client", domain_id: int | None = None) -> None:
+        self.context: Context | None = None
+        if domain_id is not None:
+            self.context = Context()
+            rclpy.init(context=self.context, domain_id=domain_id)
+        elif not rclpy.ok():
             rclpy.init()
-        self.node = Node(name)
-        self.executor = EventsExecutor()
+        self.node = Node(name, context=self.context)
+        self.executor = EventsExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._clients: dict[tuple[type, str], Any] = {}
 
     def close(self) -> None:
         self.executor.shutdown()
         self.node.destroy_node()
+        if self.context is not None:
+            self.context.try_shutdown()
 
     def spin_for(self, seconds: float) -> None:
         deadline = time.monotonic() + seconds

@@ -15,6 +15,7 @@ cost the first run its first samples.
 
 from __future__ import annotations
 
+import os
 import shutil
 import tempfile
 import time
@@ -42,6 +43,7 @@ WARMUP_ATTEMPTS = 50
 IDLE_BAG = "between_runs_"
 RECORDER_TIMEOUT = 30.0  # [s] for the recorder to take a run's last messages
 RECORDER_POLL = 0.01  # [s] between two questions to the recorder (each costs it CPU)
+RECORDER_IDLE = 2.0  # [s] without a new message: the missing ones are lost
 NODES = ("recorder", "controller", "reference_generator", "plant")
 # Written by the plant for every sample, hence one message per sample in a complete bag.
 PER_SAMPLE_TOPICS = ("/displacement", "/voltage_command", "/controller_state")
@@ -116,7 +118,9 @@ class LockstepSession:
     ValueError for one that does not.
     """
 
-    def __init__(self, first: Scenario, log_dir: Path | None = None) -> None:
+    def __init__(self, first: Scenario, log_dir: Path | None = None,
+                 domain_id: int | None = None) -> None:
+        self.domain_id = domain_id  # None: this process's ROS_DOMAIN_ID
         self.log_dir = Path(log_dir or tempfile.mkdtemp(prefix="piezo_session_"))
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.launch = node_parameters(first)
@@ -136,13 +140,16 @@ class LockstepSession:
         params_file.write_text(yaml.safe_dump(
             {f"/**/{name}": {"ros__parameters": values} for name, values in self.launch.items()}))
         shutil.rmtree(self.bag, ignore_errors=True)
+        env = dict(os.environ)
+        if self.domain_id is not None:
+            env["ROS_DOMAIN_ID"] = str(self.domain_id)
         try:
             for index, name in enumerate(NODES):
                 args = (["-p", f"output:={self.bag}"] if name == "recorder"
                         else ["--params-file", str(params_file)])
-                self.processes.append(start_node(name, args,
+                self.processes.append(start_node(name, args, env,
                                                  log=self.log_dir / f"{index}_{name}.log"))
-            self.client = RosClient("piezo_session")
+            self.client = RosClient(f"piezo_session_{os.getpid()}_{id(self)}", self.domain_id)
             self.client.node.create_subscription(DiagnosticStatus, "/plant/lockstep_episode",
                                                  self._on_episode, LATCHED)
             self._warm_up()
@@ -212,13 +219,19 @@ class LockstepSession:
         return self.summary
 
     def _recorded(self, samples: int, timeout: float) -> dict[str, int]:
-        """The recorder's counts once it has every sample's messages, or at ``timeout``."""
+        """The recorder's counts once it has every sample's messages, once they have stopped
+        growing for RECORDER_IDLE (lost messages never come), or at ``timeout``."""
         assert self.client is not None
         deadline = time.monotonic() + timeout
+        last: dict[str, int] = {}
+        grew = time.monotonic()
         while True:
             counts = parse_counts(self.client.trigger("/recorder/message_counts"))
+            now = time.monotonic()
+            if counts != last:
+                last, grew = counts, now
             if (all(counts.get(t, 0) >= samples for t in PER_SAMPLE_TOPICS)
-                    or time.monotonic() > deadline):
+                    or now - grew > RECORDER_IDLE or now > deadline):
                 return counts
             self.client.spin_once(RECORDER_POLL)
 

@@ -14,6 +14,7 @@ from piezo_control.reproduce import (
     Case,
     NodeRunner,
     identification_run,
+    record_offline,
     reproduce,
     run_offline,
     scenario,
@@ -70,7 +71,7 @@ def test_identify_recovers_the_static_gain_and_seeds_the_controller(tmp_path):
 
 
 def test_reproduce_offline_writes_summary_report_and_bags(tmp_path):
-    outcomes = reproduce(tmp_path, run_offline, ("tuned",), figures=("9",))
+    outcomes = reproduce(tmp_path, record_offline, ("tuned",), figures=("9",))
     assert len(outcomes) == 8  # 2 amplitudes x 2 frequencies x (adaptive, PI twin)
     entries = summary(outcomes, tmp_path)
     write_report(outcomes, tmp_path, mode="offline", seconds=0.0)
@@ -99,7 +100,8 @@ def test_reproduce_through_the_nodes_gives_the_offline_metrics(ros_env, tmp_path
     run_offline(case, scene, tmp_path / "offline")
     runner = NodeRunner(lockstep=True, log_dir=tmp_path / "logs")
     try:
-        runner(case, scene, tmp_path / "nodes")
+        assert list(runner.record([(case, scene, tmp_path / "nodes")])) == [
+            (case, scene, tmp_path / "nodes")]
     finally:
         runner.close()
     offline, nodes = read_run(tmp_path / "offline"), read_run(tmp_path / "nodes")
@@ -109,3 +111,26 @@ def test_reproduce_through_the_nodes_gives_the_offline_metrics(ros_env, tmp_path
     got = tracking_metrics(nodes.time, nodes.reference, nodes.displacement, nodes.command,
                            skip).as_dict()
     assert got == pytest.approx(expected, rel=1e-9, nan_ok=True)
+
+
+def test_two_lanes_run_their_cases_apart_and_exactly(ros_env, tmp_path):
+    """Two lockstep lanes side by side (ROS domains d and d + 1): each bag is its own case's."""
+    pytest.importorskip("rclpy")
+    identified = Identification(ke=11.7, theta0=0.8, theta1=7.5e5, theta2=190.0, theta3=0.3,
+                                fit_rms=0.0, simulation_rms=0.0, samples=0)
+    cases = [Case("9", mode, "tuned", "px300", Waveform("sine", amplitude, 0.0, 2.0), periods=2)
+             for mode, amplitude in (("adaptive", 50e-6), ("pi", 20e-6), ("adaptive", 10e-6))]
+    jobs = [(case, scenario(case, identified), tmp_path / f"bag{i}")
+            for i, case in enumerate(cases)]
+    runner = NodeRunner(lockstep=True, log_dir=tmp_path / "logs", lanes=2)
+    try:
+        finished = list(runner.record(jobs))
+    finally:
+        runner.close()
+    assert sorted(bag.name for _, _, bag in finished) == ["bag0", "bag1", "bag2"]
+    assert len(runner.sessions) == 2 and runner.repeated == []
+    for case, scene, bag in jobs:
+        nodes, offline = read_run(bag), simulate(scene)
+        for name in ("reference", "displacement", "command"):
+            assert np.allclose(getattr(nodes, name), getattr(offline, name), rtol=1e-9,
+                               atol=0.0), (case.name, name)
