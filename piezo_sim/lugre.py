@@ -169,10 +169,21 @@ def frozen_step(
     """
     dt, mass_rate, resistance, bristle_dt = constants
     a, damping, drive, pull = frozen
-    shrink = 1.0 / (1.0 + a * dt)
-    v1 = (mass_rate * v + drive - pull * shrink) / (resistance + (bristle_dt + damping) * shrink)
+    # The augmented assignments work on fresh temporaries: on a batch each one spares numpy
+    # a new buffer; on floats they are the plain operations, in the same order.
+    shrink = a * dt
+    shrink += 1.0
+    shrink = 1.0 / shrink
+    v1 = mass_rate * v
+    v1 += drive
+    v1 -= pull * shrink
+    denominator = (bristle_dt + damping) * shrink
+    denominator += resistance
+    v1 /= denominator
     travel = dt * v1
-    return x + travel, v1, shrink * (z + travel)
+    z1 = z + travel
+    z1 *= shrink
+    return x + travel, v1, z1
 
 
 def implicit_step(
