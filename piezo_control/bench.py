@@ -27,7 +27,7 @@ import numpy as np
 
 from piezo_control.simulation import Scenario, simulate, simulate_batch
 from piezo_control.waveforms import Waveform
-from piezo_sim.lugre import implicit_step
+from piezo_sim.lugre import applied_force, frozen_step, frozen_terms, step_constants
 from piezo_sim.presets import PRESETS, PX300
 from piezo_sim.stage import Stage
 
@@ -93,13 +93,17 @@ def cpu_per_period(step: Callable[[float], None], periods: int) -> float:
 
 
 def naive_step(stage: Stage) -> Callable[[float], None]:
-    """Stage.step with plain backward Euler, NAIVE_SUBSTEPS sub-steps, no extrapolation."""
+    """Stage.step with plain backward Euler, NAIVE_SUBSTEPS sub-steps, no extrapolation (the
+    same hot path otherwise: step constants once, the applied force once per period)."""
+    p = stage.params
+    constants = step_constants(p, PERIOD / NAIVE_SUBSTEPS)
+
     def step(command: float) -> None:
-        volts, dt = stage.actuator_voltage(command), PERIOD / NAIVE_SUBSTEPS
-        state = stage.state
+        force = applied_force(p, stage.actuator_voltage(command), stage.load_force)
+        x, v, z = stage.state
         for _ in range(NAIVE_SUBSTEPS):
-            state = implicit_step(stage.params, *state, volts, stage.load_force, dt)
-        stage.state = state
+            x, v, z = frozen_step(constants, x, v, z, frozen_terms(p, x, v, z, force))
+        stage.state = x, v, z
         stage.measure()
     return step
 
@@ -138,14 +142,15 @@ def varied(size: int, duration: float) -> list[Scenario]:
 
 
 def bench_offline(args: argparse.Namespace) -> int:
-    start = time.perf_counter()
+    # CPU time, as the plant's: on a shared machine wall time measures the other work too.
+    start = time.process_time()
     simulate(scenario(args.duration))
-    scalar = time.perf_counter() - start
+    scalar = time.process_time() - start
     samples = round(args.duration / PERIOD)
     batch = varied(args.batch, args.batch_duration)
-    start = time.perf_counter()
+    start = time.process_time()
     simulate_batch(batch)
-    vector = time.perf_counter() - start
+    vector = time.process_time() - start
     batch_samples = args.batch * round(args.batch_duration / PERIOD)
     rows = [
         {"run": "one loop, scalar", "loops": 1, "samples_per_s": samples / scalar,
