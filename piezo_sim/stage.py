@@ -43,14 +43,7 @@ def extrapolated_step(
     x_half, v_half, z_half = frozen_step(half, x, v, z, frozen)
     x_fine, v_fine, z_fine = frozen_step(
         half, x_half, v_half, z_half, frozen_terms(p, x_half, v_half, z_half, force, xp))
-    # 2 fine - coarse, in place on the fine step's fresh arrays (see frozen_step)
-    x_fine *= 2.0
-    x_fine -= x_coarse
-    v_fine *= 2.0
-    v_fine -= v_coarse
-    z_fine *= 2.0
-    z_fine -= z_coarse
-    return x_fine, v_fine, z_fine
+    return 2.0 * x_fine - x_coarse, 2.0 * v_fine - v_coarse, 2.0 * z_fine - z_coarse
 
 
 def substep_constants(
