@@ -46,8 +46,11 @@ IDLE_TIMEOUT = 0.1  # [s] longest wait of an event-driven node (bounds the react
 # (docs/performance.md). Not the default: the rest of the machine then shares what the loop
 # leaves (about one core), which on a machine shared by several loops and test runs starved
 # the test processes. Where it is not permitted (not root, no rtprio limit) the node says so
-# and runs normally; in lockstep it is given up (nothing is late there).
-REALTIME_PRIORITY = {"plant": 50, "controller": 49}
+# and runs normally; in lockstep it is given up (nothing is late there). The reference
+# generator too, below them: its writes lock the controller's shared-memory port, which the
+# plant's samples need as well, and a preempted normal-priority writer held it for up to 0.3 s
+# (stale 1.2-1.6 % -> 0.08-0.33 %, period deviation p99 0.74-0.77 -> 0.06-0.11 ms).
+REALTIME_PRIORITY = {"plant": 50, "controller": 49, "reference_generator": 40}
 
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
