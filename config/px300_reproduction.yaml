@@ -12,13 +12,15 @@
     ki: 4.167e+6
     # Adaptive law eq. (15)-(17), desired-compensation regressor (xm, xm'); initial estimates
     # come from `piezo identify` (written beside the report and merged in by `piezo reproduce`).
+    # Seen as a loop: proportional 1 + k1 k2 + beta_3, derivative k1 + k2, integral k1 beta_3.
     regressor: desired
-    k1: 600.0            # [1/s]
-    k2: 30.0             # [1/s]
+    k1: 600.0            # [1/s] derivative 610 1/s; with beta_3 the integral gain 1.2e8 1/s^3
+    k2: 10.0             # [1/s] z2 damping of eq. (22); 2..30 move no RMS figure by 3 %
     beta_k: 0.0          # KE_hat stays at its identified value (eq. (16) off)
     beta_0: 1.0e+5       # [1/s^2] the printed value: learns the friction level in about 1 s
     beta_1: 0.0
     beta_2: 0.0
-    beta_3: 1.0e+5       # [1/s^2] the lumped load theta3: the law's integral action
-    sgn_width: 1.0e-3    # [m/s] above the velocity estimate's noise
-    velocity_cutoff: 100.0  # [Hz]
+    beta_3: 2.0e+5       # [1/s^2] the lumped load theta3: the law's integral action
+    leakage: 0.3         # [1/s] stops theta0_hat drifting (unbounded without it, see the doc)
+    sgn_width: 1.0e-3    # [m/s] sgn(xm') boundary layer: saturated on square edges, not on sines
+    velocity_cutoff: 1000.0  # [Hz] no lag at the 170-200 Hz resonance the derivative must damp
