@@ -35,6 +35,7 @@ import yaml
 from piezo_control.analyze import Analysed, analyse
 from piezo_control.identify import Identification, excitation, fit, write_parameter_file
 from piezo_control.metrics import recovery_time
+from piezo_control.parameters import CONTROLLER_PARAMS
 from piezo_control.processes import config_file
 from piezo_control.run_bag import read_run, write_run
 from piezo_control.simulation import Run, Scenario, simulate
@@ -45,9 +46,12 @@ from piezo_sim.stage import Stage
 UM = 1e-6
 LOAD_FORCE = -10.0  # [N], pushes the mover forward: the 0-50 um square stays within the
 #                     amplifier's range at its top level (see docs/reproduction.md)
-PRINTED = {  # Section IV-B, taken literally in SI units; the paper gives no initial estimates
+# Section IV-B, taken literally in SI units; the paper gives no initial estimates, no leakage
+# and no velocity filter (the package's default corner, tuned for neither reading).
+PRINTED = {
     "kp": 1.5, "ki": 25.0, "k1": 11.0, "k2": 110.0, "beta_k": 11.0, "beta_0": 1e5,
     "beta_1": 1e-3, "beta_2": 1e-3, "beta_3": 1e-3, "regressor": "measured", "sgn_width": 0.0,
+    "leakage": 0.0, "velocity_cutoff": CONTROLLER_PARAMS["velocity_cutoff"].default,
     "theta0_initial": 0.0, "theta1_initial": 0.0, "theta2_initial": 0.0, "theta3_initial": 0.0,
 }
 # The printed gains under the reading that makes them behave as the paper says: PI error in
