@@ -272,10 +272,10 @@ def test_parameter_storm_no_torn_sets_and_few_stale_samples(system: System) -> N
     assert elapsed < 11.0  # the 200 Hz cadence held
     assert np.sum(pairs) > 1000 and not np.any(torn) and np.all(known)
     assert stamps.size > 0.9 * 10_000  # the loop kept its 1 kHz
-    # Target 0.5 %. Stale steps measure the machine's load more than the storm (a command
-    # later than one period: the 2-core development machine, shared, showed 8-63 % with or
-    # without a storm; 63 % at the worst), so the bound only catches a controller the storm
-    # starves outright.
+    # Target 0.5 %. At normal priority stale steps measure the machine's load more than the
+    # storm (a command later than one period: the 2-core development machine, shared, showed
+    # 26-63 % during the storm and 4.5-50 % in the second before; under SCHED_FIFO 1.2 % and
+    # 0.0 %, docs/safety.md), so the bound only catches a controller the storm starves outright.
     assert stale / steps < 0.8
 
 
