@@ -133,9 +133,18 @@ def _dependencies(text: str, package: str) -> set[str]:
     return found
 
 
+# libyaml's emitter where PyYAML has it: the same document as yaml.safe_dump (long quoted strings
+# fold at other points) in a tenth of the time; BagWriter rewrites metadata.yaml at every flush.
+_YAML_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
+
+def _yaml_text(data: Any) -> str:
+    return yaml.dump(data, Dumper=_YAML_DUMPER, sort_keys=False)
+
+
 def format_qos(profiles: Sequence[Mapping[str, Any]]) -> str:
     """offered_qos_profiles as rosbag2 stores it: a YAML list inside a string ('' if none)."""
-    return yaml.safe_dump(list(map(dict, profiles)), sort_keys=False) if profiles else ""
+    return _yaml_text(list(map(dict, profiles))) if profiles else ""
 
 
 # --- writing ------------------------------------------------------------------------------------
@@ -241,8 +250,7 @@ class BagWriter:
             self.closed = True
             # As rosbag2's MCAP plugin: the bag's metadata also inside the MCAP file.
             self._mcap.add_metadata("rosbag2", {
-                "serialized_metadata": yaml.safe_dump(self._metadata()[
-                    "rosbag2_bagfile_information"], sort_keys=False),
+                "serialized_metadata": _yaml_text(self._metadata()["rosbag2_bagfile_information"]),
                 "ROS_DISTRO": ROS_DISTRO})
             self._mcap.finish()
             self._file.close()
@@ -280,7 +288,7 @@ class BagWriter:
     def _write_metadata(self) -> None:
         # Replaced atomically: a kill during the write leaves the previous metadata, never half.
         temporary = self.path / (METADATA_FILE + ".tmp")
-        temporary.write_text(yaml.safe_dump(self._metadata(), sort_keys=False))
+        temporary.write_text(_yaml_text(self._metadata()))
         os.replace(temporary, self.path / METADATA_FILE)
 
 
