@@ -11,7 +11,9 @@ is in the file. The file then lacks its summary and footer; ``repair(path)`` reb
 MCAP file and ``metadata.yaml`` from the intact records. A power loss can lose more: nothing is
 fsync'ed, to keep the write cost per message small.
 
-Writing needs ``mcap`` and ``PyYAML``; reading and decoding need ``rosbags`` (and numpy).
+Writing needs ``mcap`` and ``PyYAML``; reading and decoding need ``rosbags``. Decoding takes
+the numbers of all messages of a topic at once when they share one CDR layout (``CdrLayout``),
+as the package's own do, and deserializes them one by one otherwise.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 from mcap.exceptions import McapError
 from mcap.records import Channel, Message, Schema
@@ -385,7 +388,138 @@ def repair(path: str | os.PathLike[str]) -> dict[str, int]:
     return counts
 
 
+# --- fixed-layout messages: the numbers of many CDR messages at once ----------------------------
+
+FieldPath = tuple[str | int, ...]  # attributes and sequence indices: ("points", 0, "positions")
+_CDR_HEADER = 4  # the encapsulation (0x00 0x01: CDR, little-endian) and two option bytes
+_LITTLE_ENDIAN_CDR = b"\x00\x01"
+_NUMBER_DTYPES = {"bool": "?", "byte": "u1", "char": "u1", "int8": "i1", "uint8": "u1",
+                  "int16": "<i2", "uint16": "<u2", "int32": "<i4", "uint32": "<u4",
+                  "int64": "<i8", "uint64": "<u8", "float32": "<f4", "float64": "<f8"}
+
+
+@dataclass(frozen=True, eq=False)
+class CdrLayout:
+    """Where the numbers of a little-endian CDR message lie, and the bytes that put them there:
+    the encapsulation, every sequence count and every string. Messages of its type with its size
+    and its structural bytes have their numbers at its offsets, so a topic of such messages is an
+    (n, size) uint8 array whose fields are column slices."""
+
+    size: int
+    numbers: dict[FieldPath, tuple[int, np.dtype, int]]  # path -> offset, dtype, count
+    structure: np.ndarray  # the indices of the structural bytes
+    structure_bytes: np.ndarray  # their values in the message the layout was taken from
+
+    def column(self, rows: np.ndarray, path: FieldPath) -> np.ndarray:
+        """The field of every row, as an (n, count) array of the field's type in native order."""
+        offset, dtype, count = self.numbers[path]
+        raw = np.ascontiguousarray(rows[:, offset:offset + count * dtype.itemsize])
+        return raw.view(dtype).astype(dtype.newbyteorder("="))
+
+    def fill(self, rows: np.ndarray, path: FieldPath, values: Any) -> None:
+        """Write values (n numbers, or n rows of count) into the field of every row."""
+        offset, dtype, count = self.numbers[path]
+        data = np.ascontiguousarray(values, dtype=dtype).reshape(len(rows), count)
+        rows[:, offset:offset + count * dtype.itemsize] = data.view(np.uint8)
+
+    def fits(self, rows: np.ndarray) -> bool:
+        """Whether all rows (messages of this size) have this layout's structural bytes."""
+        return bool(np.all(rows[:, self.structure] == self.structure_bytes))
+
+
+def cdr_layout(fielddefs: Mapping[str, Any], msgtype: str, data: bytes) -> CdrLayout | None:
+    """The layout of one message of msgtype (fielddefs as rosbags' Typestore.fielddefs), or None
+    if it is no little-endian CDR rosbags would read whole, or has a part without one layout."""
+    if data[:2] != _LITTLE_ENDIAN_CDR:
+        return None
+    walker = _LayoutWalker(fielddefs, data)
+    try:
+        walker.message(msgtype, ())
+    except (KeyError, ValueError):  # an unknown type or field kind, or a truncated message
+        return None
+    if len(data) - walker.pos > 3:  # more than CDR's final padding: rosbags refuses it
+        return None
+    structure = np.fromiter((i for part in walker.structural for i in part), dtype=np.intp)
+    return CdrLayout(len(data), walker.numbers, structure,
+                     np.frombuffer(data, np.uint8)[structure])
+
+
+class _LayoutWalker:
+    """Walks a message as rosbags' CDR code does: a number aligned to its size, a count or a
+    string length to 4, both relative to the end of the encapsulation; no alignment for the
+    data of an empty sequence."""
+
+    def __init__(self, fielddefs: Mapping[str, Any], data: bytes) -> None:
+        self.fielddefs = fielddefs
+        self.data = data
+        self.pos = _CDR_HEADER
+        self.numbers: dict[FieldPath, tuple[int, np.dtype, int]] = {}
+        self.structural: list[range] = [range(len(_LITTLE_ENDIAN_CDR))]
+
+    def message(self, msgtype: str, path: FieldPath) -> None:
+        for name, description in self.fielddefs[msgtype][1]:
+            self.field(description, (*path, name))
+
+    def field(self, description: tuple[int, Any], path: FieldPath) -> None:
+        from rosbags.interfaces import Nodetype
+
+        kind, detail = description
+        if kind == Nodetype.NAME:
+            self.message(detail, path)
+        elif kind == Nodetype.BASE and detail[0] == "string":
+            start = self.take(self.length())
+            self.structural.append(range(start, self.pos))
+        elif kind == Nodetype.BASE:
+            self.number(detail[0], 1, path)
+        elif kind == Nodetype.SEQUENCE:
+            count = self.length()
+            element, _bound = detail
+            if element[0] == Nodetype.BASE and element[1][0] in _NUMBER_DTYPES:
+                self.number(element[1][0], count, path)
+            else:
+                for index in range(count):
+                    self.field(element, (*path, index))
+        else:  # fixed-size arrays: none in the package's types, so left to rosbags
+            raise ValueError(f"no fixed layout for node type {kind}")
+
+    def number(self, type_name: str, count: int, path: FieldPath) -> None:
+        dtype = np.dtype(_NUMBER_DTYPES[type_name])
+        if count:
+            self.align(dtype.itemsize)
+        self.numbers[path] = (self.take(count * dtype.itemsize), dtype, count)
+
+    def length(self) -> int:
+        """A sequence count or a string length (with its NUL): structural."""
+        self.align(4)
+        start = self.take(4)
+        self.structural.append(range(start, self.pos))
+        return int.from_bytes(self.data[start:self.pos], "little")
+
+    def align(self, size: int) -> None:
+        self.pos += -(self.pos - _CDR_HEADER) % size
+
+    def take(self, size: int) -> int:
+        start, self.pos = self.pos, self.pos + size
+        if self.pos > len(self.data):
+            raise ValueError("message shorter than its layout")
+        return start
+
+
+def fixed_layout(fielddefs: Mapping[str, Any], msgtype: str,
+                 messages: Sequence[bytes]) -> tuple[CdrLayout, np.ndarray] | None:
+    """The layout all messages share and them as an (n, size) uint8 array, or None if any
+    differs from the first in size or structure."""
+    layout = cdr_layout(fielddefs, msgtype, messages[0])
+    if layout is None or any(len(data) != layout.size for data in messages):
+        return None
+    rows = np.frombuffer(b"".join(messages), np.uint8).reshape(len(messages), layout.size)
+    return (layout, rows) if layout.fits(rows) else None
+
+
 # --- decoding the package's topics --------------------------------------------------------------
+
+_STAMP = ("header", "stamp")
+
 
 def _stamp(msg: Any) -> int:
     return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
@@ -402,32 +536,69 @@ def load_run(path: str | os.PathLike[str], namespace: str = "/") -> dict[str, di
     acceleration (xm, xm', xm''); voltage_command: log_time, value; controller_state: log_time,
     stamp and one column per field name. Decoded with rosbags' Jazzy types, without rclpy.
     """
-    import numpy as np
     from rosbags.typesys import Stores, get_typestore
 
     typestore = get_typestore(Stores.ROS2_JAZZY)
     prefix = namespace.rstrip("/") + "/"
-    columns: dict[str, dict[str, list]] = {name: {} for name in PACKAGE_TOPICS}
-
-    def add(topic: str, **values: Any) -> None:
-        for key, value in values.items():
-            columns[topic].setdefault(key, []).append(value)
-
+    received: dict[str, tuple[str, list[int], list[bytes]]] = {}
     for topic, msgtype, log_time, data in read_bag(path, [prefix + t for t in PACKAGE_TOPICS]):
-        name = topic[len(prefix):]
+        _, log_times, messages = received.setdefault(topic[len(prefix):], (msgtype, [], []))
+        log_times.append(log_time)
+        messages.append(data)
+    return {name: decode_topic(typestore, name, *received[name]) if name in received else {}
+            for name in PACKAGE_TOPICS}
+
+
+def decode_topic(typestore: Any, name: str, msgtype: str, log_times: Sequence[int],
+                 messages: Sequence[bytes]) -> dict[str, np.ndarray]:
+    """One topic's columns (see load_run): all messages at once when they share one layout,
+    else one by one (e.g. a recording in which the joint names change)."""
+    fixed = fixed_layout(typestore.fielddefs, msgtype, messages)
+    if fixed is None:
+        return decode_each(typestore, name, msgtype, log_times, messages)
+    layout, rows = fixed
+    first = typestore.deserialize_cdr(messages[0], msgtype)  # its names are every message's
+    columns: dict[str, np.ndarray] = {"log_time": np.asarray(log_times, dtype=np.int64)}
+    if name != "voltage_command":
+        seconds = layout.column(rows, (*_STAMP, "sec"))[:, 0].astype(np.int64)
+        columns["stamp"] = seconds * 1_000_000_000 + layout.column(rows, (*_STAMP, "nanosec"))[:, 0]
+    if name == "displacement":
+        columns["position"] = layout.column(rows, ("position",))[:, _joint_index(first.name)]
+    elif name == "reference":
+        index = _joint_index(first.joint_names)
+        for column, field in (("position", "positions"), ("velocity", "velocities"),
+                              ("acceleration", "accelerations")):
+            columns[column] = layout.column(rows, ("points", 0, field))[:, index]
+    elif name == "voltage_command":
+        columns["value"] = layout.column(rows, ("data",))[:, 0]
+    else:
+        positions = layout.column(rows, ("position",))
+        columns.update({field: positions[:, i] for field, i in zip(first.name,
+                                                                    range(positions.shape[1]))})
+    return {key: np.ascontiguousarray(values) for key, values in columns.items()}
+
+
+def decode_each(typestore: Any, name: str, msgtype: str, log_times: Sequence[int],
+                messages: Sequence[bytes]) -> dict[str, np.ndarray]:
+    """decode_topic by deserializing every message with rosbags: any layout, and the reference
+    the vectorised path is tested against."""
+    columns: dict[str, list] = {"log_time": list(log_times)}
+
+    def add(**values: Any) -> None:
+        for key, value in values.items():
+            columns.setdefault(key, []).append(value)
+
+    for data in messages:
         msg = typestore.deserialize_cdr(data, msgtype)
         if name == "displacement":
-            add(name, log_time=log_time, stamp=_stamp(msg),
-                position=msg.position[_joint_index(msg.name)])
+            add(stamp=_stamp(msg), position=msg.position[_joint_index(msg.name)])
         elif name == "reference":
             point, index = msg.points[0], _joint_index(msg.joint_names)
-            add(name, log_time=log_time, stamp=_stamp(msg), position=point.positions[index],
+            add(stamp=_stamp(msg), position=point.positions[index],
                 velocity=point.velocities[index], acceleration=point.accelerations[index])
         elif name == "voltage_command":
-            add(name, log_time=log_time, value=msg.data)
+            add(value=msg.data)
         else:
-            add(name, log_time=log_time, stamp=_stamp(msg), **dict(zip(msg.name, msg.position)))
-    return {
-        topic: {key: np.asarray(values, dtype=np.int64 if key in ("log_time", "stamp")
-                                else np.float64) for key, values in table.items()}
-        for topic, table in columns.items()}
+            add(stamp=_stamp(msg), **dict(zip(msg.name, msg.position)))
+    return {key: np.asarray(values, dtype=np.int64 if key in ("log_time", "stamp")
+                            else np.float64) for key, values in columns.items()}

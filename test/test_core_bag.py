@@ -1,4 +1,5 @@
-"""bag.py's BagWriter metadata, written with libyaml where PyYAML has it."""
+"""bag.py: the vectorised decoding of fixed-layout topics against rosbags, message by message;
+BagWriter's metadata."""
 
 import numpy as np
 import pytest
@@ -9,8 +10,53 @@ pytest.importorskip("rosbags")
 from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
 from piezo_control import bag  # noqa: E402
+from piezo_control.run_bag import write_run  # noqa: E402
+from piezo_control.simulation import Scenario, simulate  # noqa: E402
+from piezo_control.waveforms import Waveform  # noqa: E402
+from piezo_sim.presets import PX300  # noqa: E402
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
+PI = {"mode": "pi", "kp": 12501.0, "ki": 4.167e6, "voltage_min": -7.5, "voltage_max": 7.5}
+
+
+@pytest.fixture(scope="module")
+def closed_run():
+    return simulate(Scenario(PX300, PI, Waveform("square", 25e-6, 25e-6, 4.0), 0.5))
+
+
+@pytest.fixture(scope="module")
+def open_run():
+    return simulate(Scenario(PX300, None, Waveform("sine", 5.0, 0.0, 4.0), 0.25))
+
+
+def by_topic(path):
+    """topic name -> (msgtype, log times, CDR messages), as load_run groups them."""
+    grouped = {}
+    for topic, msgtype, log_time, data in bag.read_bag(path):
+        _, times, messages = grouped.setdefault(topic.lstrip("/"), (msgtype, [], []))
+        times.append(log_time)
+        messages.append(data)
+    return grouped
+
+
+def assert_same_tables(got, expected):
+    assert list(got) == list(expected)  # the same columns in the same order
+    for key in expected:
+        assert got[key].dtype == expected[key].dtype, key
+        assert np.array_equal(got[key], expected[key], equal_nan=True), key
+
+
+@pytest.mark.parametrize("run_name", ["closed_run", "open_run"])
+def test_vectorised_decoding_equals_rosbags_on_the_package_bags(run_name, request, tmp_path):
+    path = write_run(request.getfixturevalue(run_name), tmp_path / run_name)
+    tables = bag.load_run(path)
+    grouped = by_topic(path)
+    assert set(grouped) == {name for name, table in tables.items() if table}
+    for name, (msgtype, times, messages) in grouped.items():
+        assert bag.fixed_layout(STORE.fielddefs, msgtype, messages) is not None, name
+        expected = bag.decode_each(STORE, name, msgtype, times, messages)
+        assert_same_tables(bag.decode_topic(STORE, name, msgtype, times, messages), expected)
+        assert_same_tables(tables[name], expected)
 
 
 def joint_state(names, positions, sec=1, nanosec=5):
@@ -21,6 +67,48 @@ def joint_state(names, positions, sec=1, nanosec=5):
         header=header, name=names, position=np.array(positions, dtype=float),
         velocity=np.zeros(0), effort=np.zeros(0))
     return bytes(STORE.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
+
+
+def test_messages_of_differing_layouts_are_decoded_one_by_one(tmp_path):
+    # A recording where another joint appears (same size, other names: only the structure
+    # check tells) and the controller's field list grows (another size).
+    displacement = [joint_state(["stage"], [1e-6]), joint_state(["xyzab", "stage"], [7.0, 2e-6]),
+                    joint_state(["stage", "xyzab"], [3e-6, 7.0])]
+    same_size = [joint_state(["stage"], [1.0]), joint_state(["stagf"], [2.0])]
+    state = [joint_state(["reference", "command"], [1.0, 2.0]),
+             joint_state(["reference", "command", "ke_hat"], [3.0, 4.0, 5.0])]
+    msgtype = "sensor_msgs/msg/JointState"
+    for messages in (displacement, same_size, state):
+        assert bag.fixed_layout(STORE.fielddefs, msgtype, messages) is None
+    with bag.BagWriter(tmp_path / "mixed") as writer:
+        for topic, messages in (("/displacement", displacement), ("/controller_state", state)):
+            writer.add_topic(topic, msgtype)
+            for k, data in enumerate(messages):
+                writer.write(topic, data, 1000 + k)
+    tables = bag.load_run(tmp_path / "mixed")
+    assert tables["displacement"]["position"].tolist() == [1e-6, 2e-6, 3e-6]  # the stage's
+    for name, (msgtype, times, messages) in by_topic(tmp_path / "mixed").items():
+        assert_same_tables(tables[name], bag.decode_each(STORE, name, msgtype, times, messages))
+
+
+def test_the_layout_of_a_message_rosbags_would_not_read_whole_is_none():
+    data = joint_state(["stage"], [1.0])
+    fielddefs, msgtype = STORE.fielddefs, "sensor_msgs/msg/JointState"
+    assert bag.cdr_layout(fielddefs, msgtype, data) is not None
+    assert bag.cdr_layout(fielddefs, msgtype, data[:-9]) is None  # truncated
+    assert bag.cdr_layout(fielddefs, msgtype, data + bytes(8)) is None  # trailing bytes
+    assert bag.cdr_layout(fielddefs, msgtype, b"\x00\x00" + data[2:]) is None  # big-endian
+
+
+def test_layout_offsets_follow_cdr_alignment():
+    # an empty sequence's data is not aligned: effort's count follows velocity's directly
+    layout = bag.cdr_layout(STORE.fielddefs, "sensor_msgs/msg/JointState",
+                            joint_state(["stage"], [1.5], sec=-2, nanosec=7))
+    rows = np.frombuffer(joint_state(["stage"], [1.5], sec=-2, nanosec=7), np.uint8)[None, :]
+    assert layout.column(rows, ("header", "stamp", "sec")).tolist() == [[-2]]
+    assert layout.column(rows, ("header", "stamp", "nanosec")).tolist() == [[7]]
+    assert layout.column(rows, ("position",)).tolist() == [[1.5]]
+    assert layout.numbers[("velocity",)][2] == 0 and layout.numbers[("effort",)][2] == 0
 
 
 def test_metadata_yaml_holds_the_writers_metadata(tmp_path):
