@@ -7,10 +7,11 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from piezo_control.bag import JOINT, BagWriter, load_run
+from piezo_control.bag import JOINT, BagWriter, FieldPath, cdr_layout, load_run
 from piezo_control.simulation import Run
 
 TYPES = {
@@ -22,49 +23,74 @@ TYPES = {
 
 
 def write_run(run: Run, path: str | os.PathLike[str], namespace: str = "/") -> Path:
-    """Write ``run`` as a bag; times are the run's sample instants from 0 (sim time)."""
+    """Write ``run`` as a bag; times are the run's sample instants from 0 (sim time).
+
+    Every message of a topic has one layout (one joint, the same field names), so each topic is
+    serialized once by rosbags and its numbers are then filled in for all samples at once."""
     from rosbags.typesys import Stores, get_typestore
 
     store = get_typestore(Stores.ROS2_JAZZY)
-    joint_state = store.types["sensor_msgs/msg/JointState"]
-    header = store.types["std_msgs/msg/Header"]
-    stamp_type = store.types["builtin_interfaces/msg/Time"]
-    duration_type = store.types["builtin_interfaces/msg/Duration"]
-    trajectory = store.types["trajectory_msgs/msg/JointTrajectory"]
-    point_type = store.types["trajectory_msgs/msg/JointTrajectoryPoint"]
-    float64 = store.types["std_msgs/msg/Float64"]
-    empty = np.zeros(0)
     prefix = namespace.rstrip("/") + "/"
     closed_loop = bool(run.state)
     topics = [t for t in TYPES if closed_loop or t in ("displacement", "voltage_command")]
+    stamps = np.round(np.asarray(run.time) * 1e9).astype(np.int64)
+    seconds, nanoseconds = stamps // 10**9, stamps % 10**9
+    stamp = {("header", "stamp", "sec"): seconds, ("header", "stamp", "nanosec"): nanoseconds}
+    fields: dict[str, dict[FieldPath, np.ndarray]] = {
+        "displacement": {**stamp, ("position",): run.displacement},
+        "voltage_command": {("data",): run.command},
+    }
+    if closed_loop:
+        point = ("points", 0)
+        fields["reference"] = {
+            **stamp, (*point, "positions"): run.reference,
+            (*point, "velocities"): run.state["reference_velocity"],
+            (*point, "accelerations"): run.state["reference_acceleration"],
+            (*point, "time_from_start", "sec"): seconds,
+            (*point, "time_from_start", "nanosec"): nanoseconds}
+        fields["controller_state"] = {
+            **stamp, ("position",): np.column_stack(list(run.state.values()))}
+    messages = {topic: _serialized(store, TYPES[topic], _template(store, topic, run), stamps.size,
+                                   fields[topic]) for topic in topics}
     with BagWriter(path) as bag:
         for topic in topics:
             bag.add_topic(prefix + topic, TYPES[topic])
-        for k, t in enumerate(run.time):
-            ns = int(round(t * 1e9))
-            stamp = header(stamp=stamp_type(sec=ns // 10**9, nanosec=ns % 10**9), frame_id=JOINT)
-            messages = {
-                "displacement": joint_state(header=stamp, name=[JOINT],
-                                            position=np.array([run.displacement[k]]),
-                                            velocity=empty, effort=empty),
-                "voltage_command": float64(data=float(run.command[k])),
-            }
-            if closed_loop:
-                state = run.state
-                messages["reference"] = trajectory(header=stamp, joint_names=[JOINT], points=[
-                    point_type(positions=np.array([run.reference[k]]),
-                               velocities=np.array([state["reference_velocity"][k]]),
-                               accelerations=np.array([state["reference_acceleration"][k]]),
-                               effort=empty,
-                               time_from_start=duration_type(sec=ns // 10**9,
-                                                             nanosec=ns % 10**9))])
-                messages["controller_state"] = joint_state(
-                    header=stamp, name=list(state),
-                    position=np.array([state[name][k] for name in state]),
-                    velocity=empty, effort=empty)
+        for k, ns in enumerate(stamps.tolist()):
             for topic in topics:
-                bag.write(prefix + topic, store.serialize_cdr(messages[topic], TYPES[topic]), ns)
+                bag.write(prefix + topic, messages[topic][k], ns)
     return Path(path)
+
+
+def _template(store: Any, topic: str, run: Run) -> Any:
+    """A message of the topic with the run's names and array lengths and zero numbers."""
+    types = store.types
+    one, empty = np.zeros(1), np.zeros(0)
+    header = types["std_msgs/msg/Header"](
+        stamp=types["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id=JOINT)
+    if topic == "displacement":
+        return types[TYPES[topic]](header=header, name=[JOINT], position=one, velocity=empty,
+                                   effort=empty)
+    if topic == "voltage_command":
+        return types[TYPES[topic]](data=0.0)
+    if topic == "reference":
+        point = types["trajectory_msgs/msg/JointTrajectoryPoint"](
+            positions=one, velocities=one, accelerations=one, effort=empty,
+            time_from_start=types["builtin_interfaces/msg/Duration"](sec=0, nanosec=0))
+        return types[TYPES[topic]](header=header, joint_names=[JOINT], points=[point])
+    return types[TYPES[topic]](header=header, name=list(run.state),
+                               position=np.zeros(len(run.state)), velocity=empty, effort=empty)
+
+
+def _serialized(store: Any, msgtype: str, template: Any, count: int,
+                fields: dict[FieldPath, np.ndarray]) -> list[bytes]:
+    """count messages: the template as rosbags serializes it, with the fields' k-th values."""
+    data = bytes(store.serialize_cdr(template, msgtype))
+    layout = cdr_layout(store.fielddefs, msgtype, data)
+    assert layout is not None, msgtype  # rosbags' own CDR of a type it knows
+    rows = np.tile(np.frombuffer(data, np.uint8), (count, 1))
+    for path, values in fields.items():
+        layout.fill(rows, path, values)
+    return [row.tobytes() for row in rows]
 
 
 def read_run(path: str | os.PathLike[str], namespace: str = "/") -> Run:

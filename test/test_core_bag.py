@@ -1,5 +1,5 @@
 """bag.py: the vectorised decoding of fixed-layout topics against rosbags, message by message;
-BagWriter's metadata."""
+write_run's filled-in templates against rosbags' serialization; BagWriter's metadata."""
 
 import numpy as np
 import pytest
@@ -10,7 +10,7 @@ pytest.importorskip("rosbags")
 from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
 from piezo_control import bag  # noqa: E402
-from piezo_control.run_bag import write_run  # noqa: E402
+from piezo_control.run_bag import TYPES, write_run  # noqa: E402
 from piezo_control.simulation import Scenario, simulate  # noqa: E402
 from piezo_control.waveforms import Waveform  # noqa: E402
 from piezo_sim.presets import PX300  # noqa: E402
@@ -109,6 +109,39 @@ def test_layout_offsets_follow_cdr_alignment():
     assert layout.column(rows, ("header", "stamp", "nanosec")).tolist() == [[7]]
     assert layout.column(rows, ("position",)).tolist() == [[1.5]]
     assert layout.numbers[("velocity",)][2] == 0 and layout.numbers[("effort",)][2] == 0
+
+
+@pytest.mark.parametrize("run_name", ["closed_run", "open_run"])
+def test_write_run_writes_what_rosbags_serializes(run_name, request, tmp_path):
+    run = request.getfixturevalue(run_name)
+    path = write_run(run, tmp_path / run_name)
+    stamps = [int(round(t * 1e9)) for t in run.time]
+    for name, (msgtype, times, messages) in by_topic(path).items():
+        assert msgtype == TYPES[name] and times == stamps
+        for k, data in enumerate(messages):
+            msg = STORE.deserialize_cdr(data, msgtype)
+            assert bytes(STORE.serialize_cdr(msg, msgtype)) == data  # rosbags' own bytes
+            if name == "voltage_command":
+                assert msg.data == run.command[k]
+                continue
+            assert _stamp(msg.header.stamp) == stamps[k] and msg.header.frame_id == "stage"
+            if name == "displacement":
+                assert msg.name == ["stage"] and msg.position.tolist() == [run.displacement[k]]
+            elif name == "controller_state":
+                assert msg.name == list(run.state)
+                assert msg.position.tolist() == [run.state[f][k] for f in run.state]
+            else:
+                point = msg.points[0]
+                assert msg.joint_names == ["stage"] and len(msg.points) == 1
+                assert (point.positions.tolist(), point.velocities.tolist(),
+                        point.accelerations.tolist()) == (
+                    [run.reference[k]], [run.state["reference_velocity"][k]],
+                    [run.state["reference_acceleration"][k]])
+                assert _stamp(point.time_from_start) == stamps[k]
+
+
+def _stamp(time):
+    return time.sec * 1_000_000_000 + time.nanosec
 
 
 def test_metadata_yaml_holds_the_writers_metadata(tmp_path):
