@@ -14,11 +14,15 @@ import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from piezo_control.metrics import Metrics, rms, tracking_metrics
 from piezo_control.simulation import Run
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 MICRO = 1e6
 
@@ -62,48 +66,94 @@ def fmt(value: float, digits: int) -> str:
     return "-" if value is None or math.isnan(value) else f"{value:.{digits}f}"
 
 
+FIGURE_DPI = 110
+COLUMN_WIDTH, FIGURE_HEIGHT = 4.2, 7.5  # [in] per run, and of the figure
+# Fixed margins [in] instead of tight_layout, which measures every tick label to find them and
+# took a third of each figure's time: room for the tick and axis labels at this font size, and
+# below the top row of an open-loop column for its command axis.
+LEFT, RIGHT, BOTTOM, TOP, TITLES = 0.8, 0.15, 0.55, 0.35, 0.35
+COLUMN_GAP, ROW_GAP, LOOP_ROW_GAP = 0.85, 0.25, 0.55
+TICKS = 5  # at most, per axis: ticks are most of what is left of a figure's time
+
+
 def figure(rows: Sequence[Analysed], path: Path, title: str = "") -> Path:
     """Response over reference, error and control effort per run (one column each), or the
-    displacement-versus-voltage loop for an open-loop run."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    displacement-versus-voltage loop for an open-loop run. Plotted signals are reduced to the
+    pixel resolution (see envelope); the metrics are always taken from every sample."""
+    from matplotlib.figure import Figure
 
     closed = [r for r in rows if r.metrics is not None]
     opened = [r for r in rows if r.metrics is None]
     columns = max(1, len(closed) + len(opened))
-    fig, axes = plt.subplots(3, columns, figsize=(4.2 * columns, 7.5), squeeze=False)
+    fig = Figure(figsize=(COLUMN_WIDTH * columns, FIGURE_HEIGHT))
+    axes = fig.subplots(3, columns, squeeze=False)
+    _fixed_margins(fig, columns, bool(title), LOOP_ROW_GAP if opened else ROW_GAP)
+    for ax in axes.flat:
+        ax.locator_params(nbins=TICKS)
+    pixels = int(COLUMN_WIDTH * FIGURE_DPI)
     for col, row in enumerate(closed):
         run, ax = row.run, axes[:, col]
-        ax[0].plot(run.time, run.reference * MICRO, "k--", lw=1, label="reference")
-        ax[0].plot(run.time, run.displacement * MICRO, "C0", lw=1, label="displacement")
+        for shown in ax[1:]:
+            shown.sharex(ax[0])  # one time axis, labelled at the bottom
+        for inner in ax[:2]:
+            inner.tick_params(labelbottom=False)
+        ax[0].plot(*envelope(run.time, run.reference * MICRO, pixels), "k--", lw=1,
+                   label="reference")
+        ax[0].plot(*envelope(run.time, run.displacement * MICRO, pixels), "C0", lw=1,
+                   label="displacement")
         ax[0].set_ylabel("displacement [um]")
         ax[0].legend(loc="best", fontsize=7)
-        ax[1].plot(run.time, (run.reference - run.displacement) * MICRO, "C3", lw=1)
+        ax[1].plot(*envelope(run.time, (run.reference - run.displacement) * MICRO, pixels), "C3",
+                   lw=1)
         ax[1].set_ylabel("error [um]")
-        ax[2].plot(run.time, run.command, "C2", lw=1)
+        ax[2].plot(*envelope(run.time, run.command, pixels), "C2", lw=1)
         ax[2].set_ylabel("command [V]")
         ax[2].set_xlabel("time [s]")
-        ax[0].set_title(row.label, fontsize=9)
+        ax[0].set_title(row.label, fontsize=9, y=1.0)  # a fixed y spares placing it by the ticks
     for offset, row in enumerate(opened):
         col = len(closed) + offset
         ax = axes[:, col]
+        ax[2].sharex(ax[1])
+        ax[1].tick_params(labelbottom=False)
         ax[0].plot(row.run.command, row.run.displacement * MICRO, "C0", lw=1)
         ax[0].set_xlabel("command [V]")
         ax[0].set_ylabel("displacement [um]")
-        ax[0].set_title(f"{row.label}: hysteresis loop", fontsize=9)
-        ax[1].plot(row.run.time, row.run.displacement * MICRO, "C0", lw=1)
+        ax[0].set_title(f"{row.label}: hysteresis loop", fontsize=9, y=1.0)
+        ax[1].plot(*envelope(row.run.time, row.run.displacement * MICRO, pixels), "C0", lw=1)
         ax[1].set_ylabel("displacement [um]")
-        ax[2].plot(row.run.time, row.run.command, "C2", lw=1)
+        ax[2].plot(*envelope(row.run.time, row.run.command, pixels), "C2", lw=1)
         ax[2].set_ylabel("command [V]")
         ax[2].set_xlabel("time [s]")
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    fig.savefig(path, dpi=FIGURE_DPI)
     return path
+
+
+def _fixed_margins(fig: Figure, columns: int, titled: bool, row_gap: float) -> None:
+    width, height = fig.get_size_inches()
+    axes_width = (width - LEFT - RIGHT - (columns - 1) * COLUMN_GAP) / columns
+    top = TOP + TITLES * titled
+    axes_height = (height - BOTTOM - top - 2 * row_gap) / 3
+    fig.subplots_adjust(left=LEFT / width, right=1 - RIGHT / width, bottom=BOTTOM / height,
+                        top=1 - top / height, wspace=COLUMN_GAP / axes_width,
+                        hspace=row_gap / axes_height)
+
+
+def envelope(x: np.ndarray, y: np.ndarray, buckets: int) -> tuple[np.ndarray, np.ndarray]:
+    """(x, y) reduced to the first, smallest and largest sample of each of ``buckets`` runs of
+    consecutive samples, in sample order: drawn at most ``buckets`` pixels wide, the line covers
+    the pixels all samples would. Short signals are returned as they are."""
+    per_bucket = y.size // buckets
+    if per_bucket < 4:
+        return x, y
+    whole = per_bucket * buckets
+    blocks = y[:whole].reshape(buckets, per_bucket)
+    starts = np.arange(0, whole, per_bucket)
+    kept = np.concatenate([starts, starts + np.argmin(blocks, axis=1),
+                           starts + np.argmax(blocks, axis=1), np.arange(whole, y.size)])
+    kept = np.unique(np.append(kept, y.size - 1))
+    return x[kept], y[kept]
 
 
 def main(argv: list[str] | None = None) -> int:
