@@ -132,7 +132,7 @@ class ControllerNode(ros_common.PiezoNode):
         self.command_message.data = u
         self.command_publisher.publish(self.command_message)
         # One message object reused: the names are converted once, not on every sample.
-        self.state_message.position = list(self.controller.state().values())
+        self.state_message.position = self.controller.state_values()
         self.state_message.header.stamp = msg.header.stamp
         self.state_publisher.publish(self.state_message)
 

@@ -107,6 +107,8 @@ class PlantNode(ros_common.PiezoNode):
         self.input = safety.CommandInput(float(values["command_timeout"]))
         self._restart()
         self.publisher = self.create_publisher(JointState, "displacement", STREAM_DEPTH)
+        self.message = JointState(name=[JOINT])
+        self.message.header.frame_id = JOINT
         self.command_subscription = self.create_subscription(
             Float64, "voltage_command", self._on_command, 10)
         self.create_service(Trigger, "~/reset", self._on_reset)
@@ -186,10 +188,10 @@ class PlantNode(ros_common.PiezoNode):
                and k * self.period >= self.load_schedule[self.next_load][0] - 1e-12):
             self.stage.load_force = self.load_schedule[self.next_load][1]
             self.next_load += 1
-        msg = JointState(name=[JOINT], position=[self.stage.measure()])
-        msg.header.stamp = stamp.to_msg()
-        msg.header.frame_id = JOINT
-        self.publisher.publish(msg)
+        # One message object reused: its name is converted once, not on every sample.
+        self.message.position = (self.stage.measure(),)
+        self.message.header.stamp = stamp.to_msg()
+        self.publisher.publish(self.message)
         self.samples += 1
 
 
