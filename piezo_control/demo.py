@@ -36,6 +36,7 @@ CASES = (
     DemoCase("adaptive", "sine", 50e-6, 0.0, 1.0),
     DemoCase("adaptive", "square", 25e-6, 25e-6, 1.0),
 )
+WARMUP = 2.0  # [s] of closed loop before the first case (it ran at 771-889 Hz without)
 
 
 class StateRecorder:
@@ -144,6 +145,7 @@ def main(argv: list[str] | None = None) -> int:
                 )
                 return 1
             print(f"loop closed after {time.monotonic() - started:.1f} s")
+            client.spin_for(WARMUP)  # discovery and first-call costs still slow the nodes
             results = []
             for number, case in enumerate(CASES, 1):
                 print(f"[{number}/{len(CASES)}] {case.mode} {case.waveform} ...", flush=True)
