@@ -6,6 +6,7 @@ import json
 import math
 import os
 import platform
+import time
 from pathlib import Path
 
 from piezo_control.analyze import figure, markdown_table
@@ -78,18 +79,16 @@ def targets(pairs: list[tuple[Outcome, Outcome]]) -> list[str]:
     return lines
 
 
-def write_report(outcomes: list[Outcome], out: Path, mode: str, seconds: float) -> Path:
+def write_report(outcomes: list[Outcome], out: Path, mode: str, started: float) -> Path:
+    """DIR/report.md and its figures; ``started``: time.monotonic() at the command's start, for
+    the run time the report states (figures included)."""
     figures = out / "figures"
     figures.mkdir(exist_ok=True)
     identified = json.loads((out / "identification.json").read_text())
     lines = [
         "# Reproduction of Shieh et al. (2006), Figs. 2, 5, 7-10",
         "",
-        f"Produced by `piezo reproduce` ({mode}) in {seconds:.0f} s on {platform.node()}"
-        f" ({os.cpu_count()} cores, Python {platform.python_version()}). Plant: the px300"
-        " preset with D/A, amplifier, sensor and 12-bit A/D on (paper preset for Fig. 2)."
-        " Metrics are taken after the first reference period. docs/reproduction.md explains"
-        " the interpretation; summary.json holds every number below.",
+        "",  # the run time is known only once the figures are drawn: filled in below
         "",
         "## Identification (eq. (10), open-loop triangle + chirp)",
         "",
@@ -118,6 +117,12 @@ def write_report(outcomes: list[Outcome], out: Path, mode: str, seconds: float) 
         lines += ["", "All metrics:", "",
                   markdown_table([o.analysed for o in outcomes
                                   if o.case.configuration == configuration])]
+    lines[2] = (f"Produced by `piezo reproduce` ({mode}) in {time.monotonic() - started:.0f} s"
+                f" on {platform.node()} ({os.cpu_count()} cores, Python"
+                f" {platform.python_version()}). Plant: the px300 preset with D/A, amplifier,"
+                " sensor and 12-bit A/D on (paper preset for Fig. 2). Metrics are taken after"
+                " the first reference period. docs/reproduction.md explains the"
+                " interpretation; summary.json holds every number below.")
     path = out / "report.md"
     path.write_text("\n".join(lines) + "\n")
     return path

@@ -376,7 +376,7 @@ def main(argv: list[str] | None = None) -> int:
 
     write_report(outcomes, args.out,
                  mode="offline" if runner is None else runner.describe(),
-                 seconds=time.monotonic() - started)
+                 started=started)
     print(f"wrote {args.out / 'report.md'} and {args.out / 'summary.json'}"
           f" in {time.monotonic() - started:.0f} s")
     return 0

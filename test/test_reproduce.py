@@ -1,6 +1,7 @@
 """Bags of offline runs, `piezo analyze`, `piezo identify` and `piezo reproduce --offline`."""
 
 import json
+import time
 
 import numpy as np
 import pytest
@@ -74,7 +75,7 @@ def test_reproduce_offline_writes_summary_report_and_bags(tmp_path):
     outcomes = reproduce(tmp_path, record_offline, ("tuned",), figures=("9",))
     assert len(outcomes) == 8  # 2 amplitudes x 2 frequencies x (adaptive, PI twin)
     entries = summary(outcomes, tmp_path)
-    write_report(outcomes, tmp_path, mode="offline", seconds=0.0)
+    write_report(outcomes, tmp_path, mode="offline", started=time.monotonic())
     keys = {"figure", "controller", "waveform", "amplitude", "offset", "frequency",
             "load_force", "bag", "metrics"}
     for entry in entries:
