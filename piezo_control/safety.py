@@ -146,6 +146,11 @@ class DisplacementInput:
     def check(self, now: float) -> bool:
         return self.watchdog.check(now)
 
+    @property
+    def holding(self) -> bool:
+        """No displacement yet, or none for longer than the timeout: the output is the safe one."""
+        return self.watchdog.waiting or self.watchdog.expired
+
     def report(self, dropped_reference: int) -> Report:
         total = sum(self.dropped.values()) + dropped_reference
         values = {"samples": str(self.samples), "dropped_reference": str(dropped_reference),

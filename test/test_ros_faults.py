@@ -333,10 +333,13 @@ def test_kill_plant_controller_goes_safe_and_recovers(system: System) -> None:
     commands = system.commands.take()
     controller = diag.fresh(client, "/controller")
     later = commands[commands[:, 0] > killed]  # the last commands in flight, then the hold
-    assert later.size and later[-1, 1] == 0.0  # the safe command comes last
-    print(f"\nplant killed: the controller published 0 V {1e3 * (later[-1, 0] - killed):.0f} ms"
-          f" later (displacement_timeout {TIMEOUT} s)")
-    assert later[-1, 0] - killed < TIMEOUT + 0.3
+    held = np.flatnonzero(later[:, 1] == 0.0)
+    assert held.size and np.all(later[held[0]:, 1] == 0.0)  # then 0 V, repeated while it waits
+    print(f"\nplant killed: the controller published 0 V {1e3 * (later[held[0], 0] - killed):.0f}"
+          f" ms later (displacement_timeout {TIMEOUT} s), {later.shape[0] - held[0]} times in"
+          f" {1e3 * (later[-1, 0] - later[held[0], 0]):.0f} ms")
+    assert later[held[0], 0] - killed < TIMEOUT + 0.3
+    assert later.shape[0] - held[0] > 10  # repeated, so that a restarted plant hears it
     assert controller["holding"] == "True" and diag.level("/controller") == 1
     assert "displacement stopped" in diag.latest["/controller"].message
 

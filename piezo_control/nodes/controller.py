@@ -78,9 +78,15 @@ class ControllerNode(ros_common.PiezoNode):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _check_watchdog(self) -> None:
-        if self.input.check(self.now()):  # displacement stopped: the stage goes safe
-            self.command_publisher.publish(Float64(data=self.input.safe_output))
+        stopped = self.input.check(self.now())  # displacement stopped: the stage goes safe
+        if stopped:
             self.get_logger().warning(self.input.report(self.dropped_reference).message)
+        # In real time the safe output is repeated for as long as no displacement comes (before
+        # the first sample too): a plant (re)started into the loop samples only once it hears a
+        # command, so the law cannot wind up against a stage its commands do not reach yet.
+        # Under sim time once, as a stopped clock means nothing is late.
+        if stopped or (not self.sim_time and self.input.holding):
+            self.command_publisher.publish(Float64(data=self.input.safe_output))
 
     def _configure(self, changes: dict[str, Value]) -> None:
         # Runs in the executor thread between two samples, so a set is applied between them.

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import time
 
+from rclpy.executors import Executor
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -33,6 +34,7 @@ from piezo_sim.presets import PRESETS, Preset, get_preset
 from piezo_sim.stage import Stage
 
 JOINT = "stage"
+CONTROLLER_POLL = 0.01  # [s] while the plant waits for a controller
 
 PLANT_PARAMS = spec_table([
     ParamSpec("preset", "px300", "", "plant model", choices=tuple(sorted(PRESETS)),
@@ -47,6 +49,11 @@ PLANT_PARAMS = spec_table([
               read_only=True),
     ParamSpec("seed", 0, "", "seed of the sensor noise (taken at start and at each reset)",
               0, 2**31 - 1),
+    ParamSpec("wait_for_controller", True, "",
+              "realtime: start sampling once a voltage_command has arrived (a waiting controller"
+              " repeats its safe output); a plant (re)started into a running loop would otherwise"
+              " let the controller wind up against a stage its commands do not reach yet",
+              read_only=True),
     ParamSpec("command_timeout", 0.1, "s",
               "watchdog: no voltage_command for this long and the stage gets 0 V (WARN)",
               1e-3, 60.0, read_only=True),
@@ -125,6 +132,14 @@ class PlantNode(ros_common.PiezoNode):
             self.loop = ros_common.DeadlineLoop(self, float(values["rate"]), self._tick)
         if values["timing_output"]:
             self.loop.tick = TimingProbe(self, str(values["timing_output"])).wrap(self.loop.tick)
+
+    def run(self, executor: Executor, stop: ros_common.StopFlag) -> None:
+        if (isinstance(self.loop, ros_common.DeadlineLoop)
+                and self.params.values["wait_for_controller"]):
+            self.get_logger().info("waiting for the first voltage_command")
+            while not stop and not self.input.fresh:
+                executor.spin_once(timeout_sec=CONTROLLER_POLL)
+        super().run(executor, stop)
 
     def _peers_ready(self) -> bool:
         return (self.publisher.get_subscription_count()
