@@ -2,6 +2,7 @@
 
     piezo run NAME [--ros-args ...]        same as `ros2 run piezo_control NAME ...`
     piezo param list|get|set|describe ...  same as `ros2 param ...`
+    piezo record [BAG] [--ros-args ...]    the recorder, as `ros2 bag record -o BAG`
     piezo bag repair BAG                   complete a bag left by a killed recorder
 
 Adding a command: put ``name: "module:function"`` in COMMANDS; ``function(argv) -> int`` gets
@@ -26,7 +27,7 @@ COMMANDS = {
     "param": "piezo_control.cli_param:main",
     "bag": "piezo_control.cli_bag:main",
     "demo": "piezo_control.demo:main",
-    "record": "piezo_control.nodes.recorder:main",
+    "record": "piezo_control.cli:record_main",
     "analyze": "piezo_control.analyze:main",
     "identify": "piezo_control.identify:main",
     "reproduce": "piezo_control.reproduce:main",
@@ -42,6 +43,22 @@ def run_main(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     node = importlib.import_module(NODES[args.name])
     return node.main([args.name, *args.args])
+
+
+def record_main(argv: list[str]) -> int:
+    """`piezo record [BAG] [--ros-args ...]`: record the package's topics (parameter `topics`
+    for others) into the bag directory BAG until SIGINT; BAG must not exist yet. Default BAG:
+    recording_<YYYY_MM_DD-HH_MM_SS>; `ros2 param set /recorder output NEXT` switches bags."""
+    split = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
+    parser = argparse.ArgumentParser(prog="piezo record", description=record_main.__doc__,
+                                     epilog="--ros-args ... as for ros2 run, e.g."
+                                            " -p topics:=[displacement,voltage_command]")
+    parser.add_argument("bag", nargs="?", help="bag directory to create")
+    args = parser.parse_args(argv[:split])
+    ros_args = argv[split:] or ["--ros-args"]
+    if args.bag:
+        ros_args = [*ros_args, "-p", f"output:={args.bag}"]
+    return importlib.import_module(NODES["recorder"]).main(["recorder", *ros_args])
 
 
 def main(argv: list[str] | None = None) -> int:
