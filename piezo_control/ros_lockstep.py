@@ -148,7 +148,7 @@ class LockstepLoop:
                 # The sample first: the controller waits for it; /clock only asks the
                 # reference generator for the next sample's reference.
                 self.tick(k, stamp)
-                self.clock = Clock(clock=stamp.to_msg())
+                self.clock.clock = stamp.to_msg()  # one message reused, as the nodes' others
                 self.clock_publisher.publish(self.clock)
                 k += 1
         finally:  # a timeout must not go unnoticed: in the log and on the topic
