@@ -92,14 +92,20 @@ class RosClient:
     def service_ready(self, kind: type, service: str) -> bool:
         return self._client(kind, service).service_is_ready()
 
-    def call(self, kind: type, service: str, request: Any, timeout: float = 5.0) -> Any:
+    def call(self, kind: type, service: str, request: Any, timeout: float = 5.0,
+             attempts: int = 2) -> Any:
+        """The service's response. A request whose answer does not come is sent again (up to
+        ``attempts`` in all): the reply path can match after the request path, and a reply
+        sent before it is lost. Only for requests that may run twice."""
         client = self._client(kind, service)
         if not self.spin_until(client.service_is_ready, timeout):
             raise TimeoutError(f"service {service} is not available")
-        future = client.call_async(request)
-        if not self.spin_until(future.done, timeout):
-            raise TimeoutError(f"service {service} did not answer in {timeout} s")
-        return future.result()
+        for _ in range(attempts):
+            future = client.call_async(request)
+            if self.spin_until(future.done, timeout):
+                return future.result()
+            client.remove_pending_request(future)
+        raise TimeoutError(f"service {service} did not answer {attempts} times in {timeout} s")
 
     def set_parameters(self, node: str, values: Mapping[str, Any],
                        atomically: bool = False) -> list[tuple[bool, str]]:
@@ -125,8 +131,8 @@ class RosClient:
                              GetParameters.Request(names=names))
         return {name: from_parameter_value(v) for name, v in zip(names, response.values)}
 
-    def trigger(self, service: str) -> str:
-        response = self.call(Trigger, service, Trigger.Request())
+    def trigger(self, service: str, attempts: int = 2) -> str:
+        response = self.call(Trigger, service, Trigger.Request(), attempts=attempts)
         if not response.success:
             raise RuntimeError(f"{service} failed: {response.message}")
         return response.message

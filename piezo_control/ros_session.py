@@ -209,7 +209,10 @@ class LockstepSession:
         assert self.client is not None
         self.client.trigger("/controller/reset")
         self.episodes += 1
-        self.client.trigger("/plant/run_episode")
+        try:  # not sent twice: a second request would be refused while the first one runs
+            self.client.trigger("/plant/run_episode", attempts=1)
+        except TimeoutError:  # the reply may be what was lost: the episode's summary decides
+            pass
         if not self.client.spin_until(
                 lambda: self.summary is not None and self.summary.episode == self.episodes,
                 timeout):
