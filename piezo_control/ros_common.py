@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import os
 import signal
+import subprocess
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -51,6 +52,9 @@ IDLE_TIMEOUT = 0.1  # [s] longest wait of an event-driven node (bounds the react
 # plant's samples need as well, and a preempted normal-priority writer held it for up to 0.3 s
 # (stale 1.2-1.6 % -> 0.08-0.33 %, period deviation p99 0.74-0.77 -> 0.06-0.11 ms).
 REALTIME_PRIORITY = {"plant": 50, "controller": 49, "reference_generator": 40}
+# The nodes that keep the CPUs awake with PIEZO_REALTIME=1 (start_idle_pollers): the two whose
+# wake-ups make the sample -> command -> step path, which may run on two machines.
+IDLE_POLL_NODES = ("plant", "controller")
 
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
@@ -214,6 +218,46 @@ def set_realtime_priority(executable: str) -> int | None:
     return priority
 
 
+# A poller: SCHED_IDLE, so it runs only on a CPU that would otherwise halt, and killed with the
+# node (PR_SET_PDEATHSIG; if the node died before that took effect, it ends at once).
+_IDLE_POLLER = """
+import ctypes, os, signal, sys
+os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+signal.signal(signal.SIGINT, signal.SIG_IGN)
+ctypes.CDLL(None).prctl(1, signal.SIGKILL)
+if os.getppid() != int(sys.argv[1]):
+    raise SystemExit
+while True:
+    pass
+"""
+
+
+def start_idle_pollers(executable: str) -> list[subprocess.Popen[bytes]]:
+    """With PIEZO_REALTIME=1 (and PIEZO_IDLE_POLL not 0), for the IDLE_POLL_NODES: one
+    SCHED_IDLE busy loop per CPU, as the kernel's idle=poll or a 0 in /dev/cpu_dma_latency would
+    do where the machine allows it (this VM has neither). A halted CPU, above all a virtual one,
+    takes tens of microseconds to wake for the next sample or command; one kept busy takes the
+    woken thread at once (here: stale 1.1 -> 0.5 %, latency p99 0.83 -> 0.55 ms, period
+    deviation p99 0.17 -> 0.03 ms). They take no time from any other process, but keep every
+    CPU at 100 % while the node runs. Started before the node takes SCHED_FIFO and before
+    rclpy.init, so they inherit neither the priority nor DDS's threads."""
+    if (executable not in IDLE_POLL_NODES or os.environ.get("PIEZO_REALTIME", "0") != "1"
+            or os.environ.get("PIEZO_IDLE_POLL", "1") == "0" or not hasattr(os, "SCHED_IDLE")):
+        return []
+    return [subprocess.Popen([sys.executable, "-S", "-c", _IDLE_POLLER, str(os.getpid())],
+                             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL)
+            for _ in range(os.cpu_count() or 1)]
+
+
+def stop_idle_pollers(pollers: list[subprocess.Popen[bytes]]) -> None:
+    for poller in pollers:
+        poller.kill()
+    for poller in pollers:
+        poller.wait()
+    pollers.clear()
+
+
 def on_deadlines(node: Node) -> bool:
     """Whether the node runs on the wall clock: in lockstep (sim time) nothing is late, so a
     real-time priority would only take the CPU from everything else for the whole run."""
@@ -236,7 +280,9 @@ def main(node_class: Callable[[], PiezoNode], args: list[str] | None = None) -> 
     """Init, run one node on one EventsExecutor until SIGINT/SIGTERM, shut down cleanly."""
     reduce_timer_slack()
     # The node modules are piezo_control.nodes.<executable>.
-    realtime = set_realtime_priority(node_class.__module__.rsplit(".", 1)[-1]) is not None
+    executable = node_class.__module__.rsplit(".", 1)[-1]
+    pollers = start_idle_pollers(executable)
+    realtime = set_realtime_priority(executable) is not None
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = StopFlag()
     # PIEZO_EXECUTOR=single: the default executor, only as `piezo bench`'s naive baseline.
@@ -245,8 +291,10 @@ def main(node_class: Callable[[], PiezoNode], args: list[str] | None = None) -> 
     node: PiezoNode | None = None
     try:
         node = node_class()
-        if realtime and not on_deadlines(node):
-            release_realtime_priority()
+        if not on_deadlines(node):  # lockstep: nothing is late, every CPU is busy anyway
+            stop_idle_pollers(pollers)
+            if realtime:
+                release_realtime_priority()
         executor.add_node(node)
         node.run(executor, stop)
     except ValueError as error:  # a bad launch-time parameter: say which and exit non-zero
@@ -257,4 +305,5 @@ def main(node_class: Callable[[], PiezoNode], args: list[str] | None = None) -> 
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        stop_idle_pollers(pollers)
     return 0

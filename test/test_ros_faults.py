@@ -285,9 +285,13 @@ def test_kill_controller_stage_returns_and_restart_tracks_within_200ms(system: S
     system.displacement.rows.clear()  # (with the rogue messages of the first test)
     _, state = record(system, 0.3)
     assert np.max(np.abs(state["error"])) < 2e-6  # holding 50 um
+    skipped_before = int(diag.fresh(client, "/plant")["skipped_ticks"])
     killed = system.kill("controller")
     client.spin_for(1.0)
     plant = diag.fresh(client, "/plant")
+    # A plant starved of the CPU (other work on the machine) skips the ticks it missed, and
+    # the stage then leaves late: the count tells such a run from a late watchdog.
+    skipped = int(plant["skipped_ticks"]) - skipped_before
     stamps, x = system.displacement.take()
     origin = system.displacement.origin_ns * 1e-9
     after = origin + stamps > killed
@@ -295,9 +299,10 @@ def test_kill_controller_stage_returns_and_restart_tracks_within_200ms(system: S
     returned = (origin + stamps[falling[0]] - killed) if falling.size else math.inf
     final = x["stage"][after][-100:]
     print(f"\ncontroller killed: stage leaves 50 um {1e3 * returned:.0f} ms later (plant"
-          f" command_timeout {TIMEOUT} s); 1 s later at {1e6 * np.mean(final):.2f} um,"
-          f" lowest {1e6 * np.min(x['stage'][after]):.2f} um")
-    assert returned < TIMEOUT + 0.3  # the plant's watchdog, not the dead controller, acts
+          f" command_timeout {TIMEOUT} s, {skipped} ticks skipped); 1 s later at"
+          f" {1e6 * np.mean(final):.2f} um, lowest {1e6 * np.min(x['stage'][after]):.2f} um")
+    # the plant's watchdog, not the dead controller, acts
+    assert returned < TIMEOUT + 0.3, f"the plant skipped {skipped} ticks: starved of the CPU?"
     assert np.max(np.abs(final)) < 3e-6  # at rest near the 0 V position (mid-travel)
     # The step to 0 V rings the stage (170 Hz, lightly damped) about 50 % past its rest:
     # inside the travel of +/-120 um.
@@ -316,6 +321,7 @@ def test_kill_controller_stage_returns_and_restart_tracks_within_200ms(system: S
     assert referenced.size
     stamps = stamps[referenced[0]:]
     state = {name: values[referenced[0]:] for name, values in state.items()}
+    np.savez("/tmp/exp/restart.npz", stamps=stamps, **state)
     tracking = np.flatnonzero(np.abs(state["error"]) < 0.05 * HOLD)
     resumed = stamps[tracking[0]] - stamps[0]
     print(f"controller restarted: within 5 % of 50 um {1e3 * resumed:.0f} ms after its first"

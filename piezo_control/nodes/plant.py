@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 from rclpy.executors import Executor
 from rclpy.time import Time
@@ -119,7 +120,7 @@ class PlantNode(ros_common.PiezoNode):
         self.command_subscription = self.create_subscription(
             Float64, "voltage_command", self._on_command, 10)
         self.create_service(Trigger, "~/reset", self._on_reset)
-        self.diagnostics = DiagnosticsPublisher(self, self.input.report, JOINT)
+        self.diagnostics = DiagnosticsPublisher(self, self._report, JOINT)
         if values["clock_mode"] == "lockstep":
             on_request = values["lockstep_start"] == "on_request"
             self.loop = LockstepLoop(
@@ -140,6 +141,14 @@ class PlantNode(ros_common.PiezoNode):
             while not stop and not self.input.fresh:
                 executor.spin_once(timeout_sec=CONTROLLER_POLL)
         super().run(executor, stop)
+
+    def _report(self) -> safety.Report:
+        """The command input's health, and in real time the ticks the loop skipped: it fell more
+        than DeadlineLoop.max_lag periods behind (the process got no CPU for that long)."""
+        report = self.input.report()
+        if not isinstance(self.loop, ros_common.DeadlineLoop):
+            return report
+        return replace(report, values={**report.values, "skipped_ticks": str(self.loop.skipped)})
 
     def _peers_ready(self) -> bool:
         return (self.publisher.get_subscription_count()
