@@ -1,8 +1,9 @@
-"""`piezo bench loop|plant|offline|lockstep`: the timing figures of docs/performance.md.
+"""`piezo bench loop|storm|plant|offline|lockstep`: the timing figures of docs/performance.md
+(storm: of docs/safety.md).
 
 Each prints a table and writes it as JSON (``--json``, default ``bench_<name>.json``), and runs
 the naive way beside the package's: the default SingleThreadedExecutor instead of the
-EventsExecutor (loop, lockstep), plain backward Euler with 10 sub-steps instead of the
+EventsExecutor (loop, storm, lockstep), plain backward Euler with 10 sub-steps instead of the
 extrapolated integrator (plant), one scalar loop after the other instead of the batch (offline).
 Figures are measured, never asserted: the tests only run short versions.
 """
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import subprocess
@@ -34,6 +36,8 @@ from piezo_sim.stage import Stage
 PERIOD = 1e-3  # [s]
 NAIVE_SUBSTEPS = 10  # plain backward Euler: 0.08 % on Fig. 2 (piezo_sim.stage's docstring)
 WARMUP = 2.0  # [s] of a running loop before the loop benchmark measures
+QUIET = 5.0  # [s] of the loop measured before a storm, to compare with
+STORM_RATE = 200.0  # [1/s] atomic parameter sets (issue 5's storm)
 # The demo's adaptive gains (config/px300_demo.yaml), the loop the offline figures run.
 ADAPTIVE = dict(mode="adaptive", voltage_min=-7.5, voltage_max=7.5, regressor="desired",
                 ke_initial=10.431, theta0_initial=8.149, theta1_initial=651958.0,
@@ -266,7 +270,12 @@ def cpu_times() -> tuple[int, int]:
 
 
 def measure_loop(duration: float, executor: str, load: bool, log_dir: Path,
-                 realtime: bool = True) -> dict[str, Any]:
+                 realtime: bool = True,
+                 activity: Callable[[float], dict[str, Any]] | None = None) -> dict[str, Any]:
+    """One row of the loop benchmark: the loop run for ``duration`` seconds after its warm-up.
+    With ``activity``, that runs for the duration instead (returning figures of its own for
+    the row), and the loop's figures of the QUIET seconds (at most ``duration``) before it come
+    as ``before_*``."""
     from std_msgs.msg import Float64
 
     from piezo_control.processes import config_file, running
@@ -296,11 +305,15 @@ def measure_loop(duration: float, executor: str, load: bool, log_dir: Path,
             finally:
                 client.close()
             time.sleep(WARMUP)
+            quiet_start = time.monotonic()
+            if activity is not None:
+                time.sleep(min(QUIET, duration))
             load_average = os.getloadavg()[0]
             cpu0 = [cpu_seconds(p.pid) for p in processes]
             steal0, total0 = cpu_times()
             start = time.monotonic()
-            time.sleep(duration)
+            extra = {} if activity is None else activity(duration)
+            time.sleep(max(0.0, start + duration - time.monotonic()))
             end = time.monotonic()
             steal1, total1 = cpu_times()
             cpu = [(cpu_seconds(p.pid) - c) / (end - start) for p, c in zip(processes, cpu0)]
@@ -313,6 +326,10 @@ def measure_loop(duration: float, executor: str, load: bool, log_dir: Path,
     row: dict[str, Any] = {"executor": executor, "realtime": realtime,
                            "load": "1 core busy" if load else "idle"}
     row.update(loop_statistics(data["ticks"], data["arrivals"], start, end))
+    if activity is not None:
+        before = loop_statistics(data["ticks"], data["arrivals"], quiet_start, start)
+        row.update({f"before_{key}": before[key] for key in ("stale_pct", "latency_p99_ms")})
+        row.update(extra)
     for (name, _), share, peak in zip(nodes, cpu, rss):
         row[f"cpu_{name}_pct"] = 100.0 * share
         row[f"rss_{name}_mb"] = peak
@@ -340,8 +357,66 @@ def bench_loop(args: argparse.Namespace) -> int:
     return finish("loop", rows, args.json, targets=targets, logs=str(log_dir))
 
 
-BENCHMARKS = {"loop": bench_loop, "plant": bench_plant, "offline": bench_offline,
-              "lockstep": bench_lockstep}
+def parameter_storm(duration: float) -> dict[str, Any]:
+    """STORM_RATE atomic (kp, ki) sets a second on /controller for ``duration`` seconds, as
+    test_ros_faults' storm test sends them (kp cycling through four values, ki = R kp), then
+    the gains put back. Figures: sets sent and answered, and the round trip of each answer."""
+    from rcl_interfaces.msg import Parameter
+    from rcl_interfaces.srv import SetParametersAtomically
+
+    from piezo_control.ros_client import RosClient, to_parameter_value
+
+    client = RosClient("piezo_bench_storm")
+    try:
+        original = client.get_parameters("/controller", ["kp", "ki"])
+        ratio = float(original["ki"]) / float(original["kp"])
+        kps = [float(original["kp"]) * f for f in (0.5, 0.75, 1.0, 1.25)]
+        service = client.node.create_client(SetParametersAtomically,
+                                            "/controller/set_parameters_atomically")
+        if not client.spin_until(service.service_is_ready, 10.0):
+            raise RuntimeError("/controller/set_parameters_atomically is not available")
+        total, start = round(duration * STORM_RATE), time.monotonic()
+        sent: list[float] = []
+        answered: list[float] = []
+        while (k := len(sent)) < total:
+            due = start + k / STORM_RATE
+            if time.monotonic() < due:
+                client.spin_once(min(due - time.monotonic(), 0.005))
+                continue
+            kp = kps[k % len(kps)]
+            request = SetParametersAtomically.Request(parameters=[
+                Parameter(name="kp", value=to_parameter_value(kp)),
+                Parameter(name="ki", value=to_parameter_value(ratio * kp))])
+            sent.append(time.monotonic())
+            future = service.call_async(request)
+            future.add_done_callback(
+                lambda _, sent_at=sent[-1]: answered.append(time.monotonic() - sent_at))
+        client.spin_until(lambda: len(answered) == total, 5.0)
+        client.set_or_raise("/controller", original)
+    finally:
+        client.close()
+    rtt = np.array(answered) * 1e3
+    return {"sets": total, "answered": len(answered),
+            "set_rtt_p50_ms": float(np.percentile(rtt, 50)) if rtt.size else math.nan,
+            "set_rtt_p99_ms": float(np.percentile(rtt, 99)) if rtt.size else math.nan}
+
+
+def bench_storm(args: argparse.Namespace) -> int:
+    """The loop (as bench_loop's idle rows) during a parameter storm of STORM_RATE atomic sets
+    a second; this process only sends the sets, so the loop's figures are the storm's."""
+    log_dir = Path(tempfile.mkdtemp(prefix="piezo_bench_storm_"))
+    realtime = os.environ.get("PIEZO_REALTIME", "1") != "0"
+    rows = []
+    for executor, fifo in (("events", realtime), ("single", False)):
+        print(f"storm: {executor} executor, {'SCHED_FIFO' if fifo else 'normal priority'},"
+              f" {STORM_RATE:g} sets/s for {args.duration:g} s ...", flush=True)
+        rows.append(measure_loop(args.duration, executor, False, log_dir, fifo,
+                                 activity=parameter_storm))
+    return finish("storm", rows, args.json, targets={"stale_pct": "<= 0.5"}, logs=str(log_dir))
+
+
+BENCHMARKS = {"loop": bench_loop, "storm": bench_storm, "plant": bench_plant,
+              "offline": bench_offline, "lockstep": bench_lockstep}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -349,7 +424,8 @@ def main(argv: list[str] | None = None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("name", choices=sorted(BENCHMARKS))
     parser.add_argument("--duration", type=float, default=None,
-                        help="seconds per case: loop 60 (wall), offline 10, lockstep 10 (sim)")
+                        help="seconds per case: loop 60 (wall), storm, offline 10, lockstep 10"
+                             " (sim)")
     parser.add_argument("--periods", type=int, default=20000, help="plant: periods per preset")
     parser.add_argument("--batch", type=int, default=1000, help="offline: loops in the batch")
     parser.add_argument("--batch-duration", type=float, default=1.0,

@@ -49,10 +49,10 @@ def test_loop_statistics_pairs_commands_with_their_samples():
 
 
 @pytest.mark.slow
-def test_bench_loop_and_lockstep(ros_env, tmp_path):
+def test_bench_loop_storm_and_lockstep(ros_env, tmp_path):
     # In child processes: rclpy needs real file descriptors, which pytest's capture replaces.
     rows = {}
-    for name, duration in (("loop", "1"), ("lockstep", "0.5")):
+    for name, duration in (("loop", "1"), ("storm", "0.5"), ("lockstep", "0.5")):
         out = tmp_path / f"{name}.json"
         done = subprocess.run([sys.executable, "-m", "piezo_control.cli", "bench", name,
                                "--duration", duration, "--json", str(out)], env=ros_env,
@@ -61,5 +61,9 @@ def test_bench_loop_and_lockstep(ros_env, tmp_path):
         assert f"piezo bench {name}" in done.stdout
         rows[name] = json.loads(out.read_text())["rows"]
     assert len(rows["loop"]) == 4 and all(r["rate_hz"] > 0 for r in rows["loop"])
+    # 0.5 s of 200 sets a second, answered and put back, the loop measured before and during
+    assert [row["sets"] for row in rows["storm"]] == [100, 100]
+    assert all(0 < row["answered"] <= row["sets"] and 0 <= row["before_stale_pct"] <= 100
+               for row in rows["storm"])
     assert [row["timeouts"] for row in rows["lockstep"]] == [0, 0, 0]
     assert all(row["overhead_per_run_s"] > 0 for row in rows["lockstep"])
