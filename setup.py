@@ -17,15 +17,16 @@ setup(
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
     ],
     python_requires=">=3.10",
-    # Only numpy: rclpy and the message packages come from the ROS install (or from the
-    # 'ros' extra / requirements-ros.txt without one), never as a hard pip dependency.
-    install_requires=["numpy"],
+    # numpy, and numba for the compiled core (piezo_sim.jit); rclpy and the message packages
+    # come from the ROS install (or from the 'ros' extra / requirements-ros.txt without one),
+    # never as a hard pip dependency.
+    install_requires=["numpy", "numba"],
     extras_require={
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces", "PyYAML"],
         "analysis": ["mcap", "rosbags", "matplotlib", "scipy"],
         "test": ["pytest", "pytest-rerunfailures", "hypothesis", "scipy", "ruff", "PyYAML"],
     },
-    zip_safe=True,
+    zip_safe=False,  # numba caches its compiled code beside the sources
     maintainer="piezo_control maintainers",
     maintainer_email="piezo_control@example.com",
     description="Simulation and adaptive displacement control of a piezo nanopositioning stage",

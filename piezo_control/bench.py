@@ -27,9 +27,17 @@ import numpy as np
 
 from piezo_control.simulation import Scenario, simulate, simulate_batch
 from piezo_control.waveforms import Waveform
-from piezo_sim.lugre import applied_force, frozen_step, frozen_terms, step_constants
+from piezo_sim.jit import compiled
+from piezo_sim.lugre import (
+    LuGreConstants,
+    applied_force,
+    frozen_step,
+    frozen_terms,
+    step_constants,
+)
 from piezo_sim.presets import PRESETS, PX300
-from piezo_sim.stage import Stage
+from piezo_sim.signal_chain import ChainConstants, actuator_voltage
+from piezo_sim.stage import Stage, State
 
 PERIOD = 1e-3  # [s]
 NAIVE_SUBSTEPS = 10  # plain backward Euler: 0.08 % on Fig. 2 (piezo_sim.stage's docstring)
@@ -92,18 +100,25 @@ def cpu_per_period(step: Callable[[float], None], periods: int) -> float:
     return (time.process_time() - start) / periods * 1e6
 
 
-def naive_step(stage: Stage) -> Callable[[float], None]:
-    """Stage.step with plain backward Euler, NAIVE_SUBSTEPS sub-steps, no extrapolation (the
-    same hot path otherwise: step constants once, the applied force once per period)."""
-    p = stage.params
+@compiled
+def naive_period(p: LuGreConstants, chain: ChainConstants, state: State, command: float,
+                 load: float) -> State:
+    """Stage.step's period with plain backward Euler, NAIVE_SUBSTEPS sub-steps, no
+    extrapolation (compiled as the stage's is: the rows compare the integrators only)."""
     constants = step_constants(p, PERIOD / NAIVE_SUBSTEPS)
+    force = applied_force(p, actuator_voltage(chain, command), load)
+    x, v, z = state
+    for _ in range(NAIVE_SUBSTEPS):
+        x, v, z = frozen_step(constants, x, v, z, frozen_terms(p, x, v, z, force))
+    return x, v, z
+
+
+def naive_step(stage: Stage) -> Callable[[float], None]:
+    """Stage.step and Stage.measure with :func:`naive_period` in place of the integrator."""
+    p, chain = stage.params.constants, stage.chain.constants
 
     def step(command: float) -> None:
-        force = applied_force(p, stage.actuator_voltage(command), stage.load_force)
-        x, v, z = stage.state
-        for _ in range(NAIVE_SUBSTEPS):
-            x, v, z = frozen_step(constants, x, v, z, frozen_terms(p, x, v, z, force))
-        stage.state = x, v, z
+        stage.state = naive_period(p, chain, stage.state, command, stage.load_force)
         stage.measure()
     return step
 

@@ -1,93 +1,79 @@
 """The control laws of the paper, Section III, as discrete-time laws run once per sample.
 
 Conventions: x1 is the measured displacement [m] (from the sensor's zero), x2 its velocity
-[m/s], u the command [V] the controller publishes. Everything here is plain Python: the ROS
-controller node, the offline simulator and the analysis all run this code.
-
-The laws take an array namespace ``xp`` as piezo_sim.lugre does: ``SCALAR`` for the 1 kHz
-loop, ``BATCH`` (numpy) for N loops at once (signals and states are then arrays of N values;
-the configuration, gains included, is shared by the batch), so branches on signals are
-written as ``xp.where``.
+[m/s], u the command [V] the controller publishes. The laws are compiled scalar functions
+(:mod:`piezo_sim.jit`) on floats and tuples: the gains as :class:`ControlGains`, the state as
+:class:`ControllerState`, one step as :func:`controller_step`. The ROS controller node (through
+:class:`Controller`), the offline simulator and the batch all run these functions.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import NamedTuple
 
 from piezo_control.parameters import CONTROLLER_PARAMS, Value, defaults, validated
 from piezo_control.waveforms import ReferencePoint
-from piezo_sim.lugre import SCALAR
+from piezo_sim.jit import compiled
+from piezo_sim.signal_chain import clamp
+
+Four = tuple[float, float, float, float]
 
 
-def clamp(value: float, low: float, high: float) -> float:
-    return low if value < low else high if value > high else value
-
-
-def smoothed_sign(v: Any, width: float, xp: Any = SCALAR) -> Any:
+@compiled
+def smoothed_sign(v: float, width: float) -> float:
     """sgn(v) of eq. (10), (15), (17); with width > 0 the boundary layer v/width saturated at 1."""
     if width > 0.0:
-        return xp.clip(v / width, -1.0, 1.0)
-    return xp.sign(v)
+        return clamp(v / width, -1.0, 1.0)
+    return 1.0 if v > 0.0 else -1.0 if v < 0.0 else 0.0
 
 
-@dataclass
-class PIState:
-    integrator: Any = 0.0  # the integral term's share of the output [V]
-
-
-class PILaw:
-    """u = kp e + ki integral(e), e = xm - x1, with conditional-integration anti-windup.
+@compiled
+def pi_command(
+    integrator: float, error: float, kp: float, ki: float, dt: float, low: float, high: float
+) -> tuple[float, float]:
+    """(u, integrator): u = kp e + ki integral(e), e = xm - x1, with conditional-integration
+    anti-windup.
 
     The integrator holds volts (ki is applied before integrating), so a changed ki acts from the
     next sample without a bump. While the output is saturated the integrator only moves in the
     direction that leaves saturation, so it never winds up.
     """
-
-    def __init__(self, xp: Any = SCALAR) -> None:
-        self.state = PIState()
-        self.xp = xp
-
-    def command(
-        self, error: Any, kp: float, ki: float, dt: float, low: float, high: float
-    ) -> Any:
-        proportional = kp * error
-        step = ki * error * dt
-        unsaturated = proportional + self.state.integrator + step
-        deeper = ((unsaturated > high) & (step > 0.0)) | ((unsaturated < low) & (step < 0.0))
-        self.state.integrator = self.state.integrator + self.xp.where(deeper, 0.0, step)
-        return self.xp.clip(proportional + self.state.integrator, low, high)
-
-    def align(self, command: float, error: float, kp: float, ki: float, dt: float) -> None:
-        """Bumpless transfer: make the next output, one step of dt later, equal ``command``
-        for the same error (that step integrates ki e dt before it outputs)."""
-        self.state.integrator = command - kp * error - ki * error * dt
+    proportional = kp * error
+    step = ki * error * dt
+    unsaturated = proportional + integrator + step
+    deeper = (unsaturated > high and step > 0.0) or (unsaturated < low and step < 0.0)
+    integrator = integrator + (0.0 if deeper else step)
+    return clamp(proportional + integrator, low, high), integrator
 
 
-@dataclass
-class Estimates:
+@compiled
+def pi_align(command: float, error: float, kp: float, ki: float, dt: float) -> float:
+    """Bumpless transfer: the integrator that makes the next output, one step of dt later,
+    equal ``command`` for the same error (that step integrates ki e dt before it outputs)."""
+    return command - kp * error - ki * error * dt
+
+
+class Estimates(NamedTuple):
     """KE_hat [m/(s^2 V)] and theta_hat_0..3 of eq. (10), (16), (17)."""
 
-    ke: Any = 1.0
-    theta0: Any = 0.0
-    theta1: Any = 0.0
-    theta2: Any = 0.0
-    theta3: Any = 0.0
+    ke: float = 1.0
+    theta0: float = 0.0
+    theta1: float = 0.0
+    theta2: float = 0.0
+    theta3: float = 0.0
 
 
-@dataclass
-class AdaptiveTerms:
+class AdaptiveTerms(NamedTuple):
     """The signals of one adaptive step, kept for controller_state."""
 
-    z1: Any = 0.0
-    z2: Any = 0.0
-    regressor: tuple[Any, Any, Any, Any] = field(default=(0.0, 0.0, 0.0, 0.0))
+    z1: float = 0.0
+    z2: float = 0.0
+    regressor: Four = (0.0, 0.0, 0.0, 0.0)
 
 
-@dataclass(frozen=True)
-class AdaptiveGains:
+class AdaptiveGains(NamedTuple):
     """The adaptive law's parameters as it reads them every sample: taken from the parameter
     mapping once per change of it (:meth:`from_config`), not once per sample."""
 
@@ -101,10 +87,10 @@ class AdaptiveGains:
     beta_k: float  # eq. (16)
     ke_min: float
     ke_max: float
-    betas: tuple[float, float, float, float]  # beta_0..3 of eq. (17)
+    betas: Four  # beta_0..3 of eq. (17)
     leakage: float  # [1/s]
-    initials: tuple[float, float, float, float]  # theta_i_initial
-    limits: tuple[float, float, float, float]  # the projection bounds, theta_limit
+    initials: Four  # theta_i_initial
+    limits: Four  # the projection bounds, theta_limit
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Value]) -> AdaptiveGains:
@@ -126,25 +112,29 @@ class AdaptiveGains:
         )
 
 
-def _four(values: Iterable[float]) -> tuple[float, float, float, float]:
+def _four(values: Iterable[float]) -> Four:
     a, b, c, d = values
     return a, b, c, d
 
 
-def regressor(
-    reference: ReferencePoint, x1: Any, x2: Any, gains: AdaptiveGains, xp: Any = SCALAR
-) -> tuple[Any, Any, Any, Any]:
+@compiled
+def regressor(reference: ReferencePoint, x1: float, x2: float, gains: AdaptiveGains) -> Four:
     """phi = (sgn x2, x1, x2, 1) of eq. (10), or with ``regressor = desired`` the same built
     from the reference (xm, xm'): the desired-compensation variant (Sadegh and Horowitz,
     1990), whose feedforward carries no measurement delay or noise."""
     if gains.desired_regressor:
-        return (smoothed_sign(reference.velocity, gains.sgn_width, xp), reference.position,
+        return (smoothed_sign(reference.velocity, gains.sgn_width), reference.position,
                 reference.velocity, 1.0)
-    return (smoothed_sign(x2, gains.sgn_width, xp), x1, x2, 1.0)
+    return smoothed_sign(x2, gains.sgn_width), x1, x2, 1.0
 
 
-class AdaptiveLaw:
-    """Adaptive displacement control, control law eq. (15), adaptation eq. (16)-(17).
+@compiled
+def adaptive_command(
+    est: Estimates, reference: ReferencePoint, x1: float, x2: float, gains: AdaptiveGains,
+    dt: float,
+) -> tuple[float, AdaptiveTerms, Estimates]:
+    """Adaptive displacement control, control law eq. (15), adaptation eq. (16)-(17):
+    (u, its terms, the estimates after the step).
 
     With z1 = x1 - xm (11) and z2 = x2 + k1 z1 - xm' (12), regressor
     phi = (sgn x2, x1, x2, 1):
@@ -160,86 +150,80 @@ class AdaptiveLaw:
     and a leakage towards the initial estimates (sigma-modification, Ioannou and Kokotovic).
     Adaptation pauses while the output is saturated: eq. (16) assumes the computed u is applied.
     """
+    k1 = gains.k1
+    z1 = x1 - reference.position  # (11)
+    z2 = x2 + k1 * z1 - reference.velocity  # (12)
+    phi = regressor(reference, x1, x2, gains)
+    # (15) with its like terms collected: (k1^2 - 1) z1 - (k1 + k2) z2 + xm'' + theta . phi
+    numerator = ((k1 * k1 - 1.0) * z1 - (k1 + gains.k2) * z2 + reference.acceleration
+                 + est.theta0 * phi[0] + est.theta1 * phi[1] + est.theta2 * phi[2]
+                 + est.theta3 * phi[3])
+    unsaturated = numerator / est.ke
+    u = clamp(unsaturated, gains.voltage_min, gains.voltage_max)
+    adapting = u == unsaturated
+    if gains.dead_zone > 0.0:  # |z1| >= 0 always holds: no dead zone, nothing to compare
+        adapting = adapting and abs(z1) >= gains.dead_zone
+    if adapting:
+        est = adapt(est, z2, u, phi, gains, dt)
+    return u, AdaptiveTerms(z1, z2, phi), est
 
-    def __init__(self, initial: Estimates, xp: Any = SCALAR) -> None:
-        self.estimates = Estimates(**vars(initial))
-        self.terms = AdaptiveTerms()
-        self.xp = xp
 
-    def command(
-        self, reference: ReferencePoint, x1: Any, x2: Any, gains: AdaptiveGains, dt: float
-    ) -> Any:
-        k1 = gains.k1
-        z1 = x1 - reference.position  # (11)
-        z2 = x2 + k1 * z1 - reference.velocity  # (12)
-        phi = regressor(reference, x1, x2, gains, self.xp)
-        est = self.estimates
-        # (15) with its like terms collected: (k1^2 - 1) z1 - (k1 + k2) z2 + xm'' + theta . phi
-        numerator = ((k1 * k1 - 1.0) * z1 - (k1 + gains.k2) * z2 + reference.acceleration
-                     + est.theta0 * phi[0] + est.theta1 * phi[1] + est.theta2 * phi[2]
-                     + est.theta3 * phi[3])
-        unsaturated = numerator / est.ke
-        u = self.xp.clip(unsaturated, gains.voltage_min, gains.voltage_max)
-        self.terms = AdaptiveTerms(z1, z2, phi)
-        adapting = u == unsaturated
-        if gains.dead_zone > 0.0:  # |z1| >= 0 always holds: no dead zone, nothing to compare
-            adapting = adapting & (abs(z1) >= gains.dead_zone)
-        self._adapt(z2, u, phi, gains, dt, adapting)
-        return u
+@compiled
+def theta_step(
+    old: float, phi: float, beta: float, initial: float, limit: float, z2_dt: float,
+    leak_dt: float,
+) -> float:
+    """theta_i_hat after one forward-Euler step of eq. (17), projected into its bound.
 
-    def _adapt(
-        self,
-        z2: Any,
-        u: Any,
-        phi: tuple[Any, Any, Any, Any],
-        gains: AdaptiveGains,
-        dt: float,
-        adapting: Any,
-    ) -> None:
-        """One forward-Euler step of eq. (16), (17) where ``adapting``; elsewhere no change.
+    An estimate with no adaptation rate (and no leakage) stays as it is: it lies within its
+    bound already (:func:`project`), so its step would change nothing."""
+    if beta == 0.0 and leak_dt == 0.0:
+        return old
+    # eq. (17), plus the leakage (sigma-modification) towards the initial estimate that keeps
+    # a noisy or unmodelled z2 from walking the estimate away
+    return clamp(old - z2_dt * (beta * phi) - leak_dt * (old - initial), -limit, limit)
 
-        An estimate with no adaptation rate (and no leakage) stays as it is: it lies within
-        its bound already (:meth:`project`), so its step would change nothing."""
-        est, where, clip = self.estimates, self.xp.where, self.xp.clip
-        z2_dt = z2 * dt
-        if gains.beta_k != 0.0:
-            ke = clip(est.ke + gains.beta_k * (z2_dt * u), gains.ke_min, gains.ke_max)
-            est.ke = where(adapting, ke, est.ke)
-        leak_dt = gains.leakage * dt
-        thetas = (est.theta0, est.theta1, est.theta2, est.theta3)
-        est.theta0, est.theta1, est.theta2, est.theta3 = (
-            old if beta == 0.0 and leak_dt == 0.0 else where(adapting, clip(
-                # eq. (17), plus the leakage (sigma-modification) towards the initial estimate
-                # that keeps a noisy or unmodelled z2 from walking the estimate away
-                old - z2_dt * (beta * phi_i) - leak_dt * (old - initial), -limit, limit), old)
-            for old, phi_i, beta, initial, limit
-            in zip(thetas, phi, gains.betas, gains.initials, gains.limits))
 
-    def project(self, gains: AdaptiveGains) -> None:
-        """Clamp each estimate into its bound: bounds hold from the moment they are set."""
-        est, clip = self.estimates, self.xp.clip
-        est.ke = clip(est.ke, gains.ke_min, gains.ke_max)
-        est.theta0, est.theta1, est.theta2, est.theta3 = (
-            clip(theta, -limit, limit) for theta, limit
-            in zip((est.theta0, est.theta1, est.theta2, est.theta3), gains.limits))
+@compiled
+def adapt(est: Estimates, z2: float, u: float, phi: Four, gains: AdaptiveGains,
+          dt: float) -> Estimates:
+    """One forward-Euler step of eq. (16), (17), each estimate projected into its bound."""
+    z2_dt = z2 * dt
+    ke = est.ke
+    if gains.beta_k != 0.0:
+        ke = clamp(ke + gains.beta_k * (z2_dt * u), gains.ke_min, gains.ke_max)
+    leak_dt = gains.leakage * dt
+    b, initial, limit = gains.betas, gains.initials, gains.limits
+    return Estimates(
+        ke,
+        theta_step(est.theta0, phi[0], b[0], initial[0], limit[0], z2_dt, leak_dt),
+        theta_step(est.theta1, phi[1], b[1], initial[1], limit[1], z2_dt, leak_dt),
+        theta_step(est.theta2, phi[2], b[2], initial[2], limit[2], z2_dt, leak_dt),
+        theta_step(est.theta3, phi[3], b[3], initial[3], limit[3], z2_dt, leak_dt))
 
-    def align(
-        self,
-        command: float,
-        reference: ReferencePoint,
-        x1: float,
-        x2: float,
-        gains: AdaptiveGains,
-    ) -> None:
-        """Bumpless transfer: theta3_hat (the lumped constant term) absorbs the difference,
-        as far as its projection bound allows (an estimate never leaves its bound)."""
-        self.estimates.theta3 = 0.0
-        probe = replace(gains, beta_k=0.0, betas=(0.0, 0.0, 0.0, 0.0), leakage=0.0,
-                        voltage_min=-math.inf, voltage_max=math.inf)
-        without_constant = self.command(reference, x1, x2, probe, 0.0)
-        limit = gains.limits[3]
-        self.estimates.theta3 = clamp((command - without_constant) * self.estimates.ke,
-                                      -limit, limit)
+
+@compiled
+def project(est: Estimates, gains: AdaptiveGains) -> Estimates:
+    """Each estimate clamped into its bound: bounds hold from the moment they are set."""
+    limit = gains.limits
+    return Estimates(clamp(est.ke, gains.ke_min, gains.ke_max),
+                     clamp(est.theta0, -limit[0], limit[0]), clamp(est.theta1, -limit[1], limit[1]),
+                     clamp(est.theta2, -limit[2], limit[2]), clamp(est.theta3, -limit[3], limit[3]))
+
+
+def adaptive_align(
+    est: Estimates, command: float, reference: ReferencePoint, x1: float, x2: float,
+    gains: AdaptiveGains,
+) -> tuple[AdaptiveTerms, Estimates]:
+    """Bumpless transfer: theta3_hat (the lumped constant term) absorbs the difference between
+    ``command`` and the law's output, as far as its projection bound allows (an estimate never
+    leaves its bound). Returns the terms of that output and the seeded estimates."""
+    est = est._replace(theta3=0.0)
+    probe = gains._replace(beta_k=0.0, betas=(0.0, 0.0, 0.0, 0.0), leakage=0.0,
+                           voltage_min=-math.inf, voltage_max=math.inf)
+    without_constant, terms, _ = adaptive_command(est, reference, x1, x2, probe, 0.0)
+    limit = gains.limits[3]
+    return terms, est._replace(theta3=clamp((command - without_constant) * est.ke, -limit, limit))
 
 
 def theta_limit(cfg: Mapping[str, Value], i: int) -> float:
@@ -254,23 +238,14 @@ def initial_estimates(cfg: Mapping[str, Value]) -> Estimates:
     )
 
 
-class VelocityEstimator:
-    """x2 from displacement samples: backward difference through a first-order low-pass."""
-
-    def __init__(self) -> None:
-        self.reset()
-
-    def reset(self) -> None:
-        self.previous: Any = None
-        self.velocity: Any = 0.0
-
-    def update(self, x1: Any, dt: float, cutoff: float) -> Any:
-        if self.previous is not None and dt > 0.0:
-            raw = (x1 - self.previous) / dt
-            gain = 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
-            self.velocity = self.velocity + gain * (raw - self.velocity)
-        self.previous = x1
-        return self.velocity
+@compiled
+def filtered_velocity(velocity: float, previous: float, x1: float, dt: float,
+                      cutoff: float) -> float:
+    """x2 from displacement samples: the backward difference through a first-order low-pass
+    of ``cutoff`` [Hz], one step of dt from ``velocity``."""
+    raw = (x1 - previous) / dt
+    gain = 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
+    return velocity + gain * (raw - velocity)
 
 
 STATE_FIELDS = (
@@ -293,38 +268,152 @@ STATE_FIELDS = (
 )
 
 
+class ControlGains(NamedTuple):
+    """Everything a step reads of the configuration (:meth:`Controller.configure` makes it)."""
+
+    adaptive_mode: bool
+    kp: float  # [V/m]
+    ki: float  # [V/(m s)]
+    velocity_cutoff: float  # [Hz]
+    law: AdaptiveGains  # the adaptive law's, and the voltage limits both laws share
+
+
+class ControllerState(NamedTuple):
+    """What the controller carries from one sample to the next."""
+
+    started: bool  # a sample came since the reset: the velocity filter has x1 to difference
+    velocity: float  # x2, the filtered velocity estimate [m/s]
+    integrator: float  # PI's integral term's share of the output [V]
+    terms: AdaptiveTerms
+    estimates: Estimates
+    command: float  # the last command [V]
+    reference: ReferencePoint  # of the last accepted sample
+    x1: float  # the last accepted displacement sample [m]
+
+
+@compiled
+def finite_state(s: ControllerState) -> bool:
+    est = s.estimates
+    return (math.isfinite(s.velocity) and math.isfinite(s.integrator)
+            and math.isfinite(s.terms.z1) and math.isfinite(s.terms.z2)
+            and math.isfinite(est.ke) and math.isfinite(est.theta0)
+            and math.isfinite(est.theta1) and math.isfinite(est.theta2)
+            and math.isfinite(est.theta3))
+
+
+@compiled
+def controller_step(
+    g: ControlGains, s: ControllerState, reference: ReferencePoint, x1: float, dt: float
+) -> ControllerState:
+    """One command (the new state's ``command``) from one sample, PI or adaptive.
+
+    An unusable sample (a non-finite value, dt < 0), or one whose step would leave a non-finite
+    state (an overflow, 0 * inf), holds the last command and changes nothing: one bad value must
+    not poison the filter or the estimates, and a degenerate step must never reach the amplifier.
+    """
+    if not (dt >= 0.0 and math.isfinite(x1) and math.isfinite(dt)
+            and math.isfinite(reference.position) and math.isfinite(reference.velocity)
+            and math.isfinite(reference.acceleration)):
+        return s
+    velocity = s.velocity
+    if s.started and dt > 0.0:
+        velocity = filtered_velocity(velocity, s.x1, x1, dt, g.velocity_cutoff)
+    integrator, terms, estimates = s.integrator, s.terms, s.estimates
+    low, high = g.law.voltage_min, g.law.voltage_max
+    if g.adaptive_mode:
+        u, terms, estimates = adaptive_command(estimates, reference, x1, velocity, g.law, dt)
+    else:
+        u, integrator = pi_command(integrator, reference.position - x1, g.kp, g.ki, dt, low, high)
+    new = ControllerState(True, velocity, integrator, terms, estimates, clamp(u, low, high),
+                          reference, x1)
+    if not (math.isfinite(u) and finite_state(new)):
+        return s
+    return new
+
+
+@compiled
+def state_values(adaptive_mode: bool, s: ControllerState) -> tuple[float, ...]:
+    """The fields of controller_state, in STATE_FIELDS order."""
+    est, terms, reference = s.estimates, s.terms, s.reference
+    return (reference.position, reference.velocity, reference.acceleration, s.x1, s.velocity,
+            reference.position - s.x1, s.command, s.integrator, terms.z1, terms.z2, est.ke,
+            est.theta0, est.theta1, est.theta2, est.theta3, 1.0 if adaptive_mode else 0.0)
+
+
+# Controller's entry points. numba takes plain tuples from Python and gives them back in a
+# fraction of a named tuple's time (gains and state of a step: about 1 us against 18 us), so
+# Controller keeps gains and state as plain tuples of the same structure, and these functions
+# name them again inside.
+
+@compiled
+def unpacked(s: tuple) -> ControllerState:
+    """The ControllerState of its plain-tuple form (:func:`packed`)."""
+    started, velocity, integrator, terms, estimates, command, reference, x1 = s
+    return ControllerState(started, velocity, integrator, AdaptiveTerms(*terms),
+                           Estimates(*estimates), command, ReferencePoint(*reference), x1)
+
+
+@compiled
+def packed(s: ControllerState) -> tuple:
+    """The plain-tuple form of a ControllerState: the same fields, nested the same way."""
+    t, e, r = s.terms, s.estimates, s.reference
+    return (s.started, s.velocity, s.integrator, (t.z1, t.z2, t.regressor),
+            (e.ke, e.theta0, e.theta1, e.theta2, e.theta3), s.command,
+            (r.position, r.velocity, r.acceleration), s.x1)
+
+
+@compiled
+def packed_step(g: tuple, s: tuple, reference: tuple[float, float, float], x1: float,
+                dt: float) -> tuple:
+    """:func:`controller_step` on plain tuples: ``g`` is ControlGains' fields with the
+    AdaptiveGains as a plain tuple, ``s`` :func:`packed` state."""
+    gains = ControlGains(g[0], g[1], g[2], g[3], AdaptiveGains(*g[4]))
+    return packed(controller_step(gains, unpacked(s), ReferencePoint(*reference), x1, dt))
+
+
+@compiled
+def packed_state_values(adaptive_mode: bool, s: tuple) -> tuple[float, ...]:
+    """:func:`state_values` of :func:`packed` state."""
+    return state_values(adaptive_mode, unpacked(s))
+
+
 class Controller:
     """PI or adaptive, switched live without a bump, with validated atomic parameter changes.
 
     ``step`` computes one command per displacement sample; the output is always finite and
-    inside [voltage_min, voltage_max].
+    inside [voltage_min, voltage_max]. ``gains`` and ``loop`` are what :func:`controller_step`
+    takes, for a caller that runs many steps at once (piezo_control.simulation).
     """
 
-    def __init__(self, overrides: Mapping[str, Value] | None = None, xp: Any = SCALAR) -> None:
+    @property
+    def loop(self) -> ControllerState:
+        return unpacked(self._loop)
+
+    @loop.setter
+    def loop(self, state: ControllerState) -> None:
+        self._loop = packed(state)
+
+    def __init__(self, overrides: Mapping[str, Value] | None = None) -> None:
         cfg = defaults(CONTROLLER_PARAMS)
         cfg.update(validated(CONTROLLER_PARAMS, overrides or {}, allow_read_only=True))
         check_limits(cfg)
-        self.xp = xp  # BATCH: the laws run batches (see piezo_control.simulation.simulate_batch)
         self._take(cfg, AdaptiveGains.from_config(cfg))
         self.reset()
 
-    def _take(self, cfg: dict[str, Value], gains: AdaptiveGains) -> None:
+    def _take(self, cfg: dict[str, Value], law: AdaptiveGains) -> None:
         """Make ``cfg`` the configuration, with the values the laws read every sample."""
         self.config = cfg
-        self.gains = gains
-        self.adaptive_mode = cfg["mode"] == "adaptive"
-        self.pi_gains = float(cfg["kp"]), float(cfg["ki"])
-        self.voltage_limits = gains.voltage_min, gains.voltage_max
-        self.velocity_cutoff = float(cfg["velocity_cutoff"])
+        self.gains = ControlGains(cfg["mode"] == "adaptive", float(cfg["kp"]), float(cfg["ki"]),
+                                  float(cfg["velocity_cutoff"]), law)
+        self._gains = (*self.gains[:4], tuple(law))  # packed_step's form
 
     def reset(self) -> None:
         """Integrator to zero, estimates to their initial values, output to the safe 0 V."""
-        self.pi = PILaw(self.xp)
-        self.adaptive = AdaptiveLaw(initial_estimates(self.config), self.xp)
-        self.velocity = VelocityEstimator()
-        self.last_command = clamp(0.0, *self.voltage_limits)
-        self.last_reference = ReferencePoint(0.0, 0.0, 0.0)
-        self.last_x1 = 0.0
+        law = self.gains.law
+        self.loop = ControllerState(False, 0.0, 0.0, AdaptiveTerms(),
+                                    initial_estimates(self.config),
+                                    clamp(0.0, law.voltage_min, law.voltage_max),
+                                    ReferencePoint(0.0, 0.0, 0.0), 0.0)
 
     def configure(self, changes: Mapping[str, Value]) -> None:
         """Apply a set of changes atomically; ValueError, with nothing changed, if any is bad.
@@ -332,109 +421,45 @@ class Controller:
         clean = validated(CONTROLLER_PARAMS, changes)
         new = dict(self.config, **clean)
         check_limits(new)
-        gains = AdaptiveGains.from_config(new)
-        self.adaptive.project(gains)
+        law = AdaptiveGains.from_config(new)
+        self.loop = self.loop._replace(estimates=project(self.loop.estimates, law))
         if new["mode"] != self.config["mode"]:
-            self._align(new, gains)
-        self._take(new, gains)
+            self._align(new, law)
+        self._take(new, law)
 
-    def _align(self, new: Mapping[str, Value], gains: AdaptiveGains) -> None:
+    def _align(self, new: Mapping[str, Value], law: AdaptiveGains) -> None:
         """Seed the law being switched to so its first output equals the last one (unless the
         seed would not be finite: then the law starts from its state as it is)."""
-        saved = self._saved()
-        error = self.last_reference.position - self.last_x1
+        s = self.loop
         if new["mode"] == "pi":
-            self.pi.align(
-                self.last_command, error, float(new["kp"]), float(new["ki"]), float(new["period"])
-            )
+            seeded = s._replace(integrator=pi_align(
+                s.command, s.reference.position - s.x1, float(new["kp"]), float(new["ki"]),
+                float(new["period"])))
         else:
-            self.adaptive.align(
-                self.last_command, self.last_reference, self.last_x1, self.velocity.velocity, gains
-            )
-        if not self._finite_state():
-            self._restore(saved)
+            terms, estimates = adaptive_align(s.estimates, s.command, s.reference, s.x1,
+                                              s.velocity, law)
+            seeded = s._replace(terms=terms, estimates=estimates)
+        if finite_state(seeded):
+            self.loop = seeded
 
     def resume_from(self, command: float, reference: ReferencePoint, x1: float) -> None:
         """After an outage of the input (a watchdog hold at ``command``): restart the velocity
         estimate at x1, so no difference is taken across the gap, and seed the current law as
         in a mode switch, so its next output for (reference, x1) equals ``command``. Nothing
         was integrated while no samples came, so nothing is wound up."""
-        self.velocity.reset()
-        self.velocity.update(x1, 0.0, self.velocity_cutoff)
-        self.last_command, self.last_reference, self.last_x1 = command, reference, x1
-        self._align(self.config, self.gains)
-
-    def _saved(self) -> tuple[Any, ...]:
-        """What a step changes, to undo it: velocity filter, integrator, terms, estimates."""
-        est = self.adaptive.estimates
-        return (self.velocity.previous, self.velocity.velocity, self.pi.state.integrator,
-                self.adaptive.terms, est.ke, est.theta0, est.theta1, est.theta2, est.theta3)
-
-    def _finite_state(self) -> bool:
-        terms, est = self.adaptive.terms, self.adaptive.estimates
-        return all(map(math.isfinite, (self.velocity.velocity, self.pi.state.integrator,
-                                       terms.z1, terms.z2, est.ke, est.theta0, est.theta1,
-                                       est.theta2, est.theta3)))
-
-    def _restore(self, saved: tuple[Any, ...]) -> None:
-        est = self.adaptive.estimates
-        (self.velocity.previous, self.velocity.velocity, self.pi.state.integrator,
-         self.adaptive.terms, est.ke, est.theta0, est.theta1, est.theta2, est.theta3) = saved
+        self.loop = self.loop._replace(started=True, velocity=0.0, command=command,
+                                       reference=reference, x1=x1)
+        self._align(self.config, self.gains.law)
 
     def step(self, reference: ReferencePoint, x1: float, dt: float) -> float:
-        """One command from one sample. An unusable sample (a non-finite value, dt < 0), or one
-        whose step would leave a non-finite state (an overflow, 0 * inf), holds the last command
-        and changes nothing: one bad value must not poison the filter or the estimates."""
-        finite = math.isfinite
-        if not (dt >= 0.0 and finite(x1) and finite(dt) and finite(reference.position)
-                and finite(reference.velocity) and finite(reference.acceleration)):
-            return self.last_command
-        saved = self._saved()
-        u = self._law_command(reference, x1, dt)
-        if not (finite(u) and self._finite_state()):
-            self._restore(saved)  # a degenerate step must never reach the amplifier
-            return self.last_command
-        self.last_command = clamp(u, *self.voltage_limits)
-        self.last_reference, self.last_x1 = reference, x1
-        return self.last_command
+        """One command from one sample (see :func:`controller_step`)."""
+        # floats whatever number type came: one compiled signature, one state type
+        self._loop = packed_step(self._gains, self._loop, tuple(reference), float(x1), float(dt))
+        return self._loop[5]  # the command
 
-    def _law_command(self, reference: ReferencePoint, x1: Any, dt: float) -> Any:
-        """The velocity estimate's update and the current law's command, unchecked."""
-        x2 = self.velocity.update(x1, dt, self.velocity_cutoff)
-        if self.adaptive_mode:
-            return self.adaptive.command(reference, x1, x2, self.gains, dt)
-        return self.pi.command(reference.position - x1, *self.pi_gains, dt, *self.voltage_limits)
-
-    def step_batch(self, reference: ReferencePoint, x1: Any, dt: float) -> Any:
-        """``step`` for a batch (``xp`` = BATCH, x1 an array of N samples): a loop whose command
-        is not finite holds its last command; mode switches and resets stay per batch."""
-        u = self._law_command(reference, x1, dt)
-        u = self.xp.where(self.xp.isfinite(u), u, self.last_command)
-        self.last_command = self.xp.clip(u, *self.voltage_limits)
-        self.last_reference, self.last_x1 = reference, x1
-        return self.last_command
-
-    def state_values(self) -> tuple[Any, ...]:
+    def state_values(self) -> tuple[float, ...]:
         """The fields of controller_state, in STATE_FIELDS order."""
-        est, terms, reference = self.adaptive.estimates, self.adaptive.terms, self.last_reference
-        return (
-            reference.position,
-            reference.velocity,
-            reference.acceleration,
-            self.last_x1,
-            self.velocity.velocity,
-            reference.position - self.last_x1,
-            self.last_command,
-            self.pi.state.integrator,
-            terms.z1,
-            terms.z2,
-            est.ke,
-            est.theta0,
-            est.theta1,
-            est.theta2,
-            est.theta3,
-            1.0 if self.adaptive_mode else 0.0,
-        )
+        return packed_state_values(self.gains.adaptive_mode, self._loop)
 
     def state(self) -> dict[str, float]:
         """The named fields of controller_state, in STATE_FIELDS order."""

@@ -21,7 +21,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import yaml
 
 from piezo_control.processes import running
@@ -87,5 +86,5 @@ def run_nodes(scenario: Scenario, bag_dir: Path | None = None, lockstep: bool = 
         time.sleep(RECORDER_GRACE)
         stop(processes[0])  # the recorder closes its bag on SIGINT
     run = read_run(bag_dir)
-    run.load_force = load_at(scenario.load_steps, run.time, np) + 0.0 * run.time
+    run.load_force = load_at(scenario.load_steps, run.time) + 0.0 * run.time
     return run

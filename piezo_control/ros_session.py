@@ -23,7 +23,6 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
-import numpy as np
 import yaml
 from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.srv import SetParametersAtomically
@@ -271,7 +270,7 @@ class LockstepSession:
         """``record`` it, then its Run from the bag (``load_force`` from the scenario)."""
         self.record(scenario, bag_dir)
         run = read_run(bag_dir)
-        run.load_force = load_at(scenario.load_steps, run.time, np) + 0.0 * run.time
+        run.load_force = load_at(scenario.load_steps, run.time) + 0.0 * run.time
         return run
 
     def record(self, scenario: Scenario, bag_dir: Path) -> EpisodeSummary:

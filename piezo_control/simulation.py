@@ -2,23 +2,39 @@
 
 Timing matches the nodes: at sample k (t_k = k T) the plant's sensor reading y_k goes to the
 controller with the reference at t_k; the command u_k is held by the plant over [t_k, t_k+1].
+
+The loop over the samples is one compiled kernel (:func:`closed_loop`) of the functions the
+nodes call through Stage and Controller (piezo_sim.stage, signal_chain, lugre;
+piezo_control.control_laws, waveforms); a batch runs that kernel once per scenario.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field, fields, replace
+import os
+from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field, replace
 from typing import Any
 
+import numba
 import numpy as np
 
-from piezo_control.control_laws import STATE_FIELDS, Controller
+from piezo_control.control_laws import (
+    STATE_FIELDS,
+    ControlGains,
+    Controller,
+    ControllerState,
+    controller_step,
+    state_values,
+)
 from piezo_control.parameters import Value
-from piezo_control.waveforms import Waveform
-from piezo_sim.lugre import BATCH, SCALAR, LuGreParams
+from piezo_control.waveforms import ReferencePoint, Waveform, WaveShape, reference_point
+from piezo_sim.jit import compiled, compiled_nogil
+from piezo_sim.lugre import LuGreConstants
 from piezo_sim.presets import Preset
-from piezo_sim.stage import Stage
+from piezo_sim.signal_chain import ChainConstants, measurement
+from piezo_sim.stage import noise_source, plant_step, rest_state
 
 
 @dataclass(frozen=True)
@@ -50,94 +66,123 @@ class Run:
     state: dict[str, np.ndarray] = field(default_factory=dict)
 
 
-def load_at(load_steps: Sequence[tuple[float, float]], t: Any, xp: Any = SCALAR) -> Any:
-    """The load at time t [s] (numpy: t an array of times, the loads at each)."""
-    force = 0.0
+COLUMNS = 3 + len(STATE_FIELDS)  # reference, measurement, command, controller_state
+
+
+def load_at(load_steps: Sequence[tuple[float, float]], t: Any) -> Any:
+    """The load [N] at time t [s] (t a float, or an array of times: the loads at each)."""
+    force: Any = 0.0
     for start, value in load_steps:
-        force = xp.where(t >= start - 1e-12, value, force)
+        force = np.where(t >= start - 1e-12, value, force)
     return force
 
 
-def simulate(scenario: Scenario, progress: Callable[[int, int], None] | None = None) -> Run:
-    """Run the scenario; open loop (no controller) holds the waveform's value as the command."""
-    stage = Stage(scenario.preset, seed=scenario.seed)
-    controller = None if scenario.controller is None else Controller(scenario.controller)
-    n, period = scenario.samples, scenario.period
-    time = np.arange(n) * period  # t_k = k T, as the nodes stamp them
-    loads = np.broadcast_to(load_at(scenario.load_steps, time, np), n)
-    # One tuple per sample, one array at the end: cheaper than a numpy store per value.
-    rows: list[tuple[float, ...]] = []
-    for k, (t, load) in enumerate(zip(time.tolist(), loads.tolist())):
-        stage.load_force = load
-        measured = stage.measure()
-        reference = scenario.waveform.evaluate(t)
-        if controller is None:
+def sensor_noise(scenario: Scenario) -> np.ndarray:
+    """The unit normal draws of the sensor noise, one a sample, as the plant node draws them
+    (piezo_sim.stage.noise_source); zeros for a noiseless chain."""
+    if not scenario.preset.chain.noisy:
+        return np.zeros(scenario.samples)
+    draw = noise_source(scenario.seed)
+    return np.array([draw() for _ in range(scenario.samples)])
+
+
+@compiled
+def closed_loop(
+    p: LuGreConstants, chain: ChainConstants, substeps: int, gains: ControlGains,
+    loop: ControllerState, closed: bool, shape: WaveShape, loads: np.ndarray,
+    noise: np.ndarray, period: float, out: np.ndarray,
+) -> None:
+    """Run len(out) samples from rest into ``out`` (samples x COLUMNS): at each, the sensor
+    reads the stage (``noise``: unit draws), the controller steps on the reference at t = k T
+    (``closed``; open loop: the reference is the command [V]), and the stage holds the command
+    over the period under ``loads`` [N]."""
+    state = rest_state(p, chain, 0.0)
+    for k in range(out.shape[0]):
+        measured = measurement(chain, state[0], noise[k])
+        reference = ReferencePoint(*reference_point(shape, k * period))
+        if closed:
+            loop = controller_step(gains, loop, reference, measured, period)
+            u = loop.command
+            out[k, 0] = reference.position
+            values = state_values(gains.adaptive_mode, loop)
+            for j in range(len(values)):
+                out[k, 3 + j] = values[j]
+        else:
             u = reference.position
-            rows.append((math.nan, measured, u))
-        else:
-            u = controller.step(reference, measured, period)
-            rows.append((reference.position, measured, u, *controller.state_values()))
-        stage.step(u, period)
-        if progress is not None and (k % 1000 == 0 or k == n - 1):
-            progress(k + 1, n)
-    width = 3 if controller is None else 3 + len(STATE_FIELDS)
-    columns = np.array(rows, dtype=float).reshape(n, width).T.copy()
-    state = {} if controller is None else dict(zip(STATE_FIELDS, columns[3:]))
+            out[k, 0] = math.nan
+        out[k, 1] = measured
+        out[k, 2] = u
+        state = plant_step(p, chain, state, u, loads[k], period, substeps)
+
+
+def simulate(scenario: Scenario) -> Run:
+    """Run the scenario; open loop (no controller) holds the waveform's value as the command."""
+    # open loop: the default controller's gains and state go in unread (the kernel's
+    # arguments need their types all the same)
+    controller = Controller(scenario.controller)
+    n, period, preset = scenario.samples, scenario.period, scenario.preset
+    time = np.arange(n) * period  # t_k = k T, as the nodes stamp them
+    loads = np.broadcast_to(load_at(scenario.load_steps, time), n).astype(float)
+    out = np.zeros((n, COLUMNS))
+    closed = scenario.controller is not None
+    closed_loop(preset.lugre.constants, preset.chain.constants, preset.substeps,
+                controller.gains, controller.loop, closed, scenario.waveform.shape, loads,
+                sensor_noise(scenario), period, out)
+    columns = out.T.copy()
+    state = dict(zip(STATE_FIELDS, columns[3:])) if closed else {}
     return Run(time=time, reference=columns[0], displacement=columns[1], command=columns[2],
-               load_force=np.array(loads), state=state)
+               load_force=loads, state=state)
 
 
-def stacked_params(params: Sequence[LuGreParams]) -> LuGreParams:
-    """One LuGreParams for a batch: each field one value if all agree, else an array of them."""
-    values: dict[str, Any] = {}
-    for f in fields(LuGreParams):
-        if not f.init:  # derived in __post_init__
-            continue
-        column = [getattr(p, f.name) for p in params]
-        if all(value == column[0] for value in column):
-            values[f.name] = column[0]
-        elif f.name in ("stiffness", "damping_velocity"):  # Stage.reset and sigma1(v) branch
-            raise ValueError(f"a batch shares one {f.name}; got {sorted(set(column))}")
-        else:
-            values[f.name] = np.array(column, dtype=float)
-    return LuGreParams(**values)
+@compiled_nogil
+def closed_loops(
+    params: numba.typed.List, chain: ChainConstants, substeps: int, gains: ControlGains,
+    loop: ControllerState, shape: WaveShape, loads: np.ndarray, noise: np.ndarray,
+    period: float, out: np.ndarray, start: int, stop: int,
+) -> None:
+    """:func:`closed_loop` for the plants ``params[start:stop]``, each with ``loads[i]``,
+    ``noise[i]`` and ``out[i]`` its own."""
+    for i in range(start, stop):
+        closed_loop(params[i], chain, substeps, gains, loop, True, shape, loads[i], noise[i],
+                    period, out[i])
 
 
 def simulate_batch(scenarios: Sequence[Scenario]) -> Run:
-    """N closed loops at once on numpy arrays (parameter sweeps, Monte Carlo robustness).
+    """N closed loops (parameter sweeps, Monte Carlo robustness), each one the scalar loop.
 
-    The stage, the signal chain and the control laws are the scalar code run with xp = BATCH.
     The scenarios may differ in their plant physics (``preset.lugre``: mass, K_E, friction,
-    ...; one stiffness) and their load steps; all else must be equal. Returns a Run whose
-    columns are (samples, N) arrays (``time`` stays (samples,)): column i equals
-    ``simulate(scenarios[i])`` to rounding. Sensor noise, if on, is drawn from one numpy
-    generator seeded with the first scenario's seed, so it differs from the scalar runs'.
+    stiffness, ...), their load steps and their seeds; all else must be equal. Returns a Run
+    whose columns are (samples, N) arrays (``time`` stays (samples,)): column i equals
+    ``simulate(scenarios[i])``, sensor noise included.
     """
     first = scenarios[0]
     if first.controller is None:
         raise ValueError("simulate_batch runs closed loops: the scenarios need a controller")
     for other in scenarios[1:]:
         same_preset = replace(other.preset, lugre=first.preset.lugre) == first.preset
-        if not same_preset or replace(other, preset=first.preset,
-                                      load_steps=first.load_steps) != first:
-            raise ValueError("batch scenarios may differ only in preset.lugre and load_steps")
-    size, n, period = len(scenarios), first.samples, first.period
-    preset = replace(first.preset, lugre=stacked_params([s.preset.lugre for s in scenarios]))
-    stage = Stage(preset, seed=first.seed, size=size)
-    controller = Controller(first.controller, xp=BATCH)
+        if not same_preset or replace(other, preset=first.preset, load_steps=first.load_steps,
+                                      seed=first.seed) != first:
+            raise ValueError("batch scenarios may differ only in preset.lugre, load_steps"
+                             " and seed")
+    n, period, preset = first.samples, first.period, first.preset
+    controller = Controller(first.controller)
     time = np.arange(n) * period
-    loads = np.stack([np.broadcast_to(load_at(s.load_steps, time, np), n) for s in scenarios],
-                     axis=1)
-    state = {name: np.empty((n, size)) for name in STATE_FIELDS}
-    rows = list(state.values())
-    for k, t in enumerate(time.tolist()):  # the same t as simulate's
-        stage.load_force = loads[k]
-        measured = stage.measure()
-        u = controller.step_batch(first.waveform.evaluate(t), measured, period)
-        for row, value in zip(rows, controller.state_values()):
-            row[k] = value
-        stage.step(u, period)
-    # reference, measurement and command are in controller_state already
-    return Run(time=time, reference=state["reference"].copy(),
-               displacement=state["displacement"].copy(), command=state["command"].copy(),
-               load_force=loads, state=state)
+    loads = np.stack([np.broadcast_to(load_at(s.load_steps, time), n) for s in scenarios])
+    noise = np.stack([sensor_noise(s) for s in scenarios])
+    params = numba.typed.List([s.preset.lugre.constants for s in scenarios])
+    out = np.empty((len(scenarios), n, COLUMNS))
+    loads = loads.astype(float)
+
+    def run(start: int, stop: int) -> None:
+        closed_loops(params, preset.chain.constants, preset.substeps, controller.gains,
+                     controller.loop, first.waveform.shape, loads, noise, period, out, start, stop)
+
+    # one share of the loops a core: the kernel releases the GIL
+    bounds = np.linspace(0, len(scenarios), min(os.cpu_count() or 1, len(scenarios)) + 1)
+    shares = [(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+    with ThreadPoolExecutor(len(shares)) as pool:
+        for done in [pool.submit(run, a, b) for a, b in shares]:
+            done.result()
+    columns = out.transpose(2, 1, 0)  # (COLUMNS, samples, N) views of the loops' rows
+    return Run(time=time, reference=columns[0], displacement=columns[1], command=columns[2],
+               load_force=loads.T, state=dict(zip(STATE_FIELDS, columns[3:])))

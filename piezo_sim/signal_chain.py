@@ -1,15 +1,30 @@
 """The experiment's signal chain, paper Section IV: D/A, amplifier, capacitive sensor, A/D.
 
-Each part is optional (``None`` in :class:`SignalChain` switches it off). Functions take an array
-namespace ``xp`` like :mod:`piezo_sim.lugre`, so scalars and numpy batches share the code.
+Each part is optional (``None`` in :class:`SignalChain` switches it off). The conversions are
+compiled scalar functions (:mod:`piezo_sim.jit`) on :class:`ChainConstants`, the chain as one
+tuple of floats and switches; the dataclasses below validate, name and hold them.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import NamedTuple
 
-from piezo_sim.lugre import SCALAR
+from piezo_sim.jit import compiled
+
+
+@compiled
+def clamp(value: float, low: float, high: float) -> float:
+    """value limited to [low, high]; NaN stays NaN."""
+    return low if value < low else high if value > high else value
+
+
+@compiled
+def quantise(volts: float, low: float, high: float, lsb: float) -> float:
+    """An ideal uniform converter: clamp to [low, high] and round to the nearest code."""
+    code = math.floor((clamp(volts, low, high) - low) / lsb + 0.5)
+    return low + code * lsb
 
 
 @dataclass(frozen=True)
@@ -19,17 +34,14 @@ class Converter:
     bits: int
     low: float  # [V]
     high: float  # [V]
-    # Quantisation step [V], on the 1 kHz path: computed once, not per conversion. (Not a
-    # cached property: writing to the instance's __dict__ makes every attribute lookup slower.)
-    lsb: float = field(init=False, repr=False, compare=False)
+    lsb: float = field(init=False, repr=False, compare=False)  # quantisation step [V]
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "lsb", (self.high - self.low) / (2**self.bits - 1))  # frozen
 
-    def convert(self, volts: Any, xp: Any = SCALAR) -> Any:
+    def convert(self, volts: float) -> float:
         """Clamp to the range and round to the nearest code."""
-        code = xp.floor((xp.clip(volts, self.low, self.high) - self.low) / self.lsb + 0.5)
-        return self.low + code * self.lsb
+        return quantise(volts, self.low, self.high, self.lsb)
 
 
 @dataclass(frozen=True)
@@ -41,8 +53,8 @@ class Amplifier:
     low: float  # [V]
     high: float  # [V]
 
-    def amplify(self, volts: Any, xp: Any = SCALAR) -> Any:
-        return xp.clip(self.gain * volts + self.offset, self.low, self.high)
+    def amplify(self, volts: float) -> float:
+        return clamp(self.gain * volts + self.offset, self.low, self.high)
 
 
 @dataclass(frozen=True)
@@ -54,6 +66,58 @@ class Sensor:
     noise_std: float = 0.0  # [V]
 
 
+class ChainConstants(NamedTuple):
+    """The chain as the compiled functions read it; a part that is off has ``*_on`` False
+    (and its values are not read)."""
+
+    dac_on: bool
+    dac_low: float  # [V]
+    dac_high: float  # [V]
+    dac_lsb: float  # [V]
+    amplifier_on: bool
+    amplifier_gain: float  # [V/V]
+    amplifier_offset: float  # [V]
+    amplifier_low: float  # [V]
+    amplifier_high: float  # [V]
+    sensor_on: bool
+    sensor_gain: float  # [V/m]
+    sensor_zero: float  # [m]
+    noise_std: float  # [V]
+    adc_on: bool
+    adc_low: float  # [V]
+    adc_high: float  # [V]
+    adc_lsb: float  # [V]
+
+
+@compiled
+def actuator_voltage(chain: ChainConstants, command: float) -> float:
+    """Voltage at the piezo [V] for a command [V] (D/A output when the D/A is on)."""
+    volts = command
+    if chain.dac_on:
+        volts = quantise(volts, chain.dac_low, chain.dac_high, chain.dac_lsb)
+    if chain.amplifier_on:
+        volts = clamp(chain.amplifier_gain * volts + chain.amplifier_offset,
+                      chain.amplifier_low, chain.amplifier_high)
+    return volts
+
+
+@compiled
+def sensor_volts(chain: ChainConstants, x: float, noise: float) -> float:
+    """Sensor output [V] at absolute displacement x [m]; ``noise`` is a unit normal draw."""
+    if not chain.sensor_on:
+        return x
+    return chain.sensor_gain * (x - chain.sensor_zero) + chain.noise_std * noise
+
+
+@compiled
+def measurement(chain: ChainConstants, x: float, noise: float) -> float:
+    """Displacement as the controller reads it [m], from the sensor's zero."""
+    volts = sensor_volts(chain, x, noise)
+    if chain.adc_on:
+        volts = quantise(volts, chain.adc_low, chain.adc_high, chain.adc_lsb)
+    return volts / chain.sensor_gain if chain.sensor_on else volts
+
+
 @dataclass(frozen=True)
 class SignalChain:
     """D/A -> amplifier -> stage -> sensor -> A/D; the controller reads metres, commands volts."""
@@ -62,24 +126,34 @@ class SignalChain:
     amplifier: Amplifier | None = None
     sensor: Sensor | None = None
     adc: Converter | None = None
+    constants: ChainConstants = field(init=False, repr=False, compare=False)
 
-    def actuator_voltage(self, command: Any, xp: Any = SCALAR) -> Any:
+    def __post_init__(self) -> None:
+        dac, amplifier, sensor, adc = self.dac, self.amplifier, self.sensor, self.adc
+        off = (0.0, 0.0, 1.0)  # a converter that is off: never read
+        dac_values = off if dac is None else (dac.low, dac.high, dac.lsb)
+        amplifier_values = ((0.0, 0.0, 0.0, 0.0) if amplifier is None else
+                            (amplifier.gain, amplifier.offset, amplifier.low, amplifier.high))
+        sensor_values = (1.0, 0.0, 0.0) if sensor is None else (
+            sensor.gain, sensor.zero, sensor.noise_std)
+        adc_values = off if adc is None else (adc.low, adc.high, adc.lsb)
+        object.__setattr__(self, "constants", ChainConstants(  # the dataclass is frozen
+            dac is not None, *map(float, dac_values),
+            amplifier is not None, *map(float, amplifier_values),
+            sensor is not None, *map(float, sensor_values),
+            adc is not None, *map(float, adc_values)))
+
+    def actuator_voltage(self, command: float) -> float:
         """Voltage at the piezo [V] for a command [V] (D/A output when the D/A is on)."""
-        volts = command if self.dac is None else self.dac.convert(command, xp)
-        return volts if self.amplifier is None else self.amplifier.amplify(volts, xp)
+        return actuator_voltage(self.constants, command)
 
-    def sensor_volts(self, x: Any, noise: Any = 0.0) -> Any:
+    def sensor_volts(self, x: float, noise: float = 0.0) -> float:
         """Sensor output [V] at absolute displacement x [m]; ``noise`` is a unit normal draw."""
-        if self.sensor is None:
-            return x
-        return self.sensor.gain * (x - self.sensor.zero) + self.sensor.noise_std * noise
+        return sensor_volts(self.constants, x, noise)
 
-    def measurement(self, x: Any, noise: Any = 0.0, xp: Any = SCALAR) -> Any:
+    def measurement(self, x: float, noise: float = 0.0) -> float:
         """Displacement as the controller reads it [m], from the sensor's zero."""
-        volts = self.sensor_volts(x, noise)
-        if self.adc is not None:
-            volts = self.adc.convert(volts, xp)
-        return volts if self.sensor is None else volts / self.sensor.gain
+        return measurement(self.constants, x, noise)
 
     @property
     def sensor_zero(self) -> float:

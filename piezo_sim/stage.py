@@ -10,15 +10,12 @@ backward Euler needs 10 sub-steps for 0.08 %.
 from __future__ import annotations
 
 import random
+from collections.abc import Callable
 from functools import partial
-from typing import Any
 
-import numpy as np
-
+from piezo_sim.jit import compiled
 from piezo_sim.lugre import (
-    BATCH,
-    SCALAR,
-    LuGreParams,
+    LuGreConstants,
     StepConstants,
     applied_force,
     frozen_step,
@@ -26,73 +23,97 @@ from piezo_sim.lugre import (
     step_constants,
 )
 from piezo_sim.presets import Preset
+from piezo_sim.signal_chain import ChainConstants, actuator_voltage, measurement
+
+State = tuple[float, float, float]  # (x [m], v [m/s], z [m])
 
 
+@compiled
 def extrapolated_step(
-    p: LuGreParams, x: Any, v: Any, z: Any, force: Any, full: StepConstants,
-    half: StepConstants, xp: Any = SCALAR,
-) -> tuple[Any, Any, Any]:
+    p: LuGreConstants, x: float, v: float, z: float, force: float, full: StepConstants,
+    half: StepConstants,
+) -> State:
     """One sub-step of dt, Richardson-extrapolated backward Euler (second order).
 
     ``force`` is the applied force K_E u - F_L [N]; ``full`` and ``half`` are the step
     constants of dt and dt / 2.
     """
     # The full step and the first half step start from the same state: freeze it once.
-    frozen = frozen_terms(p, x, v, z, force, xp)
+    frozen = frozen_terms(p, x, v, z, force)
     x_coarse, v_coarse, z_coarse = frozen_step(full, x, v, z, frozen)
     x_half, v_half, z_half = frozen_step(half, x, v, z, frozen)
     x_fine, v_fine, z_fine = frozen_step(
-        half, x_half, v_half, z_half, frozen_terms(p, x_half, v_half, z_half, force, xp))
+        half, x_half, v_half, z_half, frozen_terms(p, x_half, v_half, z_half, force))
     return 2.0 * x_fine - x_coarse, 2.0 * v_fine - v_coarse, 2.0 * z_fine - z_coarse
 
 
-def substep_constants(
-    p: LuGreParams, period: float, substeps: int
-) -> tuple[StepConstants, StepConstants]:
-    """The step constants of one sub-step of ``period`` and of its half, for :func:`advance`."""
-    dt = period / substeps
-    return step_constants(p, dt), step_constants(p, 0.5 * dt)
-
-
+@compiled
 def advance(
-    p: LuGreParams, state: tuple[Any, Any, Any], volts: Any, load: Any, period: float,
-    substeps: int, xp: Any = SCALAR,
-    constants: tuple[StepConstants, StepConstants] | None = None,
-) -> tuple[Any, Any, Any]:
-    """Advance (x, v, z) over one sample period with the actuator voltage held (zero-order hold).
-
-    ``constants``: :func:`substep_constants` of (p, period, substeps), if the caller keeps them.
-    """
-    full, half = substep_constants(p, period, substeps) if constants is None else constants
+    p: LuGreConstants, state: State, volts: float, load: float, period: float, substeps: int
+) -> State:
+    """Advance (x, v, z) over one sample period with the actuator voltage held (zero-order hold)."""
+    dt = period / substeps
+    full, half = step_constants(p, dt), step_constants(p, 0.5 * dt)
     force = applied_force(p, volts, load)  # held over the period
     x, v, z = state
     for _ in range(substeps):
-        x, v, z = extrapolated_step(p, x, v, z, force, full, half, xp)
+        x, v, z = extrapolated_step(p, x, v, z, force, full, half)
     return x, v, z
 
 
+@compiled
+def plant_step(
+    p: LuGreConstants, chain: ChainConstants, state: State, command: float, load: float,
+    period: float, substeps: int,
+) -> State:
+    """One sample period of the stage: ``command`` [V] through the D/A and amplifier, held."""
+    return advance(p, state, actuator_voltage(chain, command), load, period, substeps)
+
+
+@compiled
+def rest_state(p: LuGreConstants, chain: ChainConstants, command: float) -> State:
+    """The static equilibrium of ``command`` [V] with no load: at rest, bristles relaxed."""
+    force = p.force_per_volt * actuator_voltage(chain, command)
+    x = force / p.stiffness if p.stiffness > 0.0 else 0.0 * force
+    return x, 0.0 * x, 0.0 * x
+
+
+# Stage's entry points: numba takes a plain tuple from Python in a fraction of a named tuple's
+# time (13 floats: 0.6 us against 3.4 us), so Stage keeps its constants as plain tuples and
+# these name them again inside.
+
+@compiled
+def stage_step(p: tuple[float, ...], chain: tuple[bool | float, ...], state: State,
+               command: float, load: float, period: float, substeps: int) -> State:
+    """:func:`plant_step` with the constants as plain tuples of LuGreConstants' and
+    ChainConstants' fields."""
+    return plant_step(LuGreConstants(*p), ChainConstants(*chain), state, command, load, period,
+                      substeps)
+
+
+@compiled
+def stage_measurement(chain: tuple[bool | float, ...], x: float, noise: float) -> float:
+    """:func:`piezo_sim.signal_chain.measurement` with the chain as a plain tuple."""
+    return measurement(ChainConstants(*chain), x, noise)
+
+
+def noise_source(seed: int | None) -> Callable[[], float]:
+    """The sensor noise's unit normal draws for ``seed``: one sequence for the plant node and
+    the offline loop alike."""
+    return partial(random.Random(seed).gauss, 0.0, 1.0)
+
+
 class Stage:
-    """One simulated axis: command volts in, measured displacement [m] out, one period at a time.
+    """One simulated axis: command volts in, measured displacement [m] out, one period at a time."""
 
-    With ``size`` = N it simulates N independent stages at once on numpy arrays (the same
-    equations, ``xp`` = BATCH): ``preset.lugre`` may then hold arrays of N values (e.g. varied
-    mass, K_E, friction), ``load_force`` an array of N loads; ``stiffness`` stays one value.
-    """
-
-    def __init__(self, preset: Preset, seed: int | None = 0, size: int | None = None) -> None:
+    def __init__(self, preset: Preset, seed: int | None = 0) -> None:
         self.preset = preset
         self.params = preset.lugre
         self.chain = preset.chain
         self.substeps = preset.substeps
-        if size is None:
-            self.xp: Any = SCALAR
-            self._gauss = partial(random.Random(seed).gauss, 0.0, 1.0)
-        else:
-            self.xp = BATCH
-            self._gauss = partial(np.random.default_rng(seed).standard_normal, size)
-        self.load_force: Any = 0.0
-        # substep_constants per period length: the same few periods, stepped at 1 kHz
-        self._constants: dict[float, tuple[StepConstants, StepConstants]] = {}
+        self._gauss = noise_source(seed)
+        self._params, self._chain = tuple(self.params.constants), tuple(self.chain.constants)
+        self.load_force = 0.0
         self.reset()
 
     def reset(self, command: float = 0.0) -> None:
@@ -100,33 +121,24 @@ class Stage:
         self.time = 0.0
         self.load_force = 0.0
         self.command = command
-        k = self.params.stiffness
-        force = self.params.force_per_volt * self.actuator_voltage(command)
-        x = force / k if k > 0.0 else 0.0 * force
-        self.state = (x, 0.0 * x, 0.0 * x)
+        self.state = rest_state(self.params.constants, self.chain.constants, command)
 
-    def actuator_voltage(self, command: Any) -> Any:
-        return self.chain.actuator_voltage(command, self.xp)
+    def actuator_voltage(self, command: float) -> float:
+        return self.chain.actuator_voltage(command)
 
-    def step(self, command: Any, period: float) -> None:
+    def step(self, command: float, period: float) -> None:
         """Hold ``command`` [V] for ``period`` [s]."""
         self.command = command
-        constants = self._constants.get(period)
-        if constants is None:
-            constants = self._constants[period] = substep_constants(
-                self.params, period, self.substeps)
-        self.state = advance(
-            self.params, self.state, self.chain.actuator_voltage(command, self.xp),
-            self.load_force, period, self.substeps, self.xp, constants,
-        )
+        self.state = stage_step(self._params, self._chain, self.state, float(command),
+                                float(self.load_force), float(period), self.substeps)
         self.time += period
 
-    def measure(self) -> Any:
+    def measure(self) -> float:
         """The sensor reading now [m], from the sensor's zero (mid-travel on px300)."""
         noise = self._gauss() if self.chain.noisy else 0.0
-        return self.chain.measurement(self.state[0], noise, self.xp)
+        return stage_measurement(self._chain, self.state[0], noise)
 
     @property
-    def displacement(self) -> Any:
+    def displacement(self) -> float:
         """True displacement from the sensor's zero [m], without sensor effects."""
         return self.state[0] - self.chain.sensor_zero

@@ -1,4 +1,4 @@
-"""The vectorised batch mode: N loops at once on numpy equal N scalar runs of the same code."""
+"""The batch mode: N loops, each the compiled scalar loop, equal N scalar runs to the bit."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 
 from piezo_control.simulation import Scenario, simulate, simulate_batch
 from piezo_control.waveforms import Waveform
-from piezo_sim.presets import PX300
+from piezo_sim.presets import PX300, Preset
 
 ADAPTIVE = dict(mode="adaptive", voltage_min=-7.5, voltage_max=7.5, regressor="desired",
                 ke_initial=10.431, theta0_initial=8.149, theta1_initial=651958.0,
@@ -18,40 +18,43 @@ ADAPTIVE = dict(mode="adaptive", voltage_min=-7.5, voltage_max=7.5, regressor="d
 PI = dict(mode="pi", kp=12501.0, ki=4.17e6, voltage_min=-7.5, voltage_max=7.5)
 
 
-def varied(i: int, controller: dict, waveform: Waveform) -> Scenario:
-    """Loop i: mass, K_E and Coulomb friction varied, a load step of its own."""
-    p = PX300.lugre
+def varied(i: int, controller: dict, waveform: Waveform, preset: Preset = PX300) -> Scenario:
+    """Loop i: mass, K_E, Coulomb friction and stiffness varied, a load step and a seed of its
+    own."""
+    p = preset.lugre
     lugre = p.with_changes(mass=p.mass * (0.8 + 0.1 * (i % 5)),
                            force_per_volt=p.force_per_volt * (0.95 + 0.05 * (i % 3)),
-                           coulomb_force=0.8 + 0.1 * (i % 4))
-    return Scenario(replace(PX300, lugre=lugre), controller, waveform, 0.6,
-                    load_steps=[(0.2 + 0.05 * i, 2.0 * (i % 3))])
+                           coulomb_force=0.8 + 0.1 * (i % 4),
+                           stiffness=p.stiffness * (0.9 + 0.1 * (i % 2)))
+    return Scenario(replace(preset, lugre=lugre), controller, waveform, 0.6,
+                    load_steps=[(0.2 + 0.05 * i, 2.0 * (i % 3))], seed=i)
 
 
-@pytest.mark.parametrize("controller, waveform", [
-    (ADAPTIVE, Waveform("sine", 50e-6, 0.0, 2.0)),
-    (PI, Waveform("square", 25e-6, 25e-6, 2.0)),
-], ids=["adaptive-sine", "pi-square"])
-def test_batch_equals_scalar_runs(controller, waveform):
-    scenarios = [varied(i, controller, waveform) for i in range(5)]
+@pytest.mark.parametrize("controller, waveform, preset", [
+    (ADAPTIVE, Waveform("sine", 50e-6, 0.0, 2.0), PX300),
+    (PI, Waveform("square", 25e-6, 25e-6, 2.0), PX300),
+    (ADAPTIVE, Waveform("triangle", 40e-6, 0.0, 2.0), PX300.with_sensor_noise(0.005)),
+], ids=["adaptive-sine", "pi-square", "adaptive-triangle-noise"])
+def test_batch_equals_scalar_runs(controller, waveform, preset):
+    scenarios = [varied(i, controller, waveform, preset) for i in range(5)]
     batch = simulate_batch(scenarios)
     assert batch.displacement.shape == (600, 5)
     for i, scenario in enumerate(scenarios):
         run = simulate(scenario)
         assert np.array_equal(run.time, batch.time)
         for name in ("reference", "displacement", "command", "load_force"):
-            assert np.allclose(getattr(batch, name)[:, i], getattr(run, name),
-                               rtol=1e-12, atol=0.0), name
+            assert np.array_equal(getattr(batch, name)[:, i], getattr(run, name)), name
         for name, column in run.state.items():
-            assert np.allclose(batch.state[name][:, i], column, rtol=1e-12, atol=1e-300), name
+            assert np.array_equal(batch.state[name][:, i], column), name
     # the loops really differ: the varied physics and loads give different commands
     assert np.ptp(batch.command[-1]) > 0.01
 
 
 def test_batch_refuses_what_it_cannot_vary():
     base = varied(0, PI, Waveform("sine", 50e-6, 0.0, 1.0))
-    with pytest.raises(ValueError, match="stiffness"):
-        simulate_batch([base, replace(base, preset=replace(
-            base.preset, lugre=base.preset.lugre.with_changes(stiffness=7e4)))])
+    with pytest.raises(ValueError, match="differ only"):
+        simulate_batch([base, replace(base, preset=base.preset.with_sensor_noise(0.01))])
     with pytest.raises(ValueError, match="differ only"):
         simulate_batch([base, replace(base, duration=0.5)])
+    with pytest.raises(ValueError, match="need a controller"):
+        simulate_batch([replace(base, controller=None)])

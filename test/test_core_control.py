@@ -11,11 +11,11 @@ import pytest
 
 from piezo_control.control_laws import (
     AdaptiveGains,
-    AdaptiveLaw,
     Controller,
     Estimates,
-    PILaw,
-    VelocityEstimator,
+    adaptive_command,
+    filtered_velocity,
+    pi_command,
     smoothed_sign,
 )
 from piezo_control.parameters import CONTROLLER_PARAMS, ParamSpec, defaults, validated
@@ -29,65 +29,80 @@ DT = 1e-3
 # --------------------------------------------------------------------------------------------
 
 def test_pi_output_by_hand():
-    pi = PILaw()
+    integrator = 0.0
     kp, ki = 12501.0, 4.17e6
     errors = [1e-6, 2e-6, -0.5e-6]
     integral = 0.0
     for e in errors:
         integral += ki * e * DT  # integrator holds volts: sum of ki e dt
-        u = pi.command(e, kp, ki, DT, -7.5, 7.5)
+        u, integrator = pi_command(integrator, e, kp, ki, DT, -7.5, 7.5)
         assert u == pytest.approx(kp * e + integral, rel=1e-12, abs=1e-15)
     # explicit numbers: integral = 4.17e6 * 1e-3 * (1 + 2 - 0.5) e-6 = 0.010425 V
-    assert pi.state.integrator == pytest.approx(0.010425, rel=1e-12)
+    assert integrator == pytest.approx(0.010425, rel=1e-12)
     assert u == pytest.approx(12501.0 * -0.5e-6 + 0.010425, rel=1e-12)
 
 
 def test_pi_anti_windup_exact():
-    pi = PILaw()
+    integrator = 0.0
     kp, ki, low, high = 2.0, 100.0, -1.0, 1.0
     # long saturated error: 20 V of proportional alone, for 5 s
     for _ in range(5000):
-        assert pi.command(10.0, kp, ki, DT, low, high) == high
-    assert pi.state.integrator == 0.0  # every step would have gone deeper: none integrated
+        u, integrator = pi_command(integrator, 10.0, kp, ki, DT, low, high)
+        assert u == high
+    assert integrator == 0.0  # every step would have gone deeper: none integrated
     # error reverses: leaves saturation on the first sample, exactly kp e + ki e dt
-    u = pi.command(-0.1, kp, ki, DT, low, high)
+    u, integrator = pi_command(integrator, -0.1, kp, ki, DT, low, high)
     assert u == pytest.approx(2.0 * -0.1 + 100.0 * -0.1 * DT, rel=1e-14)  # -0.21 V
 
 
 def test_pi_anti_windup_with_a_charged_integrator():
-    pi = PILaw()
+    integrator = 0.0
     kp, ki, low, high = 1.0, 1000.0, -1.0, 1.0
     # charge to 0.8 V with an unsaturated error: 0.1 * 1000 * 1e-3 = 0.1 V per sample
     for _ in range(8):
-        pi.command(0.1, kp, ki, DT, low, high)
-    assert pi.state.integrator == pytest.approx(0.8, rel=1e-12)
+        _, integrator = pi_command(integrator, 0.1, kp, ki, DT, low, high)
+    assert integrator == pytest.approx(0.8, rel=1e-12)
     # saturate hard for a long time: integrator frozen at 0.8
     for _ in range(3000):
-        assert pi.command(5.0, kp, ki, DT, low, high) == high
-    assert pi.state.integrator == pytest.approx(0.8, rel=1e-12)
+        u, integrator = pi_command(integrator, 5.0, kp, ki, DT, low, high)
+        assert u == high
+    assert integrator == pytest.approx(0.8, rel=1e-12)
     # error -0.5: unsaturated = -0.5 + 0.8 - 0.5 = -0.2 -> out of saturation at once
-    assert pi.command(-0.5, kp, ki, DT, low, high) == pytest.approx(-0.2, rel=1e-12)
+    u, _ = pi_command(integrator, -0.5, kp, ki, DT, low, high)
+    assert u == pytest.approx(-0.2, rel=1e-12)
     # a windup-free integrator moving the way out of saturation does integrate
-    pi2 = PILaw()
-    pi2.state.integrator = 3.0  # e.g. after a gain change: above the limit
-    u = pi2.command(-0.1, kp, ki, DT, low, high)  # -0.1 + 3.0 - 0.1 = 2.8 > high, step < 0
-    assert u == high and pi2.state.integrator == pytest.approx(2.9, rel=1e-14)
+    # (3 V: e.g. after a gain change, above the limit; -0.1 + 3.0 - 0.1 = 2.8 > high, step < 0)
+    u, integrator = pi_command(3.0, -0.1, kp, ki, DT, low, high)
+    assert u == high and integrator == pytest.approx(2.9, rel=1e-14)
 
 
 def test_pi_output_limits_always_hold():
     rng = random.Random(3)
-    pi = PILaw()
+    integrator = 0.0
     for _ in range(5000):
         low = rng.uniform(-10.0, 0.0)
         high = low + rng.uniform(1e-3, 10.0)
-        u = pi.command(rng.uniform(-1e-3, 1e-3), rng.uniform(0, 1e5), rng.uniform(0, 1e8),
-                       DT, low, high)
+        u, integrator = pi_command(integrator, rng.uniform(-1e-3, 1e-3), rng.uniform(0, 1e5),
+                                   rng.uniform(0, 1e8), DT, low, high)
         assert low <= u <= high
 
 
 # --------------------------------------------------------------------------------------------
 # Adaptive law
 # --------------------------------------------------------------------------------------------
+
+class Law:
+    """The adaptive law's estimates and terms carried from one adaptive_command to the next."""
+
+    def __init__(self, estimates: Estimates) -> None:
+        self.estimates = estimates
+        self.terms = None
+
+    def command(self, reference, x1, x2, gains, dt):
+        u, self.terms, self.estimates = adaptive_command(self.estimates, reference, x1, x2,
+                                                         gains, dt)
+        return u
+
 
 def cfg(**changes):
     """The adaptive law's gains: the defaults with ``changes``."""
@@ -103,7 +118,7 @@ EST = Estimates(ke=0.5, theta0=0.2, theta1=1000.0, theta2=3.0, theta3=-0.1)
 def test_adaptive_command_is_eq15_by_hand():
     k1, k2 = 11.0, 110.0
     x1, x2 = 1.2e-5, 1e-4
-    law = AdaptiveLaw(EST)
+    law = Law(EST)
     u = law.command(REF, x1, x2, cfg(k1=k1, k2=k2), DT)
     z1 = x1 - REF.position                      # (11) = 2e-6
     z2 = x2 + k1 * z1 - REF.velocity            # (12) = -7.8e-5
@@ -122,7 +137,7 @@ def test_adaptive_command_is_eq15_by_hand():
 def test_desired_regressor_takes_the_reference_in_place_of_the_measurement():
     k1, k2 = 11.0, 110.0
     x1, x2 = 1.2e-5, -1e-4  # measured velocity negative, reference velocity positive
-    law = AdaptiveLaw(EST)
+    law = Law(EST)
     u = law.command(REF, x1, x2, cfg(k1=k1, k2=k2, regressor="desired"), DT)
     z1, z2 = x1 - REF.position, x2 + k1 * (x1 - REF.position) - REF.velocity
     # phi = (sgn xm', xm, xm', 1): 0.2 * 1 + 1000 * 1e-5 + 3 * 2e-4 - 0.1
@@ -136,7 +151,7 @@ def test_adaptation_step_is_eq16_eq17_forward_euler():
     k1, k2 = 11.0, 110.0
     x1, x2 = 1.2e-5, -1e-4  # x2 < 0: sgn = -1
     betas = dict(beta_k=11.0, beta_0=1e5, beta_1=1e-3, beta_2=2.0, beta_3=5.0)
-    law = AdaptiveLaw(EST)
+    law = Law(EST)
     u = law.command(REF, x1, x2, cfg(k1=k1, k2=k2, **betas), DT)
     z1 = x1 - REF.position
     z2 = x2 + k1 * z1 - REF.velocity  # -2.78e-4
@@ -159,7 +174,7 @@ def test_leakage_pulls_each_estimate_towards_its_initial_value():
     x1, x2 = 1.2e-5, -1e-4
     initial = dict(theta0_initial=0.1, theta1_initial=900.0, theta2_initial=2.0,
                    theta3_initial=0.0)
-    law = AdaptiveLaw(EST)  # estimates 0.2, 1000, 3, -0.1: each away from its initial value
+    law = Law(EST)  # estimates 0.2, 1000, 3, -0.1: each away from its initial value
     law.command(REF, x1, x2, cfg(beta_0=0.0, beta_3=0.0, leakage=4.0, **initial), DT)
     # no adaptation rate: theta_i' = -leakage (theta_i - theta_i_initial), one Euler step
     est = law.estimates
@@ -170,7 +185,7 @@ def test_leakage_pulls_each_estimate_towards_its_initial_value():
 
 
 def test_ke_projection_floor_and_ceiling():
-    law = AdaptiveLaw(Estimates(ke=0.01))
+    law = Law(Estimates(ke=0.01))
     # z2 = x2 = -0.01, u = -(k1 + k2) z2 / ke = 121 V: KE_hat' = beta z2 u < 0, below the floor
     c = cfg(beta_k=1e6, ke_min=0.005, ke_max=1.0, voltage_min=-1e4, voltage_max=1e4)
     u = law.command(ReferencePoint(0.0, 0.0, 0.0), 0.0, -1e-2, c, DT)
@@ -178,7 +193,7 @@ def test_ke_projection_floor_and_ceiling():
     assert 0.01 + 1e6 * -1e-2 * u * DT < 0.005  # the raw Euler step would cross the floor
     assert law.estimates.ke == 0.005
     # ceiling: z2 = 0.01, u = (-(k1 + k2) z2 + th3) / ke = (-1.21 + 5) / 0.9 > 0
-    law = AdaptiveLaw(Estimates(ke=0.9, theta3=5.0))
+    law = Law(Estimates(ke=0.9, theta3=5.0))
     u = law.command(ReferencePoint(0.0, 0.0, 0.0), 0.0, 1e-2, c, DT)
     assert u == pytest.approx((-1.21 + 5.0) / 0.9, rel=1e-12)
     assert 0.9 + 1e6 * 1e-2 * u * DT > 1.0
@@ -189,7 +204,7 @@ def test_theta_bounds():
     # |theta_i| <= theta_bound * max(1, |theta_i_initial|)
     c = cfg(beta_0=1e9, beta_3=1e9, theta_bound=2.0, theta0_initial=5.0, theta3_initial=0.1,
             voltage_min=-1e6, voltage_max=1e6)
-    law = AdaptiveLaw(Estimates(ke=1.0, theta0=5.0, theta3=0.1))
+    law = Law(Estimates(ke=1.0, theta0=5.0, theta3=0.1))
     law.command(ReferencePoint(0.0, 0.0, 0.0), 0.0, 1e-2, c, DT)  # z2 = 0.01 > 0: thetas fall
     assert law.estimates.theta0 == -10.0  # 2 * max(1, 5)
     assert law.estimates.theta3 == -2.0   # 2 * max(1, 0.1)
@@ -207,7 +222,7 @@ def test_smoothed_sign(v, width, expected):
 
 
 def test_sgn_width_enters_eq15():
-    law = AdaptiveLaw(Estimates(ke=1.0, theta0=2.0))
+    law = Law(Estimates(ke=1.0, theta0=2.0))
     u = law.command(ReferencePoint(0.0, 0.0, 0.0), 0.0, 2e-4, cfg(sgn_width=1e-3), DT)
     z2 = 2e-4
     assert u == pytest.approx(-11.0 * z2 - 110.0 * z2 + 2.0 * 0.2, rel=1e-12)
@@ -216,9 +231,9 @@ def test_sgn_width_enters_eq15():
 
 def test_dead_zone_pauses_adaptation():
     c = cfg(beta_k=10.0, beta_0=10.0, beta_1=10.0, beta_2=10.0, beta_3=10.0, dead_zone=1e-6)
-    law = AdaptiveLaw(EST)
+    law = Law(EST)
     law.command(ReferencePoint(1e-5, 0.0, 0.0), 1e-5 + 0.9e-6, 1e-4, c, DT)  # |z1| < dead zone
-    assert vars(law.estimates) == vars(EST)
+    assert law.estimates == EST
     law.command(ReferencePoint(1e-5, 0.0, 0.0), 1e-5 + 1.1e-6, 1e-4, c, DT)
     assert law.estimates.theta3 != EST.theta3 and law.estimates.ke != EST.ke
 
@@ -226,20 +241,23 @@ def test_dead_zone_pauses_adaptation():
 def test_saturation_pauses_adaptation():
     c = cfg(beta_k=10.0, beta_0=10.0, beta_1=10.0, beta_2=10.0, beta_3=10.0,
             voltage_min=-0.1, voltage_max=0.1)
-    law = AdaptiveLaw(EST)
+    law = Law(EST)
     u = law.command(REF, 1.2e-5, 1e-4, c, DT)  # unsaturated 0.237 V > 0.1
     assert u == 0.1
-    assert vars(law.estimates) == vars(EST)
+    assert law.estimates == EST
 
 
 def test_velocity_estimator_by_hand():
-    est = VelocityEstimator()
-    assert est.update(1e-6, DT, 200.0) == 0.0  # first sample: no difference yet
     alpha = 1.0 - math.exp(-2.0 * math.pi * 200.0 * DT)
     v1 = alpha * (3e-6 - 1e-6) / DT
-    assert est.update(3e-6, DT, 200.0) == pytest.approx(v1, rel=1e-13)
+    assert filtered_velocity(0.0, 1e-6, 3e-6, DT, 200.0) == pytest.approx(v1, rel=1e-13)
     v2 = v1 + alpha * ((2e-6 - 3e-6) / DT - v1)
-    assert est.update(2e-6, DT, 200.0) == pytest.approx(v2, rel=1e-13)
+    assert filtered_velocity(v1, 3e-6, 2e-6, DT, 200.0) == pytest.approx(v2, rel=1e-13)
+    # in the controller: the first sample has nothing to difference yet
+    ctl = Controller({"velocity_cutoff": 200.0})
+    for x1, expected in ((1e-6, 0.0), (3e-6, v1), (2e-6, v2)):
+        ctl.step(ReferencePoint(0.0, 0.0, 0.0), x1, DT)
+        assert ctl.state()["velocity"] == pytest.approx(expected, rel=1e-13, abs=0.0)
 
 
 # --------------------------------------------------------------------------------------------
@@ -321,7 +339,7 @@ def test_bumpless_pi_to_adaptive():
     ref, x1 = ReferencePoint(3e-5, 1e-4, -2e-3), 2.9e-5
     for _ in range(20):
         before = ctl.step(ref, x1, DT)
-    assert -10.0 < before < 10.0 and ctl.pi.state.integrator != 0.0
+    assert -10.0 < before < 10.0 and ctl.state()["integrator"] != 0.0
     ctl.configure({"mode": "adaptive"})
     after = ctl.step(ref, x1, DT)
     assert after == pytest.approx(before, abs=1e-12)

@@ -47,15 +47,15 @@ def test_paper_preset_values_are_the_printed_ones():
 def test_stribeck_h_is_eq3(v):
     # eq. (3): sigma0 h(v) = fc + (fs - fc) exp(-(v/vs)^2), PAPER values
     expected = (1.0 + (1.5 - 1.0) * math.exp(-((v / 1e-3) ** 2))) / 1e5
-    assert stribeck_h(PAPER.lugre, v) == pytest.approx(expected, rel=1e-14)
+    assert stribeck_h(PAPER.lugre.constants, v) == pytest.approx(expected, rel=1e-14)
 
 
 def test_stribeck_h_limits():
     p = PAPER.lugre
-    assert stribeck_h(p, 0.0) == pytest.approx(1.5e-5, rel=1e-15)  # fs / sigma0
-    assert stribeck_h(p, 1.0) == pytest.approx(1.0e-5, rel=1e-15)  # fc / sigma0
+    assert stribeck_h(p.constants, 0.0) == pytest.approx(1.5e-5, rel=1e-15)  # fs / sigma0
+    assert stribeck_h(p.constants, 1.0) == pytest.approx(1.0e-5, rel=1e-15)  # fc / sigma0
     # v = vs: exp(-1)
-    assert stribeck_h(p, 1e-3) == pytest.approx((1.0 + 0.5 / math.e) / 1e5, rel=1e-14)
+    assert stribeck_h(p.constants, 1e-3) == pytest.approx((1.0 + 0.5 / math.e) / 1e5, rel=1e-14)
 
 
 # (x, v, z, u, F_L) states for the hand check
@@ -81,7 +81,7 @@ def test_derivatives_are_eq4_eq5_by_hand(preset, state):
     zdot = v - abs(v) * z / h  # (1)
     f_h = p.sigma0 * z - p.sigma1 * z * abs(v) / h + (p.sigma1 + p.sigma2) * v  # (4)
     accel = (p.force_per_volt * u - f_h - p.stiffness * x - load) / p.mass  # (5) + spring
-    dx, dv, dz = derivatives(p, x, v, z, u, load)
+    dx, dv, dz = derivatives(p.constants, x, v, z, u, load)
     assert dx == v
     scale_a = (
         abs(p.force_per_volt * u)
@@ -95,7 +95,7 @@ def test_derivatives_are_eq4_eq5_by_hand(preset, state):
     assert dz == pytest.approx(zdot, abs=1e-15 * (abs(v) + 1e-12))
     # (2) and (4) are the same force
     f2 = p.sigma0 * z + p.sigma1 * zdot + p.sigma2 * v
-    assert friction_force(p, v, z) == pytest.approx(f2, abs=1e-13 * (scale_a * p.mass))
+    assert friction_force(p.constants, v, z) == pytest.approx(f2, abs=1e-13 * (scale_a * p.mass))
 
 
 def test_velocity_dependent_damping_option():
@@ -105,7 +105,7 @@ def test_velocity_dependent_damping_option():
     zdot = v - abs(v) * z / h
     s1 = math.sqrt(1e5) * math.exp(-4.0)  # sigma1 exp(-(v/vd)^2)
     f_h = 1e5 * z + s1 * zdot + 0.4 * v
-    _, dv, _ = derivatives(p, x, v, z, u, 0.0)
+    _, dv, _ = derivatives(p.constants, x, v, z, u, 0.0)
     assert dv == pytest.approx(u - f_h, rel=1e-12)
 
 
@@ -126,8 +126,8 @@ def test_implicit_step_solves_the_frozen_backward_euler_system(preset, dt):
     a = |v0|/h(v0), i.e. eq. (1), (2), (5) with |v|/h frozen at the step's start."""
     p = preset.lugre
     for x0, v0, z0, u, load in STATES:
-        x1, v1, z1 = implicit_step(p, x0, v0, z0, u, load, dt)
-        a = abs(v0) / stribeck_h(p, v0)
+        x1, v1, z1 = implicit_step(p.constants, x0, v0, z0, u, load, dt)
+        a = abs(v0) / stribeck_h(p.constants, v0)
         assert x1 == pytest.approx(x0 + dt * v1, abs=1e-15 * (abs(x0) + abs(dt * v1)) + 1e-300)
         assert z1 - z0 == pytest.approx(
             dt * (v1 - a * z1), abs=1e-12 * (abs(z0) + abs(dt * v1)) + 1e-300
@@ -161,7 +161,8 @@ def radau_reference(params: LuGreParams, y0, volts_per_period, period=PERIOD):
     out = np.empty(len(volts_per_period))
     for k, u in enumerate(volts_per_period):
         sol = solve_ivp(
-            lambda t, s, u=u: derivatives(params, float(s[0]), float(s[1]), float(s[2]), u, 0.0),
+            lambda t, s, u=u: derivatives(
+                params.constants, float(s[0]), float(s[1]), float(s[2]), u, 0.0),
             (k * period, (k + 1) * period),
             y,
             method="Radau",
@@ -260,8 +261,8 @@ def test_advance_is_substep_consistent():
     """advance with n sub-steps over T equals n calls of one sub-step over T/n."""
     p = PAPER.lugre
     state = (1e-4, 2e-3, 3e-6)
-    whole = advance(p, state, 5.0, 0.0, PERIOD, 4)
+    whole = advance(p.constants, state, 5.0, 0.0, PERIOD, 4)
     parts = state
     for _ in range(4):
-        parts = advance(p, parts, 5.0, 0.0, PERIOD / 4, 1)
+        parts = advance(p.constants, parts, 5.0, 0.0, PERIOD / 4, 1)
     assert whole == pytest.approx(parts, rel=1e-14, abs=1e-20)

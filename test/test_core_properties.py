@@ -60,10 +60,10 @@ def bound(cfg: dict[str, Value], i: int) -> float:
 def check(ctl: Controller, u: float) -> None:
     cfg = ctl.config
     assert math.isfinite(u) and float(cfg["voltage_min"]) <= u <= float(cfg["voltage_max"])
-    est = ctl.adaptive.estimates
-    assert float(cfg["ke_min"]) <= est.ke <= float(cfg["ke_max"])
+    state = ctl.state()
+    assert float(cfg["ke_min"]) <= state["ke_hat"] <= float(cfg["ke_max"])
     for i in range(4):
-        assert abs(getattr(est, f"theta{i}")) <= bound(cfg, i)
+        assert abs(state[f"theta{i}_hat"]) <= bound(cfg, i)
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -89,7 +89,7 @@ def test_unusable_samples_change_nothing(
     ctl.step(good, 0.0, 1e-3)
     before = ctl.state()
     for reference, x1, dt in bad:
-        values = (*vars(reference).values(), x1, dt)
+        values = (*reference, x1, dt)
         if all(map(math.isfinite, values)):
             continue
         assert ctl.step(reference, x1, dt) == before["command"]

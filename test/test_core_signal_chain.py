@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from piezo_sim.presets import PAPER, PX300
-from piezo_sim.signal_chain import Converter, SignalChain
+from piezo_sim.signal_chain import Converter, SignalChain, quantise
 from piezo_sim.stage import Stage
 
 DAC_LSB = 20.0 / 65535.0  # 16 bit over -10..+10 V
@@ -91,11 +91,10 @@ def test_adc_step_and_clamp():
     assert adc.convert(-7.0) == -5.0
 
 
-def test_converter_numpy_batch_matches_scalar():
+def test_compiled_converter_matches_its_python_source():
     dac = Converter(bits=16, low=-10.0, high=10.0)
-    vs = np.array([-11.0, -3.3, 0.0, 2.2, 9.99999, 15.0])
-    batch = dac.convert(vs, np)
-    assert np.allclose(batch, [dac.convert(float(v)) for v in vs], rtol=0, atol=1e-12)
+    for v in (-11.0, -3.3, 0.0, 2.2, 9.99999, 15.0, 10.0 / 65535.0):
+        assert dac.convert(v) == quantise.py_func(v, dac.low, dac.high, dac.lsb)
 
 
 @pytest.mark.parametrize(

@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from piezo_control.simulation import Scenario, load_at, simulate
 from piezo_control.waveforms import Waveform
-from piezo_sim.presets import PX300
+from piezo_sim.presets import PAPER, PX300
 
 PI_GAINS = dict(mode="pi", kp=12501.0, ki=4.17e6, voltage_min=-7.5, voltage_max=7.5)
 
@@ -55,3 +61,45 @@ def test_load_schedule():
     assert np.min(run.displacement[100:]) < -20e-6
     assert abs(run.displacement[-1]) < 1e-6
     assert run.command[-1] == pytest.approx(5.0 / 0.128 / 10.0, rel=0.05)
+
+
+def short_loops() -> list[Scenario]:
+    """Closed loops that touch every branch of the kernel: adaptive with noise, a load step and
+    saturation, PI on a square, the paper's plant open loop."""
+    adaptive = dict(mode="adaptive", voltage_min=-7.5, voltage_max=7.5, regressor="desired",
+                    ke_initial=10.431, theta0_initial=8.149, theta1_initial=651958.0,
+                    theta2_initial=16.299, k1=300.0, k2=100.0, beta_0=1e4, beta_3=1e5,
+                    sgn_width=1e-3, velocity_cutoff=100.0, dead_zone=1e-8, leakage=0.1)
+    return [
+        Scenario(PX300.with_sensor_noise(0.005), adaptive, Waveform("square", 60e-6, 0.0, 4.0),
+                 0.3, load_steps=[(0.1, 4.0)], seed=5),
+        Scenario(PX300, PI_GAINS, Waveform("triangle", 50e-6, 0.0, 5.0), 0.3),
+        Scenario(replace(PAPER, lugre=PAPER.lugre.with_changes(damping_velocity=1e-3)), None,
+                 Waveform("sine", 5.0, 0.0, 2.0), 0.2),
+    ]
+
+
+def save_runs(path: str) -> None:
+    """Every signal of the short loops, into an .npz at ``path``."""
+    signals = {}
+    for i, scenario in enumerate(short_loops()):
+        run = simulate(scenario)
+        for name in ("reference", "displacement", "command", "load_force"):
+            signals[f"{i}/{name}"] = getattr(run, name)
+        signals.update({f"{i}/{name}": column for name, column in run.state.items()})
+    np.savez(path, **signals)
+
+
+def test_compiled_kernel_equals_its_python_source(tmp_path):
+    """The compiled loop gives the numbers the Python source gives when run as Python
+    (NUMBA_DISABLE_JIT=1), to the bit: no fastmath, the same libm."""
+    pure, compiled = tmp_path / "pure.npz", tmp_path / "compiled.npz"
+    code = (f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r});"
+            f" import test_core_simulation as t; t.save_runs({str(pure)!r})")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=600,
+                   env={**os.environ, "NUMBA_DISABLE_JIT": "1"})
+    save_runs(str(compiled))
+    expected, got = np.load(pure), np.load(compiled)
+    assert sorted(expected) == sorted(got) and len(got) > 30
+    for name in expected:
+        assert np.array_equal(got[name], expected[name], equal_nan=True), name

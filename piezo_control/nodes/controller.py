@@ -104,7 +104,7 @@ class ControllerNode(ros_common.PiezoNode):
         candidate = ReferencePoint(_component(point.positions, index),
                                    _component(point.velocities, index),
                                    _component(point.accelerations, index))
-        if not all(map(math.isfinite, vars(candidate).values())):
+        if not all(map(math.isfinite, candidate)):
             self.dropped_reference += 1
             return
         self.reference = candidate
