@@ -101,21 +101,23 @@ def cpu_per_period(step: Callable[[float], None], periods: int) -> float:
 
 
 @compiled
-def naive_period(p: LuGreConstants, chain: ChainConstants, state: State, command: float,
-                 load: float) -> State:
-    """Stage.step's period with plain backward Euler, NAIVE_SUBSTEPS sub-steps, no
-    extrapolation (compiled as the stage's is: the rows compare the integrators only)."""
-    constants = step_constants(p, PERIOD / NAIVE_SUBSTEPS)
-    force = applied_force(p, actuator_voltage(chain, command), load)
+def naive_period(p: tuple[float, ...], chain: tuple[bool | float, ...], state: State,
+                 command: float, load: float) -> State:
+    """Stage.step's period (plain tuples in, as piezo_sim.stage.stage_step's) with plain
+    backward Euler, NAIVE_SUBSTEPS sub-steps, no extrapolation: the rows compare the
+    integrators only."""
+    lugre = LuGreConstants(*p)
+    constants = step_constants(lugre, PERIOD / NAIVE_SUBSTEPS)
+    force = applied_force(lugre, actuator_voltage(ChainConstants(*chain), command), load)
     x, v, z = state
     for _ in range(NAIVE_SUBSTEPS):
-        x, v, z = frozen_step(constants, x, v, z, frozen_terms(p, x, v, z, force))
+        x, v, z = frozen_step(constants, x, v, z, frozen_terms(lugre, x, v, z, force))
     return x, v, z
 
 
 def naive_step(stage: Stage) -> Callable[[float], None]:
     """Stage.step and Stage.measure with :func:`naive_period` in place of the integrator."""
-    p, chain = stage.params.constants, stage.chain.constants
+    p, chain = tuple(stage.params.constants), tuple(stage.chain.constants)
 
     def step(command: float) -> None:
         stage.state = naive_period(p, chain, stage.state, command, stage.load_force)
@@ -156,28 +158,45 @@ def varied(size: int, duration: float) -> list[Scenario]:
     return out
 
 
+def timed(run: Callable[[], object], repeats: int = 1) -> tuple[float, float]:
+    """Median (CPU seconds of the process, its threads included; wall seconds) of run()."""
+    cpu, wall = [], []
+    for _ in range(repeats):
+        cpu0, wall0 = time.process_time(), time.perf_counter()
+        run()
+        cpu.append(time.process_time() - cpu0)
+        wall.append(time.perf_counter() - wall0)
+    return float(np.median(cpu)), float(np.median(wall))
+
+
 def bench_offline(args: argparse.Namespace) -> int:
-    # CPU time, as the plant's: on a shared machine wall time measures the other work too.
-    start = time.process_time()
-    simulate(scenario(args.duration))
-    scalar = time.process_time() - start
-    samples = round(args.duration / PERIOD)
+    # The first call of each kernel compiles it or loads it from numba's cache: timed apart.
     batch = varied(args.batch, args.batch_duration)
-    start = time.process_time()
-    simulate_batch(batch)
-    vector = time.process_time() - start
+    first_scalar = timed(lambda: simulate(scenario(0.01)))[1]
+    first_batch = timed(lambda: simulate_batch(batch[:2]))[1]
+    # The scalar loop in CPU time, as the plant's: on a shared machine wall time measures the
+    # other work too. The batch runs a thread a core, so its rate is samples per wall second
+    # (samples per CPU second beside it: the same on one core).
+    scalar_cpu, scalar_wall = timed(lambda: simulate(scenario(args.duration)), 5)
+    batch_cpu, batch_wall = timed(lambda: simulate_batch(batch), 3)
+    samples = round(args.duration / PERIOD)
     batch_samples = args.batch * round(args.batch_duration / PERIOD)
+    threads = min(os.cpu_count() or 1, args.batch)  # simulate_batch's: one a core
     rows = [
-        {"run": "one loop, scalar", "loops": 1, "samples_per_s": samples / scalar,
-         "x_real_time": args.duration / scalar, "target": "500x"},
-        {"run": f"naive sweep: {args.batch} scalar loops in turn", "loops": args.batch,
-         "samples_per_s": samples / scalar, "x_real_time": args.duration / scalar,
+        {"run": "one loop", "loops": 1, "threads": 1, "samples_per_s": samples / scalar_cpu,
+         "samples_per_cpu_s": samples / scalar_cpu, "x_real_time": args.duration / scalar_cpu,
+         "first_call_s": first_scalar, "target": "500x"},
+        {"run": f"naive sweep: {args.batch} loops in turn", "loops": args.batch, "threads": 1,
+         "samples_per_s": samples / scalar_cpu, "samples_per_cpu_s": samples / scalar_cpu,
+         "x_real_time": args.duration / scalar_cpu, "first_call_s": first_scalar,
          "target": "-"},
-        {"run": f"batch of {args.batch}", "loops": args.batch,
-         "samples_per_s": batch_samples / vector,
-         "x_real_time": args.batch * args.batch_duration / vector, "target": "2e6 samples/s"},
+        {"run": f"batch of {args.batch}", "loops": args.batch, "threads": threads,
+         "samples_per_s": batch_samples / batch_wall,
+         "samples_per_cpu_s": batch_samples / batch_cpu,
+         "x_real_time": args.batch * args.batch_duration / batch_wall,
+         "first_call_s": first_batch, "target": "2e6 samples/s"},
     ]
-    return finish("offline", rows, args.json)
+    return finish("offline", rows, args.json, scalar_wall_s=scalar_wall)
 
 
 # --- lockstep --------------------------------------------------------------------------------

@@ -399,6 +399,10 @@ class Controller:
         check_limits(cfg)
         self._take(cfg, AdaptiveGains.from_config(cfg))
         self.reset()
+        # Compile the step (or load it from numba's cache) now, not on the first sample: a
+        # step with dt < 0 runs the whole function's code and changes nothing.
+        packed_step(self._gains, self._loop, (0.0, 0.0, 0.0), 0.0, -1.0)
+        self.state_values()
 
     def _take(self, cfg: dict[str, Value], law: AdaptiveGains) -> None:
         """Make ``cfg`` the configuration, with the values the laws read every sample."""

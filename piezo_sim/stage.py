@@ -115,6 +115,9 @@ class Stage:
         self._params, self._chain = tuple(self.params.constants), tuple(self.chain.constants)
         self.load_force = 0.0
         self.reset()
+        # Compile the step (or load it from numba's cache) now, not in the first sample period.
+        stage_step(self._params, self._chain, self.state, 0.0, 0.0, 1e-3, self.substeps)
+        stage_measurement(self._chain, self.state[0], 0.0)
 
     def reset(self, command: float = 0.0) -> None:
         """Rest at the static equilibrium of ``command`` [V], no load, bristles relaxed, t = 0."""
