@@ -1,4 +1,4 @@
-"""ament_python package piezo_control: ROS 2 nodes plus the pure-Python core (piezo_sim)."""
+"""ament_python package piezo_control: ROS 2 nodes plus the core (piezo_sim), compiled by numba."""
 
 from glob import glob
 

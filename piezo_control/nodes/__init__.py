@@ -1,1 +1,1 @@
-"""ROS 2 nodes: thin shells around the pure-Python core (piezo_sim, piezo_control)."""
+"""ROS 2 nodes: thin shells around the core (piezo_sim, piezo_control)."""
