@@ -17,7 +17,6 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-import numba
 import numpy as np
 
 from piezo_control.control_laws import (
@@ -31,7 +30,7 @@ from piezo_control.control_laws import (
 from piezo_control.parameters import Value
 from piezo_control.waveforms import ReferencePoint, Waveform, WaveShape, reference_point
 from piezo_sim.jit import compiled, compiled_nogil
-from piezo_sim.lugre import LuGreConstants
+from piezo_sim.lugre import LuGreConstants, constants_of_row
 from piezo_sim.presets import Preset
 from piezo_sim.signal_chain import ChainConstants, measurement
 from piezo_sim.stage import noise_source, plant_step, rest_state
@@ -136,15 +135,15 @@ def simulate(scenario: Scenario) -> Run:
 
 @compiled_nogil
 def closed_loops(
-    params: numba.typed.List, chain: ChainConstants, substeps: int, gains: ControlGains,
+    params: np.ndarray, chain: ChainConstants, substeps: int, gains: ControlGains,
     loop: ControllerState, shape: WaveShape, loads: np.ndarray, noise: np.ndarray,
     period: float, out: np.ndarray, start: int, stop: int,
 ) -> None:
-    """:func:`closed_loop` for the plants ``params[start:stop]``, each with ``loads[i]``,
-    ``noise[i]`` and ``out[i]`` its own."""
+    """:func:`closed_loop` for the plants ``params[start:stop]`` (rows of LuGreConstants'
+    fields), each with ``loads[i]``, ``noise[i]`` and ``out[i]`` its own."""
     for i in range(start, stop):
-        closed_loop(params[i], chain, substeps, gains, loop, True, shape, loads[i], noise[i],
-                    period, out[i])
+        closed_loop(constants_of_row(params[i]), chain, substeps, gains, loop, True, shape,
+                    loads[i], noise[i], period, out[i])
 
 
 def simulate_batch(scenarios: Sequence[Scenario]) -> Run:
@@ -169,7 +168,7 @@ def simulate_batch(scenarios: Sequence[Scenario]) -> Run:
     time = np.arange(n) * period
     loads = np.stack([np.broadcast_to(load_at(s.load_steps, time), n) for s in scenarios])
     noise = np.stack([sensor_noise(s) for s in scenarios])
-    params = numba.typed.List([s.preset.lugre.constants for s in scenarios])
+    params = np.array([s.preset.lugre.constants for s in scenarios], dtype=float)
     out = np.empty((len(scenarios), n, COLUMNS))
     loads = loads.astype(float)
 

@@ -13,6 +13,8 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
+import numpy as np
+
 from piezo_sim.jit import compiled
 
 
@@ -32,6 +34,15 @@ class LuGreConstants(NamedTuple):
     sliding_h: float  # fc / sigma0 [m], eq. (3)
     stiction_excess_h: float  # (fs - fc) / sigma0 [m]
     stribeck_exponent: float  # -1 / vs^2 [s^2/m^2]
+
+
+@compiled
+def constants_of_row(row: np.ndarray) -> LuGreConstants:
+    """LuGreConstants from its fields in order, as one row of an array (the plants of a batch
+    are one array: numba takes it at once, where a list of tuples costs a compilation of the
+    list's machinery in every process)."""
+    return LuGreConstants(row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[7],
+                          row[8], row[9], row[10], row[11], row[12])
 
 
 @dataclass(frozen=True)
