@@ -91,26 +91,26 @@ def closed_loop(
     loop: ControllerState, closed: bool, shape: WaveShape, loads: np.ndarray,
     noise: np.ndarray, period: float, out: np.ndarray,
 ) -> None:
-    """Run len(out) samples from rest into ``out`` (samples x COLUMNS): at each, the sensor
+    """Run out.shape[1] samples from rest into ``out`` (COLUMNS x samples): at each, the sensor
     reads the stage (``noise``: unit draws), the controller steps on the reference at t = k T
     (``closed``; open loop: the reference is the command [V]), and the stage holds the command
     over the period under ``loads`` [N]."""
     state = rest_state(p, chain, 0.0)
-    for k in range(out.shape[0]):
+    for k in range(out.shape[1]):
         measured = measurement(chain, state[0], noise[k])
         reference = ReferencePoint(*reference_point(shape, k * period))
         if closed:
             loop = controller_step(gains, loop, reference, measured, period)
             u = loop.command
-            out[k, 0] = reference.position
+            out[0, k] = reference.position
             values = state_values(gains.adaptive_mode, loop)
             for j in range(len(values)):
-                out[k, 3 + j] = values[j]
+                out[3 + j, k] = values[j]
         else:
             u = reference.position
-            out[k, 0] = math.nan
-        out[k, 1] = measured
-        out[k, 2] = u
+            out[0, k] = math.nan
+        out[1, k] = measured
+        out[2, k] = u
         state = plant_step(p, chain, state, u, loads[k], period, substeps)
 
 
@@ -122,14 +122,13 @@ def simulate(scenario: Scenario) -> Run:
     n, period, preset = scenario.samples, scenario.period, scenario.preset
     time = np.arange(n) * period  # t_k = k T, as the nodes stamp them
     loads = np.broadcast_to(load_at(scenario.load_steps, time), n).astype(float)
-    out = np.zeros((n, COLUMNS))
+    out = np.zeros((COLUMNS, n))  # a row a signal: the Run's arrays without a copy
     closed = scenario.controller is not None
     closed_loop(preset.lugre.constants, preset.chain.constants, preset.substeps,
                 controller.gains, controller.loop, closed, scenario.waveform.shape, loads,
                 sensor_noise(scenario), period, out)
-    columns = out.T.copy()
-    state = dict(zip(STATE_FIELDS, columns[3:])) if closed else {}
-    return Run(time=time, reference=columns[0], displacement=columns[1], command=columns[2],
+    state = dict(zip(STATE_FIELDS, out[3:])) if closed else {}
+    return Run(time=time, reference=out[0], displacement=out[1], command=out[2],
                load_force=loads, state=state)
 
 
@@ -169,7 +168,7 @@ def simulate_batch(scenarios: Sequence[Scenario]) -> Run:
     loads = np.stack([np.broadcast_to(load_at(s.load_steps, time), n) for s in scenarios])
     noise = np.stack([sensor_noise(s) for s in scenarios])
     params = np.array([s.preset.lugre.constants for s in scenarios], dtype=float)
-    out = np.empty((len(scenarios), n, COLUMNS))
+    out = np.empty((len(scenarios), COLUMNS, n))
     loads = loads.astype(float)
 
     def run(start: int, stop: int) -> None:
@@ -182,6 +181,6 @@ def simulate_batch(scenarios: Sequence[Scenario]) -> Run:
     with ThreadPoolExecutor(len(shares)) as pool:
         for done in [pool.submit(run, a, b) for a, b in shares]:
             done.result()
-    columns = out.transpose(2, 1, 0)  # (COLUMNS, samples, N) views of the loops' rows
+    columns = out.transpose(1, 2, 0)  # (COLUMNS, samples, N) views of the loops' rows
     return Run(time=time, reference=columns[0], displacement=columns[1], command=columns[2],
                load_force=loads.T, state=dict(zip(STATE_FIELDS, columns[3:])))
