@@ -7,6 +7,12 @@ No fastmath: the compiled code keeps IEEE semantics, so it gives the numbers the
 gives (``NUMBA_DISABLE_JIT=1`` runs that source as it is; the tests compare the two).
 ``cache=True`` keeps the machine code in __pycache__ (or numba's user cache where that is not
 writable), so only the first start after an install or a change compiles.
+
+numba checks a cached function against its own file only (numba 0.68), not against the files
+of the functions it calls: after editing one of the core's modules, delete the ``*.nbi`` and
+``*.nbc`` files under piezo_sim/ and piezo_control/ (or run with an empty NUMBA_CACHE_DIR),
+or a caller in another module may keep the old code. An install replaces every file, so it
+invalidates them all.
 """
 
 from __future__ import annotations

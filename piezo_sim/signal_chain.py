@@ -27,6 +27,12 @@ def quantise(volts: float, low: float, high: float, lsb: float) -> float:
     return low + code * lsb
 
 
+@compiled
+def amplify(volts: float, gain: float, offset: float, low: float, high: float) -> float:
+    """A voltage amplifier: gain * volts + offset, clamped to the actuator's [low, high]."""
+    return clamp(gain * volts + offset, low, high)
+
+
 @dataclass(frozen=True)
 class Converter:
     """An ideal uniform converter of ``bits`` bits over [low, high] volts (D/A or A/D)."""
@@ -54,7 +60,7 @@ class Amplifier:
     high: float  # [V]
 
     def amplify(self, volts: float) -> float:
-        return clamp(self.gain * volts + self.offset, self.low, self.high)
+        return amplify(volts, self.gain, self.offset, self.low, self.high)
 
 
 @dataclass(frozen=True)
@@ -96,8 +102,8 @@ def actuator_voltage(chain: ChainConstants, command: float) -> float:
     if chain.dac_on:
         volts = quantise(volts, chain.dac_low, chain.dac_high, chain.dac_lsb)
     if chain.amplifier_on:
-        volts = clamp(chain.amplifier_gain * volts + chain.amplifier_offset,
-                      chain.amplifier_low, chain.amplifier_high)
+        volts = amplify(volts, chain.amplifier_gain, chain.amplifier_offset,
+                        chain.amplifier_low, chain.amplifier_high)
     return volts
 
 
