@@ -368,7 +368,9 @@ def packed_step(g: tuple, s: tuple, reference: tuple[float, float, float], x1: f
     """:func:`controller_step` on plain tuples: ``g`` is ControlGains' fields with the
     AdaptiveGains as a plain tuple, ``s`` :func:`packed` state."""
     gains = ControlGains(g[0], g[1], g[2], g[3], AdaptiveGains(*g[4]))
-    return packed(controller_step(gains, unpacked(s), ReferencePoint(*reference), x1, dt))
+    # floats whatever number types came: the state keeps one type, step after step
+    point = ReferencePoint(float(reference[0]), float(reference[1]), float(reference[2]))
+    return packed(controller_step(gains, unpacked(s), point, float(x1), float(dt)))
 
 
 @compiled
@@ -451,14 +453,14 @@ class Controller:
         estimate at x1, so no difference is taken across the gap, and seed the current law as
         in a mode switch, so its next output for (reference, x1) equals ``command``. Nothing
         was integrated while no samples came, so nothing is wound up."""
-        self.loop = self.loop._replace(started=True, velocity=0.0, command=command,
-                                       reference=reference, x1=x1)
+        self.loop = self.loop._replace(  # floats, the state's types
+            started=True, velocity=0.0, command=float(command),
+            reference=ReferencePoint(*map(float, reference)), x1=float(x1))
         self._align(self.config, self.gains.law)
 
     def step(self, reference: ReferencePoint, x1: float, dt: float) -> float:
         """One command from one sample (see :func:`controller_step`)."""
-        # floats whatever number type came: one compiled signature, one state type
-        self._loop = packed_step(self._gains, self._loop, tuple(reference), float(x1), float(dt))
+        self._loop = packed_step(self._gains, self._loop, tuple(reference), x1, dt)
         return self._loop[5]  # the command
 
     def state_values(self) -> tuple[float, ...]:

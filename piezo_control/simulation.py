@@ -165,11 +165,11 @@ def simulate_batch(scenarios: Sequence[Scenario]) -> Run:
     n, period, preset = first.samples, first.period, first.preset
     controller = Controller(first.controller)
     time = np.arange(n) * period
-    loads = np.stack([np.broadcast_to(load_at(s.load_steps, time), n) for s in scenarios])
+    loads = np.stack([np.broadcast_to(load_at(s.load_steps, time), n)
+                      for s in scenarios]).astype(float)
     noise = np.stack([sensor_noise(s) for s in scenarios])
     params = np.array([s.preset.lugre.constants for s in scenarios], dtype=float)
     out = np.empty((len(scenarios), COLUMNS, n))
-    loads = loads.astype(float)
 
     def run(start: int, stop: int) -> None:
         closed_loops(params, preset.chain.constants, preset.substeps, controller.gains,
