@@ -5,19 +5,44 @@ control_laws, simulation) is a plain function on floats and tuples, decorated on
 :data:`compiled`. The nodes, the offline loop and the batch all call those same functions.
 No fastmath: the compiled code keeps IEEE semantics, so it gives the numbers the Python source
 gives (``NUMBA_DISABLE_JIT=1`` runs that source as it is; the tests compare the two).
-``cache=True`` keeps the machine code in __pycache__ (or numba's user cache where that is not
-writable), so only the first start after an install or a change compiles.
+``cache=True`` keeps the machine code on disk, so only the first start after an install or a
+change compiles.
 
 numba checks a cached function against its own file only (numba 0.68), not against the files
-of the functions it calls: after editing one of the core's modules, delete the ``*.nbi`` and
-``*.nbc`` files under piezo_sim/ and piezo_control/ (or run with an empty NUMBA_CACHE_DIR),
-or a caller in another module may keep the old code. An install replaces every file, so it
-invalidates them all.
+of the functions it calls, so an edit of one module could leave its callers in another module
+running the old code. The cache therefore lives in a directory named by a hash of the core's
+sources (``~/.cache/piezo_control/numba-<hash>``): any change of them starts a fresh one. A
+``NUMBA_CACHE_DIR`` of the user's own is left as it is (and then holds that risk).
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
+from pathlib import Path
+
 import numba
+
+
+def cache_dir() -> Path:
+    """Where this version of the core keeps its compiled code: one directory per hash of the
+    sources of piezo_sim and piezo_control."""
+    digest = hashlib.sha256()
+    root = Path(__file__).resolve().parent.parent
+    for source in sorted([*root.glob("piezo_sim/*.py"), *root.glob("piezo_control/*.py")]):
+        digest.update(source.name.encode())
+        digest.update(source.read_bytes())
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "piezo_control" / f"numba-{digest.hexdigest()[:16]}"
+
+
+# Before the first decorator below: numba picks each function's cache place when decorated.
+if "NUMBA_CACHE_DIR" not in os.environ:
+    try:
+        cache_dir().mkdir(parents=True, exist_ok=True)
+        numba.config.CACHE_DIR = str(cache_dir())
+    except OSError:  # no writable home: numba's own places (beside the sources, or none)
+        pass
 
 compiled = numba.njit(cache=True)
 
