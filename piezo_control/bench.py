@@ -310,7 +310,7 @@ def measure_loop(duration: float, executor: str, load: bool, log_dir: Path,
     With ``activity``, that runs for the duration instead (returning figures of its own for
     the row), and the loop's figures of the QUIET seconds (at most ``duration``) before it come
     as ``before_*``."""
-    from std_msgs.msg import Float64
+    from sensor_msgs.msg import JointState
 
     from piezo_control.processes import config_file, running
     from piezo_control.ros_client import RosClient
@@ -328,13 +328,15 @@ def measure_loop(duration: float, executor: str, load: bool, log_dir: Path,
         with environment(PIEZO_EXECUTOR=executor, PIEZO_REALTIME=str(int(realtime)),
                          ROS_DOMAIN_ID=domain), \
                 running(nodes, log_dir=log_dir) as processes:
-            # Started once a command comes: the graph's counts can still hold the previous
-            # case's endpoints (then a slow start-up was measured from its import on, and the
-            # plant, stopped before it ran, wrote no timing file).
-            client, commands = RosClient("piezo_bench"), []
+            # Started once a sample comes (the plant samples once a command has come; a
+            # waiting controller repeats its 0 V, so a command alone says nothing): the graph's
+            # counts can still hold the previous case's endpoints (then a slow start-up was
+            # measured from its import on, and the plant, stopped before it ran, wrote no
+            # timing file).
+            client, samples = RosClient("piezo_bench"), []
             try:
-                client.node.create_subscription(Float64, "/voltage_command", commands.append, 10)
-                if not client.spin_until(lambda: len(commands) > 0, 60.0):
+                client.node.create_subscription(JointState, "/displacement", samples.append, 10)
+                if not client.spin_until(lambda: len(samples) > 0, 60.0):
                     raise RuntimeError(f"loop did not start; see {log_dir}")
             finally:
                 client.close()
