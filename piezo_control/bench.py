@@ -173,6 +173,16 @@ def timed(run: Callable[[], object], repeats: int = 1) -> tuple[float, float]:
     return float(np.median(cpu)), float(np.median(wall))
 
 
+def pure_python_seconds(duration: float) -> float:
+    """CPU seconds of the scalar loop run as the Python source it is compiled from
+    (NUMBA_DISABLE_JIT=1, in a process of its own: numba reads it at import)."""
+    code = ("import time; from piezo_control import bench; s = bench.scenario(%r);"
+            " t = time.process_time(); bench.simulate(s); print(time.process_time() - t)")
+    done = subprocess.run([sys.executable, "-c", code % duration], capture_output=True,
+                          text=True, check=True, env={**os.environ, "NUMBA_DISABLE_JIT": "1"})
+    return float(done.stdout.split()[-1])
+
+
 def bench_offline(args: argparse.Namespace) -> int:
     # The first call of each kernel compiles it or loads it from numba's cache: timed apart.
     batch = varied(args.batch, args.batch_duration)
@@ -183,6 +193,9 @@ def bench_offline(args: argparse.Namespace) -> int:
     # (samples per CPU second beside it: the same on one core).
     scalar_cpu, scalar_wall = timed(lambda: simulate(scenario(args.duration)), 5)
     batch_cpu, batch_wall = timed(lambda: simulate_batch(batch), 3)
+    sweep_cpu, sweep_wall = timed(lambda: [simulate(one) for one in batch])
+    pure_duration = min(args.duration, 2.0)  # about 1 s of CPU a simulated second
+    pure_cpu = pure_python_seconds(pure_duration)
     samples = round(args.duration / PERIOD)
     batch_samples = args.batch * round(args.batch_duration / PERIOD)
     threads = min(os.cpu_count() or 1, args.batch)  # simulate_batch's: one a core
@@ -190,9 +203,14 @@ def bench_offline(args: argparse.Namespace) -> int:
         {"run": "one loop", "loops": 1, "threads": 1, "samples_per_s": samples / scalar_cpu,
          "samples_per_cpu_s": samples / scalar_cpu, "x_real_time": args.duration / scalar_cpu,
          "first_call_s": first_scalar, "target": "500x"},
+        {"run": "naive: the same source not compiled (NUMBA_DISABLE_JIT=1)", "loops": 1,
+         "threads": 1, "samples_per_s": round(pure_duration / PERIOD) / pure_cpu,
+         "samples_per_cpu_s": round(pure_duration / PERIOD) / pure_cpu,
+         "x_real_time": pure_duration / pure_cpu, "first_call_s": None, "target": "-"},
         {"run": f"naive sweep: {args.batch} loops in turn", "loops": args.batch, "threads": 1,
-         "samples_per_s": samples / scalar_cpu, "samples_per_cpu_s": samples / scalar_cpu,
-         "x_real_time": args.duration / scalar_cpu, "first_call_s": first_scalar,
+         "samples_per_s": batch_samples / sweep_wall,
+         "samples_per_cpu_s": batch_samples / sweep_cpu,
+         "x_real_time": args.batch * args.batch_duration / sweep_wall, "first_call_s": None,
          "target": "-"},
         {"run": f"batch of {args.batch}", "loops": args.batch, "threads": threads,
          "samples_per_s": batch_samples / batch_wall,
