@@ -1,7 +1,9 @@
 """Timing probe of the plant for `piezo bench loop` (plant parameter ``timing_output``).
 
 Records, on the monotonic clock of the plant's process, when each sample was taken (its tick)
-and when each voltage_command arrived there; writes both to an .npz when the process exits.
+and when each voltage_command arrived there (the plant's own command callback calls
+``arrived``: a subscription of its own would be a second delivery of every command, work the
+plant does not do without the probe); writes both to an .npz when the process exits.
 The n-th command answers the n-th sample (the controller answers every sample once, in
 order), which is how the benchmark pairs them for the latency.
 """
@@ -15,18 +17,13 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from rclpy.node import Node
-from std_msgs.msg import Float64
 
 
 class TimingProbe:
-    def __init__(self, node: Node, path: str) -> None:
+    def __init__(self, path: str) -> None:
         self.path = path
         self.ticks = array("d")
         self.arrivals = array("d")
-        # Its own subscription, so the plant's callback stays as it is; same process and
-        # executor, so an arrival is seen when the plant's own callback sees it.
-        node.create_subscription(Float64, "voltage_command", self._on_command, 10)
         atexit.register(self.save)
 
     def wrap(self, tick: Callable[[int, Any], None]) -> Callable[[int, Any], None]:
@@ -35,8 +32,8 @@ class TimingProbe:
             tick(k, stamp)
         return timed
 
-    def _on_command(self, msg: Float64) -> None:
-        self.arrivals.append(time.monotonic())
+    def arrived(self, now: float) -> None:
+        self.arrivals.append(now)
 
     def save(self) -> None:
         np.savez(self.path, ticks=np.frombuffer(self.ticks), arrivals=np.frombuffer(self.arrivals))

@@ -131,8 +131,9 @@ class PlantNode(ros_common.PiezoNode):
                 self.create_service(Trigger, "~/run_episode", self._on_run_episode)
         else:
             self.loop = ros_common.DeadlineLoop(self, float(values["rate"]), self._tick)
-        if values["timing_output"]:
-            self.loop.tick = TimingProbe(self, str(values["timing_output"])).wrap(self.loop.tick)
+        self.probe = TimingProbe(str(values["timing_output"])) if values["timing_output"] else None
+        if self.probe is not None:
+            self.loop.tick = self.probe.wrap(self.loop.tick)
 
     def run(self, executor: Executor, stop: ros_common.StopFlag) -> None:
         if (isinstance(self.loop, ros_common.DeadlineLoop)
@@ -177,7 +178,10 @@ class PlantNode(ros_common.PiezoNode):
                      * float(self.params.values["rate"]))
 
     def _on_command(self, msg: Float64) -> None:
-        self.input.receive(msg.data, time.monotonic())
+        now = time.monotonic()
+        self.input.receive(msg.data, now)
+        if self.probe is not None:
+            self.probe.arrived(now)
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         if isinstance(self.loop, LockstepLoop) and self.loop.running:
