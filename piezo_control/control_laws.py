@@ -401,10 +401,21 @@ class Controller:
         check_limits(cfg)
         self._take(cfg, AdaptiveGains.from_config(cfg))
         self.reset()
-        # Compile the step (or load it from numba's cache) now, not on the first sample: a
-        # step with dt < 0 runs the whole function's code and changes nothing.
+        self._compile()
+
+    def _compile(self) -> None:
+        """Compile (or load from numba's cache) now whatever a sample, a parameter change, a
+        mode switch or a resume will call, with the types they call it with: a first call in
+        the loop stalls the controller for the load (the first switch to adaptive took 14 ms
+        with the cache, samples lost meanwhile) or for the compile (seconds). Nothing changes:
+        a step with dt < 0 runs the whole function's code and holds; the rest is discarded."""
+        s, law, cfg = self.loop, self.gains.law, self.config
         packed_step(self._gains, self._loop, (0.0, 0.0, 0.0), 0.0, -1.0)
         self.state_values()
+        adaptive_align(s.estimates, s.command, s.reference, s.x1, s.velocity, law)
+        integrator = pi_align(s.command, 0.0, float(cfg["kp"]), float(cfg["ki"]),
+                              float(cfg["period"]))
+        finite_state(s._replace(estimates=project(s.estimates, law), integrator=integrator))
 
     def _take(self, cfg: dict[str, Value], law: AdaptiveGains) -> None:
         """Make ``cfg`` the configuration, with the values the laws read every sample."""
