@@ -131,8 +131,14 @@ class DisplacementInput:
             if gap <= MAX_GAP_PERIODS * self.period:
                 dt = gap
         self.previous_ns = stamp_ns
-        self.resuming = self.watchdog.feed(now)
+        self.resuming = self.watchdog.feed(now) or self.resuming
         return x1, dt
+
+    def unheard(self) -> None:
+        """An accepted sample whose command would reach no one (no subscriber of the commands
+        yet): the law does not run on it, and the first command heard resumes from the safe
+        output as after an outage, so nothing winds up against a stage it does not drive."""
+        self.resuming = True
 
     def command(self, reference: ReferencePoint, x1: float, dt: float) -> float:
         """The command for an accepted sample; the first after an outage resumes bumplessly

@@ -55,6 +55,10 @@ class ControllerNode(ros_common.PiezoNode):
         self.now = self._sim_now if self.sim_time else time.monotonic
         self.references = ReferenceBuffer()
         self.pending: JointState | None = None
+        # In real time the law runs once voltage_command has a subscriber: a controller (re)started
+        # into a running loop hears samples before the plant hears it, and would wind up against
+        # a stage its commands do not reach. (In lockstep the plant's links match first.)
+        self.heard = self.sim_time
         self.input = self._new_input()
         self.dropped_reference = 0
         self.command_publisher = self.create_publisher(Float64, "voltage_command", STREAM_DEPTH)
@@ -125,6 +129,10 @@ class ControllerNode(ros_common.PiezoNode):
         if sample is None:
             return  # malformed, duplicate or out of order: counted, never acted on
         x1, dt = sample
+        if not self.heard and not self._heard():
+            self.input.unheard()
+            self._publish(self.input.safe_output, msg)
+            return
         # Until a reference arrives, hold the stage where the first sample found it: a fixed
         # target, so the integrator and the estimates cannot drift (following x1 would).
         if self.reference is None:
@@ -134,13 +142,24 @@ class ControllerNode(ros_common.PiezoNode):
         else:  # the latest reference, advanced to this sample's instant
             ahead = (stamp_ns - self.reference_stamp_ns) * 1e-9
             reference = self.reference.extrapolated(min(max(ahead, 0.0), MAX_EXTRAPOLATION))
-        u = self.input.command(reference, x1, dt)
-        self.command_message.data = u
+        self._publish(self.input.command(reference, x1, dt), msg)
+
+    def _publish(self, command: float, sample: JointState) -> None:
+        self.command_message.data = command
         self.command_publisher.publish(self.command_message)
         # One message object reused: the names are converted once, not on every sample.
         self.state_message.position = self.controller.state_values()
-        self.state_message.header.stamp = msg.header.stamp
+        self.state_message.header.stamp = sample.header.stamp
         self.state_publisher.publish(self.state_message)
+
+    def _heard(self) -> bool:
+        self.heard = self.command_publisher.get_subscription_count() > 0
+        if self.heard:
+            self.get_logger().info("voltage_command has a subscriber: the law runs")
+        elif not self.input.samples and not self.input.resuming:
+            self.get_logger().info("no subscriber of voltage_command yet: holding"
+                                   f" {self.input.safe_output:g} V, the law waits")
+        return self.heard
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self.controller.reset()

@@ -1,0 +1,87 @@
+"""A controller (re)started into a running loop hears samples before anyone hears its commands:
+until voltage_command has a subscriber the law must not run (it would wind up against a stage
+its commands do not reach), and once one comes it starts from the safe 0 V without a jump.
+
+Real processes: controller and reference generator on a ROS domain of their own; this process
+plays the plant, publishing displacement, and subscribes to voltage_command only midway."""
+
+from __future__ import annotations
+
+import random
+import time
+from pathlib import Path
+
+import numpy as np
+from ros_helpers import ROOT, STARTUP_TIMEOUT
+
+HOLD = 50e-6  # [m] the constant reference; the "stage" stays at 0, so the error is 50 um
+
+
+def test_law_waits_for_a_command_subscriber_then_starts_from_0V(
+        ros_env: dict[str, str], tmp_path: Path) -> None:
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+
+    from piezo_control.processes import start_node, stop
+    from piezo_control.ros_client import RosClient
+
+    domain = random.randint(201, 232)  # not the session's: no other test's subscriptions
+    env = dict(ros_env, ROS_DOMAIN_ID=str(domain))
+    params = ["--params-file", str(ROOT / "config" / "px300_demo.yaml")]
+    nodes = [start_node("reference_generator",
+                        [*params, "-p", "waveform:=constant", "-p", f"offset:={HOLD}"], env,
+                        tmp_path / "reference_generator.log"),
+             start_node("controller", params, env, tmp_path / "controller.log")]
+    client = RosClient("piezo_link_test", domain_id=domain)
+    try:
+        states: list[tuple[float, float, float]] = []  # reference, command, integrator
+
+        def keep(msg: JointState) -> None:
+            values = dict(zip(msg.name, msg.position))
+            states.append((values["reference"], values["command"], values["integrator"]))
+
+        client.node.create_subscription(JointState, "/controller_state", keep, 1000)
+        displacement = client.node.create_publisher(JointState, "/displacement", 1000)
+        sample = JointState(name=["stage"], position=[0.0])
+        k = 0
+
+        def publish_for(seconds: float) -> None:
+            """Samples at about 1 kHz (stamps 1 ms apart), spinning between them."""
+            nonlocal k
+            start, n = time.monotonic(), 0
+            while time.monotonic() - start < seconds:
+                k, n = k + 1, n + 1
+                sample.header.stamp.sec, sample.header.stamp.nanosec = divmod(k * 1_000_000,
+                                                                              10**9)
+                displacement.publish(sample)
+                client.spin_once(max(0.0, start + n * 1e-3 - time.monotonic()))
+
+        log = tmp_path / "controller.log"
+        for _ in range(round(STARTUP_TIMEOUT)):  # until the controller takes samples
+            publish_for(1.0)
+            if "the law waits" in log.read_text():
+                break
+        publish_for(1.0)  # the reference generator's 50 um reaches it meanwhile
+        unheard = np.array(states)
+        assert unheard.shape[0] > 500, log.read_text()
+        # nobody heard it: 0 V and nothing integrated, 50 um of error notwithstanding
+        assert np.all(unheard[:, 1] == 0.0) and np.all(unheard[:, 2] == 0.0)
+
+        commands: list[float] = []
+        client.node.create_subscription(Float64, "/voltage_command",
+                                        lambda m: commands.append(m.data), 1000)
+        states.clear()
+        publish_for(1.0)
+        heard = np.array(states)
+        running = np.flatnonzero(heard[:, 1] != 0.0)
+        assert running.size > 100 and commands  # the law runs, and its commands arrive
+        first = running[0]
+        assert abs(heard[first, 0] - HOLD) < 1e-12  # on the reference it had all along
+        # resumed from 0 V (its first output 0 V, then ki e dt = 0.21 V a sample at 50 um), not
+        # started afresh (kp e + ki e dt = 0.83 V at once)
+        assert abs(heard[first, 1]) < 0.5
+        assert np.max(np.abs(np.diff(heard[first - 1:, 1]))) < 1.0  # per-sample steps, no jump
+    finally:
+        client.close()
+        for node in nodes:
+            stop(node)
