@@ -34,11 +34,12 @@ def test_law_waits_for_a_command_subscriber_then_starts_from_0V(
              start_node("controller", params, env, tmp_path / "controller.log")]
     client = RosClient("piezo_link_test", domain_id=domain)
     try:
-        states: list[tuple[float, float, float]] = []  # reference, command, integrator
+        states: list[tuple[float, ...]] = []  # reference, command, integrator, stamp [s]
 
         def keep(msg: JointState) -> None:
             values = dict(zip(msg.name, msg.position))
-            states.append((values["reference"], values["command"], values["integrator"]))
+            states.append((values["reference"], values["command"], values["integrator"],
+                           msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec))
 
         client.node.create_subscription(JointState, "/controller_state", keep, 1000)
         displacement = client.node.create_publisher(JointState, "/displacement", 1000)
@@ -80,7 +81,10 @@ def test_law_waits_for_a_command_subscriber_then_starts_from_0V(
         # resumed from 0 V (its first output 0 V, then ki e dt = 0.21 V a sample at 50 um), not
         # started afresh (kp e + ki e dt = 0.83 V at once)
         assert abs(heard[first, 1]) < 0.5
-        assert np.max(np.abs(np.diff(heard[first - 1:, 1]))) < 1.0  # per-sample steps, no jump
+        # then the law's own steps, per sample period (a row this process or the controller
+        # missed spans several: the integrator integrates over the stamps' interval)
+        periods = np.maximum(1.0, np.round(np.diff(heard[first - 1:, 3]) / 1e-3))
+        assert np.max(np.abs(np.diff(heard[first - 1:, 1])) / periods) < 0.5
     finally:
         client.close()
         for node in nodes:
