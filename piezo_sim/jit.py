@@ -11,17 +11,22 @@ change compiles.
 numba checks a cached function against its own file only (numba 0.68), not against the files
 of the functions it calls, so an edit of one module could leave its callers in another module
 running the old code. The cache therefore lives in a directory named by a hash of the core's
-sources (``~/.cache/piezo_control/numba-<hash>``): any change of them starts a fresh one. A
-``NUMBA_CACHE_DIR`` of the user's own is left as it is (and then holds that risk).
+sources (``~/.cache/piezo_control/numba-<hash>``): any change of them starts a fresh one, and
+those of other versions go once they are a month old (:func:`prune`). A ``NUMBA_CACHE_DIR``
+of the user's own is left as it is (and then holds that risk).
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import shutil
+import time
 from pathlib import Path
 
 import numba
+
+STALE_CACHE = 30 * 86400.0  # [s] without a new entry: another version's cache is removed
 
 
 def cache_dir() -> Path:
@@ -36,11 +41,20 @@ def cache_dir() -> Path:
     return base / "piezo_control" / f"numba-{digest.hexdigest()[:16]}"
 
 
+def prune(current: Path, unused_for: float = STALE_CACHE) -> None:
+    """Remove the cache directories of other versions of the core that got no new entry for
+    ``unused_for`` seconds (one that is still in use only compiles again, once)."""
+    for other in current.parent.glob("numba-*"):
+        if other != current and time.time() - other.stat().st_mtime > unused_for:
+            shutil.rmtree(other, ignore_errors=True)
+
+
 # Before the first decorator below: numba picks each function's cache place when decorated.
 if "NUMBA_CACHE_DIR" not in os.environ:
     try:
         cache_dir().mkdir(parents=True, exist_ok=True)
         numba.config.CACHE_DIR = str(cache_dir())
+        prune(cache_dir())
     except OSError:  # no writable home: numba's own places (beside the sources, or none)
         pass
 

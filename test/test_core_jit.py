@@ -8,6 +8,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -34,3 +35,18 @@ def test_an_edit_of_any_core_module_moves_the_cache(tmp_path: Path) -> None:
     with open(tree / "piezo_sim" / "signal_chain.py", "a") as source:  # a callee of stage.py
         source.write("# edited\n")
     assert cache_place(tree, tmp_path / "cache")[0] != first[0]
+
+
+def test_other_versions_caches_go_once_a_month_old(tmp_path: Path) -> None:
+    tree = tmp_path / "tree"
+    for package in ("piezo_sim", "piezo_control"):
+        shutil.copytree(ROOT / package, tree / package,
+                        ignore=shutil.ignore_patterns("__pycache__"))
+    versions = tmp_path / "cache" / "piezo_control"
+    old, recent = versions / "numba-0000000000000000", versions / "numba-1111111111111111"
+    for other in (old, recent):
+        (other / "piezo_sim").mkdir(parents=True)
+    month = time.time() - 31 * 86400
+    os.utime(old, (month, month))
+    current = Path(cache_place(tree, tmp_path / "cache")[0])
+    assert current.is_dir() and recent.is_dir() and not old.exists()
