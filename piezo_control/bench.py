@@ -46,6 +46,7 @@ NAIVE_SUBSTEPS = 10  # plain backward Euler: 0.08 % on Fig. 2 (piezo_sim.stage's
 WARMUP = 2.0  # [s] of a running loop before the loop benchmark measures
 QUIET = 5.0  # [s] of the loop measured before a storm, to compare with
 STORM_RATE = 200.0  # [1/s] atomic parameter sets (issue 5's storm)
+STORM_FACTORS = (0.5, 0.75, 1.0, 1.25)  # the storm's kp values, times the running kp
 # The demo's adaptive gains (config/px300_demo.yaml), the loop the offline figures run.
 ADAPTIVE = dict(mode="adaptive", voltage_min=-7.5, voltage_max=7.5, regressor="desired",
                 ke_initial=10.431, theta0_initial=8.149, theta1_initial=651958.0,
@@ -411,46 +412,72 @@ def bench_loop(args: argparse.Namespace) -> int:
     return finish("loop", rows, args.json, targets=targets, logs=str(log_dir))
 
 
-def parameter_storm(duration: float) -> dict[str, Any]:
-    """STORM_RATE atomic (kp, ki) sets a second on /controller for ``duration`` seconds, as
-    test_ros_faults' storm test sends them (kp cycling through four values, ki = R kp), then
-    the gains put back. Figures: sets sent and answered, and the round trip of each answer."""
-    from rcl_interfaces.msg import Parameter
-    from rcl_interfaces.srv import SetParametersAtomically
+class ParameterStorm:
+    """Issue 5's parameter storm on a running /controller: atomic sets of (kp, ki = R kp), kp
+    cycling through STORM_FACTORS of its value (R: the current ki / kp, so every set is one
+    pair of a known ratio and a torn one shows). For `piezo bench storm` and test_ros_faults."""
 
-    from piezo_control.ros_client import RosClient, to_parameter_value
+    def __init__(self, client: Any) -> None:
+        from rcl_interfaces.srv import SetParametersAtomically
+
+        self.client = client
+        self.original = client.get_parameters("/controller", ["kp", "ki"])
+        self.ratio = float(self.original["ki"]) / float(self.original["kp"])
+        self.kps = [float(self.original["kp"]) * f for f in STORM_FACTORS]
+        self.service = client.node.create_client(SetParametersAtomically,
+                                                 "/controller/set_parameters_atomically")
+        if not client.spin_until(self.service.service_is_ready, 10.0):
+            raise RuntimeError("/controller/set_parameters_atomically is not available")
+
+    def send(self, total: int, rate: float = STORM_RATE,
+             answered: Callable[[float], None] | None = None) -> list[Any]:
+        """``total`` sets at ``rate`` a second, spinning between them; their futures.
+        ``answered`` gets each answer's round trip [s] as it comes."""
+        from rcl_interfaces.msg import Parameter
+        from rcl_interfaces.srv import SetParametersAtomically
+
+        from piezo_control.ros_client import to_parameter_value
+
+        futures: list[Any] = []
+        start = time.monotonic()
+        while (k := len(futures)) < total:
+            due = start + k / rate
+            if time.monotonic() < due:
+                self.client.spin_once(min(due - time.monotonic(), 0.005))
+                continue
+            kp = self.kps[k % len(self.kps)]
+            request = SetParametersAtomically.Request(parameters=[
+                Parameter(name="kp", value=to_parameter_value(kp)),
+                Parameter(name="ki", value=to_parameter_value(self.ratio * kp))])
+            sent = time.monotonic()
+            futures.append(self.service.call_async(request))
+            if answered is not None:
+                futures[-1].add_done_callback(
+                    lambda _, sent=sent: answered(time.monotonic() - sent))
+        return futures
+
+    def close(self) -> None:
+        """The gains put back as they were."""
+        self.client.set_or_raise("/controller", self.original)
+        self.client.node.destroy_client(self.service)
+
+
+def parameter_storm(duration: float) -> dict[str, Any]:
+    """STORM_RATE sets a second of a ParameterStorm for ``duration`` seconds. Figures: sets
+    sent and answered, and the round trip of each answer."""
+    from piezo_control.ros_client import RosClient
 
     client = RosClient("piezo_bench_storm")
     try:
-        original = client.get_parameters("/controller", ["kp", "ki"])
-        ratio = float(original["ki"]) / float(original["kp"])
-        kps = [float(original["kp"]) * f for f in (0.5, 0.75, 1.0, 1.25)]
-        service = client.node.create_client(SetParametersAtomically,
-                                            "/controller/set_parameters_atomically")
-        if not client.spin_until(service.service_is_ready, 10.0):
-            raise RuntimeError("/controller/set_parameters_atomically is not available")
-        total, start = round(duration * STORM_RATE), time.monotonic()
-        sent: list[float] = []
-        answered: list[float] = []
-        while (k := len(sent)) < total:
-            due = start + k / STORM_RATE
-            if time.monotonic() < due:
-                client.spin_once(min(due - time.monotonic(), 0.005))
-                continue
-            kp = kps[k % len(kps)]
-            request = SetParametersAtomically.Request(parameters=[
-                Parameter(name="kp", value=to_parameter_value(kp)),
-                Parameter(name="ki", value=to_parameter_value(ratio * kp))])
-            sent.append(time.monotonic())
-            future = service.call_async(request)
-            future.add_done_callback(
-                lambda _, sent_at=sent[-1]: answered.append(time.monotonic() - sent_at))
-        client.spin_until(lambda: len(answered) == total, 5.0)
-        client.set_or_raise("/controller", original)
+        storm = ParameterStorm(client)
+        total, round_trips = round(duration * STORM_RATE), []
+        storm.send(total, answered=round_trips.append)
+        client.spin_until(lambda: len(round_trips) == total, 5.0)
+        storm.close()
     finally:
         client.close()
-    rtt = np.array(answered) * 1e3
-    return {"sets": total, "answered": len(answered),
+    rtt = np.array(round_trips) * 1e3
+    return {"sets": total, "answered": len(round_trips),
             "set_rtt_p50_ms": float(np.percentile(rtt, 50)) if rtt.size else math.nan,
             "set_rtt_p99_ms": float(np.percentile(rtt, 99)) if rtt.size else math.nan}
 

@@ -217,40 +217,23 @@ def test_parameter_storm_no_torn_sets_and_few_stale_samples(system: System) -> N
     """200 atomic sets a second for 10 s, each a pair (kp, ki = R kp) of several kp. Every
     sample's effective gains, recovered from controller_state (kp = (command - integrator) /
     error, ki = its integrator step / (error dt)), must come from one pair: ki / kp = R."""
-    from rcl_interfaces.msg import Parameter
-    from rcl_interfaces.srv import SetParametersAtomically
-
-    from piezo_control.ros_client import to_parameter_value
+    from piezo_control.bench import ParameterStorm
 
     client, diag = system.client, system.diagnostics
-    original = client.get_parameters("/controller", ["kp", "ki"])
-    ratio = float(original["ki"]) / float(original["kp"])
-    kps = [float(original["kp"]) * f for f in (0.5, 0.75, 1.0, 1.25)]
-    service = client.node.create_client(SetParametersAtomically,
-                                        "/controller/set_parameters_atomically")
-    assert client.spin_until(service.service_is_ready, 5.0)
+    storm = ParameterStorm(client)
+    ratio, kps = storm.ratio, storm.kps
     quiet = counts(diag.fresh(client, "/plant"))
     plant_before = counts(diag.fresh(client, "/plant"))  # about 1 s without the storm
     system.state.take()
-    futures, start = [], time.monotonic()
-    while (k := len(futures)) < 2000:
-        due = start + k / 200.0
-        if time.monotonic() < due:
-            client.spin_once(min(due - time.monotonic(), 0.005))
-            continue
-        kp = kps[k % len(kps)]
-        request = SetParametersAtomically.Request(parameters=[
-            Parameter(name="kp", value=to_parameter_value(kp)),
-            Parameter(name="ki", value=to_parameter_value(ratio * kp))])
-        futures.append(service.call_async(request))
+    start = time.monotonic()
+    futures = storm.send(2000, 200.0)
     elapsed = time.monotonic() - start
     # Wait for the answers; some are lost when this busy process overruns its queue of 10.
     client.spin_until(lambda: all(f.done() for f in futures), 5.0)
     answered = [f.result().result.successful for f in futures if f.done()]
     stamps, state = system.state.take()
     plant_after = counts(diag.fresh(client, "/plant"))
-    client.set_or_raise("/controller", original)
-    client.node.destroy_client(service)
+    storm.close()
 
     assert len(answered) > 0.8 * len(futures) and all(answered)
     command, integrator, error = state["command"], state["integrator"], state["error"]
