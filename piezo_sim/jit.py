@@ -52,9 +52,10 @@ def prune(current: Path, unused_for: float = STALE_CACHE) -> None:
 # Before the first decorator below: numba picks each function's cache place when decorated.
 if "NUMBA_CACHE_DIR" not in os.environ:
     try:
-        cache_dir().mkdir(parents=True, exist_ok=True)
-        numba.config.CACHE_DIR = str(cache_dir())
-        prune(cache_dir())
+        _cache = cache_dir()  # hashes every source file: once
+        _cache.mkdir(parents=True, exist_ok=True)
+        numba.config.CACHE_DIR = str(_cache)
+        prune(_cache)
     except OSError:  # no writable home: numba's own places (beside the sources, or none)
         pass
 

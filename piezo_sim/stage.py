@@ -112,6 +112,7 @@ class Stage:
         self.chain = preset.chain
         self.substeps = preset.substeps
         self._gauss = noise_source(seed)
+        self._noisy = self.chain.noisy  # read every sample: once here, not as a property
         self._params, self._chain = tuple(self.params.constants), tuple(self.chain.constants)
         self.load_force = 0.0
         self.reset()
@@ -138,7 +139,7 @@ class Stage:
 
     def measure(self) -> float:
         """The sensor reading now [m], from the sensor's zero (mid-travel on px300)."""
-        noise = self._gauss() if self.chain.noisy else 0.0
+        noise = self._gauss() if self._noisy else 0.0
         return stage_measurement(self._chain, self.state[0], noise)
 
     @property

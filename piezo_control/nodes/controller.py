@@ -129,10 +129,16 @@ class ControllerNode(ros_common.PiezoNode):
         if sample is None:
             return  # malformed, duplicate or out of order: counted, never acted on
         x1, dt = sample
-        if not self.heard and not self._heard():
-            self.input.unheard()
-            self._publish(self.input.safe_output, msg)
-            return
+        if not self.heard:
+            self.heard = self.command_publisher.get_subscription_count() > 0
+            if not self.heard:
+                if not self.input.resuming:  # the first such sample
+                    self.get_logger().info("no subscriber of voltage_command yet: holding"
+                                           f" {self.input.safe_output:g} V, the law waits")
+                self.input.unheard()
+                self._publish(self.input.safe_output, msg)
+                return
+            self.get_logger().info("voltage_command has a subscriber: the law runs")
         # Until a reference arrives, hold the stage where the first sample found it: a fixed
         # target, so the integrator and the estimates cannot drift (following x1 would).
         if self.reference is None:
@@ -151,15 +157,6 @@ class ControllerNode(ros_common.PiezoNode):
         self.state_message.position = self.controller.state_values()
         self.state_message.header.stamp = sample.header.stamp
         self.state_publisher.publish(self.state_message)
-
-    def _heard(self) -> bool:
-        self.heard = self.command_publisher.get_subscription_count() > 0
-        if self.heard:
-            self.get_logger().info("voltage_command has a subscriber: the law runs")
-        elif not self.input.samples and not self.input.resuming:
-            self.get_logger().info("no subscriber of voltage_command yet: holding"
-                                   f" {self.input.safe_output:g} V, the law waits")
-        return self.heard
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self.controller.reset()
