@@ -52,11 +52,6 @@ IDLE_TIMEOUT = 0.1  # [s] longest wait of an event-driven node (bounds the react
 # plant's samples need as well, and a preempted normal-priority writer held it for up to 0.3 s
 # (stale 1.2-1.6 % -> 0.08-0.33 %, period deviation p99 0.74-0.77 -> 0.06-0.11 ms).
 REALTIME_PRIORITY = {"plant": 50, "controller": 49, "reference_generator": 40}
-# Where in the period the real-time loops tick (DeadlineLoop's phase): the reference generator
-# half a period after the plant's samples, so that its references reach the controller between
-# two samples, not just before one (the controller would handle the reference first and the
-# sample's command would leave later).
-LOOP_PHASES = {"plant": 0.0, "reference_generator": 0.5}
 # The nodes that keep the CPUs awake with PIEZO_REALTIME=1 (start_idle_pollers): the two whose
 # wake-ups make the sample -> command -> step path, which may run on two machines.
 IDLE_POLL_NODES = ("plant", "controller")
@@ -144,30 +139,22 @@ class DeadlineLoop:
     skips the missed ticks instead of bursting through them; ``skipped`` counts them.
     ``precise=False`` drops the short waits before each deadline: less CPU, wake-ups up to the
     scheduler's latency late (enough for a node whose output carries its own time).
-    ``phase`` (a fraction of the period) puts t0 where the monotonic clock, which the processes
-    of one machine share, reads phase * period past a multiple of the period: loops of equal
-    rates then keep fixed offsets from each other (see LOOP_PHASES).
     """
 
     def __init__(
         self, node: Node, rate: float, tick: Callable[[int, Time], None], max_lag: int = 10,
-        precise: bool = True, phase: float | None = None,
+        precise: bool = True,
     ) -> None:
         self.node = node
         self.period = 1.0 / rate
         self.tick = tick
         self.max_lag = max_lag
         self.fine_window = FINE_WINDOW if precise else 0.0
-        self.phase = phase
         self.skipped = 0
 
     def run(self, executor: Executor, stop: StopFlag) -> None:
-        now, clock_now = time.monotonic(), self.node.get_clock().now()
-        t0 = now
-        if self.phase is not None:
-            t0 += (self.phase * self.period - now) % self.period
-        clock_origin = Time(nanoseconds=clock_now.nanoseconds + round((t0 - now) * 1e9),
-                            clock_type=clock_now.clock_type)
+        clock_origin = self.node.get_clock().now()
+        t0 = time.monotonic()
         k = 0
         while not stop:
             deadline = t0 + k * self.period

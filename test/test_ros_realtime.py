@@ -83,35 +83,3 @@ def test_without_realtime_or_in_lockstep_a_plant_starts_no_pollers(
             assert children(plant.pid) == [], case
         finally:
             stop(plant)
-
-
-def test_deadline_loop_ticks_at_its_phase_of_the_shared_monotonic_clock() -> None:
-    """With ``phase``, the loop's instants sit phase * period past a multiple of the period on
-    the monotonic clock (ros_common.LOOP_PHASES keeps the reference generator's ticks half a
-    period from the plant's). Its stamps say where: here the node's clock is the monotonic one."""
-    from rclpy.time import Time
-
-    from piezo_control.ros_common import DeadlineLoop
-
-    class Node:
-        def get_clock(self) -> object:
-            return self
-
-        def now(self) -> Time:
-            return Time(nanoseconds=time.monotonic_ns())
-
-    class Executor:
-        def spin_once(self, timeout_sec: float) -> None:
-            time.sleep(timeout_sec)
-
-    stamps: list[int] = []
-    period_ns = 1_000_000
-    for phase in (0.0, 0.5, 0.25):
-        stamps.clear()
-        loop = DeadlineLoop(Node(), 1000.0, lambda k, stamp: stamps.append(stamp.nanoseconds),
-                            phase=phase)
-        loop.run(Executor(), stop=type("Stop", (), {"__bool__": lambda _: len(stamps) >= 5})())
-        assert [s - stamps[0] for s in stamps] == [k * period_ns for k in range(5)]
-        offset = stamps[0] % period_ns
-        assert min(abs(offset - phase * period_ns), period_ns - abs(offset - phase * period_ns)) \
-            < 50_000  # ns: the loop reads the two clocks a few microseconds apart

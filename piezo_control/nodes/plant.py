@@ -130,8 +130,7 @@ class PlantNode(ros_common.PiezoNode):
             if on_request:
                 self.create_service(Trigger, "~/run_episode", self._on_run_episode)
         else:
-            self.loop = ros_common.DeadlineLoop(self, float(values["rate"]), self._tick,
-                                                phase=ros_common.LOOP_PHASES["plant"])
+            self.loop = ros_common.DeadlineLoop(self, float(values["rate"]), self._tick)
         self.probe = TimingProbe(str(values["timing_output"])) if values["timing_output"] else None
         if self.probe is not None:
             self.loop.tick = self.probe.wrap(self.loop.tick)

@@ -62,8 +62,7 @@ class ReferenceGeneratorNode(ros_common.PiezoNode):
         # Each point carries xm, xm' and xm'' of its nominal instant, so wake-up jitter does no
         # harm here: the coarse wait leaves the CPU to the plant and the controller.
         self.loop = ros_common.DeadlineLoop(self, float(self.params.values["rate"]), self._tick,
-                                            precise=False,
-                                            phase=ros_common.LOOP_PHASES["reference_generator"])
+                                            precise=False)
 
     def _on_clock(self, msg: Clock) -> None:
         # One sample ahead, so the controller has the next reference before its sample.
