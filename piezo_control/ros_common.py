@@ -14,7 +14,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import Any, TypeVar
 
 import rclpy
 from rcl_interfaces.msg import (
@@ -27,9 +27,11 @@ from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 
+from piezo_control import cdr
 from piezo_control.parameters import ParamSpec, Value, validated
 
 _INT64_MAX = 2**63 - 1
@@ -125,9 +127,21 @@ class StopFlag:
         return self.stopped or not rclpy.ok()
 
 
-def stamp_to_ns(stamp: Any) -> int:
-    """builtin_interfaces/Time to integer nanoseconds (exact, unlike a float of seconds)."""
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+Parsed = TypeVar("Parsed")
+
+
+def read_raw(data: bytes, parse: Callable[[bytes], Parsed], msg_type: type) -> Parsed:
+    """A message taken raw, read by its piezo_control.cdr parser. One in another encapsulation
+    than plain CDR (another DDS vendor's) is re-encoded by rclpy first. cdr.CdrError if neither
+    reads it: the caller counts it as malformed."""
+    try:
+        return parse(data)
+    except cdr.CdrError:
+        try:
+            plain = serialize_message(deserialize_message(data, msg_type))
+        except Exception as error:  # rclpy raises what its C layer reports
+            raise cdr.CdrError(f"no {msg_type.__name__}: {error}") from None
+        return parse(plain)
 
 
 class DeadlineLoop:

@@ -31,6 +31,7 @@ EMPTY = "empty"  # no position for the joint
 NON_FINITE = "non_finite"
 DUPLICATE = "duplicate_stamp"
 OUT_OF_ORDER = "out_of_order_stamp"
+MALFORMED = "malformed"  # bytes that are no JointState
 
 
 @dataclass(frozen=True)
@@ -100,7 +101,7 @@ class DisplacementInput:
         self.period = period
         self.previous_ns: int | None = None
         self.dropped: Counter[str] = Counter({reason: 0 for reason in (
-            WRONG_JOINT, EMPTY, NON_FINITE, DUPLICATE, OUT_OF_ORDER)})
+            WRONG_JOINT, EMPTY, NON_FINITE, DUPLICATE, OUT_OF_ORDER, MALFORMED)})
         self.samples = 0
         self.resuming = False
 

@@ -14,13 +14,14 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from piezo_control import ros_common, safety
+from piezo_control import cdr, ros_common, safety
 from piezo_control.control_laws import STATE_FIELDS, Controller
 from piezo_control.parameters import CONTROLLER_PARAMS, Value
 from piezo_control.ros_common import STREAM_DEPTH
@@ -35,7 +36,10 @@ WATCHDOG_CHECK = 0.01  # [s] the hold comes at most this late after displacement
 MAX_EXTRAPOLATION = 0.002  # [s]
 
 
-def _component(values: list[float], index: int) -> float:
+Sample = tuple[int, list[str], tuple[float, ...]]  # cdr.parse_joint_state: stamp, names, positions
+
+
+def _component(values: Sequence[float], index: int) -> float:
     """A trajectory field that may be left empty (e.g. positions only): empty means 0."""
     return float(values[index]) if len(values) > index else 0.0
 
@@ -54,7 +58,7 @@ class ControllerNode(ros_common.PiezoNode):
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
         self.now = self._sim_now if self.sim_time else time.monotonic
         self.references = ReferenceBuffer()
-        self.pending: JointState | None = None
+        self.pending: Sample | None = None
         # In real time the law runs once voltage_command has a subscriber: a controller (re)started
         # into a running loop hears samples before the plant hears it, and would wind up against
         # a stage its commands do not reach. (In lockstep the plant's links match first.)
@@ -63,11 +67,10 @@ class ControllerNode(ros_common.PiezoNode):
         self.dropped_reference = 0
         self.command_publisher = self.create_publisher(Float64, "voltage_command", STREAM_DEPTH)
         self.state_publisher = self.create_publisher(JointState, "controller_state", STREAM_DEPTH)
-        self.command_message = Float64()
-        self.state_message = JointState(name=list(STATE_FIELDS))
-        self.state_message.header.frame_id = JOINT
-        self.create_subscription(JointState, "displacement", self._on_displacement, 10)
-        self.create_subscription(JointTrajectory, "reference", self._on_reference, 10)
+        self.state_writer = cdr.JointStateWriter(STATE_FIELDS, frame_id=JOINT)
+        # Taken raw and parsed by piezo_control.cdr: rclpy's conversions cost more than the law.
+        self.create_subscription(JointState, "displacement", self._on_displacement, 10, raw=True)
+        self.create_subscription(JointTrajectory, "reference", self._on_reference, 10, raw=True)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_timer(WATCHDOG_CHECK, self._check_watchdog)
         self.diagnostics = DiagnosticsPublisher(
@@ -90,42 +93,46 @@ class ControllerNode(ros_common.PiezoNode):
         # command, so the law cannot wind up against a stage its commands do not reach yet.
         # Under sim time once, as a stopped clock means nothing is late.
         if stopped or (not self.sim_time and self.input.holding):
-            self.command_publisher.publish(Float64(data=self.input.safe_output))
+            self.command_publisher.publish(cdr.pack_float64(self.input.safe_output))
 
     def _configure(self, changes: dict[str, Value]) -> None:
         # Runs in the executor thread between two samples, so a set is applied between them.
         self.controller.configure(changes)
 
-    def _on_reference(self, msg: JointTrajectory) -> None:
-        if JOINT not in msg.joint_names or not msg.points:
+    def _on_reference(self, data: bytes) -> None:
+        try:
+            stamp_ns, names, point = ros_common.read_raw(data, cdr.parse_trajectory_point,
+                                                         JointTrajectory)
+        except cdr.CdrError:
+            point = ()
+        if JOINT not in names or not point or len(point[0]) <= names.index(JOINT):
             self.dropped_reference += 1
             return
-        index = list(msg.joint_names).index(JOINT)
-        point = msg.points[0]
-        if len(point.positions) <= index:
-            self.dropped_reference += 1
-            return
-        candidate = ReferencePoint(_component(point.positions, index),
-                                   _component(point.velocities, index),
-                                   _component(point.accelerations, index))
+        index = names.index(JOINT)
+        candidate = ReferencePoint(*(_component(values, index) for values in point))
         if not all(map(math.isfinite, candidate)):
             self.dropped_reference += 1
             return
-        self.reference = candidate
-        self.reference_stamp_ns = ros_common.stamp_to_ns(msg.header.stamp)
+        self.reference, self.reference_stamp_ns = candidate, stamp_ns
         if self.sim_time:
-            self.references.add(ros_common.stamp_to_ns(msg.header.stamp), candidate)
-            if self.pending is not None and self.references.ready(
-                    ros_common.stamp_to_ns(self.pending.header.stamp)):
+            self.references.add(stamp_ns, candidate)
+            if self.pending is not None and self.references.ready(self.pending[0]):
                 pending, self.pending = self.pending, None
-                self._on_displacement(pending)
+                self._on_sample(*pending)
 
-    def _on_displacement(self, msg: JointState) -> None:
-        stamp_ns = ros_common.stamp_to_ns(msg.header.stamp)
-        if self.sim_time and not self.references.ready(stamp_ns):
-            self.pending = msg  # its reference is on the way (lockstep)
+    def _on_displacement(self, data: bytes) -> None:
+        try:
+            sample = ros_common.read_raw(data, cdr.parse_joint_state, JointState)
+        except cdr.CdrError:
+            self.input.dropped[safety.MALFORMED] += 1
             return
-        sample = self.input.accept(msg.name, msg.position, stamp_ns, self.now())
+        if self.sim_time and not self.references.ready(sample[0]):
+            self.pending = sample  # its reference is on the way (lockstep)
+            return
+        self._on_sample(*sample)
+
+    def _on_sample(self, stamp_ns: int, names: list[str], positions: tuple[float, ...]) -> None:
+        sample = self.input.accept(names, positions, stamp_ns, self.now())
         if sample is None:
             return  # malformed, duplicate or out of order: counted, never acted on
         x1, dt = sample
@@ -136,7 +143,7 @@ class ControllerNode(ros_common.PiezoNode):
                     self.get_logger().info("no subscriber of voltage_command yet: holding"
                                            f" {self.input.safe_output:g} V, the law waits")
                 self.input.unheard()
-                self._publish(self.input.safe_output, msg)
+                self._publish(self.input.safe_output, stamp_ns)
                 return
             self.get_logger().info("voltage_command has a subscriber: the law runs")
         # Until a reference arrives, hold the stage where the first sample found it: a fixed
@@ -148,15 +155,12 @@ class ControllerNode(ros_common.PiezoNode):
         else:  # the latest reference, advanced to this sample's instant
             ahead = (stamp_ns - self.reference_stamp_ns) * 1e-9
             reference = self.reference.extrapolated(min(max(ahead, 0.0), MAX_EXTRAPOLATION))
-        self._publish(self.input.command(reference, x1, dt), msg)
+        self._publish(self.input.command(reference, x1, dt), stamp_ns)
 
-    def _publish(self, command: float, sample: JointState) -> None:
-        self.command_message.data = command
-        self.command_publisher.publish(self.command_message)
-        # One message object reused: the names are converted once, not on every sample.
-        self.state_message.position = self.controller.state_values()
-        self.state_message.header.stamp = sample.header.stamp
-        self.state_publisher.publish(self.state_message)
+    def _publish(self, command: float, stamp_ns: int) -> None:
+        self.command_publisher.publish(cdr.pack_float64(command))
+        self.state_publisher.publish(self.state_writer.pack(stamp_ns,
+                                                             self.controller.state_values()))
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self.controller.reset()

@@ -25,7 +25,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
-from piezo_control import ros_common, safety
+from piezo_control import cdr, ros_common, safety
 from piezo_control.parameters import ParamSpec, Value, spec_table
 from piezo_control.ros_common import STREAM_DEPTH
 from piezo_control.ros_diagnostics import DiagnosticsPublisher
@@ -115,10 +115,9 @@ class PlantNode(ros_common.PiezoNode):
         self.input = safety.CommandInput(float(values["command_timeout"]))
         self._restart()
         self.publisher = self.create_publisher(JointState, "displacement", STREAM_DEPTH)
-        self.message = JointState(name=[JOINT])
-        self.message.header.frame_id = JOINT
+        self.displacement_writer = cdr.JointStateWriter([JOINT], frame_id=JOINT)
         self.command_subscription = self.create_subscription(
-            Float64, "voltage_command", self._on_command, 10)
+            Float64, "voltage_command", self._on_command, 10, raw=True)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.diagnostics = DiagnosticsPublisher(self, self._report, JOINT)
         if values["clock_mode"] == "lockstep":
@@ -177,9 +176,12 @@ class PlantNode(ros_common.PiezoNode):
         return round(float(self.params.values["lockstep_duration"])
                      * float(self.params.values["rate"]))
 
-    def _on_command(self, msg: Float64) -> None:
+    def _on_command(self, data: bytes) -> None:
         now = time.monotonic()
-        self.input.receive(msg.data, now)
+        try:
+            self.input.receive(ros_common.read_raw(data, cdr.parse_float64, Float64), now)
+        except cdr.CdrError:
+            self.input.dropped += 1
         if self.probe is not None:
             self.probe.arrived(now)
 
@@ -216,10 +218,8 @@ class PlantNode(ros_common.PiezoNode):
                and k * self.period >= self.load_schedule[self.next_load][0] - 1e-12):
             self.stage.load_force = self.load_schedule[self.next_load][1]
             self.next_load += 1
-        # One message object reused: its name is converted once, not on every sample.
-        self.message.position = (self.stage.measure(),)
-        self.message.header.stamp = stamp.to_msg()
-        self.publisher.publish(self.message)
+        self.publisher.publish(self.displacement_writer.pack(stamp.nanoseconds,
+                                                             (self.stage.measure(),)))
         self.samples += 1
 
 

@@ -13,9 +13,9 @@ from __future__ import annotations
 
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from trajectory_msgs.msg import JointTrajectory
 
-from piezo_control import ros_common
+from piezo_control import cdr, ros_common
 from piezo_control.parameters import ParamSpec, Value, spec_table
 from piezo_control.ros_common import STREAM_DEPTH
 from piezo_control.waveforms import DEFAULT_EDGE_TIME, WAVEFORMS, Waveform
@@ -51,22 +51,19 @@ class ReferenceGeneratorNode(ros_common.PiezoNode):
         self.waveform = make_waveform(self.params.values)
         self.period = 1.0 / float(self.params.values["rate"])
         self.publisher = self.create_publisher(JointTrajectory, "reference", STREAM_DEPTH)
-        # One message, reused: _tick writes its numbers in place (names converted once).
-        self.point_message = JointTrajectoryPoint(positions=[0.0], velocities=[0.0],
-                                                  accelerations=[0.0])
-        self.message = JointTrajectory(joint_names=[JOINT], points=[self.point_message])
+        self.reference_writer = cdr.TrajectoryPointWriter([JOINT])
         if self.get_parameter("use_sim_time").value:
             self.published_k = -1  # the last sample whose reference is out
-            self.create_subscription(Clock, "/clock", self._on_clock, STREAM_DEPTH)
+            self.create_subscription(Clock, "/clock", self._on_clock, STREAM_DEPTH, raw=True)
             return
         # Each point carries xm, xm' and xm'' of its nominal instant, so wake-up jitter does no
         # harm here: the coarse wait leaves the CPU to the plant and the controller.
         self.loop = ros_common.DeadlineLoop(self, float(self.params.values["rate"]), self._tick,
                                             precise=False)
 
-    def _on_clock(self, msg: Clock) -> None:
+    def _on_clock(self, data: bytes) -> None:
         # One sample ahead, so the controller has the next reference before its sample.
-        now_k = round(ros_common.stamp_to_ns(msg.clock) * 1e-9 / self.period)
+        now_k = round(ros_common.read_raw(data, cdr.parse_clock, Clock) * 1e-9 / self.period)
         if now_k + 1 < self.published_k:  # sim time went back (a new lockstep episode)
             self.published_k = -1
         # A repeated tick (the plant still waits) is answered again: the first answer may have
@@ -83,16 +80,9 @@ class ReferenceGeneratorNode(ros_common.PiezoNode):
     def _tick(self, k: int, stamp: Time) -> None:
         t = k * self.period
         point = self.waveform.evaluate(t)
-        ns = round(t * 1e9)
-        # Written in place: assigning a field validates and converts its value, and a new list,
-        # Duration and stamp per sample cost 5 of the 30 us this took.
-        out = self.point_message
-        out.positions[0], out.velocities[0] = point.position, point.velocity
-        out.accelerations[0] = point.acceleration
-        out.time_from_start.sec, out.time_from_start.nanosec = divmod(ns, 10**9)
-        header_stamp = self.message.header.stamp
-        header_stamp.sec, header_stamp.nanosec = divmod(stamp.nanoseconds, 10**9)
-        self.publisher.publish(self.message)
+        self.publisher.publish(self.reference_writer.pack(
+            stamp.nanoseconds, (point.position,), (point.velocity,), (point.acceleration,),
+            round(t * 1e9)))
 
 
 def main(args: list[str] | None = None) -> int:
