@@ -37,10 +37,14 @@ from piezo_control.parameters import ParamSpec, Value, validated
 _INT64_MAX = 2**63 - 1
 FINE_WINDOW = 2e-4  # [s] before a deadline: short waits only, so a late wake-up stays small
 FINE_TIMEOUT = 5e-5  # [s] (polling with 0 s took the CPU the other nodes needed at start-up)
-# Publisher history of the 1 kHz streams: 1 s of slack for a slow subscriber (a recorder, a
-# plotter) before reliable delivery overwrites samples it has not acknowledged yet (100 ms lost
-# recorder messages in lockstep runs on a machine loaded to 10 runnable processes).
+# Publisher history of the 1 kHz streams (stream_depth): the slack a slow subscriber (a
+# recorder, a plotter) has before reliable delivery overwrites samples it has not acknowledged.
+# Under sim time 1 s of samples: 100 lost recorder messages in lockstep runs on a machine loaded
+# to 10 runnable processes. In real time 100 ms: Fast DDS walks a writer's whole history on each
+# heartbeat's acknowledgement (every 3 s), and at 1000 that held a publish up to 1 ms each time
+# (stale 0.29-0.47 % -> 0.06-0.10 %).
 STREAM_DEPTH = 1000
+REALTIME_STREAM_DEPTH = 100
 IDLE_TIMEOUT = 0.1  # [s] longest wait of an event-driven node (bounds the reaction to a signal)
 # With PIEZO_REALTIME=1 in the environment, the SCHED_FIFO priority of the nodes on the loop's
 # critical path (sample -> command -> step), by executable; the plant's deadline comes first.
@@ -279,6 +283,11 @@ def on_deadlines(node: Node) -> bool:
         return False
     return not (node.has_parameter("clock_mode")
                 and node.get_parameter("clock_mode").value != "realtime")
+
+
+def stream_depth(node: Node) -> int:
+    """The history of the node's 1 kHz publishers (see STREAM_DEPTH)."""
+    return REALTIME_STREAM_DEPTH if on_deadlines(node) else STREAM_DEPTH
 
 
 def release_realtime_priority() -> None:

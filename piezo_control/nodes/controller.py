@@ -24,7 +24,6 @@ from trajectory_msgs.msg import JointTrajectory
 from piezo_control import cdr, ros_common, safety
 from piezo_control.control_laws import STATE_FIELDS, Controller
 from piezo_control.parameters import CONTROLLER_PARAMS, Value
-from piezo_control.ros_common import STREAM_DEPTH
 from piezo_control.ros_diagnostics import DiagnosticsPublisher
 from piezo_control.ros_lockstep import ReferenceBuffer
 from piezo_control.waveforms import ReferencePoint
@@ -65,8 +64,9 @@ class ControllerNode(ros_common.PiezoNode):
         self.heard = self.sim_time
         self.input = self._new_input()
         self.dropped_reference = 0
-        self.command_publisher = self.create_publisher(Float64, "voltage_command", STREAM_DEPTH)
-        self.state_publisher = self.create_publisher(JointState, "controller_state", STREAM_DEPTH)
+        depth = ros_common.stream_depth(self)
+        self.command_publisher = self.create_publisher(Float64, "voltage_command", depth)
+        self.state_publisher = self.create_publisher(JointState, "controller_state", depth)
         self.state_writer = cdr.JointStateWriter(STATE_FIELDS, frame_id=JOINT)
         # Taken raw and parsed by piezo_control.cdr: rclpy's conversions cost more than the law.
         self.create_subscription(JointState, "displacement", self._on_displacement, 10, raw=True)

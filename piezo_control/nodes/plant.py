@@ -27,7 +27,6 @@ from std_srvs.srv import Trigger
 
 from piezo_control import cdr, ros_common, safety
 from piezo_control.parameters import ParamSpec, Value, spec_table
-from piezo_control.ros_common import STREAM_DEPTH
 from piezo_control.ros_diagnostics import DiagnosticsPublisher
 from piezo_control.ros_lockstep import LockstepLoop
 from piezo_control.ros_timing import TimingProbe
@@ -114,7 +113,8 @@ class PlantNode(ros_common.PiezoNode):
         self.period = 1.0 / float(values["rate"])
         self.input = safety.CommandInput(float(values["command_timeout"]))
         self._restart()
-        self.publisher = self.create_publisher(JointState, "displacement", STREAM_DEPTH)
+        self.publisher = self.create_publisher(JointState, "displacement",
+                                              ros_common.stream_depth(self))
         self.displacement_writer = cdr.JointStateWriter([JOINT], frame_id=JOINT)
         self.command_subscription = self.create_subscription(
             Float64, "voltage_command", self._on_command, 10, raw=True)

@@ -50,7 +50,8 @@ class ReferenceGeneratorNode(ros_common.PiezoNode):
         self.params = ros_common.ParameterBinding(self, REFERENCE_PARAMS, self._apply)
         self.waveform = make_waveform(self.params.values)
         self.period = 1.0 / float(self.params.values["rate"])
-        self.publisher = self.create_publisher(JointTrajectory, "reference", STREAM_DEPTH)
+        self.publisher = self.create_publisher(JointTrajectory, "reference",
+                                              ros_common.stream_depth(self))
         self.reference_writer = cdr.TrajectoryPointWriter([JOINT])
         if self.get_parameter("use_sim_time").value:
             self.published_k = -1  # the last sample whose reference is out
