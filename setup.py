@@ -37,6 +37,7 @@ setup(
             "controller = piezo_control.nodes.controller:main",
             "reference_generator = piezo_control.nodes.reference_generator:main",
             "recorder = piezo_control.nodes.recorder:main",
+            "lockstep_loop = piezo_control.nodes.lockstep_loop:main",
             "piezo = piezo_control.cli:main",
         ],
     },

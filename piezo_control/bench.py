@@ -15,6 +15,7 @@ import json
 import math
 import os
 import platform
+import re
 import subprocess
 import sys
 import tempfile
@@ -238,8 +239,8 @@ def environment(**values: str) -> Iterator[None]:
                 os.environ[key] = value
 
 
-def lockstep_row(label: str, scene: Scenario, executor: str, session_per_run: bool
-                 ) -> dict[str, Any]:
+def lockstep_row(label: str, scene: Scenario, executor: str, session_per_run: bool,
+                 composed: bool = True) -> dict[str, Any]:
     """One lockstep run; its x real time (the plant's episode) and the wall time around it:
     the parameter calls and the recorder's bag switch of a session, or with a session per
     run, also the processes' start-up, the warm-up and the shutdown."""
@@ -248,7 +249,7 @@ def lockstep_row(label: str, scene: Scenario, executor: str, session_per_run: bo
     log_dir = Path(tempfile.mkdtemp(prefix=f"piezo_bench_lockstep_{executor}_"))
     with environment(PIEZO_EXECUTOR=executor):
         started = time.monotonic()
-        with LockstepSession(scene, log_dir) as session:
+        with LockstepSession(scene, log_dir, composed=composed) as session:
             if not session_per_run:
                 started = time.monotonic()
             try:
@@ -264,10 +265,39 @@ def lockstep_row(label: str, scene: Scenario, executor: str, session_per_run: bo
             "overhead_per_run_s": wall - summary.wall_time, "target": "3x"}
 
 
+def unrecorded_lockstep_row(scene: Scenario) -> dict[str, Any]:
+    """One episode of lockstep_loop alone (no recorder, no session): what recording costs."""
+    from piezo_control.processes import node_command
+    from piezo_control.ros_session import node_parameters
+
+    values = node_parameters(scene)
+    values["plant"].update(lockstep_start="on_peers", lockstep_subscribers=1)
+    params = Path(tempfile.mkdtemp(prefix="piezo_bench_lockstep_")) / "parameters.yaml"
+    params.write_text(json.dumps({f"/**/{name}": {"ros__parameters": v}
+                                  for name, v in values.items()}))  # JSON is YAML
+    started = time.monotonic()
+    result = subprocess.run(node_command("lockstep_loop", ["--params-file", str(params)]),
+                            capture_output=True, text=True, stdin=subprocess.DEVNULL,
+                            timeout=120 + 100 * scene.duration)
+    wall = time.monotonic() - started
+    found = re.search(r"lockstep: (\d+) samples, (\d+) timeouts, ([0-9.]+) s", result.stdout)
+    if result.returncode != 0 or found is None:
+        raise RuntimeError(f"lockstep_loop failed ({result.returncode}): {result.stderr[-2000:]}")
+    episode = float(found[3])
+    return {"way": "lockstep_loop alone, nothing recorded", "sim_s": scene.duration,
+            "episode_wall_s": episode, "x_real_time": scene.duration / episode,
+            "timeouts": int(found[2]), "overhead_per_run_s": wall - episode, "target": "3x"}
+
+
 def bench_lockstep(args: argparse.Namespace) -> int:
     scene = scenario(args.duration)
-    rows = [lockstep_row("EventsExecutor, runs through one session", scene, "events", False),
-            lockstep_row("naive: SingleThreadedExecutor", scene, "single", False),
+    rows = [lockstep_row("composed (lockstep_loop) + recorder, runs through one session", scene,
+                         "events", False),
+            lockstep_row("three node processes + recorder, one session", scene, "events", False,
+                         composed=False),
+            unrecorded_lockstep_row(scene),
+            lockstep_row("naive: SingleThreadedExecutor, three processes", scene, "single", False,
+                         composed=False),
             lockstep_row("naive: new processes per run", scene, "events", True)]
     return finish("lockstep", rows, args.json)
 

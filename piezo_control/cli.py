@@ -20,6 +20,7 @@ NODES = {
     "controller": "piezo_control.nodes.controller",
     "reference_generator": "piezo_control.nodes.reference_generator",
     "recorder": "piezo_control.nodes.recorder",
+    "lockstep_loop": "piezo_control.nodes.lockstep_loop",
 }
 
 COMMANDS = {

@@ -299,11 +299,14 @@ def release_realtime_priority() -> None:
             pass
 
 
-def main(node_class: Callable[[], PiezoNode], args: list[str] | None = None) -> int:
-    """Init, run one node on one EventsExecutor until SIGINT/SIGTERM, shut down cleanly."""
+def main(node_classes: Sequence[Callable[[], PiezoNode]], args: list[str] | None = None,
+         executable: str | None = None) -> int:
+    """Init, run the nodes on one EventsExecutor until SIGINT/SIGTERM, shut down cleanly. The
+    first node's ``run`` drives the executor; several share a process only on sim time (in real
+    time each keeps its own loop and priority). ``executable``: for the real-time settings, by
+    default the first node's module (the node modules are piezo_control.nodes.<executable>)."""
     reduce_timer_slack()
-    # The node modules are piezo_control.nodes.<executable>.
-    executable = node_class.__module__.rsplit(".", 1)[-1]
+    executable = executable or node_classes[0].__module__.rsplit(".", 1)[-1]
     pollers = start_idle_pollers(executable)
     realtime = set_realtime_priority(executable) is not None
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -311,21 +314,28 @@ def main(node_class: Callable[[], PiezoNode], args: list[str] | None = None) -> 
     # PIEZO_EXECUTOR=single: the default executor, only as `piezo bench`'s naive baseline.
     single = os.environ.get("PIEZO_EXECUTOR") == "single"
     executor = SingleThreadedExecutor() if single else EventsExecutor()
-    node: PiezoNode | None = None
+    nodes: list[PiezoNode] = []
     try:
-        node = node_class()
-        if not on_deadlines(node):  # lockstep: nothing is late, every CPU is busy anyway
+        for node_class in node_classes:
+            nodes.append(node_class())
+        on_time = [node.get_name() for node in nodes if on_deadlines(node)]
+        if len(nodes) > 1 and on_time:
+            raise ValueError(f"{', '.join(on_time)} would run on the wall clock: nodes share a"
+                             " process only in lockstep (the plant's clock_mode lockstep,"
+                             " use_sim_time true for the others)")
+        if not on_time:  # lockstep: nothing is late, every CPU is busy anyway
             stop_idle_pollers(pollers)
             if realtime:
                 release_realtime_priority()
-        executor.add_node(node)
-        node.run(executor, stop)
+        for node in nodes:
+            executor.add_node(node)
+        nodes[0].run(executor, stop)
     except ValueError as error:  # a bad launch-time parameter: say which and exit non-zero
         print(f"error: {error}", file=sys.stderr)
         return 2
     finally:
         executor.shutdown()
-        if node is not None:
+        for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
         stop_idle_pollers(pollers)

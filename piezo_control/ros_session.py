@@ -43,7 +43,11 @@ IDLE_BAG = "between_runs_"
 RECORDER_TIMEOUT = 30.0  # [s] for the recorder to take a run's last messages
 RECORDER_POLL = 0.01  # [s] between two questions to the recorder (each costs it CPU)
 RECORDER_IDLE = 2.0  # [s] without a new message: the missing ones are lost
-NODES = ("recorder", "controller", "reference_generator", "plant")
+# The executables a session starts, in order (the recorder first: nothing is sent before it
+# listens): the loop's three nodes composed in one process (nodes/lockstep_loop.py), or each in
+# its own as `ros2 run` starts them.
+COMPOSED = ("recorder", "lockstep_loop")
+SEPARATE = ("recorder", "controller", "reference_generator", "plant")
 # Written by the plant for every sample, hence one message per sample in a complete bag.
 PER_SAMPLE_TOPICS = ("/displacement", "/voltage_command", "/controller_state")
 
@@ -114,12 +118,14 @@ class LockstepSession:
 
     Every scenario of a session shares what the nodes fix at start: the plant's preset and
     rate, the controller's read-only parameters (voltage limits, period); ``run`` raises
-    ValueError for one that does not.
+    ValueError for one that does not. ``composed``: the plant, the controller and the reference
+    generator in one process (lockstep_loop), else in three.
     """
 
     def __init__(self, first: Scenario, log_dir: Path | None = None,
-                 domain_id: int | None = None) -> None:
+                 domain_id: int | None = None, composed: bool = True) -> None:
         self.domain_id = domain_id  # None: this process's ROS_DOMAIN_ID
+        self.executables = COMPOSED if composed else SEPARATE
         self.log_dir = Path(log_dir or tempfile.mkdtemp(prefix="piezo_session_"))
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.launch = node_parameters(first)
@@ -143,7 +149,7 @@ class LockstepSession:
         if self.domain_id is not None:
             env["ROS_DOMAIN_ID"] = str(self.domain_id)
         try:
-            for index, name in enumerate(NODES):
+            for index, name in enumerate(self.executables):
                 args = (["-p", f"output:={self.bag}"] if name == "recorder"
                         else ["--params-file", str(params_file)])
                 self.processes.append(start_node(name, args, env,

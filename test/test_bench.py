@@ -65,5 +65,5 @@ def test_bench_loop_storm_and_lockstep(ros_env, tmp_path):
     assert [row["sets"] for row in rows["storm"]] == [100, 100]
     assert all(0 < row["answered"] <= row["sets"] and 0 <= row["before_stale_pct"] <= 100
                for row in rows["storm"])
-    assert [row["timeouts"] for row in rows["lockstep"]] == [0, 0, 0]
+    assert [row["timeouts"] for row in rows["lockstep"]] == [0] * 5
     assert all(row["overhead_per_run_s"] > 0 for row in rows["lockstep"])

@@ -1,8 +1,10 @@
 """Lockstep through the real nodes: the offline core's runs exactly, run after run in one session,
-and the same bag twice (in one session, and in fresh processes)."""
+and the same bag twice: in one session, and with the plant, controller and reference generator
+each in a process of its own instead of composed in one (lockstep_loop)."""
 
 from __future__ import annotations
 
+import subprocess
 from collections import defaultdict
 from dataclasses import replace
 
@@ -14,7 +16,7 @@ pytest.importorskip("rosbags")
 
 from piezo_control.bag import read_bag  # noqa: E402
 from piezo_control.metrics import tracking_metrics  # noqa: E402
-from piezo_control.ros_run import run_nodes  # noqa: E402
+from piezo_control.processes import node_command  # noqa: E402
 from piezo_control.ros_session import LockstepSession  # noqa: E402
 from piezo_control.simulation import Scenario, simulate  # noqa: E402
 from piezo_control.waveforms import Waveform  # noqa: E402
@@ -43,7 +45,8 @@ def contents(bag) -> dict[str, list[bytes]]:
 
 @pytest.fixture(scope="module")
 def session_runs(ros_env, tmp_path_factory):
-    """SCENARIO, OTHER and SCENARIO again through one session, SCENARIO in a fresh one."""
+    """SCENARIO, OTHER and SCENARIO again through one composed session, then SCENARIO through
+    the three nodes in separate processes."""
     out = tmp_path_factory.mktemp("lockstep")
     order = [SCENARIO, OTHER, SCENARIO]
     with LockstepSession(SCENARIO, out / "logs") as session:
@@ -52,8 +55,9 @@ def session_runs(ros_env, tmp_path_factory):
         with pytest.raises(ValueError, match="voltage_max"):
             session.run(replace(OTHER, controller={**OTHER.controller, "voltage_max": 5.0}),
                         out / "refused")
-    fresh = out / "fresh"
-    runs.append((run_nodes(SCENARIO, fresh, log_dir=out / "fresh_logs"), fresh))
+    separate = out / "separate"
+    with LockstepSession(SCENARIO, out / "separate_logs", composed=False) as session:
+        runs.append((session.run(SCENARIO, separate), separate))
     return runs
 
 
@@ -73,9 +77,18 @@ def test_lockstep_equals_the_offline_core(session_runs, index):
         assert ours[key] == pytest.approx(value, rel=1e-9, abs=1e-15, nan_ok=True), key
 
 
-@pytest.mark.parametrize("again", [2, 3], ids=["same session", "fresh processes"])
+@pytest.mark.parametrize("again", [2, 3], ids=["same session", "separate processes"])
 def test_two_lockstep_runs_record_identical_messages(session_runs, again):
     a, b = contents(session_runs[0][1]), contents(session_runs[again][1])
     assert set(a) == {"/displacement", "/reference", "/voltage_command", "/controller_state"}
     assert {topic: len(m) for topic, m in a.items()} == {topic: len(m) for topic, m in b.items()}
     assert a == b
+
+
+def test_composed_nodes_refuse_the_wall_clock(ros_env):
+    """lockstep_loop with the defaults (plant in real time): an error naming the nodes, exit 2,
+    instead of three loops sharing one thread."""
+    result = subprocess.run(node_command("lockstep_loop"), capture_output=True, text=True,
+                            timeout=120, stdin=subprocess.DEVNULL)
+    assert result.returncode == 2, result.stderr
+    assert "plant, controller, reference_generator would run on the wall clock" in result.stderr

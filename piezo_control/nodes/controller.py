@@ -173,7 +173,7 @@ class ControllerNode(ros_common.PiezoNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    return ros_common.main(ControllerNode, args)
+    return ros_common.main((ControllerNode,), args)
 
 
 if __name__ == "__main__":

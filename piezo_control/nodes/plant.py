@@ -224,7 +224,7 @@ class PlantNode(ros_common.PiezoNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    return ros_common.main(PlantNode, args)
+    return ros_common.main((PlantNode,), args)
 
 
 if __name__ == "__main__":

@@ -177,7 +177,7 @@ class RecorderNode(ros_common.PiezoNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    return ros_common.main(RecorderNode, args)
+    return ros_common.main((RecorderNode,), args)
 
 
 if __name__ == "__main__":

@@ -87,7 +87,7 @@ class ReferenceGeneratorNode(ros_common.PiezoNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    return ros_common.main(ReferenceGeneratorNode, args)
+    return ros_common.main((ReferenceGeneratorNode,), args)
 
 
 if __name__ == "__main__":
