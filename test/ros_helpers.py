@@ -14,7 +14,9 @@ STARTUP_TIMEOUT = 30.0  # [s] process start, imports and DDS discovery on a load
 
 
 class TopicLog:
-    """Every JointState of a topic as (stamp [s], {name: value}); names as in the message."""
+    """Every JointState of a topic as (stamp [s], {name: value}); names as in the message.
+    Taken raw, as the nodes take them: bytes no JointState reads (a fault test's rogue ones)
+    are skipped, where a typed subscription would stall this process's executor."""
 
     def __init__(self, client: object, topic: str) -> None:
         from sensor_msgs.msg import JointState
@@ -23,14 +25,19 @@ class TopicLog:
         self.rows: list[tuple[float, ...]] = []
         self.origin_ns: int | None = None  # stamps relative to the first: float keeps ns
         self.subscription = client.node.create_subscription(JointState, topic, self._receive,
-                                                            1000)
+                                                            1000, raw=True)
 
-    def _receive(self, msg: object) -> None:
-        self.names = list(msg.name)
-        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+    def _receive(self, data: bytes) -> None:
+        from piezo_control import cdr
+
+        try:
+            stamp_ns, names, positions = cdr.parse_joint_state(data)
+        except cdr.CdrError:
+            return
+        self.names = names
         if self.origin_ns is None:
             self.origin_ns = stamp_ns
-        self.rows.append((1e-9 * (stamp_ns - self.origin_ns), *msg.position))
+        self.rows.append((1e-9 * (stamp_ns - self.origin_ns), *positions))
 
     def take(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """Everything received since the last take: stamps [s] and one array per name."""

@@ -20,6 +20,8 @@ import numpy as np
 import pytest
 from ros_helpers import ROOT, STARTUP_TIMEOUT, TopicLog, start_axis, stop_all, wait_for_loop
 
+from piezo_control import cdr
+
 HOLD = 50e-6  # [m] the constant reference
 # These tests time real processes over DDS on two cores, with this test process reading three
 # 1 kHz streams: a rare late wake-up can spoil one run, so a failure is retried twice with
@@ -61,14 +63,20 @@ class Diagnostics:
 
 
 class CommandLog:
-    """Every voltage_command with its wall-clock arrival time."""
+    """Every voltage_command with its wall-clock arrival time (raw, as TopicLog)."""
 
     def __init__(self, client: object) -> None:
         from std_msgs.msg import Float64
 
         self.rows: list[tuple[float, float]] = []
         self.subscription = client.node.create_subscription(
-            Float64, "/voltage_command", lambda m: self.rows.append((time.time(), m.data)), 1000)
+            Float64, "/voltage_command", self._receive, 1000, raw=True)
+
+    def _receive(self, data: bytes) -> None:
+        try:
+            self.rows.append((time.time(), cdr.parse_float64(data)))
+        except cdr.CdrError:
+            pass
 
     def take(self) -> np.ndarray:
         rows, self.rows = self.rows, []
@@ -85,10 +93,10 @@ class System:
     displacement: TopicLog
     diagnostics: Diagnostics
     commands: CommandLog
-    last_displacement: object = None  # the latest raw JointState of the plant
+    last_displacement: bytes = b""  # the latest displacement of the plant, serialized
 
-    def keep(self, msg: object) -> None:
-        self.last_displacement = msg
+    def keep(self, data: bytes) -> None:
+        self.last_displacement = data
 
     def restart(self, name: str) -> None:
         from piezo_control.processes import start_node
@@ -117,7 +125,7 @@ def system(ros_env: dict[str, str], ros_client: object,
     sys_ = System(ros_client, ros_env, log_dir, [], TopicLog(ros_client, "/controller_state"),
                   TopicLog(ros_client, "/displacement"), Diagnostics(ros_client),
                   CommandLog(ros_client))
-    raw = node.create_subscription(JointState, "/displacement", sys_.keep, 10)
+    raw = node.create_subscription(JointState, "/displacement", sys_.keep, 10, raw=True)
     sys_.processes = start_axis("", ros_env, log_dir, EXTRA)
     try:
         wait_for_loop(ros_client, sys_.state, sys_.processes, log_dir)
@@ -162,7 +170,10 @@ def test_rogue_messages_are_dropped_counted_and_reported(system: System) -> None
                                for v in (math.nan, math.inf, -math.inf)] * 3,
         "dropped_empty": [JointState(name=["stage"])] * 3,
         "dropped_wrong_joint": [JointState(name=["x"], position=[1e-5]), JointState()] * 3,
+        # Raw bytes no JointState reads: cut short after the stamp, and no CDR at all.
+        "dropped_malformed": [b"\x00\x01\x00\x00\x01\x00\x00\x00", b"garbage!"] * 3,
     }
+    malformed = [b"\x00\x01\x00\x00\x01", b"garbage!"]  # to the reference and the plant
     def send(publisher: object, msg: object) -> None:
         publisher.publish(msg)
         client.spin_for(0.02)  # paced: the test is of the checks, not of queue overflow
@@ -183,8 +194,12 @@ def test_rogue_messages_are_dropped_counted_and_reported(system: System) -> None
     send(reference, JointTrajectory(joint_names=["stage"]))
     send(reference, JointTrajectory(joint_names=["x"], points=[JointTrajectoryPoint(
         positions=[1e-5])]))
+    for data in malformed:
+        send(reference, data)
     for value in (math.nan, math.inf, -math.inf):
         send(command, Float64(data=value))
+    for data in malformed:
+        send(command, data)
     stamps, state = record(system, 1.5)
     after = {name: counts(diag.fresh(client, f"/{name}")) for name in ("controller", "plant")}
     for publisher in (displacement, reference, command):
@@ -198,12 +213,12 @@ def test_rogue_messages_are_dropped_counted_and_reported(system: System) -> None
     # keep the last 10 messages, which a busy 2-core machine can overrun at 1 kHz.)
     controller = delta["controller"]
     sent = {**{key: len(messages) for key, messages in bad_displacement.items()},
-            "dropped_reference": len(bad_points) + 2}
+            "dropped_reference": len(bad_points) + 2 + len(malformed)}
     for key, n in sent.items():
         assert 1 <= controller[key] <= n, key
     assert 1 <= controller["dropped_out_of_order_stamp"] + controller[
         "dropped_duplicate_stamp"] <= 3
-    assert 1 <= delta["plant"]["dropped_commands"] <= 3
+    assert 1 <= delta["plant"]["dropped_commands"] <= 3 + len(malformed)
     commands = system.commands.take()[:, 1]
     finite = np.isfinite(commands)
     assert np.sum(~finite) == 3  # only the rogue ones this process sent (it hears itself)

@@ -104,7 +104,7 @@ class ControllerNode(ros_common.PiezoNode):
             stamp_ns, names, point = ros_common.read_raw(data, cdr.parse_trajectory_point,
                                                          JointTrajectory)
         except cdr.CdrError:
-            point = ()
+            names, point = [], ()
         if JOINT not in names or not point or len(point[0]) <= names.index(JOINT):
             self.dropped_reference += 1
             return
