@@ -135,6 +135,10 @@ class DisplacementInput:
         self.resuming = self.watchdog.feed(now) or self.resuming
         return x1, dt
 
+    def malformed(self) -> None:
+        """A message that is no JointState (bytes no parser reads): counted, nothing else."""
+        self.dropped[MALFORMED] += 1
+
     def unheard(self) -> None:
         """An accepted sample whose command would reach no one (no subscriber of the commands
         yet): the law does not run on it, and the first command heard resumes from the safe

@@ -13,6 +13,7 @@ from piezo_control.control_laws import Controller
 from piezo_control.safety import (
     DUPLICATE,
     EMPTY,
+    MALFORMED,
     NON_FINITE,
     OK,
     OUT_OF_ORDER,
@@ -67,13 +68,14 @@ def test_displacement_input_drops_and_counts_each_fault():
     assert inp.accept(["stage"], [1e-6], 9 * MS, 0.0) is None  # older
     assert inp.accept(["stage"], [2e-6], 12 * MS, 0.0) == (2e-6, pytest.approx(2e-3))
     assert inp.accept(["stage"], [2e-6], 30 * MS, 0.0) == (2e-6, DT)  # a gap: nominal dt
+    inp.malformed()
     assert dict(inp.dropped) == {NON_FINITE: 2, EMPTY: 1, WRONG_JOINT: 1, DUPLICATE: 1,
-                                 OUT_OF_ORDER: 1}
+                                 OUT_OF_ORDER: 1, MALFORMED: 1}
     report = inp.report(dropped_reference=3)
     assert report.level == OK
     assert report.values["dropped_non_finite"] == "2"
     assert report.values["dropped_reference"] == "3"
-    assert "9 messages dropped" in report.message
+    assert "10 messages dropped" in report.message
 
 
 def test_after_an_outage_any_stamp_restarts_the_stream():

@@ -124,7 +124,7 @@ class ControllerNode(ros_common.PiezoNode):
         try:
             sample = ros_common.read_raw(data, cdr.parse_joint_state, JointState)
         except cdr.CdrError:
-            self.input.dropped[safety.MALFORMED] += 1
+            self.input.malformed()
             return
         if self.sim_time and not self.references.ready(sample[0]):
             self.pending = sample  # its reference is on the way (lockstep)
