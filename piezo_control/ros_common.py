@@ -117,10 +117,15 @@ class ParameterBinding:
 
 
 class StopFlag:
-    """Set by SIGINT or SIGTERM; the loops check it between two waits."""
+    """Set by SIGINT or SIGTERM, or by a shutdown of rclpy's context (looked at every
+    CONTEXT_CHECK s: rclpy.ok() costs 1.6 us, and a lockstep period checks the flag about ten
+    times); the loops check it between two waits."""
+
+    CONTEXT_CHECK = 0.01  # [s]
 
     def __init__(self) -> None:
         self.stopped = False
+        self._next_context_check = 0.0
         for signum in (signal.SIGINT, signal.SIGTERM):
             signal.signal(signum, self._handle)
 
@@ -128,7 +133,10 @@ class StopFlag:
         self.stopped = True
 
     def __bool__(self) -> bool:
-        return self.stopped or not rclpy.ok()
+        if not self.stopped and (now := time.monotonic()) >= self._next_context_check:
+            self._next_context_check = now + self.CONTEXT_CHECK
+            self.stopped = not rclpy.ok()
+        return self.stopped
 
 
 Parsed = TypeVar("Parsed")

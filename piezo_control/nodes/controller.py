@@ -105,10 +105,10 @@ class ControllerNode(ros_common.PiezoNode):
                                                          JointTrajectory)
         except cdr.CdrError:
             names, point = [], ()
-        if JOINT not in names or not point or len(point[0]) <= names.index(JOINT):
+        index = names.index(JOINT) if JOINT in names else -1
+        if index < 0 or not point or len(point[0]) <= index:  # no position for the joint
             self.dropped_reference += 1
             return
-        index = names.index(JOINT)
         candidate = ReferencePoint(*(_component(values, index) for values in point))
         if not all(map(math.isfinite, candidate)):
             self.dropped_reference += 1
