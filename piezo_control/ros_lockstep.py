@@ -6,11 +6,12 @@ Protocol (plant ``clock_mode: lockstep``, every other node ``use_sim_time: true`
    ``displacement``, a publisher of ``voltage_command``, a subscription of ``/clock``), then
    leaves discovery ``SETTLE`` seconds to match the other nodes' links among themselves;
 2. an episode: for k = 0, 1, ...: it publishes the sample stamped t_k = k T (T = 1 / rate,
-   from 0), then ``/clock`` = t_k; the reference generator answers each ``/clock`` with the
-   references stamped t_k and t_k+1 (so the next one is already there when its sample comes;
-   ``/clock`` is repeated while the plant waits for sample 0's command, in case a link
-   matched late, and only then: a repeat is answered again and recorded twice); the controller
-   computes u_k from the sample and the reference of the same stamp;
+   from 0), then, every CLOCK_EVERY samples, ``/clock`` = t_k; the reference generator answers
+   each ``/clock`` with the references up to t_k+REFERENCE_LOOKAHEAD (so each is there before
+   its sample comes; ``/clock`` is repeated while the plant waits for sample 0's command, in
+   case a link matched late, and only then: a repeat is answered again and recorded twice);
+   the controller computes u_k from the sample and the reference of the same stamp, and a
+   sample whose reference is late waits for it;
 3. the plant steps to t_k+1 once a command has arrived after it published sample k, or after
    ``lockstep_timeout`` seconds with the held command: counted in ``timeouts`` and logged;
 4. an episode of N samples ends once the command of sample N-1 is in; the plant prints
@@ -53,6 +54,11 @@ POLL = 0.01  # [s] spin timeout while waiting for peers
 # whose /clock link matched late (graph counts run ahead of matching) still gets its tick.
 CLOCK_REPEAT = 0.02
 FIRST_ANSWER_TIMEOUT = 10.0  # [s]
+# Samples from one /clock to the next. Every /clock costs three deliveries (the time sources of
+# controller and reference generator, the reference generator's tick), a sample costs about six
+# in all; sim time advancing in 10 ms steps is fine grain for the nodes' timers (>= 10 ms).
+CLOCK_EVERY = 10
+REFERENCE_LOOKAHEAD = 2 * CLOCK_EVERY  # [samples] references sent ahead of each /clock
 TIMEOUT_LOG_EVERY = 5.0  # [s] at most one timeout warning per this long (the count is exact)
 # The last episode's summary waits for a late subscriber, as a latched topic does in ROS 1.
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -148,8 +154,9 @@ class LockstepLoop:
                 # The sample first: the controller waits for it; /clock only asks the
                 # reference generator for the next sample's reference.
                 self.tick(k, stamp)
-                self.clock.clock = stamp.to_msg()  # one message reused, as the nodes' others
-                self.clock_publisher.publish(self.clock)
+                if k % CLOCK_EVERY == 0:
+                    self.clock.clock = stamp.to_msg()  # one message reused
+                    self.clock_publisher.publish(self.clock)
                 k += 1
         finally:  # a timeout must not go unnoticed: in the log and on the topic
             self.running = False

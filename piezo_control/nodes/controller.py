@@ -24,6 +24,7 @@ from trajectory_msgs.msg import JointTrajectory
 from piezo_control import cdr, ros_common, safety
 from piezo_control.control_laws import STATE_FIELDS, Controller
 from piezo_control.parameters import CONTROLLER_PARAMS, Value
+from piezo_control.ros_common import STREAM_DEPTH
 from piezo_control.ros_diagnostics import DiagnosticsPublisher
 from piezo_control.ros_lockstep import ReferenceBuffer
 from piezo_control.waveforms import ReferencePoint
@@ -70,7 +71,9 @@ class ControllerNode(ros_common.PiezoNode):
         self.state_writer = cdr.JointStateWriter(STATE_FIELDS, frame_id=JOINT)
         # Taken raw and parsed by piezo_control.cdr: rclpy's conversions cost more than the law.
         self.create_subscription(JointState, "displacement", self._on_displacement, 10, raw=True)
-        self.create_subscription(JointTrajectory, "reference", self._on_reference, 10, raw=True)
+        # Under sim time the references of the next REFERENCE_LOOKAHEAD samples come at once.
+        self.create_subscription(JointTrajectory, "reference", self._on_reference,
+                                 STREAM_DEPTH if self.sim_time else 10, raw=True)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_timer(WATCHDOG_CHECK, self._check_watchdog)
         self.diagnostics = DiagnosticsPublisher(

@@ -4,9 +4,10 @@
 node start and is never restarted, so changing the waveform live keeps the phase continuous.
 
 With ``use_sim_time: true`` (lockstep, see piezo_control.ros_lockstep) it has no loop of its own:
-each ``/clock`` t_k is answered with the references of t_k and t_k+1, stamped with their
-instants and evaluated there, the waveform's time being sim time (as in the offline core).
-A /clock that goes back starts the answers again from there (a new lockstep episode).
+each ``/clock`` t_k is answered with the references up to t_k+REFERENCE_LOOKAHEAD not sent yet,
+stamped with their instants and evaluated there, the waveform's time being sim time (as in the
+offline core). A /clock that repeats or goes back starts the answers again from there (a new
+lockstep episode).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from trajectory_msgs.msg import JointTrajectory
 from piezo_control import cdr, ros_common
 from piezo_control.parameters import ParamSpec, Value, spec_table
 from piezo_control.ros_common import STREAM_DEPTH
+from piezo_control.ros_lockstep import REFERENCE_LOOKAHEAD
 from piezo_control.waveforms import DEFAULT_EDGE_TIME, WAVEFORMS, Waveform
 
 JOINT = "stage"
@@ -55,6 +57,7 @@ class ReferenceGeneratorNode(ros_common.PiezoNode):
         self.reference_writer = cdr.TrajectoryPointWriter([JOINT])
         if self.get_parameter("use_sim_time").value:
             self.published_k = -1  # the last sample whose reference is out
+            self.clock_k = -1  # the sample of the last /clock
             self.create_subscription(Clock, "/clock", self._on_clock, STREAM_DEPTH, raw=True)
             return
         # Each point carries xm, xm' and xm'' of its nominal instant, so wake-up jitter does no
@@ -63,16 +66,17 @@ class ReferenceGeneratorNode(ros_common.PiezoNode):
                                             precise=False)
 
     def _on_clock(self, data: bytes) -> None:
-        # One sample ahead, so the controller has the next reference before its sample.
+        # REFERENCE_LOOKAHEAD samples ahead: the plant sends /clock only every CLOCK_EVERY
+        # samples, and the controller needs each sample's reference before the sample.
         now_k = round(ros_common.read_raw(data, cdr.parse_clock, Clock) * 1e-9 / self.period)
-        if now_k + 1 < self.published_k:  # sim time went back (a new lockstep episode)
-            self.published_k = -1
-        # A repeated tick (the plant still waits) is answered again: the first answer may have
-        # gone out before the controller's subscription had matched.
-        first = now_k if now_k + 1 <= self.published_k else max(self.published_k + 1, now_k)
-        for k in range(first, now_k + 2):
+        # A tick again (the plant still waits for sample 0: the first answer may have gone out
+        # before the controller's subscription matched) or back (a new episode): answer from it.
+        if now_k <= self.clock_k:
+            self.published_k = now_k - 1
+        self.clock_k = now_k
+        for k in range(max(self.published_k + 1, now_k), now_k + REFERENCE_LOOKAHEAD + 1):
             self._tick(k, Time(nanoseconds=round(k * self.period * 1e9)))
-        self.published_k = max(self.published_k, now_k + 1)
+        self.published_k = now_k + REFERENCE_LOOKAHEAD
 
     def _apply(self, changes: dict[str, Value]) -> None:
         # Checks combinations one value cannot, e.g. edge_time against half the period.
