@@ -21,7 +21,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, ExitStack, contextmanager
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -46,6 +46,9 @@ PERIOD = 1e-3  # [s]
 NAIVE_SUBSTEPS = 10  # plain backward Euler: 0.08 % on Fig. 2 (piezo_sim.stage's docstring)
 WARMUP = 2.0  # [s] of a running loop before the loop benchmark measures
 QUIET = 5.0  # [s] of the loop measured before a storm, to compare with
+# [s] between the storm's client joining the graph and its first set: a node's arrival alone
+# has stopped displacement at the controller for 0.2-0.33 s about 2 s after (docs/safety.md).
+JOIN = 3.0
 STORM_RATE = 200.0  # [1/s] atomic parameter sets (issue 5's storm)
 STORM_FACTORS = (0.5, 0.75, 1.0, 1.25)  # the storm's kp values, times the running kp
 # The demo's adaptive gains (config/px300_demo.yaml), the loop the offline figures run.
@@ -354,11 +357,13 @@ def cpu_times() -> tuple[int, int]:
 
 def measure_loop(duration: float, executor: str, load: bool, log_dir: Path,
                  realtime: bool = True,
-                 activity: Callable[[float], dict[str, Any]] | None = None) -> dict[str, Any]:
+                 activity: Callable[[], AbstractContextManager[Callable[[float], dict[str, Any]]]]
+                 | None = None) -> dict[str, Any]:
     """One row of the loop benchmark: the loop run for ``duration`` seconds after its warm-up.
-    With ``activity``, that runs for the duration instead (returning figures of its own for
-    the row), and the loop's figures of the QUIET seconds (at most ``duration``) before it come
-    as ``before_*``."""
+    With ``activity``: the loop's figures of QUIET seconds (at most ``duration``) come as
+    ``before_*``; then ``activity()`` is entered (a client joins the graph) and its first JOIN
+    seconds come as ``join_*``; then the activity runs for the duration (its figures join the
+    row) and the row's main figures are of that."""
     from sensor_msgs.msg import JointState
 
     from piezo_control.processes import config_file, running
@@ -390,19 +395,24 @@ def measure_loop(duration: float, executor: str, load: bool, log_dir: Path,
             finally:
                 client.close()
             time.sleep(WARMUP)
-            quiet_start = time.monotonic()
-            if activity is not None:
-                time.sleep(min(QUIET, duration))
-            load_average = os.getloadavg()[0]
-            cpu0 = [cpu_seconds(p.pid) for p in processes]
-            steal0, total0 = cpu_times()
-            start = time.monotonic()
-            extra = {} if activity is None else activity(duration)
-            time.sleep(max(0.0, start + duration - time.monotonic()))
-            end = time.monotonic()
-            steal1, total1 = cpu_times()
-            cpu = [(cpu_seconds(p.pid) - c) / (end - start) for p, c in zip(processes, cpu0)]
-            rss = [peak_rss_mb(p.pid) for p in processes]
+            with ExitStack() as stack:
+                quiet_start = time.monotonic()
+                if activity is not None:
+                    time.sleep(min(QUIET, duration))
+                join_start = time.monotonic()
+                run = None if activity is None else stack.enter_context(activity())
+                if run is not None:
+                    time.sleep(max(0.0, join_start + JOIN - time.monotonic()))
+                load_average = os.getloadavg()[0]
+                cpu0 = [cpu_seconds(p.pid) for p in processes]
+                steal0, total0 = cpu_times()
+                start = time.monotonic()
+                extra = {} if run is None else run(duration)
+                time.sleep(max(0.0, start + duration - time.monotonic()))
+                end = time.monotonic()
+                steal1, total1 = cpu_times()
+                cpu = [(cpu_seconds(p.pid) - c) / (end - start) for p, c in zip(processes, cpu0)]
+                rss = [peak_rss_mb(p.pid) for p in processes]
     finally:
         if busy is not None:
             busy.kill()
@@ -412,8 +422,10 @@ def measure_loop(duration: float, executor: str, load: bool, log_dir: Path,
                            "load": "1 core busy" if load else "idle"}
     row.update(loop_statistics(data["ticks"], data["arrivals"], start, end))
     if activity is not None:
-        before = loop_statistics(data["ticks"], data["arrivals"], quiet_start, start)
-        row.update({f"before_{key}": before[key] for key in ("stale_pct", "latency_p99_ms")})
+        for window, (first, last) in (("before", (quiet_start, join_start)),
+                                      ("join", (join_start, start))):
+            figures = loop_statistics(data["ticks"], data["arrivals"], first, last)
+            row.update({f"{window}_{key}": figures[key] for key in ("stale_pct", "latency_p99_ms")})
         row.update(extra)
     for (name, _), share, peak in zip(nodes, cpu, rss):
         row[f"cpu_{name}_pct"] = 100.0 * share
@@ -492,24 +504,30 @@ class ParameterStorm:
         self.client.node.destroy_client(self.service)
 
 
-def parameter_storm(duration: float) -> dict[str, Any]:
-    """STORM_RATE sets a second of a ParameterStorm for ``duration`` seconds. Figures: sets
-    sent and answered, and the round trip of each answer."""
+@contextmanager
+def parameter_storm() -> Iterator[Callable[[float], dict[str, Any]]]:
+    """A ParameterStorm's client, joined to the graph for the block; ``run(duration)`` sends
+    STORM_RATE sets a second for ``duration`` seconds. Its figures: sets sent and answered, and
+    the round trip of each answer."""
     from piezo_control.ros_client import RosClient
 
     client = RosClient("piezo_bench_storm")
     try:
         storm = ParameterStorm(client)
-        total, round_trips = round(duration * STORM_RATE), []
-        storm.send(total, answered=round_trips.append)
-        client.spin_until(lambda: len(round_trips) == total, 5.0)
-        storm.close()
+
+        def run(duration: float) -> dict[str, Any]:
+            total, round_trips = round(duration * STORM_RATE), []
+            storm.send(total, answered=round_trips.append)
+            client.spin_until(lambda: len(round_trips) == total, 5.0)
+            storm.close()
+            rtt = np.array(round_trips) * 1e3
+            return {"sets": total, "answered": len(round_trips),
+                    "set_rtt_p50_ms": float(np.percentile(rtt, 50)) if rtt.size else math.nan,
+                    "set_rtt_p99_ms": float(np.percentile(rtt, 99)) if rtt.size else math.nan}
+
+        yield run
     finally:
         client.close()
-    rtt = np.array(round_trips) * 1e3
-    return {"sets": total, "answered": len(round_trips),
-            "set_rtt_p50_ms": float(np.percentile(rtt, 50)) if rtt.size else math.nan,
-            "set_rtt_p99_ms": float(np.percentile(rtt, 99)) if rtt.size else math.nan}
 
 
 def bench_storm(args: argparse.Namespace) -> int:

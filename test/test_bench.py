@@ -61,9 +61,11 @@ def test_bench_loop_storm_and_lockstep(ros_env, tmp_path):
         assert f"piezo bench {name}" in done.stdout
         rows[name] = json.loads(out.read_text())["rows"]
     assert len(rows["loop"]) == 4 and all(r["rate_hz"] > 0 for r in rows["loop"])
-    # 0.5 s of 200 sets a second, answered and put back, the loop measured before and during
+    # 0.5 s of 200 sets a second, answered and put back; the loop measured before, while the
+    # storm client joins and during
     assert [row["sets"] for row in rows["storm"]] == [100, 100]
     assert all(0 < row["answered"] <= row["sets"] and 0 <= row["before_stale_pct"] <= 100
+               and 0 <= row["join_stale_pct"] <= 100
                for row in rows["storm"])
     assert [row["timeouts"] for row in rows["lockstep"]] == [0] * 5
     assert all(row["overhead_per_run_s"] > 0 for row in rows["lockstep"])
