@@ -270,14 +270,13 @@ def lockstep_row(label: str, scene: Scenario, executor: str, session_per_run: bo
 
 def unrecorded_lockstep_row(scene: Scenario) -> dict[str, Any]:
     """One episode of lockstep_loop alone (no recorder, no session): what recording costs."""
-    from piezo_control.processes import node_command
+    from piezo_control.processes import node_command, write_params_file
     from piezo_control.ros_session import node_parameters
 
     values = node_parameters(scene)
     values["plant"].update(lockstep_start="on_peers", lockstep_subscribers=1)
-    params = Path(tempfile.mkdtemp(prefix="piezo_bench_lockstep_")) / "parameters.yaml"
-    params.write_text(json.dumps({f"/**/{name}": {"ros__parameters": v}
-                                  for name, v in values.items()}))  # JSON is YAML
+    params = write_params_file(
+        Path(tempfile.mkdtemp(prefix="piezo_bench_lockstep_")) / "parameters.yaml", values)
     started = time.monotonic()
     result = subprocess.run(node_command("lockstep_loop", ["--params-file", str(params)]),
                             capture_output=True, text=True, stdin=subprocess.DEVNULL,

@@ -6,7 +6,7 @@ import os
 import signal
 import subprocess
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -27,6 +27,15 @@ def config_file(name: str) -> Path:
         if path.is_file():
             return path
     raise FileNotFoundError(f"config file {name!r} not found in {[str(c) for c in candidates]}")
+
+
+def write_params_file(path: Path, values: Mapping[str, Mapping[str, object]]) -> Path:
+    """A ``--params-file`` giving each node, by name and in any namespace, its parameters."""
+    import yaml
+
+    path.write_text(yaml.safe_dump({f"/**/{name}": {"ros__parameters": dict(node_values)}
+                                    for name, node_values in values.items()}))
+    return path
 
 
 def node_command(executable: str, ros_args: Sequence[str] = ()) -> list[str]:

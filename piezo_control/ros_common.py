@@ -29,7 +29,6 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.signals import SignalHandlerOptions
-from rclpy.time import Time
 
 from piezo_control import cdr
 from piezo_control.parameters import ParamSpec, Value, validated
@@ -157,10 +156,12 @@ def read_raw(data: bytes, parse: Callable[[bytes], Parsed], msg_type: type) -> P
 
 
 class DeadlineLoop:
-    """Calls ``tick(k, stamp)`` at t_k = t0 + k / rate on the monotonic clock, spinning between.
+    """Calls ``tick(k, stamp_ns)`` at t_k = t0 + k / rate on the monotonic clock, spinning
+    between.
 
-    Deadlines are absolute, so the rate does not drift with the work done per tick. ``stamp`` is
-    the node clock's time at the deadline (not at the late wake-up), i.e. the sampling instant.
+    Deadlines are absolute, so the rate does not drift with the work done per tick.
+    ``stamp_ns`` is the node clock's time at the deadline in ns (not at the late wake-up), i.e.
+    the sampling instant.
     If the loop falls more than ``max_lag`` periods behind (a stall, a suspended process) it
     skips the missed ticks instead of bursting through them; ``skipped`` counts them.
     ``precise=False`` drops the short waits before each deadline: less CPU, wake-ups up to the
@@ -168,7 +169,7 @@ class DeadlineLoop:
     """
 
     def __init__(
-        self, node: Node, rate: float, tick: Callable[[int, Time], None], max_lag: int = 10,
+        self, node: Node, rate: float, tick: Callable[[int, int], None], max_lag: int = 10,
         precise: bool = True,
     ) -> None:
         self.node = node
@@ -179,7 +180,7 @@ class DeadlineLoop:
         self.skipped = 0
 
     def run(self, executor: Executor, stop: StopFlag) -> None:
-        clock_origin = self.node.get_clock().now()
+        clock_origin_ns = self.node.get_clock().now().nanoseconds
         t0 = time.monotonic()
         k = 0
         while not stop:
@@ -197,9 +198,7 @@ class DeadlineLoop:
                 self.skipped += behind
                 k += behind
                 deadline = t0 + k * self.period
-            offset_ns = round((deadline - t0) * 1e9)
-            self.tick(k, Time(nanoseconds=clock_origin.nanoseconds + offset_ns,
-                              clock_type=clock_origin.clock_type))
+            self.tick(k, clock_origin_ns + round((deadline - t0) * 1e9))
             k += 1
 
 

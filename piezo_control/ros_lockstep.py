@@ -41,7 +41,6 @@ from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.executors import Executor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 
 from piezo_control.ros_common import STREAM_DEPTH, StopFlag
@@ -100,7 +99,7 @@ class LockstepLoop:
     ``request(samples)``, until stopped (the caller resets what the episode starts from).
     """
 
-    def __init__(self, node: Node, rate: float, tick: Callable[[int, Time], None],
+    def __init__(self, node: Node, rate: float, tick: Callable[[int, int], None],
                  answered: Callable[[], bool], peers_ready: Callable[[], bool],
                  timeout: float, samples: int = 0, on_request: bool = False) -> None:
         self.node = node
@@ -150,12 +149,13 @@ class LockstepLoop:
                     self._timed_out(k)
                 if k == samples > 0:  # the last sample's command is in: done
                     return
-                stamp = Time(nanoseconds=k * self.period_ns)
+                stamp_ns = k * self.period_ns
                 # The sample first: the controller waits for it; /clock only asks the
                 # reference generator for the next sample's reference.
-                self.tick(k, stamp)
+                self.tick(k, stamp_ns)
                 if k % CLOCK_EVERY == 0:
-                    self.clock.clock = stamp.to_msg()  # one message reused
+                    # one message reused
+                    self.clock.clock.sec, self.clock.clock.nanosec = divmod(stamp_ns, 10**9)
                     self.clock_publisher.publish(self.clock)
                 k += 1
         finally:  # a timeout must not go unnoticed: in the log and on the topic

@@ -21,9 +21,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from piezo_control.processes import running
+from piezo_control.processes import running, write_params_file
 from piezo_control.ros_session import (
     LockstepSession,
     controller_parameters,
@@ -57,10 +55,8 @@ def run_nodes(scenario: Scenario, bag_dir: Path | None = None, lockstep: bool = 
     if lockstep:
         with LockstepSession(scenario, log_dir) as session:
             return session.run(scenario, bag_dir)
-    params_file = log_dir / "run_parameters.yaml"
-    params_file.write_text(yaml.safe_dump(
-        {f"/**/{name}": {"ros__parameters": values}
-         for name, values in realtime_parameters(scenario).items()}))
+    params_file = write_params_file(log_dir / "run_parameters.yaml",
+                                    realtime_parameters(scenario))
     common = ["--params-file", str(params_file)]
     first = [("recorder", ["-p", f"output:={bag_dir}"]),
              ("controller", common), ("reference_generator", common)]

@@ -23,14 +23,13 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
-import yaml
 from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.srv import SetParametersAtomically
 from std_srvs.srv import Trigger
 
 from piezo_control.bag import PACKAGE_TOPICS
 from piezo_control.parameters import CONTROLLER_PARAMS, ParamSpec
-from piezo_control.processes import start_node, stop
+from piezo_control.processes import start_node, stop, write_params_file
 from piezo_control.ros_client import RosClient
 from piezo_control.ros_lockstep import LATCHED, EpisodeSummary
 from piezo_control.run_bag import read_run
@@ -140,10 +139,8 @@ class LockstepSession:
         return self.start()
 
     def start(self) -> LockstepSession:
-        """Start the four nodes and warm the links up; ``close()`` stops them."""
-        params_file = self.log_dir / "session_parameters.yaml"
-        params_file.write_text(yaml.safe_dump(
-            {f"/**/{name}": {"ros__parameters": values} for name, values in self.launch.items()}))
+        """Start the session's processes and warm the links up; ``close()`` stops them."""
+        params_file = write_params_file(self.log_dir / "session_parameters.yaml", self.launch)
         shutil.rmtree(self.bag, ignore_errors=True)
         env = dict(os.environ)
         if self.domain_id is not None:

@@ -14,7 +14,6 @@ import atexit
 import time
 from array import array
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
@@ -26,10 +25,10 @@ class TimingProbe:
         self.arrivals = array("d")
         atexit.register(self.save)
 
-    def wrap(self, tick: Callable[[int, Any], None]) -> Callable[[int, Any], None]:
-        def timed(k: int, stamp: Any) -> None:
+    def wrap(self, tick: Callable[[int, int], None]) -> Callable[[int, int], None]:
+        def timed(k: int, stamp_ns: int) -> None:
             self.ticks.append(time.monotonic())
-            tick(k, stamp)
+            tick(k, stamp_ns)
         return timed
 
     def arrived(self, now: float) -> None:

@@ -195,6 +195,10 @@ class CommandInput:
         self.value, self.fresh = value, True
         self.watchdog.feed(now)
 
+    def malformed(self) -> None:
+        """A message that is no Float64 (bytes no parser reads): dropped, like a NaN."""
+        self.dropped += 1
+
     def take(self, now: float) -> float:
         """The command to hold over the next step."""
         self.steps += 1

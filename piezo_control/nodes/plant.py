@@ -20,7 +20,6 @@ import time
 from dataclasses import replace
 
 from rclpy.executors import Executor
-from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
@@ -181,7 +180,7 @@ class PlantNode(ros_common.PiezoNode):
         try:
             self.input.receive(ros_common.read_raw(data, cdr.parse_float64, Float64), now)
         except cdr.CdrError:
-            self.input.dropped += 1
+            self.input.malformed()
         if self.probe is not None:
             self.probe.arrived(now)
 
@@ -210,7 +209,7 @@ class PlantNode(ros_common.PiezoNode):
         response.message = f"episode {self.loop.episodes + 1}: {samples} samples from sim time 0"
         return response
 
-    def _tick(self, k: int, stamp: Time) -> None:
+    def _tick(self, k: int, stamp_ns: int) -> None:
         if k > 0:
             self.stage.step(self.input.take(time.monotonic()), self.period)
         # The load of [t_k, t_k+1), set at t_k as the offline core does (simulation.load_at).
@@ -218,7 +217,7 @@ class PlantNode(ros_common.PiezoNode):
                and k * self.period >= self.load_schedule[self.next_load][0] - 1e-12):
             self.stage.load_force = self.load_schedule[self.next_load][1]
             self.next_load += 1
-        self.publisher.publish(self.displacement_writer.pack(stamp.nanoseconds,
+        self.publisher.publish(self.displacement_writer.pack(stamp_ns,
                                                              (self.stage.measure(),)))
         self.samples += 1
 

@@ -12,7 +12,6 @@ lockstep episode).
 
 from __future__ import annotations
 
-from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import JointTrajectory
 
@@ -75,18 +74,18 @@ class ReferenceGeneratorNode(ros_common.PiezoNode):
             self.published_k = now_k - 1
         self.clock_k = now_k
         for k in range(max(self.published_k + 1, now_k), now_k + REFERENCE_LOOKAHEAD + 1):
-            self._tick(k, Time(nanoseconds=round(k * self.period * 1e9)))
+            self._tick(k, round(k * self.period * 1e9))
         self.published_k = now_k + REFERENCE_LOOKAHEAD
 
     def _apply(self, changes: dict[str, Value]) -> None:
         # Checks combinations one value cannot, e.g. edge_time against half the period.
         self.waveform = make_waveform({**self.params.values, **changes})
 
-    def _tick(self, k: int, stamp: Time) -> None:
+    def _tick(self, k: int, stamp_ns: int) -> None:
         t = k * self.period
         point = self.waveform.evaluate(t)
         self.publisher.publish(self.reference_writer.pack(
-            stamp.nanoseconds, (point.position,), (point.velocity,), (point.acceleration,),
+            stamp_ns, (point.position,), (point.velocity,), (point.acceleration,),
             round(t * 1e9)))
 
 
