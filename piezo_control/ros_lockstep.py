@@ -151,10 +151,9 @@ class LockstepLoop:
                     return
                 stamp_ns = k * self.period_ns
                 # The sample first: the controller waits for it; /clock only asks the
-                # reference generator for the next sample's reference.
+                # reference generator for the references REFERENCE_LOOKAHEAD ahead.
                 self.tick(k, stamp_ns)
-                if k % CLOCK_EVERY == 0:
-                    # one message reused
+                if k % CLOCK_EVERY == 0:  # one message, reused
                     self.clock.clock.sec, self.clock.clock.nanosec = divmod(stamp_ns, 10**9)
                     self.clock_publisher.publish(self.clock)
                 k += 1
