@@ -14,6 +14,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
 from typing import Any, TypeVar
 
 import rclpy
@@ -44,6 +45,7 @@ FINE_TIMEOUT = 5e-5  # [s] (polling with 0 s took the CPU the other nodes needed
 # (stale 0.29-0.47 % -> 0.06-0.10 %).
 STREAM_DEPTH = 1000
 REALTIME_STREAM_DEPTH = 100
+LOCAL_UDP_PROFILE = Path(__file__).with_name("fastdds_localhost_udp.xml")
 IDLE_TIMEOUT = 0.1  # [s] longest wait of an event-driven node (bounds the reaction to a signal)
 # With PIEZO_REALTIME=1 in the environment, the SCHED_FIFO priority of the nodes on the loop's
 # critical path (sample -> command -> step), by executable; the plant's deadline comes first.
@@ -53,9 +55,10 @@ IDLE_TIMEOUT = 0.1  # [s] longest wait of an event-driven node (bounds the react
 # leaves (about one core), which on a machine shared by several loops and test runs starved
 # the test processes. Where it is not permitted (not root, no rtprio limit) the node says so
 # and runs normally; in lockstep it is given up (nothing is late there). The reference
-# generator too, below them: its writes lock the controller's shared-memory port, which the
-# plant's samples need as well, and a preempted normal-priority writer held it for up to 0.3 s
-# (stale 1.2-1.6 % -> 0.08-0.33 %, period deviation p99 0.74-0.77 -> 0.06-0.11 ms).
+# generator too, below them: over shared memory its writes locked the controller's port, which
+# the plant's samples needed as well, and a preempted normal-priority writer held it for up to
+# 0.3 s (stale 1.2-1.6 % -> 0.08-0.33 %, period deviation p99 0.74-0.77 -> 0.06-0.11 ms); over
+# UDP (use_own_transport) its share is unmeasured.
 REALTIME_PRIORITY = {"plant": 50, "controller": 49, "reference_generator": 40}
 # The nodes that keep the CPUs awake with PIEZO_REALTIME=1 (start_idle_pollers): the two whose
 # wake-ups make the sample -> command -> step path, which may run on two machines.
@@ -225,6 +228,34 @@ def reduce_timer_slack() -> None:
         ctypes.CDLL(None, use_errno=True).prctl(pr_set_timerslack, 1, 0, 0, 0)
 
 
+def use_own_transport() -> None:
+    """Fast DDS between processes over UDP, not shared memory, unless the environment already
+    configures Fast DDS (FASTRTPS_DEFAULT_PROFILES_FILE, FASTDDS_BUILTIN_TRANSPORTS). Call
+    before rclpy.init.
+
+    Each shared-memory port holds a lock that every writer to it takes, from any process, and a
+    process that opens a port runs a health check that sleeps a third of the port's
+    healthy_check_timeout_ms (its creator's: 333 ms by default) while the port's listener looks
+    idle. A tool joining the graph (its client, its first reply) so stopped displacement at the
+    controller for 0.33 s (a controller thread in that sleep, strace). Over UDP no other process
+    holds anything the loop waits on, at the same latency (docs/safety.md).
+
+    With ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST rmw_fastrtps adds the shared-memory transport
+    itself, so FASTDDS_BUILTIN_TRANSPORTS has no effect there: the node takes LOCAL_UDP_PROFILE
+    (the same localhost discovery, over UDP) and leaves the range to the profile. With static
+    peers rmw's own localhost set-up stays (it is what reaches them)."""
+    if "FASTRTPS_DEFAULT_PROFILES_FILE" in os.environ or "FASTDDS_BUILTIN_TRANSPORTS" in os.environ:
+        return
+    localhost = (os.environ.get("ROS_LOCALHOST_ONLY") == "1"
+                 or os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE") == "LOCALHOST")
+    if not localhost:
+        os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"
+    elif not os.environ.get("ROS_STATIC_PEERS"):
+        os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(LOCAL_UDP_PROFILE)
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SYSTEM_DEFAULT"
+        os.environ.pop("ROS_LOCALHOST_ONLY", None)
+
+
 def set_realtime_priority(executable: str) -> int | None:
     """SCHED_FIFO at REALTIME_PRIORITY[executable] for this thread and the threads it starts
     later: call before rclpy.init, so DDS's receive threads, which hand each sample and command
@@ -313,6 +344,7 @@ def main(node_classes: Sequence[Callable[[], PiezoNode]], args: list[str] | None
     time each keeps its own loop and priority). ``executable``: for the real-time settings, by
     default the first node's module (the node modules are piezo_control.nodes.<executable>)."""
     reduce_timer_slack()
+    use_own_transport()
     executable = executable or node_classes[0].__module__.rsplit(".", 1)[-1]
     pollers = start_idle_pollers(executable)
     realtime = set_realtime_priority(executable) is not None

@@ -7,6 +7,7 @@ back what it changed. Gains and reference are those of config/px300_demo.yaml (1
 from __future__ import annotations
 
 import math
+import os
 import subprocess
 import sys
 from collections.abc import Iterator
@@ -247,6 +248,23 @@ def test_cli_param_set_and_get(system: System, ros_env: dict[str, str]) -> None:
     assert result.stderr.startswith("Setting parameter failed: ")
     assert piezo("set", CONTROLLER, "kp", str(kp)).returncode == 0
     assert get(system, "kp") == {"kp": kp}
+
+
+def shared_memory_ports(pid: int) -> set[str]:
+    """The Fast DDS shared-memory ports a process has mapped: each is a lock any writer on the
+    machine takes (ros_common.use_own_transport)."""
+    maps = Path(f"/proc/{pid}/maps").read_text().splitlines()
+    return {line.rsplit("/", 1)[-1] for line in maps if "/dev/shm/fastrtps_port" in line}
+
+
+def test_nodes_share_no_memory_port_with_other_processes(system: System) -> None:
+    # This process is a tool with Fast DDS's default transports: it maps its own port, so the
+    # check sees ports where there are some.
+    assert shared_memory_ports(os.getpid())
+    for process in system.processes:
+        assert shared_memory_ports(process.pid) == set(), process.args
+    stamps, _ = record(system, 1.0)
+    assert stamps.size > 900  # and the loop runs over UDP
 
 
 def test_reset_services(system: System) -> None:
