@@ -1,10 +1,11 @@
-"""`piezo bench loop|storm|plant|offline|lockstep`: the timing figures of docs/performance.md
-(storm: of docs/safety.md).
+"""`piezo bench loop|storm|join|plant|offline|lockstep`: the timing figures of
+docs/performance.md (storm, join: of docs/safety.md).
 
 Each prints a table and writes it as JSON (``--json``, default ``bench_<name>.json``), and runs
 the naive way beside the package's: the default SingleThreadedExecutor instead of the
 EventsExecutor (loop, storm, lockstep), plain backward Euler with 10 sub-steps instead of the
-extrapolated integrator (plant), one scalar loop after the other instead of the batch (offline).
+extrapolated integrator (plant), one scalar loop after the other instead of the batch (offline),
+Fast DDS's default shared memory instead of the nodes' UDP (join).
 Figures are measured, never asserted: the tests only run short versions.
 """
 
@@ -46,9 +47,12 @@ PERIOD = 1e-3  # [s]
 NAIVE_SUBSTEPS = 10  # plain backward Euler: 0.08 % on Fig. 2 (piezo_sim.stage's docstring)
 WARMUP = 2.0  # [s] of a running loop before the loop benchmark measures
 QUIET = 5.0  # [s] of the loop measured before a storm, to compare with
-# [s] between the storm's client joining the graph and its first set: a node's arrival alone
-# has stopped displacement at the controller for 0.2-0.33 s about 2 s after (docs/safety.md).
+# [s] between the storm's client joining the graph and its first set: over shared memory a
+# node's arrival alone stopped displacement at the controller for 0.33 s (docs/safety.md).
 JOIN = 3.0
+JOIN_STAY = 3.0  # [s] a joining client of bench_join stays, then 1 s until the next one
+JOIN_HOGS = 2  # normal-priority busy processes beside bench_join's loop
+STALL = 0.1  # [s] without commands after which the plant's watchdog applies 0 V
 STORM_RATE = 200.0  # [1/s] atomic parameter sets (issue 5's storm)
 STORM_FACTORS = (0.5, 0.75, 1.0, 1.25)  # the storm's kp values, times the running kp
 # The demo's adaptive gains (config/px300_demo.yaml), the loop the offline figures run.
@@ -337,6 +341,9 @@ def loop_statistics(ticks: np.ndarray, arrivals: np.ndarray, start: float,
     stale = np.bincount(charged[charged >= 0], minlength=ticks.size)[inside[1:] - 1] == 0
     deviation = np.abs(np.diff(t) - PERIOD) * 1e3
     latency = latency * 1e3
+    # Gaps between commands at the plant, whether the controller or the plant stalled: after
+    # STALL the plant's watchdog applies 0 V.
+    gaps = np.diff(np.sort(arrivals[(arrivals >= start) & (arrivals < end)]))
     return {"rate_hz": (t.size - 1) / (t[-1] - t[0]),
             "period_dev_p50_ms": float(np.percentile(deviation, 50)),
             "period_dev_p99_ms": float(np.percentile(deviation, 99)),
@@ -345,6 +352,8 @@ def loop_statistics(ticks: np.ndarray, arrivals: np.ndarray, start: float,
             "latency_p99_ms": float(np.percentile(latency, 99)),
             "latency_max_ms": float(latency.max()),
             "stale_pct": 100.0 * float(np.mean(stale)),
+            "longest_command_gap_ms": 1e3 * float(gaps.max(initial=0.0)),
+            "stalls_over_100ms": int(np.count_nonzero(gaps >= STALL)),
             "commands_per_sample": in_window / t.size}
 
 
@@ -352,6 +361,20 @@ def cpu_times() -> tuple[int, int]:
     """(steal, total) clock ticks of the whole machine since boot (/proc/stat)."""
     fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
     return fields[7], sum(fields[:8])  # user nice system idle iowait irq softirq steal
+
+
+@contextmanager
+def busy_processes(count: int) -> Iterator[None]:
+    """``count`` processes that each keep a CPU busy at normal priority, for the block."""
+    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            for _ in range(count)]
+    try:
+        yield
+    finally:
+        for hog in hogs:
+            hog.kill()
+            hog.wait()
 
 
 def measure_loop(duration: float, executor: str, load: bool, log_dir: Path,
@@ -375,47 +398,41 @@ def measure_loop(duration: float, executor: str, load: bool, log_dir: Path,
     # A domain of its own unless one is set: another loop on the machine (a test, a demo) on
     # the same domain would answer this plant too (seen: 1.3 commands per sample).
     domain = os.environ.get("ROS_DOMAIN_ID") or str(201 + os.getpid() % 30)
-    busy = subprocess.Popen([sys.executable, "-c", "while True: pass"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) if load else None
-    try:
-        with environment(PIEZO_EXECUTOR=executor, PIEZO_REALTIME=str(int(realtime)),
-                         ROS_DOMAIN_ID=domain), \
-                running(nodes, log_dir=log_dir) as processes:
-            # Started once a sample comes (the plant samples once a command has come; a
-            # waiting controller repeats its 0 V, so a command alone says nothing): the graph's
-            # counts can still hold the previous case's endpoints (then a slow start-up was
-            # measured from its import on, and the plant, stopped before it ran, wrote no
-            # timing file).
-            client, samples = RosClient("piezo_bench"), []
-            try:
-                client.node.create_subscription(JointState, "/displacement", samples.append, 10)
-                if not client.spin_until(lambda: len(samples) > 0, 60.0):
-                    raise RuntimeError(f"loop did not start; see {log_dir}")
-            finally:
-                client.close()
-            time.sleep(WARMUP)
-            with ExitStack() as stack:
-                quiet_start = time.monotonic()
-                if activity is not None:
-                    time.sleep(min(QUIET, duration))
-                join_start = time.monotonic()
-                run = None if activity is None else stack.enter_context(activity())
-                if run is not None:
-                    time.sleep(max(0.0, join_start + JOIN - time.monotonic()))
-                load_average = os.getloadavg()[0]
-                cpu0 = [cpu_seconds(p.pid) for p in processes]
-                steal0, total0 = cpu_times()
-                start = time.monotonic()
-                extra = {} if run is None else run(duration)
-                time.sleep(max(0.0, start + duration - time.monotonic()))
-                end = time.monotonic()
-                steal1, total1 = cpu_times()
-                cpu = [(cpu_seconds(p.pid) - c) / (end - start) for p, c in zip(processes, cpu0)]
-                rss = [peak_rss_mb(p.pid) for p in processes]
-    finally:
-        if busy is not None:
-            busy.kill()
-            busy.wait()
+    with busy_processes(int(load)), \
+            environment(PIEZO_EXECUTOR=executor, PIEZO_REALTIME=str(int(realtime)),
+                        ROS_DOMAIN_ID=domain), \
+            running(nodes, log_dir=log_dir) as processes:
+        # Started once a sample comes (the plant samples once a command has come; a
+        # waiting controller repeats its 0 V, so a command alone says nothing): the graph's
+        # counts can still hold the previous case's endpoints (then a slow start-up was
+        # measured from its import on, and the plant, stopped before it ran, wrote no
+        # timing file).
+        client, samples = RosClient("piezo_bench"), []
+        try:
+            client.node.create_subscription(JointState, "/displacement", samples.append, 10)
+            if not client.spin_until(lambda: len(samples) > 0, 60.0):
+                raise RuntimeError(f"loop did not start; see {log_dir}")
+        finally:
+            client.close()
+        time.sleep(WARMUP)
+        with ExitStack() as stack:
+            quiet_start = time.monotonic()
+            if activity is not None:
+                time.sleep(min(QUIET, duration))
+            join_start = time.monotonic()
+            run = None if activity is None else stack.enter_context(activity())
+            if run is not None:
+                time.sleep(max(0.0, join_start + JOIN - time.monotonic()))
+            load_average = os.getloadavg()[0]
+            cpu0 = [cpu_seconds(p.pid) for p in processes]
+            steal0, total0 = cpu_times()
+            start = time.monotonic()
+            extra = {} if run is None else run(duration)
+            time.sleep(max(0.0, start + duration - time.monotonic()))
+            end = time.monotonic()
+            steal1, total1 = cpu_times()
+            cpu = [(cpu_seconds(p.pid) - c) / (end - start) for p, c in zip(processes, cpu0)]
+            rss = [peak_rss_mb(p.pid) for p in processes]
     data = np.load(timing)
     row: dict[str, Any] = {"executor": executor, "realtime": realtime,
                            "load": "1 core busy" if load else "idle"}
@@ -543,7 +560,51 @@ def bench_storm(args: argparse.Namespace) -> int:
     return finish("storm", rows, args.json, targets={"stale_pct": "<= 0.5"}, logs=str(log_dir))
 
 
-BENCHMARKS = {"loop": bench_loop, "storm": bench_storm, "plant": bench_plant,
+@contextmanager
+def repeated_joins() -> Iterator[Callable[[float], dict[str, Any]]]:
+    """Clients that join the graph one after another, each on a context (a participant) of its
+    own as a tool's process would: it reads two of /controller's parameters, stays JOIN_STAY
+    seconds and leaves. ``run(duration)`` keeps that up for ``duration`` seconds."""
+    from piezo_control.ros_client import RosClient
+
+    def run(duration: float) -> dict[str, Any]:
+        end, joins = time.monotonic() + duration, 0
+        while time.monotonic() < end - JOIN_STAY - 1.0:
+            client = RosClient("piezo_bench_join", domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+            try:
+                client.get_parameters("/controller", ["kp", "ki"])
+                client.spin_for(JOIN_STAY)
+            finally:
+                client.close()
+            joins += 1
+            time.sleep(1.0)
+        return {"joins": joins}
+
+    yield run
+
+
+def bench_join(args: argparse.Namespace) -> int:
+    """The loop while tools join the graph again and again, with JOIN_HOGS busy processes
+    loading the machine: stretches of STALL without commands at the plant (whose watchdog
+    applies 0 V then), with the nodes' own transport (UDP) and with Fast DDS's default shared
+    memory."""
+    log_dir = Path(tempfile.mkdtemp(prefix="piezo_bench_join_"))
+    realtime = os.environ.get("PIEZO_REALTIME", "1") != "0"
+    rows = []
+    for label, transport in (("UDP (the nodes' own)", {}),
+                             ("shared memory (Fast DDS's default)",
+                              {"FASTDDS_BUILTIN_TRANSPORTS": "DEFAULT"})):
+        print(f"join: nodes over {label}, {JOIN_HOGS} busy processes, {args.duration:g} s ...",
+              flush=True)
+        with environment(**transport), busy_processes(JOIN_HOGS):
+            row = measure_loop(args.duration, "events", False, log_dir, realtime,
+                               activity=repeated_joins)
+        rows.append({"transport": label, **row})
+    return finish("join", rows, args.json, targets={"stalls_over_100ms": "0"},
+                  logs=str(log_dir))
+
+
+BENCHMARKS = {"loop": bench_loop, "storm": bench_storm, "join": bench_join, "plant": bench_plant,
               "offline": bench_offline, "lockstep": bench_lockstep}
 
 
@@ -552,8 +613,8 @@ def main(argv: list[str] | None = None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("name", choices=sorted(BENCHMARKS))
     parser.add_argument("--duration", type=float, default=None,
-                        help="seconds per case: loop 60 (wall), storm, offline 10, lockstep 10"
-                             " (sim)")
+                        help="seconds per case: loop, join 60 (wall), storm, offline 10, lockstep"
+                             " 10 (sim)")
     parser.add_argument("--periods", type=int, default=20000, help="plant: periods per preset")
     parser.add_argument("--batch", type=int, default=1000, help="offline: loops in the batch")
     parser.add_argument("--batch-duration", type=float, default=1.0,
@@ -561,7 +622,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, default=None, help="where to write the JSON")
     args = parser.parse_args(argv)
     if args.duration is None:
-        args.duration = 60.0 if args.name == "loop" else 10.0
+        args.duration = 60.0 if args.name in ("loop", "join") else 10.0
     return BENCHMARKS[args.name](args)
 
 

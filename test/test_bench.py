@@ -46,13 +46,20 @@ def test_loop_statistics_pairs_commands_with_their_samples():
     skipping = bench.loop_statistics(ticks, ticks[::2] + 3e-4, 0.0, 1.0)
     assert skipping["latency_max_ms"] == pytest.approx(0.3)
     assert skipping["stale_pct"] == pytest.approx(100.0 * 499 / 999)
+    # the late command: 1.9 ms after the one before it
+    assert (stats["longest_command_gap_ms"], stats["stalls_over_100ms"]) == (pytest.approx(1.9), 0)
+    # the controller silent for the 150 samples from 100 on: 151 ms between two commands, over
+    # the plant's watchdog's 100 ms
+    silent = bench.loop_statistics(ticks, np.delete(arrivals, np.s_[98:248]), 0.0, 1.0)
+    assert silent["longest_command_gap_ms"] == pytest.approx(151.0)
+    assert silent["stalls_over_100ms"] == 1
 
 
 @pytest.mark.slow
 def test_bench_loop_storm_and_lockstep(ros_env, tmp_path):
     # In child processes: rclpy needs real file descriptors, which pytest's capture replaces.
     rows = {}
-    for name, duration in (("loop", "1"), ("storm", "0.5"), ("lockstep", "0.5")):
+    for name, duration in (("loop", "1"), ("storm", "0.5"), ("join", "5"), ("lockstep", "0.5")):
         out = tmp_path / f"{name}.json"
         done = subprocess.run([sys.executable, "-m", "piezo_control.cli", "bench", name,
                                "--duration", duration, "--json", str(out)], env=ros_env,
@@ -67,5 +74,8 @@ def test_bench_loop_storm_and_lockstep(ros_env, tmp_path):
     assert all(0 < row["answered"] <= row["sets"] and 0 <= row["before_stale_pct"] <= 100
                and 0 <= row["join_stale_pct"] <= 100
                for row in rows["storm"])
+    # one client joins in 5 s, with each transport
+    assert [row["joins"] for row in rows["join"]] == [1, 1]
+    assert all(row["stalls_over_100ms"] >= 0 for row in rows["join"])
     assert [row["timeouts"] for row in rows["lockstep"]] == [0] * 5
     assert all(row["overhead_per_run_s"] > 0 for row in rows["lockstep"])
