@@ -18,13 +18,18 @@ def pytest_configure(config: pytest.Config) -> None:
 
 @pytest.fixture(scope="session")
 def ros_env() -> dict[str, str]:
-    """A random domain on localhost only, for this process and every node it starts.
+    """A random domain on localhost only, for this process and every node it starts, with
+    Fast DDS as the package sets it up.
 
     Set before the first rclpy.init() of the session, which reads it; concurrent test runs on the
     same machine then do not see each other's nodes.
     """
     os.environ["ROS_DOMAIN_ID"] = str(random.randint(100, 200))
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    # The nodes' own Fast DDS set-up (ros_common.use_own_transport), whatever the shell has.
+    for name in ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_BUILTIN_TRANSPORTS",
+                 "ROS_STATIC_PEERS", "ROS_LOCALHOST_ONLY"):
+        os.environ.pop(name, None)
     # Children import piezo_control from this tree whether or not it is installed.
     os.environ["PYTHONPATH"] = os.pathsep.join(
         p for p in (str(ROOT), os.environ.get("PYTHONPATH", "")) if p)

@@ -37,7 +37,8 @@ CASES = {
 def test_transport_follows_the_environment(monkeypatch: pytest.MonkeyPatch, given: dict,
                                            expected: dict) -> None:
     for key in KEYS:
-        monkeypatch.delenv(key, raising=False)
+        monkeypatch.setenv(key, "")  # so that the test's end puts back what was there before
+        monkeypatch.delenv(key)
     for key, value in given.items():
         monkeypatch.setenv(key, value)
     ros_common.use_own_transport()
