@@ -243,8 +243,10 @@ def use_own_transport() -> None:
     With ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST rmw_fastrtps adds the shared-memory transport
     itself, so FASTDDS_BUILTIN_TRANSPORTS has no effect there: the node takes LOCAL_UDP_PROFILE
     (the same localhost discovery, over UDP) and leaves the range to the profile. With static
-    peers rmw's own localhost set-up stays (it is what reaches them)."""
-    if "FASTRTPS_DEFAULT_PROFILES_FILE" in os.environ or "FASTDDS_BUILTIN_TRANSPORTS" in os.environ:
+    peers rmw's own localhost set-up stays (it is what reaches them). Another rmw is left as
+    it is: the profile's SYSTEM_DEFAULT range would be its own default, the subnet."""
+    if ("FASTRTPS_DEFAULT_PROFILES_FILE" in os.environ or "FASTDDS_BUILTIN_TRANSPORTS" in os.environ
+            or not os.environ.get("RMW_IMPLEMENTATION", "rmw_fastrtps").startswith("rmw_fastrtps")):
         return
     localhost = (os.environ.get("ROS_LOCALHOST_ONLY") == "1"
                  or os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE") == "LOCALHOST")

@@ -10,7 +10,7 @@ import pytest
 from piezo_control import ros_common
 
 KEYS = ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_LOCALHOST_ONLY", "ROS_STATIC_PEERS",
-        "FASTDDS_BUILTIN_TRANSPORTS", "FASTRTPS_DEFAULT_PROFILES_FILE")
+        "FASTDDS_BUILTIN_TRANSPORTS", "FASTRTPS_DEFAULT_PROFILES_FILE", "RMW_IMPLEMENTATION")
 PROFILE = str(ros_common.LOCAL_UDP_PROFILE)
 UDP = {"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
 LOCAL_UDP = {"FASTRTPS_DEFAULT_PROFILES_FILE": PROFILE,
@@ -25,6 +25,12 @@ CASES = {
     "localhost with static peers": (
         {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "ROS_STATIC_PEERS": "10.0.0.2"},
         {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "ROS_STATIC_PEERS": "10.0.0.2"}),
+    "localhost, Fast DDS named": (
+        {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "RMW_IMPLEMENTATION": "rmw_fastrtps_cpp"},
+        {"RMW_IMPLEMENTATION": "rmw_fastrtps_cpp", **LOCAL_UDP}),
+    "localhost, another rmw": (  # its SYSTEM_DEFAULT would be the subnet
+        {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"},
+        {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"}),
     "the user's transports": ({"FASTDDS_BUILTIN_TRANSPORTS": "SHM"},
                               {"FASTDDS_BUILTIN_TRANSPORTS": "SHM"}),
     "the user's profile": (
