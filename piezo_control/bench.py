@@ -377,11 +377,12 @@ def busy_processes(count: int) -> Iterator[None]:
             hog.wait()
 
 
-def measure_loop(duration: float, executor: str, load: bool, log_dir: Path,
+def measure_loop(duration: float, executor: str, busy: int, log_dir: Path,
                  realtime: bool = True,
                  activity: Callable[[], AbstractContextManager[Callable[[float], dict[str, Any]]]]
                  | None = None) -> dict[str, Any]:
-    """One row of the loop benchmark: the loop run for ``duration`` seconds after its warm-up.
+    """One row of the loop benchmark: the loop run for ``duration`` seconds after its warm-up,
+    beside ``busy`` busy processes (busy_processes).
     With ``activity``: the loop's figures of QUIET seconds (at most ``duration``) come as
     ``before_*``; then ``activity()`` is entered (a client joins the graph) and its first JOIN
     seconds come as ``join_*``; then the activity runs for the duration (its figures join the
@@ -392,13 +393,13 @@ def measure_loop(duration: float, executor: str, load: bool, log_dir: Path,
     from piezo_control.ros_client import RosClient
 
     params = ["--params-file", str(config_file("px300_demo.yaml"))]
-    timing = log_dir / f"timing_{executor}_{int(realtime)}_{int(load)}.npz"
+    timing = log_dir / f"timing_{executor}_{int(realtime)}_{busy}.npz"
     nodes = [("plant", [*params, "-p", f"timing_output:={timing}"]),
              ("reference_generator", params), ("controller", params)]
     # A domain of its own unless one is set: another loop on the machine (a test, a demo) on
     # the same domain would answer this plant too (seen: 1.3 commands per sample).
     domain = os.environ.get("ROS_DOMAIN_ID") or str(201 + os.getpid() % 30)
-    with busy_processes(int(load)), \
+    with busy_processes(busy), \
             environment(PIEZO_EXECUTOR=executor, PIEZO_REALTIME=str(int(realtime)),
                         ROS_DOMAIN_ID=domain), \
             running(nodes, log_dir=log_dir) as processes:
@@ -435,7 +436,7 @@ def measure_loop(duration: float, executor: str, load: bool, log_dir: Path,
             rss = [peak_rss_mb(p.pid) for p in processes]
     data = np.load(timing)
     row: dict[str, Any] = {"executor": executor, "realtime": realtime,
-                           "load": "1 core busy" if load else "idle"}
+                           "load": f"{busy} core{'s' * (busy > 1)} busy" if busy else "idle"}
     row.update(loop_statistics(data["ticks"], data["arrivals"], start, end))
     if activity is not None:
         for window, (first, last) in (("before", (quiet_start, join_start)),
@@ -461,10 +462,10 @@ def bench_loop(args: argparse.Namespace) -> int:
     realtime = os.environ.get("PIEZO_REALTIME", "1") != "0"
     rows = []
     for executor, fifo in (("events", realtime), ("single", False)):
-        for load in (False, True):
+        for busy in (0, 1):
             print(f"loop: {executor} executor, {'SCHED_FIFO' if fifo else 'normal priority'},"
-                  f" {'under load' if load else 'idle'}, {args.duration:g} s ...", flush=True)
-            rows.append(measure_loop(args.duration, executor, load, log_dir, fifo))
+                  f" {'under load' if busy else 'idle'}, {args.duration:g} s ...", flush=True)
+            rows.append(measure_loop(args.duration, executor, busy, log_dir, fifo))
     targets = {"rate_hz": ">= 999", "stale_pct": "<= 0.1 (<= 1 under load)",
                "latency_p99_ms": "<= 0.5", "period_dev_p99_ms": "<= 0.1"}
     return finish("loop", rows, args.json, targets=targets, logs=str(log_dir))
@@ -555,7 +556,7 @@ def bench_storm(args: argparse.Namespace) -> int:
     for executor, fifo in (("events", realtime), ("single", False)):
         print(f"storm: {executor} executor, {'SCHED_FIFO' if fifo else 'normal priority'},"
               f" {STORM_RATE:g} sets/s for {args.duration:g} s ...", flush=True)
-        rows.append(measure_loop(args.duration, executor, False, log_dir, fifo,
+        rows.append(measure_loop(args.duration, executor, 0, log_dir, fifo,
                                  activity=parameter_storm))
     return finish("storm", rows, args.json, targets={"stale_pct": "<= 0.5"}, logs=str(log_dir))
 
@@ -596,8 +597,8 @@ def bench_join(args: argparse.Namespace) -> int:
                               {"FASTDDS_BUILTIN_TRANSPORTS": "DEFAULT"})):
         print(f"join: nodes over {label}, {JOIN_HOGS} busy processes, {args.duration:g} s ...",
               flush=True)
-        with environment(**transport), busy_processes(JOIN_HOGS):
-            row = measure_loop(args.duration, "events", False, log_dir, realtime,
+        with environment(**transport):
+            row = measure_loop(args.duration, "events", JOIN_HOGS, log_dir, realtime,
                                activity=repeated_joins)
         rows.append({"transport": label, **row})
     return finish("join", rows, args.json, targets={"stalls_over_100ms": "0"},
