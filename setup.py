@@ -2,15 +2,15 @@
 
 from glob import glob
 
-from setuptools import setup
+from setuptools import find_packages, setup
 
 PACKAGE = "piezo_control"
 
 setup(
     name=PACKAGE,
     version="0.1.0",
-    packages=[PACKAGE, f"{PACKAGE}.nodes", "piezo_sim"],
-    package_data={PACKAGE: ["fastdds_localhost_udp.xml"]},
+    packages=find_packages(include=[PACKAGE, f"{PACKAGE}.*", "piezo_sim", "piezo_sim.*"]),
+    package_data={f"{PACKAGE}.ros": ["fastdds_localhost_udp.xml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
@@ -34,12 +34,12 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "plant = piezo_control.nodes.plant:main",
-            "controller = piezo_control.nodes.controller:main",
-            "reference_generator = piezo_control.nodes.reference_generator:main",
-            "recorder = piezo_control.nodes.recorder:main",
-            "lockstep_loop = piezo_control.nodes.lockstep_loop:main",
-            "piezo = piezo_control.cli:main",
+            "plant = piezo_control.ros.nodes.plant:main",
+            "controller = piezo_control.ros.nodes.controller:main",
+            "reference_generator = piezo_control.ros.nodes.reference_generator:main",
+            "recorder = piezo_control.ros.nodes.recorder:main",
+            "lockstep_loop = piezo_control.ros.nodes.lockstep_loop:main",
+            "piezo = piezo_control.cli.main:main",
         ],
     },
 )

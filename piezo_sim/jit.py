@@ -1,6 +1,6 @@
 """The one decorator of the equations: numba's nopython compilation, cached on disk.
 
-Every equation of the core (piezo_sim.lugre, stage, signal_chain; piezo_control.waveforms,
+Every equation of the core (piezo_sim.lugre, stage, signal_chain; piezo_control.core.waveforms,
 control_laws, simulation) is a plain function on floats and tuples, decorated once with
 :data:`compiled`. The nodes, the offline loop and the batch all call those same functions.
 No fastmath: the compiled code keeps IEEE semantics, so it gives the numbers the Python source
@@ -31,11 +31,12 @@ STALE_CACHE = 30 * 86400.0  # [s] without a new entry: another version's cache i
 
 def cache_dir() -> Path:
     """Where this version of the core keeps its compiled code: one directory per hash of the
-    sources of piezo_sim and piezo_control."""
+    sources of piezo_sim and piezo_control.core (the compiled code lives only there)."""
     digest = hashlib.sha256()
     root = Path(__file__).resolve().parent.parent
-    for source in sorted([*root.glob("piezo_sim/*.py"), *root.glob("piezo_control/*.py")]):
-        digest.update(source.name.encode())
+    sources = [*root.glob("piezo_sim/**/*.py"), *root.glob("piezo_control/core/**/*.py")]
+    for source in sorted(sources):
+        digest.update(str(source.relative_to(root)).encode())
         digest.update(source.read_bytes())
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
     return base / "piezo_control" / f"numba-{digest.hexdigest()[:16]}"
@@ -62,5 +63,5 @@ if "NUMBA_CACHE_DIR" not in os.environ:
 compiled = numba.njit(cache=True)
 
 #: The same for a kernel that runs long on arrays: it releases the GIL, so that threads run
-#: several at once on the cores (piezo_control.simulation's batch of loops).
+#: several at once on the cores (piezo_control.core.simulation's batch of loops).
 compiled_nogil = numba.njit(cache=True, nogil=True)

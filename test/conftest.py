@@ -26,7 +26,7 @@ def ros_env() -> dict[str, str]:
     """
     os.environ["ROS_DOMAIN_ID"] = str(random.randint(100, 200))
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    # The nodes' own Fast DDS set-up (ros_common.use_own_transport), whatever the shell has.
+    # The nodes' own Fast DDS set-up (transport.use_own_transport), whatever the shell has.
     for name in ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_BUILTIN_TRANSPORTS",
                  "ROS_STATIC_PEERS", "ROS_LOCALHOST_ONLY"):
         os.environ.pop(name, None)
@@ -40,7 +40,7 @@ def ros_env() -> dict[str, str]:
 def ros_client(ros_env: dict[str, str]) -> Iterator[object]:
     import rclpy
 
-    from piezo_control.ros_client import RosClient
+    from piezo_control.ros.client import RosClient
 
     client = RosClient("piezo_test_client")
     yield client

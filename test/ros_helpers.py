@@ -28,7 +28,7 @@ class TopicLog:
                                                             1000, raw=True)
 
     def _receive(self, data: bytes) -> None:
-        from piezo_control import cdr
+        from piezo_control.bags import cdr
 
         try:
             stamp_ns, names, positions = cdr.parse_joint_state(data)
@@ -57,7 +57,7 @@ def demo_params() -> dict[str, dict[str, object]]:
 def start_axis(namespace: str, env: dict[str, str], log_dir: Path,
                extra: dict[str, Sequence[str]] | None = None) -> list[subprocess.Popen]:
     """plant, reference_generator and controller of one axis, with the demo parameter file."""
-    from piezo_control.processes import start_node
+    from piezo_control.ros.processes import start_node
 
     processes = []
     for name in ("plant", "reference_generator", "controller"):
@@ -71,7 +71,7 @@ def start_axis(namespace: str, env: dict[str, str], log_dir: Path,
 
 
 def stop_all(processes: Sequence[subprocess.Popen]) -> list[int]:
-    from piezo_control.processes import stop
+    from piezo_control.ros.processes import stop
 
     return [stop(process) for process in processes]
 

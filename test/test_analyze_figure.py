@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from piezo_control.analyze import (
+from piezo_control.core.analysis import (
     COLUMN_WIDTH,
     FIGURE_DPI,
     FIGURE_HEIGHT,
@@ -13,7 +13,7 @@ from piezo_control.analyze import (
     envelope,
     figure,
 )
-from piezo_control.simulation import Run
+from piezo_control.core.simulation import Run
 
 
 def test_envelope_keeps_each_buckets_extremes_in_sample_order():

@@ -13,10 +13,10 @@ pytest.importorskip("rosbags")
 from rosbags.rosbag2 import StoragePlugin, Writer  # noqa: E402
 from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
-from piezo_control.bag import read_bag  # noqa: E402
-from piezo_control.run_bag import read_run, write_run  # noqa: E402
-from piezo_control.simulation import Scenario, simulate  # noqa: E402
-from piezo_control.waveforms import Waveform  # noqa: E402
+from piezo_control.bags.bag import read_bag  # noqa: E402
+from piezo_control.bags.runs import read_run, write_run  # noqa: E402
+from piezo_control.core.simulation import Scenario, simulate  # noqa: E402
+from piezo_control.core.waveforms import Waveform  # noqa: E402
 from piezo_sim.presets import PX300  # noqa: E402
 
 SCENARIO = Scenario(PX300, dict(mode="adaptive", voltage_min=-7.5, voltage_max=7.5,

@@ -10,7 +10,8 @@ import sys
 import numpy as np
 import pytest
 
-from piezo_control import bench, cli
+from piezo_control.cli import bench
+from piezo_control.cli import main as cli
 
 
 def run(capsys, tmp_path, *argv: str) -> dict:

@@ -9,10 +9,10 @@ pytest.importorskip("rosbags")
 
 from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
-from piezo_control import bag  # noqa: E402
-from piezo_control.run_bag import TYPES, write_run  # noqa: E402
-from piezo_control.simulation import Scenario, simulate  # noqa: E402
-from piezo_control.waveforms import Waveform  # noqa: E402
+from piezo_control.bags import bag  # noqa: E402
+from piezo_control.bags.runs import TOPIC_TYPES, write_run  # noqa: E402
+from piezo_control.core.simulation import Scenario, simulate  # noqa: E402
+from piezo_control.core.waveforms import Waveform  # noqa: E402
 from piezo_sim.presets import PX300  # noqa: E402
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
@@ -117,7 +117,7 @@ def test_write_run_writes_what_rosbags_serializes(run_name, request, tmp_path):
     path = write_run(run, tmp_path / run_name)
     stamps = [int(round(t * 1e9)) for t in run.time]
     for name, (msgtype, times, messages) in by_topic(path).items():
-        assert msgtype == TYPES[name] and times == stamps
+        assert msgtype == TOPIC_TYPES[name] and times == stamps
         for k, data in enumerate(messages):
             msg = STORE.deserialize_cdr(data, msgtype)
             assert bytes(STORE.serialize_cdr(msg, msgtype)) == data  # rosbags' own bytes

@@ -7,8 +7,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from piezo_control.simulation import Scenario, simulate, simulate_batch
-from piezo_control.waveforms import Waveform
+from piezo_control.core.simulation import Scenario, simulate, simulate_batch
+from piezo_control.core.waveforms import Waveform
 from piezo_sim.presets import PX300, Preset
 
 ADAPTIVE = dict(mode="adaptive", voltage_min=-7.5, voltage_max=7.5, regressor="desired",

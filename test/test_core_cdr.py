@@ -1,4 +1,4 @@
-"""piezo_control.cdr against the two serializers it stands in for: rclpy's (what the nodes'
+"""piezo_control.bags.cdr against the two serializers it stands in for: rclpy's (what the nodes'
 peers send) and rosbags' (exact bytes, zero padding, and big-endian CDR)."""
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from piezo_control import cdr
+from piezo_control.bags import cdr
 
 rclpy_serialization = pytest.importorskip("rclpy.serialization")
 from builtin_interfaces.msg import Duration, Time  # noqa: E402

@@ -9,7 +9,7 @@ import random
 
 import pytest
 
-from piezo_control.control_laws import (
+from piezo_control.core.control_laws import (
     AdaptiveGains,
     Controller,
     Estimates,
@@ -18,8 +18,8 @@ from piezo_control.control_laws import (
     pi_command,
     smoothed_sign,
 )
-from piezo_control.parameters import CONTROLLER_PARAMS, ParamSpec, defaults, validated
-from piezo_control.waveforms import ReferencePoint
+from piezo_control.core.parameters import CONTROLLER_PARAMS, ParamSpec, defaults, validated
+from piezo_control.core.waveforms import ReferencePoint
 
 DT = 1e-3
 

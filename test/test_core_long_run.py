@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 from ros_helpers import demo_params
 
-from piezo_control.control_laws import theta_limit
-from piezo_control.parameters import CONTROLLER_PARAMS, defaults
-from piezo_control.simulation import Run, Scenario, simulate
-from piezo_control.waveforms import Waveform
+from piezo_control.core.control_laws import theta_limit
+from piezo_control.core.parameters import CONTROLLER_PARAMS, defaults
+from piezo_control.core.simulation import Run, Scenario, simulate
+from piezo_control.core.waveforms import Waveform
 from piezo_sim.presets import PX300
 
 MINUTES = int(os.environ.get("PIEZO_LONG_RUN_MINUTES", "4"))

@@ -9,9 +9,9 @@ import math
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from piezo_control.control_laws import Controller
-from piezo_control.parameters import CONTROLLER_PARAMS, Value
-from piezo_control.waveforms import ReferencePoint
+from piezo_control.core.control_laws import Controller
+from piezo_control.core.parameters import CONTROLLER_PARAMS, Value
+from piezo_control.core.waveforms import ReferencePoint
 
 # Plausible values exercise the dynamics; any float (NaN, inf, huge, subnormal) the guards.
 ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True)

@@ -1,5 +1,5 @@
-"""Core tests of piezo_control.safety: watchdogs, sample checks and drop counts, the safe output
-and the bumpless resume after an outage, on the offline PX300 stage (no ROS)."""
+"""Core tests of piezo_control.core.safety: watchdogs, sample checks and drop counts, the safe
+output and the bumpless resume after an outage, on the offline PX300 stage (no ROS)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from ros_helpers import demo_params
 
-from piezo_control.control_laws import Controller
-from piezo_control.safety import (
+from piezo_control.core.control_laws import Controller
+from piezo_control.core.safety import (
     DUPLICATE,
     EMPTY,
     MALFORMED,
@@ -24,7 +24,7 @@ from piezo_control.safety import (
     Watchdog,
     joint_value,
 )
-from piezo_control.waveforms import ReferencePoint
+from piezo_control.core.waveforms import ReferencePoint
 from piezo_sim.presets import PX300
 from piezo_sim.stage import Stage
 

@@ -24,9 +24,9 @@ from mcap.reader import make_reader  # noqa: E402
 from rosbags.rosbag2 import Reader  # noqa: E402
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore  # noqa: E402
 
-from piezo_control import bag  # noqa: E402
-from piezo_control.processes import stop  # noqa: E402
-from piezo_control.ros_common import STREAM_DEPTH  # noqa: E402
+from piezo_control.bags import bag  # noqa: E402
+from piezo_control.core.interface import STREAM_DEPTH  # noqa: E402
+from piezo_control.ros.processes import stop  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 RATE = 1000.0  # [Hz] per topic
@@ -99,7 +99,7 @@ def ros_env() -> dict[str, str]:
 def start_recorder(output: Path, env: dict[str, str], log: Path) -> subprocess.Popen:
     with open(log, "w") as stream:
         return subprocess.Popen(
-            [sys.executable, "-m", "piezo_control.nodes.recorder", "--ros-args",
+            [sys.executable, "-m", "piezo_control.ros.nodes.recorder", "--ros-args",
              "-p", f"output:={output}"],
             env=env, stdout=stream, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
 

@@ -7,11 +7,9 @@ import numpy as np
 import pytest
 import yaml
 
-from piezo_control import analyze, identify
-from piezo_control.identify import Identification
-from piezo_control.metrics import tracking_metrics
-from piezo_control.report import write_report
-from piezo_control.reproduce import (
+from piezo_control.bags.runs import read_run, write_run
+from piezo_control.cli.report import write_report
+from piezo_control.cli.reproduce import (
     Case,
     NodeRunner,
     identification_run,
@@ -21,9 +19,12 @@ from piezo_control.reproduce import (
     scenario,
     summary,
 )
-from piezo_control.run_bag import read_run, write_run
-from piezo_control.simulation import Scenario, simulate
-from piezo_control.waveforms import Waveform
+from piezo_control.core import analysis as analyze
+from piezo_control.core import identify
+from piezo_control.core.identify import Identification
+from piezo_control.core.metrics import tracking_metrics
+from piezo_control.core.simulation import Scenario, simulate
+from piezo_control.core.waveforms import Waveform
 from piezo_sim.presets import PX300
 
 PI = {"mode": "pi", "kp": 12501.0, "ki": 4.167e6, "voltage_min": -7.5, "voltage_max": 7.5}

@@ -22,8 +22,8 @@ def test_law_waits_for_a_command_subscriber_then_starts_from_0V(
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64
 
-    from piezo_control.processes import start_node, stop
-    from piezo_control.ros_client import RosClient
+    from piezo_control.ros.client import RosClient
+    from piezo_control.ros.processes import start_node, stop
 
     domain = random.randint(201, 232)  # not the session's: no other test's subscriptions
     env = dict(ros_env, ROS_DOMAIN_ID=str(domain))

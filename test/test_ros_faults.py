@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 from ros_helpers import ROOT, STARTUP_TIMEOUT, TopicLog, start_axis, stop_all, wait_for_loop
 
-from piezo_control import cdr
+from piezo_control.bags import cdr
 
 HOLD = 50e-6  # [m] the constant reference
 # These tests time real processes over DDS on two cores, with this test process reading three
@@ -99,7 +99,7 @@ class System:
         self.last_displacement = data
 
     def restart(self, name: str) -> None:
-        from piezo_control.processes import start_node
+        from piezo_control.ros.processes import start_node
 
         ros_args = ["--params-file", str(ROOT / "config" / "px300_demo.yaml"), *EXTRA.get(name, ())]
         index = NODES.index(name)
@@ -232,7 +232,7 @@ def test_parameter_storm_no_torn_sets_and_few_stale_samples(system: System) -> N
     """200 atomic sets a second for 10 s, each a pair (kp, ki = R kp) of several kp. Every
     sample's effective gains, recovered from controller_state (kp = (command - integrator) /
     error, ki = its integrator step / (error dt)), must come from one pair: ki / kp = R."""
-    from piezo_control.bench import ParameterStorm
+    from piezo_control.cli.bench import ParameterStorm
 
     client, diag = system.client, system.diagnostics
     storm = ParameterStorm(client)
@@ -319,7 +319,6 @@ def test_kill_controller_stage_returns_and_restart_tracks_within_200ms(system: S
     assert referenced.size
     stamps = stamps[referenced[0]:]
     state = {name: values[referenced[0]:] for name, values in state.items()}
-    np.savez("/tmp/exp/restart.npz", stamps=stamps, **state)
     tracking = np.flatnonzero(np.abs(state["error"]) < 0.05 * HOLD)
     resumed = stamps[tracking[0]] - stamps[0]
     print(f"controller restarted: within 5 % of 50 um {1e3 * resumed:.0f} ms after its first"

@@ -14,12 +14,12 @@ import pytest
 pytest.importorskip("rclpy")
 pytest.importorskip("rosbags")
 
-from piezo_control.bag import read_bag  # noqa: E402
-from piezo_control.metrics import tracking_metrics  # noqa: E402
-from piezo_control.processes import node_command  # noqa: E402
-from piezo_control.ros_session import LockstepSession  # noqa: E402
-from piezo_control.simulation import Scenario, simulate  # noqa: E402
-from piezo_control.waveforms import Waveform  # noqa: E402
+from piezo_control.bags.bag import read_bag  # noqa: E402
+from piezo_control.core.metrics import tracking_metrics  # noqa: E402
+from piezo_control.core.simulation import Scenario, simulate  # noqa: E402
+from piezo_control.core.waveforms import Waveform  # noqa: E402
+from piezo_control.ros.processes import node_command  # noqa: E402
+from piezo_control.ros.session import LockstepSession  # noqa: E402
 from piezo_sim.presets import PX300  # noqa: E402
 
 # The demo's adaptive gains (config/px300_demo.yaml), a square with a load step inside the run.

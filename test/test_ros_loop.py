@@ -20,8 +20,8 @@ from ros_helpers import ROOT, TopicLog, demo_params, start_axis, stop_all, wait_
 
 CONTROLLER = "/controller"
 SETTLE = 1.0  # [s] discarded at the start of a tracking window
-# Offline (piezo_control.simulation, same gains) the RMS errors are about 3.6 um (PI) and 1.6 um
-# (adaptive); the bounds leave room for the late commands of a loaded machine.
+# Offline (piezo_control.core.simulation, same gains) the RMS errors are about 3.6 um (PI) and
+# 1.6 um (adaptive); the bounds leave room for the late commands of a loaded machine.
 RMS_BOUND = {"pi": 7.5e-6, "adaptive": 7.5e-6}  # [m]
 
 
@@ -252,7 +252,7 @@ def test_cli_param_set_and_get(system: System, ros_env: dict[str, str]) -> None:
 
 def shared_memory_ports(pid: int) -> set[str]:
     """The Fast DDS shared-memory ports a process has mapped: each is a lock any writer on the
-    machine takes (ros_common.use_own_transport)."""
+    machine takes (transport.use_own_transport)."""
     maps = Path(f"/proc/{pid}/maps").read_text().splitlines()
     return {line.rsplit("/", 1)[-1] for line in maps if "/dev/shm/fastrtps_port" in line}
 

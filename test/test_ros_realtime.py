@@ -1,4 +1,4 @@
-"""PIEZO_REALTIME=1's idle pollers (ros_common.start_idle_pollers), for real: a plant started with
+"""PIEZO_REALTIME=1's idle pollers (realtime.start_idle_pollers), for real: a plant started with
 it keeps one SCHED_IDLE busy loop per CPU, a lockstep plant none, and none outlives its node,
 not even a node killed with SIGKILL (a leftover would hold a CPU at 100 % for good)."""
 
@@ -41,7 +41,7 @@ def wait_for(condition: object, timeout: float) -> bool:
 
 
 def start_plant(env: dict[str, str], tmp_path: Path, *extra: str) -> object:
-    from piezo_control.processes import start_node
+    from piezo_control.ros.processes import start_node
 
     return start_node("plant", [*PARAMS, *extra], env, tmp_path / "plant.log")
 
@@ -69,7 +69,7 @@ def test_realtime_plant_keeps_one_idle_poller_per_cpu_which_die_with_it(
 
 def test_without_realtime_or_in_lockstep_a_plant_starts_no_pollers(
         ros_env: dict[str, str], tmp_path: Path) -> None:
-    from piezo_control.processes import stop
+    from piezo_control.ros.processes import stop
 
     cases = {"normal": (dict(ros_env), ()),
              "opted out": (dict(ros_env, PIEZO_REALTIME="1", PIEZO_IDLE_POLL="0"), ()),

@@ -1,4 +1,4 @@
-"""ros_common.use_own_transport: the Fast DDS set-up a node takes from its environment (that the
+"""transport.use_own_transport: the Fast DDS set-up a node takes from its environment (that the
 nodes then map no shared-memory port, for real: test_ros_loop)."""
 
 from __future__ import annotations
@@ -7,11 +7,11 @@ import os
 
 import pytest
 
-from piezo_control import ros_common
+from piezo_control.ros import transport
 
 KEYS = ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_LOCALHOST_ONLY", "ROS_STATIC_PEERS",
         "FASTDDS_BUILTIN_TRANSPORTS", "FASTRTPS_DEFAULT_PROFILES_FILE", "RMW_IMPLEMENTATION")
-PROFILE = str(ros_common.LOCAL_UDP_PROFILE)
+PROFILE = str(transport.LOCAL_UDP_PROFILE)
 UDP = {"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
 LOCAL_UDP = {"FASTRTPS_DEFAULT_PROFILES_FILE": PROFILE,
              "ROS_AUTOMATIC_DISCOVERY_RANGE": "SYSTEM_DEFAULT"}
@@ -47,6 +47,6 @@ def test_transport_follows_the_environment(monkeypatch: pytest.MonkeyPatch, give
         monkeypatch.delenv(key)
     for key, value in given.items():
         monkeypatch.setenv(key, value)
-    ros_common.use_own_transport()
+    transport.use_own_transport()
     assert {key: os.environ[key] for key in KEYS if key in os.environ} == expected
 

@@ -7,10 +7,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from piezo_control.nodes.plant import PLANT_PARAMS
-from piezo_control.nodes.recorder import RECORDER_PARAMS
-from piezo_control.nodes.reference_generator import REFERENCE_PARAMS
-from piezo_control.parameters import CONTROLLER_PARAMS, ParamSpec
+from piezo_control.core.parameters import CONTROLLER_PARAMS, ParamSpec
+from piezo_control.ros.nodes.plant import PLANT_PARAMS
+from piezo_control.ros.nodes.recorder import RECORDER_PARAMS
+from piezo_control.ros.nodes.reference_generator import REFERENCE_PARAMS
 
 
 def table(title: str, specs: Mapping[str, ParamSpec]) -> str:

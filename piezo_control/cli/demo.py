@@ -1,0 +1,161 @@
+"""`piezo demo`: the closed loop over DDS in three processes, PI against adaptive, one table.
+
+The nodes start once with config/px300_demo.yaml; each case is then selected live through the
+nodes' parameter services (as `ros2 param set` would): the reference's waveform and the
+controller's mode change on the running loop, bumplessly. After one period for the transient,
+the tracking error is read from the controller's controller_state stream.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from piezo_control.core.metrics import max_abs, rms
+from piezo_control.ros.processes import config_file, running
+
+
+@dataclass(frozen=True)
+class DemoCase:
+    mode: str
+    waveform: str
+    amplitude: float  # [m]
+    offset: float  # [m]
+    frequency: float  # [Hz]
+
+
+CASES = (
+    DemoCase("pi", "sine", 50e-6, 0.0, 1.0),
+    DemoCase("pi", "square", 25e-6, 25e-6, 1.0),
+    DemoCase("adaptive", "sine", 50e-6, 0.0, 1.0),
+    DemoCase("adaptive", "square", 25e-6, 25e-6, 1.0),
+)
+WARMUP = 2.0  # [s] of closed loop before the first case (it ran at 771-889 Hz without)
+
+
+class StateRecorder:
+    """Collects (stamp, error, command) from controller_state into arrays."""
+
+    def __init__(self, client, topic: str) -> None:
+        from sensor_msgs.msg import JointState
+
+        self.rows: list[tuple[float, float, float]] = []
+        self._index: dict[str, int] = {}
+        client.node.create_subscription(JointState, topic, self._receive, 1000)
+
+    def _receive(self, msg) -> None:
+        if not self._index:
+            self._index = {name: i for i, name in enumerate(msg.name)}
+        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        self.rows.append(
+            (stamp, msg.position[self._index["error"]], msg.position[self._index["command"]])
+        )
+
+    def take(self) -> np.ndarray:
+        rows, self.rows = self.rows, []
+        return np.array(rows).reshape(-1, 3)
+
+
+def run_case(client, recorder: StateRecorder, case: DemoCase, periods: int) -> dict[str, float]:
+    client.set_or_raise(
+        "/reference_generator",
+        {
+            "waveform": case.waveform,
+            "amplitude": case.amplitude,
+            "offset": case.offset,
+            "frequency": case.frequency,
+        },
+    )
+    client.set_or_raise("/controller", {"mode": case.mode})
+    period = 1.0 / case.frequency
+    client.spin_for(period)  # the switch's transient
+    recorder.take()
+    client.spin_for(periods * period)
+    stamps, error, command = recorder.take().T
+    span = (stamps[-1] - stamps[0]) if stamps.size > 1 else float("nan")
+    return {
+        "rms_error": rms(error),
+        "max_error": max_abs(error),
+        "rms_command": rms(command),
+        "samples": float(stamps.size),
+        "rate": (stamps.size - 1) / span,
+    }
+
+
+def print_table(results: list[tuple[DemoCase, dict[str, float]]]) -> None:
+    header = (
+        f"{'controller':<10} {'reference':<22} {'RMS error':>11} {'max error':>11}"
+        f" {'RMS/ampl.':>9} {'RMS cmd':>8} {'rate':>8}"
+    )
+    print(header)
+    print("-" * len(header))
+    for case, m in results:
+        ref = (
+            f"{case.waveform} {1e6 * (case.offset - case.amplitude):+.0f}.."
+            f"{1e6 * (case.offset + case.amplitude):+.0f} um {case.frequency:g} Hz"
+        )
+        print(
+            f"{case.mode:<10} {ref:<22} {1e6 * m['rms_error']:8.3f} um {1e6 * m['max_error']:8.3f}"
+            f" um {100 * m['rms_error'] / case.amplitude:8.2f}% {m['rms_command']:6.3f} V"
+            f" {m['rate']:6.1f}Hz"
+        )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="piezo demo", description=__doc__)
+    parser.add_argument(
+        "--periods",
+        type=int,
+        default=3,
+        help="reference periods measured per case, after one settling period",
+    )
+    parser.add_argument(
+        "--params-file",
+        type=Path,
+        default=None,
+        help="ROS parameter file for the three nodes (default px300_demo.yaml)",
+    )
+    parser.add_argument("--log-dir", type=Path, default=None, help="keep the nodes' logs here")
+    args = parser.parse_args(argv)
+    params = args.params_file or config_file("px300_demo.yaml")
+    log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix="piezo_demo_"))
+    log_dir.mkdir(parents=True, exist_ok=True)
+
+    from piezo_control.ros.client import RosClient
+
+    ros_args = ["--params-file", str(params)]
+    nodes = [(name, ros_args) for name in ("plant", "reference_generator", "controller")]
+    print(f"starting plant, reference_generator and controller ({params}); logs in {log_dir}")
+    with running(nodes, log_dir=log_dir) as processes:
+        client = RosClient("piezo_demo")
+        try:
+            recorder = StateRecorder(client, "/controller_state")
+            started = time.monotonic()
+            if not client.spin_until(lambda: len(recorder.rows) > 100, 30.0):
+                dead = [p.args[4] for p in processes if p.poll() is not None]
+                print(
+                    f"no controller_state after 30 s (exited: {dead}); see {log_dir}",
+                    file=sys.stderr,
+                )
+                return 1
+            print(f"loop closed after {time.monotonic() - started:.1f} s")
+            client.spin_for(WARMUP)  # discovery and first-call costs still slow the nodes
+            results = []
+            for number, case in enumerate(CASES, 1):
+                print(f"[{number}/{len(CASES)}] {case.mode} {case.waveform} ...", flush=True)
+                results.append((case, run_case(client, recorder, case, args.periods)))
+        finally:
+            client.close()
+    print()
+    print_table(results)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

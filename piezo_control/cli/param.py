@@ -1,0 +1,141 @@
+"""`piezo param list|get|set|describe NODE ...`: `ros2 param` without a ROS install.
+
+Talks to a node's standard rcl_interfaces parameter services and prints as `ros2 param` does.
+NODE may carry a namespace: /axis_x/controller. Exit code 1 when the node refuses or is absent.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+import rclpy
+import yaml
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters
+
+from piezo_control.ros.client import RosClient, from_parameter_value
+
+TYPE_NAMES = {
+    ParameterType.PARAMETER_NOT_SET: "not set",
+    ParameterType.PARAMETER_BOOL: "boolean",
+    ParameterType.PARAMETER_INTEGER: "integer",
+    ParameterType.PARAMETER_DOUBLE: "double",
+    ParameterType.PARAMETER_STRING: "string",
+    ParameterType.PARAMETER_BYTE_ARRAY: "byte array",
+    ParameterType.PARAMETER_BOOL_ARRAY: "boolean array",
+    ParameterType.PARAMETER_INTEGER_ARRAY: "integer array",
+    ParameterType.PARAMETER_DOUBLE_ARRAY: "double array",
+    ParameterType.PARAMETER_STRING_ARRAY: "string array",
+}
+
+
+def parse_value(text: str) -> Any:
+    """VALUE as `ros2 param set` reads it (YAML: 1.5 double, 3 integer, true bool, else string).
+
+    One deliberate difference: PyYAML (YAML 1.1) reads 4.17e6 as a string; here any text that
+    Python reads as a float is a double, as YAML 1.2 says, since SI gains are written that way.
+    """
+    try:
+        value = yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    if value is None or not isinstance(value, bool | int | float | str):
+        return text
+    return value
+
+
+def node_name(name: str) -> str:
+    return name if name.startswith("/") else f"/{name}"
+
+
+def value_text(value: ParameterValue) -> str:
+    if value.type == ParameterType.PARAMETER_NOT_SET:
+        return "Parameter not set."
+    label = TYPE_NAMES[value.type].capitalize()
+    return f"{label} value is: {from_parameter_value(value)}"
+
+
+def cmd_list(client: RosClient, args: argparse.Namespace) -> int:
+    response = client.call(ListParameters, f"{args.node}/list_parameters",
+                           ListParameters.Request())
+    for name in sorted(response.result.names):
+        print(f"  {name}")
+    return 0
+
+
+def cmd_get(client: RosClient, args: argparse.Namespace) -> int:
+    response = client.call(GetParameters, f"{args.node}/get_parameters",
+                           GetParameters.Request(names=[args.name]))
+    if not response.values:
+        print("Parameter not set.")
+        return 1
+    print(value_text(response.values[0]))
+    return 0
+
+
+def cmd_set(client: RosClient, args: argparse.Namespace) -> int:
+    [(successful, reason)] = client.set_parameters(args.node, {args.name: parse_value(args.value)})
+    suffix = f": {reason}" if reason else ""
+    if successful:
+        print(f"Set parameter successful{suffix}")
+        return 0
+    print(f"Setting parameter failed{suffix}", file=sys.stderr)
+    return 1
+
+
+def cmd_describe(client: RosClient, args: argparse.Namespace) -> int:
+    response = client.call(DescribeParameters, f"{args.node}/describe_parameters",
+                           DescribeParameters.Request(names=[args.name]))
+    if not response.descriptors:
+        print(f"Parameter {args.name} not found", file=sys.stderr)
+        return 1
+    d = response.descriptors[0]
+    print(f"Parameter name: {d.name}")
+    print(f"  Type: {TYPE_NAMES.get(d.type, d.type)}")
+    if d.description:
+        print(f"  Description: {d.description}")
+    print("  Constraints:")
+    if d.read_only:
+        print("    Read only: true")
+    for span in (*d.floating_point_range, *d.integer_range):
+        print(f"    Min value: {span.from_value}")
+        print(f"    Max value: {span.to_value}")
+        if span.step:
+            print(f"    Step: {span.step}")
+    if d.additional_constraints:
+        print(f"    Additional constraints: {d.additional_constraints}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="piezo param", description=__doc__)
+    verbs = parser.add_subparsers(dest="verb", required=True)
+    for verb, function, extra in (("list", cmd_list, ()), ("get", cmd_get, ("name",)),
+                                  ("set", cmd_set, ("name", "value")),
+                                  ("describe", cmd_describe, ("name",))):
+        sub = verbs.add_parser(verb)
+        sub.add_argument("node", type=node_name, help="node name, e.g. /controller or /x/plant")
+        for argument in extra:
+            sub.add_argument(argument)
+        sub.set_defaults(function=function)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    client = RosClient("piezo_param")
+    try:
+        return args.function(client, args)
+    except TimeoutError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 1
+    finally:
+        client.close()
+        rclpy.try_shutdown()

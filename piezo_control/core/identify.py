@@ -1,0 +1,134 @@
+"""`piezo identify BAG`: least-squares fit of the control model eq. (10) to an open-loop bag.
+
+    x2' = KE u - [theta0 sgn(x2) + theta1 x1 + theta2 x2 + theta3]                (10)
+
+On a stiff stage x2' is small beside theta1 x1 and the A/D's steps make its estimate noisy, so
+eq. (10) is solved for the well-measured displacement and fitted as
+
+    x1 = (KE u - theta0 sgn(x2) - theta2 x2 - theta3 - x2') / theta1,
+
+linear in (KE, theta0, theta2, theta3, 1) / theta1. x2 and x2' come from a Savitzky-Golay
+filter (local cubic over ``window`` samples, non-causal: this is batch identification). The
+excitation must reach the resonance for theta1 and KE to separate: `piezo reproduce` records
+a 1 Hz triangle (friction, stiffness) plus a 5-150 Hz chirp (inertia). Quality is reported as
+the RMS of the displacement fit and of a free run of eq. (10) with the fitted values.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from piezo_control.core.waveforms import Waveform
+
+DEFAULT_WINDOW = 7  # samples: passes the chirp up to 150 Hz, smooths the A/D steps
+
+
+@dataclass(frozen=True)
+class Identification:
+    ke: float  # [m/(s^2 V)]
+    theta0: float  # [m/s^2]
+    theta1: float  # [1/s^2]
+    theta2: float  # [1/s]
+    theta3: float  # [m/s^2]
+    fit_rms: float  # [m], displacement fit
+    simulation_rms: float  # [m], free run of eq. (10) against the record
+    samples: int
+
+    def parameters(self) -> dict[str, float]:
+        """The controller's initial-estimate parameters."""
+        return {"ke_initial": self.ke, "theta0_initial": self.theta0,
+                "theta1_initial": self.theta1, "theta2_initial": self.theta2,
+                "theta3_initial": self.theta3}
+
+
+def excitation(duration: float = 6.0, period: float = 1e-3) -> np.ndarray:
+    """Command [V] per sample: 5 V 1 Hz triangle plus a 0.5 V chirp from 5 to 150 Hz."""
+    t = np.arange(int(round(duration / period))) * period
+    triangle = Waveform("triangle", 5.0, 0.0, 1.0, edge_time=0.02)
+    f0, f1 = 5.0, 150.0
+    chirp = 0.5 * np.sin(2 * np.pi * (f0 * t + (f1 - f0) * t**2 / (2 * duration)))
+    return np.array([triangle.evaluate(tk).position for tk in t]) + chirp
+
+
+def fit(time: np.ndarray, x1: np.ndarray, u: np.ndarray, window: int = DEFAULT_WINDOW,
+        sgn_width: float = 1e-3) -> Identification:
+    """Fit eq. (10); ``sgn_width`` [m/s] smooths sgn(x2) as the controller does."""
+    from scipy.signal import savgol_filter
+
+    dt = float(np.median(np.diff(time)))
+    x2 = savgol_filter(x1, window, 3, deriv=1, delta=dt)
+    accel = savgol_filter(x1, window, 3, deriv=2, delta=dt)
+    # u_k is held over [t_k, t_k+1): around t_k the stage answers the mean of u_k-1 and u_k.
+    u_mid = np.concatenate([u[:1], 0.5 * (u[1:] + u[:-1])])
+    sgn = np.clip(x2 / sgn_width, -1.0, 1.0) if sgn_width > 0 else np.sign(x2)
+    design = np.column_stack([u_mid, -sgn, -x2, -np.ones_like(x1), -accel])
+    keep = slice(window, -window)  # the filter's ends are extrapolations
+    coef, *_ = np.linalg.lstsq(design[keep], x1[keep], rcond=None)
+    theta1 = 1.0 / coef[4]
+    ke, th0, th2, th3 = (float(c * theta1) for c in coef[:4])
+    values = np.array([ke, th0, theta1, th2, th3])
+    return Identification(
+        ke=ke, theta0=th0, theta1=float(theta1), theta2=th2, theta3=th3,
+        fit_rms=float(np.sqrt(np.mean((design[keep] @ coef - x1[keep]) ** 2))),
+        simulation_rms=_free_run_rms(time, x1, u, values, sgn_width),
+        samples=int(x1.size),
+    )
+
+
+def _free_run_rms(time: np.ndarray, x1: np.ndarray, u: np.ndarray, coef: np.ndarray,
+                  sgn_width: float) -> float:
+    """Simulate eq. (10) with the fitted values under the recorded command (semi-implicit
+    Euler at the sample period, 10 sub-steps) and compare with the recorded displacement."""
+    ke, th0, th1, th2, th3 = coef
+    dt = float(np.median(np.diff(time))) / 10
+    x, v = float(x1[0]), 0.0
+    predicted = np.empty_like(x1)
+    for k, command in enumerate(u):
+        predicted[k] = x
+        for _ in range(10):
+            sgn = max(-1.0, min(1.0, v / sgn_width)) if sgn_width > 0 else math.copysign(1.0, v)
+            v += dt * (ke * command - th0 * sgn - th1 * x - th2 * v - th3)
+            x += dt * v  # with the new v: symplectic Euler, stable for the stiff spring
+    return float(np.sqrt(np.mean((predicted - x1) ** 2)))
+
+
+def write_parameter_file(result: Identification, path: Path, node: str = "/**/controller") -> None:
+    """A ROS parameter file that seeds the adaptive controller's initial estimates."""
+    import yaml
+
+    header = (f"# Initial estimates of eq. (10) identified by `piezo identify` from an open-loop\n"
+              f"# record: displacement fit RMS {result.fit_rms * 1e6:.3f} um, free-run RMS "
+              f"{result.simulation_rms * 1e6:.3f} um over {result.samples} samples.\n")
+    body = yaml.safe_dump({node: {"ros__parameters": result.parameters()}}, sort_keys=False)
+    path.write_text(header + body)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="piezo identify", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("bag", type=Path, help="open-loop bag (displacement, voltage_command)")
+    parser.add_argument("--output", type=Path, default=Path("identified.yaml"),
+                        help="parameter file for the controller (default identified.yaml)")
+    parser.add_argument("--window", type=int, default=DEFAULT_WINDOW,
+                        help="Savitzky-Golay window [samples], odd")
+    parser.add_argument("--namespace", default="/", help="namespace the topics were under")
+    args = parser.parse_args(argv)
+    from piezo_control.bags.runs import read_run
+
+    run = read_run(args.bag, args.namespace)
+    result = fit(run.time, run.displacement, run.command, args.window)
+    write_parameter_file(result, args.output)
+    print(json.dumps(asdict(result), indent=2))
+    print(f"wrote {args.output}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

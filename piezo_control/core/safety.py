@@ -1,0 +1,229 @@
+"""What the nodes do with bad input and dead peers, without ROS (the nodes only wire it up).
+
+- ``Watchdog``: an input stream is dead once nothing came for longer than its timeout.
+- ``DisplacementInput``: the controller's checks of each displacement sample (joint, finite
+  value, stamps strictly increasing), the counts of what it dropped, its watchdog, and what the
+  controller outputs: the law's command while samples flow, the safe output (0 V, within the
+  limits) once they stop, and a bumpless resume when they return.
+- ``CommandInput``: the plant's input: the latest finite command, 0 V once commands stop.
+- ``Report``: a node's health for diagnostic_msgs/DiagnosticStatus (level, message, counts).
+
+Times are seconds of a monotonic clock supplied by the caller: liveness is real time, whatever
+clock the stamps run on.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from piezo_control.core.control_laws import Controller, clamp
+from piezo_control.core.waveforms import ReferencePoint
+
+OK, WARN, ERROR = 0, 1, 2  # the levels of diagnostic_msgs/DiagnosticStatus
+MAX_GAP_PERIODS = 5  # a stamp gap above this many periods (a pause, a restart) uses the nominal
+
+# Why a displacement sample is dropped (the keys of DisplacementInput.dropped).
+WRONG_JOINT = "wrong_joint"  # the joint is not in name[]
+EMPTY = "empty"  # no position for the joint
+NON_FINITE = "non_finite"
+DUPLICATE = "duplicate_stamp"
+OUT_OF_ORDER = "out_of_order_stamp"
+MALFORMED = "malformed"  # bytes that are no JointState
+
+
+@dataclass(frozen=True)
+class Report:
+    """One DiagnosticStatus: level (OK/WARN/ERROR), a message, named values."""
+
+    level: int
+    message: str
+    values: dict[str, str]
+
+
+class Watchdog:
+    """Expires when no input came for longer than ``timeout`` seconds since the last one.
+
+    Not armed before the first input (``waiting``): a node that never got any has nothing to
+    lose. ``trips`` counts the outages.
+    """
+
+    def __init__(self, timeout: float) -> None:
+        self.timeout = timeout
+        self.last: float | None = None
+        self.expired = False
+        self.trips = 0
+
+    @property
+    def waiting(self) -> bool:
+        return self.last is None
+
+    def feed(self, now: float) -> bool:
+        """An input arrived at ``now``; True if it ends an outage."""
+        resumed = self.expired
+        self.last, self.expired = now, False
+        return resumed
+
+    def check(self, now: float) -> bool:
+        """True once per outage: when the input has just been silent for longer than timeout."""
+        if self.expired or self.last is None or now - self.last <= self.timeout:
+            return False
+        self.expired = True
+        self.trips += 1
+        return True
+
+
+def joint_value(names: Sequence[str], values: Sequence[float], joint: str) -> float | str:
+    """The joint's value, or the reason (WRONG_JOINT, EMPTY, NON_FINITE) it cannot be used."""
+    if joint not in names:
+        return WRONG_JOINT
+    index = list(names).index(joint)
+    if len(values) <= index:
+        return EMPTY
+    value = float(values[index])
+    return value if math.isfinite(value) else NON_FINITE
+
+
+class DisplacementInput:
+    """The controller's side of the displacement stream; see the module docstring.
+
+    ``accept`` checks one sample and gives (x1, dt) or None (dropped and counted); ``command``
+    runs the controller on an accepted sample; ``check`` says when the stream has just died, so
+    the node publishes ``safe_output`` once (the plant's own watchdog also holds 0 V).
+    """
+
+    def __init__(self, controller: Controller, joint: str, timeout: float, period: float) -> None:
+        self.controller = controller
+        self.joint = joint
+        self.watchdog = Watchdog(timeout)
+        self.period = period
+        self.previous_ns: int | None = None
+        self.dropped: Counter[str] = Counter({reason: 0 for reason in (
+            WRONG_JOINT, EMPTY, NON_FINITE, DUPLICATE, OUT_OF_ORDER, MALFORMED)})
+        self.samples = 0
+        self.resuming = False
+
+    @property
+    def safe_output(self) -> float:
+        cfg = self.controller.config
+        return clamp(0.0, float(cfg["voltage_min"]), float(cfg["voltage_max"]))
+
+    def accept(self, names: Sequence[str], positions: Sequence[float], stamp_ns: int,
+               now: float) -> tuple[float, float] | None:
+        """(x1, dt) of a usable sample, else None with the reason counted in ``dropped``."""
+        x1 = joint_value(names, positions, self.joint)
+        if isinstance(x1, str):
+            self.dropped[x1] += 1
+            return None
+        # After an outage any stamp starts the stream again: a restarted plant may restart its
+        # clock (simulated time), and its samples must not all look out of order.
+        if self.previous_ns is not None and not self.watchdog.expired:
+            if stamp_ns == self.previous_ns:
+                self.dropped[DUPLICATE] += 1
+                return None
+            if stamp_ns < self.previous_ns:
+                self.dropped[OUT_OF_ORDER] += 1
+                return None
+        dt = self.period
+        if self.previous_ns is not None and not self.watchdog.expired:
+            gap = (stamp_ns - self.previous_ns) * 1e-9
+            if gap <= MAX_GAP_PERIODS * self.period:
+                dt = gap
+        self.previous_ns = stamp_ns
+        self.resuming = self.watchdog.feed(now) or self.resuming
+        return x1, dt
+
+    def malformed(self) -> None:
+        """A message that is no JointState (bytes no parser reads): counted, nothing else."""
+        self.dropped[MALFORMED] += 1
+
+    def unheard(self) -> None:
+        """An accepted sample whose command would reach no one (no subscriber of the commands
+        yet): the law does not run on it, and the first command heard resumes from the safe
+        output as after an outage, so nothing winds up against a stage it does not drive."""
+        self.resuming = True
+
+    def command(self, reference: ReferencePoint, x1: float, dt: float) -> float:
+        """The command for an accepted sample; the first after an outage resumes bumplessly
+        from the safe output the node published."""
+        if self.resuming:
+            self.controller.resume_from(self.safe_output, reference, x1)
+            self.resuming = False
+        self.samples += 1
+        return self.controller.step(reference, x1, dt)
+
+    def check(self, now: float) -> bool:
+        return self.watchdog.check(now)
+
+    @property
+    def holding(self) -> bool:
+        """No displacement yet, or none for longer than the timeout: the output is the safe one."""
+        return self.watchdog.waiting or self.watchdog.expired
+
+    def report(self, dropped_reference: int) -> Report:
+        total = sum(self.dropped.values()) + dropped_reference
+        values = {"samples": str(self.samples), "dropped_reference": str(dropped_reference),
+                  **{f"dropped_{reason}": str(n) for reason, n in self.dropped.items()}}
+        return watched_report(self.watchdog, "displacement", self.safe_output, values,
+                              f"running; {total} messages dropped in all")
+
+
+class CommandInput:
+    """The plant's input: the latest finite command (zero-order hold), 0 V once none came for
+    longer than ``timeout``: a dead controller must not leave its last voltage on the stage.
+
+    ``stale`` counts the steps taken without a fresh command (a late or lost one).
+    """
+
+    def __init__(self, timeout: float) -> None:
+        self.timeout = timeout
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the start: 0 V, counters cleared, watchdog not armed."""
+        self.watchdog = Watchdog(self.timeout)
+        self.value = 0.0
+        self.fresh = False
+        self.steps = self.stale = self.dropped = 0
+
+    def receive(self, value: float, now: float) -> None:
+        if not math.isfinite(value):  # never drive the stage with NaN/inf
+            self.dropped += 1
+            return
+        self.value, self.fresh = value, True
+        self.watchdog.feed(now)
+
+    def malformed(self) -> None:
+        """A message that is no Float64 (bytes no parser reads): dropped, like a NaN."""
+        self.dropped += 1
+
+    def take(self, now: float) -> float:
+        """The command to hold over the next step."""
+        self.steps += 1
+        if not self.fresh:
+            self.stale += 1
+        self.fresh = False
+        self.watchdog.check(now)
+        return 0.0 if self.watchdog.expired else self.value
+
+    def report(self) -> Report:
+        share = self.stale / self.steps if self.steps else 0.0
+        values = {"steps": str(self.steps), "stale": str(self.stale),
+                  "stale_share": f"{share:.6f}", "dropped_commands": str(self.dropped)}
+        return watched_report(self.watchdog, "command", 0.0, values, "running")
+
+
+def watched_report(watchdog: Watchdog, stream: str, held: float, values: dict[str, str],
+                   running: str) -> Report:
+    """WARN before the first input and while holding ``held`` volts, else OK with ``running``;
+    the values gain the watchdog's (``<stream>_timeouts``, ``<stream>_timeout``, holding)."""
+    values = {**values, f"{stream}_timeouts": str(watchdog.trips),
+              f"{stream}_timeout": f"{watchdog.timeout:g}", "holding": str(watchdog.expired)}
+    if watchdog.waiting:
+        return Report(WARN, f"waiting for {stream}: holding {held:g} V", values)
+    if watchdog.expired:
+        return Report(WARN, f"{stream} stopped for over {watchdog.timeout:g} s: holding {held:g} V",
+                      values)
+    return Report(OK, running, values)

@@ -1,0 +1,186 @@
+"""Offline closed loop: the same stage and controller the nodes run, without ROS.
+
+Timing matches the nodes: at sample k (t_k = k T) the plant's sensor reading y_k goes to the
+controller with the reference at t_k; the command u_k is held by the plant over [t_k, t_k+1].
+
+The loop over the samples is one compiled kernel (:func:`closed_loop`) of the functions the
+nodes call through Stage and Controller (piezo_sim.stage, signal_chain, lugre;
+piezo_control.core.control_laws, waveforms); a batch runs that kernel once per scenario.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from piezo_control.core.control_laws import (
+    STATE_FIELDS,
+    ControlGains,
+    Controller,
+    ControllerState,
+    controller_step,
+    state_values,
+)
+from piezo_control.core.parameters import Value
+from piezo_control.core.waveforms import ReferencePoint, Waveform, WaveShape, reference_point
+from piezo_sim.jit import compiled, compiled_nogil
+from piezo_sim.lugre import LuGreConstants, constants_of_row
+from piezo_sim.presets import Preset
+from piezo_sim.signal_chain import ChainConstants, measurement
+from piezo_sim.stage import noise_source, plant_step, rest_state
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One closed-loop run: plant preset, controller parameters, reference and load schedule."""
+
+    preset: Preset
+    controller: Mapping[str, Value] | None  # None: open loop, the waveform is the command [V]
+    waveform: Waveform
+    duration: float  # [s]
+    period: float = 1e-3  # [s]
+    load_steps: Sequence[tuple[float, float]] = ()  # (time [s], load force [N]) from then on
+    seed: int = 0
+
+    @property
+    def samples(self) -> int:
+        return int(round(self.duration / self.period))
+
+
+@dataclass
+class Run:
+    """Per-sample signals of a run; ``state`` holds controller_state's named fields."""
+
+    time: np.ndarray
+    reference: np.ndarray
+    displacement: np.ndarray  # measured, from the sensor's zero [m]
+    command: np.ndarray  # [V]
+    load_force: np.ndarray  # [N]
+    state: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+COLUMNS = 3 + len(STATE_FIELDS)  # reference, measurement, command, controller_state
+
+
+def load_at(load_steps: Sequence[tuple[float, float]], t: Any) -> Any:
+    """The load [N] at time t [s] (t a float, or an array of times: the loads at each)."""
+    force: Any = 0.0
+    for start, value in load_steps:
+        force = np.where(t >= start - 1e-12, value, force)
+    return force
+
+
+def sensor_noise(scenario: Scenario) -> np.ndarray:
+    """The unit normal draws of the sensor noise, one a sample, as the plant node draws them
+    (piezo_sim.stage.noise_source); zeros for a noiseless chain."""
+    if not scenario.preset.chain.noisy:
+        return np.zeros(scenario.samples)
+    draw = noise_source(scenario.seed)
+    return np.array([draw() for _ in range(scenario.samples)])
+
+
+@compiled
+def closed_loop(
+    p: LuGreConstants, chain: ChainConstants, substeps: int, gains: ControlGains,
+    loop: ControllerState, closed: bool, shape: WaveShape, loads: np.ndarray,
+    noise: np.ndarray, period: float, out: np.ndarray,
+) -> None:
+    """Run out.shape[1] samples from rest into ``out`` (COLUMNS x samples): at each, the sensor
+    reads the stage (``noise``: unit draws), the controller steps on the reference at t = k T
+    (``closed``; open loop: the reference is the command [V]), and the stage holds the command
+    over the period under ``loads`` [N]."""
+    state = rest_state(p, chain, 0.0)
+    for k in range(out.shape[1]):
+        measured = measurement(chain, state[0], noise[k])
+        reference = ReferencePoint(*reference_point(shape, k * period))
+        if closed:
+            loop = controller_step(gains, loop, reference, measured, period)
+            u = loop.command
+            out[0, k] = reference.position
+            values = state_values(gains.adaptive_mode, loop)
+            for j in range(len(values)):
+                out[3 + j, k] = values[j]
+        else:
+            u = reference.position
+            out[0, k] = math.nan
+        out[1, k] = measured
+        out[2, k] = u
+        state = plant_step(p, chain, state, u, loads[k], period, substeps)
+
+
+def simulate(scenario: Scenario) -> Run:
+    """Run the scenario; open loop (no controller) holds the waveform's value as the command."""
+    # open loop: the default controller's gains and state go in unread (the kernel's
+    # arguments need their types all the same)
+    controller = Controller(scenario.controller)
+    n, period, preset = scenario.samples, scenario.period, scenario.preset
+    time = np.arange(n) * period  # t_k = k T, as the nodes stamp them
+    loads = np.broadcast_to(load_at(scenario.load_steps, time), n).astype(float)
+    out = np.zeros((COLUMNS, n))  # a row a signal: the Run's arrays without a copy
+    closed = scenario.controller is not None
+    closed_loop(preset.lugre.constants, preset.chain.constants, preset.substeps,
+                controller.gains, controller.loop, closed, scenario.waveform.shape, loads,
+                sensor_noise(scenario), period, out)
+    state = dict(zip(STATE_FIELDS, out[3:])) if closed else {}
+    return Run(time=time, reference=out[0], displacement=out[1], command=out[2],
+               load_force=loads, state=state)
+
+
+@compiled_nogil
+def closed_loops(
+    params: np.ndarray, chain: ChainConstants, substeps: int, gains: ControlGains,
+    loop: ControllerState, shape: WaveShape, loads: np.ndarray, noise: np.ndarray,
+    period: float, out: np.ndarray, start: int, stop: int,
+) -> None:
+    """:func:`closed_loop` for the plants ``params[start:stop]`` (rows of LuGreConstants'
+    fields), each with ``loads[i]``, ``noise[i]`` and ``out[i]`` its own."""
+    for i in range(start, stop):
+        closed_loop(constants_of_row(params[i]), chain, substeps, gains, loop, True, shape,
+                    loads[i], noise[i], period, out[i])
+
+
+def simulate_batch(scenarios: Sequence[Scenario]) -> Run:
+    """N closed loops (parameter sweeps, Monte Carlo robustness), each one the scalar loop.
+
+    The scenarios may differ in their plant physics (``preset.lugre``: mass, K_E, friction,
+    stiffness, ...), their load steps and their seeds; all else must be equal. Returns a Run
+    whose columns are (samples, N) arrays (``time`` stays (samples,)): column i equals
+    ``simulate(scenarios[i])``, sensor noise included.
+    """
+    first = scenarios[0]
+    if first.controller is None:
+        raise ValueError("simulate_batch runs closed loops: the scenarios need a controller")
+    for other in scenarios[1:]:
+        same_preset = replace(other.preset, lugre=first.preset.lugre) == first.preset
+        if not same_preset or replace(other, preset=first.preset, load_steps=first.load_steps,
+                                      seed=first.seed) != first:
+            raise ValueError("batch scenarios may differ only in preset.lugre, load_steps"
+                             " and seed")
+    n, period, preset = first.samples, first.period, first.preset
+    controller = Controller(first.controller)
+    time = np.arange(n) * period
+    loads = np.stack([np.broadcast_to(load_at(s.load_steps, time), n)
+                      for s in scenarios]).astype(float)
+    noise = np.stack([sensor_noise(s) for s in scenarios])
+    params = np.array([s.preset.lugre.constants for s in scenarios], dtype=float)
+    out = np.empty((len(scenarios), COLUMNS, n))
+
+    def run(start: int, stop: int) -> None:
+        closed_loops(params, preset.chain.constants, preset.substeps, controller.gains,
+                     controller.loop, first.waveform.shape, loads, noise, period, out, start, stop)
+
+    # one share of the loops a core: the kernel releases the GIL
+    bounds = np.linspace(0, len(scenarios), min(os.cpu_count() or 1, len(scenarios)) + 1)
+    shares = [(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+    with ThreadPoolExecutor(len(shares)) as pool:
+        for done in [pool.submit(run, a, b) for a, b in shares]:
+            done.result()
+    columns = out.transpose(1, 2, 0)  # (COLUMNS, samples, N) views of the loops' rows
+    return Run(time=time, reference=columns[0], displacement=columns[1], command=columns[2],
+               load_force=loads.T, state=dict(zip(STATE_FIELDS, columns[3:])))

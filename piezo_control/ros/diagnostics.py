@@ -1,0 +1,37 @@
+"""A node's health on ``/diagnostics`` (diagnostic_msgs/DiagnosticArray), about once a second.
+
+The topic is absolute, as diagnostic_updater and diagnostic_aggregator expect; each status is
+named by the node's fully qualified name (``/controller``, ``/y/plant``), so two axes stay
+apart. The content comes from a ``safety.Report``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.node import Node
+
+from piezo_control.core.safety import Report
+
+TOPIC = "/diagnostics"
+PERIOD = 1.0  # [s]
+
+
+class DiagnosticsPublisher:
+    def __init__(self, node: Node, report: Callable[[], Report], hardware_id: str) -> None:
+        self.node = node
+        self.report = report
+        self.hardware_id = hardware_id
+        self.publisher = node.create_publisher(DiagnosticArray, TOPIC, 10)
+        self.timer = node.create_timer(PERIOD, self.publish)
+
+    def publish(self) -> None:
+        report = self.report()
+        status = DiagnosticStatus(
+            level=bytes([report.level]), name=self.node.get_fully_qualified_name(),
+            message=report.message, hardware_id=self.hardware_id,
+            values=[KeyValue(key=key, value=value) for key, value in report.values.items()])
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        self.publisher.publish(msg)

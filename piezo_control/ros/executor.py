@@ -1,0 +1,163 @@
+"""Every node's executor, loop and main.
+
+All nodes run ONE reused ``EventsExecutor`` driven by ``spin_once(timeout_sec=...)``: on this
+rclpy build the default executor loses replies at 1 kHz and ``EventsExecutor.spin()`` runs no
+callbacks and ignores SIGTERM, so the nodes own the loop and their own signal handling.
+"""
+
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import rclpy
+from rclpy.executors import Executor, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+from piezo_control.ros.realtime import (
+    on_deadlines,
+    reduce_timer_slack,
+    release_realtime_priority,
+    set_realtime_priority,
+    start_idle_pollers,
+    stop_idle_pollers,
+)
+from piezo_control.ros.transport import use_own_transport
+
+FINE_WINDOW = 2e-4  # [s] before a deadline: short waits only, so a late wake-up stays small
+FINE_TIMEOUT = 5e-5  # [s] a short wait (0 s would poll and take the other nodes' CPU)
+IDLE_TIMEOUT = 0.1  # [s] longest wait of an event-driven node (bounds the reaction to a signal)
+
+
+class StopFlag:
+    """Set by SIGINT or SIGTERM, or by a shutdown of rclpy's context (looked at every
+    CONTEXT_CHECK s: rclpy.ok() costs 1.6 us, and a lockstep period checks the flag about ten
+    times); the loops check it between two waits."""
+
+    CONTEXT_CHECK = 0.01  # [s]
+
+    def __init__(self) -> None:
+        self.stopped = False
+        self._next_context_check = 0.0
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, self._handle)
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        self.stopped = True
+
+    def __bool__(self) -> bool:
+        if not self.stopped and (now := time.monotonic()) >= self._next_context_check:
+            self._next_context_check = now + self.CONTEXT_CHECK
+            self.stopped = not rclpy.ok()
+        return self.stopped
+
+
+class DeadlineLoop:
+    """Calls ``tick(k, stamp_ns)`` at t_k = t0 + k / rate on the monotonic clock, spinning
+    between.
+
+    Deadlines are absolute, so the rate does not drift with the work done per tick.
+    ``stamp_ns`` is the node clock's time at the deadline in ns (not at the late wake-up), i.e.
+    the sampling instant.
+    If the loop falls more than ``max_lag`` periods behind (a stall, a suspended process) it
+    skips the missed ticks instead of bursting through them; ``skipped`` counts them.
+    ``precise=False`` drops the short waits before each deadline: less CPU, wake-ups up to the
+    scheduler's latency late (enough for a node whose output carries its own time).
+    """
+
+    def __init__(
+        self, node: Node, rate: float, tick: Callable[[int, int], None], max_lag: int = 10,
+        precise: bool = True,
+    ) -> None:
+        self.node = node
+        self.period = 1.0 / rate
+        self.tick = tick
+        self.max_lag = max_lag
+        self.fine_window = FINE_WINDOW if precise else 0.0
+        self.skipped = 0
+
+    def run(self, executor: Executor, stop: StopFlag) -> None:
+        clock_origin_ns = self.node.get_clock().now().nanoseconds
+        t0 = time.monotonic()
+        k = 0
+        while not stop:
+            deadline = t0 + k * self.period
+            remaining = deadline - time.monotonic()
+            while remaining > 0.0 and not stop:
+                fine = remaining <= self.fine_window
+                wait = FINE_TIMEOUT if fine else remaining - self.fine_window
+                executor.spin_once(timeout_sec=min(wait, remaining))
+                remaining = deadline - time.monotonic()
+            if stop:
+                return
+            if -remaining > self.max_lag * self.period:
+                behind = int(-remaining / self.period)
+                self.skipped += behind
+                k += behind
+                deadline = t0 + k * self.period
+            self.tick(k, clock_origin_ns + round((deadline - t0) * 1e9))
+            k += 1
+
+
+class PiezoNode(Node):
+    """A node that owns its loop: its DeadlineLoop if it set one, else it serves callbacks."""
+
+    loop: DeadlineLoop | None = None
+
+    def run(self, executor: Executor, stop: StopFlag) -> None:
+        if self.loop is not None:
+            self.loop.run(executor, stop)
+            return
+        while not stop:
+            executor.spin_once(timeout_sec=IDLE_TIMEOUT)
+
+
+def main(node_classes: Sequence[Callable[[], PiezoNode]], args: list[str] | None = None,
+         executable: str | None = None) -> int:
+    """Init, run the nodes on one EventsExecutor until SIGINT/SIGTERM, shut down cleanly. The
+    first node's ``run`` drives the executor; several share a process only on sim time (in real
+    time each keeps its own loop and priority). ``executable``: for the real-time settings, by
+    default the first node's module (the node modules are piezo_control.nodes.<executable>)."""
+    reduce_timer_slack()
+    use_own_transport()
+    executable = executable or node_classes[0].__module__.rsplit(".", 1)[-1]
+    pollers = start_idle_pollers(executable)
+    realtime = set_realtime_priority(executable) is not None
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopFlag()
+    # PIEZO_EXECUTOR=single: the default executor, only as `piezo bench`'s naive baseline.
+    single = os.environ.get("PIEZO_EXECUTOR") == "single"
+    executor = SingleThreadedExecutor() if single else EventsExecutor()
+    nodes: list[PiezoNode] = []
+    try:
+        for node_class in node_classes:
+            nodes.append(node_class())
+        on_time = [node.get_name() for node in nodes if on_deadlines(node)]
+        if len(nodes) > 1 and on_time:
+            raise ValueError(f"{', '.join(on_time)} would run on the wall clock: nodes share a"
+                             " process only in lockstep (the plant's clock_mode lockstep,"
+                             " use_sim_time true for the others)")
+        if not on_time:  # lockstep: nothing is late, every CPU is busy anyway
+            stop_idle_pollers(pollers)
+            if realtime:
+                release_realtime_priority()
+        for node in nodes:
+            executor.add_node(node)
+        nodes[0].run(executor, stop)
+    except ValueError as error:  # a bad launch-time parameter: say which and exit non-zero
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    finally:
+        executor.shutdown()
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        stop_idle_pollers(pollers)
+    return 0

@@ -1,0 +1,229 @@
+"""Lockstep simulation: the plant owns sim time and steps only once its command has come back.
+
+Protocol (plant ``clock_mode: lockstep``, every other node ``use_sim_time: true``):
+
+1. the plant waits until its own links are matched (``lockstep_subscribers`` subscriptions of
+   ``displacement``, a publisher of ``voltage_command``, a subscription of ``/clock``), then
+   leaves discovery ``SETTLE`` seconds to match the other nodes' links among themselves;
+2. an episode: for k = 0, 1, ...: it publishes the sample stamped t_k = k T (T = 1 / rate,
+   from 0), then, every CLOCK_EVERY samples, ``/clock`` = t_k; the reference generator answers
+   each ``/clock`` with the references up to t_k+REFERENCE_LOOKAHEAD (so each is there before
+   its sample comes; ``/clock`` is repeated while the plant waits for sample 0's command, in
+   case a link matched late, and only then: a repeat is answered again and recorded twice);
+   the controller computes u_k from the sample and the reference of the same stamp, and a
+   sample whose reference is late waits for it;
+3. the plant steps to t_k+1 once a command has arrived after it published sample k, or after
+   ``lockstep_timeout`` seconds with the held command: counted in ``timeouts`` and logged;
+4. an episode of N samples ends once the command of sample N-1 is in; the plant prints
+   ``lockstep: N samples, M timeouts, W s`` (W: wall time since sim time 0) and publishes the
+   same on ``~/lockstep_episode`` (diagnostic_msgs/DiagnosticStatus, latched).
+
+Episodes start either once, when the peers are matched (``lockstep_start: on_peers``; with
+``lockstep_duration`` set the plant exits after it), or on each ``~/run_episode`` call
+(``on_request``): the plant then resets its stage and sim time restarts from 0, so one set of
+running nodes serves many runs (``piezo_control.ros.session``). The controller and the
+reference generator take a /clock that goes back to 0 as a new run.
+
+Without a timeout every sample gets the command computed from it, whatever the load of the
+machine, so a run equals the offline core's (piezo_control.core.simulation) and repeats exactly.
+A command that arrives after its timeout is taken as the next sample's (Float64 carries no
+stamp to tell), so a run with timeouts is neither: ros_session treats it as failed.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from rclpy.executors import Executor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+from piezo_control.core.interface import STREAM_DEPTH
+from piezo_control.core.waveforms import ReferencePoint
+from piezo_control.ros.executor import StopFlag
+
+SETTLE = 1.0  # [s] after the plant's links match: the readers must match the writers too (0.5 s
+#             left a late recorder without the first 109 samples once)
+POLL = 0.01  # [s] spin timeout while waiting for peers
+# [s] while sample 0's command is awaited, /clock is repeated this often: a reference generator
+# whose /clock link matched late (graph counts run ahead of matching) still gets its tick.
+CLOCK_REPEAT = 0.02
+FIRST_ANSWER_TIMEOUT = 10.0  # [s]
+# Samples from one /clock to the next. Every /clock costs three deliveries (the time sources of
+# controller and reference generator, the reference generator's tick), a sample costs about six
+# in all; sim time advancing in 10 ms steps is fine grain for the nodes' timers (>= 10 ms).
+CLOCK_EVERY = 10
+REFERENCE_LOOKAHEAD = 2 * CLOCK_EVERY  # [samples] references sent ahead of each /clock
+TIMEOUT_LOG_EVERY = 5.0  # [s] at most one timeout warning per this long (the count is exact)
+# The last episode's summary waits for a late subscriber, as a latched topic does in ROS 1.
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+@dataclass(frozen=True)
+class EpisodeSummary:
+    """How one lockstep episode went: what ros_session checks before it trusts a run."""
+
+    episode: int  # 1, 2, ... per plant process
+    samples: int
+    timeouts: int
+    wall_time: float  # [s] from sim time 0 to the last command
+
+    def __str__(self) -> str:
+        return f"lockstep: {self.samples} samples, {self.timeouts} timeouts, {self.wall_time:.3f} s"
+
+    def to_status(self, name: str) -> DiagnosticStatus:
+        values = {"episode": self.episode, "samples": self.samples, "timeouts": self.timeouts,
+                  "wall_time": self.wall_time}
+        return DiagnosticStatus(
+            level=DiagnosticStatus.WARN if self.timeouts else DiagnosticStatus.OK, name=name,
+            message=str(self), values=[KeyValue(key=k, value=repr(v)) for k, v in values.items()])
+
+    @classmethod
+    def from_status(cls, status: DiagnosticStatus) -> EpisodeSummary:
+        values = {kv.key: kv.value for kv in status.values}
+        return cls(int(values["episode"]), int(values["samples"]), int(values["timeouts"]),
+                   float(values["wall_time"]))
+
+
+class LockstepLoop:
+    """Calls ``tick(k, stamp)`` with stamp t_k = k T on sim time, each once ``answered()``.
+
+    The same contract as DeadlineLoop (piezo_control.ros.executor), so the plant's tick serves both clocks.
+    ``on_request=False``: one episode of ``samples`` once the peers are matched, then ``run``
+    returns (``samples`` = 0: until stopped). ``on_request=True``: an episode per
+    ``request(samples)``, until stopped (the caller resets what the episode starts from).
+    """
+
+    def __init__(self, node: Node, rate: float, tick: Callable[[int, int], None],
+                 answered: Callable[[], bool], peers_ready: Callable[[], bool],
+                 timeout: float, samples: int = 0, on_request: bool = False) -> None:
+        self.node = node
+        self.period_ns = round(1e9 / rate)
+        self.tick = tick
+        self.answered = answered
+        self.peers_ready = peers_ready
+        self.timeout = timeout
+        self.on_request = on_request
+        self.requested: int | None = None if on_request else samples
+        self.running = False
+        self.episodes = 0
+        self.timeouts = 0
+        self.clock_publisher = node.create_publisher(Clock, "/clock", STREAM_DEPTH)
+        self.episode_publisher = node.create_publisher(DiagnosticStatus, "~/lockstep_episode",
+                                                       LATCHED)
+        self.clock = Clock()
+        self._last_warning = -float("inf")
+
+    def request(self, samples: int) -> None:
+        """Start an episode of ``samples`` (> 0) from sim time 0; RuntimeError if one runs."""
+        if self.running or self.requested is not None:
+            raise RuntimeError("an episode is already running")
+        self.requested = samples
+
+    def run(self, executor: Executor, stop: StopFlag) -> None:
+        if not self._wait_for_peers(executor, stop):
+            return
+        while not stop:
+            if self.requested is None:
+                executor.spin_once(timeout_sec=POLL)
+                continue
+            samples, self.requested = self.requested, None
+            self._episode(executor, stop, samples)
+            if not self.on_request:
+                return
+
+    def _episode(self, executor: Executor, stop: StopFlag, samples: int) -> None:
+        self.running, self.timeouts = True, 0
+        self.episodes += 1
+        k, start = 0, time.monotonic()
+        try:
+            while not stop:
+                if k > 0 and not self._wait_for_answer(executor, stop, k == 1):
+                    if stop:
+                        return
+                    self._timed_out(k)
+                if k == samples > 0:  # the last sample's command is in: done
+                    return
+                stamp_ns = k * self.period_ns
+                # The sample first: the controller waits for it; /clock only asks the
+                # reference generator for the references REFERENCE_LOOKAHEAD ahead.
+                self.tick(k, stamp_ns)
+                if k % CLOCK_EVERY == 0:  # one message, reused
+                    self.clock.clock.sec, self.clock.clock.nanosec = divmod(stamp_ns, 10**9)
+                    self.clock_publisher.publish(self.clock)
+                k += 1
+        finally:  # a timeout must not go unnoticed: in the log and on the topic
+            self.running = False
+            summary = EpisodeSummary(self.episodes, k, self.timeouts, time.monotonic() - start)
+            print(summary, flush=True)
+            self.episode_publisher.publish(summary.to_status(self.node.get_fully_qualified_name()))
+
+    def _wait_for_peers(self, executor: Executor, stop: StopFlag) -> bool:
+        logger = self.node.get_logger()
+        logger.info("lockstep: waiting for the controller and the reference generator")
+        while not stop and not (self.peers_ready()
+                                and self.clock_publisher.get_subscription_count() > 0):
+            executor.spin_once(timeout_sec=POLL)
+        settle_end = time.monotonic() + SETTLE
+        while not stop and (left := settle_end - time.monotonic()) > 0.0:
+            executor.spin_once(timeout_sec=min(left, POLL))
+        if not stop:
+            logger.info("lockstep: peers matched, sim time starts at 0")
+        return not stop
+
+    def _wait_for_answer(self, executor: Executor, stop: StopFlag, first: bool = False) -> bool:
+        # The first answer also waits for discovery: the controller's time source can match
+        # /clock a second or more before the reference generator's does, and sample 0 needs both.
+        timeout = max(self.timeout, FIRST_ANSWER_TIMEOUT) if first else self.timeout
+        deadline = time.monotonic() + timeout
+        repeat = time.monotonic() + CLOCK_REPEAT if first else float("inf")
+        while not self.answered():
+            now = time.monotonic()
+            if now >= deadline or stop:
+                return False
+            if now >= repeat:
+                self.clock_publisher.publish(self.clock)
+                repeat = now + CLOCK_REPEAT
+            executor.spin_once(timeout_sec=min(deadline, repeat) - now)
+        return True
+
+    def _timed_out(self, k: int) -> None:
+        self.timeouts += 1
+        now = time.monotonic()
+        if now - self._last_warning >= TIMEOUT_LOG_EVERY:
+            self._last_warning = now
+            self.node.get_logger().warning(
+                f"lockstep: no command for sample {k - 1} within {self.timeout} s; stepping with"
+                f" the held command ({self.timeouts} timeouts so far)")
+
+
+class ReferenceBuffer:
+    """References by stamp, for the controller under sim time: sample t_k takes reference t_k.
+
+    ``ready(t)`` once a reference stamped t or later is in; ``take(t)`` gives the latest stamped
+    at or before t, advanced to t (the exact one in lockstep), and forgets the older ones.
+    References come in stamp order (one publisher), so a deque suffices.
+    """
+
+    def __init__(self, depth: int = STREAM_DEPTH) -> None:
+        self._items: deque[tuple[int, ReferencePoint]] = deque(maxlen=depth)
+
+    def add(self, stamp_ns: int, point: ReferencePoint) -> None:
+        self._items.append((stamp_ns, point))
+
+    def ready(self, stamp_ns: int) -> bool:
+        return bool(self._items) and self._items[-1][0] >= stamp_ns
+
+    def take(self, stamp_ns: int) -> ReferencePoint:
+        """The latest reference at or before ``stamp_ns``, advanced to it (unchanged when the
+        stamps match, as in lockstep at the plant's rate)."""
+        while len(self._items) > 1 and self._items[1][0] <= stamp_ns:
+            self._items.popleft()
+        stamp, point = self._items[0]
+        return point if stamp == stamp_ns else point.extrapolated(max(stamp_ns - stamp, 0) * 1e-9)

@@ -1,0 +1,35 @@
+"""Per-sample messages taken raw and read by the CDR codec; publisher depths by clock mode."""
+
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TypeVar
+
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message, serialize_message
+
+from piezo_control.bags import cdr
+from piezo_control.core.interface import REALTIME_STREAM_DEPTH, STREAM_DEPTH
+from piezo_control.ros.realtime import on_deadlines
+
+Parsed = TypeVar("Parsed")
+
+
+def read_raw(data: bytes, parse: Callable[[bytes], Parsed], msg_type: type) -> Parsed:
+    """A message taken raw, read by its piezo_control.bags.cdr parser. One in another encapsulation
+    than plain CDR (another DDS vendor's) is re-encoded by rclpy first. cdr.CdrError if neither
+    reads it: the caller counts it as malformed."""
+    try:
+        return parse(data)
+    except cdr.CdrError:
+        try:
+            plain = serialize_message(deserialize_message(data, msg_type))
+        except Exception as error:  # rclpy raises what its C layer reports
+            raise cdr.CdrError(f"no {msg_type.__name__}: {error}") from None
+        return parse(plain)
+
+
+def stream_depth(node: Node) -> int:
+    """The history of the node's 1 kHz publishers (see STREAM_DEPTH)."""
+    return REALTIME_STREAM_DEPTH if on_deadlines(node) else STREAM_DEPTH

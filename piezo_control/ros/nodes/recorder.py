@@ -1,0 +1,187 @@
+"""recorder: writes topics to a rosbag2 bag (MCAP storage), as ``ros2 bag record`` would.
+
+Subscribes each topic of ``topics`` (relative names resolve in the node's namespace) once a
+publisher of it appears, so topics that start later are recorded from then on. Messages are
+taken serialized (raw), never deserialized, and written with the reception time as log (and
+publish) time. The subscription QoS follows the
+publishers as rosbag2 does: reliable / transient local only if every publisher offers it.
+On SIGINT or SIGTERM the bag is closed and the count per topic printed as ``TOPIC: COUNT``.
+Setting ``output`` while recording closes the bag the same way and goes on in the new one
+(``ros2 param set /recorder output NEW_DIR``): one recorder serves a series of runs.
+``~/message_counts`` (std_srvs/Trigger) answers the current bag's counts as ``TOPIC: COUNT``
+lines, so a caller can wait for the last messages of a run before it closes the bag.
+See piezo_control.bags.bag for what a SIGKILL leaves.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from collections.abc import Sequence
+from functools import partial
+from typing import Any
+
+from rclpy.executors import Executor
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+)
+from rclpy.topic_endpoint_info import TopicEndpointInfo
+from std_srvs.srv import Trigger
+
+from piezo_control.bags.bag import BagWriter, format_qos
+from piezo_control.core import interface
+from piezo_control.core.parameters import ParamSpec, Value, spec_table
+from piezo_control.ros.executor import PiezoNode, StopFlag
+from piezo_control.ros.executor import main as run_nodes
+from piezo_control.ros.parameters import ParameterBinding
+
+DISCOVERY_PERIOD = 0.5  # [s] how often the graph is checked for topics not yet recorded
+POLL_PERIOD = 0.1  # [s] how often an idle chunk is checked for its age (see BagWriter.poll)
+
+RECORDER_PARAMS = spec_table([
+    ParamSpec("output", "", "",
+              "bag directory; empty: recording_<YYYY_MM_DD-HH_MM_SS>; a new value closes the"
+              " current bag and records on in the new one"),
+    ParamSpec("topics", list(interface.LOOP_TOPICS), "",  # type: ignore[arg-type]
+              "topics to record; relative names resolve in the node's namespace",
+              read_only=True),
+    ParamSpec("qos_depth", 1000, "", "history depth of each subscription (messages)",
+              1, 100000, read_only=True),
+])
+
+
+def message_class(msgtype: str) -> type:
+    """The Python class of 'pkg/msg/Name' (needed for its type support, even when raw)."""
+    package, namespace, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{package}.{namespace}"), name)
+
+
+def _duration(nanoseconds: int) -> dict[str, int]:
+    return {"sec": nanoseconds // 1_000_000_000, "nsec": nanoseconds % 1_000_000_000}
+
+
+def qos_dict(qos: QoSProfile) -> dict[str, Any]:
+    """A QoS profile in the form of rosbag2's metadata version 9."""
+    return {
+        "history": qos.history.name.lower(),
+        "depth": qos.depth,
+        "reliability": qos.reliability.name.lower(),
+        "durability": qos.durability.name.lower(),
+        "deadline": _duration(qos.deadline.nanoseconds),
+        "lifespan": _duration(qos.lifespan.nanoseconds),
+        "liveliness": qos.liveliness.name.lower(),
+        "liveliness_lease_duration": _duration(qos.liveliness_lease_duration.nanoseconds),
+        "avoid_ros_namespace_conventions": qos.avoid_ros_namespace_conventions,
+    }
+
+
+def subscription_qos(publishers: Sequence[TopicEndpointInfo], depth: int) -> QoSProfile:
+    """Reliable and transient local only if all publishers are, so every publisher matches."""
+    offered = [info.qos_profile for info in publishers]
+    reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+    latched = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+class RecorderNode(PiezoNode):
+    def __init__(self) -> None:
+        super().__init__("recorder")
+        self.params = ParameterBinding(self, RECORDER_PARAMS, self._apply)
+        values = self.params.values
+        self.wanted = [self.resolve_topic_name(str(name)) for name in values["topics"]]
+        self.depth = int(values["qos_depth"])
+        # topic -> BagWriter.add_topic's arguments, for the next bag when output changes
+        self.recorded: dict[str, tuple[str, str, str]] = {}
+        self.writer = self._open(str(values["output"]))  # run_nodes: message, exit 2
+        self.cpu_start = time.process_time()
+        self.create_timer(DISCOVERY_PERIOD, self._discover)
+        self.create_timer(POLL_PERIOD, lambda: self.writer.poll())
+        self.create_service(Trigger, "~/message_counts", self._on_message_counts)
+        self.get_logger().info(f"recording {', '.join(self.wanted)} to {self.writer.path}")
+        self._discover()
+
+    def _open(self, output: str) -> BagWriter:
+        """A new bag with the topics recorded so far; ValueError if ``output`` exists."""
+        try:
+            writer = BagWriter(output or time.strftime("recording_%Y_%m_%d-%H_%M_%S"))
+        except FileExistsError as error:
+            raise ValueError(str(error)) from error
+        for topic, info in self.recorded.items():
+            writer.add_topic(topic, *info)
+        return writer
+
+    def _apply(self, changes: dict[str, Value]) -> None:
+        if "output" in changes:
+            writer = self._open(str(changes["output"]))
+            self._close(self.writer)
+            self.writer = writer
+            self.get_logger().info(f"recording to {writer.path}")
+
+    def _on_message_counts(self, request: Trigger.Request,
+                           response: Trigger.Response) -> Trigger.Response:
+        response.success = True
+        response.message = "\n".join(f"{t}: {n}" for t, n in self.writer.counts.items())
+        return response
+
+    def _discover(self) -> None:
+        types = dict(self.get_topic_names_and_types())
+        for topic in self.wanted:
+            if topic in self.recorded or topic not in types:
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue  # only subscribers so far: wait for a publisher to follow its QoS
+            msgtype = types[topic][0]
+            if len(types[topic]) > 1:
+                self.get_logger().warning(f"{topic} has several types {types[topic]}; "
+                                          f"recording {msgtype}")
+            try:
+                cls = message_class(msgtype)
+            except (ImportError, AttributeError, ValueError):
+                self.get_logger().error(f"{topic}: type {msgtype} not installed, not recorded")
+                self.wanted.remove(topic)
+                continue
+            self.recorded[topic] = (msgtype,
+                                    format_qos([qos_dict(p.qos_profile) for p in publishers]),
+                                    str(publishers[0].topic_type_hash))
+            self.writer.add_topic(topic, *self.recorded[topic])
+            self.create_subscription(cls, topic, partial(self._on_message, topic),
+                                     subscription_qos(publishers, self.depth), raw=True)
+            self.get_logger().info(f"recording {topic} ({msgtype})")
+
+    def _on_message(self, topic: str, data: bytes) -> None:
+        # Reception time on the system clock, as rosbag2's log time. The middleware's own
+        # timestamps (message info) would be better, but the EventsExecutor of this rclpy
+        # build fails on callbacks that take the message info.
+        self.writer.write(topic, data, time.time_ns())
+
+    def run(self, executor: Executor, stop: StopFlag) -> None:
+        try:
+            super().run(executor, stop)
+        finally:
+            self._close(self.writer)
+
+    def _close(self, writer: BagWriter) -> None:
+        """Close ``writer``'s bag and print its counts and the CPU spent on it per message."""
+        counts = writer.close()
+        total = sum(counts.values())
+        cpu, self.cpu_start = time.process_time() - self.cpu_start, time.process_time()
+        print(f"bag {writer.path}: {total} messages", flush=True)
+        for topic, count in counts.items():
+            print(f"{topic}: {count}", flush=True)
+        if total:
+            print(f"cpu per message: {cpu / total * 1e6:.1f} us", flush=True)
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_nodes((RecorderNode,), args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,80 @@
+"""Start the package's nodes as separate processes (the demo, the benchmarks and the tests)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+
+PACKAGE = "piezo_control"
+
+
+def config_file(name: str) -> Path:
+    """A file of config/, from the source tree or from an installed share/piezo_control/."""
+    candidates = [Path(__file__).resolve().parents[2] / "config" / name,
+                  Path(sys.prefix) / "share" / PACKAGE / "config" / name]
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        candidates.append(Path(get_package_share_directory(PACKAGE)) / "config" / name)
+    except (ImportError, LookupError, OSError):
+        pass  # no ament index (AMENT_PREFIX_PATH unset): a pip install without ROS
+    for path in candidates:
+        if path.is_file():
+            return path
+    raise FileNotFoundError(f"config file {name!r} not found in {[str(c) for c in candidates]}")
+
+
+def write_params_file(path: Path, values: Mapping[str, Mapping[str, object]]) -> Path:
+    """A ``--params-file`` giving each node, by name and in any namespace, its parameters."""
+    import yaml
+
+    path.write_text(yaml.safe_dump({f"/**/{name}": {"ros__parameters": dict(node_values)}
+                                    for name, node_values in values.items()}))
+    return path
+
+
+def node_command(executable: str, ros_args: Sequence[str] = ()) -> list[str]:
+    """The command line of ``piezo run EXECUTABLE --ros-args ...`` with this interpreter."""
+    command = [sys.executable, "-m", "piezo_control.cli", "run", executable]
+    if ros_args:
+        command += ["--ros-args", *ros_args]
+    return command
+
+
+def start_node(executable: str, ros_args: Sequence[str] = (), env: dict[str, str] | None = None,
+               log: Path | None = None) -> subprocess.Popen:
+    output = open(log, "w") if log is not None else subprocess.DEVNULL  # noqa: SIM115
+    return subprocess.Popen(node_command(executable, ros_args), env=env or dict(os.environ),
+                            stdout=output, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+
+
+def stop(process: subprocess.Popen, timeout: float = 10.0) -> int:
+    """SIGINT, then SIGKILL if the node does not exit in ``timeout`` seconds."""
+    if process.poll() is None:
+        process.send_signal(signal.SIGINT)
+        try:
+            process.wait(timeout)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+    return process.returncode
+
+
+@contextmanager
+def running(nodes: Sequence[tuple[str, Sequence[str]]], env: dict[str, str] | None = None,
+            log_dir: Path | None = None) -> Iterator[list[subprocess.Popen]]:
+    """Run (executable, ros_args) nodes for the duration of the block, then stop them all."""
+    processes: list[subprocess.Popen] = []
+    try:
+        for index, (executable, ros_args) in enumerate(nodes):
+            log = None if log_dir is None else log_dir / f"{index}_{executable}.log"
+            processes.append(start_node(executable, ros_args, env, log))
+        yield processes
+    finally:
+        for process in processes:
+            stop(process)
