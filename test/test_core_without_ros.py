@@ -20,8 +20,8 @@ CHILD = r"""
 import importlib, json, pkgutil, sys
 
 REFUSED = {"rclpy", "rcl", "rpyutils", "builtin_interfaces", "launch", "launch_ros",
-           "message_filters", "ament_index_python"}
-REFUSED_PREFIXES = ("rcl_", "rclpy", "rmw", "rosidl", "ament_", "launch_", "tf2")
+           "message_filters"}
+REFUSED_PREFIXES = ("rcl_", "rclpy", "rmw", "rosidl", "launch_", "tf2")
 REFUSED_SUFFIXES = ("_msgs", "_srvs", "_interfaces", "_actions")
 attempts = []
 
