@@ -2,9 +2,8 @@
 
 The integrator is :func:`piezo_sim.lugre.frozen_step` (backward Euler, L-stable) with
 Richardson extrapolation over each sub-step: ``2 * (two half steps) - (one full step)``. That
-makes it second order at 3 implicit steps per sub-step; on the Fig. 2 scenario 2 sub-steps per
-1 ms period stay within 0.02 % of a Radau reference at rtol 1e-11 (see the tests), where plain
-backward Euler needs 10 sub-steps for 0.08 %.
+makes it second order at 3 implicit steps per sub-step, so a few sub-steps per 1 ms period
+match a stiff reference solver (test/test_core_model.py) where plain backward Euler needs many.
 """
 
 from __future__ import annotations
@@ -78,9 +77,8 @@ def rest_state(p: LuGreConstants, chain: ChainConstants, command: float) -> Stat
     return x, 0.0 * x, 0.0 * x
 
 
-# Stage's entry points: numba takes a plain tuple from Python in a fraction of a named tuple's
-# time (13 floats: 0.6 us against 3.4 us), so Stage keeps its constants as plain tuples and
-# these name them again inside.
+# Stage's entry points: numba unboxes a plain tuple from Python much faster than a named tuple
+# (docs/performance.md), so Stage keeps its constants as plain tuples and these name them again.
 
 @compiled
 def stage_step(p: tuple[float, ...], chain: tuple[bool | float, ...], state: State,
@@ -107,7 +105,6 @@ class Stage:
     """One simulated axis: command volts in, measured displacement [m] out, one period at a time."""
 
     def __init__(self, preset: Preset, seed: int | None = 0) -> None:
-        self.preset = preset
         self.params = preset.lugre
         self.chain = preset.chain
         self.substeps = preset.substeps
@@ -121,21 +118,14 @@ class Stage:
         stage_measurement(self._chain, self.state[0], 0.0)
 
     def reset(self, command: float = 0.0) -> None:
-        """Rest at the static equilibrium of ``command`` [V], no load, bristles relaxed, t = 0."""
-        self.time = 0.0
+        """Rest at the static equilibrium of ``command`` [V], no load, bristles relaxed."""
         self.load_force = 0.0
-        self.command = command
         self.state = rest_state(self.params.constants, self.chain.constants, command)
-
-    def actuator_voltage(self, command: float) -> float:
-        return self.chain.actuator_voltage(command)
 
     def step(self, command: float, period: float) -> None:
         """Hold ``command`` [V] for ``period`` [s]."""
-        self.command = command
         self.state = stage_step(self._params, self._chain, self.state, float(command),
                                 float(self.load_force), float(period), self.substeps)
-        self.time += period
 
     def measure(self) -> float:
         """The sensor reading now [m], from the sensor's zero (mid-travel on px300)."""
