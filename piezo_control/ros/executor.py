@@ -1,8 +1,8 @@
 """Every node's executor, loop and main.
 
-All nodes run ONE reused ``EventsExecutor`` driven by ``spin_once(timeout_sec=...)``: on this
-rclpy build the default executor loses replies at 1 kHz and ``EventsExecutor.spin()`` runs no
-callbacks and ignores SIGTERM, so the nodes own the loop and their own signal handling.
+All nodes run ONE reused ``EventsExecutor`` driven by ``spin_once(timeout_sec=...)``: in
+Jazzy's rclpy (7.1) the default executor loses replies at 1 kHz and ``EventsExecutor.spin()``
+runs no callbacks and ignores SIGTERM, so the nodes own the loop and their own signal handling.
 """
 
 
@@ -37,9 +37,9 @@ IDLE_TIMEOUT = 0.1  # [s] longest wait of an event-driven node (bounds the react
 
 
 class StopFlag:
-    """Set by SIGINT or SIGTERM, or by a shutdown of rclpy's context (looked at every
-    CONTEXT_CHECK s: rclpy.ok() costs 1.6 us, and a lockstep period checks the flag about ten
-    times); the loops check it between two waits."""
+    """Set by SIGINT or SIGTERM, or by a shutdown of rclpy's context; the loops check it
+    between two waits. The context is looked at every CONTEXT_CHECK s only: rclpy.ok() costs
+    more than a flag, and a lockstep period checks it about ten times."""
 
     CONTEXT_CHECK = 0.01  # [s]
 
@@ -124,7 +124,7 @@ def main(node_classes: Sequence[Callable[[], PiezoNode]], args: list[str] | None
     """Init, run the nodes on one EventsExecutor until SIGINT/SIGTERM, shut down cleanly. The
     first node's ``run`` drives the executor; several share a process only on sim time (in real
     time each keeps its own loop and priority). ``executable``: for the real-time settings, by
-    default the first node's module (the node modules are piezo_control.nodes.<executable>)."""
+    default the first node's module (piezo_control.ros.nodes.<executable>)."""
     reduce_timer_slack()
     use_own_transport()
     executable = executable or node_classes[0].__module__.rsplit(".", 1)[-1]

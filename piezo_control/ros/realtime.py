@@ -60,13 +60,12 @@ while True:
 
 def start_idle_pollers(executable: str) -> list[subprocess.Popen[bytes]]:
     """With PIEZO_REALTIME=1 (and PIEZO_IDLE_POLL not 0), for the IDLE_POLL_NODES: one
-    SCHED_IDLE busy loop per CPU, as the kernel's idle=poll or a 0 in /dev/cpu_dma_latency would
-    do where the machine allows it (this VM has neither). A halted CPU, above all a virtual one,
-    takes tens of microseconds to wake for the next sample or command; one kept busy takes the
-    woken thread at once (here: stale 1.1 -> 0.5 %, latency p99 0.83 -> 0.55 ms, period
-    deviation p99 0.17 -> 0.03 ms). They take no time from any other process, but keep every
-    CPU at 100 % while the node runs. Started before the node takes SCHED_FIFO and before
-    rclpy.init, so they inherit neither the priority nor DDS's threads."""
+    SCHED_IDLE busy loop per CPU, the user-space form of the kernel's idle=poll (or a 0 in
+    /dev/cpu_dma_latency) for machines that offer neither. A halted CPU, above all a virtual
+    one, takes tens of microseconds to wake for the next sample or command; a busy one takes the
+    woken thread at once (docs/performance.md). They take no time from any other process, but
+    keep every CPU at 100 % while the node runs. Started before the node takes SCHED_FIFO and
+    before rclpy.init, so they inherit neither the priority nor DDS's threads."""
     if (executable not in IDLE_POLL_NODES or os.environ.get("PIEZO_REALTIME", "0") != "1"
             or os.environ.get("PIEZO_IDLE_POLL", "1") == "0" or not hasattr(os, "SCHED_IDLE")):
         return []

@@ -16,10 +16,9 @@ def use_own_transport() -> None:
 
     Each shared-memory port holds a lock that every writer to it takes, from any process, and a
     process that opens a port runs a health check that sleeps a third of the port's
-    healthy_check_timeout_ms (its creator's: 333 ms by default) while the port's listener looks
-    idle. A tool joining the graph (its client, its first reply) so stopped displacement at the
-    controller for 0.33 s (a controller thread in that sleep, strace). Over UDP no other process
-    holds anything the loop waits on, at the same latency (docs/safety.md).
+    healthy_check_timeout_ms (set by its creator) while the port's listener looks idle: a tool
+    joining the graph could stop the loop for that long. Over UDP no other process holds
+    anything the loop waits on, at the same latency (docs/safety.md).
 
     With ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST rmw_fastrtps adds the shared-memory transport
     itself, so FASTDDS_BUILTIN_TRANSPORTS has no effect there: the node takes LOCAL_UDP_PROFILE
