@@ -52,7 +52,7 @@
     beta_3: 1.0e+5
     sgn_width: 1.0e-3    # [m/s] boundary layer of sgn
     # Leakage (sigma-modification) pulls each theta_hat back towards its initial value with a
-    # 5 s time constant: without it theta0_hat walked from 8 to 77 m/s^2 in 6 minutes of noise
-    # and load cycles; with it it stays at 9.7 and the error per minute stays at its first value.
+    # 5 s time constant, so that theta0_hat does not drift under sensor noise and load cycles
+    # (docs/safety.md, the 30-minute run).
     leakage: 0.2         # [1/s]
     velocity_cutoff: 100.0  # [Hz] low-pass of the velocity estimate x2

@@ -40,7 +40,7 @@ def from_parameter_value(value: ParameterValue) -> Any:
 
 
 class RosClient:
-    """One node and one reused EventsExecutor, spun with spin_once as this rclpy build needs.
+    """One node and one reused EventsExecutor, spun with spin_once (see ros/executor.py).
 
     On the process's default context, or with ``domain_id`` on a context of its own in that
     ROS domain (several clients in one process can then talk to separate sets of nodes).
