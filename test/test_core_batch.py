@@ -7,14 +7,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from piezo_control.core.config_files import config_parameters
 from piezo_control.core.simulation import Scenario, simulate, simulate_batch
 from piezo_control.core.waveforms import Waveform
 from piezo_sim.presets import PX300, Preset
 
-ADAPTIVE = dict(mode="adaptive", voltage_min=-7.5, voltage_max=7.5, regressor="desired",
-                ke_initial=10.431, theta0_initial=8.149, theta1_initial=651958.0,
-                theta2_initial=16.299, k1=300.0, k2=100.0, beta_0=1e4, beta_3=1e5,
-                sgn_width=1e-3, velocity_cutoff=100.0)
+ADAPTIVE = {**config_parameters("px300_demo.yaml", "controller"), "mode": "adaptive"}
 PI = dict(mode="pi", kp=12501.0, ki=4.17e6, voltage_min=-7.5, voltage_max=7.5)
 
 

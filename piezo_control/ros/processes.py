@@ -10,24 +10,6 @@ from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
-PACKAGE = "piezo_control"
-
-
-def config_file(name: str) -> Path:
-    """A file of config/, from the source tree or from an installed share/piezo_control/."""
-    candidates = [Path(__file__).resolve().parents[2] / "config" / name,
-                  Path(sys.prefix) / "share" / PACKAGE / "config" / name]
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        candidates.append(Path(get_package_share_directory(PACKAGE)) / "config" / name)
-    except (ImportError, LookupError, OSError):
-        pass  # no ament index (AMENT_PREFIX_PATH unset): a pip install without ROS
-    for path in candidates:
-        if path.is_file():
-            return path
-    raise FileNotFoundError(f"config file {name!r} not found in {[str(c) for c in candidates]}")
-
 
 def write_params_file(path: Path, values: Mapping[str, Mapping[str, object]]) -> Path:
     """A ``--params-file`` giving each node, by name and in any namespace, its parameters."""
@@ -48,9 +30,14 @@ def node_command(executable: str, ros_args: Sequence[str] = ()) -> list[str]:
 
 def start_node(executable: str, ros_args: Sequence[str] = (), env: dict[str, str] | None = None,
                log: Path | None = None) -> subprocess.Popen:
-    output = open(log, "w") if log is not None else subprocess.DEVNULL  # noqa: SIM115
-    return subprocess.Popen(node_command(executable, ros_args), env=env or dict(os.environ),
-                            stdout=output, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+    """The node's process, its output into ``log`` (discarded without one)."""
+    command, env = node_command(executable, ros_args), env or dict(os.environ)
+    if log is None:
+        return subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+    with open(log, "w") as output:  # the child holds its own copy of the file descriptor
+        return subprocess.Popen(command, env=env, stdout=output, stderr=subprocess.STDOUT,
+                                stdin=subprocess.DEVNULL)
 
 
 def stop(process: subprocess.Popen, timeout: float = 10.0) -> int:
