@@ -4,16 +4,22 @@ from __future__ import annotations
 
 import argparse
 
-from piezo_control.bags import bag
+from piezo_control.cli.verb import parse
+
+DESCRIPTION = "complete a bag left by a killed recorder (`piezo bag repair BAG`)"
 
 
-def main(argv: list[str]) -> int:
-    parser = argparse.ArgumentParser(prog="piezo bag", description=__doc__)
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     commands = parser.add_subparsers(dest="command", required=True)
     repair = commands.add_parser(
         "repair", help="rewrite the intact messages of a killed recording as a complete bag")
     repair.add_argument("bag", help="the bag directory (holding metadata.yaml and one .mcap)")
-    args = parser.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse(__name__, argv)
+    from piezo_control.bags import bag
+
     try:
         counts = bag.repair(args.bag)
     except (FileNotFoundError, ValueError) as error:

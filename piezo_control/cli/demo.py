@@ -14,11 +14,14 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
+from piezo_control.cli.verb import parse
 
-from piezo_control.core.metrics import max_abs, rms
-from piezo_control.ros.processes import config_file, running
+if TYPE_CHECKING:
+    import numpy as np
+
+DESCRIPTION = "the closed loop over DDS, PI against adaptive on a sine and a square"
 
 
 @dataclass(frozen=True)
@@ -36,7 +39,7 @@ CASES = (
     DemoCase("adaptive", "sine", 50e-6, 0.0, 1.0),
     DemoCase("adaptive", "square", 25e-6, 25e-6, 1.0),
 )
-WARMUP = 2.0  # [s] of closed loop before the first case (it ran at 771-889 Hz without)
+WARMUP = 2.0  # [s] of closed loop before the first case: discovery and first calls slow it
 
 
 class StateRecorder:
@@ -58,11 +61,15 @@ class StateRecorder:
         )
 
     def take(self) -> np.ndarray:
+        import numpy as np
+
         rows, self.rows = self.rows, []
         return np.array(rows).reshape(-1, 3)
 
 
 def run_case(client, recorder: StateRecorder, case: DemoCase, periods: int) -> dict[str, float]:
+    from piezo_control.core.metrics import max_abs, rms
+
     client.set_or_raise(
         "/reference_generator",
         {
@@ -107,8 +114,7 @@ def print_table(results: list[tuple[DemoCase, dict[str, float]]]) -> None:
         )
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="piezo demo", description=__doc__)
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--periods",
         type=int,
@@ -122,13 +128,17 @@ def main(argv: list[str] | None = None) -> int:
         help="ROS parameter file for the three nodes (default px300_demo.yaml)",
     )
     parser.add_argument("--log-dir", type=Path, default=None, help="keep the nodes' logs here")
-    args = parser.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse(__name__, argv)
+    from piezo_control.core.config_files import config_file
+    from piezo_control.ros.client import RosClient
+    from piezo_control.ros.processes import running
+
     params = args.params_file or config_file("px300_demo.yaml")
     log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix="piezo_demo_"))
     log_dir.mkdir(parents=True, exist_ok=True)
-
-    from piezo_control.ros.client import RosClient
-
     ros_args = ["--params-file", str(params)]
     nodes = [(name, ros_args) for name in ("plant", "reference_generator", "controller")]
     print(f"starting plant, reference_generator and controller ({params}); logs in {log_dir}")
@@ -155,7 +165,3 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print_table(results)
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

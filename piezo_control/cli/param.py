@@ -8,27 +8,19 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import rclpy
-import yaml
-from rcl_interfaces.msg import ParameterType, ParameterValue
-from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters
+from piezo_control.cli.verb import parse
 
-from piezo_control.ros.client import RosClient, from_parameter_value
+if TYPE_CHECKING:
+    from rcl_interfaces.msg import ParameterValue
 
-TYPE_NAMES = {
-    ParameterType.PARAMETER_NOT_SET: "not set",
-    ParameterType.PARAMETER_BOOL: "boolean",
-    ParameterType.PARAMETER_INTEGER: "integer",
-    ParameterType.PARAMETER_DOUBLE: "double",
-    ParameterType.PARAMETER_STRING: "string",
-    ParameterType.PARAMETER_BYTE_ARRAY: "byte array",
-    ParameterType.PARAMETER_BOOL_ARRAY: "boolean array",
-    ParameterType.PARAMETER_INTEGER_ARRAY: "integer array",
-    ParameterType.PARAMETER_DOUBLE_ARRAY: "double array",
-    ParameterType.PARAMETER_STRING_ARRAY: "string array",
-}
+    from piezo_control.ros.client import RosClient
+
+DESCRIPTION = "list, get, set and describe a node's parameters, as `ros2 param`"
+# rcl_interfaces' ParameterType numbers (0 not set, 1 bool, ... 9 string array) by name.
+TYPE_NAMES = ("not set", "boolean", "integer", "double", "string", "byte array",
+              "boolean array", "integer array", "double array", "string array")
 
 
 def parse_value(text: str) -> Any:
@@ -37,6 +29,8 @@ def parse_value(text: str) -> Any:
     One deliberate difference: PyYAML (YAML 1.1) reads 4.17e6 as a string; here any text that
     Python reads as a float is a double, as YAML 1.2 says, since SI gains are written that way.
     """
+    import yaml
+
     try:
         value = yaml.safe_load(text)
     except yaml.YAMLError:
@@ -55,14 +49,21 @@ def node_name(name: str) -> str:
     return name if name.startswith("/") else f"/{name}"
 
 
+def type_name(number: int) -> str:
+    return TYPE_NAMES[number] if 0 <= number < len(TYPE_NAMES) else str(number)
+
+
 def value_text(value: ParameterValue) -> str:
-    if value.type == ParameterType.PARAMETER_NOT_SET:
+    from piezo_control.ros.client import from_parameter_value
+
+    if type_name(value.type) == "not set":
         return "Parameter not set."
-    label = TYPE_NAMES[value.type].capitalize()
-    return f"{label} value is: {from_parameter_value(value)}"
+    return f"{type_name(value.type).capitalize()} value is: {from_parameter_value(value)}"
 
 
 def cmd_list(client: RosClient, args: argparse.Namespace) -> int:
+    from rcl_interfaces.srv import ListParameters
+
     response = client.call(ListParameters, f"{args.node}/list_parameters",
                            ListParameters.Request())
     for name in sorted(response.result.names):
@@ -71,6 +72,8 @@ def cmd_list(client: RosClient, args: argparse.Namespace) -> int:
 
 
 def cmd_get(client: RosClient, args: argparse.Namespace) -> int:
+    from rcl_interfaces.srv import GetParameters
+
     response = client.call(GetParameters, f"{args.node}/get_parameters",
                            GetParameters.Request(names=[args.name]))
     if not response.values:
@@ -91,6 +94,8 @@ def cmd_set(client: RosClient, args: argparse.Namespace) -> int:
 
 
 def cmd_describe(client: RosClient, args: argparse.Namespace) -> int:
+    from rcl_interfaces.srv import DescribeParameters
+
     response = client.call(DescribeParameters, f"{args.node}/describe_parameters",
                            DescribeParameters.Request(names=[args.name]))
     if not response.descriptors:
@@ -98,7 +103,7 @@ def cmd_describe(client: RosClient, args: argparse.Namespace) -> int:
         return 1
     d = response.descriptors[0]
     print(f"Parameter name: {d.name}")
-    print(f"  Type: {TYPE_NAMES.get(d.type, d.type)}")
+    print(f"  Type: {type_name(d.type)}")
     if d.description:
         print(f"  Description: {d.description}")
     print("  Constraints:")
@@ -114,8 +119,7 @@ def cmd_describe(client: RosClient, args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="piezo param", description=__doc__)
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     verbs = parser.add_subparsers(dest="verb", required=True)
     for verb, function, extra in (("list", cmd_list, ()), ("get", cmd_get, ("name",)),
                                   ("set", cmd_set, ("name", "value")),
@@ -125,11 +129,14 @@ def build_parser() -> argparse.ArgumentParser:
         for argument in extra:
             sub.add_argument(argument)
         sub.set_defaults(function=function)
-    return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    args = parse(__name__, argv)
+    import rclpy
+
+    from piezo_control.ros.client import RosClient
+
     client = RosClient("piezo_param")
     try:
         return args.function(client, args)

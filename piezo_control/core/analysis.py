@@ -1,16 +1,10 @@
-"""`piezo analyze BAG [BAG ...]`: metrics table (Markdown, JSON) and paper-style figures (PNG).
-
-Reads bags written by our recorder, by the offline core or by `ros2 bag record` of the same
-topics. Metrics are taken after the first reference period (``--skip`` seconds otherwise);
-each row says its window. Several bags go side by side in one table and one figure.
-"""
+"""The analysis of recorded runs: metrics per run, a Markdown table of them, and paper-style
+figures (PNG). Metrics are taken after ``skip`` seconds (`piezo analyze`: the first reference
+period); the figures plot every run in a column of its own."""
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
-import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -68,12 +62,12 @@ def fmt(value: float, digits: int) -> str:
 
 FIGURE_DPI = 110
 COLUMN_WIDTH, FIGURE_HEIGHT = 4.2, 7.5  # [in] per run, and of the figure
-# Fixed margins [in] instead of tight_layout, which measures every tick label to find them and
-# took a third of each figure's time: room for the tick and axis labels at this font size, and
-# below the top row of an open-loop column for its command axis.
+# Fixed margins [in] instead of tight_layout, which is slow (it measures every tick label): room
+# for the tick and axis labels at this font size, and below the top row of an open-loop column
+# for its command axis.
 LEFT, RIGHT, BOTTOM, TOP, TITLES = 0.8, 0.15, 0.55, 0.35, 0.35
 COLUMN_GAP, ROW_GAP, LOOP_ROW_GAP = 0.85, 0.25, 0.55
-TICKS = 5  # at most, per axis: ticks are most of what is left of a figure's time
+TICKS = 5  # at most, per axis: each tick costs drawing time
 
 
 def figure(rows: Sequence[Analysed], path: Path, title: str = "") -> Path:
@@ -155,34 +149,3 @@ def envelope(x: np.ndarray, y: np.ndarray, buckets: int) -> tuple[np.ndarray, np
     kept = np.unique(np.append(kept, y.size - 1))
     return x[kept], y[kept]
 
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="piezo analyze", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("bags", nargs="+", type=Path, help="rosbag2 bag directories")
-    parser.add_argument("--out", type=Path, default=Path("analysis"), help="output directory")
-    parser.add_argument("--skip", type=float, default=1.0,
-                        help="seconds left out at the start of each run (default 1 s)")
-    parser.add_argument("--namespace", default="/", help="namespace the topics were under")
-    parser.add_argument("--voltage-limits", type=float, nargs=2, default=None,
-                        metavar=("LOW", "HIGH"), help="command limits [V] for saturated time")
-    args = parser.parse_args(argv)
-    from piezo_control.bags.runs import read_run
-
-    args.out.mkdir(parents=True, exist_ok=True)
-    rows = [analyse(bag.name, read_run(bag, args.namespace), args.skip,
-                    tuple(args.voltage_limits) if args.voltage_limits else None)
-            for bag in args.bags]
-    table = markdown_table(rows)
-    (args.out / "metrics.md").write_text(table + "\n")
-    (args.out / "metrics.json").write_text(json.dumps(
-        {row.label: None if row.metrics is None else row.metrics.as_dict() for row in rows},
-        indent=2))
-    png = figure(rows, args.out / "figure.png")
-    print(table)
-    print(f"wrote {args.out / 'metrics.md'}, {args.out / 'metrics.json'} and {png}")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

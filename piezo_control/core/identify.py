@@ -1,4 +1,4 @@
-"""`piezo identify BAG`: least-squares fit of the control model eq. (10) to an open-loop bag.
+"""Least-squares fit of the control model eq. (10) to an open-loop record (`piezo identify`).
 
     x2' = KE u - [theta0 sgn(x2) + theta1 x1 + theta2 x2 + theta3]                (10)
 
@@ -9,18 +9,14 @@ eq. (10) is solved for the well-measured displacement and fitted as
 
 linear in (KE, theta0, theta2, theta3, 1) / theta1. x2 and x2' come from a Savitzky-Golay
 filter (local cubic over ``window`` samples, non-causal: this is batch identification). The
-excitation must reach the resonance for theta1 and KE to separate: `piezo reproduce` records
-a 1 Hz triangle (friction, stiffness) plus a 5-150 Hz chirp (inertia). Quality is reported as
-the RMS of the displacement fit and of a free run of eq. (10) with the fitted values.
+excitation must reach the resonance for theta1 and KE to separate (see excitation()). Quality
+is the RMS of the displacement fit and of a free run of eq. (10) with the fitted values.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
-import sys
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -109,26 +105,3 @@ def write_parameter_file(result: Identification, path: Path, node: str = "/**/co
     body = yaml.safe_dump({node: {"ros__parameters": result.parameters()}}, sort_keys=False)
     path.write_text(header + body)
 
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="piezo identify", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("bag", type=Path, help="open-loop bag (displacement, voltage_command)")
-    parser.add_argument("--output", type=Path, default=Path("identified.yaml"),
-                        help="parameter file for the controller (default identified.yaml)")
-    parser.add_argument("--window", type=int, default=DEFAULT_WINDOW,
-                        help="Savitzky-Golay window [samples], odd")
-    parser.add_argument("--namespace", default="/", help="namespace the topics were under")
-    args = parser.parse_args(argv)
-    from piezo_control.bags.runs import read_run
-
-    run = read_run(args.bag, args.namespace)
-    result = fit(run.time, run.displacement, run.command, args.window)
-    write_parameter_file(result, args.output)
-    print(json.dumps(asdict(result), indent=2))
-    print(f"wrote {args.output}")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,0 +1,45 @@
+"""`piezo identify BAG`: least-squares fit of the control model eq. (10) to an open-loop bag.
+
+    x2' = KE u - [theta0 sgn(x2) + theta1 x1 + theta2 x2 + theta3]                (10)
+
+The fit (piezo_control.core.identify) solves eq. (10) for the displacement x1, with x2 and x2'
+from a Savitzky-Golay filter over ``--window`` samples. The excitation must reach the resonance
+for theta1 and KE to separate: `piezo reproduce` records a 1 Hz triangle (friction, stiffness)
+plus a 5-150 Hz chirp (inertia). Quality is reported as the RMS of the displacement fit and of
+a free run of eq. (10) with the fitted values.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+from piezo_control.cli.verb import parse
+
+DESCRIPTION = "fit the control model eq. (10) to an open-loop bag, as controller parameters"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from piezo_control.core.identify import DEFAULT_WINDOW
+
+    parser.add_argument("bag", type=Path, help="open-loop bag (displacement, voltage_command)")
+    parser.add_argument("--output", type=Path, default=Path("identified.yaml"),
+                        help="parameter file for the controller (default identified.yaml)")
+    parser.add_argument("--window", type=int, default=DEFAULT_WINDOW,
+                        help="Savitzky-Golay window [samples], odd")
+    parser.add_argument("--namespace", default="/", help="namespace the topics were under")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse(__name__, argv)
+    from piezo_control.bags.runs import read_run
+    from piezo_control.core.identify import fit, write_parameter_file
+
+    run = read_run(args.bag, args.namespace)
+    result = fit(run.time, run.displacement, run.command, args.window)
+    write_parameter_file(result, args.output)
+    print(json.dumps(asdict(result), indent=2))
+    print(f"wrote {args.output}")
+    return 0

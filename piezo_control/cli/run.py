@@ -1,0 +1,29 @@
+"""`piezo run NAME [--ros-args ...]`: the node's main with the remaining arguments, as
+`ros2 run piezo_control NAME ...` starts it."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+
+from piezo_control.cli.verb import parse
+
+DESCRIPTION = "run a node (plant, controller, ...), as `ros2 run piezo_control NAME`"
+NODES = {
+    "plant": "piezo_control.ros.nodes.plant",
+    "controller": "piezo_control.ros.nodes.controller",
+    "reference_generator": "piezo_control.ros.nodes.reference_generator",
+    "recorder": "piezo_control.ros.nodes.recorder",
+    "lockstep_loop": "piezo_control.ros.nodes.lockstep_loop",
+}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("name", choices=sorted(NODES))
+    parser.add_argument("args", nargs=argparse.REMAINDER, help="--ros-args ... as for ros2 run")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse(__name__, argv)
+    node = importlib.import_module(NODES[args.name])
+    return node.main([args.name, *args.args])
