@@ -8,10 +8,12 @@ import pytest
 import yaml
 
 from piezo_control.bags.runs import read_run, write_run
-from piezo_control.cli.report import write_report
-from piezo_control.cli.reproduce import (
+from piezo_control.cli import analyze, identify
+from piezo_control.core.identify import Identification
+from piezo_control.core.metrics import tracking_metrics
+from piezo_control.core.report import write_report
+from piezo_control.core.reproduction import (
     Case,
-    NodeRunner,
     identification_run,
     record_offline,
     reproduce,
@@ -19,10 +21,6 @@ from piezo_control.cli.reproduce import (
     scenario,
     summary,
 )
-from piezo_control.core import analysis as analyze
-from piezo_control.core import identify
-from piezo_control.core.identify import Identification
-from piezo_control.core.metrics import tracking_metrics
 from piezo_control.core.simulation import Scenario, simulate
 from piezo_control.core.waveforms import Waveform
 from piezo_sim.presets import PX300
@@ -95,6 +93,8 @@ def test_reproduce_offline_writes_summary_report_and_bags(tmp_path):
 def test_reproduce_through_the_nodes_gives_the_offline_metrics(ros_env, tmp_path):
     """One Fig. 9 case through `piezo reproduce`'s node runner (lockstep) and offline."""
     pytest.importorskip("rclpy")
+    from piezo_control.ros.reproduction import NodeRunner
+
     case = Case("9", "adaptive", "tuned", "px300", Waveform("sine", 50e-6, 0.0, 2.0), periods=2)
     identified = Identification(ke=11.7, theta0=0.8, theta1=7.5e5, theta2=190.0, theta3=0.3,
                                 fit_rms=0.0, simulation_rms=0.0, samples=0)
@@ -118,6 +118,8 @@ def test_reproduce_through_the_nodes_gives_the_offline_metrics(ros_env, tmp_path
 def test_two_lanes_run_their_cases_apart_and_exactly(ros_env, tmp_path):
     """Two lockstep lanes side by side (ROS domains d and d + 1): each bag is its own case's."""
     pytest.importorskip("rclpy")
+    from piezo_control.ros.reproduction import NodeRunner
+
     identified = Identification(ke=11.7, theta0=0.8, theta1=7.5e5, theta2=190.0, theta3=0.3,
                                 fit_rms=0.0, simulation_rms=0.0, samples=0)
     cases = [Case("9", mode, "tuned", "px300", Waveform("sine", amplitude, 0.0, 2.0), periods=2)

@@ -15,337 +15,18 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
-import multiprocessing
-import os
-import queue
-import shutil
 import sys
-import threading
 import time
-from collections.abc import Callable, Iterator
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
-import numpy as np
-import yaml
+from piezo_control.cli.verb import parse
 
-from piezo_control.bags.runs import read_run, write_run
-from piezo_control.core.analysis import Analysed, analyse
-from piezo_control.core.identify import Identification, excitation, fit, write_parameter_file
-from piezo_control.core.metrics import recovery_time
-from piezo_control.core.parameters import CONTROLLER_PARAMS
-from piezo_control.core.simulation import Run, Scenario, simulate
-from piezo_control.core.waveforms import Waveform
-from piezo_control.ros.processes import config_file
-from piezo_sim.presets import PX300_AMPLIFIER_GAIN, PX300_SENSOR_GAIN, Preset, get_preset
-from piezo_sim.stage import Stage
-
-UM = 1e-6
-LOAD_FORCE = -10.0  # [N], pushes the mover forward: the 0-50 um square stays within the
-#                     amplifier's range at its top level (see docs/reproduction.md)
-# Section IV-B, taken literally in SI units; the paper gives no initial estimates, no leakage
-# and no velocity filter (the package's default corner, tuned for neither reading).
-PRINTED = {
-    "kp": 1.5, "ki": 25.0, "k1": 11.0, "k2": 110.0, "beta_k": 11.0, "beta_0": 1e5,
-    "beta_1": 1e-3, "beta_2": 1e-3, "beta_3": 1e-3, "regressor": "measured", "sgn_width": 0.0,
-    "leakage": 0.0, "velocity_cutoff": CONTROLLER_PARAMS["velocity_cutoff"].default,
-    "theta0_initial": 0.0, "theta1_initial": 0.0, "theta2_initial": 0.0, "theta3_initial": 0.0,
-}
-# The printed gains under the reading that makes them behave as the paper says: PI error in
-# sensor volts, output in actuator volts; the adaptive law with its printed gains, seeded with
-# the identified estimates and built on the desired-compensation regressor.
-INTERPRETED = {
-    **PRINTED,
-    "kp": 1.5 * PX300_SENSOR_GAIN / PX300_AMPLIFIER_GAIN,
-    "ki": 25.0 * PX300_SENSOR_GAIN / PX300_AMPLIFIER_GAIN,
-    "regressor": "desired",
-}
-CONFIGURATIONS = ("tuned", "interpreted", "printed")
+DESCRIPTION = "every experiment of the paper, recorded as bags, analysed and reported"
 
 
-@dataclass(frozen=True)
-class Case:
-    figure: str
-    controller: str  # "pi", "adaptive" or "open_loop"
-    configuration: str  # "tuned", "printed" or "-" (open loop)
-    preset: str
-    waveform: Waveform  # metres, or volts for an open loop
-    periods: int = 3
-    load_steps: tuple[tuple[float, float], ...] = ()
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from piezo_control.core.reproduction import CONFIGURATIONS, FIGURES
 
-    @property
-    def duration(self) -> float:
-        return self.periods / self.waveform.frequency
-
-    @property
-    def name(self) -> str:
-        w = self.waveform
-        unit, scale = ("V", 1.0) if self.controller == "open_loop" else ("um", 1e6)
-        span = f"{scale * (w.offset - w.amplitude):g}to{scale * (w.offset + w.amplitude):g}{unit}"
-        load = "_load" if self.load_steps else ""
-        return (f"fig{self.figure}_{self.controller}_{self.configuration}_{w.kind}_{span}_"
-                f"{w.frequency:g}Hz{load}").replace("-", "m").replace("_m_", "_")
-
-    @property
-    def load_force(self) -> float:
-        return self.load_steps[-1][1] if self.load_steps else 0.0
-
-
-def square(span: float, frequency: float) -> Waveform:
-    """The paper's square 0..span: amplitude and offset span/2."""
-    return Waveform("square", span / 2, span / 2, frequency)
-
-
-def cases(configurations: tuple[str, ...] = CONFIGURATIONS) -> list[Case]:
-    out = [Case("2", "open_loop", "-", "paper", Waveform("sine", 5.0, 0.0, 1.0), periods=2),
-           Case("5", "open_loop", "-", "px300", Waveform("sine", 7.5, 0.0, 1.0), periods=2)]
-    for config in configurations:
-        for span in (50 * UM, 10 * UM):
-            for frequency in (0.5, 1.0):
-                out += [Case("7", "pi", config, "px300", square(span, frequency)),
-                        Case("8", "adaptive", config, "px300", square(span, frequency))]
-        for amplitude in (50 * UM, 10 * UM):
-            for frequency in (0.5, 1.0):
-                sine = Waveform("sine", amplitude, 0.0, frequency)
-                out += [Case("9", "adaptive", config, "px300", sine),
-                        Case("9", "pi", config, "px300", sine)]
-        # The load comes on halfway through the second high level and stays.
-        load = ((3.5, LOAD_FORCE),)
-        out += [Case("10", mode, config, "px300", square(50 * UM, 0.5), load_steps=load)
-                for mode in ("pi", "adaptive")]
-    return out
-
-
-def controller_parameters(case: Case, identified: Identification) -> dict[str, object]:
-    params = yaml.safe_load(config_file("px300_reproduction.yaml").read_text())
-    cfg = dict(params["/**/controller"]["ros__parameters"])
-    cfg.update(identified.parameters())
-    if case.configuration == "printed":
-        cfg.update(PRINTED, ke_initial=identified.ke)  # KE_hat must start somewhere: eq. (15)
-    elif case.configuration == "interpreted":
-        cfg.update({k: v for k, v in INTERPRETED.items() if not k.endswith("_initial")})
-    cfg["mode"] = case.controller
-    return cfg
-
-
-def scenario(case: Case, identified: Identification | None) -> Scenario:
-    preset: Preset = get_preset(case.preset)
-    controller = None if case.controller == "open_loop" else controller_parameters(case, identified)
-    return Scenario(preset, controller, case.waveform, case.duration,
-                    load_steps=case.load_steps)
-
-
-def identification_run(duration: float = 6.0) -> Run:
-    """The open-loop excitation of identify.excitation() on the px300 stage, as a Run."""
-    commands = excitation(duration)
-    stage = Stage(get_preset("px300"))
-    measured = np.empty(commands.size)
-    for k, command in enumerate(commands):
-        measured[k] = stage.measure()
-        stage.step(float(command), 1e-3)
-    time_axis = np.arange(commands.size) * 1e-3
-    return Run(time=time_axis, reference=np.full(commands.size, np.nan),
-               displacement=measured, command=commands, load_force=np.zeros(commands.size))
-
-
-@dataclass
-class Outcome:
-    case: Case
-    bag: Path
-    analysed: Analysed
-    extra: dict[str, float] = field(default_factory=dict)
-
-
-def load_recovery(case: Case, run: Run) -> dict[str, float]:
-    """Fig. 10: time until the error is back within 2 % of the span after the load step."""
-    if not case.load_steps:
-        return {}
-    start = case.load_steps[-1][0]
-    half = 0.5 / case.waveform.frequency
-    level_end = (math.floor(start / half) + 1) * half  # the next edge
-    span = 2 * case.waveform.amplitude
-    error = run.reference - run.displacement
-    return {"load_recovery_time": recovery_time(run.time, error, start, level_end, 0.02 * span),
-            "load_peak_error": float(np.max(np.abs(error[(run.time >= start)
-                                                          & (run.time < level_end)])))}
-
-
-class Progress:
-    """A one-line text progress bar on stderr."""
-
-    def __init__(self, total: int) -> None:
-        self.total, self.done, self.started = total, 0, time.monotonic()
-
-    def step(self, label: str) -> None:
-        self.done += 1
-        filled = int(30 * self.done / self.total)
-        elapsed = time.monotonic() - self.started
-        sys.stderr.write(f"\r[{'#' * filled}{'.' * (30 - filled)}] {self.done}/{self.total}"
-                         f" {elapsed:5.1f} s {label[:48]:<48}")
-        sys.stderr.flush()
-        if self.done == self.total:
-            sys.stderr.write("\n")
-
-
-Job = tuple[Case, Scenario, Path]  # a case, its scenario and the bag to record it in
-
-
-def run_offline(case: Case, scene: Scenario, bag: Path) -> None:
-    write_run(simulate(scene), bag)
-
-
-def record_offline(jobs: list[Job]) -> Iterator[Job]:
-    """Every job in the core, in order; each yielded once its bag is written."""
-    for job in jobs:
-        run_offline(*job)
-        yield job
-
-
-def analyse_case(case: Case, bag: Path) -> Outcome:
-    """A recorded case's metrics, from its bag (in a worker process, beside the next run)."""
-    run = read_run(bag)
-    limits = None if case.controller == "open_loop" else (-7.5, 7.5)
-    analysed = analyse(case.name, run, 1.0 / case.waveform.frequency, limits)
-    return Outcome(case, bag, analysed, load_recovery(case, run))
-
-
-class NodeRunner:
-    """Closed-loop cases through the nodes; open loops in the core (no controller node).
-
-    In lockstep, ``lanes`` LockstepSessions run cases side by side, lane i on ROS domain
-    ROS_DOMAIN_ID + i (two lanes fill the two cores a single serial loop leaves half idle); each
-    lane starts its nodes once and runs all its cases through them, with a new session only for
-    a case that needs other fixed parameters. In real time, each case gets its own processes,
-    one case at a time (timing is the point there).
-    """
-
-    def __init__(self, lockstep: bool, log_dir: Path, lanes: int = 2) -> None:
-        self.lockstep = lockstep
-        self.log_dir = log_dir
-        self.lanes = lanes if lockstep else 1
-        self.base_domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
-        self.sessions: list[Any] = []  # every session started, for close()
-        self.repeated: list[str] = []  # cases run again after a broken run, with the reason
-
-    def record(self, jobs: list[Job]) -> Iterator[Job]:
-        """Each job once its bag is written, in the order they finish."""
-        closed = []
-        for job in jobs:
-            if job[0].controller == "open_loop":
-                run_offline(*job)
-                yield job
-            else:
-                closed.append(job)
-        if not self.lockstep:
-            from piezo_control.ros.run import run_nodes
-
-            for case, scene, bag in closed:
-                run_nodes(scene, bag, lockstep=False, log_dir=self.log_dir / case.name)
-                yield case, scene, bag
-            return
-        todo: queue.Queue[Job] = queue.Queue()
-        for job in closed:
-            todo.put(job)
-        done: queue.Queue[Job | BaseException] = queue.Queue()
-        lanes = [threading.Thread(target=self._lane, args=(i, todo, done), daemon=True)
-                 for i in range(min(self.lanes, len(closed)))]
-        for lane in lanes:
-            lane.start()
-        for _ in closed:
-            finished = done.get()
-            if isinstance(finished, BaseException):
-                raise finished
-            yield finished
-
-    def _lane(self, index: int, todo: queue.Queue[Job],
-              done: queue.Queue[Job | BaseException]) -> None:
-        from piezo_control.ros.session import LockstepSession
-
-        session: Any = None
-        try:
-            while True:
-                try:
-                    case, scene, bag = todo.get_nowait()
-                except queue.Empty:
-                    return
-                if session is not None and not session.accepts(scene):
-                    session.close()  # fixed parameters differ: a new session for this case
-                    session = None
-                if session is None:
-                    log = self.log_dir / f"lane_{index}_session_{len(self.sessions) + 1}"
-                    session = LockstepSession(scene, log, (self.base_domain + index) % 233)
-                    self.sessions.append(session)
-                    session.start()
-                try:
-                    session.record(scene, bag)
-                except RuntimeError as error:  # e.g. a recorder starved on a loaded machine
-                    self.repeated.append(f"{case.name}: {error}")
-                    print(f"\n{case.name}: {error}; running it again", file=sys.stderr,
-                          flush=True)
-                    shutil.rmtree(bag, ignore_errors=True)
-                    session.record(scene, bag)
-                done.put((case, scene, bag))
-        except BaseException as error:  # to the caller's thread, which raises it
-            done.put(error)
-
-    def describe(self) -> str:
-        if not self.lockstep:
-            return "nodes, realtime"
-        return (f"nodes, lockstep, {self.lanes} lane(s), {len(self.sessions)} session(s) of"
-                f" running nodes, {len(self.repeated)} run(s) repeated after a broken run"
-                + "".join(f"; {reason}" for reason in self.repeated))
-
-    def close(self) -> None:
-        for session in self.sessions:
-            session.close()
-
-
-def reproduce(out: Path, record: Callable[[list[Job]], Iterator[Job]],
-              configurations: tuple[str, ...],
-              figures: tuple[str, ...] | None = None) -> list[Outcome]:
-    bags = out / "bags"
-    if bags.exists():
-        shutil.rmtree(bags)
-    bags.mkdir(parents=True)
-    write_run(identification_run(), bags / "identification")
-    ident_run = read_run(bags / "identification")
-    identified = fit(ident_run.time, ident_run.displacement, ident_run.command)
-    write_parameter_file(identified, out / "identified.yaml")
-    todo = [c for c in cases(configurations) if figures is None or c.figure in figures]
-    progress = Progress(len(todo))
-    # Spawned, not forked: this process may run DDS threads (the node runner's client).
-    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as analyst:
-        analyses = {}
-        jobs = [(case, scenario(case, identified), bags / case.name) for case in todo]
-        for case, _, bag in record(jobs):
-            analyses[case.name] = analyst.submit(analyse_case, case, bag)
-            progress.step(case.name)
-        outcomes = [analyses[case.name].result() for case in todo]
-    (out / "identification.json").write_text(json.dumps(vars(identified), indent=2))
-    return outcomes
-
-
-def summary(outcomes: list[Outcome], out: Path) -> list[dict[str, object]]:
-    entries = []
-    for o in outcomes:
-        w = o.case.waveform
-        metrics = {} if o.analysed.metrics is None else o.analysed.metrics.as_dict()
-        entries.append({
-            "figure": o.case.figure, "controller": o.case.controller,
-            "configuration": o.case.configuration, "preset": o.case.preset,
-            "waveform": w.kind, "amplitude": w.amplitude, "offset": w.offset,
-            "frequency": w.frequency, "load_force": o.case.load_force,
-            "bag": str(o.bag.relative_to(out)), "metrics": {**metrics, **o.extra},
-        })
-    return entries
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="piezo reproduce", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, required=True, help="output directory")
     parser.add_argument("--offline", action="store_true",
                         help="run the closed loops in the core instead of the nodes")
@@ -356,31 +37,51 @@ def main(argv: list[str] | None = None) -> int:
                              " ROS_DOMAIN_ID + i (default 2)")
     parser.add_argument("--configurations", nargs="+", choices=CONFIGURATIONS,
                         default=list(CONFIGURATIONS))
-    parser.add_argument("--figures", nargs="+", choices=("2", "5", "7", "8", "9", "10"),
+    parser.add_argument("--figures", nargs="+", choices=FIGURES,
                         default=None, help="only these figures' cases (default all)")
-    args = parser.parse_args(argv)
+
+
+class Progress:
+    """A one-line text progress bar on stderr; called with (done, total, label)."""
+
+    def __init__(self) -> None:
+        self.started = time.monotonic()
+
+    def __call__(self, done: int, total: int, label: str) -> None:
+        filled = int(30 * done / total)
+        elapsed = time.monotonic() - self.started
+        sys.stderr.write(f"\r[{'#' * filled}{'.' * (30 - filled)}] {done}/{total}"
+                         f" {elapsed:5.1f} s {label[:48]:<48}")
+        sys.stderr.flush()
+        if done == total:
+            sys.stderr.write("\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse(__name__, argv)
+    from piezo_control.core.report import write_report
+    from piezo_control.core.reproduction import record_offline, reproduce, summary
+
     args.out.mkdir(parents=True, exist_ok=True)
     started = time.monotonic()
-    runner = None if args.offline else NodeRunner(not args.realtime, args.out / "logs",
-                                                   args.lanes)
+    runner = None
+    if not args.offline:  # the only part that needs ROS
+        from piezo_control.ros.reproduction import NodeRunner
+
+        runner = NodeRunner(not args.realtime, args.out / "logs", args.lanes)
     try:
         outcomes = reproduce(args.out, record_offline if runner is None else runner.record,
                              tuple(args.configurations),
-                             None if args.figures is None else tuple(args.figures))
+                             None if args.figures is None else tuple(args.figures),
+                             progress=Progress())
     finally:
         if runner is not None:
             runner.close()
     entries = summary(outcomes, args.out)
     (args.out / "summary.json").write_text(json.dumps(entries, indent=2))
-    from piezo_control.cli.report import write_report
-
     write_report(outcomes, args.out,
                  mode="offline" if runner is None else runner.describe(),
                  started=started)
     print(f"wrote {args.out / 'report.md'} and {args.out / 'summary.json'}"
           f" in {time.monotonic() - started:.0f} s")
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

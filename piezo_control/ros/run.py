@@ -23,7 +23,8 @@ from typing import Any
 
 from piezo_control.bags.runs import read_run
 from piezo_control.core.simulation import Run, Scenario, load_at
-from piezo_control.ros.processes import running, write_params_file
+from piezo_control.ros.client import RosClient
+from piezo_control.ros.processes import running, start_node, stop, write_params_file
 from piezo_control.ros.session import (
     LockstepSession,
     controller_parameters,
@@ -60,9 +61,6 @@ def run_nodes(scenario: Scenario, bag_dir: Path | None = None, lockstep: bool = 
     common = ["--params-file", str(params_file)]
     first = [("recorder", ["-p", f"output:={bag_dir}"]),
              ("controller", common), ("reference_generator", common)]
-    from piezo_control.ros.client import RosClient
-    from piezo_control.ros.processes import start_node, stop
-
     with running(first, log_dir=log_dir) as processes:
         client = RosClient("piezo_run")
         try:

@@ -9,10 +9,8 @@ import platform
 import time
 from pathlib import Path
 
-from piezo_control.cli.reproduce import Outcome
-from piezo_control.core.analysis import figure, markdown_table
-
-UM = 1e6
+from piezo_control.core.analysis import MICRO, figure, markdown_table
+from piezo_control.core.reproduction import CONFIGURATIONS, Outcome
 
 
 def _pairs(outcomes: list[Outcome], configuration: str) -> list[tuple[Outcome, Outcome]]:
@@ -30,9 +28,9 @@ def _pairs(outcomes: list[Outcome], configuration: str) -> list[tuple[Outcome, O
 def _label(o: Outcome) -> str:
     w = o.case.waveform
     if w.kind == "square":
-        text = f"square 0-{2 * w.amplitude * UM:g} um {w.frequency:g} Hz"
+        text = f"square 0-{2 * w.amplitude * MICRO:g} um {w.frequency:g} Hz"
     else:
-        text = f"sine +/-{w.amplitude * UM:g} um {w.frequency:g} Hz"
+        text = f"sine +/-{w.amplitude * MICRO:g} um {w.frequency:g} Hz"
     return text + (f", {o.case.load_force:g} N load" if o.case.load_steps else "")
 
 
@@ -47,9 +45,9 @@ def comparison_table(pairs: list[tuple[Outcome, Outcome]]) -> str:
         p, a = pi.analysed.metrics, ad.analysed.metrics
         amplitude = ad.case.waveform.amplitude
         lines.append(
-            f"| {_label(ad)} | {pi.case.figure}/{ad.case.figure} | {p.rms_error * UM:.3f} "
-            f"| {a.rms_error * UM:.3f} | {_ratio(p.rms_error, a.rms_error)} "
-            f"| {p.max_error * UM:.3f} | {a.max_error * UM:.3f} "
+            f"| {_label(ad)} | {pi.case.figure}/{ad.case.figure} | {p.rms_error * MICRO:.3f} "
+            f"| {a.rms_error * MICRO:.3f} | {_ratio(p.rms_error, a.rms_error)} "
+            f"| {p.max_error * MICRO:.3f} | {a.max_error * MICRO:.3f} "
             f"| {100 * a.rms_error / amplitude:.2f} % |")
     return "\n".join(lines)
 
@@ -62,7 +60,7 @@ def targets(pairs: list[tuple[Outcome, Outcome]]) -> list[str]:
         if w.kind == "sine" and w.amplitude == 50e-6 and w.frequency == 1.0:
             share = a.rms_error / w.amplitude
             lines.append(f"- Sine +/-50 um at 1 Hz, adaptive RMS <= 1 % of the amplitude: "
-                         f"{100 * share:.2f} % ({a.rms_error * UM:.3f} um): "
+                         f"{100 * share:.2f} % ({a.rms_error * MICRO:.3f} um): "
                          + ("met" if share <= 0.01 else f"missed by {100 * share - 1:.2f} points"))
         if w.kind == "square":
             ratio = p.rms_error / a.rms_error
@@ -95,8 +93,8 @@ def write_report(outcomes: list[Outcome], out: Path, mode: str, started: float) 
         f"KE = {identified['ke']:.4g} m/(s^2 V), theta0 = {identified['theta0']:.4g} m/s^2,"
         f" theta1 = {identified['theta1']:.4g} 1/s^2, theta2 = {identified['theta2']:.4g} 1/s,"
         f" theta3 = {identified['theta3']:.4g} m/s^2; displacement fit RMS"
-        f" {identified['fit_rms'] * UM:.2f} um, free-run RMS"
-        f" {identified['simulation_rms'] * UM:.2f} um. These seed the adaptive controller"
+        f" {identified['fit_rms'] * MICRO:.2f} um, free-run RMS"
+        f" {identified['simulation_rms'] * MICRO:.2f} um. These seed the adaptive controller"
         " (identified.yaml).",
     ]
     opened = [o for o in outcomes if o.case.controller == "open_loop"]
@@ -105,7 +103,7 @@ def write_report(outcomes: list[Outcome], out: Path, mode: str, started: float) 
                      "Open loop: Fig. 2 (paper model, 5 V 1 Hz) and Fig. 5 (px300, 1 Hz)")
         lines += ["", "## Open loop (Figs. 2 and 5)", "", f"![open loop]({png.relative_to(out)})"]
     for configuration in sorted({o.case.configuration for o in outcomes} - {"-"},
-                                key=("tuned", "interpreted", "printed").index):
+                                key=CONFIGURATIONS.index):
         pairs = _pairs(outcomes, configuration)
         lines += ["", f"## Configuration `{configuration}`: PI against adaptive", "",
                   comparison_table(pairs), "", "Targets:", "", *targets(pairs), ""]
