@@ -10,8 +10,8 @@ import sys
 import numpy as np
 import pytest
 
-from piezo_control.cli import bench
 from piezo_control.cli import main as cli
+from piezo_control.cli.bench.loop import loop_statistics
 
 
 def run(capsys, tmp_path, *argv: str) -> dict:
@@ -38,20 +38,20 @@ def test_loop_statistics_pairs_commands_with_their_samples():
     ticks = np.arange(1000) * 1e-3
     arrivals = ticks[2:] + 3e-4
     arrivals[498] = ticks[500] + 1.2e-3
-    stats = bench.loop_statistics(ticks, arrivals, 0.0, 1.0)
+    stats = loop_statistics(ticks, arrivals, 0.0, 1.0)
     assert stats["rate_hz"] == pytest.approx(1000.0)
     assert stats["latency_p50_ms"] == pytest.approx(0.3)
     assert stats["latency_max_ms"] == pytest.approx(0.3)
     assert stats["stale_pct"] == pytest.approx(100.0 * 3 / 999)  # samples 1, 2 and 501
     # a controller that answers every other sample only
-    skipping = bench.loop_statistics(ticks, ticks[::2] + 3e-4, 0.0, 1.0)
+    skipping = loop_statistics(ticks, ticks[::2] + 3e-4, 0.0, 1.0)
     assert skipping["latency_max_ms"] == pytest.approx(0.3)
     assert skipping["stale_pct"] == pytest.approx(100.0 * 499 / 999)
     # the late command: 1.9 ms after the one before it
     assert (stats["longest_command_gap_ms"], stats["stalls_over_100ms"]) == (pytest.approx(1.9), 0)
     # the controller silent for the 150 samples from 100 on: 151 ms between two commands, over
     # the plant's watchdog's 100 ms
-    silent = bench.loop_statistics(ticks, np.delete(arrivals, np.s_[98:248]), 0.0, 1.0)
+    silent = loop_statistics(ticks, np.delete(arrivals, np.s_[98:248]), 0.0, 1.0)
     assert silent["longest_command_gap_ms"] == pytest.approx(151.0)
     assert silent["stalls_over_100ms"] == 1
 

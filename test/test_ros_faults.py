@@ -232,7 +232,7 @@ def test_parameter_storm_no_torn_sets_and_few_stale_samples(system: System) -> N
     """200 atomic sets a second for 10 s, each a pair (kp, ki = R kp) of several kp. Every
     sample's effective gains, recovered from controller_state (kp = (command - integrator) /
     error, ki = its integrator step / (error dt)), must come from one pair: ki / kp = R."""
-    from piezo_control.cli.bench import ParameterStorm
+    from piezo_control.cli.bench.storm import ParameterStorm
 
     client, diag = system.client, system.diagnostics
     storm = ParameterStorm(client)

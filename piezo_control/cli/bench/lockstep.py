@@ -1,0 +1,75 @@
+"""`piezo bench lockstep`: how much faster than real time a lockstep run goes through the nodes:
+composed or in three processes, recorded or not, against the default executor and against new
+processes per run."""
+
+from __future__ import annotations
+
+import argparse
+import re
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from piezo_control.cli.bench.common import demo_scenario, environment, finish
+from piezo_control.core.simulation import Scenario
+from piezo_control.ros.processes import node_command, write_params_file
+from piezo_control.ros.session import LockstepSession, node_parameters
+
+
+def lockstep_row(label: str, scene: Scenario, executor: str, session_per_run: bool,
+                 composed: bool = True) -> dict[str, Any]:
+    """One lockstep run; its x real time (the plant's episode) and the wall time around it:
+    the parameter calls and the recorder's bag switch of a session, or with a session per
+    run, also the processes' start-up, the warm-up and the shutdown."""
+    log_dir = Path(tempfile.mkdtemp(prefix=f"piezo_bench_lockstep_{executor}_"))
+    with environment(PIEZO_EXECUTOR=executor):
+        started = time.monotonic()
+        with LockstepSession(scene, log_dir, composed=composed) as session:
+            if not session_per_run:
+                started = time.monotonic()
+            try:
+                session.run(scene, log_dir / "bag")
+            except RuntimeError as error:  # timeouts: reported in the table, not fatal here
+                print(f"{label}: {error}", flush=True)
+            ran = time.monotonic()
+            summary = session.summary
+        wall = (time.monotonic() if session_per_run else ran) - started
+    assert summary is not None  # run() raises before the episode's end otherwise
+    return {"way": label, "sim_s": scene.duration, "episode_wall_s": summary.wall_time,
+            "x_real_time": scene.duration / summary.wall_time, "timeouts": summary.timeouts,
+            "overhead_per_run_s": wall - summary.wall_time, "target": "3x"}
+
+
+def unrecorded_lockstep_row(scene: Scenario) -> dict[str, Any]:
+    """One episode of lockstep_loop alone (no recorder, no session): what recording costs."""
+    values = node_parameters(scene)
+    values["plant"].update(lockstep_start="on_peers", lockstep_subscribers=1)
+    params = write_params_file(
+        Path(tempfile.mkdtemp(prefix="piezo_bench_lockstep_")) / "parameters.yaml", values)
+    started = time.monotonic()
+    result = subprocess.run(node_command("lockstep_loop", ["--params-file", str(params)]),
+                            capture_output=True, text=True, stdin=subprocess.DEVNULL,
+                            timeout=120 + 100 * scene.duration)
+    wall = time.monotonic() - started
+    found = re.search(r"lockstep: (\d+) samples, (\d+) timeouts, ([0-9.]+) s", result.stdout)
+    if result.returncode != 0 or found is None:
+        raise RuntimeError(f"lockstep_loop failed ({result.returncode}): {result.stderr[-2000:]}")
+    episode = float(found[3])
+    return {"way": "lockstep_loop alone, nothing recorded", "sim_s": scene.duration,
+            "episode_wall_s": episode, "x_real_time": scene.duration / episode,
+            "timeouts": int(found[2]), "overhead_per_run_s": wall - episode, "target": "3x"}
+
+
+def run(args: argparse.Namespace) -> int:
+    scene = demo_scenario(args.duration)
+    rows = [lockstep_row("composed (lockstep_loop) + recorder, runs through one session", scene,
+                         "events", False),
+            lockstep_row("three node processes + recorder, one session", scene, "events", False,
+                         composed=False),
+            unrecorded_lockstep_row(scene),
+            lockstep_row("naive: SingleThreadedExecutor, three processes", scene, "single", False,
+                         composed=False),
+            lockstep_row("naive: new processes per run", scene, "events", True)]
+    return finish("lockstep", rows, args.json)

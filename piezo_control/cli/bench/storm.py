@@ -1,0 +1,106 @@
+"""`piezo bench storm`: the loop during issue 5's parameter storm, atomic sets of the
+controller's gains at STORM_RATE a second from a process that only sends them."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import tempfile
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from rcl_interfaces.msg import Parameter
+from rcl_interfaces.srv import SetParametersAtomically
+
+from piezo_control.cli.bench.common import finish, package_realtime
+from piezo_control.cli.bench.loop import measure_loop
+from piezo_control.ros.client import RosClient, to_parameter_value
+
+STORM_RATE = 200.0  # [1/s] atomic parameter sets (issue 5's storm)
+STORM_FACTORS = (0.5, 0.75, 1.0, 1.25)  # the storm's kp values, times the running kp
+
+
+class ParameterStorm:
+    """Issue 5's parameter storm on a running /controller: atomic sets of (kp, ki = R kp), kp
+    cycling through STORM_FACTORS of its value (R: the current ki / kp, so every set is one
+    pair of a known ratio and a torn one shows). For `piezo bench storm` and test_ros_faults."""
+
+    def __init__(self, client: RosClient) -> None:
+        self.client = client
+        self.original = client.get_parameters("/controller", ["kp", "ki"])
+        self.ratio = float(self.original["ki"]) / float(self.original["kp"])
+        self.kps = [float(self.original["kp"]) * f for f in STORM_FACTORS]
+        self.service = client.node.create_client(SetParametersAtomically,
+                                                 "/controller/set_parameters_atomically")
+        if not client.spin_until(self.service.service_is_ready, 10.0):
+            raise RuntimeError("/controller/set_parameters_atomically is not available")
+
+    def send(self, total: int, rate: float = STORM_RATE,
+             answered: Callable[[float], None] | None = None) -> list[Any]:
+        """``total`` sets at ``rate`` a second, spinning between them; their futures.
+        ``answered`` gets each answer's round trip [s] as it comes."""
+        futures: list[Any] = []
+        start = time.monotonic()
+        while (k := len(futures)) < total:
+            due = start + k / rate
+            if time.monotonic() < due:
+                self.client.spin_once(min(due - time.monotonic(), 0.005))
+                continue
+            kp = self.kps[k % len(self.kps)]
+            request = SetParametersAtomically.Request(parameters=[
+                Parameter(name="kp", value=to_parameter_value(kp)),
+                Parameter(name="ki", value=to_parameter_value(self.ratio * kp))])
+            sent = time.monotonic()
+            futures.append(self.service.call_async(request))
+            if answered is not None:
+                futures[-1].add_done_callback(
+                    lambda _, sent=sent: answered(time.monotonic() - sent))
+        return futures
+
+    def close(self) -> None:
+        """The gains put back as they were."""
+        self.client.set_or_raise("/controller", self.original)
+        self.client.node.destroy_client(self.service)
+
+
+@contextmanager
+def parameter_storm() -> Iterator[Callable[[float], dict[str, Any]]]:
+    """A ParameterStorm's client, joined to the graph for the block; ``run(duration)`` sends
+    STORM_RATE sets a second for ``duration`` seconds. Its figures: sets sent and answered, and
+    the round trip of each answer."""
+    client = RosClient("piezo_bench_storm")
+    try:
+        storm = ParameterStorm(client)
+
+        def run(duration: float) -> dict[str, Any]:
+            total, round_trips = round(duration * STORM_RATE), []
+            storm.send(total, answered=round_trips.append)
+            client.spin_until(lambda: len(round_trips) == total, 5.0)
+            storm.close()
+            rtt = np.array(round_trips) * 1e3
+            return {"sets": total, "answered": len(round_trips),
+                    "set_rtt_p50_ms": float(np.percentile(rtt, 50)) if rtt.size else math.nan,
+                    "set_rtt_p99_ms": float(np.percentile(rtt, 99)) if rtt.size else math.nan}
+
+        yield run
+    finally:
+        client.close()
+
+
+def run(args: argparse.Namespace) -> int:
+    """The loop (as the loop benchmark's idle rows) during a parameter storm of STORM_RATE
+    atomic sets a second; this process only sends the sets, so the loop's figures are the
+    storm's."""
+    log_dir = Path(tempfile.mkdtemp(prefix="piezo_bench_storm_"))
+    realtime = package_realtime()
+    rows = []
+    for executor, fifo in (("events", realtime), ("single", False)):
+        print(f"storm: {executor} executor, {'SCHED_FIFO' if fifo else 'normal priority'},"
+              f" {STORM_RATE:g} sets/s for {args.duration:g} s ...", flush=True)
+        rows.append(measure_loop(args.duration, executor, 0, log_dir, fifo,
+                                 activity=parameter_storm))
+    return finish("storm", rows, args.json, targets={"stale_pct": "<= 0.5"}, logs=str(log_dir))
