@@ -189,7 +189,7 @@ class BagWriter:
         self._file = open(self.path / self.file_name, "wb")  # noqa: SIM115 (closed by close())
         self._mcap = Writer(self._file, chunk_size=_NO_AUTO_CHUNK,
                             compression=CompressionType[compression.upper() or "NONE"])
-        self._mcap.start(profile="ros2", library="piezo_control.bags.bag")
+        self._mcap.start(profile="ros2", library="piezo_control.bag")
         self.closed = False
         self._write_metadata()  # a readable (empty) bag from the start
 
