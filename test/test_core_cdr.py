@@ -30,11 +30,11 @@ numbers = st.floats(allow_nan=False, width=64)
 ros_text = st.text(st.characters(blacklist_characters="\x00", blacklist_categories=("Cs",)),
                    max_size=12)
 names = st.lists(ros_text, max_size=4)
-stamps = st.integers(min_value=-(2**31) * cdr._NS, max_value=(2**31 - 1) * cdr._NS)
+stamps = st.integers(min_value=-(2**31) * cdr.NS_PER_S, max_value=(2**31 - 1) * cdr.NS_PER_S)
 
 
 def ros_time(ns: int) -> Time:
-    sec, nanosec = divmod(ns, cdr._NS)
+    sec, nanosec = divmod(ns, cdr.NS_PER_S)
     return Time(sec=sec, nanosec=nanosec)
 
 
@@ -92,7 +92,7 @@ def test_trajectory_point_both_ways(ns: int, joints: list[str], from_start: int,
                                     data: st.DataObject) -> None:
     fields = [data.draw(st.lists(numbers, min_size=len(joints), max_size=len(joints)))
               for _ in range(3)]
-    sec, nanosec = divmod(from_start, cdr._NS)
+    sec, nanosec = divmod(from_start, cdr.NS_PER_S)
     point = JointTrajectoryPoint(positions=fields[0], velocities=fields[1],
                                  accelerations=fields[2],
                                  time_from_start=Duration(sec=sec, nanosec=nanosec))

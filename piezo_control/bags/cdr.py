@@ -1,133 +1,191 @@
-"""The per-sample messages as CDR bytes: packed and parsed here, not converted by rclpy.
+"""CDR, the wire format of ROS 2 messages, without rclpy: its rules, written once, and the loop's
+messages packed and parsed by them.
 
-rclpy turns a received message into Python objects field by field, and a published one back:
-delivering a sensor_msgs/JointState took 61 us here, 21 us taken raw, a
-trajectory_msgs/JointTrajectory 78 against 23 us. At 1 kHz, on the path from a sample to its
-command, that is most of the nodes' work. So the nodes publish the per-sample topics from
-``*Writer`` templates (the message's bytes built once, the numbers written in place) and take
-them raw, parsed by the ``parse_*`` functions. A message these cannot read (another
-encapsulation than plain CDR, say from another DDS vendor) is left to rclpy's deserializer by the
-caller; one that neither reads is malformed. No rclpy here: the codec is tested against it.
+Plain CDR (XCDR1), as Fast DDS and Cyclone DDS send ROS 2 messages:
 
-Plain CDR (XCDR1), as Fast DDS and Cyclone DDS send ROS 2 messages: a 4-byte encapsulation
-(0x00 0x01 little-endian, 0x00 0x00 big-endian, two option bytes), then the fields, each number
-aligned to its size and each string length or sequence count to 4, relative to the end of the
-encapsulation; a string is its length with the NUL, its bytes and the NUL.
+- a 4-byte encapsulation: 0x00 0x01 little-endian or 0x00 0x00 big-endian, two option bytes;
+- each primitive aligned to its size, counted from the end of the encapsulation;
+- a sequence is its uint32 element count, then the elements (the data of an empty sequence is
+  not aligned); a string is its uint32 length with the NUL, its bytes and the NUL;
+- builtin_interfaces Time and Duration: int32 sec, uint32 nanosec.
+
+``Cursor`` reads a message by these rules: the ``parse_*`` functions read the loop's messages
+with it, and ``bags.layout`` walks a message of any type with it to decode whole topics at once.
+``_Template`` writes by the same rules: the ``*Writer`` classes build a message's bytes once and
+write the numbers in place for each sample.
+
+The nodes take the per-sample topics raw and publish them as bytes, as rclpy's conversion to
+Python objects and back was most of their work at 1 kHz (docs/performance.md). A message these
+parsers cannot read (another encapsulation, say from another DDS vendor) is left to rclpy's
+deserializer by the caller; one that neither reads is malformed. No rclpy here: the codec is
+tested against it.
 """
 
 from __future__ import annotations
 
 import struct
 from collections.abc import Sequence
+from typing import Any
 
-ENCAPSULATION = b"\x00\x01\x00\x00"  # plain CDR, little-endian, no options
-_ORDERS = {b"\x00\x01": "<", b"\x00\x00": ">"}
-_ORIGIN = 4  # alignment counts from the end of the encapsulation
-_NS = 1_000_000_000
-_STAMP = struct.Struct("<iI")  # builtin_interfaces/Time or Duration: sec, nanosec
-FLOAT64 = struct.Struct("<4sd")  # std_msgs/Float64 behind its encapsulation
+LITTLE_ENDIAN = b"\x00\x01"
+BIG_ENDIAN = b"\x00\x00"
+BYTE_ORDERS = {LITTLE_ENDIAN: "<", BIG_ENDIAN: ">"}  # the struct prefix of each
+ENCAPSULATION = LITTLE_ENDIAN + b"\x00\x00"  # what the writers here send: no options
+ORIGIN = len(ENCAPSULATION)  # alignment counts from the end of the encapsulation
+
+# The ROS primitive types as struct formats; each is aligned to its size.
+PRIMITIVES = {"bool": "?", "byte": "B", "char": "B", "int8": "b", "uint8": "B", "int16": "h",
+              "uint16": "H", "int32": "i", "uint32": "I", "int64": "q", "uint64": "Q",
+              "float32": "f", "float64": "d"}
+SIZES = {fmt: struct.calcsize("<" + fmt) for fmt in PRIMITIVES.values()}  # format -> bytes
+COUNT = PRIMITIVES["uint32"]  # a sequence's element count, a string's length with its NUL
+
+# builtin_interfaces Time and Duration: two 4-byte fields, hence one aligned 8-byte block.
+TIME_FIELDS = (("sec", PRIMITIVES["int32"]), ("nanosec", PRIMITIVES["uint32"]))
+_TIME_FORMAT = "".join(fmt for _, fmt in TIME_FIELDS)
+_TIME = struct.Struct("<" + _TIME_FORMAT)  # as the writers here send it
+_TIME_ALIGN = SIZES[TIME_FIELDS[0][1]]
+# a count and a Time, read in each byte order
+_ORDERED = {order: (struct.Struct(order + COUNT), struct.Struct(order + _TIME_FORMAT))
+            for order in BYTE_ORDERS.values()}
+NS_PER_S = 1_000_000_000
+
+_FLOAT64 = struct.Struct("<4sd")  # std_msgs/Float64: its data follows the encapsulation
 
 
 class CdrError(ValueError):
     """Bytes that are no plain-CDR message of the expected type."""
 
 
-class _Reader:
-    __slots__ = ("data", "order", "pos")
+def padding(position: int, size: int) -> int:
+    """The bytes before a field of alignment ``size`` at ``position`` of a message."""
+    return -(position - ORIGIN) % size
+
+
+def time_ns(sec: Any, nanosec: Any) -> Any:
+    """A Time's (or Duration's) fields as ns; numbers or numpy arrays."""
+    return sec * NS_PER_S + nanosec
+
+
+def time_fields(ns: Any) -> tuple[Any, Any]:
+    """ns as a Time's (sec, nanosec); numbers or numpy arrays."""
+    return divmod(ns, NS_PER_S)
+
+
+class Cursor:
+    """A read position in one message, moved by the rules above; CdrError where the bytes break
+    them."""
+
+    __slots__ = ("_count", "_time", "data", "order", "pos")
 
     def __init__(self, data: bytes) -> None:
-        order = _ORDERS.get(bytes(data[:2]))
-        if order is None or len(data) < _ORIGIN:
+        order = BYTE_ORDERS.get(bytes(data[:len(LITTLE_ENDIAN)]))
+        if order is None or len(data) < ORIGIN:
             raise CdrError(f"not plain CDR (encapsulation {bytes(data[:2]).hex() or 'missing'})")
-        self.data, self.order, self.pos = data, order, _ORIGIN
+        self.data, self.order, self.pos = data, order, ORIGIN
+        self._count, self._time = _ORDERED[order]
 
-    def _unpack(self, fmt: str, size: int, align: int) -> tuple:
-        self.pos += -(self.pos - _ORIGIN) % align
-        try:
-            values = struct.unpack_from(self.order + fmt, self.data, self.pos)
-        except struct.error:
-            raise CdrError(f"message ends inside a field at byte {self.pos}") from None
-        self.pos += size
-        return values
+    def take(self, size: int, align: int) -> int:
+        """Step over ``size`` bytes aligned to ``align`` (no padding before none, as before the
+        data of an empty sequence); where they start."""
+        if size:
+            self.pos += padding(self.pos, align)
+        start = self.pos
+        if start + size > len(self.data):
+            raise CdrError(f"message ends inside a field at byte {start}")
+        self.pos = start + size
+        return start
+
+    def array(self, fmt: str, n: int) -> int:
+        """Step over n primitives of struct format ``fmt``; where they start."""
+        size = SIZES[fmt]
+        return self.take(n * size, size)
+
+    def read(self, fmt: str, n: int = 1) -> tuple:
+        """The next n primitives of struct format ``fmt``."""
+        return struct.unpack_from(f"{self.order}{n}{fmt}", self.data, self.array(fmt, n))
 
     def count(self) -> int:
-        return self._unpack("I", 4, 4)[0]
+        return self._count.unpack_from(self.data, self.take(self._count.size, self._count.size))[0]
 
-    def stamp_ns(self) -> int:
-        sec, nanosec = self._unpack("iI", 8, 4)
-        return sec * _NS + nanosec
+    def sequence(self, fmt: str) -> tuple:
+        """A sequence of primitives of format ``fmt``."""
+        return self.read(fmt, self.count())
+
+    def string_span(self) -> tuple[int, int]:
+        """Step over a string; where its bytes (with the NUL) start and end."""
+        length = self.count()
+        if length == 0:  # not even the NUL
+            raise CdrError(f"string of length 0 at byte {self.pos}")
+        return self.take(length, 1), self.pos
 
     def string(self) -> str:
-        length = self.count()  # with the NUL
-        end = self.pos + length
-        if length == 0 or end > len(self.data):
-            raise CdrError(f"string of length {length} at byte {self.pos} does not fit")
+        start, end = self.string_span()
         try:
-            text = bytes(self.data[self.pos:end - 1]).decode()
+            return bytes(self.data[start:end - 1]).decode()
         except UnicodeDecodeError as error:
-            raise CdrError(f"string at byte {self.pos} is not UTF-8: {error}") from None
-        self.pos = end
-        return text
+            raise CdrError(f"string at byte {start} is not UTF-8: {error}") from None
 
     def strings(self) -> list[str]:
         return [self.string() for _ in range(self.count())]
 
-    def doubles(self) -> tuple[float, ...]:
-        n = self.count()
-        if n == 0:  # an empty sequence's data is not aligned
-            return ()
-        if 8 * n > len(self.data) - self.pos:
-            raise CdrError(f"sequence of {n} float64 at byte {self.pos} does not fit")
-        return self._unpack(f"{n}d", 8 * n, 8)
+    def time(self) -> int:
+        """A builtin_interfaces Time or Duration, in ns."""
+        return time_ns(*self._time.unpack_from(self.data, self.take(_TIME.size, _TIME_ALIGN)))
 
 
 def parse_float64(data: bytes) -> float:
     """std_msgs/Float64: its data."""
-    return _Reader(data)._unpack("d", 8, 8)[0]
+    return Cursor(data).read(PRIMITIVES["float64"])[0]
 
 
 def parse_clock(data: bytes) -> int:
     """rosgraph_msgs/Clock: its time in ns."""
-    return _Reader(data).stamp_ns()
+    return Cursor(data).time()
 
 
 def parse_joint_state(data: bytes) -> tuple[int, list[str], tuple[float, ...]]:
     """sensor_msgs/JointState: (header stamp in ns, name, position); velocity and effort are
     left unread."""
-    reader = _Reader(data)
-    stamp = reader.stamp_ns()
-    reader.string()  # frame_id
-    return stamp, reader.strings(), reader.doubles()
+    cursor = Cursor(data)
+    stamp = cursor.time()
+    cursor.string_span()  # frame_id
+    return stamp, cursor.strings(), cursor.sequence(PRIMITIVES["float64"])
 
 
 def parse_trajectory_point(data: bytes) -> tuple[int, list[str], tuple[tuple[float, ...], ...]]:
     """trajectory_msgs/JointTrajectory: (header stamp in ns, joint_names, (positions, velocities,
     accelerations) of its first point); () when it has no point."""
-    reader = _Reader(data)
-    stamp = reader.stamp_ns()
-    reader.string()  # frame_id
-    names = reader.strings()
-    if reader.count() == 0:
+    cursor = Cursor(data)
+    stamp = cursor.time()
+    cursor.string_span()  # frame_id
+    names = cursor.strings()
+    if cursor.count() == 0:
         return stamp, names, ()
-    return stamp, names, (reader.doubles(), reader.doubles(), reader.doubles())
+    float64 = PRIMITIVES["float64"]
+    return stamp, names, tuple(cursor.sequence(float64) for _ in range(3))
 
 
 def pack_float64(value: float) -> bytes:
-    return FLOAT64.pack(ENCAPSULATION, value)
+    return _FLOAT64.pack(ENCAPSULATION, value)
 
 
 class _Template:
-    """A little-endian message built once; ``slot`` marks where a number goes."""
+    """A little-endian message built field by field; numbers get room to be written later."""
 
     def __init__(self) -> None:
         self.buffer = bytearray(ENCAPSULATION)
 
-    def _align(self, size: int) -> None:
-        self.buffer += bytes(-(len(self.buffer) - _ORIGIN) % size)
+    def room(self, size: int, align: int) -> int:
+        """Room for ``size`` bytes aligned as ``Cursor.take`` steps over them; its offset."""
+        if size:
+            self.buffer += bytes(padding(len(self.buffer), align))
+        offset = len(self.buffer)
+        self.buffer += bytes(size)
+        return offset
 
     def count(self, n: int) -> None:
-        self._align(4)
-        self.buffer += struct.pack("<I", n)
+        struct.pack_into("<" + COUNT, self.buffer, self.room(SIZES[COUNT], SIZES[COUNT]), n)
 
     def string(self, text: str) -> None:
         encoded = text.encode() + b"\x00"
@@ -139,22 +197,19 @@ class _Template:
         for text in texts:
             self.string(text)
 
-    def slot(self, layout: struct.Struct, align: int) -> int:
-        """Room for ``layout`` at its alignment; its offset."""
-        self._align(align)
-        offset = len(self.buffer)
-        self.buffer += bytes(layout.size)
-        return offset
-
-    def doubles(self, n: int) -> tuple[int, struct.Struct]:
-        """A float64 sequence of n: its slot's offset and layout."""
+    def sequence(self, fmt: str, n: int) -> tuple[int, struct.Struct]:
+        """A sequence of n primitives of format ``fmt``: its data's offset and layout."""
         self.count(n)
-        layout = struct.Struct(f"<{n}d")
-        return (self.slot(layout, 8) if n else len(self.buffer)), layout
+        size = SIZES[fmt]
+        return self.room(n * size, size), struct.Struct(f"<{n}{fmt}")
+
+    def time(self) -> int:
+        """Room for a Time or Duration; its offset (for ``_write_time``)."""
+        return self.room(_TIME.size, _TIME_ALIGN)
 
 
-def _write_stamp(buffer: bytearray, offset: int, ns: int) -> None:
-    _STAMP.pack_into(buffer, offset, *divmod(ns, _NS))
+def _write_time(buffer: bytearray, offset: int, ns: int) -> None:
+    _TIME.pack_into(buffer, offset, *time_fields(ns))
 
 
 class JointStateWriter:
@@ -163,16 +218,16 @@ class JointStateWriter:
 
     def __init__(self, names: Sequence[str], frame_id: str = "") -> None:
         template = _Template()
-        self._stamp = template.slot(_STAMP, 4)
+        self._stamp = template.time()
         template.string(frame_id)
         template.strings(names)
-        self._position, self._positions = template.doubles(len(names))
+        self._position, self._positions = template.sequence(PRIMITIVES["float64"], len(names))
         template.count(0)  # velocity
         template.count(0)  # effort
         self._buffer = template.buffer
 
     def pack(self, stamp_ns: int, positions: Sequence[float]) -> bytes:
-        _write_stamp(self._buffer, self._stamp, stamp_ns)
+        _write_time(self._buffer, self._stamp, stamp_ns)
         self._positions.pack_into(self._buffer, self._position, *positions)
         return bytes(self._buffer)
 
@@ -183,20 +238,20 @@ class TrajectoryPointWriter:
 
     def __init__(self, names: Sequence[str], frame_id: str = "") -> None:
         template = _Template()
-        self._stamp = template.slot(_STAMP, 4)
+        self._stamp = template.time()
         template.string(frame_id)
         template.strings(names)
         template.count(1)  # points
-        self._fields = [template.doubles(len(names)) for _ in range(3)]
+        self._fields = [template.sequence(PRIMITIVES["float64"], len(names)) for _ in range(3)]
         template.count(0)  # effort
-        self._time_from_start = template.slot(_STAMP, 4)
+        self._time_from_start = template.time()
         self._buffer = template.buffer
 
     def pack(self, stamp_ns: int, positions: Sequence[float], velocities: Sequence[float],
              accelerations: Sequence[float], time_from_start_ns: int) -> bytes:
         buffer = self._buffer
-        _write_stamp(buffer, self._stamp, stamp_ns)
+        _write_time(buffer, self._stamp, stamp_ns)
         for (offset, layout), values in zip(self._fields, (positions, velocities, accelerations)):
             layout.pack_into(buffer, offset, *values)
-        _write_stamp(buffer, self._time_from_start, time_from_start_ns)
+        _write_time(buffer, self._time_from_start, time_from_start_ns)
         return bytes(buffer)
