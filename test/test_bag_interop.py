@@ -13,7 +13,7 @@ pytest.importorskip("rosbags")
 from rosbags.rosbag2 import StoragePlugin, Writer  # noqa: E402
 from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
-from piezo_control.bags.bag import read_bag  # noqa: E402
+from piezo_control.bags.reader import read_bag  # noqa: E402
 from piezo_control.bags.runs import read_run, write_run  # noqa: E402
 from piezo_control.core.simulation import Scenario, simulate  # noqa: E402
 from piezo_control.core.waveforms import Waveform  # noqa: E402

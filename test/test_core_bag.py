@@ -1,4 +1,4 @@
-"""bag.py: the vectorised decoding of fixed-layout topics against rosbags, message by message;
+"""bags: the vectorised decoding of fixed-layout topics against rosbags, message by message;
 write_run's filled-in templates against rosbags' serialization; BagWriter's metadata."""
 
 import numpy as np
@@ -9,8 +9,11 @@ pytest.importorskip("rosbags")
 
 from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
-from piezo_control.bags import bag  # noqa: E402
-from piezo_control.bags.runs import TOPIC_TYPES, write_run  # noqa: E402
+from piezo_control.bags import reader  # noqa: E402
+from piezo_control.bags.layout import cdr_layout, fixed_layout  # noqa: E402
+from piezo_control.bags.runs import write_run  # noqa: E402
+from piezo_control.bags.writer import METADATA_FILE, BagWriter, format_qos  # noqa: E402
+from piezo_control.core.interface import TOPIC_TYPES  # noqa: E402
 from piezo_control.core.simulation import Scenario, simulate  # noqa: E402
 from piezo_control.core.waveforms import Waveform  # noqa: E402
 from piezo_sim.presets import PX300  # noqa: E402
@@ -32,7 +35,7 @@ def open_run():
 def by_topic(path):
     """topic name -> (msgtype, log times, CDR messages), as load_run groups them."""
     grouped = {}
-    for topic, msgtype, log_time, data in bag.read_bag(path):
+    for topic, msgtype, log_time, data in reader.read_bag(path):
         _, times, messages = grouped.setdefault(topic.lstrip("/"), (msgtype, [], []))
         times.append(log_time)
         messages.append(data)
@@ -49,13 +52,13 @@ def assert_same_tables(got, expected):
 @pytest.mark.parametrize("run_name", ["closed_run", "open_run"])
 def test_vectorised_decoding_equals_rosbags_on_the_package_bags(run_name, request, tmp_path):
     path = write_run(request.getfixturevalue(run_name), tmp_path / run_name)
-    tables = bag.load_run(path)
+    tables = reader.load_run(path)
     grouped = by_topic(path)
     assert set(grouped) == {name for name, table in tables.items() if table}
     for name, (msgtype, times, messages) in grouped.items():
-        assert bag.fixed_layout(STORE.fielddefs, msgtype, messages) is not None, name
-        expected = bag.decode_each(STORE, name, msgtype, times, messages)
-        assert_same_tables(bag.decode_topic(STORE, name, msgtype, times, messages), expected)
+        assert fixed_layout(STORE.fielddefs, msgtype, messages) is not None, name
+        expected = reader.decode_each(STORE, name, msgtype, times, messages)
+        assert_same_tables(reader.decode_topic(STORE, name, msgtype, times, messages), expected)
         assert_same_tables(tables[name], expected)
 
 
@@ -79,31 +82,31 @@ def test_messages_of_differing_layouts_are_decoded_one_by_one(tmp_path):
              joint_state(["reference", "command", "ke_hat"], [3.0, 4.0, 5.0])]
     msgtype = "sensor_msgs/msg/JointState"
     for messages in (displacement, same_size, state):
-        assert bag.fixed_layout(STORE.fielddefs, msgtype, messages) is None
-    with bag.BagWriter(tmp_path / "mixed") as writer:
+        assert fixed_layout(STORE.fielddefs, msgtype, messages) is None
+    with BagWriter(tmp_path / "mixed") as writer:
         for topic, messages in (("/displacement", displacement), ("/controller_state", state)):
             writer.add_topic(topic, msgtype)
             for k, data in enumerate(messages):
                 writer.write(topic, data, 1000 + k)
-    tables = bag.load_run(tmp_path / "mixed")
+    tables = reader.load_run(tmp_path / "mixed")
     assert tables["displacement"]["position"].tolist() == [1e-6, 2e-6, 3e-6]  # the stage's
     for name, (msgtype, times, messages) in by_topic(tmp_path / "mixed").items():
-        assert_same_tables(tables[name], bag.decode_each(STORE, name, msgtype, times, messages))
+        assert_same_tables(tables[name], reader.decode_each(STORE, name, msgtype, times, messages))
 
 
 def test_the_layout_of_a_message_rosbags_would_not_read_whole_is_none():
     data = joint_state(["stage"], [1.0])
     fielddefs, msgtype = STORE.fielddefs, "sensor_msgs/msg/JointState"
-    assert bag.cdr_layout(fielddefs, msgtype, data) is not None
-    assert bag.cdr_layout(fielddefs, msgtype, data[:-9]) is None  # truncated
-    assert bag.cdr_layout(fielddefs, msgtype, data + bytes(8)) is None  # trailing bytes
-    assert bag.cdr_layout(fielddefs, msgtype, b"\x00\x00" + data[2:]) is None  # big-endian
+    assert cdr_layout(fielddefs, msgtype, data) is not None
+    assert cdr_layout(fielddefs, msgtype, data[:-9]) is None  # truncated
+    assert cdr_layout(fielddefs, msgtype, data + bytes(8)) is None  # trailing bytes
+    assert cdr_layout(fielddefs, msgtype, b"\x00\x00" + data[2:]) is None  # big-endian
 
 
 def test_layout_offsets_follow_cdr_alignment():
     # an empty sequence's data is not aligned: effort's count follows velocity's directly
-    layout = bag.cdr_layout(STORE.fielddefs, "sensor_msgs/msg/JointState",
-                            joint_state(["stage"], [1.5], sec=-2, nanosec=7))
+    layout = cdr_layout(STORE.fielddefs, "sensor_msgs/msg/JointState",
+                        joint_state(["stage"], [1.5], sec=-2, nanosec=7))
     rows = np.frombuffer(joint_state(["stage"], [1.5], sec=-2, nanosec=7), np.uint8)[None, :]
     assert layout.column(rows, ("header", "stamp", "sec")).tolist() == [[-2]]
     assert layout.column(rows, ("header", "stamp", "nanosec")).tolist() == [[7]]
@@ -148,14 +151,14 @@ def test_metadata_yaml_holds_the_writers_metadata(tmp_path):
     profiles = [{"history": 3, "depth": 0, "reliability": 1, "durability": 2,
                  "deadline": {"sec": 9223372036, "nsec": 854775807},
                  "avoid_ros_namespace_conventions": False}]
-    qos = bag.format_qos(profiles)
+    qos = format_qos(profiles)
     assert yaml.safe_load(qos) == profiles
-    writer = bag.BagWriter(tmp_path / "meta")
+    writer = BagWriter(tmp_path / "meta")
     writer.add_topic("/displacement", "sensor_msgs/msg/JointState", qos, "RIHS01_" + "0" * 64)
     writer.write("/displacement", joint_state(["stage"], [1.0]), 5)
     writer.flush()
-    assert yaml.safe_load((tmp_path / "meta" / bag.METADATA_FILE).read_text()) == (
+    assert yaml.safe_load((tmp_path / "meta" / METADATA_FILE).read_text()) == (
         writer._metadata())
     writer.close()
-    assert yaml.safe_load((tmp_path / "meta" / bag.METADATA_FILE).read_text()) == (
+    assert yaml.safe_load((tmp_path / "meta" / METADATA_FILE).read_text()) == (
         writer._metadata())

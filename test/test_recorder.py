@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 
 pytest.importorskip("rclpy")
 pytest.importorskip("rosbags")
@@ -24,7 +25,9 @@ from mcap.reader import make_reader  # noqa: E402
 from rosbags.rosbag2 import Reader  # noqa: E402
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore  # noqa: E402
 
-from piezo_control.bags import bag  # noqa: E402
+from piezo_control.bags.reader import load_run  # noqa: E402
+from piezo_control.bags.repair import is_complete  # noqa: E402
+from piezo_control.bags.writer import METADATA_FILE  # noqa: E402
 from piezo_control.core.interface import STREAM_DEPTH  # noqa: E402
 from piezo_control.ros.processes import stop  # noqa: E402
 
@@ -165,7 +168,7 @@ def test_records_everything_at_1khz(tmp_path: Path, ros_env: dict[str, str]) -> 
     assert published >= 0.95 * 3.0 * RATE
     assert printed == dict.fromkeys(TYPES, published), log  # nothing lost
 
-    metadata = bag.yaml.safe_load((output / bag.METADATA_FILE).read_text())
+    metadata = yaml.safe_load((output / METADATA_FILE).read_text())
     info = metadata["rosbag2_bagfile_information"]
     assert (info["version"], info["storage_identifier"]) == (9, "mcap")
     assert {t["topic_metadata"]["name"]: t["message_count"]
@@ -181,7 +184,7 @@ def test_records_everything_at_1khz(tmp_path: Path, ros_env: dict[str, str]) -> 
             jazzy = get_typestore(Stores.ROS2_JAZZY).fielddefs
             assert {name: types[name] for name in types} == {name: jazzy[name] for name in types}
     assert mcap_counts(output / f"{output.name}_0.mcap") == printed
-    assert check_contents(bag.load_run(output)) == printed
+    assert check_contents(load_run(output)) == printed
 
 
 def test_sigkill_loses_at_most_the_last_second(tmp_path: Path, ros_env: dict[str, str]) -> None:
@@ -198,13 +201,13 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path: Path, ros_env: dict[str
         stop(recorder)
 
     mcap_file = output / f"{output.name}_0.mcap"
-    assert not bag.is_complete(mcap_file)
+    assert not is_complete(mcap_file)
     # Readable as it is: metadata.yaml of the last flush, the intact chunks by a scan.
-    written = bag.yaml.safe_load((output / bag.METADATA_FILE).read_text())
+    written = yaml.safe_load((output / METADATA_FILE).read_text())
     flushed = {t["topic_metadata"]["name"]: t["message_count"]
                for t in written["rosbag2_bagfile_information"]["topics_with_message_count"]}
-    survived = check_contents(bag.load_run(output))  # a gapless prefix of what was published
-    run = bag.load_run(output)
+    survived = check_contents(load_run(output))  # a gapless prefix of what was published
+    run = load_run(output)
     for topic in TYPES:
         lost = killed - run[topic.lstrip("/")]["log_time"][-1]
         assert lost <= 1_000_000_000, f"{topic}: lost {lost / 1e9:.2f} s"
@@ -216,12 +219,12 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path: Path, ros_env: dict[str
                               timeout=60)
     assert repaired.returncode == 0, repaired.stdout + repaired.stderr
     counts = {topic: int(n) for topic, n in COUNT_LINE.findall(repaired.stdout)}
-    assert bag.is_complete(mcap_file)
+    assert is_complete(mcap_file)
     assert counts == survived
     with Reader(output) as reader:
         assert {c.topic: c.msgcount for c in reader.connections} == counts
     assert mcap_counts(mcap_file) == counts
-    assert check_contents(bag.load_run(output)) == survived
+    assert check_contents(load_run(output)) == survived
 
 
 def param_set(value: str, env: dict[str, str]) -> subprocess.CompletedProcess:
@@ -247,9 +250,9 @@ def test_a_new_output_closes_the_bag_and_records_on_in_the_next(
     finally:
         assert stop(recorder, timeout=10.0) == 0
     assert published >= 0.95 * 6.0 * RATE
-    assert bag.is_complete(first / "first_0.mcap")  # closed at the switch, before the stop
-    before = check_contents(bag.load_run(first))
-    after = bag.load_run(second)
+    assert is_complete(first / "first_0.mcap")  # closed at the switch, before the stop
+    before = check_contents(load_run(first))
+    after = load_run(second)
     for topic in TYPES:
         assert before[topic] + len(after[topic.lstrip("/")]["log_time"]) == published, topic
     assert after["voltage_command"]["value"].tolist() == [  # gapless: on where it stopped

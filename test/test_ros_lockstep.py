@@ -14,7 +14,7 @@ import pytest
 pytest.importorskip("rclpy")
 pytest.importorskip("rosbags")
 
-from piezo_control.bags.bag import read_bag  # noqa: E402
+from piezo_control.bags.reader import read_bag  # noqa: E402
 from piezo_control.core.metrics import tracking_metrics  # noqa: E402
 from piezo_control.core.simulation import Scenario, simulate  # noqa: E402
 from piezo_control.core.waveforms import Waveform  # noqa: E402

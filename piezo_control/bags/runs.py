@@ -11,13 +11,23 @@ from typing import Any
 
 import numpy as np
 
-from piezo_control.bags.bag import JOINT, BagWriter, FieldPath, cdr_layout, load_run
-from piezo_control.core.interface import TOPIC_TYPES
+from piezo_control.bags.layout import FieldPath, cdr_layout, time_values
+from piezo_control.bags.reader import load_run
+from piezo_control.bags.writer import BagWriter
+from piezo_control.core.interface import (
+    CONTROLLER_STATE,
+    DISPLACEMENT,
+    JOINT,
+    REFERENCE,
+    TOPIC_TYPES,
+    VOLTAGE_COMMAND,
+)
 from piezo_control.core.simulation import Run
 
 
-def write_run(run: Run, path: str | os.PathLike[str], namespace: str = "/") -> Path:
-    """Write ``run`` as a bag; times are the run's sample instants from 0 (sim time).
+def write_run(run: Run, path: str | os.PathLike[str], namespace: str = "/",
+              joint: str = JOINT) -> Path:
+    """Write ``run`` as a bag of ``joint``; times are the run's sample instants from 0 (sim time).
 
     Every message of a topic has one layout (one joint, the same field names), so each topic is
     serialized once by rosbags and its numbers are then filled in for all samples at once."""
@@ -26,26 +36,26 @@ def write_run(run: Run, path: str | os.PathLike[str], namespace: str = "/") -> P
     store = get_typestore(Stores.ROS2_JAZZY)
     prefix = namespace.rstrip("/") + "/"
     closed_loop = bool(run.state)
-    topics = [t for t in TOPIC_TYPES if closed_loop or t in ("displacement", "voltage_command")]
+    # open loop: the plant's samples and the commands, no reference or controller state
+    topics = [t for t in TOPIC_TYPES if closed_loop or t in (DISPLACEMENT, VOLTAGE_COMMAND)]
     stamps = np.round(np.asarray(run.time) * 1e9).astype(np.int64)
-    seconds, nanoseconds = stamps // 10**9, stamps % 10**9
-    stamp = {("header", "stamp", "sec"): seconds, ("header", "stamp", "nanosec"): nanoseconds}
+    stamp = time_values(("header", "stamp"), stamps)
     fields: dict[str, dict[FieldPath, np.ndarray]] = {
-        "displacement": {**stamp, ("position",): run.displacement},
-        "voltage_command": {("data",): run.command},
+        DISPLACEMENT: {**stamp, ("position",): run.displacement},
+        VOLTAGE_COMMAND: {("data",): run.command},
     }
     if closed_loop:
         point = ("points", 0)
-        fields["reference"] = {
+        fields[REFERENCE] = {
             **stamp, (*point, "positions"): run.reference,
             (*point, "velocities"): run.state["reference_velocity"],
             (*point, "accelerations"): run.state["reference_acceleration"],
-            (*point, "time_from_start", "sec"): seconds,
-            (*point, "time_from_start", "nanosec"): nanoseconds}
-        fields["controller_state"] = {
+            **time_values((*point, "time_from_start"), stamps)}
+        fields[CONTROLLER_STATE] = {
             **stamp, ("position",): np.column_stack(list(run.state.values()))}
-    messages = {topic: _serialized(store, TOPIC_TYPES[topic], _template(store, topic, run),
-                                   stamps.size, fields[topic]) for topic in topics}
+    messages = {topic: _serialized(store, TOPIC_TYPES[topic],
+                                   _template(store, topic, run, joint), stamps.size,
+                                   fields[topic]) for topic in topics}
     with BagWriter(path) as bag:
         for topic in topics:
             bag.add_topic(prefix + topic, TOPIC_TYPES[topic])
@@ -55,24 +65,25 @@ def write_run(run: Run, path: str | os.PathLike[str], namespace: str = "/") -> P
     return Path(path)
 
 
-def _template(store: Any, topic: str, run: Run) -> Any:
+def _template(store: Any, topic: str, run: Run, joint: str) -> Any:
     """A message of the topic with the run's names and array lengths and zero numbers."""
     types = store.types
     one, empty = np.zeros(1), np.zeros(0)
     header = types["std_msgs/msg/Header"](
-        stamp=types["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id=JOINT)
-    if topic == "displacement":
-        return types[TOPIC_TYPES[topic]](header=header, name=[JOINT], position=one, velocity=empty,
-                                   effort=empty)
-    if topic == "voltage_command":
+        stamp=types["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id=joint)
+    if topic == DISPLACEMENT:
+        return types[TOPIC_TYPES[topic]](header=header, name=[joint], position=one, velocity=empty,
+                                         effort=empty)
+    if topic == VOLTAGE_COMMAND:
         return types[TOPIC_TYPES[topic]](data=0.0)
-    if topic == "reference":
+    if topic == REFERENCE:
         point = types["trajectory_msgs/msg/JointTrajectoryPoint"](
             positions=one, velocities=one, accelerations=one, effort=empty,
             time_from_start=types["builtin_interfaces/msg/Duration"](sec=0, nanosec=0))
-        return types[TOPIC_TYPES[topic]](header=header, joint_names=[JOINT], points=[point])
+        return types[TOPIC_TYPES[topic]](header=header, joint_names=[joint], points=[point])
     return types[TOPIC_TYPES[topic]](header=header, name=list(run.state),
-                               position=np.zeros(len(run.state)), velocity=empty, effort=empty)
+                                     position=np.zeros(len(run.state)), velocity=empty,
+                                     effort=empty)
 
 
 def _serialized(store: Any, msgtype: str, template: Any, count: int,
@@ -87,18 +98,19 @@ def _serialized(store: Any, msgtype: str, template: Any, count: int,
     return [row.tobytes() for row in rows]
 
 
-def read_run(path: str | os.PathLike[str], namespace: str = "/") -> Run:
+def read_run(path: str | os.PathLike[str], namespace: str = "/", joint: str = JOINT) -> Run:
     """The per-sample signals of a bag, from controller_state when the loop was closed, else
-    from displacement with the command in force at each sample (open loop). Time starts at 0."""
-    tables = load_run(path, namespace)
-    state = tables["controller_state"]
+    from ``joint``'s displacement with the command in force at each sample (open loop). Time
+    starts at 0."""
+    tables = load_run(path, namespace, joint)
+    state = tables[CONTROLLER_STATE]
     if state:
         stamps = state["stamp"]
         fields = {k: v for k, v in state.items() if k not in ("log_time", "stamp")}
         return Run(time=(stamps - stamps[0]) * 1e-9, reference=fields["reference"],
                    displacement=fields["displacement"], command=fields["command"],
                    load_force=np.full(stamps.size, np.nan), state=fields)
-    samples, commands = tables["displacement"], tables["voltage_command"]
+    samples, commands = tables[DISPLACEMENT], tables[VOLTAGE_COMMAND]
     stamps = samples["stamp"]
     # The command held over [t_k, t_k+1) is the last one logged at or before the sample.
     index = np.searchsorted(commands["log_time"], samples["log_time"], side="right") - 1

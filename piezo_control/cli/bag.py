@@ -1,4 +1,4 @@
-"""`piezo bag repair BAG`: make a bag left by a killed recorder complete again (bag.repair)."""
+"""`piezo bag repair BAG`: make a bag left by a killed recorder complete again (bags.repair)."""
 
 from __future__ import annotations
 
@@ -18,10 +18,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(__name__, argv)
-    from piezo_control.bags import bag
+    from piezo_control.bags.repair import repair
 
     try:
-        counts = bag.repair(args.bag)
+        counts = repair(args.bag)
     except (FileNotFoundError, ValueError) as error:
         print(f"error: {error}")
         return 1

@@ -10,7 +10,7 @@ Setting ``output`` while recording closes the bag the same way and goes on in th
 (``ros2 param set /recorder output NEW_DIR``): one recorder serves a series of runs.
 ``~/message_counts`` (std_srvs/Trigger) answers the current bag's counts as ``TOPIC: COUNT``
 lines, so a caller can wait for the last messages of a run before it closes the bag.
-See piezo_control.bags.bag for what a SIGKILL leaves.
+See piezo_control.bags.writer for what a SIGKILL leaves.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from rclpy.qos import (
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 from std_srvs.srv import Trigger
 
-from piezo_control.bags.bag import BagWriter, format_qos
+from piezo_control.bags.writer import BagWriter, format_qos
 from piezo_control.core import interface
 from piezo_control.core.parameters import ParamSpec, Value, spec_table
 from piezo_control.ros.executor import PiezoNode, StopFlag

@@ -1,0 +1,190 @@
+"""Writing rosbag2 bags without rclpy: ``BagWriter`` takes serialized (CDR) messages.
+
+A bag is a directory holding ``metadata.yaml`` (rosbag2 format version 9, as Jazzy writes) and
+one ``<name>_0.mcap`` (profile ``ros2``, schemas ``ros2msg``, messages ``cdr``), so ``ros2 bag
+info/play``, rosbags and the mcap tools read it.
+
+What survives a SIGKILL of the writer: every chunk flushed so far, i.e. all messages but those
+of the last ``flush_period`` seconds (or ``chunk_size`` bytes), because ``BagWriter`` flushes a
+chunk to the OS at least that often and then rewrites ``metadata.yaml`` with the counts of what
+is in the file. The file then lacks its summary and footer (``bags.repair``). A power loss can
+lose more: nothing is fsync'ed, to keep the write cost per message small.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+from mcap.writer import CompressionType, Writer
+
+from piezo_control.bags.definitions import full_name, message_definition
+
+METADATA_FILE = "metadata.yaml"
+BAG_VERSION = 9  # the rosbag2 metadata version of Jazzy
+ROS_DISTRO = "jazzy"
+SERIALIZATION = "cdr"
+MCAP_LIBRARY = "piezo_control.bag"  # the writer's name in each file's header, as in older bags
+# The chunking is done by BagWriter (by size and by age), so mcap's own size trigger is off.
+_NO_AUTO_CHUNK = 2**62
+
+# libyaml's emitter where PyYAML has it: the same document as yaml.safe_dump (long quoted strings
+# fold at other points) in a tenth of the time; BagWriter rewrites metadata.yaml at every flush.
+_YAML_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
+
+def _yaml_text(data: Any) -> str:
+    return yaml.dump(data, Dumper=_YAML_DUMPER, sort_keys=False)
+
+
+def format_qos(profiles: Sequence[Mapping[str, Any]]) -> str:
+    """offered_qos_profiles as rosbag2 stores it: a YAML list inside a string ('' if none)."""
+    return _yaml_text(list(map(dict, profiles))) if profiles else ""
+
+
+@dataclass
+class _Topic:
+    name: str
+    msgtype: str
+    offered_qos_profiles: str
+    type_hash: str
+    channel_id: int
+    count: int = 0
+
+
+class BagWriter:
+    """Writes one rosbag2 bag directory; ``write`` takes already serialized (CDR) messages.
+
+    A chunk is flushed to the file when it holds ``chunk_size`` bytes or is ``flush_period``
+    seconds old (checked in ``write`` and ``poll``), and ``metadata.yaml`` is rewritten after
+    each flush, so a killed writer leaves a bag that is readable up to the last flush.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], *, chunk_size: int = 256 * 1024,
+                 flush_period: float = 0.5, compression: str = "",
+                 file_name: str | None = None) -> None:
+        self.path = Path(path)
+        if self.path.exists() and any(self.path.iterdir()):
+            raise FileExistsError(f"bag directory {self.path} exists and is not empty")
+        self.path.mkdir(parents=True, exist_ok=True)
+        self.file_name = file_name or f"{self.path.name}_0.mcap"
+        self.chunk_size = chunk_size
+        self.flush_period = flush_period
+        self._topics: dict[str, _Topic] = {}
+        self._schemas: dict[str, int] = {}
+        self._start_ns: int | None = None
+        self._end_ns = 0
+        self._pending = 0
+        self._last_flush = time.monotonic()
+        self._file = open(self.path / self.file_name, "wb")  # closed by close()
+        self._mcap = Writer(self._file, chunk_size=_NO_AUTO_CHUNK,
+                            compression=CompressionType[compression.upper() or "NONE"])
+        self._mcap.start(profile="ros2", library=MCAP_LIBRARY)
+        self.closed = False
+        self._write_metadata()  # a readable (empty) bag from the start
+
+    def __enter__(self) -> BagWriter:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+    @property
+    def counts(self) -> dict[str, int]:
+        return {name: topic.count for name, topic in self._topics.items()}
+
+    def add_topic(self, name: str, msgtype: str, offered_qos_profiles: str = "",
+                  type_hash: str = "") -> None:
+        """Register a topic (absolute name, 'pkg/msg/Name'); can be called between writes."""
+        msgtype = full_name(msgtype)
+        if name in self._topics:
+            if self._topics[name].msgtype != msgtype:
+                raise ValueError(f"topic {name} already has type {self._topics[name].msgtype}")
+            return
+        if msgtype not in self._schemas:
+            self._schemas[msgtype] = self._mcap.register_schema(
+                msgtype, "ros2msg", message_definition(msgtype).encode())
+        channel_id = self._mcap.register_channel(
+            name, SERIALIZATION, self._schemas[msgtype],
+            {"offered_qos_profiles": offered_qos_profiles, "topic_type_hash": type_hash})
+        self._topics[name] = _Topic(name, msgtype, offered_qos_profiles, type_hash, channel_id)
+
+    def write(self, topic: str, data: bytes, log_time_ns: int,
+              publish_time_ns: int | None = None) -> None:
+        entry = self._topics[topic]
+        self._mcap.add_message(entry.channel_id, log_time_ns, data,
+                               log_time_ns if publish_time_ns is None else publish_time_ns,
+                               sequence=entry.count)
+        entry.count += 1
+        if self._start_ns is None or log_time_ns < self._start_ns:
+            self._start_ns = log_time_ns
+        self._end_ns = max(self._end_ns, log_time_ns)
+        self._pending += len(data)
+        if self._pending >= self.chunk_size:
+            self.flush()
+        else:
+            self.poll()
+
+    def poll(self) -> None:
+        """Flush if the open chunk is older than flush_period (call it when idle, too)."""
+        if time.monotonic() - self._last_flush >= self.flush_period:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the open chunk to the file, then metadata.yaml matching the file's content."""
+        self._mcap.flush()
+        self._pending = 0
+        self._last_flush = time.monotonic()
+        self._write_metadata()
+
+    def close(self) -> dict[str, int]:
+        """Finish the MCAP file (summary, footer) and write the final metadata; the counts."""
+        if not self.closed:
+            self.closed = True
+            # As rosbag2's MCAP plugin: the bag's metadata also inside the MCAP file.
+            self._mcap.add_metadata("rosbag2", {
+                "serialized_metadata": _yaml_text(self._metadata()["rosbag2_bagfile_information"]),
+                "ROS_DISTRO": ROS_DISTRO})
+            self._mcap.finish()
+            self._file.close()
+            self._write_metadata()
+        return self.counts
+
+    def _metadata(self) -> dict[str, Any]:
+        start = self._start_ns or 0
+        duration = self._end_ns - start if self._start_ns is not None else 0
+        total = sum(topic.count for topic in self._topics.values())
+        return {"rosbag2_bagfile_information": {
+            "version": BAG_VERSION,
+            "storage_identifier": "mcap",
+            "duration": {"nanoseconds": duration},
+            "starting_time": {"nanoseconds_since_epoch": start},
+            "message_count": total,
+            "topics_with_message_count": [
+                {"topic_metadata": {"name": topic.name, "type": topic.msgtype,
+                                    "serialization_format": SERIALIZATION,
+                                    "offered_qos_profiles": topic.offered_qos_profiles,
+                                    "type_description_hash": topic.type_hash},
+                 "message_count": topic.count}
+                for topic in self._topics.values()],
+            "compression_format": "",
+            "compression_mode": "",
+            "relative_file_paths": [self.file_name],
+            "files": [{"path": self.file_name,
+                       "starting_time": {"nanoseconds_since_epoch": start},
+                       "duration": {"nanoseconds": duration},
+                       "message_count": total}],
+            "custom_data": {},
+            "ros_distro": ROS_DISTRO,
+        }}
+
+    def _write_metadata(self) -> None:
+        # Replaced atomically: a kill during the write leaves the previous metadata, never half.
+        temporary = self.path / (METADATA_FILE + ".tmp")
+        temporary.write_text(_yaml_text(self._metadata()))
+        os.replace(temporary, self.path / METADATA_FILE)
