@@ -90,6 +90,8 @@ def test_messages_of_differing_layouts_are_decoded_one_by_one(tmp_path):
                 writer.write(topic, data, 1000 + k)
     tables = reader.load_run(tmp_path / "mixed")
     assert tables["displacement"]["position"].tolist() == [1e-6, 2e-6, 3e-6]  # the stage's
+    other = reader.load_run(tmp_path / "mixed", joint="xyzab")["displacement"]["position"]
+    assert other.tolist() == [1e-6, 7.0, 7.0]  # xyzab's where it is, else the first joint's
     for name, (msgtype, times, messages) in by_topic(tmp_path / "mixed").items():
         assert_same_tables(tables[name], reader.decode_each(STORE, name, msgtype, times, messages))
 
@@ -141,6 +143,13 @@ def test_write_run_writes_what_rosbags_serializes(run_name, request, tmp_path):
                     [run.reference[k]], [run.state["reference_velocity"][k]],
                     [run.state["reference_acceleration"][k]])
                 assert _stamp(point.time_from_start) == stamps[k]
+
+
+def test_write_run_names_the_joint_it_is_given(open_run, tmp_path):
+    msgtype, _, messages = by_topic(write_run(open_run, tmp_path / "x", joint="x_axis"))[
+        "displacement"]
+    msg = STORE.deserialize_cdr(messages[0], msgtype)
+    assert msg.name == ["x_axis"] and msg.header.frame_id == "x_axis"
 
 
 def _stamp(time):
