@@ -155,7 +155,7 @@ def main(argv: list[str] | None = None) -> int:
                 )
                 return 1
             print(f"loop closed after {time.monotonic() - started:.1f} s")
-            client.spin_for(WARMUP)  # discovery and first-call costs still slow the nodes
+            client.spin_for(WARMUP)
             results = []
             for number, case in enumerate(CASES, 1):
                 print(f"[{number}/{len(CASES)}] {case.mode} {case.waveform} ...", flush=True)
