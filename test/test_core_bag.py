@@ -1,6 +1,8 @@
 """bags: the vectorised decoding of fixed-layout topics against rosbags, message by message;
 write_run's filled-in templates against rosbags' serialization; BagWriter's metadata."""
 
+import shutil
+
 import numpy as np
 import pytest
 import yaml
@@ -11,8 +13,10 @@ from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
 from piezo_control.bags import reader  # noqa: E402
 from piezo_control.bags.layout import cdr_layout, fixed_layout  # noqa: E402
+from piezo_control.bags.repair import is_complete  # noqa: E402
 from piezo_control.bags.runs import write_run  # noqa: E402
 from piezo_control.bags.writer import METADATA_FILE, BagWriter, format_qos  # noqa: E402
+from piezo_control.cli.main import main as piezo  # noqa: E402
 from piezo_control.core.interface import TOPIC_TYPES  # noqa: E402
 from piezo_control.core.simulation import Scenario, simulate  # noqa: E402
 from piezo_control.core.waveforms import Waveform  # noqa: E402
@@ -171,3 +175,27 @@ def test_metadata_yaml_holds_the_writers_metadata(tmp_path):
     writer.close()
     assert yaml.safe_load((tmp_path / "meta" / METADATA_FILE).read_text()) == (
         writer._metadata())
+
+
+def test_a_killed_writers_bag_reads_to_its_last_flush_and_piezo_bag_repair_completes_it(
+        tmp_path, capsys):
+    bag, killed = tmp_path / "bag", tmp_path / "killed"
+    with BagWriter(bag, chunk_size=10**9, flush_period=float("inf")) as writer:
+        writer.add_topic("/displacement", "sensor_msgs/msg/JointState")
+        for k in range(300):
+            writer.write("/displacement", joint_state(["stage"], [float(k)], sec=k), k)
+            if k in (99, 199):
+                writer.flush()
+            if k == 199:
+                shutil.copytree(bag, killed)  # what a SIGKILL would leave now
+    mcap_file = killed / "bag_0.mcap"
+    assert is_complete(bag / "bag_0.mcap") and not is_complete(mcap_file)
+    metadata = yaml.safe_load((killed / METADATA_FILE).read_text())
+    assert metadata["rosbag2_bagfile_information"]["message_count"] == 200
+    assert reader.load_run(killed)["displacement"]["position"].tolist() == list(range(200))
+
+    assert piezo(["bag", "repair", str(killed)]) == 0
+    assert "/displacement: 200" in capsys.readouterr().out
+    assert is_complete(mcap_file)
+    assert reader.load_run(killed)["displacement"]["position"].tolist() == list(range(200))
+    assert yaml.safe_load((killed / METADATA_FILE).read_text()) == metadata
