@@ -1,24 +1,32 @@
 """Core tests of the control laws (paper Section III) by hand: PI with anti-windup, the adaptive
 command eq. (15), one adaptation step eq. (16)-(17), projections, sgn smoothing, dead zone,
-parameter validation and atomic configure, bumpless mode switches."""
+parameter validation and atomic configure, the typed configuration, bumpless mode switches."""
 
 from __future__ import annotations
 
 import math
 import random
+from dataclasses import dataclass
 
 import pytest
 
-from piezo_control.core.control_laws import (
-    AdaptiveGains,
+from piezo_control.core.controller import (
+    CONTROLLER_PARAMS,
     Controller,
-    Estimates,
-    adaptive_command,
+    ControllerConfig,
+    Mode,
+    control_gains,
     filtered_velocity,
-    pi_command,
+)
+from piezo_control.core.laws.adaptive import (
+    AdaptiveConfig,
+    Estimates,
+    Regressor,
+    adaptive_command,
     smoothed_sign,
 )
-from piezo_control.core.parameters import CONTROLLER_PARAMS, ParamSpec, defaults, validated
+from piezo_control.core.laws.pi import PIConfig, pi_command
+from piezo_control.core.parameters import Config, ParamSpec, section, table, validated
 from piezo_control.core.waveforms import ReferencePoint
 
 DT = 1e-3
@@ -104,11 +112,9 @@ class Law:
         return u
 
 
-def cfg(**changes):
-    """The adaptive law's gains: the defaults with ``changes``."""
-    c = defaults(CONTROLLER_PARAMS)
-    c.update(changes)
-    return AdaptiveGains.from_config(c)
+def cfg(voltage_min=-10.0, voltage_max=10.0, **changes):
+    """The adaptive law's gains: the defaults with ``changes``, saturating at the limits."""
+    return AdaptiveConfig.of(changes).gains(voltage_min, voltage_max)
 
 
 REF = ReferencePoint(1e-5, 2e-4, -3e-3)
@@ -274,28 +280,28 @@ BAD_VALUES = [
 @pytest.mark.parametrize("name, value", BAD_VALUES)
 def test_configure_refuses_bad_values_atomically(name, value):
     ctl = Controller({"kp": 1.0, "ki": 2.0})
-    before = dict(ctl.config)
+    before, state = ctl.config, ctl.state()
     with pytest.raises(ValueError, match=name):
         ctl.configure({"kp": 5.0, "ki": 7.0, "mode": "adaptive", name: value})
-    assert ctl.config == before
+    assert ctl.config == before and ctl.state() == state
 
 
 def test_configure_unknown_name_and_cross_checks():
     ctl = Controller()
-    before = dict(ctl.config)
+    before = ctl.config
     with pytest.raises(ValueError, match="bogus"):
         ctl.configure({"kp": 5.0, "bogus": 1.0})
     with pytest.raises(ValueError, match="ke_initial"):
         ctl.configure({"kp": 5.0, "ke_min": 2.0})  # ke_initial = 1 no longer in [ke_min, ke_max]
     assert ctl.config == before
     ctl.configure({"kp": 5, "ki": 7.5})  # int accepted for a float
-    assert ctl.config["kp"] == 5.0 and isinstance(ctl.config["kp"], float)
-    assert ctl.config["ki"] == 7.5
+    assert ctl.config.pi.kp == 5.0 and isinstance(ctl.config.pi.kp, float)
+    assert ctl.config.pi.ki == 7.5
 
 
 def test_construction_allows_read_only_and_checks_limits():
     ctl = Controller({"voltage_min": -7.5, "voltage_max": 7.5})
-    assert (ctl.config["voltage_min"], ctl.config["voltage_max"]) == (-7.5, 7.5)
+    assert (ctl.config.voltage_min, ctl.config.voltage_max) == (-7.5, 7.5)
     with pytest.raises(ValueError, match="voltage_min"):
         Controller({"voltage_min": 1.0, "voltage_max": 1.0})
 
@@ -309,6 +315,74 @@ def test_param_spec_validate_and_describe():
             spec.validate(bad)
     assert validated(CONTROLLER_PARAMS, {"voltage_min": -1.0}, allow_read_only=True) == {
         "voltage_min": -1.0}
+
+
+def test_the_controller_table_is_the_common_parameters_with_each_laws_in_place():
+    assert list(CONTROLLER_PARAMS) == [
+        "mode", "kp", "ki", "k1", "k2", "beta_k", "beta_0", "beta_1", "beta_2", "beta_3",
+        "ke_initial", "theta0_initial", "theta1_initial", "theta2_initial", "theta3_initial",
+        "ke_min", "ke_max", "theta_bound", "leakage", "regressor", "sgn_width", "dead_zone",
+        "velocity_cutoff", "period", "displacement_timeout", "voltage_min", "voltage_max"]
+    assert list(table(PIConfig)) == ["kp", "ki"]
+    assert table(AdaptiveConfig).items() <= CONTROLLER_PARAMS.items()
+    assert CONTROLLER_PARAMS["mode"].choices == ("pi", "adaptive")
+    mode = CONTROLLER_PARAMS["mode"].default
+    assert mode == "pi" and type(mode) is str  # ROS declares a plain string
+    assert CONTROLLER_PARAMS["regressor"].choices == ("measured", "desired")
+
+
+def test_the_configuration_is_typed_and_gives_back_its_values():
+    config = ControllerConfig.of({"mode": "adaptive", "regressor": "desired", "kp": 3,
+                                  "voltage_max": 7.5})
+    assert config.mode is Mode.ADAPTIVE and config.adaptive.regressor is Regressor.DESIRED
+    assert config.pi == PIConfig(kp=3.0, ki=0.0) and isinstance(config.pi.kp, float)
+    values = config.values()
+    assert list(values) == list(CONTROLLER_PARAMS)
+    assert values["mode"] == "adaptive" and type(values["mode"]) is str
+    assert ControllerConfig.of(values) == config
+    assert config.safe_output == 0.0
+    assert ControllerConfig.of({"voltage_min": 1.0, "voltage_max": 5.0}).safe_output == 1.0
+
+
+def test_the_compiled_gains_are_derived_from_the_configuration():
+    config = ControllerConfig.of({"mode": "adaptive", "kp": 2.0, "ki": 3.0, "beta_1": 4.0,
+                                  "theta_bound": 2.0, "theta1_initial": 5.0,
+                                  "voltage_min": -7.5})
+    gains = control_gains(config)
+    assert gains.mode == Mode.ADAPTIVE.index and gains.pi == (2.0, 3.0)
+    assert (gains.voltage_min, gains.adaptive.voltage_min) == (-7.5, -7.5)
+    assert gains.adaptive.betas == (0.0, 4.0, 0.0, 0.0)
+    assert gains.adaptive.limits == (2.0, 10.0, 2.0, 2.0)  # theta_bound * max(1, |initial|)
+    assert config.adaptive.limit(1) == 10.0
+
+
+def test_a_set_is_validated_once(monkeypatch):
+    ctl = Controller()
+    checked = []
+    validate = ParamSpec.validate
+    monkeypatch.setattr(ParamSpec, "validate",
+                        lambda spec, value: checked.append(spec.name) or validate(spec, value))
+    ctl.configure({"kp": 5.0, "mode": "adaptive"})
+    assert sorted(checked) == ["kp", "mode"]
+    assert ctl.config.mode is Mode.ADAPTIVE and ctl.config.pi.kp == 5.0
+
+
+def test_read_only_parameters_are_set_at_launch_only():
+    config = ControllerConfig.of({"period": 0.002})
+    assert config.period == 0.002
+    with pytest.raises(ValueError, match="period is read-only"):
+        config.with_changes({"period": 0.001})
+    assert config.with_changes({"kp": 1.0}).period == 0.002
+
+
+def test_a_parameter_in_two_sections_is_refused():
+    @dataclass(frozen=True)
+    class Twice(Config):
+        first: PIConfig = section(PIConfig)
+        second: PIConfig = section(PIConfig)
+
+    with pytest.raises(TypeError, match="parameter ki, kp twice"):
+        table(Twice)
 
 
 def test_controller_output_is_always_finite_and_in_limits():

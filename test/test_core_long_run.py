@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 from ros_helpers import demo_params
 
-from piezo_control.core.control_laws import theta_limit
-from piezo_control.core.parameters import CONTROLLER_PARAMS, defaults
+from piezo_control.core.controller import CONTROLLER_PARAMS, ControllerConfig
+from piezo_control.core.parameters import defaults
 from piezo_control.core.simulation import Run, Scenario, simulate
 from piezo_control.core.waveforms import Waveform
 from piezo_sim.presets import PX300
@@ -46,7 +46,8 @@ def test_long_run_stays_finite_bounded_and_tracks(run: Run) -> None:
     assert np.all(np.isfinite(run.command)) and np.all(np.abs(run.command) <= 7.5)
     for i in range(4):
         values = run.state[f"theta{i}_hat"]
-        assert np.all(np.isfinite(values)) and np.all(np.abs(values) <= theta_limit(CONFIG, i))
+        limit = ControllerConfig.of(CONFIG).adaptive.limit(i)
+        assert np.all(np.isfinite(values)) and np.all(np.abs(values) <= limit)
     # The steady figure: the worst minute stays within 1.6 x the first (1.6 um measured, the
     # load steps' transients included); measured 1.5 x over 5 minutes.
     assert np.max(rms) < 1.6 * rms[0]

@@ -9,8 +9,8 @@ import math
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from piezo_control.core.control_laws import Controller
-from piezo_control.core.parameters import CONTROLLER_PARAMS, Value
+from piezo_control.core.controller import CONTROLLER_PARAMS, Controller
+from piezo_control.core.parameters import Value
 from piezo_control.core.waveforms import ReferencePoint
 
 # Plausible values exercise the dynamics; any float (NaN, inf, huge, subnormal) the guards.
@@ -36,7 +36,7 @@ def in_range(name: str) -> st.SearchStrategy[float]:
 
 @st.composite
 def gains(draw: st.DrawFn) -> dict[str, Value]:
-    """Any valid parameter set: each value in its range, the cross-checks of check_limits met."""
+    """Any valid parameter set: each value in its range, the configuration's cross-checks met."""
     cfg: dict[str, Value] = {name: draw(in_range(name)) for name in FREE}
     cfg["mode"] = draw(st.sampled_from(("pi", "adaptive")))
     cfg["regressor"] = draw(st.sampled_from(("measured", "desired")))
@@ -58,7 +58,7 @@ def bound(cfg: dict[str, Value], i: int) -> float:
 
 
 def check(ctl: Controller, u: float) -> None:
-    cfg = ctl.config
+    cfg = ctl.config.values()
     assert math.isfinite(u) and float(cfg["voltage_min"]) <= u <= float(cfg["voltage_max"])
     state = ctl.state()
     assert float(cfg["ke_min"]) <= state["ke_hat"] <= float(cfg["ke_max"])

@@ -11,7 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from piezo_control.core.simulation import Scenario, load_at, simulate
+from piezo_control.core.load_schedule import load_at
+from piezo_control.core.simulation import Scenario, simulate
 from piezo_control.core.waveforms import Waveform
 from piezo_sim.presets import PAPER, PX300
 

@@ -1,17 +1,29 @@
-"""Parameter tables: name, default, unit, range and description of every tunable number.
+"""Parameters: the spec of every tunable number, and the typed configurations built from them.
 
-The nodes build their ROS parameter descriptors from these tables and the core validates with
-them, so a value refused by ``ros2 param set`` is refused offline with the same reason.
+A configuration (:class:`Config`) is a frozen dataclass whose fields are parameters, each
+declared with :func:`parameter` (default, unit, description, range: its :class:`ParamSpec`), or
+sections, other configurations declared with :func:`section` (one control law's, say). Its
+:func:`table` is the node's ParamSpec table: the nodes build their ROS parameter descriptors from
+it and the core validates with it, so a value refused by ``ros2 param set`` is refused offline
+with the same reason. A configuration is built once per accepted set of values; the code reads
+its attributes, typed (a choice is an enum member), never a mapping of names.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any, TypeVar
 
 Value = float | int | str | bool
+
+BIG = 1e12  # ranges wide enough for any plausible SI gain, finite so NaN/inf stay excluded
+
+_SPEC, _ENUM, _SECTION = "spec", "enum", "section"  # what a field's metadata holds
 
 
 @dataclass(frozen=True)
@@ -86,114 +98,85 @@ def defaults(table: Mapping[str, ParamSpec]) -> dict[str, Value]:
     return {name: spec.default for name, spec in table.items()}
 
 
-_BIG = 1e12  # ranges wide enough for any plausible SI gain, finite so NaN/inf stay excluded
+def parameter(default: Any, unit: str, description: str, low: float | None = None,
+              high: float | None = None, *, choices: tuple[str, ...] | None = None,
+              read_only: bool = False) -> Any:
+    """A field of a Config that is a parameter of the same name. An Enum default makes the field
+    that enum, its members' values the choices; a list default is copied for each Config."""
+    metadata: dict[str, Any] = {}
+    if isinstance(default, Enum):
+        metadata[_ENUM] = type(default)
+        choices, plain = tuple(member.value for member in type(default)), default.value
+    else:
+        plain = default
+    metadata[_SPEC] = ParamSpec("", plain, unit, description, low, high, choices, read_only)
+    if isinstance(default, list):
+        return field(default_factory=lambda: list(default), metadata=metadata)
+    return field(default=default, metadata=metadata)
 
-CONTROLLER_PARAMS = spec_table(
-    [
-        ParamSpec(
-            "mode",
-            "pi",
-            "",
-            "control law: PI, or the adaptive law eq. (15)-(17)",
-            choices=("pi", "adaptive"),
-        ),
-        ParamSpec("kp", 0.0, "V/m", "PI proportional gain", 0.0, _BIG),
-        ParamSpec("ki", 0.0, "V/(m s)", "PI integral gain", 0.0, _BIG),
-        ParamSpec("k1", 11.0, "1/s", "adaptive law error gain k1, eq. (12), (15)", 1e-6, 1e6),
-        ParamSpec("k2", 110.0, "1/s", "adaptive law error gain k2, eq. (15)", 1e-6, 1e6),
-        ParamSpec("beta_k", 0.0, "1/(s^2 V^2)", "adaptation rate of KE_hat, eq. (16)", 0.0, _BIG),
-        ParamSpec(
-            "beta_0", 0.0, "1/s^2", "adaptation rate of theta0_hat (friction), eq. (17)", 0.0, _BIG
-        ),
-        ParamSpec(
-            "beta_1",
-            0.0,
-            "1/(m^2 s^2)",
-            "adaptation rate of theta1_hat (stiffness), eq. (17)",
-            0.0,
-            _BIG,
-        ),
-        ParamSpec(
-            "beta_2", 0.0, "1/m^2", "adaptation rate of theta2_hat (viscous), eq. (17)", 0.0, _BIG
-        ),
-        ParamSpec(
-            "beta_3", 0.0, "1/s^2", "adaptation rate of theta3_hat (load), eq. (17)", 0.0, _BIG
-        ),
-        ParamSpec(
-            "ke_initial", 1.0, "m/(s^2 V)", "initial KE_hat = K_E/m per command volt", 1e-12, _BIG
-        ),
-        ParamSpec("theta0_initial", 0.0, "m/s^2", "initial theta0_hat = sigma0 h / m", -_BIG, _BIG),
-        ParamSpec("theta1_initial", 0.0, "1/s^2", "initial theta1_hat = k / m", -_BIG, _BIG),
-        ParamSpec("theta2_initial", 0.0, "1/s", "initial theta2_hat = sigma2 / m", -_BIG, _BIG),
-        ParamSpec("theta3_initial", 0.0, "m/s^2", "initial theta3_hat = F_L / m", -_BIG, _BIG),
-        ParamSpec(
-            "ke_min", 1e-3, "m/(s^2 V)", "projection: KE_hat never falls below this", 1e-12, _BIG
-        ),
-        ParamSpec("ke_max", 1e9, "m/(s^2 V)", "projection: KE_hat never exceeds this", 1e-12, _BIG),
-        ParamSpec(
-            "theta_bound",
-            1e9,
-            "SI of each theta",
-            "projection: |theta_i_hat| <= theta_bound * max(1, |theta_i_initial|)",
-            0.0,
-            _BIG,
-        ),
-        ParamSpec(
-            "leakage",
-            0.0,
-            "1/s",
-            "sigma-modification of eq. (17): theta_i_hat' -= leakage (theta_i_hat -"
-            " theta_i_initial); 0 is the law as printed",
-            0.0,
-            1e3,
-        ),
-        ParamSpec(
-            "regressor",
-            "measured",
-            "",
-            "regressor of eq. (15), (17): measured (x1, x2, as printed) or desired (xm, xm')",
-            choices=("measured", "desired"),
-        ),
-        ParamSpec(
-            "sgn_width",
-            0.0,
-            "m/s",
-            "sgn(x2) smoothing: x2/sgn_width saturated at +/-1; 0 is the pure sign",
-            0.0,
-            1e3,
-        ),
-        ParamSpec("dead_zone", 0.0, "m", "no adaptation while |z1| is below this", 0.0, 1.0),
-        ParamSpec(
-            "velocity_cutoff",
-            200.0,
-            "Hz",
-            "low-pass corner of the velocity estimate x2 from displacement differences",
-            0.1,
-            1e5,
-        ),
-        ParamSpec(
-            "period",
-            0.001,
-            "s",
-            "nominal sample period, used when stamps are missing or jump",
-            1e-6,
-            1.0,
-            read_only=True,
-        ),
-        ParamSpec(
-            "displacement_timeout",
-            0.1,
-            "s",
-            "watchdog: no displacement for this long and the controller holds 0 V (WARN)",
-            1e-3,
-            60.0,
-            read_only=True,
-        ),
-        ParamSpec(
-            "voltage_min", -10.0, "V", "lowest command ever published", -1e4, 1e4, read_only=True
-        ),
-        ParamSpec(
-            "voltage_max", 10.0, "V", "highest command ever published", -1e4, 1e4, read_only=True
-        ),
-    ]
-)
+
+def section(config: type[Config]) -> Any:
+    """A field of a Config that is another Config (its parameters join the table in place)."""
+    return field(default_factory=config, metadata={_SECTION: config})
+
+
+C = TypeVar("C", bound="Config")
+
+
+class Config:
+    """Base of the typed configurations (see the module docstring). Subclasses are frozen
+    dataclasses; their ``__post_init__`` checks what one parameter's range cannot (a pair of
+    limits, a combination) and raises ValueError, so no invalid configuration exists."""
+
+    @classmethod
+    def of(cls: type[C], values: Mapping[str, Any] | None = None) -> C:
+        """The configuration of ``values`` over the defaults, validated; read-only parameters
+        may be given (as at launch)."""
+        specs = table(cls)
+        return _build(cls, {**defaults(specs), **validated(specs, values or {}, True)})
+
+    def with_changes(self: C, changes: Mapping[str, Any]) -> C:
+        """This configuration after one set request: validated, read-only parameters refused,
+        the other values kept. ValueError (naming the parameter) refuses the whole set."""
+        return _build(type(self), {**self.values(), **validated(table(type(self)), changes)})
+
+    def values(self) -> dict[str, Value]:
+        """Every parameter by name, as ROS holds it (a choice as its string)."""
+        out: dict[str, Value] = {}
+        for item in _parameter_fields(type(self)):
+            value = getattr(self, item.name)
+            if _SECTION in item.metadata:
+                out.update(value.values())
+            else:
+                out[item.name] = value.value if isinstance(value, Enum) else value
+        return out
+
+
+def _parameter_fields(cls: type) -> tuple[dataclasses.Field[Any], ...]:
+    return tuple(item for item in dataclasses.fields(cls) if item.init)
+
+
+@functools.cache
+def table(cls: type[Config]) -> dict[str, ParamSpec]:
+    """The ParamSpec table of a Config: its parameters and its sections', in field order."""
+    specs: dict[str, ParamSpec] = {}
+    for item in _parameter_fields(cls):
+        part = (table(item.metadata[_SECTION]) if _SECTION in item.metadata
+                else {item.name: dataclasses.replace(item.metadata[_SPEC], name=item.name)})
+        if clash := specs.keys() & part.keys():
+            raise TypeError(f"{cls.__name__}: parameter {', '.join(sorted(clash))} twice")
+        specs.update(part)
+    return specs
+
+
+def _build(cls: type[C], values: Mapping[str, Any]) -> C:
+    """``cls`` of complete, validated values (each section built from the same values)."""
+    kwargs: dict[str, Any] = {}
+    for item in _parameter_fields(cls):
+        if _SECTION in item.metadata:
+            kwargs[item.name] = _build(item.metadata[_SECTION], values)
+        elif _ENUM in item.metadata:
+            kwargs[item.name] = item.metadata[_ENUM](values[item.name])
+        else:
+            kwargs[item.name] = values[item.name]
+    return cls(**kwargs)

@@ -29,8 +29,8 @@ from piezo_control.core.analysis import Analysed, analyse
 from piezo_control.core.config_files import config_parameters
 from piezo_control.core.identify import Identification, excitation, fit, write_parameter_file
 from piezo_control.core.metrics import recovery_time
-from piezo_control.core.parameters import CONTROLLER_PARAMS
 from piezo_control.core.simulation import Run, Scenario, simulate
+from piezo_control.core.tables import CONTROLLER_PARAMS
 from piezo_control.core.waveforms import Waveform
 from piezo_sim.presets import PX300_AMPLIFIER_GAIN, PX300_SENSOR_GAIN, Preset, get_preset
 from piezo_sim.stage import Stage

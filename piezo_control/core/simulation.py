@@ -5,7 +5,7 @@ controller with the reference at t_k; the command u_k is held by the plant over 
 
 The loop over the samples is one compiled kernel (:func:`closed_loop`) of the functions the
 nodes call through Stage and Controller (piezo_sim.stage, signal_chain, lugre;
-piezo_control.core.control_laws, waveforms); a batch runs that kernel once per scenario.
+piezo_control.core.controller, laws, waveforms); a batch runs that kernel once per scenario.
 """
 
 from __future__ import annotations
@@ -15,18 +15,18 @@ import os
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
-from typing import Any
 
 import numpy as np
 
-from piezo_control.core.control_laws import (
-    STATE_FIELDS,
+from piezo_control.core.controller import (
     ControlGains,
     Controller,
     ControllerState,
     controller_step,
     state_values,
 )
+from piezo_control.core.interface import STATE_FIELDS
+from piezo_control.core.load_schedule import LoadSteps, load_at
 from piezo_control.core.parameters import Value
 from piezo_control.core.waveforms import ReferencePoint, Waveform, WaveShape, reference_point
 from piezo_sim.jit import compiled, compiled_nogil
@@ -45,7 +45,7 @@ class Scenario:
     waveform: Waveform
     duration: float  # [s]
     period: float = 1e-3  # [s]
-    load_steps: Sequence[tuple[float, float]] = ()  # (time [s], load force [N]) from then on
+    load_steps: LoadSteps = ()  # (time [s], load force [N]) from then on
     seed: int = 0
 
     @property
@@ -66,14 +66,6 @@ class Run:
 
 
 COLUMNS = 3 + len(STATE_FIELDS)  # reference, measurement, command, controller_state
-
-
-def load_at(load_steps: Sequence[tuple[float, float]], t: Any) -> Any:
-    """The load [N] at time t [s] (t a float, or an array of times: the loads at each)."""
-    force: Any = 0.0
-    for start, value in load_steps:
-        force = np.where(t >= start - 1e-12, value, force)
-    return force
 
 
 def sensor_noise(scenario: Scenario) -> np.ndarray:
@@ -103,7 +95,7 @@ def closed_loop(
             loop = controller_step(gains, loop, reference, measured, period)
             u = loop.command
             out[0, k] = reference.position
-            values = state_values(gains.adaptive_mode, loop)
+            values = state_values(gains, loop)
             for j in range(len(values)):
                 out[3 + j, k] = values[j]
         else:

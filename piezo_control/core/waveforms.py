@@ -34,13 +34,19 @@ class ReferencePoint(NamedTuple):
     acceleration: float
 
     def extrapolated(self, dt: float) -> ReferencePoint:
-        """The point dt seconds later by its second-order Taylor expansion (a reference that
-        arrives at a lower rate than the samples, or between them, is advanced to the sample)."""
-        return ReferencePoint(
-            self.position + dt * (self.velocity + 0.5 * dt * self.acceleration),
-            self.velocity + dt * self.acceleration,
-            self.acceleration,
-        )
+        """The point dt seconds later (:func:`extrapolated`)."""
+        return extrapolated(self, dt)
+
+
+@compiled
+def extrapolated(point: ReferencePoint, dt: float) -> ReferencePoint:
+    """The point dt seconds later by its second-order Taylor expansion (a reference that
+    arrives at a lower rate than the samples, or between them, is advanced to the sample)."""
+    return ReferencePoint(
+        point.position + dt * (point.velocity + 0.5 * dt * point.acceleration),
+        point.velocity + dt * point.acceleration,
+        point.acceleration,
+    )
 
 
 @compiled

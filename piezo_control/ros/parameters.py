@@ -1,10 +1,12 @@
-"""ROS parameters from the core's ParamSpec tables: descriptors, and atomic validated sets."""
+"""ROS parameters of the core's typed configurations: descriptors from their ParamSpec tables,
+and set requests passed to the core, which validates and applies each set atomically."""
 
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
+from typing import Any, TypeVar
 
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -15,9 +17,11 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from piezo_control.core.parameters import ParamSpec, Value, validated
+from piezo_control.core.parameters import Config, ParamSpec, table
 
 _INT64_MAX = 2**63 - 1
+
+C = TypeVar("C", bound=Config)
 
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
@@ -40,34 +44,27 @@ def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     return desc
 
 
-class ParameterBinding:
-    """Declares a ParamSpec table on a node and applies changes atomically, or refuses them.
+def declare_parameters(node: Node, config: type[C]) -> C:
+    """Declare the parameters of a Config on ``node`` and return the launch configuration
+    (launch values, -p or --params-file, may set read-only parameters); ValueError naming a
+    bad one."""
+    specs = table(config)
+    for spec in specs.values():
+        node.declare_parameter(spec.name, spec.default, descriptor(spec))
+    return config.of({name: node.get_parameter(name).value for name in specs})
 
-    ``apply(changes)`` receives the validated changes of one set request (all of an atomic set)
-    and must either take all of them or raise ValueError having changed nothing; the request is
-    then refused with that reason and the stored parameters stay as they were.
-    """
 
-    def __init__(
-        self, node: Node, table: Mapping[str, ParamSpec],
-        apply: Callable[[dict[str, Value]], None],
-    ) -> None:
-        self._table = table
-        self._apply = apply
-        for spec in table.values():
-            node.declare_parameter(spec.name, spec.default, descriptor(spec))
-        # Launch-time values (-p, --params-file) may set read-only parameters; still validated.
-        self.values: dict[str, Value] = validated(
-            table, {name: node.get_parameter(name).value for name in table}, allow_read_only=True
-        )
-        # Registered after declaring: rclpy also runs these callbacks for declarations.
-        node.add_on_set_parameters_callback(self._on_set)
+def accept_parameter_sets(node: Node, configure: Callable[[dict[str, Any]], None]) -> None:
+    """From now on each set request goes to ``configure`` (the runtime's: it validates in the
+    core), which takes all of its changes (an atomic set) or raises ValueError having changed
+    nothing; the request is then refused with that reason and ROS keeps the values it had."""
 
-    def _on_set(self, parameters: Sequence[Parameter]) -> SetParametersResult:
+    def on_set(parameters: Sequence[Parameter]) -> SetParametersResult:
         try:
-            changes = validated(self._table, {p.name: p.value for p in parameters})
-            self._apply(changes)
+            configure({p.name: p.value for p in parameters})
         except ValueError as error:
             return SetParametersResult(successful=False, reason=str(error))
-        self.values.update(changes)
         return SetParametersResult(successful=True)
+
+    # After declaring: rclpy also runs these callbacks for declarations.
+    node.add_on_set_parameters_callback(on_set)

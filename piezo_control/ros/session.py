@@ -29,8 +29,10 @@ from std_srvs.srv import Trigger
 
 from piezo_control.bags.runs import read_run
 from piezo_control.core import interface
-from piezo_control.core.parameters import CONTROLLER_PARAMS, ParamSpec
-from piezo_control.core.simulation import Run, Scenario, load_at
+from piezo_control.core.load_schedule import format_load_schedule, load_at
+from piezo_control.core.parameters import ParamSpec
+from piezo_control.core.simulation import Run, Scenario
+from piezo_control.core.tables import CONTROLLER_PARAMS, PlantConfig
 from piezo_control.ros.client import RosClient
 from piezo_control.ros.lockstep import LATCHED, EpisodeSummary
 from piezo_control.ros.processes import start_node, stop, write_params_file
@@ -53,13 +55,11 @@ PER_SAMPLE_TOPICS = tuple(f"/{topic}" for topic in interface.PER_SAMPLE_TOPICS)
 
 def plant_parameters(scenario: Scenario) -> dict[str, Any]:
     """The plant parameters that rebuild ``scenario``'s plant; ValueError if none do."""
-    from piezo_control.ros.nodes.plant import build_preset
-
     preset = scenario.preset
     sensor = preset.chain.sensor
     values: dict[str, Any] = {"preset": preset.name, "signal_chain": sensor is not None,
                               "sensor_noise": sensor.noise_std if sensor is not None else 0.0}
-    if build_preset(values) != preset:
+    if PlantConfig.of(values).model() != preset:
         raise ValueError(f"preset {preset.name!r} is changed in ways plant parameters cannot"
                          " express (only signal_chain and sensor_noise)")
     return {**values, "rate": 1.0 / scenario.period, **plant_run_parameters(scenario)}
@@ -68,7 +68,7 @@ def plant_parameters(scenario: Scenario) -> dict[str, Any]:
 def plant_run_parameters(scenario: Scenario) -> dict[str, Any]:
     """What may change between two runs of one plant process."""
     return {"seed": scenario.seed,
-            "load_schedule": " ".join(f"{t!r}:{f!r}" for t, f in scenario.load_steps),
+            "load_schedule": format_load_schedule(scenario.load_steps),
             "lockstep_duration": scenario.duration}
 
 

@@ -32,25 +32,13 @@ from rclpy.topic_endpoint_info import TopicEndpointInfo
 from std_srvs.srv import Trigger
 
 from piezo_control.bags.writer import BagWriter, format_qos
-from piezo_control.core import interface
-from piezo_control.core.parameters import ParamSpec, Value, spec_table
+from piezo_control.core.tables import RecorderConfig
 from piezo_control.ros.executor import PiezoNode, StopFlag
 from piezo_control.ros.executor import main as run_nodes
-from piezo_control.ros.parameters import ParameterBinding
+from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters
 
 DISCOVERY_PERIOD = 0.5  # [s] how often the graph is checked for topics not yet recorded
 POLL_PERIOD = 0.1  # [s] how often an idle chunk is checked for its age (see BagWriter.poll)
-
-RECORDER_PARAMS = spec_table([
-    ParamSpec("output", "", "",
-              "bag directory; empty: recording_<YYYY_MM_DD-HH_MM_SS>; a new value closes the"
-              " current bag and records on in the new one"),
-    ParamSpec("topics", list(interface.LOOP_TOPICS), "",  # type: ignore[arg-type]
-              "topics to record; relative names resolve in the node's namespace",
-              read_only=True),
-    ParamSpec("qos_depth", 1000, "", "history depth of each subscription (messages)",
-              1, 100000, read_only=True),
-])
 
 
 def message_class(msgtype: str) -> type:
@@ -92,13 +80,13 @@ def subscription_qos(publishers: Sequence[TopicEndpointInfo], depth: int) -> QoS
 class RecorderNode(PiezoNode):
     def __init__(self) -> None:
         super().__init__("recorder")
-        self.params = ParameterBinding(self, RECORDER_PARAMS, self._apply)
-        values = self.params.values
-        self.wanted = [self.resolve_topic_name(str(name)) for name in values["topics"]]
-        self.depth = int(values["qos_depth"])
+        self.config = declare_parameters(self, RecorderConfig)
+        accept_parameter_sets(self, self._apply)
+        self.wanted = [self.resolve_topic_name(name) for name in self.config.topics]
+        self.depth = self.config.qos_depth
         # topic -> BagWriter.add_topic's arguments, for the next bag when output changes
         self.recorded: dict[str, tuple[str, str, str]] = {}
-        self.writer = self._open(str(values["output"]))  # run_nodes: message, exit 2
+        self.writer = self._open(self.config.output)  # run_nodes: message, exit 2
         self.cpu_start = time.process_time()
         self.create_timer(DISCOVERY_PERIOD, self._discover)
         self.create_timer(POLL_PERIOD, lambda: self.writer.poll())
@@ -116,12 +104,14 @@ class RecorderNode(PiezoNode):
             writer.add_topic(topic, *info)
         return writer
 
-    def _apply(self, changes: dict[str, Value]) -> None:
+    def _apply(self, changes: dict[str, Any]) -> None:
+        config = self.config.with_changes(changes)  # ValueError: refused, nothing changed
         if "output" in changes:
-            writer = self._open(str(changes["output"]))
+            writer = self._open(config.output)
             self._close(self.writer)
             self.writer = writer
             self.get_logger().info(f"recording to {writer.path}")
+        self.config = config
 
     def _on_message_counts(self, request: Trigger.Request,
                            response: Trigger.Response) -> Trigger.Response:

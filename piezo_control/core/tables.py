@@ -1,0 +1,151 @@
+"""Every node's parameters: the ParamSpec tables the nodes declare, the docs list
+(tools/param_tables.py) and the core validates with, and the typed configurations of the plant,
+the reference generator and the recorder. The controller's configuration is composed of its
+laws' (piezo_control.core.controller).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+from piezo_control.core import interface
+from piezo_control.core.controller import CONTROLLER_PARAMS, ControllerConfig
+from piezo_control.core.load_schedule import parse_load_schedule
+from piezo_control.core.parameters import Config, ParamSpec, parameter, table
+from piezo_control.core.waveforms import DEFAULT_EDGE_TIME, WAVEFORMS, Waveform
+from piezo_sim.presets import PRESETS, Preset, get_preset
+
+
+class ClockMode(StrEnum):
+    REALTIME = "realtime"  # sample on the wall clock
+    LOCKSTEP = "lockstep"  # publish /clock, step on each command (piezo_control.ros.lockstep)
+
+
+class LockstepStart(StrEnum):
+    ON_PEERS = "on_peers"  # one episode once the peers are matched
+    ON_REQUEST = "on_request"  # one per ~/run_episode call
+
+
+@dataclass(frozen=True)
+class PlantConfig(Config):
+    preset: str = parameter("px300", "", "plant model", choices=tuple(sorted(PRESETS)),
+                            read_only=True)
+    rate: float = parameter(1000.0, "Hz", "sample rate of the simulation and of displacement",
+                            1.0, 1e5, read_only=True)
+    load_force: float = parameter(0.0, "N", "external load F_L of eq. (5)", -50.0, 50.0)
+    signal_chain: bool = parameter(
+        True, "", "simulate D/A, amplifier, sensor and A/D; false: command = actuator volts",
+        read_only=True)
+    sensor_noise: float = parameter(0.0, "V", "white sensor noise, standard deviation", 0.0,
+                                    5.0, read_only=True)
+    seed: int = parameter(0, "", "seed of the sensor noise (taken at start and at each reset)",
+                          0, 2**31 - 1)
+    wait_for_controller: bool = parameter(
+        True, "", "realtime: start sampling once a voltage_command has arrived (a waiting"
+        " controller repeats its safe output); a plant (re)started into a running loop would"
+        " otherwise let the controller wind up against a stage its commands do not reach yet",
+        read_only=True)
+    command_timeout: float = parameter(
+        0.1, "s", "watchdog: no voltage_command for this long and the stage gets 0 V (WARN)",
+        1e-3, 60.0, read_only=True)
+    clock_mode: ClockMode = parameter(
+        ClockMode.REALTIME, "",
+        "realtime: sample on the wall clock; lockstep: publish /clock, step on each command",
+        read_only=True)
+    lockstep_timeout: float = parameter(
+        1.0, "s", "lockstep: longest wait for a command before stepping with the held one"
+        " (counted)", 1e-3, 3600.0, read_only=True)
+    lockstep_start: LockstepStart = parameter(
+        LockstepStart.ON_PEERS, "", "lockstep: on_peers: one episode once the peers are matched;"
+        " on_request: one per ~/run_episode call, the stage reset and sim time from 0 each time",
+        read_only=True)
+    lockstep_duration: float = parameter(
+        0.0, "s", "lockstep: sim time of an episode (read at its start); on_peers: the node exits"
+        " after it, 0: no end", 0.0, 1e6)
+    lockstep_subscribers: int = parameter(
+        1, "", "lockstep: displacement subscriptions (controller, recorders) to wait for first",
+        1, 100, read_only=True)
+    load_schedule: str = parameter(
+        "", "", "load steps 'TIME:FORCE ...' [s:N] on the plant's sample time; overrides"
+        " load_force from each TIME on (taken at start and at each reset)")
+    timing_output: str = parameter(
+        "", "", "benchmarks: write sample and command arrival times to this .npz at exit",
+        read_only=True)
+    load_steps: list[tuple[float, float]] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        # the dataclass is frozen; a malformed schedule is refused here
+        object.__setattr__(self, "load_steps", parse_load_schedule(self.load_schedule))
+
+    @property
+    def period(self) -> float:
+        return 1.0 / self.rate
+
+    @property
+    def episode_samples(self) -> int:
+        """The samples of one lockstep episode of ``lockstep_duration``."""
+        return round(self.lockstep_duration * self.rate)
+
+    def model(self) -> Preset:
+        """The stage model: the preset, without its signal chain or with sensor noise."""
+        preset = get_preset(self.preset)
+        if not self.signal_chain:
+            preset = preset.without_chain()
+        if self.sensor_noise > 0.0:
+            preset = preset.with_sensor_noise(self.sensor_noise)
+        return preset
+
+
+@dataclass(frozen=True)
+class ReferenceConfig(Config):
+    waveform: str = parameter("sine", "", "reference shape", choices=WAVEFORMS)
+    amplitude: float = parameter(0.0, "m", "half the peak-to-peak excursion", -1.0, 1.0)
+    offset: float = parameter(0.0, "m", "centre of the excursion, from the sensor's zero", -1.0,
+                              1.0)
+    frequency: float = parameter(1.0, "Hz", "repetition frequency", 0.0, 1e4)
+    edge_time: float = parameter(DEFAULT_EDGE_TIME, "s",
+                                 "duration of a smoothed square edge or corner", 0.0, 10.0)
+    # 1 kHz by default: the controller advances each reference to its sample by its
+    # derivatives, which a square edge's jerk makes wrong over a few milliseconds.
+    rate: float = parameter(
+        1000.0, "Hz", "publication rate in real time (the controller advances each reference to"
+        " its sample by its derivatives); under sim time every /clock tick is answered", 1.0,
+        1e5, read_only=True)
+    wave: Waveform = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        # Checks combinations one value cannot, e.g. edge_time against half the period.
+        object.__setattr__(self, "wave", Waveform(self.waveform, self.amplitude, self.offset,
+                                                  self.frequency, self.edge_time))
+
+    @property
+    def period(self) -> float:
+        return 1.0 / self.rate
+
+
+@dataclass(frozen=True)
+class RecorderConfig(Config):
+    output: str = parameter(
+        "", "", "bag directory; empty: recording_<YYYY_MM_DD-HH_MM_SS>; a new value closes the"
+        " current bag and records on in the new one")
+    topics: list[str] = parameter(list(interface.LOOP_TOPICS), "",
+                                  "topics to record; relative names resolve in the node's"
+                                  " namespace", read_only=True)
+    qos_depth: int = parameter(1000, "", "history depth of each subscription (messages)", 1,
+                               100000, read_only=True)
+
+
+PLANT_PARAMS = table(PlantConfig)
+REFERENCE_PARAMS = table(ReferenceConfig)
+RECORDER_PARAMS = table(RecorderConfig)
+
+# Each node's table, in the order the docs list them.
+NODE_PARAMS: dict[str, dict[str, ParamSpec]] = {
+    "plant": PLANT_PARAMS, "reference_generator": REFERENCE_PARAMS,
+    "controller": CONTROLLER_PARAMS, "recorder": RECORDER_PARAMS,
+}
+
+__all__ = ["CONTROLLER_PARAMS", "ControllerConfig", "PlantConfig", "ReferenceConfig",
+           "RecorderConfig", "ClockMode", "LockstepStart", "PLANT_PARAMS", "REFERENCE_PARAMS",
+           "RECORDER_PARAMS", "NODE_PARAMS"]
