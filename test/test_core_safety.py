@@ -1,5 +1,6 @@
-"""Core tests of piezo_control.core.safety: watchdogs, sample checks and drop counts, the safe
-output and the bumpless resume after an outage, on the offline PX300 stage (no ROS)."""
+"""Core tests of piezo_control.core.safety and the controller runtime's use of it: watchdogs,
+sample checks and drop counts, the safe output and the bumpless resume after an outage, on the
+offline PX300 stage (no ROS)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import numpy as np
 import pytest
 from ros_helpers import demo_params
 
-from piezo_control.core.control_laws import Controller
+from piezo_control.core.controller_runtime import ControllerRuntime
 from piezo_control.core.safety import (
     DUPLICATE,
     EMPTY,
@@ -20,17 +21,38 @@ from piezo_control.core.safety import (
     WARN,
     WRONG_JOINT,
     CommandInput,
-    DisplacementInput,
+    DisplacementChecks,
     Watchdog,
     joint_value,
 )
-from piezo_control.core.waveforms import ReferencePoint
 from piezo_sim.presets import PX300
 from piezo_sim.stage import Stage
 
 DT = 1e-3
 MS = 1_000_000  # [ns]
 GAINS = demo_params()["controller"]
+
+
+class Clock:
+    """The runtime's clock, set by the test [s]."""
+
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def realtime(values: dict | None = None, **options) -> tuple[ControllerRuntime, Clock]:
+    """A real-time controller runtime whose commands are heard, on a clock of the test's."""
+    clock = Clock()
+    options = {"sim_time": False, "listening": lambda: True, **options}
+    return ControllerRuntime.of({"period": DT, **(values or {})}, clock=clock, **options), clock
+
+
+def reference(stamp_ns: int, position: float) -> tuple:
+    """A reference message's (stamp, names, (positions, velocities, accelerations))."""
+    return stamp_ns, ["stage"], ((position,), (0.0,), (0.0,))
 
 
 def test_watchdog_arms_on_the_first_input_and_trips_once_per_outage():
@@ -57,21 +79,38 @@ def test_joint_value(names, values, expected):
     assert joint_value(names, values, "stage") == expected
 
 
+def test_displacement_checks_give_x1_and_dt_or_the_reason():
+    checks = DisplacementChecks("stage", DT)
+    assert checks.accept(["stage"], [1e-6], 10 * MS, False) == (1e-6, DT)  # first: nominal dt
+    assert checks.accept(["stage"], [math.nan], 11 * MS, False) == NON_FINITE
+    assert checks.accept(["stage"], [], 11 * MS, False) == EMPTY
+    assert checks.accept(["x"], [1e-6], 11 * MS, False) == WRONG_JOINT
+    assert checks.accept(["stage"], [1e-6], 10 * MS, False) == DUPLICATE
+    assert checks.accept(["stage"], [1e-6], 9 * MS, False) == OUT_OF_ORDER
+    assert checks.accept(["stage"], [2e-6], 12 * MS, False) == (2e-6, pytest.approx(2e-3))
+    assert checks.accept(["stage"], [2e-6], 30 * MS, False) == (2e-6, DT)  # a gap: nominal dt
+    assert checks.accept(["stage"], [3e-6], 1 * MS, True) == (3e-6, DT)  # restart: any stamp
+
+
 def test_displacement_input_drops_and_counts_each_fault():
-    inp = DisplacementInput(Controller(), "stage", timeout=0.1, period=DT)
-    assert inp.accept(["stage"], [1e-6], 10 * MS, 0.0) == (1e-6, DT)  # first: nominal dt
-    assert inp.accept(["stage"], [math.nan], 11 * MS, 0.0) is None
-    assert inp.accept(["stage"], [math.inf], 11 * MS, 0.0) is None
-    assert inp.accept(["stage"], [], 11 * MS, 0.0) is None
-    assert inp.accept(["x"], [1e-6], 11 * MS, 0.0) is None
-    assert inp.accept(["stage"], [1e-6], 10 * MS, 0.0) is None  # the same stamp again
-    assert inp.accept(["stage"], [1e-6], 9 * MS, 0.0) is None  # older
-    assert inp.accept(["stage"], [2e-6], 12 * MS, 0.0) == (2e-6, pytest.approx(2e-3))
-    assert inp.accept(["stage"], [2e-6], 30 * MS, 0.0) == (2e-6, DT)  # a gap: nominal dt
-    inp.malformed()
-    assert dict(inp.dropped) == {NON_FINITE: 2, EMPTY: 1, WRONG_JOINT: 1, DUPLICATE: 1,
-                                 OUT_OF_ORDER: 1, MALFORMED: 1}
-    report = inp.report(dropped_reference=3)
+    rt, _ = realtime()
+    rt.on_reference(*reference(0, 0.0))
+    assert rt.on_displacement(10 * MS, ["stage"], [1e-6])[0] == 10 * MS
+    assert rt.on_displacement(11 * MS, ["stage"], [math.nan]) is None
+    assert rt.on_displacement(11 * MS, ["stage"], [math.inf]) is None
+    assert rt.on_displacement(11 * MS, ["stage"], []) is None
+    assert rt.on_displacement(11 * MS, ["x"], [1e-6]) is None
+    assert rt.on_displacement(10 * MS, ["stage"], [1e-6]) is None  # the same stamp again
+    assert rt.on_displacement(9 * MS, ["stage"], [1e-6]) is None  # older
+    assert rt.on_displacement(12 * MS, ["stage"], [2e-6]) is not None
+    rt.malformed_displacement()
+    for _ in range(2):
+        rt.malformed_reference()
+    rt.on_reference(13 * MS, ["x"], ((0.0,), (), ()))  # no position for the joint
+    assert dict(rt.dropped) == {NON_FINITE: 2, EMPTY: 1, WRONG_JOINT: 1, DUPLICATE: 1,
+                                OUT_OF_ORDER: 1, MALFORMED: 1}
+    assert rt.samples == 2
+    report = rt.report()
     assert report.level == OK
     assert report.values["dropped_non_finite"] == "2"
     assert report.values["dropped_reference"] == "3"
@@ -80,21 +119,23 @@ def test_displacement_input_drops_and_counts_each_fault():
 
 def test_after_an_outage_any_stamp_restarts_the_stream():
     """A restarted plant may restart its (simulated) clock: its samples must be taken."""
-    inp = DisplacementInput(Controller(), "stage", timeout=0.1, period=DT)
-    inp.accept(["stage"], [0.0], 5000 * MS, 0.0)
-    assert inp.check(0.2)
-    assert inp.accept(["stage"], [0.0], 1 * MS, 0.3) == (0.0, DT)
-    assert inp.accept(["stage"], [0.0], 1 * MS, 0.3) is None  # then the checks apply again
+    rt, clock = realtime({"displacement_timeout": 0.1})
+    rt.on_displacement(5000 * MS, ["stage"], [0.0])
+    clock.now = 0.2
+    assert rt.check_watchdog() == 0.0
+    assert rt.on_displacement(1 * MS, ["stage"], [0.0]) is not None
+    assert rt.on_displacement(1 * MS, ["stage"], [0.0]) is None  # then the checks apply again
+    assert rt.dropped[DUPLICATE] == 1
 
 
 def test_reports_waiting_holding_and_running():
-    inp = DisplacementInput(Controller({"voltage_min": 1.0, "voltage_max": 5.0}), "stage",
-                            timeout=0.05, period=DT)
-    assert inp.report(0).level == WARN and "waiting" in inp.report(0).message
-    inp.accept(["stage"], [0.0], MS, 0.0)
-    assert inp.report(0).level == OK
-    assert inp.check(0.06)
-    report = inp.report(0)
+    rt, clock = realtime({"voltage_min": 1.0, "voltage_max": 5.0, "displacement_timeout": 0.05})
+    assert rt.report().level == WARN and "waiting" in rt.report().message
+    rt.on_displacement(MS, ["stage"], [0.0])
+    assert rt.report().level == OK
+    clock.now = 0.06
+    assert rt.check_watchdog() == 1.0
+    report = rt.report()
     # 0 V is outside [1, 5] V here: the safe output is the nearest limit
     assert report.level == WARN and "holding 1 V" in report.message
     assert report.values["displacement_timeouts"] == "1" and report.values["holding"] == "True"
@@ -103,18 +144,17 @@ def test_reports_waiting_holding_and_running():
 def closed_loop_outage(mode: str) -> tuple[np.ndarray, np.ndarray]:
     """The px300 stage held at 50 um, displacement lost for 0.5 s from t = 1 s (the plant
     drops to 0 V 0.1 s into it, the stage falls back to 0 um), then back: command, x."""
-    controller = Controller(dict(GAINS, mode=mode))
-    inp = DisplacementInput(controller, "stage", timeout=0.1, period=DT)
-    stage, reference = Stage(PX300), ReferencePoint(50e-6, 0.0, 0.0)
+    rt, clock = realtime(dict(GAINS, mode=mode, displacement_timeout=0.1))
+    stage = Stage(PX300)
     commands, positions, u = [], [], 0.0
     for k in range(2500):
-        now = k * DT
+        clock.now = k * DT
         if 1000 <= k < 1500:
-            if inp.check(now):
-                u = inp.safe_output  # the node publishes it once; the plant applies it
+            held = rt.check_watchdog()  # the node publishes it; the plant applies it
+            u = u if held is None else held
         else:
-            x1, dt = inp.accept(["stage"], [stage.measure()], k * MS, now)
-            u = inp.command(reference, x1, dt)
+            rt.on_reference(*reference(k * MS, 50e-6))
+            _, u, _ = rt.on_displacement(k * MS, ["stage"], [stage.measure()])
         commands.append(u)
         positions.append(stage.measure())
         stage.step(u, DT)

@@ -1,10 +1,9 @@
 """What the nodes do with bad input and dead peers, without ROS (the nodes only wire it up).
 
 - ``Watchdog``: an input stream is dead once nothing came for longer than its timeout.
-- ``DisplacementInput``: the controller's checks of each displacement sample (joint, finite
-  value, stamps strictly increasing), the counts of what it dropped, its watchdog, and what the
-  controller outputs: the law's command while samples flow, the safe output (0 V, within the
-  limits) once they stop, and a bumpless resume when they return.
+- ``DisplacementChecks``: the controller's checks of each displacement sample (joint, finite
+  value, stamps strictly increasing) and its dt; the controller runtime
+  (piezo_control.core.controller_runtime) counts what they drop.
 - ``CommandInput``: the plant's input: the latest finite command, 0 V once commands stop.
 - ``Report``: a node's health for diagnostic_msgs/DiagnosticStatus (level, message, counts).
 
@@ -15,23 +14,20 @@ clock the stamps run on.
 from __future__ import annotations
 
 import math
-from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
-
-from piezo_control.core.control_laws import Controller, clamp
-from piezo_control.core.waveforms import ReferencePoint
 
 OK, WARN, ERROR = 0, 1, 2  # the levels of diagnostic_msgs/DiagnosticStatus
 MAX_GAP_PERIODS = 5  # a stamp gap above this many periods (a pause, a restart) uses the nominal
 
-# Why a displacement sample is dropped (the keys of DisplacementInput.dropped).
+# Why a displacement sample is dropped (the keys of ControllerRuntime.dropped).
 WRONG_JOINT = "wrong_joint"  # the joint is not in name[]
 EMPTY = "empty"  # no position for the joint
 NON_FINITE = "non_finite"
 DUPLICATE = "duplicate_stamp"
 OUT_OF_ORDER = "out_of_order_stamp"
 MALFORMED = "malformed"  # bytes that are no JointState
+DROP_REASONS = (WRONG_JOINT, EMPTY, NON_FINITE, DUPLICATE, OUT_OF_ORDER, MALFORMED)
 
 
 @dataclass(frozen=True)
@@ -79,95 +75,44 @@ def joint_value(names: Sequence[str], values: Sequence[float], joint: str) -> fl
     """The joint's value, or the reason (WRONG_JOINT, EMPTY, NON_FINITE) it cannot be used."""
     if joint not in names:
         return WRONG_JOINT
-    index = list(names).index(joint)
+    index = names.index(joint)
     if len(values) <= index:
         return EMPTY
     value = float(values[index])
     return value if math.isfinite(value) else NON_FINITE
 
 
-class DisplacementInput:
-    """The controller's side of the displacement stream; see the module docstring.
+class DisplacementChecks:
+    """The checks of each displacement sample: the joint's value is there and finite, the
+    stamps strictly increase. ``accept`` gives (x1, dt), or the reason it drops the sample."""
 
-    ``accept`` checks one sample and gives (x1, dt) or None (dropped and counted); ``command``
-    runs the controller on an accepted sample; ``check`` says when the stream has just died, so
-    the node publishes ``safe_output`` once (the plant's own watchdog also holds 0 V).
-    """
-
-    def __init__(self, controller: Controller, joint: str, timeout: float, period: float) -> None:
-        self.controller = controller
+    def __init__(self, joint: str, period: float) -> None:
         self.joint = joint
-        self.watchdog = Watchdog(timeout)
         self.period = period
         self.previous_ns: int | None = None
-        self.dropped: Counter[str] = Counter({reason: 0 for reason in (
-            WRONG_JOINT, EMPTY, NON_FINITE, DUPLICATE, OUT_OF_ORDER, MALFORMED)})
-        self.samples = 0
-        self.resuming = False
-
-    @property
-    def safe_output(self) -> float:
-        cfg = self.controller.config
-        return clamp(0.0, float(cfg["voltage_min"]), float(cfg["voltage_max"]))
 
     def accept(self, names: Sequence[str], positions: Sequence[float], stamp_ns: int,
-               now: float) -> tuple[float, float] | None:
-        """(x1, dt) of a usable sample, else None with the reason counted in ``dropped``."""
+               restart: bool) -> tuple[float, float] | str:
+        """(x1, dt) of a usable sample, else the reason (DROP_REASONS) it is dropped. dt is the
+        stamps' difference, or the nominal period for the first sample and after a gap of over
+        MAX_GAP_PERIODS periods. ``restart``: after an outage any stamp starts the stream
+        again, as a restarted plant may restart its clock (simulated time) and its samples
+        must not all look out of order."""
         x1 = joint_value(names, positions, self.joint)
         if isinstance(x1, str):
-            self.dropped[x1] += 1
-            return None
-        # After an outage any stamp starts the stream again: a restarted plant may restart its
-        # clock (simulated time), and its samples must not all look out of order.
-        if self.previous_ns is not None and not self.watchdog.expired:
-            if stamp_ns == self.previous_ns:
-                self.dropped[DUPLICATE] += 1
-                return None
-            if stamp_ns < self.previous_ns:
-                self.dropped[OUT_OF_ORDER] += 1
-                return None
+            return x1
+        continuing = self.previous_ns is not None and not restart
         dt = self.period
-        if self.previous_ns is not None and not self.watchdog.expired:
+        if continuing:
+            if stamp_ns == self.previous_ns:
+                return DUPLICATE
+            if stamp_ns < self.previous_ns:
+                return OUT_OF_ORDER
             gap = (stamp_ns - self.previous_ns) * 1e-9
             if gap <= MAX_GAP_PERIODS * self.period:
                 dt = gap
         self.previous_ns = stamp_ns
-        self.resuming = self.watchdog.feed(now) or self.resuming
         return x1, dt
-
-    def malformed(self) -> None:
-        """A message that is no JointState (bytes no parser reads): counted, nothing else."""
-        self.dropped[MALFORMED] += 1
-
-    def unheard(self) -> None:
-        """An accepted sample whose command would reach no one (no subscriber of the commands
-        yet): the law does not run on it, and the first command heard resumes from the safe
-        output as after an outage, so nothing winds up against a stage it does not drive."""
-        self.resuming = True
-
-    def command(self, reference: ReferencePoint, x1: float, dt: float) -> float:
-        """The command for an accepted sample; the first after an outage resumes bumplessly
-        from the safe output the node published."""
-        if self.resuming:
-            self.controller.resume_from(self.safe_output, reference, x1)
-            self.resuming = False
-        self.samples += 1
-        return self.controller.step(reference, x1, dt)
-
-    def check(self, now: float) -> bool:
-        return self.watchdog.check(now)
-
-    @property
-    def holding(self) -> bool:
-        """No displacement yet, or none for longer than the timeout: the output is the safe one."""
-        return self.watchdog.waiting or self.watchdog.expired
-
-    def report(self, dropped_reference: int) -> Report:
-        total = sum(self.dropped.values()) + dropped_reference
-        values = {"samples": str(self.samples), "dropped_reference": str(dropped_reference),
-                  **{f"dropped_{reason}": str(n) for reason, n in self.dropped.items()}}
-        return watched_report(self.watchdog, "displacement", self.safe_output, values,
-                              f"running; {total} messages dropped in all")
 
 
 class CommandInput:

@@ -27,13 +27,12 @@ reference generator take a /clock that goes back to 0 as a new run.
 Without a timeout every sample gets the command computed from it, whatever the load of the
 machine, so a run equals the offline core's (piezo_control.core.simulation) and repeats exactly.
 A command that arrives after its timeout is taken as the next sample's (Float64 carries no
-stamp to tell), so a run with timeouts is neither: ros_session treats it as failed.
+stamp to tell), so a run with timeouts is neither: piezo_control.ros.session treats it as failed.
 """
 
 from __future__ import annotations
 
 import time
-from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -44,11 +43,9 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from piezo_control.core.interface import STREAM_DEPTH
-from piezo_control.core.waveforms import ReferencePoint
 from piezo_control.ros.executor import StopFlag
 
-SETTLE = 1.0  # [s] after the plant's links match: the readers must match the writers too (0.5 s
-#             left a late recorder without the first 109 samples once)
+SETTLE = 1.0  # [s] after the plant's links match: the readers must match the writers too
 POLL = 0.01  # [s] spin timeout while waiting for peers
 # [s] while sample 0's command is awaited, /clock is repeated this often: a reference generator
 # whose /clock link matched late (graph counts run ahead of matching) still gets its tick.
@@ -67,7 +64,8 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 
 @dataclass(frozen=True)
 class EpisodeSummary:
-    """How one lockstep episode went: what ros_session checks before it trusts a run."""
+    """How one lockstep episode went: what a session (piezo_control.ros.session) checks before
+    it trusts a run."""
 
     episode: int  # 1, 2, ... per plant process
     samples: int
@@ -94,7 +92,8 @@ class EpisodeSummary:
 class LockstepLoop:
     """Calls ``tick(k, stamp)`` with stamp t_k = k T on sim time, each once ``answered()``.
 
-    The same contract as DeadlineLoop (piezo_control.ros.executor), so the plant's tick serves both clocks.
+    The same contract as DeadlineLoop (piezo_control.ros.executor), so the plant's tick serves
+    both clocks.
     ``on_request=False``: one episode of ``samples`` once the peers are matched, then ``run``
     returns (``samples`` = 0: until stopped). ``on_request=True``: an episode per
     ``request(samples)``, until stopped (the caller resets what the episode starts from).
@@ -201,29 +200,3 @@ class LockstepLoop:
             self.node.get_logger().warning(
                 f"lockstep: no command for sample {k - 1} within {self.timeout} s; stepping with"
                 f" the held command ({self.timeouts} timeouts so far)")
-
-
-class ReferenceBuffer:
-    """References by stamp, for the controller under sim time: sample t_k takes reference t_k.
-
-    ``ready(t)`` once a reference stamped t or later is in; ``take(t)`` gives the latest stamped
-    at or before t, advanced to t (the exact one in lockstep), and forgets the older ones.
-    References come in stamp order (one publisher), so a deque suffices.
-    """
-
-    def __init__(self, depth: int = STREAM_DEPTH) -> None:
-        self._items: deque[tuple[int, ReferencePoint]] = deque(maxlen=depth)
-
-    def add(self, stamp_ns: int, point: ReferencePoint) -> None:
-        self._items.append((stamp_ns, point))
-
-    def ready(self, stamp_ns: int) -> bool:
-        return bool(self._items) and self._items[-1][0] >= stamp_ns
-
-    def take(self, stamp_ns: int) -> ReferencePoint:
-        """The latest reference at or before ``stamp_ns``, advanced to it (unchanged when the
-        stamps match, as in lockstep at the plant's rate)."""
-        while len(self._items) > 1 and self._items[1][0] <= stamp_ns:
-            self._items.popleft()
-        stamp, point = self._items[0]
-        return point if stamp == stamp_ns else point.extrapolated(max(stamp_ns - stamp, 0) * 1e-9)

@@ -1,0 +1,259 @@
+"""The controller node's decisions, without ROS, as control_toolbox's PidROS wraps its Pid: the
+node converts messages and calls this; this owns the law and everything around it.
+
+One sample's path (:meth:`ControllerRuntime.on_displacement`):
+
+1. under sim time (lockstep) a sample whose reference has not come yet waits for it
+   (``pending``; :meth:`~ControllerRuntime.on_reference` releases it);
+2. the checks (:class:`~piezo_control.core.safety.DisplacementChecks`): a dropped sample is
+   counted by reason in ``dropped`` and changes nothing else;
+3. the displacement watchdog is fed; while no one subscribes to the commands yet, the output is
+   the safe one and the law waits (it would wind up against a stage it does not drive);
+4. the reference: sim time, the one of the sample's stamp (:class:`ReferenceBuffer`); real
+   time, the latest one advanced to the sample, by at most MAX_EXTRAPOLATION; none yet, the
+   stage held where the first sample found it;
+5. after an outage the law resumes bumplessly from the safe output it held;
+6. the law's step: (stamp, command, controller_state values) for the node to publish.
+
+What the law computes, and the output path after it to the clamp into the limits, is the
+compiled step's (:func:`piezo_control.core.controller.controller_step`); this decides which
+samples and references reach it, and what is output when none can. Every drop passes through
+``_drop`` and every event for the log through ``log``.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections import Counter, deque
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+from piezo_control.core.controller import Controller, ControllerConfig
+from piezo_control.core.interface import JOINT, STREAM_DEPTH
+from piezo_control.core.safety import (
+    DROP_REASONS,
+    MALFORMED,
+    DisplacementChecks,
+    Report,
+    Watchdog,
+    watched_report,
+)
+from piezo_control.core.waveforms import ReferencePoint, extrapolated
+
+# A reference older than this is held, not extrapolated further: its generator has stopped or
+# stalled, and a square edge's jerk makes long extrapolations wrong.
+MAX_EXTRAPOLATION = 0.002  # [s]
+
+Point = tuple[float, float, float]  # xm [m], xm' [m/s], xm'' [m/s^2]
+Sample = tuple[int, Sequence[str], Sequence[float]]  # stamp [ns], name[], position[]
+Output = tuple[int, float, tuple[float, ...]]  # stamp [ns], command [V], controller_state values
+Log = Callable[[int, str], None]  # (logging level, message)
+
+
+def _ignore(level: int, message: str) -> None:
+    pass
+
+
+class ReferenceBuffer:
+    """References by stamp, for the controller under sim time: sample t_k takes reference t_k.
+
+    ``ready(t)`` once a reference stamped t or later is in; ``take(t)`` gives the latest stamped
+    at or before t with how far to advance it to t (0 in lockstep), and forgets the older ones.
+    References come in stamp order (one publisher), so a deque suffices.
+    """
+
+    def __init__(self, depth: int = STREAM_DEPTH) -> None:
+        self._items: deque[tuple[int, Point]] = deque(maxlen=depth)
+
+    def add(self, stamp_ns: int, point: Point) -> None:
+        self._items.append((stamp_ns, point))
+
+    def ready(self, stamp_ns: int) -> bool:
+        return bool(self._items) and self._items[-1][0] >= stamp_ns
+
+    def take(self, stamp_ns: int) -> tuple[Point, float]:
+        """(the latest reference at or before ``stamp_ns``, the seconds from it to the stamp)."""
+        while len(self._items) > 1 and self._items[1][0] <= stamp_ns:
+            self._items.popleft()
+        stamp, point = self._items[0]
+        return point, max(stamp_ns - stamp, 0) * 1e-9
+
+
+def joint_reference(names: Sequence[str], point: Sequence[Sequence[float]],
+                    joint: str) -> Point | None:
+    """The joint's (xm, xm', xm'') of a trajectory point's (positions, velocities,
+    accelerations), or () for no point; None without a finite position for the joint. A
+    velocity or acceleration left empty (positions only) is 0."""
+    if joint not in names or not point:
+        return None
+    index = names.index(joint)
+    positions, velocities, accelerations = point
+    if len(positions) <= index:
+        return None
+    reference = (float(positions[index]), _component(velocities, index),
+                 _component(accelerations, index))
+    return reference if all(map(math.isfinite, reference)) else None
+
+
+def _component(values: Sequence[float], index: int) -> float:
+    return float(values[index]) if len(values) > index else 0.0
+
+
+class ControllerRuntime:
+    """Everything the controller node decides (see the module docstring).
+
+    ``sim_time``: the node runs on sim time (lockstep). ``clock``: seconds of the clock the
+    displacement watchdog runs on (the node's clock under sim time, where a paused plant stops
+    time; the monotonic clock otherwise). ``listening``: whether voltage_command has a
+    subscriber, asked only until it has. ``log`` receives what the node should log, once per
+    event. ``joint``: the joint whose displacement and reference are taken.
+    """
+
+    def __init__(self, config: ControllerConfig, *, sim_time: bool,
+                 clock: Callable[[], float], listening: Callable[[], bool],
+                 log: Log = _ignore, joint: str = JOINT) -> None:
+        self.law = Controller(config)
+        self.sim_time = sim_time
+        self.clock = clock
+        self.listening = listening
+        self.log = log
+        self.joint = joint
+        # In lockstep the plant's links match first: its commands are heard from the start.
+        self.heard = sim_time
+        self._start()
+
+    @classmethod
+    def of(cls, values: Mapping[str, Any] | None = None, **options: Any) -> ControllerRuntime:
+        """A runtime of parameter values over the defaults (as at launch)."""
+        return cls(ControllerConfig.of(values), **options)
+
+    def _start(self) -> None:
+        """Counters, checks, watchdog and references as at start."""
+        config = self.law.config
+        self.checks = DisplacementChecks(self.joint, config.period)
+        self.watchdog = Watchdog(config.displacement_timeout)
+        self.dropped: Counter[str] = Counter(dict.fromkeys(DROP_REASONS, 0))
+        self.dropped_reference = 0
+        self.samples = 0  # the samples the law ran on
+        self.resuming = False  # the next sample the law runs on resumes from the safe output
+        self.reference: Point | None = None  # the latest (real time)
+        self.reference_stamp_ns = 0
+        self.references = ReferenceBuffer()  # by stamp (sim time)
+        self.pending: Sample | None = None
+
+    @property
+    def config(self) -> ControllerConfig:
+        return self.law.config
+
+    @property
+    def safe_output(self) -> float:
+        return self.law.config.safe_output
+
+    @property
+    def holding(self) -> bool:
+        """No displacement yet, or none for longer than the timeout: the output is the safe one."""
+        return self.watchdog.waiting or self.watchdog.expired
+
+    def configure(self, changes: Mapping[str, Any]) -> None:
+        """One parameter set, all or nothing: ValueError says why it is refused."""
+        self.law.configure(changes)
+
+    def reset(self) -> None:
+        """A new run: integrator, estimates, references and counters as at start."""
+        self.law.reset()
+        self._start()
+
+    def on_reference(self, stamp_ns: int, names: Sequence[str],
+                     point: Sequence[Sequence[float]]) -> Output | None:
+        """A reference message's (stamp, joint names, (positions, velocities,
+        accelerations)); under sim time the output of the sample it releases, if one waited."""
+        reference = joint_reference(names, point, self.joint)
+        if reference is None:
+            self.dropped_reference += 1
+            return None
+        self.reference, self.reference_stamp_ns = reference, stamp_ns
+        if not self.sim_time:
+            return None
+        self.references.add(stamp_ns, reference)
+        if self.pending is None or not self.references.ready(self.pending[0]):
+            return None
+        pending, self.pending = self.pending, None
+        return self._sample(*pending)
+
+    def malformed_reference(self) -> None:
+        """Bytes no trajectory parser reads: counted with the unusable references."""
+        self.dropped_reference += 1
+
+    def on_displacement(self, stamp_ns: int, names: Sequence[str],
+                        positions: Sequence[float]) -> Output | None:
+        """A displacement message's (stamp, names, positions): what to publish, or None."""
+        if self.sim_time and not self.references.ready(stamp_ns):
+            self.pending = (stamp_ns, names, positions)  # its reference is on the way
+            return None
+        return self._sample(stamp_ns, names, positions)
+
+    def malformed_displacement(self) -> None:
+        """Bytes no JointState parser reads: counted, nothing else."""
+        self._drop(MALFORMED)
+
+    def _drop(self, reason: str) -> None:
+        self.dropped[reason] += 1
+
+    def _sample(self, stamp_ns: int, names: Sequence[str],
+                positions: Sequence[float]) -> Output | None:
+        checked = self.checks.accept(names, positions, stamp_ns, self.watchdog.expired)
+        if isinstance(checked, str):
+            self._drop(checked)
+            return None
+        x1, dt = checked
+        self.resuming = self.watchdog.feed(self.clock()) or self.resuming
+        if not self.heard and not self._hear():
+            return stamp_ns, self.safe_output, self.law.state_values()
+        if self.reference is None:  # a fixed target: the integrator and estimates cannot drift
+            self.reference, self.reference_stamp_ns = (x1, 0.0, 0.0), stamp_ns
+        if self.sim_time:
+            reference, ahead = self.references.take(stamp_ns)
+        else:
+            reference = self.reference
+            ahead = min(max((stamp_ns - self.reference_stamp_ns) * 1e-9, 0.0), MAX_EXTRAPOLATION)
+        if self.resuming:
+            if ahead != 0.0:
+                reference, ahead = tuple(extrapolated(ReferencePoint(*reference), ahead)), 0.0
+            self.law.resume_from(self.safe_output, reference, x1)
+            self.resuming = False
+        self.samples += 1
+        command = self.law.step(reference, x1, dt, ahead)
+        return stamp_ns, command, self.law.state_values()
+
+    def _hear(self) -> bool:
+        """Whether voltage_command has a subscriber now; until it has, each sample is held at
+        the safe output and the first one heard resumes from it, as after an outage."""
+        self.heard = self.listening()
+        if self.heard:
+            self.log(logging.INFO, "voltage_command has a subscriber: the law runs")
+            return True
+        if not self.resuming:  # the first such sample
+            self.log(logging.INFO, "no subscriber of voltage_command yet: holding"
+                     f" {self.safe_output:g} V, the law waits")
+        self.resuming = True
+        return False
+
+    def check_watchdog(self) -> float | None:
+        """The command to publish now, if any: the safe output once when displacement has just
+        stopped; in real time also for as long as none comes (before the first sample too): a
+        plant (re)started into the loop samples only once it hears a command. Under sim time
+        once only, as a stopped clock means nothing is late."""
+        stopped = self.watchdog.check(self.clock())
+        if stopped:
+            self.log(logging.WARNING, self.report().message)
+        if stopped or (not self.sim_time and self.holding):
+            return self.safe_output
+        return None
+
+    def report(self) -> Report:
+        total = sum(self.dropped.values()) + self.dropped_reference
+        values = {"samples": str(self.samples), "dropped_reference": str(self.dropped_reference),
+                  **{f"dropped_{reason}": str(n) for reason, n in self.dropped.items()}}
+        return watched_report(self.watchdog, "displacement", self.safe_output, values,
+                              f"running; {total} messages dropped in all")

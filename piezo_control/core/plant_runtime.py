@@ -1,0 +1,81 @@
+"""The plant node's decisions, without ROS: the simulated stage, its command input and watchdog,
+and the load schedule. The node converts messages, runs the loop and calls this.
+
+One tick (:meth:`PlantRuntime.tick`) at t_k = k T: from k = 1 the stage first advances over
+[t_k-1, t_k] under the command held (:class:`~piezo_control.core.safety.CommandInput`: the
+latest finite command, 0 V once none came for ``command_timeout``); then the load steps due at
+t_k apply for [t_k, t_k+1), as the offline loop applies them; the tick gives the sensor reading.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from piezo_control.core.load_schedule import begun
+from piezo_control.core.safety import CommandInput, Report
+from piezo_control.core.tables import PlantConfig
+from piezo_sim.stage import Stage
+
+
+class PlantRuntime:
+    """The stage, its input and its load schedule for one plant node (see the module docstring).
+
+    ``config`` is the plant's configuration; live changes (:meth:`configure`) apply the
+    ``load_force`` at once, and ``seed`` and ``load_schedule`` at the next :meth:`restart`.
+    Times ``now`` are seconds of the monotonic clock the command watchdog runs on.
+    """
+
+    def __init__(self, config: PlantConfig) -> None:
+        self.config = config
+        self.period = config.period  # [s] rate is read-only
+        self.model = config.model()
+        self.input = CommandInput(config.command_timeout)
+        self.restart()
+
+    @classmethod
+    def of(cls, values: Mapping[str, Any] | None = None) -> PlantRuntime:
+        """A runtime of parameter values over the defaults (as at launch)."""
+        return cls(PlantConfig.of(values))
+
+    def configure(self, changes: Mapping[str, Any]) -> None:
+        """One parameter set, all or nothing: ValueError says why it is refused."""
+        self.config = self.config.with_changes(changes)
+        if "load_force" in changes:
+            self.stage.load_force = self.config.load_force
+
+    def restart(self) -> None:
+        """The stage at rest at 0 V with a fresh noise sequence, the load schedule from its
+        start, counters cleared: the state a new run starts from."""
+        self.stage = Stage(self.model, seed=self.config.seed)
+        self.stage.load_force = self.config.load_force
+        self.load_steps = self.config.load_steps
+        self.next_load = 0  # index of the first load step not applied yet
+        self.input.reset()
+
+    @property
+    def fresh(self) -> bool:
+        """A command came since the last tick."""
+        return self.input.fresh
+
+    def on_command(self, value: float, now: float) -> None:
+        self.input.receive(value, now)
+
+    def malformed_command(self) -> None:
+        """Bytes no Float64 parser reads: dropped, like a NaN."""
+        self.input.malformed()
+
+    def tick(self, k: int, now: float) -> float:
+        """Sample k: advance the stage to t_k under the held command (from k = 1), apply the
+        load due at t_k; the sensor reading [m]."""
+        if k > 0:
+            self.stage.step(self.input.take(now), self.period)
+        t = k * self.period
+        while self.next_load < len(self.load_steps) and begun(self.load_steps[self.next_load][0],
+                                                               t):
+            self.stage.load_force = self.load_steps[self.next_load][1]
+            self.next_load += 1
+        return self.stage.measure()
+
+    def report(self) -> Report:
+        return self.input.report()

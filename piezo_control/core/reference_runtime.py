@@ -1,0 +1,53 @@
+"""The reference generator node's decisions, without ROS: the waveform of its configuration
+and, under sim time, which references each /clock tick asks for.
+
+The waveform's time is the sample time t_k = k T (T = 1 / rate) from node start, never
+restarted in real time, so a live change of the waveform keeps the phase continuous.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from piezo_control.core.tables import ReferenceConfig
+from piezo_control.core.waveforms import ReferencePoint
+
+
+class ReferenceRuntime:
+    """``point(k)`` is reference k; ``on_clock`` says which ones a /clock tick answers: those up
+    to ``lookahead`` samples ahead of it not sent yet (the plant ticks /clock only every few
+    samples, and the controller needs each reference before its sample)."""
+
+    def __init__(self, config: ReferenceConfig, lookahead: int = 0) -> None:
+        self.config = config
+        self.period = config.period  # [s] rate is read-only
+        self.lookahead = lookahead
+        self.published_k = -1  # the last sample whose reference is out
+        self.clock_k = -1  # the sample of the last /clock
+
+    def configure(self, changes: Mapping[str, Any]) -> None:
+        """One parameter set, all or nothing: ValueError says why it is refused (a combination
+        no waveform takes too, e.g. edge_time against half the period)."""
+        self.config = self.config.with_changes(changes)
+
+    def point(self, k: int) -> tuple[ReferencePoint, int]:
+        """(xm, xm', xm'') of sample k, and its instant t_k [ns] (time_from_start)."""
+        t = k * self.period
+        return self.config.wave.evaluate(t), round(t * 1e9)
+
+    def stamp_ns(self, k: int) -> int:
+        """Sample k's stamp on sim time."""
+        return round(k * self.period * 1e9)
+
+    def on_clock(self, clock_ns: int) -> range:
+        """The samples whose references a /clock of ``clock_ns`` asks for. A tick again (the
+        plant still waits for sample 0: the first answer may have gone out before the
+        controller's subscription matched) or back (a new episode) answers from it again."""
+        now_k = round(clock_ns * 1e-9 / self.period)
+        if now_k <= self.clock_k:
+            self.published_k = now_k - 1
+        self.clock_k = now_k
+        answer = range(max(self.published_k + 1, now_k), now_k + self.lookahead + 1)
+        self.published_k = now_k + self.lookahead
+        return answer
