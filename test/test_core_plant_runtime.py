@@ -1,0 +1,188 @@
+"""Core tests of the plant and reference generator runtimes (piezo_control.core.plant_runtime,
+reference_runtime) and of the load schedule: every decision those nodes make, without ROS."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from piezo_control.core.load_schedule import (
+    format_load_schedule,
+    load_at,
+    parse_load_schedule,
+)
+from piezo_control.core.plant_runtime import PlantRuntime
+from piezo_control.core.reference_runtime import ReferenceRuntime
+from piezo_control.core.safety import OK, WARN
+from piezo_control.core.simulation import Scenario, simulate
+from piezo_control.core.tables import PlantConfig, ReferenceConfig
+from piezo_control.core.waveforms import Waveform
+from piezo_sim.presets import PX300
+
+DT = 1e-3
+
+
+# --------------------------------------------------------------------------------------------
+# Load schedule
+# --------------------------------------------------------------------------------------------
+
+def test_load_schedule_text():
+    assert parse_load_schedule("0.5:10 1.5:0") == [(0.5, 10.0), (1.5, 0.0)]
+    assert parse_load_schedule("") == []
+    steps = [(0.1, 1.0 / 3.0), (0.30000000000000004, -2.0)]
+    assert parse_load_schedule(format_load_schedule(steps)) == steps  # every digit kept
+    for bad in ("0.5", "a:1", "1:2 0.5:1", "nan:1", "1:inf"):
+        with pytest.raises(ValueError, match="load_schedule"):
+            parse_load_schedule(bad)
+
+
+def test_the_plant_applies_each_load_at_the_sample_the_offline_loop_does():
+    steps = [(0.003, 2.0), (0.0051, -1.0), (0.0051, 4.0), (0.009, 0.0)]
+    plant = PlantRuntime.of({"load_schedule": format_load_schedule(steps), "load_force": 0.5})
+    applied = []
+    for k in range(12):
+        plant.tick(k, k * DT)
+        applied.append(plant.stage.load_force)
+    offline = [float(load_at(steps, k * DT)) for k in range(12)]
+    # the same from the first step on; before it the plant holds its load_force parameter
+    assert applied[3:] == offline[3:] == [2.0, 2.0, 2.0, 4.0, 4.0, 4.0, 0.0, 0.0, 0.0]
+    assert applied[:3] == [0.5] * 3 and offline[:3] == [0.0] * 3
+
+
+def test_a_live_load_force_acts_at_once_until_the_next_step():
+    plant = PlantRuntime.of({"load_schedule": "0.005:3"})
+    plant.tick(0, 0.0)
+    plant.configure({"load_force": -2.0})
+    assert plant.stage.load_force == -2.0
+    for k in range(1, 6):
+        plant.tick(k, k * DT)
+    assert plant.stage.load_force == 3.0
+
+
+def test_a_bad_set_changes_nothing_and_a_new_schedule_starts_at_the_restart():
+    plant = PlantRuntime.of({"load_schedule": "0.002:1"})
+    before = plant.config
+    with pytest.raises(ValueError, match="load_schedule must be 'TIME:FORCE"):
+        plant.configure({"load_force": 3.0, "load_schedule": "soon:1"})
+    with pytest.raises(ValueError, match="rate is read-only"):
+        plant.configure({"rate": 10.0})
+    assert plant.config is before and plant.stage.load_force == 0.0
+    plant.configure({"load_schedule": "0.001:7"})
+    for k in range(3):
+        plant.tick(k, k * DT)
+    assert plant.stage.load_force == 1.0  # the running episode keeps its schedule
+    plant.restart()
+    plant.tick(0, 0.0)
+    plant.tick(1, DT)
+    assert plant.stage.load_force == 7.0
+
+
+# --------------------------------------------------------------------------------------------
+# Stage and command input
+# --------------------------------------------------------------------------------------------
+
+def test_the_plant_ticks_as_the_offline_open_loop_steps():
+    """Commands held over each period, loads at t_k, noise from the seed: the samples equal
+    simulate()'s open loop to the bit."""
+    steps = [(0.05, 3.0)]
+    waveform = Waveform("sine", 2.0, 0.5, 7.0)
+    run = simulate(Scenario(PX300.with_sensor_noise(0.005), None, waveform, 0.1,
+                            load_steps=steps, seed=4))
+    plant = PlantRuntime.of({"sensor_noise": 0.005, "seed": 4,
+                             "load_schedule": format_load_schedule(steps)})
+    measured = []
+    for k in range(100):
+        measured.append(plant.tick(k, k * DT))
+        plant.on_command(waveform.evaluate(k * DT).position, k * DT)
+    assert np.array_equal(np.array(measured), run.displacement)
+
+
+def test_command_watchdog_drops_the_stage_to_zero_volts():
+    plant = PlantRuntime.of({"command_timeout": 0.01, "signal_chain": False})
+    plant.tick(0, 0.0)
+    plant.on_command(100.0, 0.0)
+    for k in range(1, 11):
+        plant.on_command(100.0, k * DT)
+        plant.tick(k, k * DT)
+    pushed = plant.stage.measure()
+    assert pushed > 1e-5 and plant.report().level == OK
+    for k in range(11, 200):  # the controller died: no more commands
+        plant.tick(k, k * DT)
+    assert plant.input.watchdog.trips == 1 and plant.report().level == WARN
+    assert abs(plant.stage.measure()) < 1e-3 * pushed  # 0 V: the stage returned
+    report = plant.report().values
+    assert report["command_timeouts"] == "1" and report["holding"] == "True"
+
+
+def test_stale_steps_and_dropped_commands_are_counted():
+    plant = PlantRuntime.of()
+    plant.tick(0, 0.0)
+    plant.on_command(1.0, 0.0)
+    plant.tick(1, DT)  # fresh
+    plant.tick(2, 2 * DT)  # stale: no new command
+    plant.on_command(math.nan, 2 * DT)
+    plant.malformed_command()
+    plant.tick(3, 3 * DT)  # stale: the NaN never reached the stage
+    assert plant.input.steps == 3 and plant.input.stale == 2 and plant.input.dropped == 2
+    assert plant.input.value == 1.0
+    assert plant.report().values["stale_share"] == f"{2 / 3:.6f}"
+    assert not plant.fresh
+    plant.on_command(2.0, 3 * DT)
+    assert plant.fresh
+
+
+def test_restart_is_a_new_episode_from_rest_with_the_current_seed():
+    plant = PlantRuntime.of({"sensor_noise": 0.01, "seed": 1})
+    first = [plant.tick(k, k * DT) for k in range(5)]
+    plant.on_command(3.0, 5 * DT)
+    plant.tick(5, 5 * DT)
+    plant.restart()
+    assert (plant.input.steps, plant.input.stale, plant.fresh) == (0, 0, False)
+    assert [plant.tick(k, k * DT) for k in range(5)] == first  # at rest, the same noise
+    plant.configure({"seed": 2})
+    plant.restart()
+    assert [plant.tick(k, k * DT) for k in range(5)] != first
+
+
+def test_the_plant_configuration_builds_its_model():
+    config = PlantConfig.of({"signal_chain": False, "rate": 500})
+    assert config.model() == PX300.without_chain() and config.period == 0.002
+    assert PlantConfig.of({"sensor_noise": 0.01}).model() == PX300.with_sensor_noise(0.01)
+    assert PlantConfig.of({"lockstep_duration": 1.5, "rate": 200.0}).episode_samples == 300
+
+
+# --------------------------------------------------------------------------------------------
+# Reference generator
+# --------------------------------------------------------------------------------------------
+
+def test_each_clock_tick_asks_for_the_references_not_sent_yet_ahead_of_it():
+    refs = ReferenceRuntime(ReferenceConfig.of(), lookahead=20)
+    ms = 1_000_000
+    assert list(refs.on_clock(0)) == list(range(0, 21))
+    assert list(refs.on_clock(10 * ms)) == list(range(21, 31))
+    assert list(refs.on_clock(10 * ms)) == list(range(10, 31))  # again: answered again
+    assert list(refs.on_clock(20 * ms)) == list(range(31, 41))
+    assert list(refs.on_clock(0)) == list(range(0, 21))  # back: a new episode
+    assert refs.stamp_ns(7) == 7 * ms
+
+
+def test_each_reference_is_the_waveform_at_its_sample_time():
+    config = ReferenceConfig.of({"waveform": "square", "amplitude": 2e-5, "frequency": 5.0,
+                                 "rate": 500.0})
+    refs = ReferenceRuntime(config)
+    for k in (0, 1, 57, 123):
+        point, t_ns = refs.point(k)
+        assert point == Waveform("square", 2e-5, 0.0, 5.0).evaluate(k * 0.002)
+        assert t_ns == round(k * 0.002 * 1e9)
+
+
+def test_a_waveform_change_no_waveform_takes_is_refused():
+    refs = ReferenceRuntime(ReferenceConfig.of({"waveform": "square"}))
+    before = refs.config
+    with pytest.raises(ValueError, match="edge_time"):
+        refs.configure({"frequency": 60.0})  # the 10 ms edges no longer fit half a period
+    assert refs.config is before
+    refs.configure({"frequency": 20.0, "amplitude": 1e-6})
+    assert refs.config.wave == Waveform("square", 1e-6, 0.0, 20.0)
