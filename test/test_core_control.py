@@ -8,18 +8,26 @@ import math
 import random
 from dataclasses import dataclass
 
+import numpy as np
 import pytest
 
 from piezo_control.core.controller import (
     CONTROLLER_PARAMS,
+    STATE_SIZE,
     Controller,
     ControllerConfig,
+    ControllerState,
     Mode,
     control_gains,
     filtered_velocity,
+    gains_array,
+    gains_of,
+    state_of,
+    store,
 )
 from piezo_control.core.laws.adaptive import (
     AdaptiveConfig,
+    AdaptiveTerms,
     Estimates,
     Regressor,
     adaptive_command,
@@ -354,6 +362,24 @@ def test_the_compiled_gains_are_derived_from_the_configuration():
     assert gains.adaptive.betas == (0.0, 4.0, 0.0, 0.0)
     assert gains.adaptive.limits == (2.0, 10.0, 2.0, 2.0)  # theta_bound * max(1, |initial|)
     assert config.adaptive.limit(1) == 10.0
+
+
+def test_the_array_layouts_across_the_numba_boundary_round_trip():
+    distinct = {"mode": "adaptive", "kp": 1.0, "ki": 2.0, "k1": 3.0, "k2": 4.0, "beta_k": 5.0,
+                "beta_0": 6.0, "beta_1": 7.0, "beta_2": 8.0, "beta_3": 9.0, "ke_initial": 10.0,
+                "ke_min": 0.5, "ke_max": 20.0, "theta0_initial": 11.0, "theta1_initial": 12.0,
+                "theta2_initial": 13.0, "theta3_initial": 14.0, "theta_bound": 100.0,
+                "leakage": 15.0, "regressor": "desired", "sgn_width": 16.0, "dead_zone": 0.017,
+                "velocity_cutoff": 18.0, "voltage_min": -19.0, "voltage_max": 21.0}
+    config = ControllerConfig.of(distinct)
+    assert gains_of(gains_array(config)) == control_gains(config)
+    state = ControllerState(True, 1.0, 2.0, AdaptiveTerms(3.0, 4.0, (5.0, 6.0, 7.0, 8.0)),
+                            Estimates(9.0, 10.0, 11.0, 12.0, 13.0), 14.0,
+                            ReferencePoint(15.0, 16.0, 17.0), 18.0)
+    stored = np.zeros(STATE_SIZE)
+    store(state, stored)
+    assert state_of(stored) == state
+    assert stored.tolist() == [1.0, *range(1, 19)]
 
 
 def test_a_set_is_validated_once(monkeypatch):

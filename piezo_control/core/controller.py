@@ -1,16 +1,17 @@
 """The controller: one command per displacement sample from the law ``mode`` names, its state
 carried from sample to sample, and its configuration (the laws' and the common parameters).
 
-The step is compiled (:mod:`piezo_sim.jit`) on floats and tuples: the configuration as
+The step is compiled (:mod:`piezo_sim.jit`) on floats and named tuples: the configuration as
 :class:`ControlGains`, the state as :class:`ControllerState`, one step as
-:func:`controller_step`. :class:`Controller` holds both for the controller runtime
-(:mod:`piezo_control.core.controller_runtime`); the offline loop (:mod:`.simulation`) runs the
-same step on the same values.
+:func:`controller_step`. :class:`Controller` holds both, as float arrays, for the controller
+runtime (:mod:`piezo_control.core.controller_runtime`); the offline loop (:mod:`.simulation`)
+runs the same step on the same values.
 
 To add a law: a module in :mod:`piezo_control.core.laws` with its Config and compiled command,
-then here its :class:`Mode`, its section of :class:`ControllerConfig`, its gains in
-:class:`ControlGains` (and :func:`gains_of`), its branch in :func:`controller_step` and in
-:meth:`Controller._align`, and any state of its own in :class:`ControllerState`.
+then here its :class:`Mode`, its section of :class:`ControllerConfig` (its parameters join the
+table), its gains in :class:`ControlGains` and :func:`gains_of`, its branch in
+:func:`controller_step` and :meth:`Controller._align`, and any state of its own in
+:class:`ControllerState` and :func:`state_of` / :func:`store`.
 """
 
 from __future__ import annotations
@@ -164,8 +165,9 @@ def controller_step(
     else:
         u, integrator = pi_command(integrator, reference.position - x1, g.pi.kp, g.pi.ki, dt, low,
                                    high)
-    new = ControllerState(True, velocity, integrator, terms, estimates, clamp(u, low, high),
-                          reference, x1)
+    # the output path: what acts on the law's command before the limits goes here
+    command = clamp(u, low, high)
+    new = ControllerState(True, velocity, integrator, terms, estimates, command, reference, x1)
     if not (math.isfinite(u) and finite_state(new)):
         return s
     return new
