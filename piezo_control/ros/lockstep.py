@@ -42,7 +42,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from piezo_control.core.interface import STREAM_DEPTH
+from piezo_control.core.interface import CLOCK, STREAM_DEPTH
 from piezo_control.ros.executor import StopFlag
 
 SETTLE = 1.0  # [s] after the plant's links match: the readers must match the writers too
@@ -113,7 +113,7 @@ class LockstepLoop:
         self.running = False
         self.episodes = 0
         self.timeouts = 0
-        self.clock_publisher = node.create_publisher(Clock, "/clock", STREAM_DEPTH)
+        self.clock_publisher = node.create_publisher(Clock, CLOCK, STREAM_DEPTH)
         self.episode_publisher = node.create_publisher(DiagnosticStatus, "~/lockstep_episode",
                                                        LATCHED)
         self.clock = Clock()

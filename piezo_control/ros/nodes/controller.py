@@ -25,7 +25,16 @@ from trajectory_msgs.msg import JointTrajectory
 from piezo_control.bags import cdr
 from piezo_control.core.controller import ControllerConfig
 from piezo_control.core.controller_runtime import ControllerRuntime, Output
-from piezo_control.core.interface import JOINT, STATE_FIELDS, STREAM_DEPTH
+from piezo_control.core.interface import (
+    CONTROLLER_STATE,
+    DISPLACEMENT,
+    INPUT_DEPTH,
+    JOINT,
+    REFERENCE,
+    STATE_FIELDS,
+    STREAM_DEPTH,
+    VOLTAGE_COMMAND,
+)
 from piezo_control.ros.diagnostics import DiagnosticsPublisher
 from piezo_control.ros.executor import PiezoNode
 from piezo_control.ros.executor import main as run_nodes
@@ -41,8 +50,8 @@ class ControllerNode(PiezoNode):
         config = declare_parameters(self, ControllerConfig)
         sim_time = bool(self.get_parameter("use_sim_time").value)
         depth = stream_depth(self)
-        self.command_publisher = self.create_publisher(Float64, "voltage_command", depth)
-        self.state_publisher = self.create_publisher(JointState, "controller_state", depth)
+        self.command_publisher = self.create_publisher(Float64, VOLTAGE_COMMAND, depth)
+        self.state_publisher = self.create_publisher(JointState, CONTROLLER_STATE, depth)
         self.state_writer = cdr.JointStateWriter(STATE_FIELDS, frame_id=JOINT)
         self.runtime = ControllerRuntime(
             config, sim_time=sim_time, clock=self._sim_now if sim_time else time.monotonic,
@@ -50,10 +59,11 @@ class ControllerNode(PiezoNode):
         # Set requests run in the executor thread, so a set is applied between two samples.
         accept_parameter_sets(self, self.runtime.configure)
         # Taken raw and parsed by the CDR codec: rclpy's conversions cost more than the law.
-        self.create_subscription(JointState, "displacement", self._on_displacement, 10, raw=True)
+        self.create_subscription(JointState, DISPLACEMENT, self._on_displacement, INPUT_DEPTH,
+                                 raw=True)
         # Under sim time the references of the next REFERENCE_LOOKAHEAD samples come at once.
-        self.create_subscription(JointTrajectory, "reference", self._on_reference,
-                                 STREAM_DEPTH if sim_time else 10, raw=True)
+        self.create_subscription(JointTrajectory, REFERENCE, self._on_reference,
+                                 STREAM_DEPTH if sim_time else INPUT_DEPTH, raw=True)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_timer(WATCHDOG_CHECK, self._check_watchdog)
         self.diagnostics = DiagnosticsPublisher(self, self.runtime.report, JOINT)

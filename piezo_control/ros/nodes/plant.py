@@ -26,7 +26,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from piezo_control.bags import cdr
-from piezo_control.core.interface import JOINT
+from piezo_control.core.interface import DISPLACEMENT, INPUT_DEPTH, JOINT, VOLTAGE_COMMAND
 from piezo_control.core.plant_runtime import PlantRuntime
 from piezo_control.core.safety import Report
 from piezo_control.core.tables import ClockMode, LockstepStart, PlantConfig
@@ -47,11 +47,10 @@ class PlantNode(PiezoNode):
         config = declare_parameters(self, PlantConfig)
         self.runtime = PlantRuntime(config)
         accept_parameter_sets(self, self.runtime.configure)
-        self.publisher = self.create_publisher(JointState, "displacement",
-                                              stream_depth(self))
+        self.publisher = self.create_publisher(JointState, DISPLACEMENT, stream_depth(self))
         self.displacement_writer = cdr.JointStateWriter([JOINT], frame_id=JOINT)
         self.command_subscription = self.create_subscription(
-            Float64, "voltage_command", self._on_command, 10, raw=True)
+            Float64, VOLTAGE_COMMAND, self._on_command, INPUT_DEPTH, raw=True)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.diagnostics = DiagnosticsPublisher(self, self._report, JOINT)
         if config.clock_mode is ClockMode.LOCKSTEP:

@@ -17,7 +17,7 @@ from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import JointTrajectory
 
 from piezo_control.bags import cdr
-from piezo_control.core.interface import JOINT, STREAM_DEPTH
+from piezo_control.core.interface import CLOCK, JOINT, REFERENCE, STREAM_DEPTH
 from piezo_control.core.reference_runtime import ReferenceRuntime
 from piezo_control.core.tables import ReferenceConfig
 from piezo_control.ros.executor import DeadlineLoop, PiezoNode
@@ -33,11 +33,10 @@ class ReferenceGeneratorNode(PiezoNode):
         config = declare_parameters(self, ReferenceConfig)
         self.runtime = ReferenceRuntime(config, REFERENCE_LOOKAHEAD)
         accept_parameter_sets(self, self.runtime.configure)
-        self.publisher = self.create_publisher(JointTrajectory, "reference",
-                                              stream_depth(self))
+        self.publisher = self.create_publisher(JointTrajectory, REFERENCE, stream_depth(self))
         self.reference_writer = cdr.TrajectoryPointWriter([JOINT])
         if self.get_parameter("use_sim_time").value:
-            self.create_subscription(Clock, "/clock", self._on_clock, STREAM_DEPTH, raw=True)
+            self.create_subscription(Clock, CLOCK, self._on_clock, STREAM_DEPTH, raw=True)
             return
         # Each point carries xm, xm' and xm'' of its nominal instant, so wake-up jitter does no
         # harm here: the coarse wait leaves the CPU to the plant and the controller.
