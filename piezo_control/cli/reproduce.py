@@ -25,7 +25,7 @@ DESCRIPTION = "every experiment of the paper, recorded as bags, analysed and rep
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from piezo_control.core.reproduction import CONFIGURATIONS, FIGURES
+    from piezo_control.experiments.reproduction import CONFIGURATIONS, FIGURES
 
     parser.add_argument("--out", type=Path, required=True, help="output directory")
     parser.add_argument("--offline", action="store_true",
@@ -59,8 +59,8 @@ class Progress:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(__name__, argv)
-    from piezo_control.core.report import write_report
-    from piezo_control.core.reproduction import record_offline, reproduce, summary
+    from piezo_control.experiments.report import write_report
+    from piezo_control.experiments.reproduction import record_offline, reproduce, summary
 
     args.out.mkdir(parents=True, exist_ok=True)
     started = time.monotonic()

@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 from piezo_control.core.analysis import MICRO, figure, markdown_table
-from piezo_control.core.reproduction import CONFIGURATIONS, Outcome
+from piezo_control.experiments.reproduction import CONFIGURATIONS, Outcome
 
 
 def _pairs(outcomes: list[Outcome], configuration: str) -> list[tuple[Outcome, Outcome]]:
