@@ -17,9 +17,16 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <!-- The Python packages of setup.py's install_requires, by their rosdep keys. -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <!-- mcap (bags): rosdistro has no rosdep key for the Python mcap package (only
+       mcap-ros2-support, another package); install it with `pip install mcap`. The commands
+       that need it say so at once when it is missing (piezo_control/dependencies.py). -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -18,14 +18,15 @@ setup(
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
     ],
     python_requires=">=3.10",
-    # numpy, and numba for the compiled core (piezo_sim.jit); rclpy and the message packages
-    # come from the ROS install (or from the 'ros' extra / requirements-ros.txt without one),
-    # never as a hard pip dependency.
-    install_requires=["numpy", "numba"],
+    # numba compiles the core (piezo_sim.jit); PyYAML reads parameter files; mcap and rosbags
+    # write and read the bags (the recorder, analyze, identify, reproduce); matplotlib draws the
+    # figures, scipy filters for identify. The same as package.xml's exec_depends. rclpy and the
+    # message packages come from the ROS install (or requirements-ros.txt / the 'ros' extra
+    # without one), never as a hard pip dependency: wheels would shadow /opt/ros.
+    install_requires=["numpy", "numba", "PyYAML", "mcap", "rosbags", "matplotlib", "scipy"],
     extras_require={
-        "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces", "PyYAML"],
-        "analysis": ["mcap", "rosbags", "matplotlib", "scipy"],
-        "test": ["pytest", "pytest-rerunfailures", "hypothesis", "scipy", "ruff", "PyYAML"],
+        "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces"],
+        "test": ["pytest", "pytest-rerunfailures", "hypothesis", "ruff"],
     },
     zip_safe=False,  # numba caches its compiled code beside the sources
     maintainer="piezo_control maintainers",

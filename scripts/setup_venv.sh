@@ -13,6 +13,6 @@ if [ ! -f "$stamp" ] || [ "$root/setup.py" -nt "$stamp" ] || [ "$root/requiremen
   echo "installing ROS 2 Jazzy wheels and piezo_control into $venv (about a minute)"
   "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --upgrade pip
   "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
-    -r "$root/requirements-ros.txt" -e "$root[analysis,test]"
+    -r "$root/requirements-ros.txt" -e "$root[test]"
   touch "$stamp"
 fi

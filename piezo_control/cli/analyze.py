@@ -12,6 +12,7 @@ import json
 from pathlib import Path
 
 from piezo_control.cli.verb import parse
+from piezo_control.dependencies import BAGS, require
 
 DESCRIPTION = "metrics (Markdown, JSON) and paper-style figures of recorded bags"
 
@@ -28,6 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(__name__, argv)
+    require(*BAGS, "matplotlib", for_="piezo analyze")
     from piezo_control.bags.runs import read_run
     from piezo_control.core.analysis import analyse, figure, markdown_table
 

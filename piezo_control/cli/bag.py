@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from piezo_control.cli.verb import parse
+from piezo_control.dependencies import BAGS, require
 
 DESCRIPTION = "complete a bag left by a killed recorder (`piezo bag repair BAG`)"
 
@@ -18,6 +19,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(__name__, argv)
+    require(*BAGS, for_="piezo bag")
     from piezo_control.bags.repair import repair
 
     try:

@@ -17,6 +17,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from piezo_control.cli.verb import parse
+from piezo_control.dependencies import BAGS, require
 
 DESCRIPTION = "fit the control model eq. (10) to an open-loop bag, as controller parameters"
 
@@ -34,6 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(__name__, argv)
+    require(*BAGS, "scipy", for_="piezo identify")
     from piezo_control.bags.runs import read_run
     from piezo_control.core.identify import fit, write_parameter_file
 

@@ -8,6 +8,7 @@ import argparse
 import sys
 
 from piezo_control.cli.verb import parse
+from piezo_control.dependencies import BAGS, require
 
 DESCRIPTION = "record the loop's topics into a bag, as `ros2 bag record -o BAG`"
 
@@ -21,6 +22,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     split = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
     args = parse(__name__, argv[:split])
+    require(*BAGS, "rclpy", for_="piezo record")
     ros_args = argv[split:] or ["--ros-args"]
     if args.bag:
         ros_args = [*ros_args, "-p", f"output:={args.bag}"]

@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 from piezo_control.cli.verb import parse
+from piezo_control.dependencies import BAGS, require
 
 DESCRIPTION = "every experiment of the paper, recorded as bags, analysed and reported"
 
@@ -59,6 +60,9 @@ class Progress:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(__name__, argv)
+    require(*BAGS, "matplotlib", "scipy", for_="piezo reproduce")
+    if not args.offline:
+        require("rclpy", for_="piezo reproduce (without --offline)")
     from piezo_control.experiments.report import write_report
     from piezo_control.experiments.reproduction import record_offline, reproduce, summary
 
