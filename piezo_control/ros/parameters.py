@@ -7,11 +7,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from typing import Any, TypeVar
+from weakref import WeakKeyDictionary
 
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
     ParameterDescriptor,
+    ParameterType,
     SetParametersResult,
 )
 from rclpy.node import Node
@@ -21,7 +23,16 @@ from piezo_control.core.parameters import Config, ParamSpec, table
 
 _INT64_MAX = 2**63 - 1
 
+# rclpy's own use_sim_time can be set at run time, but the nodes choose their loop (deadlines or
+# /clock) and their watchdogs' clock once, at start: it is read-only, saying why.
+SIM_TIME_DESCRIPTOR = ParameterDescriptor(
+    description="use the /clock topic as the node's time; read-only: the node chooses its loop"
+    " and its watchdogs' clock at start (set it at launch)", read_only=True,
+    type=ParameterType.PARAMETER_BOOL)
+
 C = TypeVar("C", bound=Config)
+
+_OWNED: WeakKeyDictionary[Node, set[str]] = WeakKeyDictionary()  # the names each node's Config has
 
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
@@ -51,17 +62,21 @@ def declare_parameters(node: Node, config: type[C]) -> C:
     specs = table(config)
     for spec in specs.values():
         node.declare_parameter(spec.name, spec.default, descriptor(spec))
+    node.set_descriptor("use_sim_time", SIM_TIME_DESCRIPTOR)
+    _OWNED[node] = set(specs)
     return config.of({name: node.get_parameter(name).value for name in specs})
 
 
 def accept_parameter_sets(node: Node, configure: Callable[[dict[str, Any]], None]) -> None:
     """From now on each set request goes to ``configure`` (the runtime's: it validates in the
     core), which takes all of its changes (an atomic set) or raises ValueError having changed
-    nothing; the request is then refused with that reason and ROS keeps the values it had."""
+    nothing; the request is then refused with that reason and ROS keeps the values it had.
+    Parameters the Config does not own (rclpy's) pass: rclpy has checked them already."""
+    owned = _OWNED[node]
 
     def on_set(parameters: Sequence[Parameter]) -> SetParametersResult:
         try:
-            configure({p.name: p.value for p in parameters})
+            configure({p.name: p.value for p in parameters if p.name in owned})
         except ValueError as error:
             return SetParametersResult(successful=False, reason=str(error))
         return SetParametersResult(successful=True)
