@@ -54,6 +54,17 @@ class ParamSpec:
             text += f"; range [{low}, {high}]"
         return text
 
+    def allowed(self) -> str:
+        """What the parameter takes, for an error message: its type, choices or range, unit."""
+        if self.choices:
+            return f"one of {', '.join(self.choices)}"
+        text = f"a {self.kind.__name__}"
+        if self.low is not None or self.high is not None:
+            low = "-inf" if self.low is None else f"{self.low:g}"
+            high = "inf" if self.high is None else f"{self.high:g}"
+            text += f" in [{low}, {high}]"
+        return f"{text} {self.unit}".rstrip()
+
     def validate(self, value: Any) -> Value:
         """The value as stored, or ValueError saying why it is refused."""
         kind = self.kind

@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -136,6 +137,7 @@ def main(node_classes: Sequence[Callable[[], PiezoNode]], args: list[str] | None
     single = os.environ.get("PIEZO_EXECUTOR") == "single"
     executor = SingleThreadedExecutor() if single else EventsExecutor()
     nodes: list[PiezoNode] = []
+    starting = True  # until the loop runs: a ValueError is a bad launch value or combination
     try:
         for node_class in node_classes:
             nodes.append(node_class())
@@ -150,9 +152,12 @@ def main(node_classes: Sequence[Callable[[], PiezoNode]], args: list[str] | None
                 release_realtime_priority()
         for node in nodes:
             executor.add_node(node)
+        starting = False
         nodes[0].run(executor, stop)
-    except ValueError as error:  # a bad launch-time parameter: say which and exit non-zero
-        print(f"error: {error}", file=sys.stderr)
+    except (ValueError, ParameterException) as error:
+        if not starting:  # a fault at run time: its traceback
+            raise
+        print(f"error: {error}", file=sys.stderr)  # say which value, exit non-zero
         return 2
     finally:
         executor.shutdown()

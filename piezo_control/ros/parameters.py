@@ -5,7 +5,7 @@ and set requests passed to the core, which validates and applies each set atomic
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, TypeVar
 from weakref import WeakKeyDictionary
 
@@ -60,11 +60,27 @@ def declare_parameters(node: Node, config: type[C]) -> C:
     (launch values, -p or --params-file, may set read-only parameters); ValueError naming a
     bad one."""
     specs = table(config)
+    check_launch_values(node, specs)
     for spec in specs.values():
         node.declare_parameter(spec.name, spec.default, descriptor(spec))
     node.set_descriptor("use_sim_time", SIM_TIME_DESCRIPTOR)
     _OWNED[node] = set(specs)
     return config.of({name: node.get_parameter(name).value for name in specs})
+
+
+def check_launch_values(node: Node, specs: Mapping[str, ParamSpec]) -> None:
+    """ValueError of one line naming the first bad launch value, its value and what the
+    parameter takes; checked before declaring, where rclpy would refuse it with a traceback."""
+    # rclpy keeps the -p and --params-file values of the node here until each is declared
+    overrides: Mapping[str, Parameter] = node._parameter_overrides
+    for name, spec in specs.items():
+        if name in overrides:
+            value = overrides[name].value
+            try:
+                spec.validate(value)
+            except ValueError as error:
+                raise ValueError(f"bad launch value {name}:={value!r}: {error}"
+                                 f" (takes {spec.allowed()})") from None
 
 
 def accept_parameter_sets(node: Node, configure: Callable[[dict[str, Any]], None]) -> None:

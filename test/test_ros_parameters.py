@@ -1,0 +1,78 @@
+"""Parameters as a user meets them with the ros2 CLI: launch values refused in one line, rclpy's
+own parameters (use_sim_time) refused with their true reason, a node's own dump loadable."""
+
+from __future__ import annotations
+
+import subprocess
+from collections.abc import Iterator
+
+import pytest
+
+from piezo_control.ros.processes import node_command
+
+
+@pytest.mark.parametrize(("executable", "value", "takes"), [
+    ("controller", "kp:=-5.0", "[0, 1e+12] V/m"),
+    ("controller", "voltage_max:=.nan", "[-10000, 10000] V"),
+    ("controller", "kp:=abc", "a float"),
+    ("controller", "mode:=bogus", "one of pi, adaptive"),
+    ("plant", "rate:=0.5", "[1, 100000] Hz"),
+])
+def test_a_bad_launch_value_is_one_line_and_exit_2(ros_env, executable, value, takes):
+    done = subprocess.run(node_command(executable, ["-p", value]), capture_output=True,
+                          text=True, timeout=120, stdin=subprocess.DEVNULL)
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1, done.stderr
+    name = value.split(":=")[0]
+    assert lines[0].startswith(f"error: bad launch value {name}:=")
+    assert takes in lines[0]
+
+
+@pytest.fixture
+def controller(ros_env: dict[str, str]) -> Iterator[object]:
+    """A controller node in this process (set requests go through rclpy's own checks and the
+    node's callback, as a `ros2 param set` does)."""
+    import rclpy
+
+    from piezo_control.ros.nodes.controller import ControllerNode
+
+    owner = not rclpy.ok()  # the session's client may have initialised rclpy already
+    if owner:
+        rclpy.init()
+    node = ControllerNode()
+    yield node
+    node.destroy_node()
+    if owner:
+        rclpy.try_shutdown()
+
+
+def test_use_sim_time_is_read_only_saying_why(controller):
+    described = controller.describe_parameter("use_sim_time")
+    assert described.read_only
+    assert "chooses its loop" in described.description
+    result = controller.set_parameters([_param("use_sim_time", True)])[0]
+    assert not result.successful
+    assert "read-only" in result.reason and "unknown" not in result.reason
+    assert controller.get_parameter("use_sim_time").value is False
+
+
+def test_own_dump_loads_but_for_the_read_only_ones(controller):
+    """Every parameter set one by one to its own value (`ros2 param load` of a `param dump`):
+    all succeed except the read-only ones, refused as read-only; kp changed along the way."""
+    names = [name for name in controller._parameters if not name.startswith("qos_overrides")]
+    values = {name: controller.get_parameter(name).value for name in names}
+    values["kp"] = 123.0
+    for name, value in values.items():
+        result = controller.set_parameters([_param(name, value)])[0]
+        if controller.describe_parameter(name).read_only:
+            assert not result.successful and "read-only" in result.reason, name
+        else:
+            assert result.successful, (name, result.reason)
+    assert controller.runtime.config.pi.kp == 123.0
+
+
+def _param(name: str, value: object) -> object:
+    from rclpy.parameter import Parameter
+
+    return Parameter(name, value=value)
