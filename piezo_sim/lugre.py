@@ -15,6 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from piezo_sim.creep import Creep
 from piezo_sim.jit import compiled
 
 
@@ -52,7 +53,8 @@ class LuGreParams:
     ``stiffness`` is the restoring force k x of the piezo stack (the paper's sigma3 x1 of
     eq. (9)); 0 gives eq. (5) exactly. ``damping_velocity`` (vd) makes the bristle damping
     velocity dependent, sigma1 exp(-(v/vd)^2), which keeps the model passive; ``None``
-    keeps sigma1 constant as in the paper.
+    keeps sigma1 constant as in the paper. ``creep`` adds piezo_sim.creep's (C1) to the
+    actuator voltage.
     """
 
     sigma0: float  # bristle stiffness [N/m]
@@ -65,6 +67,7 @@ class LuGreParams:
     force_per_volt: float  # K_E [N/V]
     stiffness: float = 0.0  # k [N/m]
     damping_velocity: float | None = None  # vd [m/s]
+    creep: Creep | None = None
     constants: LuGreConstants = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -86,7 +89,7 @@ class LuGreParams:
             (self.stiction_force - self.coulomb_force) / self.sigma0,
             -1.0 / (vs * vs)))
 
-    def with_changes(self, **changes: float | None) -> LuGreParams:
+    def with_changes(self, **changes: float | Creep | None) -> LuGreParams:
         return replace(self, **changes)
 
 

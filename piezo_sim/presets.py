@@ -1,4 +1,5 @@
-"""Plant presets: the paper's simulation model and the PX300 experimental stage.
+"""Plant presets: the paper's simulation model, the PX300 stage as a family of models, and
+perturbations of each.
 
 ``paper``: eq. (1)-(5) exactly with the values under Fig. 2 of the paper (which are Table I of
 Canudas de Wit et al., 1995). No spring, no signal chain: the command is the actuator voltage.
@@ -9,7 +10,7 @@ Canudas de Wit et al., 1995). No spring, no signal chain: the command is the act
   K_E = k * 240 um / 150 V = 0.128 N/V (the static centre line of the loop spans the range);
 - hysteresis: in sliding the friction force is about fc, so a quasi-static loop is 2 fc / k wide;
   fc = 1.0 N gives 25 um, 10.4 % of the range, and fs = 1.2 N widens it at the reversals
-  (measured by the tests: about 12 % for a full-range 1 Hz sine);
+  (piezo_sim.characterise measures 11.3 % for a full-range 1 Hz sine);
 - sigma0 = 6e4 N/m puts the bristle's presliding range fs / sigma0 at 20 um, so each
   reversal starts on the shallow slope K_E / (k + sigma0) and bends into the steep sliding slope
   K_E / k: the rounded loop of a piezo stack rather than the sharp corners of a stiff bristle;
@@ -23,14 +24,50 @@ Canudas de Wit et al., 1995). No spring, no signal chain: the command is the act
   75 V (0 V command = mid-travel, so the bipolar sensor's zero and the command's zero coincide),
   clamped to the actuator's 0-150 V; a 41.67 mV/um capacitive sensor zeroed at mid-travel
   (120 um, so +/-120 um is +/-5 V) into a 12-bit A/D over +/-5 V (LSB 0.059 um).
+
+The same stage as the other models of piezo_sim.models, each calibrated to the same data sheet
+(piezo_sim.characterise measures each; the tests check the figures):
+
+- ``px300_bouc_wen`` (piezo_sim.bouc_wen): k and K_E as px300, so the loop's centre line spans
+  0-240 um over 0-150 V (h is odd over a symmetric cycle); beta + gamma = 1/30 V^-1 (h
+  settles over ~30 V after a reversal: a rounded loop), gamma = beta / 2, and alpha = 0.33
+  for a 12.0 % loop; m = k / (2 pi 170 Hz)^2 and c for a damping ratio of 0.05 (the mode's
+  only stiffness is k here): 169.8 Hz damped;
+- ``px300_pi`` (piezo_sim.prandtl_ishlinskii): nine plays of thresholds 7.5 .. 67.5 V (tenths
+  of the half range), weights falling as exp(-r / 20 V), scaled (0.212 exp(-r / 20 V)) for a
+  12.0 % loop; w_0 = 1 - sum w_i, so the centre line spans the range; the mode as Bouc-Wen's;
+- ``<model>_creep``: each with creep (piezo_sim.creep), three elements of 0.1, 1 and 10 s and
+  gains 0.016: Jung & Gweon's gamma of 1.5 % a decade from 0.1 to 10 s; K_E is divided by
+  1 + sum g_i, so the settled displacement keeps the data sheet's 1.6 um/V and mid-travel at
+  0 V of command.
+
+Perturbations: ``<base>+<quantity><+/-percent>`` (``px300+mass+20``, ``px300_pi+gain-20``) is
+the base preset with one quantity scaled by 1 + percent / 100:
+
+- ``mass``: m (the resonance moves by 1 / sqrt(1 + percent / 100));
+- ``gain``: K_E (the static gain);
+- ``hysteresis``: the loop's width: LuGre's fc and fs, Bouc-Wen's alpha, the plays' weights
+  (w_0 takes up the difference, so the centre line stays);
+- ``stiffness``: k (the static gain by the inverse factor, and the resonance).
+
+PRESETS lists every base and its +/-20 % perturbations (the plant's ``preset`` choices);
+get_preset takes any percentage.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+import re
+from dataclasses import dataclass, field, replace
 
+import numpy as np
+
+from piezo_sim.bouc_wen import BoucWen
+from piezo_sim.creep import Creep
 from piezo_sim.lugre import LuGreParams
+from piezo_sim.mechanics import Mechanics
+from piezo_sim.models import StageModel, model_constants
+from piezo_sim.prandtl_ishlinskii import PrandtlIshlinskii
 from piezo_sim.signal_chain import Amplifier, Converter, Sensor, SignalChain
 
 
@@ -39,12 +76,16 @@ class Preset:
     """A plant configuration: the physics, the signal chain and how finely to integrate it."""
 
     name: str
-    lugre: LuGreParams
+    model: StageModel
     chain: SignalChain
     substeps: int  # extrapolated sub-steps per 1 ms period
     command_min: float  # the command range the controller may use [V]
     command_max: float  # [V]
     description: str
+    model_constants: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "model_constants", model_constants(self.model))  # frozen
 
     def without_chain(self) -> Preset:
         """The same stage with every part of the signal chain off (command = actuator volts)."""
@@ -69,7 +110,7 @@ PX300_SENSOR_GAIN = 41.67e3  # [V/m], 41.67 mV/um
 
 PAPER = Preset(
     name="paper",
-    lugre=LuGreParams(
+    model=LuGreParams(
         sigma0=1e5,
         sigma1=math.sqrt(1e5),
         sigma2=0.4,
@@ -88,7 +129,7 @@ PAPER = Preset(
 
 PX300 = Preset(
     name="px300",
-    lugre=LuGreParams(
+    model=LuGreParams(
         sigma0=PX300_SIGMA0,
         sigma1=10.0,
         sigma2=2.0,
@@ -117,11 +158,86 @@ PX300 = Preset(
     description="piezosystem jena PX300 with the paper's D/A, amplifier, sensor and A/D",
 )
 
-PRESETS: dict[str, Preset] = {preset.name: preset for preset in (PAPER, PX300)}
+PX300_DAMPING_RATIO = 0.05
+PX300_MODE = Mechanics(
+    mass=PX300_STIFFNESS / (2.0 * math.pi * PX300_RESONANCE) ** 2,
+    force_per_volt=PX300.model.force_per_volt,
+    stiffness=PX300_STIFFNESS,
+    damping=2.0 * PX300_DAMPING_RATIO * PX300_STIFFNESS / (2.0 * math.pi * PX300_RESONANCE),
+)
+PX300_THRESHOLDS = tuple(7.5 * i for i in range(1, 10))  # [V]
+PX300_PLAY_WEIGHTS = tuple(0.212 * math.exp(-r / 20.0) for r in PX300_THRESHOLDS)
+PX300_CREEP = Creep(gains=(0.016, 0.016, 0.016), time_constants=(0.1, 1.0, 10.0))
+
+PX300_BOUC_WEN = replace(
+    PX300, name="px300_bouc_wen",
+    model=BoucWen(alpha=0.33, beta=1.0 / 45.0, gamma=1.0 / 90.0, mechanics=PX300_MODE),
+    substeps=1,  # exact per period: no sub-steps
+    description="PX300 as Bouc-Wen hysteresis (Low & Guo 1995) and its 170 Hz mode")
+PX300_PI = replace(
+    PX300, name="px300_pi",
+    model=PrandtlIshlinskii(linear_weight=1.0 - sum(PX300_PLAY_WEIGHTS),
+                            weights=PX300_PLAY_WEIGHTS, thresholds=PX300_THRESHOLDS,
+                            mechanics=PX300_MODE),
+    substeps=1,
+    description="PX300 as Prandtl-Ishlinskii hysteresis (Kuhnen & Janocha) and its 170 Hz mode")
+
+
+def with_creep(preset: Preset, creep: Creep = PX300_CREEP) -> Preset:
+    """The preset with ``creep``, K_E divided by its settled gain (the static gain kept)."""
+    model, gain = preset.model, 1.0 / creep.settled_gain
+    if isinstance(model, LuGreParams):
+        model = model.with_changes(creep=creep, force_per_volt=model.force_per_volt * gain)
+    else:
+        mode = replace(model.mechanics, force_per_volt=model.mechanics.force_per_volt * gain)
+        model = replace(model, creep=creep, mechanics=mode)
+    return replace(preset, name=f"{preset.name}_creep", model=model,
+                   description=f"{preset.description}, with creep (1.5 % a decade)")
+
+
+PERTURBATIONS = ("mass", "gain", "hysteresis", "stiffness")
+MODE_FIELDS = {"mass": "mass", "gain": "force_per_volt", "stiffness": "stiffness"}
+
+
+def perturbed(preset: Preset, quantity: str, percent: float) -> Preset:
+    """The preset with ``quantity`` (one of PERTURBATIONS) scaled by 1 + percent / 100."""
+    if quantity not in PERTURBATIONS:
+        raise ValueError(f"unknown perturbation {quantity!r}; known: {', '.join(PERTURBATIONS)}")
+    factor, model = 1.0 + percent / 100.0, preset.model
+    if not factor > 0.0:
+        raise ValueError(f"a perturbation must leave {quantity} > 0, got {percent:+g} %")
+    if isinstance(model, LuGreParams):
+        names = (("coulomb_force", "stiction_force") if quantity == "hysteresis"
+                 else (MODE_FIELDS[quantity],))
+        model = model.with_changes(**{name: getattr(model, name) * factor for name in names})
+    elif quantity != "hysteresis":
+        name = MODE_FIELDS[quantity]
+        model = replace(model, mechanics=replace(
+            model.mechanics, **{name: getattr(model.mechanics, name) * factor}))
+    elif isinstance(model, BoucWen):
+        model = replace(model, alpha=model.alpha * factor)
+    else:
+        weights = tuple(w * factor for w in model.weights)
+        model = replace(model, weights=weights,
+                        linear_weight=model.centre_slope - sum(weights))
+    return replace(preset, name=f"{preset.name}+{quantity}{percent:+g}", model=model,
+                   description=f"{preset.description}; {quantity} {percent:+g} %")
+
+
+BASES = (PAPER, PX300, PX300_BOUC_WEN, PX300_PI,
+         *(with_creep(p) for p in (PX300, PX300_BOUC_WEN, PX300_PI)))
+PRESETS: dict[str, Preset] = {preset.name: preset for preset in BASES}
+PRESETS.update({p.name: p for p in (
+    perturbed(base, quantity, percent) for base in BASES[1:] for quantity in PERTURBATIONS
+    for percent in (20.0, -20.0))})
+PERTURBED = re.compile(r"(?P<base>[a-z0-9_]+)\+(?P<quantity>[a-z]+)(?P<percent>[+-][0-9.]+)")
 
 
 def get_preset(name: str) -> Preset:
-    try:
+    """A preset of PRESETS, or a base's perturbation by any percentage (see the module)."""
+    if name in PRESETS:
         return PRESETS[name]
-    except KeyError:
-        raise ValueError(f"unknown preset {name!r}; known: {', '.join(sorted(PRESETS))}") from None
+    match = PERTURBED.fullmatch(name)
+    if match is None or match["base"] not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; known: {', '.join(sorted(PRESETS))}")
+    return perturbed(PRESETS[match["base"]], match["quantity"], float(match["percent"]))

@@ -19,12 +19,12 @@ PI = dict(mode="pi", kp=12501.0, ki=4.17e6, voltage_min=-7.5, voltage_max=7.5)
 def varied(i: int, controller: dict, waveform: Waveform, preset: Preset = PX300) -> Scenario:
     """Loop i: mass, K_E, Coulomb friction and stiffness varied, a load step and a seed of its
     own."""
-    p = preset.lugre
-    lugre = p.with_changes(mass=p.mass * (0.8 + 0.1 * (i % 5)),
+    p = preset.model
+    model = p.with_changes(mass=p.mass * (0.8 + 0.1 * (i % 5)),
                            force_per_volt=p.force_per_volt * (0.95 + 0.05 * (i % 3)),
                            coulomb_force=0.8 + 0.1 * (i % 4),
                            stiffness=p.stiffness * (0.9 + 0.1 * (i % 2)))
-    return Scenario(replace(preset, lugre=lugre), controller, waveform, 0.6,
+    return Scenario(replace(preset, model=model), controller, waveform, 0.6,
                     load_steps=[(0.2 + 0.05 * i, 2.0 * (i % 3))], seed=i)
 
 

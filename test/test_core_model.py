@@ -34,7 +34,7 @@ PERIOD = 1e-3
 
 
 def test_paper_preset_values_are_the_printed_ones():
-    p = PAPER.lugre
+    p = PAPER.model
     assert (p.sigma0, p.sigma1, p.sigma2) == (1e5, math.sqrt(1e5), 0.4)
     assert (p.coulomb_force, p.stiction_force, p.stribeck_velocity) == (1.0, 1.5, 1e-3)
     assert (p.mass, p.force_per_volt, p.stiffness, p.damping_velocity) == (1.0, 1.0, 0.0, None)
@@ -47,11 +47,11 @@ def test_paper_preset_values_are_the_printed_ones():
 def test_stribeck_h_is_eq3(v):
     # eq. (3): sigma0 h(v) = fc + (fs - fc) exp(-(v/vs)^2), PAPER values
     expected = (1.0 + (1.5 - 1.0) * math.exp(-((v / 1e-3) ** 2))) / 1e5
-    assert stribeck_h(PAPER.lugre.constants, v) == pytest.approx(expected, rel=1e-14)
+    assert stribeck_h(PAPER.model.constants, v) == pytest.approx(expected, rel=1e-14)
 
 
 def test_stribeck_h_limits():
-    p = PAPER.lugre
+    p = PAPER.model
     assert stribeck_h(p.constants, 0.0) == pytest.approx(1.5e-5, rel=1e-15)  # fs / sigma0
     assert stribeck_h(p.constants, 1.0) == pytest.approx(1.0e-5, rel=1e-15)  # fc / sigma0
     # v = vs: exp(-1)
@@ -72,7 +72,7 @@ STATES = [
 @pytest.mark.parametrize("preset", [PAPER, PX300], ids=["paper", "px300"])
 @pytest.mark.parametrize("state", STATES)
 def test_derivatives_are_eq4_eq5_by_hand(preset, state):
-    p = preset.lugre
+    p = preset.model
     x, v, z, u, load = state
     h = (
         p.coulomb_force
@@ -99,7 +99,7 @@ def test_derivatives_are_eq4_eq5_by_hand(preset, state):
 
 
 def test_velocity_dependent_damping_option():
-    p = PAPER.lugre.with_changes(damping_velocity=1e-3)
+    p = PAPER.model.with_changes(damping_velocity=1e-3)
     x, v, z, u = 0.0, 2e-3, 4e-6, 3.0
     h = (1.0 + 0.5 * math.exp(-4.0)) / 1e5
     zdot = v - abs(v) * z / h
@@ -111,11 +111,11 @@ def test_velocity_dependent_damping_option():
 
 def test_lugre_params_refuse_nonphysical_values():
     with pytest.raises(ValueError, match="mass"):
-        PAPER.lugre.with_changes(mass=0.0)
+        PAPER.model.with_changes(mass=0.0)
     with pytest.raises(ValueError, match="stiffness"):
-        PAPER.lugre.with_changes(stiffness=-1.0)
+        PAPER.model.with_changes(stiffness=-1.0)
     with pytest.raises(ValueError, match="damping_velocity"):
-        PAPER.lugre.with_changes(damping_velocity=0.0)
+        PAPER.model.with_changes(damping_velocity=0.0)
 
 
 @pytest.mark.parametrize("preset", [PAPER, PX300], ids=["paper", "px300"])
@@ -124,7 +124,7 @@ def test_implicit_step_solves_the_frozen_backward_euler_system(preset, dt):
     """Residuals of x1 = x0 + dt v1, z1 = z0 + dt (v1 - a z1),
     m (v1 - v0)/dt = K_E u - F_L - k x1 - [sigma0 z1 + sigma1 (v1 - a z1) + sigma2 v1],
     a = |v0|/h(v0), i.e. eq. (1), (2), (5) with |v|/h frozen at the step's start."""
-    p = preset.lugre
+    p = preset.model
     for x0, v0, z0, u, load in STATES:
         x1, v1, z1 = implicit_step(p.constants, x0, v0, z0, u, load, dt)
         a = abs(v0) / stribeck_h(p.constants, v0)
@@ -157,7 +157,7 @@ def test_implicit_step_solves_the_frozen_backward_euler_system(preset, dt):
 
 def radau_reference(params: LuGreParams, y0, volts_per_period, period=PERIOD):
     """Absolute x after every period, each period integrated with its held voltage."""
-    y = np.asarray(y0, dtype=float)
+    y = np.asarray(y0[:3], dtype=float)
     out = np.empty(len(volts_per_period))
     for k, u in enumerate(volts_per_period):
         sol = solve_ivp(
@@ -191,8 +191,8 @@ def test_stage_matches_radau_on_fig2_scenario():
     Measured when written: max error 0.0143 % of peak |x| (peak 0.519 m of drift)."""
     volts = [5.0 * math.sin(2.0 * math.pi * k * PERIOD) for k in range(2000)]
     y0, x_stage = stage_run(PAPER, volts, 0.0)
-    assert y0 == (0.0, 0.0, 0.0)
-    x_ref = radau_reference(PAPER.lugre, y0, volts)
+    assert y0[:3] == (0.0, 0.0, 0.0)
+    x_ref = radau_reference(PAPER.model, y0, volts)
     peak = np.max(np.abs(x_ref))
     assert 0.3 < peak < 0.7  # the free mass slides ~0.5 m (SPEC section 2)
     assert np.max(np.abs(x_stage - x_ref)) <= 1e-3 * peak
@@ -203,13 +203,13 @@ def test_stage_matches_radau_on_px300_without_chain():
     One full 1 Hz cycle (1 s: the error is evenly spread, its maximum is at t = 0.12 s; 2 s would
     cost 35 s of Radau). Measured when written: max error 0.065 % of peak |x| (227 um)."""
     preset = PX300.without_chain()
-    p = preset.lugre
+    p = preset.model
     volts = [75.0 + 75.0 * math.sin(2.0 * math.pi * k * PERIOD) for k in range(1000)]
     y0, x_stage = stage_run(preset, volts, 75.0)
     # reset(75): static equilibrium x = K_E u / k = 120 um (mid-travel), at rest, bristles relaxed
     assert y0[0] == pytest.approx(p.force_per_volt * 75.0 / p.stiffness, rel=1e-15)
     assert y0[0] == pytest.approx(120e-6, rel=1e-12)
-    assert y0[1:] == (0.0, 0.0)
+    assert y0[1:3] == (0.0, 0.0)
     x_ref = radau_reference(p, y0, volts)
     peak = np.max(np.abs(x_ref))
     assert 200e-6 < peak < 250e-6
@@ -222,14 +222,14 @@ def test_stage_matches_radau_on_px300_without_chain():
 
 
 def _check_bounded_run(preset, commands):
-    p = preset.lugre
+    p = preset.model
     z_max = p.stiction_force / p.sigma0  # max over v of h(v): h(0) = fs / sigma0
     stage = Stage(preset)
     stage.reset(0.0)
     worst_v = 0.0
     for u in commands:
         stage.step(u, PERIOD)
-        x, v, z = stage.state
+        x, v, z = stage.state[:3]
         assert math.isfinite(x) and math.isfinite(v) and math.isfinite(z)
         assert abs(z) <= z_max * (1.0 + 1e-12), (u, stage.state)
         worst_v = max(worst_v, abs(v))
@@ -259,7 +259,7 @@ def test_px300_full_range_square_stays_bounded():
 
 def test_advance_is_substep_consistent():
     """advance with n sub-steps over T equals n calls of one sub-step over T/n."""
-    p = PAPER.lugre
+    p = PAPER.model
     state = (1e-4, 2e-3, 3e-6)
     whole = advance(p.constants, state, 5.0, 0.0, PERIOD, 4)
     parts = state

@@ -156,7 +156,7 @@ def test_sensor_noise_is_added_in_volts():
 
 def test_px300_stage_rest_and_full_range():
     stage = Stage(PX300)
-    p = PX300.lugre
+    p = PX300.model
     stage.reset(0.0)
     # command 0 -> DAC +LSB/2 -> 75 V + 10 LSB/2 -> x = K_E u_a / k
     u_a = 75.0 + 10.0 * 10.0 / 65535.0

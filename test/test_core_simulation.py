@@ -75,7 +75,7 @@ def short_loops() -> list[Scenario]:
         Scenario(PX300.with_sensor_noise(0.005), adaptive, Waveform("square", 60e-6, 0.0, 4.0),
                  0.3, load_steps=[(0.1, 4.0)], seed=5),
         Scenario(PX300, PI_GAINS, Waveform("triangle", 50e-6, 0.0, 5.0), 0.3),
-        Scenario(replace(PAPER, lugre=PAPER.lugre.with_changes(damping_velocity=1e-3)), None,
+        Scenario(replace(PAPER, model=PAPER.model.with_changes(damping_velocity=1e-3)), None,
                  Waveform("sine", 5.0, 0.0, 2.0), 0.2),
     ]
 

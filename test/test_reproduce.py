@@ -61,7 +61,7 @@ def test_identify_recovers_the_static_gain_and_seeds_the_controller(tmp_path):
     out = tmp_path / "identified.yaml"
     assert identify.main([str(bag), "--output", str(out)]) == 0
     params = yaml.safe_load(out.read_text())["/**/controller"]["ros__parameters"]
-    lugre = PX300.lugre
+    lugre = PX300.model
     # quasi-static: KE / theta1 = displacement per command volt = K_E * 10 / k
     static_gain = lugre.force_per_volt * PX300.chain.amplifier.gain / lugre.stiffness
     assert params["ke_initial"] / params["theta1_initial"] == pytest.approx(static_gain, rel=0.05)

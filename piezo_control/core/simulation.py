@@ -4,7 +4,7 @@ Timing matches the nodes: at sample k (t_k = k T) the plant's sensor reading y_k
 controller with the reference at t_k; the command u_k is held by the plant over [t_k, t_k+1].
 
 The loop over the samples is one compiled kernel (:func:`closed_loop`) of the functions the
-nodes call through Stage and Controller (piezo_sim.stage, signal_chain, lugre;
+nodes call through Stage and Controller (piezo_sim.stage, signal_chain, models;
 piezo_control.core.controller, laws, waveforms); a batch runs that kernel once per scenario.
 """
 
@@ -30,7 +30,6 @@ from piezo_control.core.load_schedule import LoadSteps, load_at
 from piezo_control.core.parameters import Value
 from piezo_control.core.waveforms import ReferencePoint, Waveform, WaveShape, reference_point
 from piezo_sim.jit import compiled, compiled_nogil
-from piezo_sim.lugre import LuGreConstants, constants_of_row
 from piezo_sim.presets import Preset
 from piezo_sim.signal_chain import ChainConstants, measurement
 from piezo_sim.stage import noise_source, plant_step, rest_state
@@ -79,20 +78,20 @@ def sensor_noise(scenario: Scenario) -> np.ndarray:
 
 @compiled
 def closed_loop(
-    p: LuGreConstants, chain: ChainConstants, substeps: int, gains: ControlGains,
+    model: np.ndarray, chain: ChainConstants, substeps: int, gains: ControlGains,
     loop: ControllerState, closed: bool, shape: WaveShape, loads: np.ndarray,
-    noise: np.ndarray, period: float, out: np.ndarray,
+    noise: np.ndarray, period: float, out: np.ndarray, memory: np.ndarray,
 ) -> None:
     """Run out.shape[1] samples from rest into ``out`` (COLUMNS x samples): at each, the sensor
     reads the stage (``noise``: unit draws), the controller steps on the reference at t = k T
-    (``closed``; open loop: the reference is the command [V]), and the stage holds the command
-    over the period under ``loads`` [N]."""
-    state = rest_state(p, chain, 0.0)
+    (``closed``; open loop: the reference is the command [V]; ``memory``: the learning's), and
+    the stage holds the command over the period under ``loads`` [N]."""
+    state = rest_state(model, chain, 0.0)
     for k in range(out.shape[1]):
         measured = measurement(chain, state[0], noise[k])
         reference = ReferencePoint(*reference_point(shape, k * period))
         if closed:
-            loop = controller_step(gains, loop, reference, measured, period)
+            loop = controller_step(gains, loop, reference, measured, period, memory)
             u = loop.command
             out[0, k] = reference.position
             values = state_values(gains, loop)
@@ -103,7 +102,7 @@ def closed_loop(
             out[0, k] = math.nan
         out[1, k] = measured
         out[2, k] = u
-        state = plant_step(p, chain, state, u, loads[k], period, substeps)
+        state = plant_step(model, chain, state, u, loads[k], period, substeps)
 
 
 def simulate(scenario: Scenario) -> Run:
@@ -111,14 +110,15 @@ def simulate(scenario: Scenario) -> Run:
     # open loop: the default controller's gains and state go in unread (the kernel's
     # arguments need their types all the same)
     controller = Controller(scenario.controller)
+    controller.follow_reference(scenario.waveform)
     n, period, preset = scenario.samples, scenario.period, scenario.preset
     time = np.arange(n) * period  # t_k = k T, as the nodes stamp them
     loads = np.broadcast_to(load_at(scenario.load_steps, time), n).astype(float)
     out = np.zeros((COLUMNS, n))  # a row a signal: the Run's arrays without a copy
     closed = scenario.controller is not None
-    closed_loop(preset.lugre.constants, preset.chain.constants, preset.substeps,
+    closed_loop(preset.model_constants, preset.chain.constants, preset.substeps,
                 controller.gains, controller.loop, closed, scenario.waveform.shape, loads,
-                sensor_noise(scenario), period, out)
+                sensor_noise(scenario), period, out, controller.memory)
     state = dict(zip(STATE_FIELDS, out[3:])) if closed else {}
     return Run(time=time, reference=out[0], displacement=out[1], command=out[2],
                load_force=loads, state=state)
@@ -128,19 +128,20 @@ def simulate(scenario: Scenario) -> Run:
 def closed_loops(
     params: np.ndarray, chain: ChainConstants, substeps: int, gains: ControlGains,
     loop: ControllerState, shape: WaveShape, loads: np.ndarray, noise: np.ndarray,
-    period: float, out: np.ndarray, start: int, stop: int,
+    period: float, out: np.ndarray, memory: np.ndarray, start: int, stop: int,
 ) -> None:
-    """:func:`closed_loop` for the plants ``params[start:stop]`` (rows of LuGreConstants'
-    fields), each with ``loads[i]``, ``noise[i]`` and ``out[i]`` its own."""
+    """:func:`closed_loop` for the plants ``params[start:stop]`` (rows of
+    piezo_sim.models.model_constants), each with ``loads[i]``, ``noise[i]``, ``out[i]`` and
+    ``memory[i]`` its own."""
     for i in range(start, stop):
-        closed_loop(constants_of_row(params[i]), chain, substeps, gains, loop, True, shape,
-                    loads[i], noise[i], period, out[i])
+        closed_loop(params[i], chain, substeps, gains, loop, True, shape,
+                    loads[i], noise[i], period, out[i], memory[i])
 
 
 def simulate_batch(scenarios: Sequence[Scenario]) -> Run:
     """N closed loops (parameter sweeps, Monte Carlo robustness), each one the scalar loop.
 
-    The scenarios may differ in their plant physics (``preset.lugre``: mass, K_E, friction,
+    The scenarios may differ in their plant physics (``preset.model``: mass, K_E, friction,
     stiffness, ...), their load steps and their seeds; all else must be equal. Returns a Run
     whose columns are (samples, N) arrays (``time`` stays (samples,)): column i equals
     ``simulate(scenarios[i])``, sensor noise included.
@@ -149,23 +150,26 @@ def simulate_batch(scenarios: Sequence[Scenario]) -> Run:
     if first.controller is None:
         raise ValueError("simulate_batch runs closed loops: the scenarios need a controller")
     for other in scenarios[1:]:
-        same_preset = replace(other.preset, lugre=first.preset.lugre) == first.preset
+        same_preset = replace(other.preset, model=first.preset.model) == first.preset
         if not same_preset or replace(other, preset=first.preset, load_steps=first.load_steps,
                                       seed=first.seed) != first:
-            raise ValueError("batch scenarios may differ only in preset.lugre, load_steps"
+            raise ValueError("batch scenarios may differ only in preset.model, load_steps"
                              " and seed")
     n, period, preset = first.samples, first.period, first.preset
     controller = Controller(first.controller)
+    controller.follow_reference(first.waveform)
+    memory = np.zeros((len(scenarios), *controller.memory.shape))
     time = np.arange(n) * period
     loads = np.stack([np.broadcast_to(load_at(s.load_steps, time), n)
                       for s in scenarios]).astype(float)
     noise = np.stack([sensor_noise(s) for s in scenarios])
-    params = np.array([s.preset.lugre.constants for s in scenarios], dtype=float)
+    params = np.array([s.preset.model_constants for s in scenarios])
     out = np.empty((len(scenarios), COLUMNS, n))
 
     def run(start: int, stop: int) -> None:
         closed_loops(params, preset.chain.constants, preset.substeps, controller.gains,
-                     controller.loop, first.waveform.shape, loads, noise, period, out, start, stop)
+                     controller.loop, first.waveform.shape, loads, noise, period, out, memory,
+                     start, stop)
 
     # one share of the loops a core: the kernel releases the GIL
     bounds = np.linspace(0, len(scenarios), min(os.cpu_count() or 1, len(scenarios)) + 1)

@@ -9,6 +9,22 @@ the quintic smoothstep E(s) = 10 s^3 - 15 s^4 + 6 s^5 over ``edge_time`` seconds
 second derivatives vanish at both ends (position, velocity and acceleration are continuous; the
 peak acceleration of a square edge is 5.77 * 2 * amplitude / edge_time^2).
 
+For a frequency response: ``sweep`` is a logarithmic chirp from ``frequency`` (f0) to
+``frequency_end`` (f1) over ``sweep_time`` T, repeated, faded in and out over ``edge_time``:
+
+    x = W(t) sin(phi(t)),  phi = 2 pi f0 L (exp(t / L) - 1),  L = T / ln(f1 / f0)      (W1)
+
+(the instantaneous frequency phi' / 2 pi = f0 exp(t / L) runs from f0 to f1; W is the product of a
+rising and a falling smoothstep). ``multisine`` and ``noise`` are sums of equal sines at every
+harmonic k f0 from f0 to f1, periodic in 1 / f0 (no leakage in a DFT of whole periods), faded in
+over ``edge_time``:
+
+    x = W(t) S(t) / max|S|,  S = sum_k sin(2 pi k f0 t + phi_k)                         (W2)
+
+with Schroeder's phases phi_k = -pi k (k - 1) / n for ``multisine`` (a low crest factor) and phases
+uniform from ``seed`` (Park-Miller's generator) for ``noise``: periodic band-limited noise with a
+flat spectrum. max|S| is taken on 32 points per cycle of f1 (the true peak is within 0.5 %).
+
 Each shape is a compiled scalar function (:mod:`piezo_sim.jit`) of a :class:`WaveShape`, so
 the reference generator node (``Waveform.evaluate``) and the offline loop run the same code.
 """
@@ -21,9 +37,12 @@ from typing import NamedTuple
 
 from piezo_sim.jit import compiled
 
-WAVEFORMS = ("sine", "square", "triangle", "step", "constant")
-SINE, SQUARE, TRIANGLE, STEP = range(4)  # WaveShape.kind: indices into WAVEFORMS
+WAVEFORMS = ("sine", "square", "triangle", "step", "constant", "sweep", "multisine", "noise")
+SINE, SQUARE, TRIANGLE, STEP, CONSTANT, SWEEP, MULTISINE, NOISE = range(8)  # WaveShape.kind
 DEFAULT_EDGE_TIME = 0.01  # [s]
+MAX_HARMONICS = 2000  # of a multisine: its cost per sample
+PEAK_SAMPLES = 32  # per cycle of f1, where max|S| of (W2) is taken
+RANDOM_MODULUS, RANDOM_MULTIPLIER = 2147483647, 16807  # Park & Miller's minimal standard
 
 
 class ReferencePoint(NamedTuple):
@@ -79,6 +98,10 @@ class WaveShape(NamedTuple):
     offset: float  # [m]
     frequency: float  # [Hz]
     edge_time: float  # [s]
+    frequency_end: float  # [Hz], f1 of sweep, multisine, noise
+    sweep_time: float  # [s]
+    seed: int  # the phases of noise
+    scale: float  # 1 / max|S| of a multisine or noise (W2)
 
 
 @compiled
@@ -139,6 +162,71 @@ def step(tau: float, t: float) -> tuple[float, float, float]:
 
 
 @compiled
+def faded(fade: tuple[float, float, float], shape: tuple[float, float, float]
+          ) -> tuple[float, float, float]:
+    """The product W s and its first two derivatives (Leibniz)."""
+    w, dw, ddw = fade
+    s, ds, dds = shape
+    return w * s, dw * s + w * ds, ddw * s + 2.0 * dw * ds + w * dds
+
+
+@compiled
+def fade_in(tau: float, t: float) -> tuple[float, float, float]:
+    e, de, dde = smoothstep(t / tau)
+    return e, de / tau, dde / tau**2.0
+
+
+@compiled
+def sweep(f0: float, f1: float, duration: float, tau: float, t: float
+          ) -> tuple[float, float, float]:
+    """(W1), repeated every ``duration``, faded in and out over ``tau``."""
+    t = t % duration
+    rate = duration / math.log(f1 / f0)  # L
+    growth = math.exp(t / rate)
+    phase = 2.0 * math.pi * f0 * rate * (growth - 1.0)
+    speed = 2.0 * math.pi * f0 * growth  # phi'
+    s, c = math.sin(phase), math.cos(phase)
+    chirp = (s, speed * c, speed / rate * c - speed * speed * s)
+    rise, (fall, dfall, ddfall) = fade_in(tau, t), fade_in(tau, duration - t)
+    return faded(faded(rise, (fall, -dfall, ddfall)), chirp)
+
+
+@compiled
+def harmonic_phase(seed: int, k: int, n: int, state: int) -> tuple[float, int]:
+    """(phi_k of (W2), the generator's next state): Schroeder's for seed < 0, else uniform."""
+    if seed < 0:
+        return -math.pi * k * (k - 1) / n, state
+    state = (RANDOM_MULTIPLIER * state) % RANDOM_MODULUS
+    return 2.0 * math.pi * state / RANDOM_MODULUS, state
+
+
+@compiled
+def harmonics(f0: float, f1: float, seed: int, t: float) -> tuple[float, float, float]:
+    """S of (W2) and its first two derivatives; ``seed`` < 0: Schroeder's phases."""
+    n = int(math.floor(f1 / f0 * (1.0 + 1e-12)))
+    state = seed % (RANDOM_MODULUS - 1) + 1
+    total, rate, curvature = 0.0, 0.0, 0.0
+    for k in range(1, n + 1):
+        phase, state = harmonic_phase(seed, k, n, state)
+        w = 2.0 * math.pi * f0 * k
+        s, c = math.sin(w * t + phase), math.cos(w * t + phase)
+        total += s
+        rate += w * c
+        curvature -= w * w * s
+    return total, rate, curvature
+
+
+@compiled
+def harmonics_peak(f0: float, f1: float, seed: int) -> float:
+    """max|S| over one period 1 / f0, on PEAK_SAMPLES points per cycle of f1."""
+    points = int(math.ceil(PEAK_SAMPLES * f1 / f0))
+    peak = 0.0
+    for i in range(points):
+        peak = max(peak, abs(harmonics(f0, f1, seed, i / (points * f0))[0]))
+    return peak
+
+
+@compiled
 def reference_point(w: WaveShape, t: float) -> tuple[float, float, float]:
     """(xm [m], xm' [m/s], xm'' [m/s^2]) at time t [s]: ``offset + amplitude * shape(t)``."""
     if w.kind == SINE:
@@ -149,6 +237,14 @@ def reference_point(w: WaveShape, t: float) -> tuple[float, float, float]:
         shape, rate, curvature = triangle(w.frequency, w.edge_time, t)
     elif w.kind == STEP:
         shape, rate, curvature = step(w.edge_time, t)
+    elif w.kind == SWEEP:
+        shape, rate, curvature = sweep(w.frequency, w.frequency_end, w.sweep_time,
+                                       w.edge_time, t)
+    elif w.kind == MULTISINE or w.kind == NOISE:
+        seed = w.seed if w.kind == NOISE else -1
+        s, ds, dds = harmonics(w.frequency, w.frequency_end, seed, t)
+        shape, rate, curvature = faded(fade_in(w.edge_time, t),
+                                       (w.scale * s, w.scale * ds, w.scale * dds))
     else:  # constant
         shape, rate, curvature = 0.0, 0.0, 0.0
     a = w.amplitude
@@ -164,6 +260,9 @@ class Waveform:
     offset: float  # [m]
     frequency: float  # [Hz]
     edge_time: float = DEFAULT_EDGE_TIME  # [s]
+    frequency_end: float = 0.0  # [Hz], f1 of sweep, multisine, noise (frequency is f0)
+    sweep_time: float = 0.0  # [s], one sweep from f0 to f1
+    seed: int = 0  # noise: its phases
     shape: WaveShape = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -174,16 +273,38 @@ class Waveform:
                 raise ValueError(f"{name} must be finite, got {getattr(self, name)}")
         if self.kind in ("sine", "square", "triangle") and not self.frequency > 0.0:
             raise ValueError(f"frequency must be > 0 for a {self.kind}, got {self.frequency}")
-        if self.kind in ("square", "triangle", "step") and not self.edge_time > 0.0:
+        if self.kind in ("sweep", "multisine", "noise"):
+            self._check_band()
+        if self.kind in ("square", "triangle", "step", "sweep", "multisine", "noise") and not (
+                self.edge_time > 0.0):
             raise ValueError(f"edge_time must be > 0, got {self.edge_time}")
         if self.kind in ("square", "triangle") and not self.edge_time < 0.5 / self.frequency:
             raise ValueError(
                 f"edge_time {self.edge_time} s must be shorter than half a period"
                 f" ({0.5 / self.frequency} s)"
             )
+        kind, seed = WAVEFORMS.index(self.kind), -1 if self.kind == "multisine" else self.seed
+        scale = (1.0 / harmonics_peak(self.frequency, self.frequency_end, seed)
+                 if kind in (MULTISINE, NOISE) else 1.0)
         object.__setattr__(self, "shape", WaveShape(  # the dataclass is frozen
-            WAVEFORMS.index(self.kind), float(self.amplitude), float(self.offset),
-            float(self.frequency), float(self.edge_time)))
+            kind, float(self.amplitude), float(self.offset), float(self.frequency),
+            float(self.edge_time), float(self.frequency_end), float(self.sweep_time),
+            int(self.seed), scale))
+
+    def _check_band(self) -> None:
+        """f0 < f1 (f0 <= f1 for the harmonics), their number bounded, the sweep long enough."""
+        f0, f1 = self.frequency, self.frequency_end
+        if not 0.0 < f0 <= f1 or (self.kind == "sweep" and f0 == f1):
+            raise ValueError(f"a {self.kind} needs 0 < frequency < frequency_end, got {f0},"
+                             f" {f1} Hz")
+        if self.kind == "sweep" and not self.sweep_time > 2.0 * self.edge_time:
+            raise ValueError(f"sweep_time {self.sweep_time} s must be longer than two"
+                             f" edge_times ({2.0 * self.edge_time} s)")
+        if self.kind != "sweep" and f1 / f0 > MAX_HARMONICS:
+            raise ValueError(f"a {self.kind} has at most {MAX_HARMONICS} harmonics:"
+                             f" frequency_end / frequency is {f1 / f0:g}")
+        if self.seed < 0:
+            raise ValueError(f"seed must be >= 0, got {self.seed}")
 
     def evaluate(self, t: float) -> ReferencePoint:
         return ReferencePoint(*reference_point(self.shape, t))

@@ -19,13 +19,13 @@ from piezo_sim.presets import PX300
 def varied(size: int, duration: float) -> list[Scenario]:
     """N loops with mass, K_E and friction spread by +/-20 % and loads of 0..5 N."""
     rng = np.random.default_rng(1)
-    base, p = demo_scenario(duration), PX300.lugre
+    base, p = demo_scenario(duration), PX300.model
     out = []
     for _ in range(size):
         f = rng.uniform(0.8, 1.2, 3)
         lugre = p.with_changes(mass=p.mass * f[0], force_per_volt=p.force_per_volt * f[1],
                                coulomb_force=p.coulomb_force * f[2])
-        out.append(replace(base, preset=replace(PX300, lugre=lugre),
+        out.append(replace(base, preset=replace(PX300, model=lugre),
                            load_steps=[(0.5 * duration, float(rng.uniform(0.0, 5.0)))]))
     return out
 

@@ -43,10 +43,10 @@ def naive_period(p: tuple[float, ...], chain: tuple[bool | float, ...], state: S
     lugre = LuGreConstants(*p)
     constants = step_constants(lugre, PERIOD / NAIVE_SUBSTEPS)
     force = applied_force(lugre, actuator_voltage(ChainConstants(*chain), command), load)
-    x, v, z = state
+    x, v, z = state[0], state[1], state[2]
     for _ in range(NAIVE_SUBSTEPS):
         x, v, z = frozen_step(constants, x, v, z, frozen_terms(lugre, x, v, z, force))
-    return x, v, z
+    return (x, v, z) + state[3:]
 
 
 def naive_step(stage: Stage) -> Callable[[float], None]:
@@ -61,7 +61,8 @@ def naive_step(stage: Stage) -> Callable[[float], None]:
 
 def run(args: argparse.Namespace) -> int:
     rows = []
-    for name, preset in sorted(PRESETS.items()):
+    for name in ("paper", "px300"):  # the LuGre presets: the naive rows are LuGre's
+        preset = PRESETS[name]
         stage = Stage(preset)
 
         def ours(command: float, stage: Stage = stage) -> None:
