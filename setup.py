@@ -40,6 +40,7 @@ setup(
             "reference_generator = piezo_control.ros.nodes.reference_generator:main",
             "recorder = piezo_control.ros.nodes.recorder:main",
             "lockstep_loop = piezo_control.ros.nodes.lockstep_loop:main",
+            "loop = piezo_control.ros.nodes.loop:main",
             "piezo = piezo_control.cli.main:main",
         ],
     },

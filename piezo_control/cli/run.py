@@ -15,6 +15,7 @@ NODES = {
     "reference_generator": "piezo_control.ros.nodes.reference_generator",
     "recorder": "piezo_control.ros.nodes.recorder",
     "lockstep_loop": "piezo_control.ros.nodes.lockstep_loop",
+    "loop": "piezo_control.ros.nodes.loop",
 }
 
 

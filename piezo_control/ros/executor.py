@@ -13,6 +13,7 @@ import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
+from contextlib import AbstractContextManager, nullcontext
 from typing import Any
 
 import rclpy
@@ -121,11 +122,15 @@ class PiezoNode(Node):
 
 
 def main(node_classes: Sequence[Callable[[], PiezoNode]], args: list[str] | None = None,
-         executable: str | None = None) -> int:
+         executable: str | None = None,
+         compose: Callable[[list[PiezoNode]], AbstractContextManager[object]] | None = None,
+         ) -> int:
     """Init, run the nodes on one EventsExecutor until SIGINT/SIGTERM, shut down cleanly. The
     first node's ``run`` drives the executor; several share a process only on sim time (in real
-    time each keeps its own loop and priority). ``executable``: for the real-time settings, by
-    default the first node's module (piezo_control.ros.nodes.<executable>)."""
+    time each keeps its own loop and priority), unless ``compose`` joins them: it is given the
+    nodes once made, may add nodes to the list, and its context spans the run (nodes/loop.py).
+    ``executable``: for the real-time settings, by default the first node's module
+    (piezo_control.ros.nodes.<executable>)."""
     reduce_timer_slack()
     use_own_transport()
     executable = executable or node_classes[0].__module__.rsplit(".", 1)[-1]
@@ -142,7 +147,7 @@ def main(node_classes: Sequence[Callable[[], PiezoNode]], args: list[str] | None
         for node_class in node_classes:
             nodes.append(node_class())
         on_time = [node.get_name() for node in nodes if on_deadlines(node)]
-        if len(nodes) > 1 and on_time:
+        if len(nodes) > 1 and on_time and compose is None:
             raise ValueError(f"{', '.join(on_time)} would run on the wall clock: nodes share a"
                              " process only in lockstep (the plant's clock_mode lockstep,"
                              " use_sim_time true for the others)")
@@ -150,10 +155,11 @@ def main(node_classes: Sequence[Callable[[], PiezoNode]], args: list[str] | None
             stop_idle_pollers(pollers)
             if realtime:
                 release_realtime_priority()
-        for node in nodes:
-            executor.add_node(node)
-        starting = False
-        nodes[0].run(executor, stop)
+        with compose(nodes) if compose is not None else nullcontext():
+            for node in nodes:
+                executor.add_node(node)
+            starting = False
+            nodes[0].run(executor, stop)
     except (ValueError, ParameterException) as error:
         if not starting:  # a fault at run time: its traceback
             raise

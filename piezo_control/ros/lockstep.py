@@ -43,6 +43,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from piezo_control.core.interface import CLOCK, STREAM_DEPTH
+from piezo_control.ros import intra_process
 from piezo_control.ros.executor import StopFlag
 
 SETTLE = 1.0  # [s] after the plant's links match: the readers must match the writers too
@@ -56,6 +57,9 @@ FIRST_ANSWER_TIMEOUT = 10.0  # [s]
 # in all; sim time advancing in 10 ms steps is fine grain for the nodes' timers (>= 10 ms).
 CLOCK_EVERY = 10
 REFERENCE_LOOKAHEAD = 2 * CLOCK_EVERY  # [samples] references sent ahead of each /clock
+# [s] of wall time between two turns of the executor when every answer is in at once (nodes
+# handing samples over in the process): parameter sets, services and timers are served meanwhile.
+SERVE_EVERY = 1e-3
 TIMEOUT_LOG_EVERY = 5.0  # [s] at most one timeout warning per this long (the count is exact)
 # The last episode's summary waits for a late subscriber, as a latched topic does in ROS 1.
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -113,7 +117,7 @@ class LockstepLoop:
         self.running = False
         self.episodes = 0
         self.timeouts = 0
-        self.clock_publisher = node.create_publisher(Clock, CLOCK, STREAM_DEPTH)
+        self.clock_publisher = intra_process.create_publisher(node, Clock, CLOCK, STREAM_DEPTH)
         self.episode_publisher = node.create_publisher(DiagnosticStatus, "~/lockstep_episode",
                                                        LATCHED)
         self.clock = Clock()
@@ -141,8 +145,12 @@ class LockstepLoop:
         self.running, self.timeouts = True, 0
         self.episodes += 1
         k, start = 0, time.monotonic()
+        serve = start + SERVE_EVERY
         try:
             while not stop:
+                if k > 0 and self.answered() and (now := time.monotonic()) >= serve:
+                    executor.spin_once(timeout_sec=0.0)  # one event: a turn costs 70-110 us
+                    serve = now + SERVE_EVERY
                 if k > 0 and not self._wait_for_answer(executor, stop, k == 1):
                     if stop:
                         return

@@ -45,9 +45,9 @@ RECORDER_TIMEOUT = 30.0  # [s] for the recorder to take a run's last messages
 RECORDER_POLL = 0.01  # [s] between two questions to the recorder (each costs it CPU)
 RECORDER_IDLE = 2.0  # [s] without a new message: the missing ones are lost
 # The executables a session starts, in order (the recorder first: nothing is sent before it
-# listens): the loop's three nodes composed in one process (nodes/lockstep_loop.py), or each in
-# its own as `ros2 run` starts them.
-COMPOSED = ("recorder", "lockstep_loop")
+# listens): the loop's three nodes and the recorder composed in one process, handing samples over
+# in memory (nodes/loop.py, its record parameter), or each in its own as `ros2 run` starts them.
+COMPOSED = ("lockstep_loop",)
 SEPARATE = ("recorder", "controller", "reference_generator", "plant")
 # Written by the plant for every sample, hence one message per sample in a complete bag.
 PER_SAMPLE_TOPICS = tuple(f"/{topic}" for topic in interface.PER_SAMPLE_TOPICS)
@@ -117,8 +117,8 @@ class LockstepSession:
 
     Every scenario of a session shares what the nodes fix at start: the plant's preset and
     rate, the controller's read-only parameters (voltage limits, period); ``run`` raises
-    ValueError for one that does not. ``composed``: the plant, the controller and the reference
-    generator in one process (lockstep_loop), else in three.
+    ValueError for one that does not. ``composed``: the plant, the controller, the reference
+    generator and the recorder in one process (lockstep_loop), else in four.
     """
 
     def __init__(self, first: Scenario, log_dir: Path | None = None,
@@ -149,6 +149,8 @@ class LockstepSession:
             for index, name in enumerate(self.executables):
                 args = (["-p", f"output:={self.bag}"] if name == "recorder"
                         else ["--params-file", str(params_file)])
+                if name in COMPOSED:
+                    args += ["-p", f"record:={self.bag}"]
                 self.processes.append(start_node(name, args, env,
                                                  log=self.log_dir / f"{index}_{name}.log"))
             self.client = RosClient(f"piezo_session_{os.getpid()}_{id(self)}", self.domain_id)

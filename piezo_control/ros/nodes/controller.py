@@ -35,6 +35,7 @@ from piezo_control.core.interface import (
     STREAM_DEPTH,
     VOLTAGE_COMMAND,
 )
+from piezo_control.ros import intra_process
 from piezo_control.ros.diagnostics import DiagnosticsPublisher
 from piezo_control.ros.executor import PiezoNode
 from piezo_control.ros.executor import main as run_nodes
@@ -50,8 +51,10 @@ class ControllerNode(PiezoNode):
         config = declare_parameters(self, ControllerConfig)
         sim_time = bool(self.get_parameter("use_sim_time").value)
         depth = stream_depth(self)
-        self.command_publisher = self.create_publisher(Float64, VOLTAGE_COMMAND, depth)
-        self.state_publisher = self.create_publisher(JointState, CONTROLLER_STATE, depth)
+        self.command_publisher = intra_process.create_publisher(self, Float64, VOLTAGE_COMMAND,
+                                                                depth)
+        self.state_publisher = intra_process.create_publisher(self, JointState, CONTROLLER_STATE,
+                                                              depth)
         self.state_writer = cdr.JointStateWriter(STATE_FIELDS, frame_id=JOINT)
         self.runtime = ControllerRuntime(
             config, sim_time=sim_time, clock=self._sim_now if sim_time else time.monotonic,
@@ -59,11 +62,11 @@ class ControllerNode(PiezoNode):
         # Set requests run in the executor thread, so a set is applied between two samples.
         accept_parameter_sets(self, self.runtime.configure)
         # Taken raw and parsed by the CDR codec: rclpy's conversions cost more than the law.
-        self.create_subscription(JointState, DISPLACEMENT, self._on_displacement, INPUT_DEPTH,
-                                 raw=True)
+        intra_process.create_subscription(self, JointState, DISPLACEMENT, self._on_displacement,
+                                          INPUT_DEPTH)
         # Under sim time the references of the next REFERENCE_LOOKAHEAD samples come at once.
-        self.create_subscription(JointTrajectory, REFERENCE, self._on_reference,
-                                 STREAM_DEPTH if sim_time else INPUT_DEPTH, raw=True)
+        intra_process.create_subscription(self, JointTrajectory, REFERENCE, self._on_reference,
+                                          STREAM_DEPTH if sim_time else INPUT_DEPTH)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_timer(WATCHDOG_CHECK, self._check_watchdog)
         self.diagnostics = DiagnosticsPublisher(self, self.runtime.report, JOINT)

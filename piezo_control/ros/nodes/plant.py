@@ -31,6 +31,7 @@ from piezo_control.core.plant_runtime import PlantRuntime
 from piezo_control.core.safety import Report
 from piezo_control.core.tables import ClockMode, LockstepStart, PlantConfig
 from piezo_control.core.timing import TimingProbe
+from piezo_control.ros import intra_process
 from piezo_control.ros.diagnostics import DiagnosticsPublisher
 from piezo_control.ros.executor import DeadlineLoop, PiezoNode, StopFlag
 from piezo_control.ros.executor import main as run_nodes
@@ -47,10 +48,11 @@ class PlantNode(PiezoNode):
         config = declare_parameters(self, PlantConfig)
         self.runtime = PlantRuntime(config)
         accept_parameter_sets(self, self.runtime.configure)
-        self.publisher = self.create_publisher(JointState, DISPLACEMENT, stream_depth(self))
+        self.publisher = intra_process.create_publisher(self, JointState, DISPLACEMENT,
+                                                        stream_depth(self))
         self.displacement_writer = cdr.JointStateWriter([JOINT], frame_id=JOINT)
-        self.command_subscription = self.create_subscription(
-            Float64, VOLTAGE_COMMAND, self._on_command, INPUT_DEPTH, raw=True)
+        self.command_subscription = intra_process.create_subscription(
+            self, Float64, VOLTAGE_COMMAND, self._on_command, INPUT_DEPTH)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.diagnostics = DiagnosticsPublisher(self, self._report, JOINT)
         if config.clock_mode is ClockMode.LOCKSTEP:

@@ -10,7 +10,8 @@ Setting ``output`` while recording closes the bag the same way and goes on in th
 (``ros2 param set /recorder output NEW_DIR``): one recorder serves a series of runs.
 ``~/message_counts`` (std_srvs/Trigger) answers the current bag's counts as ``TOPIC: COUNT``
 lines, so a caller can wait for the last messages of a run before it closes the bag.
-See piezo_control.bags.writer for what a SIGKILL leaves.
+See piezo_control.bags.writer for what a SIGKILL leaves. In the ``loop`` composition
+(``-p record:=DIR``) the recorder takes the loop's topics from the process's publishers directly.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ from std_srvs.srv import Trigger
 
 from piezo_control.bags.writer import BagWriter, format_qos
 from piezo_control.core.tables import RecorderConfig
+from piezo_control.ros import intra_process
 from piezo_control.ros.executor import PiezoNode, StopFlag
 from piezo_control.ros.executor import main as run_nodes
 from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters
@@ -78,8 +80,8 @@ def subscription_qos(publishers: Sequence[TopicEndpointInfo], depth: int) -> QoS
 
 
 class RecorderNode(PiezoNode):
-    def __init__(self) -> None:
-        super().__init__("recorder")
+    def __init__(self, **node_options: Any) -> None:
+        super().__init__("recorder", **node_options)
         self.config = declare_parameters(self, RecorderConfig)
         accept_parameter_sets(self, self._apply)
         self.wanted = [self.resolve_topic_name(name) for name in self.config.topics]
@@ -141,8 +143,9 @@ class RecorderNode(PiezoNode):
                                     format_qos([qos_dict(p.qos_profile) for p in publishers]),
                                     str(publishers[0].topic_type_hash))
             self.writer.add_topic(topic, *self.recorded[topic])
-            self.create_subscription(cls, topic, partial(self._on_message, topic),
-                                     subscription_qos(publishers, self.depth), raw=True)
+            intra_process.create_subscription(self, cls, topic, partial(self._on_message, topic),
+                                              subscription_qos(publishers, self.depth),
+                                              passive=True)
             self.get_logger().info(f"recording {topic} ({msgtype})")
 
     def _on_message(self, topic: str, data: bytes) -> None:
@@ -155,7 +158,11 @@ class RecorderNode(PiezoNode):
         try:
             super().run(executor, stop)
         finally:
-            self._close(self.writer)
+            self.close()
+
+    def close(self) -> None:
+        """Close the current bag (also when the node runs in a composition: nodes/loop.py)."""
+        self._close(self.writer)
 
     def _close(self, writer: BagWriter) -> None:
         """Close ``writer``'s bag and print its counts and the CPU spent on it per message."""

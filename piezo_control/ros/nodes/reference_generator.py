@@ -20,6 +20,7 @@ from piezo_control.bags import cdr
 from piezo_control.core.interface import CLOCK, JOINT, REFERENCE, STREAM_DEPTH
 from piezo_control.core.reference_runtime import ReferenceRuntime
 from piezo_control.core.tables import ReferenceConfig
+from piezo_control.ros import intra_process
 from piezo_control.ros.executor import DeadlineLoop, PiezoNode
 from piezo_control.ros.executor import main as run_nodes
 from piezo_control.ros.lockstep import REFERENCE_LOOKAHEAD
@@ -33,10 +34,11 @@ class ReferenceGeneratorNode(PiezoNode):
         config = declare_parameters(self, ReferenceConfig)
         self.runtime = ReferenceRuntime(config, REFERENCE_LOOKAHEAD)
         accept_parameter_sets(self, self.runtime.configure)
-        self.publisher = self.create_publisher(JointTrajectory, REFERENCE, stream_depth(self))
+        self.publisher = intra_process.create_publisher(self, JointTrajectory, REFERENCE,
+                                                        stream_depth(self))
         self.reference_writer = cdr.TrajectoryPointWriter([JOINT])
         if self.get_parameter("use_sim_time").value:
-            self.create_subscription(Clock, CLOCK, self._on_clock, STREAM_DEPTH, raw=True)
+            intra_process.create_subscription(self, Clock, CLOCK, self._on_clock, STREAM_DEPTH)
             return
         # Each point carries xm, xm' and xm'' of its nominal instant, so wake-up jitter does no
         # harm here: the coarse wait leaves the CPU to the plant and the controller.

@@ -1,0 +1,150 @@
+"""loop: the plant, the controller and the reference generator in one process, handing each sample
+over in memory (piezo_control.ros.intra_process), as rclcpp's components do with intra-process
+communication on.
+
+Each is the node ``ros2 run`` starts alone, with its names, parameters, services and topics; the
+``-p`` values go to every node of the process. Real time by default: the plant's DeadlineLoop
+drives the process, and the reference generator's ticks come from it, each reference just before
+the sample of its instant. Lockstep with ``-p clock_mode:=lockstep -p use_sim_time:=true``: the
+nodes' clocks follow the plant's /clock directly, not through DDS. DDS still carries every topic
+to subscribers outside the process, and only to them. ``lockstep_loop`` is the same composition
+that refuses the wall clock.
+
+``-p record:=DIR`` (a parameter of the composition's own node ``loop``; empty: nothing recorded)
+adds the recorder node (``/recorder``, nodes/recorder.py) to the process, writing the loop's
+topics from the in-process stream to the bag DIR: the bag a recorder in its own process writes,
+but for the log times.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+from rclpy.clock import ClockType
+from rclpy.parameter import Parameter
+from rclpy.time import Time
+
+from piezo_control.bags import cdr
+from piezo_control.core import interface
+from piezo_control.core.parameters import Config, parameter
+from piezo_control.ros import intra_process
+from piezo_control.ros.executor import DeadlineLoop, PiezoNode
+from piezo_control.ros.executor import main as run_nodes
+from piezo_control.ros.nodes.controller import ControllerNode
+from piezo_control.ros.nodes.plant import PlantNode
+from piezo_control.ros.nodes.recorder import RecorderNode
+from piezo_control.ros.nodes.reference_generator import ReferenceGeneratorNode
+from piezo_control.ros.parameters import declare_parameters
+from piezo_control.ros.realtime import on_deadlines
+
+# What the nodes of the process hand each other in memory: every per-sample topic and /clock.
+COMPOSED_TOPICS = (*interface.LOOP_TOPICS, interface.CLOCK)
+
+
+@dataclass(frozen=True)
+class LoopConfig(Config):
+    record: str = parameter("", "", "bag directory the process records the loop's topics to (its"
+                            " node /recorder); empty: nothing recorded", read_only=True)
+
+class LoopNode(PiezoNode):
+    """The composition's own node, as rclcpp's component container: it holds ``record``, which
+    the composed nodes do not declare (a ``-p`` value goes to every node of the process)."""
+
+    def __init__(self) -> None:
+        super().__init__("loop")
+        self.config = declare_parameters(self, LoopConfig)
+
+
+class FollowerTicks:
+    """A tick of the plant's DeadlineLoop that first runs the reference generator's ticks due by
+    the sample's instant (at equal rates one, stamped as the sample): one thread drives both
+    loops, and each reference is in before the sample it belongs to."""
+
+    def __init__(self, follower: DeadlineLoop, lead: Callable[[int, int], None]) -> None:
+        self.follower = follower
+        self.lead = lead
+        self.period_ns = round(follower.period * 1e9)
+        self.origin_ns: int | None = None
+        self.k = 0  # the follower's next tick
+
+    def __call__(self, k: int, stamp_ns: int) -> None:
+        if self.origin_ns is None:
+            self.origin_ns = stamp_ns
+        due = (stamp_ns - self.origin_ns) // self.period_ns
+        if due - self.k > self.follower.max_lag:  # the plant skipped ticks: so does the follower
+            self.follower.skipped += due - self.k
+            self.k = due
+        while self.k <= due:
+            self.follower.tick(self.k, self.origin_ns + self.k * self.period_ns)
+            self.k += 1
+        self.lead(k, stamp_ns)
+
+
+def follow_plant_clock(node: PiezoNode) -> None:
+    """A node on sim time takes the plant's /clock from the process instead of DDS: its time
+    source's DDS subscription goes, a reader setting the clock takes its place."""
+    if not node.get_parameter("use_sim_time").value:
+        return
+    for subscription in list(node.subscriptions):
+        if subscription.topic_name == interface.CLOCK:
+            node.destroy_subscription(subscription)
+    clock = node.get_clock()
+
+    def set_time(data: bytes) -> None:
+        clock.set_ros_time_override(Time(nanoseconds=cdr.parse_clock(data),
+                                         clock_type=ClockType.ROS_TIME))
+
+    intra_process.add_reader(node, interface.CLOCK, set_time, passive=True)
+
+
+@contextmanager
+def compose(nodes: list[PiezoNode], wall_clock: bool = True) -> Iterator[None]:
+    """Join the made nodes (plant, controller, reference generator, loop) into one loop, add the
+    recorder if ``record`` is set; ``wall_clock=False``: ValueError unless in lockstep."""
+    plant, controller, reference_generator, container = nodes
+    on_time = [node.get_name() for node in (plant, controller, reference_generator)
+               if on_deadlines(node)]
+    if on_time and not wall_clock:
+        raise ValueError(f"{', '.join(on_time)} would run on the wall clock: lockstep_loop runs"
+                         " only in lockstep (the plant's clock_mode lockstep, use_sim_time true"
+                         " for the others); `loop` runs in either")
+    if on_time and len(on_time) < 3:
+        raise ValueError(f"only {', '.join(on_time)} would run on the wall clock: in lockstep the"
+                         " plant needs clock_mode lockstep and the others use_sim_time true")
+    for node in nodes:
+        follow_plant_clock(node)
+    if isinstance(plant.loop, DeadlineLoop) and reference_generator.loop is not None:
+        plant.loop.tick = FollowerTicks(reference_generator.loop, plant.loop.tick)
+    record = container.config.record
+    recorder = None
+    if record:  # wall-clock timers, as the recorder's own process has them
+        recorder = RecorderNode(parameter_overrides=[Parameter("output", value=record),
+                                                     Parameter("use_sim_time", value=False)])
+        nodes.append(recorder)
+    try:
+        yield
+    finally:
+        if recorder is not None:
+            recorder.close()
+
+
+def main(args: list[str] | None = None, wall_clock: bool = True) -> int:
+    intra_process.enable(COMPOSED_TOPICS)
+    try:
+        # The plant first: its loop drives the executor the other nodes answer on.
+        return run_nodes((PlantNode, ControllerNode, ReferenceGeneratorNode, LoopNode), args,
+                         executable="loop",
+                         compose=lambda nodes: compose(nodes, wall_clock))
+    finally:
+        intra_process.disable()
+
+
+def lockstep_main(args: list[str] | None = None) -> int:
+    """lockstep_loop: the same composition, refusing to run on the wall clock."""
+    return main(args, wall_clock=False)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

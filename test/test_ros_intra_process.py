@@ -1,0 +1,219 @@
+"""Nodes sharing a process hand samples over in memory (piezo_control.ros.intra_process), and the
+`loop` executable that composes plant, controller and reference generator in either clock mode.
+
+The hub's own rules run against stand-in nodes; the rest starts `loop` processes over real DDS.
+(That a composed lockstep session's bags equal the three processes' bit for bit is in
+test_ros_lockstep.py: its composed session is this in-process composition with its recorder.)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("rclpy")
+pytest.importorskip("rosbags")
+
+from ros_helpers import ROOT, TopicLog  # noqa: E402
+
+from piezo_control.bags import cdr  # noqa: E402
+from piezo_control.ros import intra_process  # noqa: E402
+
+DEMO = ["--params-file", str(ROOT / "config" / "px300_demo.yaml")]
+LOCKSTEP = ["-p", "clock_mode:=lockstep", "-p", "use_sim_time:=true"]
+
+
+class FakePublisher:
+    def __init__(self, topic: str) -> None:
+        self.topic_name = topic
+        self.sent: list[bytes] = []
+        self.outside = 0
+
+    def publish(self, data: bytes) -> None:
+        self.sent.append(data)
+
+    def get_subscription_count(self) -> int:
+        return self.outside
+
+
+class FakeNode:
+    """What the hub uses of a node: topic resolution and DDS endpoints (one graph for all)."""
+
+    graph: list[FakePublisher] = []
+
+    def __init__(self) -> None:
+        self.publishers: dict[str, FakePublisher] = {}
+        self.subscribed: list[str] = []
+
+    def resolve_topic_name(self, topic: str) -> str:
+        return topic if topic.startswith("/") else f"/ns/{topic}"
+
+    def create_publisher(self, msg_type: type, topic: str, qos: int) -> FakePublisher:
+        self.publishers[topic] = FakePublisher(self.resolve_topic_name(topic))
+        self.graph.append(self.publishers[topic])
+        return self.publishers[topic]
+
+    def create_subscription(self, msg_type: type, topic: str, callback: object, qos: int,
+                            raw: bool) -> str:
+        self.subscribed.append(topic)
+        return topic
+
+    def count_publishers(self, topic: str) -> int:
+        return sum(p.topic_name == topic for p in self.graph)
+
+
+@pytest.fixture
+def hub() -> Iterator[intra_process.Hub]:
+    FakeNode.graph.clear()
+    yield intra_process.enable(["displacement", "voltage_command"])
+    intra_process.disable()
+
+
+def test_in_process_readers_get_the_bytes_in_order_and_dds_only_what_outside_hears(hub):
+    plant, controller = FakeNode(), FakeNode()
+    seen: list[tuple[str, bytes]] = []
+    displacement = intra_process.create_publisher(plant, object, "displacement", 10)
+    command = intra_process.create_publisher(controller, object, "voltage_command", 10)
+
+    def on_sample(data: bytes) -> None:  # answers within the publication, as the controller does
+        seen.append(("controller", data))
+        command.publish(b"u" + data)
+
+    intra_process.create_subscription(controller, object, "displacement", on_sample, 10)
+    intra_process.create_subscription(plant, object, "voltage_command",
+                                      lambda data: seen.append(("plant", data)), 10)
+    recorded = intra_process.create_subscription(
+        FakeNode(), object, "/ns/displacement", lambda data: seen.append(("recorder", data)), 10,
+        passive=True)
+    other = intra_process.create_subscription(plant, object, "reference", print, 10)
+    assert plant.subscribed == ["reference"] and controller.subscribed == []  # no DDS readers
+    assert other == "reference"  # not composed: rclpy's own subscription
+    displacement.publish(b"x0")
+    displacement.publish(b"x1")
+    # The passive reader first; the command's callback runs inside the sample's publication.
+    assert seen == [("recorder", b"x0"), ("controller", b"x0"), ("plant", b"ux0"),
+                    ("recorder", b"x1"), ("controller", b"x1"), ("plant", b"ux1")]
+    assert plant.publishers["displacement"].sent == []  # nobody outside: no DDS publication
+    assert displacement.get_subscription_count() == 2  # controller and recorder
+    assert recorded.get_publisher_count() == 1
+    plant.publishers["displacement"].outside = 1
+    displacement._next_count = 0.0  # the cached outside count is due now
+    displacement.publish(b"x2")
+    assert plant.publishers["displacement"].sent == [b"x2"]
+    assert displacement.get_subscription_count() == 3
+
+
+def test_without_a_composition_nodes_get_rclpy_endpoints():
+    node = FakeNode()
+    assert isinstance(intra_process.create_publisher(node, object, "displacement", 10),
+                      FakePublisher)
+    assert intra_process.create_subscription(node, object, "displacement", print, 10) \
+        == "displacement"
+
+
+def start_loop(ros_args: list[str], log: Path):
+    from piezo_control.ros.processes import start_node
+
+    return start_node("loop", ros_args, log=log)
+
+
+def logs(path: Path) -> str:
+    return "\n".join(f"--- {p.name}\n{p.read_text()}" for p in sorted(path.glob("*.log")))
+
+
+@pytest.mark.slow
+def test_loop_in_real_time_closes_the_loop_for_outside_subscribers(ros_env, ros_client,
+                                                                   tmp_path):
+    from piezo_control.ros.processes import stop
+
+    state = TopicLog(ros_client, "/controller_state")
+    displacement = TopicLog(ros_client, "/displacement")
+    process = start_loop(DEMO, tmp_path / "loop.log")
+    try:
+        assert ros_client.spin_until(lambda: len(state.rows) > 200, 60.0), logs(tmp_path)
+        displacement.take()
+        ros_client.spin_for(3.0)
+        stamps, _ = displacement.take()
+        rate = stamps.size / 3.0
+        print(f"\ndisplacement received outside: {rate:.0f} per s")
+        assert rate > 800.0  # as test_ros_loop: the test process shares two loaded cores
+        _, values = state.take()
+        assert values["command"].size > 2400
+        assert float(np.sqrt(np.mean(values["error"] ** 2))) < 7.5e-6  # as test_ros_loop
+        # Parameters of the composed nodes, set and read while the loop runs.
+        ros_client.set_or_raise("/controller", {"kp": 12000.0})
+        assert ros_client.get_parameters("/controller", ["kp"]) == {"kp": 12000.0}
+        assert ros_client.get_parameters("/loop", ["record"]) == {"record": ""}
+        ros_client.set_or_raise("/reference_generator", {"amplitude": 40e-6})
+        assert ros_client.get_parameters("/plant", ["clock_mode"]) == {"clock_mode": "realtime"}
+    finally:
+        code = stop(process)
+        for log in (state, displacement):
+            ros_client.node.destroy_subscription(log.subscription)
+    assert code == 0, logs(tmp_path)
+
+
+def bag_topics(bag: Path) -> dict[str, dict[str, object]]:
+    """metadata.yaml's topics: name -> type, QoS, type hash and message count."""
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    return {entry["topic_metadata"]["name"]: {**entry["topic_metadata"],
+                                              "count": entry["message_count"]}
+            for entry in info["topics_with_message_count"]}
+
+
+@pytest.mark.slow
+def test_loop_records_in_process_the_bag_a_recorder_process_writes(ros_env, tmp_path):
+    """A lockstep `loop` with record:=DIR and, beside it, a recorder in its own process (an
+    outside subscriber of every topic): the same messages, types, QoS and type hashes."""
+    import subprocess
+
+    from test_ros_lockstep import contents
+
+    from piezo_control.ros.processes import node_command, start_node, stop
+
+    inside, outside = tmp_path / "inside", tmp_path / "outside"
+    recorder = start_node("recorder", ["-p", f"output:={outside}"], log=tmp_path / "rec.log")
+    try:
+        result = subprocess.run(
+            node_command("loop", [*DEMO, *LOCKSTEP, "-p", "lockstep_duration:=0.5",
+                                  "-p", "lockstep_subscribers:=3", "-p", f"record:={inside}"]),
+            capture_output=True, text=True, timeout=180, stdin=subprocess.DEVNULL)
+    finally:
+        stop(recorder)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "lockstep: 500 samples, 0 timeouts" in result.stdout
+    ours, theirs = bag_topics(inside), bag_topics(outside)
+    assert set(ours) == {"/displacement", "/reference", "/voltage_command", "/controller_state"}
+    assert ours == theirs
+    for topic in ("/displacement", "/voltage_command", "/controller_state"):
+        assert ours[topic]["count"] == 500
+    a, b = contents(inside), contents(outside)
+    assert a == b
+    stamps = [cdr.parse_joint_state(data)[0] for data in a["/displacement"]]
+    assert stamps == [k * 1_000_000 for k in range(500)]
+
+
+@pytest.mark.slow
+def test_lockstep_loop_serves_parameters_mid_episode(ros_env, ros_client, tmp_path):
+    """An endless lockstep episode hands every answer over at once; the executor still serves
+    parameter sets and gets, and SIGINT ends the process cleanly."""
+    from piezo_control.ros.processes import stop
+
+    state = TopicLog(ros_client, "/controller_state")
+    process = start_loop([*DEMO, *LOCKSTEP], tmp_path / "loop.log")
+    try:
+        assert ros_client.spin_until(lambda: len(state.rows) > 1000, 60.0), logs(tmp_path)
+        for kp in (11000.0, 13000.0):
+            ros_client.set_or_raise("/controller", {"kp": kp})
+            assert ros_client.get_parameters("/controller", ["kp"]) == {"kp": kp}
+        before = state.rows[-1][0]
+        ros_client.spin_for(1.0)
+        assert state.rows[-1][0] > before + 0.5  # sim time ran on meanwhile
+    finally:
+        code = stop(process)
+        ros_client.node.destroy_subscription(state.subscription)
+    assert code == 0, logs(tmp_path)
