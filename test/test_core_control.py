@@ -340,7 +340,7 @@ def test_the_controller_table_is_the_common_parameters_with_each_laws_in_place()
 
 
 def test_the_configuration_is_typed_and_gives_back_its_values():
-    config = ControllerConfig.of({"mode": "adaptive", "regressor": "desired", "kp": 3,
+    config = ControllerConfig.of({"mode": "adaptive", "regressor": "desired", "kp": 3, "ki": 0,
                                   "voltage_max": 7.5})
     assert config.mode is Mode.ADAPTIVE and config.adaptive.regressor is Regressor.DESIRED
     assert config.pi == PIConfig(kp=3.0, ki=0.0) and isinstance(config.pi.kp, float)

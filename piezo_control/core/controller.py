@@ -71,9 +71,10 @@ class ControllerConfig(Config):
     displacement_timeout: float = parameter(
         0.1, "s", "watchdog: no displacement for this long and the controller holds 0 V (WARN)",
         1e-3, 60.0, read_only=True)
-    voltage_min: float = parameter(-10.0, "V", "lowest command ever published", -1e4, 1e4,
+    # By default the px300 amplifier's 0..150 V: +/-7.5 V of command around its 75 V offset.
+    voltage_min: float = parameter(-7.5, "V", "lowest command ever published", -1e4, 1e4,
                                    read_only=True)
-    voltage_max: float = parameter(10.0, "V", "highest command ever published", -1e4, 1e4,
+    voltage_max: float = parameter(7.5, "V", "highest command ever published", -1e4, 1e4,
                                    read_only=True)
 
     def __post_init__(self) -> None:

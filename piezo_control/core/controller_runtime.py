@@ -29,7 +29,7 @@ from collections import Counter, deque
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-from piezo_control.core.controller import Controller, ControllerConfig
+from piezo_control.core.controller import Controller, ControllerConfig, Mode
 from piezo_control.core.interface import JOINT, STREAM_DEPTH
 from piezo_control.core.safety import (
     DROP_REASONS,
@@ -122,6 +122,8 @@ class ControllerRuntime:
         # In lockstep the plant's links match first: its commands are heard from the start.
         self.heard = sim_time
         self._start()
+        self.cannot_act: str | None = None  # why the law outputs 0 V whatever the error
+        self._say_whether_it_acts()
 
     @classmethod
     def of(cls, values: Mapping[str, Any] | None = None, **options: Any) -> ControllerRuntime:
@@ -158,6 +160,20 @@ class ControllerRuntime:
     def configure(self, changes: Mapping[str, Any]) -> None:
         """One parameter set, all or nothing: ValueError says why it is refused."""
         self.law.configure(changes)
+        self._say_whether_it_acts()
+
+    def _say_whether_it_acts(self) -> None:
+        """Log once when the configuration leaves the law unable to act, and once when it can
+        again."""
+        config = self.law.config
+        reason = config.pi.cannot_act() if config.mode is Mode.PI else None
+        if reason == self.cannot_act:
+            return
+        if reason is not None:
+            self.log(logging.WARNING, f"the controller cannot act: {reason} (set the gains)")
+        else:
+            self.log(logging.INFO, f"the controller acts again: {config.mode.value} law")
+        self.cannot_act = reason
 
     def reset(self) -> None:
         """A new run: integrator, estimates, references and counters as at start."""

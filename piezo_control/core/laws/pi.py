@@ -12,11 +12,16 @@ from piezo_sim.signal_chain import clamp
 
 @dataclass(frozen=True)
 class PIConfig(Config):
-    kp: float = parameter(0.0, "V/m", "PI proportional gain", 0.0, BIG)
-    ki: float = parameter(0.0, "V/(m s)", "PI integral gain", 0.0, BIG)
+    # By default the demo's gains for px300 (config/px300_demo.yaml says how they were chosen).
+    kp: float = parameter(12501.0, "V/m", "PI proportional gain", 0.0, BIG)
+    ki: float = parameter(4.167e6, "V/(m s)", "PI integral gain", 0.0, BIG)
 
     def gains(self) -> PIGains:
         return PIGains(self.kp, self.ki)
+
+    def cannot_act(self) -> str | None:
+        """Why this PI outputs 0 V whatever the error, or None."""
+        return "kp = ki = 0: the PI law outputs 0 V" if self.kp == 0.0 == self.ki else None
 
 
 class PIGains(NamedTuple):
