@@ -36,17 +36,29 @@ def read_bag(path: str | os.PathLike[str],
              topics: Iterable[str] | None = None) -> Iterator[tuple[str, str, int, bytes]]:
     """(topic, msgtype, log_time_ns, CDR bytes) in log-time order, from a bag directory (MCAP or
     sqlite3 storage, ours or ``ros2 bag record``'s) or a single .mcap/.db3 file."""
-    from rosbags.rosbag2 import Reader
+    from rosbags.rosbag2 import Reader, ReaderError
 
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no such bag (a bag directory or .mcap/.db3 file)")
     wanted = None if topics is None else set(topics)
-    unfinished = unfinished_mcap(Path(path))
+    unfinished = unfinished_mcap(path)
     if unfinished is not None:  # left by a killed writer: read its intact records in file order
         yield from _scan(unfinished, wanted)
         return
-    with Reader(Path(path)) as reader:
+    if path.is_dir() and not (path / "metadata.yaml").is_file():
+        raise FileNotFoundError(f"{path}: not a bag: it has no metadata.yaml")
+    try:
+        reader = Reader(path)
+        reader.open()
+    except ReaderError as error:
+        raise ValueError(f"{path}: not a readable bag: {str(error).splitlines()[0]}") from None
+    try:
         connections = [c for c in reader.connections if wanted is None or c.topic in wanted]
         for connection, log_time, data in reader.messages(connections=connections):
             yield connection.topic, connection.msgtype, log_time, bytes(data)
+    finally:
+        reader.close()
 
 
 def _scan(file: Path, wanted: set[str] | None) -> Iterator[tuple[str, str, int, bytes]]:

@@ -111,6 +111,9 @@ def read_run(path: str | os.PathLike[str], namespace: str = "/", joint: str = JO
                    displacement=fields["displacement"], command=fields["command"],
                    load_force=np.full(stamps.size, np.nan), state=fields)
     samples, commands = tables[DISPLACEMENT], tables[VOLTAGE_COMMAND]
+    if not samples or not commands:
+        raise ValueError(f"{path}: no {CONTROLLER_STATE} nor {DISPLACEMENT} and {VOLTAGE_COMMAND}"
+                         f" messages under namespace {namespace}")
     stamps = samples["stamp"]
     # The command held over [t_k, t_k+1) is the last one logged at or before the sample.
     index = np.searchsorted(commands["log_time"], samples["log_time"], side="right") - 1

@@ -11,7 +11,7 @@ import argparse
 import json
 from pathlib import Path
 
-from piezo_control.cli.verb import parse
+from piezo_control.cli.verb import fail, output_directory, parse
 from piezo_control.dependencies import BAGS, require
 
 DESCRIPTION = "metrics (Markdown, JSON) and paper-style figures of recorded bags"
@@ -33,10 +33,15 @@ def main(argv: list[str] | None = None) -> int:
     from piezo_control.bags.runs import read_run
     from piezo_control.core.analysis import analyse, figure, markdown_table
 
-    args.out.mkdir(parents=True, exist_ok=True)
-    rows = [analyse(bag.name, read_run(bag, args.namespace), args.skip,
-                    tuple(args.voltage_limits) if args.voltage_limits else None)
-            for bag in args.bags]
+    try:  # a missing, empty or unreadable bag: one line naming it
+        runs = [read_run(bag, args.namespace) for bag in args.bags]
+    except (OSError, ValueError) as error:
+        return fail(str(error))
+    problem = output_directory(args.out)
+    if problem is not None:
+        return fail(problem)
+    limits = tuple(args.voltage_limits) if args.voltage_limits else None
+    rows = [analyse(bag.name, run, args.skip, limits) for bag, run in zip(args.bags, runs)]
     table = markdown_table(rows)
     (args.out / "metrics.md").write_text(table + "\n")
     (args.out / "metrics.json").write_text(json.dumps(

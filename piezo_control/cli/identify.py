@@ -16,7 +16,7 @@ import json
 from dataclasses import asdict
 from pathlib import Path
 
-from piezo_control.cli.verb import parse
+from piezo_control.cli.verb import fail, parse
 from piezo_control.dependencies import BAGS, require
 
 DESCRIPTION = "fit the control model eq. (10) to an open-loop bag, as controller parameters"
@@ -39,7 +39,10 @@ def main(argv: list[str] | None = None) -> int:
     from piezo_control.bags.runs import read_run
     from piezo_control.core.identify import fit, write_parameter_file
 
-    run = read_run(args.bag, args.namespace)
+    try:
+        run = read_run(args.bag, args.namespace)
+    except (OSError, ValueError) as error:
+        return fail(str(error))
     result = fit(run.time, run.displacement, run.command, args.window)
     write_parameter_file(result, args.output)
     print(json.dumps(asdict(result), indent=2))

@@ -19,7 +19,7 @@ import sys
 import time
 from pathlib import Path
 
-from piezo_control.cli.verb import parse
+from piezo_control.cli.verb import fail, output_directory, parse
 from piezo_control.dependencies import BAGS, require
 
 DESCRIPTION = "every experiment of the paper, recorded as bags, analysed and reported"
@@ -66,7 +66,9 @@ def main(argv: list[str] | None = None) -> int:
     from piezo_control.experiments.report import write_report
     from piezo_control.experiments.reproduction import record_offline, reproduce, summary
 
-    args.out.mkdir(parents=True, exist_ok=True)
+    problem = output_directory(args.out)
+    if problem is not None:
+        return fail(problem)
     started = time.monotonic()
     runner = None
     if not args.offline:  # the only part that needs ROS

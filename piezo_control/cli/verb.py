@@ -4,7 +4,9 @@ module's docstring, with the arguments the module's ``add_arguments(parser)`` ad
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+from pathlib import Path
 
 
 def parser(module_name: str) -> argparse.ArgumentParser:
@@ -19,3 +21,21 @@ def parser(module_name: str) -> argparse.ArgumentParser:
 
 def parse(module_name: str, argv: list[str] | None) -> argparse.Namespace:
     return parser(module_name).parse_args(argv)
+
+
+def fail(message: str) -> int:
+    """Say on one line of stderr what is wrong (a file, a path, a value): exit code 2."""
+    print(f"error: {message}", file=sys.stderr)
+    return 2
+
+
+def output_directory(path: Path) -> str | None:
+    """Make ``path`` (and its parents) for a verb's output; what is wrong if it cannot be made
+    or written in, else None: said before the work, not after it."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        return f"{path}: cannot make this directory: {error.strerror or error}"
+    if not os.access(path, os.W_OK | os.X_OK):
+        return f"{path}: cannot write in this directory"
+    return None

@@ -31,3 +31,53 @@ def config_parameters(name: str, node: str) -> dict[str, Any]:
     import yaml
 
     return dict(yaml.safe_load(config_file(name).read_text())[f"/**/{node}"]["ros__parameters"])
+
+
+def params_files(argv: list[str]) -> list[str]:
+    """The files named by ``--params-file`` in the --ros-args sections of ``argv``."""
+    files, in_ros_args = [], False
+    for k, token in enumerate(argv):
+        if token == "--ros-args":
+            in_ros_args = True
+        elif token == "--":
+            in_ros_args = False
+        elif in_ros_args and token == "--params-file" and k + 1 < len(argv):
+            files.append(argv[k + 1])
+    return files
+
+
+def check_params_file(path: str) -> None:
+    """Raise ValueError, naming ``path`` and what is wrong, unless it is a file of YAML whose
+    every value sits under some node's ``ros__parameters`` (what rcl would refuse, said before
+    rcl refuses it in a traceback). An empty file is accepted, as rcl accepts it."""
+    import yaml
+
+    try:
+        text = Path(path).read_text()
+    except OSError as error:
+        raise ValueError(f"params file {path}: {error.strerror or error}") from None
+    try:
+        content = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(error, "problem", None) or str(error).splitlines()[0]
+        raise ValueError(f"params file {path}: not valid YAML{where}: {problem}") from None
+    if content is None:
+        return
+    if not isinstance(content, dict):
+        raise ValueError(f"params file {path}: a mapping of node names to ros__parameters"
+                         f" expected, not a {type(content).__name__}")
+    _check_nodes(path, content, "")
+
+
+def _check_nodes(path: str, section: dict[Any, Any], where: str) -> None:
+    for key, value in section.items():
+        if key == "ros__parameters":
+            if not isinstance(value, dict):
+                raise ValueError(f"params file {path}: {where}ros__parameters is not a mapping")
+        elif isinstance(value, dict):
+            _check_nodes(path, value, f"{where}{key}/")
+        else:
+            raise ValueError(f"params file {path}: {where}{key} is a value outside any node's"
+                             " ros__parameters (NODE: {ros__parameters: {NAME: VALUE}})")

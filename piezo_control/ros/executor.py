@@ -23,6 +23,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from piezo_control.core.config_files import check_params_file, params_files
 from piezo_control.ros.realtime import (
     on_deadlines,
     reduce_timer_slack,
@@ -131,6 +132,12 @@ def main(node_classes: Sequence[Callable[[], PiezoNode]], args: list[str] | None
     nodes once made, may add nodes to the list, and its context spans the run (nodes/loop.py).
     ``executable``: for the real-time settings, by default the first node's module
     (piezo_control.ros.nodes.<executable>)."""
+    try:  # a missing or malformed --params-file: one line, not rcl's traceback
+        for path in params_files(sys.argv if args is None else args):
+            check_params_file(path)
+    except ValueError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
     reduce_timer_slack()
     use_own_transport()
     executable = executable or node_classes[0].__module__.rsplit(".", 1)[-1]
