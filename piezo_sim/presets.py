@@ -41,8 +41,9 @@ The same stage as the other models of piezo_sim.models, each calibrated to the s
   1 + sum g_i, so the settled displacement keeps the data sheet's 1.6 um/V and mid-travel at
   0 V of command.
 
-Perturbations: ``<base>+<quantity><+/-percent>`` (``px300+mass+20``, ``px300_pi+gain-20``) is
-the base preset with one quantity scaled by 1 + percent / 100:
+Perturbations (the plant's ``perturbation``): ``<quantity><+/-percent>``, several space-separated
+(``mass+20``, ``gain-20 hysteresis+20``), each scaling one quantity of the preset by
+1 + percent / 100:
 
 - ``mass``: m (the resonance moves by 1 / sqrt(1 + percent / 100));
 - ``gain``: K_E (the static gain);
@@ -50,8 +51,8 @@ the base preset with one quantity scaled by 1 + percent / 100:
   (w_0 takes up the difference, so the centre line stays);
 - ``stiffness``: k (the static gain by the inverse factor, and the resonance).
 
-PRESETS lists every base and its +/-20 % perturbations (the plant's ``preset`` choices);
-get_preset takes any percentage.
+PRESETS lists the base models (the plant's ``preset`` choices); get_preset takes a base and a
+perturbation.
 """
 
 from __future__ import annotations
@@ -227,17 +228,36 @@ def perturbed(preset: Preset, quantity: str, percent: float) -> Preset:
 BASES = (PAPER, PX300, PX300_BOUC_WEN, PX300_PI,
          *(with_creep(p) for p in (PX300, PX300_BOUC_WEN, PX300_PI)))
 PRESETS: dict[str, Preset] = {preset.name: preset for preset in BASES}
-PRESETS.update({p.name: p for p in (
-    perturbed(base, quantity, percent) for base in BASES[1:] for quantity in PERTURBATIONS
-    for percent in (20.0, -20.0))})
-PERTURBED = re.compile(r"(?P<base>[a-z0-9_]+)\+(?P<quantity>[a-z]+)(?P<percent>[+-][0-9.]+)")
+PERTURBATION = re.compile(r"(?P<quantity>[a-z]+)(?P<percent>[+-][0-9]+(\.[0-9]*)?)")
 
 
-def get_preset(name: str) -> Preset:
-    """A preset of PRESETS, or a base's perturbation by any percentage (see the module)."""
-    if name in PRESETS:
-        return PRESETS[name]
-    match = PERTURBED.fullmatch(name)
-    if match is None or match["base"] not in PRESETS:
-        raise ValueError(f"unknown preset {name!r}; known: {', '.join(sorted(PRESETS))}")
-    return perturbed(PRESETS[match["base"]], match["quantity"], float(match["percent"]))
+def perturbations(text: str) -> tuple[tuple[str, float], ...]:
+    """The (quantity, percent) pairs of a perturbation such as ``'mass+20 gain-20'``; '' none.
+    ValueError says what is wrong with a malformed one."""
+    pairs: dict[str, float] = {}
+    for word in text.split():
+        match = PERTURBATION.fullmatch(word)
+        if match is None:
+            raise ValueError(f"perturbation {word!r} is not <quantity><+|-><percent> (e.g."
+                             f" 'mass+20'); quantities: {', '.join(PERTURBATIONS)}")
+        quantity, percent = match["quantity"], float(match["percent"])
+        if quantity not in PERTURBATIONS:
+            raise ValueError(f"unknown perturbation quantity {quantity!r} in {word!r}; known:"
+                             f" {', '.join(PERTURBATIONS)}")
+        if quantity in pairs:
+            raise ValueError(f"perturbation {text!r} scales {quantity} twice")
+        if not percent > -100.0:
+            raise ValueError(f"perturbation {word!r} must leave {quantity} > 0 (percent > -100)")
+        pairs[quantity] = percent
+    return tuple(pairs.items())
+
+
+def get_preset(name: str, perturbation: str = "") -> Preset:
+    """The base preset ``name`` of PRESETS with ``perturbation`` applied (see the module)."""
+    try:
+        preset = PRESETS[name]
+    except KeyError:
+        raise ValueError(f"unknown preset {name!r}; known: {', '.join(sorted(PRESETS))}") from None
+    for quantity, percent in perturbations(perturbation):
+        preset = perturbed(preset, quantity, percent)
+    return preset

@@ -21,15 +21,15 @@ from piezo_sim.characterise import first_mode, hysteresis_loop, loop_width
 from piezo_sim.lugre import LuGreParams
 from piezo_sim.mechanics import Mechanics
 from piezo_sim.models import STATE_SIZE
-from piezo_sim.presets import PRESETS, PX300_MODE, get_preset, perturbed
+from piezo_sim.presets import PRESETS, PX300_MODE, get_preset, perturbations, perturbed
 from piezo_sim.stage import Stage
 
 MODELS = ["px300", "px300_bouc_wen", "px300_pi"]
 ALL = [*MODELS, *(f"{name}_creep" for name in MODELS)]
 
 
-def mode_of(name: str) -> Mechanics:
-    model = PRESETS[name].model
+def mode_of(name: str, perturbation: str = "") -> Mechanics:
+    model = get_preset(name, perturbation).model
     if isinstance(model, LuGreParams):  # the small-signal mode: bristles and spring in series
         return Mechanics(model.mass, model.force_per_volt, model.stiffness + model.sigma0, 0.0)
     return model.mechanics
@@ -84,31 +84,39 @@ def test_perturbations_move_what_they_say(name):
     base = PRESETS[name]
     for percent in (20.0, -20.0):
         factor = 1.0 + percent / 100.0
-        wider = loop_width(PRESETS[f"{name}+hysteresis{percent:+g}"]) / loop_width(base)
+        wider = loop_width(get_preset(name, f"hysteresis{percent:+g}")) / loop_width(base)
         assert (wider - 1.0) * percent > 0.0 and 0.5 < (wider - 1.0) / (factor - 1.0) < 1.5
         _, x = hysteresis_loop(base)
-        _, x_gain = hysteresis_loop(PRESETS[f"{name}+gain{percent:+g}"])
+        _, x_gain = hysteresis_loop(get_preset(name, f"gain{percent:+g}"))
         assert np.ptp(x_gain) / np.ptp(x) == pytest.approx(factor, rel=0.05)
-        mode = mode_of(f"{name}+mass{percent:+g}")
+        mode = mode_of(name, f"mass{percent:+g}")
         assert mode.mass == pytest.approx(mode_of(name).mass * factor, rel=1e-12)
-        stiff = PRESETS[f"{name}+stiffness{percent:+g}"]
+        stiff = get_preset(name, f"stiffness{percent:+g}")
         stage = Stage(stiff.without_chain())
         stage.reset(100.0)
         assert stage.state[0] == pytest.approx(100.0 * 1.6e-6 / factor, rel=1e-9)
     if not isinstance(base.model, LuGreParams):  # the mode's frequency, exactly
-        frequency, _ = first_mode(PRESETS[f"{name}+mass+20"])
-        assert frequency == pytest.approx(mode_of(f"{name}+mass+20").resonance, rel=1e-6)
+        frequency, _ = first_mode(get_preset(name, "mass+20"))
+        assert frequency == pytest.approx(mode_of(name, "mass+20").resonance, rel=1e-6)
 
 
-def test_presets_and_perturbation_names():
-    assert {"paper", *ALL} <= set(PRESETS) and len(PRESETS) == 1 + 6 + 6 * 8
-    assert get_preset("px300_pi+mass+20") is PRESETS["px300_pi+mass+20"]
-    odd = get_preset("px300_bouc_wen+stiffness+35")
+def test_presets_and_perturbations():
+    assert set(PRESETS) == {"paper", *ALL}
+    twice = get_preset("px300_pi", "mass+20 gain-20")
+    assert twice == perturbed(perturbed(PRESETS["px300_pi"], "mass", 20.0), "gain", -20.0)
+    assert twice.name == "px300_pi+mass+20+gain-20"
+    odd = get_preset("px300_bouc_wen", " stiffness+35 ")
     assert odd.model.mechanics.stiffness == pytest.approx(8e4 * 1.35, rel=1e-12)
     assert odd == perturbed(PRESETS["px300_bouc_wen"], "stiffness", 35.0)
-    for bad in ("px300+mass", "px300+weight+20", "nope+mass+20", "px300+gain-100"):
-        with pytest.raises(ValueError):
-            get_preset(bad)
+    assert get_preset("px300", "") is PRESETS["px300"]
+    assert perturbations("mass+20  hysteresis-12.5") == (("mass", 20.0), ("hysteresis", -12.5))
+    for bad, reason in (("mass", "not <quantity>"), ("weight+20", "unknown perturbation quantity"),
+                        ("gain-100", "must leave gain > 0"), ("mass+20 mass-20", "twice"),
+                        ("mass+20,gain-20", "not <quantity>")):
+        with pytest.raises(ValueError, match=reason):
+            perturbations(bad)
+    with pytest.raises(ValueError, match="unknown preset"):
+        get_preset("px300+mass+20")
     with pytest.raises(ValueError, match="beta"):
         BoucWen(0.3, 0.01, 0.02, PX300_MODE)
     with pytest.raises(ValueError, match="underdamped"):
@@ -260,9 +268,10 @@ def test_batch_of_different_models_equals_scalar_runs():
     """The offline loop steps every kind through the one entry; a batch may mix them."""
     pi = dict(mode="pi", kp=12501.0, ki=4.17e6, voltage_min=-7.5, voltage_max=7.5)
     base = Scenario(PRESETS["px300_bouc_wen"], pi, Waveform("sine", 50e-6, 0.0, 2.0), 0.3)
-    scenarios = [replace(base, preset=replace(base.preset, model=PRESETS[name].model), seed=i)
-                 for i, name in enumerate(["px300_bouc_wen", "px300_pi_creep",
-                                           "px300_bouc_wen+mass-20"])]
+    models = [PRESETS["px300_bouc_wen"].model, PRESETS["px300_pi_creep"].model,
+              get_preset("px300_bouc_wen", "mass-20").model]
+    scenarios = [replace(base, preset=replace(base.preset, model=model), seed=i)
+                 for i, model in enumerate(models)]
     batch = simulate_batch(scenarios)
     for i, scenario in enumerate(scenarios):
         run = simulate(scenario)

@@ -17,9 +17,9 @@ from piezo_control.core.plant_runtime import PlantRuntime
 from piezo_control.core.reference_runtime import ReferenceRuntime
 from piezo_control.core.safety import OK, WARN
 from piezo_control.core.simulation import Scenario, simulate
-from piezo_control.core.tables import PlantConfig, ReferenceConfig
+from piezo_control.core.tables import PLANT_PARAMS, PlantConfig, ReferenceConfig
 from piezo_control.core.waveforms import Waveform
-from piezo_sim.presets import PX300
+from piezo_sim.presets import PRESETS, PX300, perturbed
 
 DT = 1e-3
 
@@ -153,6 +153,18 @@ def test_the_plant_configuration_builds_its_model():
     assert PlantConfig.of({"lockstep_duration": 1.5, "rate": 200.0}).episode_samples == 300
 
 
+def test_the_plant_takes_a_base_model_and_a_perturbation_and_refuses_a_bad_one():
+    config = PlantConfig.of({"preset": "px300_bouc_wen", "perturbation": "mass+20 stiffness-20"})
+    assert config.model() == perturbed(perturbed(PRESETS["px300_bouc_wen"], "mass", 20.0),
+                                       "stiffness", -20.0)
+    assert PlantConfig.of({"perturbation": ""}).model() is PX300
+    assert "px300+mass+20" not in PLANT_PARAMS["preset"].choices
+    for bad, reason in (("mass20", "not <quantity>"), ("friction+20", "unknown perturbation"),
+                        ("gain-120", "gain > 0"), ("gain+10 gain+10", "twice")):
+        with pytest.raises(ValueError, match=reason):
+            PlantConfig.of({"perturbation": bad})
+
+
 # --------------------------------------------------------------------------------------------
 # Reference generator
 # --------------------------------------------------------------------------------------------
@@ -186,3 +198,22 @@ def test_a_waveform_change_no_waveform_takes_is_refused():
     assert refs.config is before
     refs.configure({"frequency": 20.0, "amplitude": 1e-6})
     assert refs.config.wave == Waveform("square", 1e-6, 0.0, 20.0)
+
+
+def test_the_band_waveforms_take_their_parameters_as_a_combination():
+    refs = ReferenceRuntime(ReferenceConfig.of({"amplitude": 1e-6}))
+    refs.configure({"waveform": "sweep"})  # the defaults make a sweep: 1..100 Hz over 10 s
+    assert refs.config.wave == Waveform("sweep", 1e-6, 0.0, 1.0, 0.01, 100.0, 10.0)
+    refs.configure({"waveform": "noise", "frequency": 2.0, "frequency_end": 200.0, "seed": 7})
+    assert refs.point(321)[0] == Waveform("noise", 1e-6, 0.0, 2.0, 0.01, 200.0, 10.0,
+                                          7).evaluate(0.321)
+    before = refs.config
+    for bad, reason in (({"frequency_end": 1.0}, "frequency < frequency_end"),
+                        ({"waveform": "sweep", "sweep_time": 0.015}, "two edge_times"),
+                        ({"frequency": 0.01}, "at most 2000 harmonics")):
+        with pytest.raises(ValueError, match=reason):
+            refs.configure(bad)
+        assert refs.config is before
+    # a sine reads none of them: the same wave whatever they are
+    sine = ReferenceConfig.of({"frequency_end": 3.0, "sweep_time": 0.0, "seed": 9})
+    assert sine.wave == Waveform("sine", sine.amplitude, 0.0, 1.0)

@@ -13,8 +13,13 @@ from piezo_control.core import interface
 from piezo_control.core.controller import CONTROLLER_PARAMS, ControllerConfig
 from piezo_control.core.load_schedule import parse_load_schedule
 from piezo_control.core.parameters import Config, ParamSpec, parameter, table
-from piezo_control.core.waveforms import DEFAULT_EDGE_TIME, WAVEFORMS, Waveform
-from piezo_sim.presets import PRESETS, Preset, get_preset
+from piezo_control.core.waveforms import (
+    BAND_WAVEFORMS,
+    DEFAULT_EDGE_TIME,
+    WAVEFORMS,
+    Waveform,
+)
+from piezo_sim.presets import PRESETS, Preset, get_preset, perturbations
 
 
 class ClockMode(StrEnum):
@@ -29,8 +34,12 @@ class LockstepStart(StrEnum):
 
 @dataclass(frozen=True)
 class PlantConfig(Config):
-    preset: str = parameter("px300", "", "plant model", choices=tuple(sorted(PRESETS)),
-                            read_only=True)
+    preset: str = parameter("px300", "", "stage model (piezo_sim.presets)",
+                            choices=tuple(sorted(PRESETS)), read_only=True)
+    perturbation: str = parameter(
+        "", "", "the preset's quantities scaled, '<quantity><+|-><percent>' space-separated, e.g."
+        " 'mass+20 gain-20'; quantities mass, gain, hysteresis, stiffness; empty: none",
+        read_only=True)
     rate: float = parameter(1000.0, "Hz", "sample rate of the simulation and of displacement",
                             1.0, 1e5, read_only=True)
     load_force: float = parameter(0.0, "N", "external load F_L of eq. (5)", -50.0, 50.0)
@@ -75,8 +84,9 @@ class PlantConfig(Config):
     load_steps: list[tuple[float, float]] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        # the dataclass is frozen; a malformed schedule is refused here
+        # the dataclass is frozen; a malformed schedule or perturbation is refused here
         object.__setattr__(self, "load_steps", parse_load_schedule(self.load_schedule))
+        perturbations(self.perturbation)
 
     @property
     def period(self) -> float:
@@ -89,7 +99,7 @@ class PlantConfig(Config):
 
     def model(self) -> Preset:
         """The stage model: the preset, without its signal chain or with sensor noise."""
-        preset = get_preset(self.preset)
+        preset = get_preset(self.preset, self.perturbation)
         if not self.signal_chain:
             preset = preset.without_chain()
         if self.sensor_noise > 0.0:
@@ -100,13 +110,19 @@ class PlantConfig(Config):
 @dataclass(frozen=True)
 class ReferenceConfig(Config):
     waveform: str = parameter("sine", "", "reference shape", choices=WAVEFORMS)
-    # By default a reference that moves: 10 um at 1 Hz, well inside any preset's stroke.
-    amplitude: float = parameter(10e-6, "m", "half the peak-to-peak excursion", -1.0, 1.0)
+    amplitude: float = parameter(0.0, "m", "half the peak-to-peak excursion", -1.0, 1.0)
     offset: float = parameter(0.0, "m", "centre of the excursion, from the sensor's zero", -1.0,
                               1.0)
     frequency: float = parameter(1.0, "Hz", "repetition frequency", 0.0, 1e4)
-    edge_time: float = parameter(DEFAULT_EDGE_TIME, "s",
-                                 "duration of a smoothed square edge or corner", 0.0, 10.0)
+    edge_time: float = parameter(DEFAULT_EDGE_TIME, "s", "duration of a smoothed square edge"
+                                 " or corner, of a sweep's, multisine's or noise's fade", 0.0,
+                                 10.0)
+    frequency_end: float = parameter(
+        100.0, "Hz", "sweep, multisine, noise: the highest frequency f1 (frequency is f0)", 0.0,
+        1e4)
+    sweep_time: float = parameter(10.0, "s", "sweep: duration of one log chirp f0..f1, repeated",
+                                  0.0, 1e5)
+    seed: int = parameter(0, "", "noise: seed of its random phases", 0, 2**31 - 1)
     # 1 kHz by default: the controller advances each reference to its sample by its
     # derivatives, which a square edge's jerk makes wrong over a few milliseconds.
     rate: float = parameter(
@@ -117,8 +133,12 @@ class ReferenceConfig(Config):
 
     def __post_init__(self) -> None:
         # Checks combinations one value cannot, e.g. edge_time against half the period.
+        # The band's parameters go only to the shapes that read them, so a sine is one Waveform
+        # whatever they are.
+        band = ((self.frequency_end, self.sweep_time, self.seed)
+                if self.waveform in BAND_WAVEFORMS else ())
         object.__setattr__(self, "wave", Waveform(self.waveform, self.amplitude, self.offset,
-                                                  self.frequency, self.edge_time))
+                                                  self.frequency, self.edge_time, *band))
 
     @property
     def period(self) -> float:

@@ -38,6 +38,7 @@ from typing import NamedTuple
 from piezo_sim.jit import compiled
 
 WAVEFORMS = ("sine", "square", "triangle", "step", "constant", "sweep", "multisine", "noise")
+BAND_WAVEFORMS = ("sweep", "multisine", "noise")  # of frequency_end, sweep_time, seed
 SINE, SQUARE, TRIANGLE, STEP, CONSTANT, SWEEP, MULTISINE, NOISE = range(8)  # WaveShape.kind
 DEFAULT_EDGE_TIME = 0.01  # [s]
 MAX_HARMONICS = 2000  # of a multisine: its cost per sample
@@ -273,7 +274,7 @@ class Waveform:
                 raise ValueError(f"{name} must be finite, got {getattr(self, name)}")
         if self.kind in ("sine", "square", "triangle") and not self.frequency > 0.0:
             raise ValueError(f"frequency must be > 0 for a {self.kind}, got {self.frequency}")
-        if self.kind in ("sweep", "multisine", "noise"):
+        if self.kind in BAND_WAVEFORMS:
             self._check_band()
         if self.kind in ("square", "triangle", "step", "sweep", "multisine", "noise") and not (
                 self.edge_time > 0.0):
