@@ -110,7 +110,8 @@ class PlantConfig(Config):
 @dataclass(frozen=True)
 class ReferenceConfig(Config):
     waveform: str = parameter("sine", "", "reference shape", choices=WAVEFORMS)
-    amplitude: float = parameter(0.0, "m", "half the peak-to-peak excursion", -1.0, 1.0)
+    # By default a reference that moves: 10 um at 1 Hz, well inside any preset's stroke.
+    amplitude: float = parameter(10e-6, "m", "half the peak-to-peak excursion", -1.0, 1.0)
     offset: float = parameter(0.0, "m", "centre of the excursion, from the sensor's zero", -1.0,
                               1.0)
     frequency: float = parameter(1.0, "Hz", "repetition frequency", 0.0, 1e4)
