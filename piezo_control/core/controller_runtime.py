@@ -34,9 +34,13 @@ from piezo_control.core.interface import JOINT, STREAM_DEPTH
 from piezo_control.core.safety import (
     DROP_REASONS,
     MALFORMED,
+    WRONG_JOINT,
     DisplacementChecks,
+    DropLog,
     Report,
+    SinceReport,
     Watchdog,
+    rate_report,
     watched_report,
 )
 from piezo_control.core.waveforms import ReferencePoint, extrapolated
@@ -137,6 +141,8 @@ class ControllerRuntime:
         self.watchdog = Watchdog(config.displacement_timeout)
         self.dropped: Counter[str] = Counter(dict.fromkeys(DROP_REASONS, 0))
         self.dropped_reference = 0
+        self.drop_log = DropLog()
+        self.since_report = SinceReport()
         self.samples = 0  # the samples the law ran on
         self.resuming = False  # the next sample the law runs on resumes from the safe output
         self.reference: Point | None = None  # the latest (real time)
@@ -213,16 +219,20 @@ class ControllerRuntime:
         """Bytes no JointState parser reads: counted, nothing else."""
         self._drop(MALFORMED)
 
-    def _drop(self, reason: str) -> None:
+    def _drop(self, reason: str, detail: str = "") -> None:
         self.dropped[reason] += 1
+        self.drop_log.dropped(reason, detail)
 
     def _sample(self, stamp_ns: int, names: Sequence[str],
                 positions: Sequence[float]) -> Output | None:
         checked = self.checks.accept(names, positions, stamp_ns, self.watchdog.expired)
         if isinstance(checked, str):
-            self._drop(checked)
+            self._drop(checked, f"it names {', '.join(names) or 'no joint'}, the controller's"
+                       f" joint is {self.joint}" if checked == WRONG_JOINT else "")
             return None
         x1, dt = checked
+        if (healthy := self.drop_log.used()) is not None:
+            self.log(logging.INFO, healthy)
         self.resuming = self.watchdog.feed(self.clock()) or self.resuming
         if not self.heard and not self._hear():
             return stamp_ns, self.safe_output, self.law.state_values()
@@ -260,14 +270,23 @@ class ControllerRuntime:
         stopped; in real time also for as long as none comes (before the first sample too): a
         plant (re)started into the loop samples only once it hears a command. Under sim time
         once only, as a stopped clock means nothing is late."""
+        if (news := self.drop_log.news()) is not None:
+            self.log(logging.WARNING, news)
         stopped = self.watchdog.check(self.clock())
-        if stopped:
-            self.log(logging.WARNING, self.report().message)
+        if stopped and (message := self.drop_log.stopped(self._status().message)) is not None:
+            self.log(logging.WARNING, message)
         if stopped or (not self.sim_time and self.holding):
             return self.safe_output
         return None
 
     def report(self) -> Report:
+        """The status, WARN too after a watchdog trip in the last report period (each call
+        starts a new period)."""
+        trips = self.since_report.take(trips=self.watchdog.trips)["trips"]
+        return rate_report(self._status(), [f"{trips} displacement timeouts since the last"
+                                            " report"] if trips else [])
+
+    def _status(self) -> Report:
         total = sum(self.dropped.values()) + self.dropped_reference
         values = {"samples": str(self.samples), "dropped_reference": str(self.dropped_reference),
                   **{f"dropped_{reason}": str(n) for reason, n in self.dropped.items()}}

@@ -9,11 +9,12 @@ t_k apply for [t_k, t_k+1), as the offline loop applies them; the tick gives the
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Mapping
 from typing import Any
 
 from piezo_control.core.load_schedule import begun
-from piezo_control.core.safety import CommandInput, Report
+from piezo_control.core.safety import CommandInput, Log, Report
 from piezo_control.core.tables import PlantConfig
 from piezo_sim.stage import Stage
 
@@ -23,20 +24,28 @@ class PlantRuntime:
 
     ``config`` is the plant's configuration; live changes (:meth:`configure`) apply the
     ``load_force`` at once, and ``seed`` and ``load_schedule`` at the next :meth:`restart`.
-    Times ``now`` are seconds of the monotonic clock the command watchdog runs on.
+    Times ``now`` are seconds of the monotonic clock the command watchdog runs on. ``log``
+    receives what the node should log: the watchdog's trips and the commands' return.
     """
 
-    def __init__(self, config: PlantConfig) -> None:
+    def __init__(self, config: PlantConfig, log: Log | None = None) -> None:
         self.config = config
+        self.log = log or (lambda level, message: None)
         self.period = config.period  # [s] rate is read-only
         self.model = config.model()
         self.input = CommandInput(config.command_timeout)
         self.restart()
 
     @classmethod
-    def of(cls, values: Mapping[str, Any] | None = None) -> PlantRuntime:
+    def of(cls, values: Mapping[str, Any] | None = None, log: Log | None = None) -> PlantRuntime:
         """A runtime of parameter values over the defaults (as at launch)."""
-        return cls(PlantConfig.of(values))
+        return cls(PlantConfig.of(values), log)
+
+    def sampling(self) -> str:
+        """What the node says as sampling starts."""
+        config = self.config
+        return (f"sampling {config.preset} at {config.rate:g} Hz ({config.clock_mode.value});"
+                f" no voltage_command for {config.command_timeout:g} s and the stage gets 0 V")
 
     def configure(self, changes: Mapping[str, Any]) -> None:
         """One parameter set, all or nothing: ValueError says why it is refused."""
@@ -59,7 +68,10 @@ class PlantRuntime:
         return self.input.fresh
 
     def on_command(self, value: float, now: float) -> None:
+        expired = self.input.watchdog.expired
         self.input.receive(value, now)
+        if expired and not self.input.watchdog.expired:
+            self.log(logging.INFO, "voltage_command back: the stage follows it again")
 
     def malformed_command(self) -> None:
         """Bytes no Float64 parser reads: dropped, like a NaN."""
@@ -69,7 +81,11 @@ class PlantRuntime:
         """Sample k: advance the stage to t_k under the held command (from k = 1), apply the
         load due at t_k; the sensor reading [m]."""
         if k > 0:
+            trips = self.input.watchdog.trips
             self.stage.step(self.input.take(now), self.period)
+            if self.input.watchdog.trips > trips:
+                self.log(logging.WARNING, f"no voltage_command for over"
+                         f" {self.input.timeout:g} s: the stage gets 0 V")
         t = k * self.period
         while self.next_load < len(self.load_steps) and begun(self.load_steps[self.next_load][0],
                                                                t):

@@ -7,9 +7,11 @@ restarted in real time, so a live change of the waveform keeps the phase continu
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Mapping
 from typing import Any
 
+from piezo_control.core.safety import Log
 from piezo_control.core.tables import ReferenceConfig
 from piezo_control.core.waveforms import ReferencePoint
 
@@ -17,10 +19,14 @@ from piezo_control.core.waveforms import ReferencePoint
 class ReferenceRuntime:
     """``point(k)`` is reference k; ``on_clock`` says which ones a /clock tick answers: those up
     to ``lookahead`` samples ahead of it not sent yet (the plant ticks /clock only every few
-    samples, and the controller needs each reference before its sample)."""
+    samples, and the controller needs each reference before its sample). ``log`` receives the
+    waveform at start and at each change."""
 
-    def __init__(self, config: ReferenceConfig, lookahead: int = 0) -> None:
+    def __init__(self, config: ReferenceConfig, lookahead: int = 0,
+                 log: Log | None = None) -> None:
         self.config = config
+        self.log = log or (lambda level, message: None)
+        self.log(logging.INFO, self.describe())
         self.period = config.period  # [s] rate is read-only
         self.lookahead = lookahead
         self.published_k = -1  # the last sample whose reference is out
@@ -29,7 +35,16 @@ class ReferenceRuntime:
     def configure(self, changes: Mapping[str, Any]) -> None:
         """One parameter set, all or nothing: ValueError says why it is refused (a combination
         no waveform takes too, e.g. edge_time against half the period)."""
+        wave = self.config.wave
         self.config = self.config.with_changes(changes)
+        if self.config.wave != wave:
+            self.log(logging.INFO, self.describe())
+
+    def describe(self) -> str:
+        """The waveform and the rate, for the log."""
+        c = self.config
+        return (f"reference: {c.waveform}, amplitude {c.amplitude:g} m, offset {c.offset:g} m,"
+                f" {c.frequency:g} Hz, published at {c.rate:g} Hz")
 
     def point(self, k: int) -> tuple[ReferencePoint, int]:
         """(xm, xm', xm'') of sample k, and its instant t_k [ns] (time_from_start)."""

@@ -5,7 +5,9 @@
   value, stamps strictly increasing) and its dt; the controller runtime
   (piezo_control.core.controller_runtime) counts what they drop.
 - ``CommandInput``: the plant's input: the latest finite command, 0 V once commands stop.
-- ``Report``: a node's health for diagnostic_msgs/DiagnosticStatus (level, message, counts).
+- ``DropLog``: what the controller says of the samples it drops: once what and why.
+- ``Report``: a node's health for diagnostic_msgs/DiagnosticStatus (level, message, counts);
+  ``SinceReport`` and ``rate_report``: WARN when a loop did not hold its rate since the last one.
 
 Times are seconds of a monotonic clock supplied by the caller: liveness is real time, whatever
 clock the stamps run on.
@@ -14,8 +16,9 @@ clock the stamps run on.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 
 OK, WARN, ERROR = 0, 1, 2  # the levels of diagnostic_msgs/DiagnosticStatus
 MAX_GAP_PERIODS = 5  # a stamp gap above this many periods (a pause, a restart) uses the nominal
@@ -28,6 +31,20 @@ DUPLICATE = "duplicate_stamp"
 OUT_OF_ORDER = "out_of_order_stamp"
 MALFORMED = "malformed"  # bytes that are no JointState
 DROP_REASONS = (WRONG_JOINT, EMPTY, NON_FINITE, DUPLICATE, OUT_OF_ORDER, MALFORMED)
+# The likely cause, said with the reason (wrong_joint's detail names both joints).
+DROP_HINTS = {EMPTY: "no position for the joint", NON_FINITE: "a sensor fault?",
+              DUPLICATE: "unstamped samples?",
+              OUT_OF_ORDER: "two publishers, or a clock that went back?",
+              MALFORMED: "bytes that are no JointState"}
+HEALTHY_SAMPLES = 100  # samples used in a row: the drops said are over
+
+# Over one report period (about 1 s): a share of plant steps without a fresh command above
+# STALE_WARN, or any watchdog trip, is a loop not holding its rate (WARN). Fewer than
+# MIN_STEPS steps say nothing of the rate.
+STALE_WARN = 0.05
+MIN_STEPS = 100
+
+Log = Callable[[int, str], None]  # (logging level, message): what a node should log
 
 
 @dataclass(frozen=True)
@@ -37,6 +54,82 @@ class Report:
     level: int
     message: str
     values: dict[str, str]
+
+
+class DropLog:
+    """What to say of dropped displacement samples, for a log read by people: each reason once
+    (with its count and likely cause) until the stream is healthy again, HEALTHY_SAMPLES used
+    in a row, which is said too. A watchdog trip that only the drops caused (every sample since
+    the last one used dropped, e.g. unstamped samples, all duplicates) is said once as well,
+    not at each of the trips that follow each sample the restart lets through."""
+
+    def __init__(self) -> None:
+        self._clear()
+
+    def _clear(self) -> None:
+        self.counts: Counter[str] = Counter()  # since the stream was last healthy
+        self.details: dict[str, str] = {}
+        self.new: set[str] = set()  # reasons not said yet
+        self.since_used = 0  # drops since the last sample used
+        self.streak = 0  # samples used in a row
+        self.starved_said = False
+
+    def dropped(self, reason: str, detail: str = "") -> None:
+        if reason not in self.counts:
+            self.new.add(reason)
+        self.counts[reason] += 1
+        self.details[reason] = detail or DROP_HINTS.get(reason, "")
+        self.since_used += 1
+        self.streak = 0
+
+    def used(self) -> str | None:
+        """A sample used; the message once the drops said are over."""
+        self.since_used = 0
+        self.streak += 1
+        if self.streak < HEALTHY_SAMPLES or not self.counts:
+            return None
+        said = ", ".join(f"{reason} {n}" for reason, n in self.counts.items())
+        self._clear()  # healthy: anything dropped next is news
+        return f"displacement used again, {HEALTHY_SAMPLES} samples in a row, after drops ({said})"
+
+    def news(self) -> str | None:
+        """The reasons dropped since the last call and not said yet, with counts and causes."""
+        if not self.new:
+            return None
+        said = "; ".join(f"{reason} ({self.details[reason]}), {self.counts[reason]} so far"
+                         for reason in self.counts if reason in self.new)
+        self.new.clear()
+        return f"displacement dropped: {said}"
+
+    def stopped(self, message: str) -> str | None:
+        """The watchdog's ``message`` as it trips: always for a stream that went silent; for one
+        starved by drops, once, saying so."""
+        if not self.since_used:
+            return message
+        if self.starved_said:
+            return None
+        self.starved_said = True
+        return f"{message}: every sample since the last one used was dropped"
+
+
+class SinceReport:
+    """Counts since the previous report: ``take`` gives each count's increase since its last
+    call and starts a new period."""
+
+    def __init__(self) -> None:
+        self.last: dict[str, int] = {}
+
+    def take(self, **counts: int) -> dict[str, int]:
+        increase = {name: n - self.last.get(name, 0) for name, n in counts.items()}
+        self.last = counts
+        return increase
+
+
+def rate_report(report: Report, problems: Sequence[str]) -> Report:
+    """``report``, made WARN by the loop's ``problems`` (rate not held) if it was OK."""
+    if report.level != OK or not problems:
+        return report
+    return replace(report, level=WARN, message="not holding the rate: " + "; ".join(problems))
 
 
 class Watchdog:
@@ -129,6 +222,7 @@ class CommandInput:
     def reset(self) -> None:
         """Back to the start: 0 V, counters cleared, watchdog not armed."""
         self.watchdog = Watchdog(self.timeout)
+        self.since_report = SinceReport()
         self.value = 0.0
         self.fresh = False
         self.steps = self.stale = self.dropped = 0
@@ -154,10 +248,23 @@ class CommandInput:
         return 0.0 if self.watchdog.expired else self.value
 
     def report(self) -> Report:
+        """The health since start, WARN too if the last report period had over STALE_WARN
+        stale steps or a watchdog trip (each call starts a new period)."""
         share = self.stale / self.steps if self.steps else 0.0
+        recent = self.since_report.take(steps=self.steps, stale=self.stale,
+                                        trips=self.watchdog.trips)
+        recent_share = recent["stale"] / recent["steps"] if recent["steps"] else 0.0
         values = {"steps": str(self.steps), "stale": str(self.stale),
-                  "stale_share": f"{share:.6f}", "dropped_commands": str(self.dropped)}
-        return watched_report(self.watchdog, "command", 0.0, values, "running")
+                  "stale_share": f"{share:.6f}", "recent_stale_share": f"{recent_share:.6f}",
+                  "dropped_commands": str(self.dropped)}
+        problems = []
+        if recent["steps"] >= MIN_STEPS and recent_share > STALE_WARN:
+            problems.append(f"{recent_share:.0%} of the last {recent['steps']} steps without a"
+                            " fresh command")
+        if recent["trips"]:
+            problems.append(f"{recent['trips']} command timeouts since the last report")
+        return rate_report(watched_report(self.watchdog, "command", 0.0, values, "running"),
+                           problems)
 
 
 def watched_report(watchdog: Watchdog, stream: str, held: float, values: dict[str, str],

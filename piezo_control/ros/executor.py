@@ -8,6 +8,7 @@ runs no callbacks and ignores SIGTERM, so the nodes own the loop and their own s
 
 from __future__ import annotations
 
+import logging
 import os
 import signal
 import sys
@@ -113,6 +114,14 @@ class PiezoNode(Node):
     """A node that owns its loop: its DeadlineLoop if it set one, else it serves callbacks."""
 
     loop: DeadlineLoop | None = None
+
+    def log_event(self, level: int, message: str) -> None:
+        """A runtime's event (core.safety.Log) in the node's log."""
+        # a call site per severity: rclpy refuses one whose severity changes between calls
+        if level >= logging.WARNING:
+            self.get_logger().warning(message)
+        else:
+            self.get_logger().info(message)
 
     def run(self, executor: Executor, stop: StopFlag) -> None:
         if self.loop is not None:

@@ -14,7 +14,6 @@ the estimates and the references: a new run.
 
 from __future__ import annotations
 
-import logging
 import time
 
 from sensor_msgs.msg import JointState
@@ -58,7 +57,8 @@ class ControllerNode(PiezoNode):
         self.state_writer = cdr.JointStateWriter(STATE_FIELDS, frame_id=JOINT)
         self.runtime = ControllerRuntime(
             config, sim_time=sim_time, clock=self._sim_now if sim_time else time.monotonic,
-            listening=lambda: self.command_publisher.get_subscription_count() > 0, log=self._log)
+            listening=lambda: self.command_publisher.get_subscription_count() > 0,
+            log=self.log_event)
         # Set requests run in the executor thread, so a set is applied between two samples.
         accept_parameter_sets(self, self.runtime.configure)
         # Taken raw and parsed by the CDR codec: rclpy's conversions cost more than the law.
@@ -73,13 +73,6 @@ class ControllerNode(PiezoNode):
 
     def _sim_now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
-
-    def _log(self, level: int, message: str) -> None:
-        # a call site per severity: rclpy refuses one whose severity changes between calls
-        if level >= logging.WARNING:
-            self.get_logger().warning(message)
-        else:
-            self.get_logger().info(message)
 
     def _on_displacement(self, data: bytes) -> None:
         try:

@@ -46,7 +46,7 @@ class PlantNode(PiezoNode):
     def __init__(self) -> None:
         super().__init__("plant")
         config = declare_parameters(self, PlantConfig)
-        self.runtime = PlantRuntime(config)
+        self.runtime = PlantRuntime(config, self.log_event)
         accept_parameter_sets(self, self.runtime.configure)
         self.publisher = intra_process.create_publisher(self, JointState, DISPLACEMENT,
                                                         stream_depth(self))
@@ -73,6 +73,8 @@ class PlantNode(PiezoNode):
             self.get_logger().info("waiting for the first voltage_command")
             while not stop and not self.runtime.fresh:
                 executor.spin_once(timeout_sec=CONTROLLER_POLL)
+        if not stop:
+            self.get_logger().info(self.runtime.sampling())
         super().run(executor, stop)
 
     def _report(self) -> Report:

@@ -32,7 +32,7 @@ class ReferenceGeneratorNode(PiezoNode):
     def __init__(self) -> None:
         super().__init__("reference_generator")
         config = declare_parameters(self, ReferenceConfig)
-        self.runtime = ReferenceRuntime(config, REFERENCE_LOOKAHEAD)
+        self.runtime = ReferenceRuntime(config, REFERENCE_LOOKAHEAD, self.log_event)
         accept_parameter_sets(self, self.runtime.configure)
         self.publisher = intra_process.create_publisher(self, JointTrajectory, REFERENCE,
                                                         stream_depth(self))
