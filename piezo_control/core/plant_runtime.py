@@ -30,7 +30,7 @@ class PlantRuntime:
 
     def __init__(self, config: PlantConfig, log: Log | None = None) -> None:
         self.config = config
-        self.log = log or (lambda level, message: None)
+        self.log: Log = (lambda level, message: None) if log is None else log
         self.period = config.period  # [s] rate is read-only
         self.model = config.model()
         self.input = CommandInput(config.command_timeout)

@@ -25,7 +25,7 @@ class ReferenceRuntime:
     def __init__(self, config: ReferenceConfig, lookahead: int = 0,
                  log: Log | None = None) -> None:
         self.config = config
-        self.log = log or (lambda level, message: None)
+        self.log: Log = (lambda level, message: None) if log is None else log
         self.log(logging.INFO, self.describe())
         self.period = config.period  # [s] rate is read-only
         self.lookahead = lookahead
