@@ -78,5 +78,8 @@ def test_bench_loop_storm_and_lockstep(ros_env, tmp_path):
     # one client joins in 5 s, with each transport
     assert [row["joins"] for row in rows["join"]] == [1, 1]
     assert all(row["stalls_over_100ms"] >= 0 for row in rows["join"])
-    assert [row["timeouts"] for row in rows["lockstep"]] == [0] * 5
+    # The package's ways never time out; the naive default executor loses messages at 1 kHz
+    # (why the nodes use the EventsExecutor), so its row reports its timeouts instead.
+    assert [row["timeouts"] for row in rows["lockstep"] if "SingleThreaded" not in row["way"]
+            ] == [0] * 4
     assert all(row["overhead_per_run_s"] > 0 for row in rows["lockstep"])
