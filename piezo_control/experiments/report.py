@@ -15,7 +15,8 @@ from piezo_control.experiments.reproduction import CONFIGURATIONS, Outcome
 
 def _pairs(outcomes: list[Outcome], configuration: str) -> list[tuple[Outcome, Outcome]]:
     """(PI, adaptive) twins of one configuration: same waveform, amplitude, frequency, load."""
-    closed = [o for o in outcomes if o.case.configuration == configuration]
+    closed = [o for o in outcomes if o.case.configuration == configuration
+             and o.analysed is not None]
 
     def key(o: Outcome) -> tuple:
         w = o.case.waveform
@@ -97,7 +98,12 @@ def write_report(outcomes: list[Outcome], out: Path, mode: str, started: float) 
         f" {identified['simulation_rms'] * MICRO:.2f} um. These seed the adaptive controller"
         " (identified.yaml).",
     ]
-    opened = [o for o in outcomes if o.case.controller == "open_loop"]
+    failed = [o for o in outcomes if o.failure is not None]
+    if failed:  # said first: the tables below lack these cases
+        lines += ["", "## Cases that failed (not in the tables below)", "",
+                  *(f"- `{o.case.name}`: {o.failure}" for o in failed)]
+    analysed = [o for o in outcomes if o.analysed is not None]
+    opened = [o for o in analysed if o.case.controller == "open_loop"]
     if opened:
         png = figure([o.analysed for o in opened], figures / "fig2_fig5_open_loop.png",
                      "Open loop: Fig. 2 (paper model, 5 V 1 Hz) and Fig. 5 (px300, 1 Hz)")
@@ -113,7 +119,7 @@ def write_report(outcomes: list[Outcome], out: Path, mode: str, started: float) 
                          f"{configuration}: {_label(ad)} (PI left, adaptive right)")
             lines.append(f"![{name}]({png.relative_to(out)})")
         lines += ["", "All metrics:", "",
-                  markdown_table([o.analysed for o in outcomes
+                  markdown_table([o.analysed for o in analysed
                                   if o.case.configuration == configuration])]
     lines[2] = (f"Produced by `piezo reproduce` ({mode}) in {time.monotonic() - started:.0f} s"
                 f" on {platform.node()} ({os.cpu_count()} cores, Python"

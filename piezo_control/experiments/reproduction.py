@@ -21,6 +21,7 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -149,12 +150,14 @@ def identification_run(duration: float = 6.0) -> Run:
 
 @dataclass
 class Outcome:
-    """A recorded case's bag and analysis; ``extra``: the load step's figures (Fig. 10)."""
+    """A recorded case's bag and analysis; ``extra``: the load step's figures (Fig. 10).
+    ``failure``: why a case could not be recorded (then no analysis), else None."""
 
     case: Case
     bag: Path
-    analysed: Analysed
+    analysed: Analysed | None
     extra: dict[str, float] = field(default_factory=dict)
+    failure: str | None = None
 
 
 def load_recovery(case: Case, run: Run) -> dict[str, float]:
@@ -172,6 +175,14 @@ def load_recovery(case: Case, run: Run) -> dict[str, float]:
 
 
 Job = tuple[Case, Scenario, Path]  # a case, its scenario and the bag to record it in
+
+
+@dataclass(frozen=True)
+class Failed:
+    """What a ``record`` step yields for a job it could not record (after its retry)."""
+
+    job: Job
+    reason: str
 
 
 def run_offline(case: Case, scene: Scenario, bag: Path) -> None:
@@ -194,13 +205,14 @@ def analyse_case(case: Case, bag: Path) -> Outcome:
     return Outcome(case, bag, analysed, load_recovery(case, run))
 
 
-def reproduce(out: Path, record: Callable[[list[Job]], Iterator[Job]],
+def reproduce(out: Path, record: Callable[[list[Job]], Iterator[Job | Failed]],
               configurations: tuple[str, ...], figures: tuple[str, ...] | None = None,
               progress: Callable[[int, int, str], None] | None = None) -> list[Outcome]:
     """Identify, record every case of ``configurations`` (``figures``: only theirs) with
     ``record``, analyse each bag as it comes, and return the outcomes in case order; under
     ``out``: bags/, identified.yaml, identification.json. ``progress(done, total, case name)``
-    after each recorded case."""
+    after each recorded case. A job ``record`` yields as Failed is an Outcome with its
+    failure: the other cases go on."""
     bags = out / "bags"
     if bags.exists():
         shutil.rmtree(bags)
@@ -212,13 +224,19 @@ def reproduce(out: Path, record: Callable[[list[Job]], Iterator[Job]],
     todo = [c for c in cases(configurations) if figures is None or c.figure in figures]
     # Spawned, not forked: this process may run DDS threads (the node runner's client).
     with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as analyst:
-        analyses = {}
+        analyses: dict[str, Any] = {}
         jobs = [(case, scenario(case, identified), bags / case.name) for case in todo]
-        for case, _, bag in record(jobs):
-            analyses[case.name] = analyst.submit(analyse_case, case, bag)
+        for done in record(jobs):
+            if isinstance(done, Failed):
+                case, _, bag = done.job
+                analyses[case.name] = Outcome(case, bag, None, failure=done.reason)
+            else:
+                case, _, bag = done
+                analyses[case.name] = analyst.submit(analyse_case, case, bag)
             if progress is not None:
                 progress(len(analyses), len(todo), case.name)
-        outcomes = [analyses[case.name].result() for case in todo]
+        outcomes = [a if isinstance(a, Outcome) else a.result()
+                    for a in (analyses[case.name] for case in todo)]
     (out / "identification.json").write_text(json.dumps(vars(identified), indent=2))
     return outcomes
 
@@ -228,12 +246,14 @@ def summary(outcomes: list[Outcome], out: Path) -> list[dict[str, object]]:
     entries = []
     for o in outcomes:
         w = o.case.waveform
-        metrics = {} if o.analysed.metrics is None else o.analysed.metrics.as_dict()
+        metrics = ({} if o.analysed is None or o.analysed.metrics is None
+                   else o.analysed.metrics.as_dict())
         entries.append({
             "figure": o.case.figure, "controller": o.case.controller,
             "configuration": o.case.configuration, "preset": o.case.preset,
             "waveform": w.kind, "amplitude": w.amplitude, "offset": w.offset,
             "frequency": w.frequency, "load_force": o.case.load_force,
             "bag": str(o.bag.relative_to(out)), "metrics": {**metrics, **o.extra},
+            **({} if o.failure is None else {"failed": o.failure}),
         })
     return entries

@@ -11,7 +11,8 @@ import threading
 from collections.abc import Iterator
 from pathlib import Path
 
-from piezo_control.experiments.reproduction import Job, run_offline
+from piezo_control.core.simulation import Scenario
+from piezo_control.experiments.reproduction import Failed, Job, run_offline
 from piezo_control.ros.run import run_nodes
 from piezo_control.ros.session import LockstepSession
 
@@ -23,7 +24,10 @@ class NodeRunner:
     ROS_DOMAIN_ID + i (two lanes fill the two cores a single serial loop leaves half idle); each
     lane starts its nodes once and runs all its cases through them, with a new session only for
     a case that needs other fixed parameters. In real time, each case gets its own processes,
-    one case at a time (timing is the point there).
+    one case at a time (timing is the point there). A lockstep case whose run is broken (a
+    session that does not start, a recorder that missed samples) runs once more in a new
+    session, which warms its links up again; if that fails too, it is yielded as Failed and
+    the other cases go on.
     """
 
     def __init__(self, lockstep: bool, log_dir: Path, lanes: int = 2) -> None:
@@ -34,8 +38,8 @@ class NodeRunner:
         self.sessions: list[LockstepSession] = []  # every session started, for close()
         self.repeated: list[str] = []  # cases run again after a broken run, with the reason
 
-    def record(self, jobs: list[Job]) -> Iterator[Job]:
-        """Each job once its bag is written, in the order they finish."""
+    def record(self, jobs: list[Job]) -> Iterator[Job | Failed]:
+        """Each job once its bag is written (or as Failed), in the order they finish."""
         closed = []
         for job in jobs:
             if job[0].controller == "open_loop":
@@ -45,13 +49,16 @@ class NodeRunner:
                 closed.append(job)
         if not self.lockstep:
             for case, scene, bag in closed:
-                run_nodes(scene, bag, lockstep=False, log_dir=self.log_dir / case.name)
-                yield case, scene, bag
+                try:
+                    run_nodes(scene, bag, lockstep=False, log_dir=self.log_dir / case.name)
+                    yield case, scene, bag
+                except RuntimeError as error:  # the nodes did not come up
+                    yield Failed((case, scene, bag), str(error))
             return
         todo: queue.Queue[Job] = queue.Queue()
         for job in closed:
             todo.put(job)
-        done: queue.Queue[Job | BaseException] = queue.Queue()
+        done: queue.Queue[Job | Failed | BaseException] = queue.Queue()
         lanes = [threading.Thread(target=self._lane, args=(i, todo, done), daemon=True)
                  for i in range(min(self.lanes, len(closed)))]
         for lane in lanes:
@@ -63,7 +70,7 @@ class NodeRunner:
             yield finished
 
     def _lane(self, index: int, todo: queue.Queue[Job],
-              done: queue.Queue[Job | BaseException]) -> None:
+              done: queue.Queue[Job | Failed | BaseException]) -> None:
         session: LockstepSession | None = None
         try:
             while True:
@@ -71,31 +78,44 @@ class NodeRunner:
                     case, scene, bag = todo.get_nowait()
                 except queue.Empty:
                     return
-                if session is not None and not session.accepts(scene):
-                    session.close()  # fixed parameters differ: a new session for this case
-                    session = None
-                if session is None:
-                    log = self.log_dir / f"lane_{index}_session_{len(self.sessions) + 1}"
-                    session = LockstepSession(scene, log, (self.base_domain + index) % 233)
-                    self.sessions.append(session)
-                    session.start()
-                try:
-                    session.record(scene, bag)
-                except RuntimeError as error:  # e.g. a recorder starved on a loaded machine
-                    self.repeated.append(f"{case.name}: {error}")
-                    print(f"\n{case.name}: {error}; running it again", file=sys.stderr,
-                          flush=True)
-                    shutil.rmtree(bag, ignore_errors=True)
-                    session.record(scene, bag)
-                done.put((case, scene, bag))
+                for attempt in (1, 2):
+                    if session is not None and not session.accepts(scene):
+                        session.close()  # fixed parameters differ: a new session for this case
+                        session = None
+                    try:
+                        if session is None:
+                            session = self._session(index, scene)
+                        session.record(scene, bag)
+                        done.put((case, scene, bag))
+                        break
+                    except RuntimeError as error:  # e.g. a recorder starved on a loaded machine
+                        again = attempt == 1
+                        self.repeated.append(f"{case.name}: {error}")
+                        print(f"\n{case.name}: {error}; "
+                              + ("running it again in a new session" if again else "failed"),
+                              file=sys.stderr, flush=True)
+                        shutil.rmtree(bag, ignore_errors=True)
+                        if session is not None:
+                            session.close()
+                            session = None
+                        if not again:
+                            done.put(Failed((case, scene, bag), str(error)))
         except BaseException as error:  # to the caller's thread, which raises it
             done.put(error)
+
+    def _session(self, index: int, first: Scenario) -> LockstepSession:
+        """A started session of lane ``index`` (its own ROS domain); RuntimeError if the nodes
+        do not come up or their links do not warm up."""
+        log = self.log_dir / f"lane_{index}_session_{len(self.sessions) + 1}"
+        session = LockstepSession(first, log, (self.base_domain + index) % 233)
+        self.sessions.append(session)
+        return session.start()
 
     def describe(self) -> str:
         if not self.lockstep:
             return "nodes, realtime"
         return (f"nodes, lockstep, {self.lanes} lane(s), {len(self.sessions)} session(s) of"
-                f" running nodes, {len(self.repeated)} run(s) repeated after a broken run"
+                f" running nodes, {len(self.repeated)} broken run(s)"
                 + "".join(f"; {reason}" for reason in self.repeated))
 
     def close(self) -> None:
