@@ -3,6 +3,10 @@
 Reads bags written by our recorder, by the offline core or by `ros2 bag record` of the same
 topics. Metrics are taken after the first reference period (``--skip`` seconds otherwise);
 each row says its window. Several bags go side by side in one table and one figure.
+
+``--frequency-response``: for runs whose reference is a sweep, multisine or noise, the
+closed-loop T = Y/R and S = E/R (piezo_control.core.frequency_response, eq. (F1)) as a Bode plot
+(bode.png), with each run's -3 dB bandwidth and peak sensitivity in metrics.md and metrics.json.
 """
 
 from __future__ import annotations
@@ -25,11 +29,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--namespace", default="/", help="namespace the topics were under")
     parser.add_argument("--voltage-limits", type=float, nargs=2, default=None,
                         metavar=("LOW", "HIGH"), help="command limits [V] for saturated time")
+    parser.add_argument("--frequency-response", action="store_true",
+                        help="closed-loop T = Y/R and S = E/R of a sweep, multisine or noise"
+                        " reference: bode.png, -3 dB bandwidth and peak sensitivity")
+    parser.add_argument("--resolution", type=float, default=1.0,
+                        help="--frequency-response: width of a frequency bin [Hz] (default 1)")
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(__name__, argv)
-    require(*BAGS, "matplotlib", for_="piezo analyze")
+    require(*BAGS, "matplotlib", *(["scipy"] if args.frequency_response else []),
+            for_="piezo analyze")
     from piezo_control.bags.runs import read_run
     from piezo_control.core.analysis import analyse, figure, markdown_table
 
@@ -43,11 +53,40 @@ def main(argv: list[str] | None = None) -> int:
     limits = tuple(args.voltage_limits) if args.voltage_limits else None
     rows = [analyse(bag.name, run, args.skip, limits) for bag, run in zip(args.bags, runs)]
     table = markdown_table(rows)
+    metrics = {row.label: None if row.metrics is None else row.metrics.as_dict() for row in rows}
+    written = [args.out / "metrics.md", args.out / "metrics.json"]
+    if args.frequency_response:
+        try:
+            table += "\n\n" + frequency_responses(rows, args, metrics)
+        except ValueError as error:
+            return fail(f"--frequency-response: {error}")
+        written.append(args.out / "bode.png")
     (args.out / "metrics.md").write_text(table + "\n")
-    (args.out / "metrics.json").write_text(json.dumps(
-        {row.label: None if row.metrics is None else row.metrics.as_dict() for row in rows},
-        indent=2))
+    (args.out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     png = figure(rows, args.out / "figure.png")
     print(table)
-    print(f"wrote {args.out / 'metrics.md'}, {args.out / 'metrics.json'} and {png}")
+    print(f"wrote {', '.join(map(str, written))} and {png}")
     return 0
+
+def frequency_responses(rows: list, args: argparse.Namespace, metrics: dict) -> str:
+    """Each closed-loop run's response after ``--skip``: into ``metrics`` (its
+    'frequency_response'), bode.png and the Markdown table returned."""
+    import numpy as np
+
+    from piezo_control.core import frequency_response as fr
+
+    loops = []
+    for row in rows:
+        if row.metrics is None:
+            continue  # open loop: no reference
+        run = row.run
+        kept = run.time >= run.time[0] + args.skip
+        period = float(np.median(np.diff(run.time)))
+        loop = fr.closed_loop_response(run.reference[kept], run.displacement[kept], period,
+                                       args.resolution)
+        metrics[row.label]["frequency_response"] = loop.as_dict()
+        loops.append((row.label, loop))
+    if not loops:
+        raise ValueError("no closed-loop run (a run with a reference) among the bags")
+    fr.bode_figure(loops, args.out / "bode.png")
+    return fr.markdown_table(loops)

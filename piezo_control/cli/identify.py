@@ -31,6 +31,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--window", type=int, default=DEFAULT_WINDOW,
                         help="Savitzky-Golay window [samples], odd")
     parser.add_argument("--namespace", default="/", help="namespace the topics were under")
+    parser.add_argument("--resonance", action="store_true",
+                        help="also the stage's first mode (frequency, damping) from a sweep"
+                        " through it (piezo_control.core.frequency_response, eq. (F2))")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -46,5 +49,16 @@ def main(argv: list[str] | None = None) -> int:
     result = fit(run.time, run.displacement, run.command, args.window)
     write_parameter_file(result, args.output)
     print(json.dumps(asdict(result), indent=2))
+    if args.resonance:
+        import numpy as np
+
+        from piezo_control.core.frequency_response import identify_resonance
+
+        try:
+            mode = identify_resonance(run.command, run.displacement,
+                                      float(np.median(np.diff(run.time))))
+        except ValueError as error:
+            return fail(f"--resonance: {error}")
+        print(json.dumps({"resonance": asdict(mode)}, indent=2))
     print(f"wrote {args.output}")
     return 0
