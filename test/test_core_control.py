@@ -330,7 +330,8 @@ def test_the_controller_table_is_the_common_parameters_with_each_laws_in_place()
         "mode", "kp", "ki", "k1", "k2", "beta_k", "beta_0", "beta_1", "beta_2", "beta_3",
         "ke_initial", "theta0_initial", "theta1_initial", "theta2_initial", "theta3_initial",
         "ke_min", "ke_max", "theta_bound", "leakage", "regressor", "sgn_width", "dead_zone",
-        "velocity_cutoff", "period", "displacement_timeout", "voltage_min", "voltage_max"]
+        "velocity_cutoff", "period", "displacement_timeout", "voltage_min", "voltage_max",
+        "joint"]
     assert list(table(PIConfig)) == ["kp", "ki"]
     assert table(AdaptiveConfig).items() <= CONTROLLER_PARAMS.items()
     assert CONTROLLER_PARAMS["mode"].choices == ("pi", "adaptive")

@@ -148,3 +148,27 @@ def test_a_watchdog_trip_since_the_last_report_is_warn():
     loop.run(50)
     assert "1 displacement timeouts since the last report" in loop.rt.report().message
     assert loop.rt.report().level == OK
+
+
+def test_a_controller_of_another_joint_says_so_once_with_both_names_and_holds():
+    loop = Loop()
+    loop.rt = ControllerRuntime.of({"period": DT, "joint": "x"}, sim_time=False,
+                                   clock=lambda: loop.now, listening=lambda: True, log=loop.log)
+    held = []
+    for k in range(300):
+        loop.now = k * DT
+        assert loop.rt.on_displacement(k * MS, ["stage"], [1e-6]) is None
+        assert loop.rt.on_reference(k * MS, ["stage"], ((1e-6,), (0.0,), (0.0,))) is None
+        held.append(loop.rt.check_watchdog())
+    assert set(held) == {0.0}  # the safe output, throughout
+    assert loop.log.warnings() == [
+        "reference dropped: it names stage, the controller's joint is x",
+        "displacement dropped: wrong_joint (it names stage, the controller's joint is x),"
+        " 1 so far"]
+
+
+def test_joint_is_a_read_only_parameter_of_each_loop_node():
+    from piezo_control.core.tables import CONTROLLER_PARAMS, PLANT_PARAMS, REFERENCE_PARAMS
+
+    for table in (PLANT_PARAMS, REFERENCE_PARAMS, CONTROLLER_PARAMS):
+        assert table["joint"].default == "stage" and table["joint"].read_only

@@ -6,6 +6,7 @@ from __future__ import annotations
 import subprocess
 from collections.abc import Iterator
 
+import numpy as np
 import pytest
 
 from piezo_control.ros.processes import node_command
@@ -76,3 +77,48 @@ def _param(name: str, value: object) -> object:
     from rclpy.parameter import Parameter
 
     return Parameter(name, value=value)
+
+
+def test_nodes_of_another_joint_track(ros_env, ros_client, topic_log, tmp_path):
+    """joint:=x on all three nodes (the demo's parameters): displacement names x and the loop
+    tracks as with the default joint."""
+    from ros_helpers import start_axis, stop_all, wait_for_loop
+
+    displacement, state = topic_log("/j/displacement"), topic_log("/j/controller_state")
+    joint = ["-p", "joint:=x"]
+    processes = start_axis("/j", ros_env, tmp_path, {name: joint for name in (
+        "plant", "reference_generator", "controller")})
+    try:
+        wait_for_loop(ros_client, state, processes, tmp_path)
+        state.take()
+        ros_client.spin_for(2.0)
+        _, values = state.take()
+    finally:
+        assert stop_all(processes) == [0, 0, 0]
+    assert displacement.names == ["x"]
+    assert values["error"].size > 1000
+    assert np.sqrt(np.mean(values["error"][500:] ** 2)) < 7.5e-6  # as test_ros_loop's bound
+
+
+def test_a_controller_of_another_joint_says_so_once_and_holds(ros_env, ros_client, tmp_path):
+    """A controller of joint x fed joint stage: the mismatch once in its log, with both
+    names, and 0 V held throughout."""
+    from std_msgs.msg import Float64
+
+    from piezo_control.ros.processes import running
+
+    commands: list[float] = []
+    subscription = ros_client.node.create_subscription(
+        Float64, "/m/voltage_command", lambda msg: commands.append(msg.data), 100)
+    namespace = ["-r", "__ns:=/m"]
+    try:
+        with running([("plant", namespace), ("controller", [*namespace, "-p", "joint:=x"])],
+                     ros_env, tmp_path):
+            ros_client.spin_until(lambda: len(commands) > 300, 60.0)
+            ros_client.spin_for(1.0)
+    finally:
+        ros_client.node.destroy_subscription(subscription)
+    log = (tmp_path / "1_controller.log").read_text()
+    said = "wrong_joint (it names stage, the controller's joint is x)"
+    assert log.count(said) == 1, log
+    assert len(commands) > 300 and set(commands) == {0.0}

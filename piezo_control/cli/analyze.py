@@ -16,6 +16,7 @@ import json
 from pathlib import Path
 
 from piezo_control.cli.verb import fail, output_directory, parse
+from piezo_control.core.interface import JOINT
 from piezo_control.dependencies import BAGS, require
 
 DESCRIPTION = "metrics (Markdown, JSON) and paper-style figures of recorded bags"
@@ -27,6 +28,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--skip", type=float, default=1.0,
                         help="seconds left out at the start of each run (default 1 s)")
     parser.add_argument("--namespace", default="/", help="namespace the topics were under")
+    parser.add_argument("--joint", default=JOINT,
+                        help=f"joint of displacement and reference (default {JOINT})")
     parser.add_argument("--voltage-limits", type=float, nargs=2, default=None,
                         metavar=("LOW", "HIGH"), help="command limits [V] for saturated time")
     parser.add_argument("--frequency-response", action="store_true",
@@ -44,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
     from piezo_control.core.analysis import analyse, figure, markdown_table
 
     try:  # a missing, empty or unreadable bag: one line naming it
-        runs = [read_run(bag, args.namespace) for bag in args.bags]
+        runs = [read_run(bag, args.namespace, args.joint) for bag in args.bags]
     except (OSError, ValueError) as error:
         return fail(str(error))
     problem = output_directory(args.out)

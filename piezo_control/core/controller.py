@@ -24,7 +24,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from piezo_control.core.interface import STATE_FIELDS
+from piezo_control.core.interface import JOINT, STATE_FIELDS
 from piezo_control.core.laws.adaptive import (
     AdaptiveConfig,
     AdaptiveGains,
@@ -76,6 +76,8 @@ class ControllerConfig(Config):
                                    read_only=True)
     voltage_max: float = parameter(7.5, "V", "highest command ever published", -1e4, 1e4,
                                    read_only=True)
+    joint: str = parameter(JOINT, "", "the joint whose displacement and reference are taken, and"
+                           " controller_state's frame_id", read_only=True)
 
     def __post_init__(self) -> None:
         if not self.voltage_min < self.voltage_max:

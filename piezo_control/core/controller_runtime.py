@@ -30,7 +30,7 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from piezo_control.core.controller import Controller, ControllerConfig, Mode
-from piezo_control.core.interface import JOINT, STREAM_DEPTH
+from piezo_control.core.interface import STREAM_DEPTH
 from piezo_control.core.safety import (
     DROP_REASONS,
     MALFORMED,
@@ -111,18 +111,19 @@ class ControllerRuntime:
     displacement watchdog runs on (the node's clock under sim time, where a paused plant stops
     time; the monotonic clock otherwise). ``listening``: whether voltage_command has a
     subscriber, asked only until it has. ``log`` receives what the node should log, once per
-    event. ``joint``: the joint whose displacement and reference are taken.
+    event. The configuration's ``joint`` is the joint whose displacement and reference are
+    taken.
     """
 
     def __init__(self, config: ControllerConfig, *, sim_time: bool,
                  clock: Callable[[], float], listening: Callable[[], bool],
-                 log: Log = _ignore, joint: str = JOINT) -> None:
+                 log: Log = _ignore) -> None:
         self.law = Controller(config)
         self.sim_time = sim_time
         self.clock = clock
         self.listening = listening
         self.log = log
-        self.joint = joint
+        self.joint = config.joint  # read-only
         # In lockstep the plant's links match first: its commands are heard from the start.
         self.heard = sim_time
         self._start()
@@ -142,6 +143,7 @@ class ControllerRuntime:
         self.dropped: Counter[str] = Counter(dict.fromkeys(DROP_REASONS, 0))
         self.dropped_reference = 0
         self.drop_log = DropLog()
+        self.foreign_reference = False  # said: references name other joints
         self.since_report = SinceReport()
         self.samples = 0  # the samples the law ran on
         self.resuming = False  # the next sample the law runs on resumes from the safe output
@@ -193,7 +195,11 @@ class ControllerRuntime:
         reference = joint_reference(names, point, self.joint)
         if reference is None:
             self.dropped_reference += 1
+            if self.joint not in names and not self.foreign_reference:
+                self.foreign_reference = True
+                self.log(logging.WARNING, f"reference dropped: {self._foreign(names)}")
             return None
+        self.foreign_reference = False
         self.reference, self.reference_stamp_ns = reference, stamp_ns
         if not self.sim_time:
             return None
@@ -227,8 +233,7 @@ class ControllerRuntime:
                 positions: Sequence[float]) -> Output | None:
         checked = self.checks.accept(names, positions, stamp_ns, self.watchdog.expired)
         if isinstance(checked, str):
-            self._drop(checked, f"it names {', '.join(names) or 'no joint'}, the controller's"
-                       f" joint is {self.joint}" if checked == WRONG_JOINT else "")
+            self._drop(checked, self._foreign(names) if checked == WRONG_JOINT else "")
             return None
         x1, dt = checked
         if (healthy := self.drop_log.used()) is not None:
@@ -251,6 +256,10 @@ class ControllerRuntime:
         self.samples += 1
         command = self.law.step(reference, x1, dt, ahead)
         return stamp_ns, command, self.law.state_values()
+
+    def _foreign(self, names: Sequence[str]) -> str:
+        """A message naming other joints, said with both names."""
+        return f"it names {', '.join(names) or 'no joint'}, the controller's joint is {self.joint}"
 
     def _hear(self) -> bool:
         """Whether voltage_command has a subscriber now; until it has, each sample is held at

@@ -40,6 +40,7 @@ class PlantConfig(Config):
         "", "", "the preset's quantities scaled, '<quantity><+|-><percent>' space-separated, e.g."
         " 'mass+20 gain-20'; quantities mass, gain, hysteresis, stiffness; empty: none",
         read_only=True)
+    joint: str = parameter(interface.JOINT, "", "the joint displacement names", read_only=True)
     rate: float = parameter(1000.0, "Hz", "sample rate of the simulation and of displacement",
                             1.0, 1e5, read_only=True)
     load_force: float = parameter(0.0, "N", "external load F_L of eq. (5)", -50.0, 50.0)
@@ -109,6 +110,7 @@ class PlantConfig(Config):
 
 @dataclass(frozen=True)
 class ReferenceConfig(Config):
+    joint: str = parameter(interface.JOINT, "", "the joint reference names", read_only=True)
     waveform: str = parameter("sine", "", "reference shape", choices=WAVEFORMS)
     # By default a reference that moves: 10 um at 1 Hz, well inside any preset's stroke.
     amplitude: float = parameter(10e-6, "m", "half the peak-to-peak excursion", -1.0, 1.0)

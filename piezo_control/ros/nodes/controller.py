@@ -28,7 +28,6 @@ from piezo_control.core.interface import (
     CONTROLLER_STATE,
     DISPLACEMENT,
     INPUT_DEPTH,
-    JOINT,
     REFERENCE,
     STATE_FIELDS,
     STREAM_DEPTH,
@@ -54,7 +53,7 @@ class ControllerNode(PiezoNode):
                                                                 depth)
         self.state_publisher = intra_process.create_publisher(self, JointState, CONTROLLER_STATE,
                                                               depth)
-        self.state_writer = cdr.JointStateWriter(STATE_FIELDS, frame_id=JOINT)
+        self.state_writer = cdr.JointStateWriter(STATE_FIELDS, frame_id=config.joint)
         self.runtime = ControllerRuntime(
             config, sim_time=sim_time, clock=self._sim_now if sim_time else time.monotonic,
             listening=lambda: self.command_publisher.get_subscription_count() > 0,
@@ -69,7 +68,7 @@ class ControllerNode(PiezoNode):
                                           STREAM_DEPTH if sim_time else INPUT_DEPTH)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_timer(WATCHDOG_CHECK, self._check_watchdog)
-        self.diagnostics = DiagnosticsPublisher(self, self.runtime.report, JOINT)
+        self.diagnostics = DiagnosticsPublisher(self, self.runtime.report, config.joint)
 
     def _sim_now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
