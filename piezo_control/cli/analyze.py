@@ -71,6 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"wrote {', '.join(map(str, written))} and {png}")
     return 0
 
+
 def frequency_responses(rows: list, args: argparse.Namespace, metrics: dict) -> str:
     """Each closed-loop run's response after ``--skip``: into ``metrics`` (its
     'frequency_response'), bode.png and the Markdown table returned."""
