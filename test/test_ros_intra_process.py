@@ -79,16 +79,16 @@ def test_in_process_readers_get_the_bytes_in_order_and_dds_only_what_outside_hea
     displacement = intra_process.create_publisher(plant, object, "displacement", 10)
     command = intra_process.create_publisher(controller, object, "voltage_command", 10)
 
-    def on_sample(data: bytes) -> None:  # answers within the publication, as the controller does
-        seen.append(("controller", data))
+    def on_sample(data: bytes, values: object = None) -> None:  # answers within the publication,
+        seen.append(("controller", data))  # as the controller does
         command.publish(b"u" + data)
 
     intra_process.create_subscription(controller, object, "displacement", on_sample, 10)
     intra_process.create_subscription(plant, object, "voltage_command",
-                                      lambda data: seen.append(("plant", data)), 10)
+                                      lambda data, values=None: seen.append(("plant", data)), 10)
     recorded = intra_process.create_subscription(
-        FakeNode(), object, "/ns/displacement", lambda data: seen.append(("recorder", data)), 10,
-        passive=True)
+        FakeNode(), object, "/ns/displacement",
+        lambda data, values=None: seen.append(("recorder", data)), 10, passive=True)
     other = intra_process.create_subscription(plant, object, "reference", print, 10)
     assert plant.subscribed == ["reference"] and controller.subscribed == []  # no DDS readers
     assert other == "reference"  # not composed: rclpy's own subscription
@@ -107,10 +107,44 @@ def test_in_process_readers_get_the_bytes_in_order_and_dds_only_what_outside_hea
     assert displacement.get_subscription_count() == 3
 
 
+def test_readers_get_the_values_packed_and_bytes_only_where_needed(hub):
+    """publish_values: the values to every reader, the bytes packed only for a reader that
+    needs them (a passive one: the recorder) or a subscriber outside, once per publication."""
+    plant, controller = FakeNode(), FakeNode()
+    displacement = intra_process.create_publisher(plant, object, "displacement", 10)
+    seen: list[tuple[str, object, object]] = []
+    packed: list[int] = []
+
+    def pack(k: int) -> bytes:
+        packed.append(k)
+        return b"x%d" % k
+
+    intra_process.create_subscription(
+        controller, object, "displacement",
+        lambda data, values=None: seen.append(("controller", data, values)), 10)
+    displacement.publish_values((0, ["stage"], (1.5,)), lambda: pack(0))
+    assert seen == [("controller", None, (0, ["stage"], (1.5,)))] and packed == []
+    intra_process.create_subscription(
+        FakeNode(), object, "/ns/displacement",
+        lambda data, values=None: seen.append(("recorder", data, values)), 10, passive=True)
+    displacement.publish_values((1, ["stage"], (2.5,)), lambda: pack(1))
+    assert seen[1:] == [("recorder", b"x1", (1, ["stage"], (2.5,))),
+                        ("controller", b"x1", (1, ["stage"], (2.5,)))]
+    assert packed == [1] and plant.publishers["displacement"].sent == []
+    plant.publishers["displacement"].outside = 1
+    displacement._next_count = 0.0
+    displacement.publish_values((2, ["stage"], (3.5,)), lambda: pack(2))
+    assert packed == [1, 2] and plant.publishers["displacement"].sent == [b"x2"]
+
+
 def test_without_a_composition_nodes_get_rclpy_endpoints():
     node = FakeNode()
-    assert isinstance(intra_process.create_publisher(node, object, "displacement", 10),
-                      FakePublisher)
+    publisher = intra_process.create_publisher(node, object, "displacement", 10)
+    publisher.publish(b"x0")
+    publisher.publish_values((1, ["stage"], (2.5,)), lambda: b"x1")
+    # every message goes to the rclpy publisher, values or not
+    assert node.publishers["displacement"].sent == [b"x0", b"x1"]
+    assert publisher.publisher is node.publishers["displacement"]
     assert intra_process.create_subscription(node, object, "displacement", print, 10) \
         == "displacement"
 

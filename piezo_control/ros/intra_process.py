@@ -2,12 +2,15 @@
 intra-process communication does.
 
 Nodes create their per-sample publishers and subscriptions with ``create_publisher`` and
-``create_subscription`` from here. Outside a composition (no ``enable()``) these are the plain
-rclpy ones. In a composition (nodes/loop.py) a publication of a composed topic first calls every
-subscription of the process on that topic directly, with the bytes DDS would carry, in the order
-published, and then goes to DDS only if a subscriber outside the process listens: the in-process
-subscriptions hold no DDS reader, so a topic nobody outside hears costs no DDS publish. The
-graph counts the nodes look at (``get_subscription_count``, ``get_publisher_count``) include the
+``create_subscription`` from here. Outside a composition (no ``enable()``) every message goes
+to DDS. In a composition (nodes/loop.py) a publication of a composed topic first calls every
+subscription of the process on that topic directly, in the order published, and then goes to
+DDS only if a subscriber outside the process listens: the in-process subscriptions hold no DDS
+reader, so a topic nobody outside hears costs no DDS publish. A node publishing with
+``publish_values`` hands the readers the values it packs (those the topic's parser reads from
+the bytes, to the bit), so no reader of the process parses what a node of the process packed,
+and the bytes are packed only for the readers needing them (a recorder) and for DDS. The graph
+counts the nodes look at (``get_subscription_count``, ``get_publisher_count``) include the
 in-process ends.
 
 A publication runs its readers within the call: the plant's tick publishes a sample, the
@@ -30,13 +33,18 @@ from rclpy.serialization import serialize_message
 # misses at most this much (matching takes longer anyway); counting costs 3 us a call.
 OUTSIDE_COUNT_REFRESH = 0.01
 
-Reader = Callable[[bytes], None]
+# A reader gets the CDR bytes (None when no reader of the topic needs them and no subscriber
+# outside hears it) and, from a publisher of the process, the values its parser would read from
+# them (None: parse the bytes).
+Reader = Callable[[bytes | None, Any], None]
 
 
 class Publishing(Protocol):
-    """What the nodes use of a publisher: rclpy's Publisher or an InProcessPublisher."""
+    """What the nodes use of a publisher: a DdsPublisher or an InProcessPublisher."""
 
     def publish(self, msg: Any) -> None: ...
+
+    def publish_values(self, values: Any, pack: Callable[[], bytes]) -> None: ...
 
     def get_subscription_count(self) -> int: ...
 
@@ -53,6 +61,7 @@ class Hub:
     def __init__(self, topics: Iterable[str]) -> None:
         self.topics = frozenset(topics)  # names as the nodes give them (relative or absolute)
         self.readers: dict[str, list[Reader]] = {}
+        self.byte_readers: dict[str, list[Reader]] = {}  # per topic: the readers needing bytes
         self._passive: dict[str, int] = {}  # per topic: how many of its first readers are passive
 
     def composed(self, node: Node, topic: str) -> str | None:
@@ -61,34 +70,67 @@ class Hub:
         wanted = {node.resolve_topic_name(name) for name in self.topics}
         return resolved if resolved in wanted else None
 
-    def add_reader(self, topic: str, reader: Reader, passive: bool = False) -> None:
+    def add_reader(self, topic: str, reader: Reader, passive: bool = False,
+                   needs_bytes: bool = False) -> None:
         readers = self.readers.setdefault(topic, [])
         if passive:
             readers.insert(self._passive.get(topic, 0), reader)
             self._passive[topic] = self._passive.get(topic, 0) + 1
         else:
             readers.append(reader)
+        if needs_bytes:
+            self.byte_readers.setdefault(topic, []).append(reader)
+
+
+class DdsPublisher:
+    """A node's publisher outside a composition: every message goes to DDS."""
+
+    def __init__(self, publisher: Any) -> None:
+        self.publisher = publisher
+
+    def publish(self, msg: Any) -> None:
+        self.publisher.publish(msg)
+
+    def publish_values(self, values: Any, pack: Callable[[], bytes]) -> None:
+        self.publisher.publish(pack())
+
+    def __getattr__(self, name: str) -> Any:  # get_subscription_count, topic_name, ...
+        return getattr(self.publisher, name)
 
 
 class InProcessPublisher:
     """A DDS publisher whose messages first go to the process's readers of its topic."""
 
-    def __init__(self, publisher: Any, readers: list[Reader]) -> None:
+    def __init__(self, publisher: Any, readers: list[Reader], byte_readers: list[Reader]) -> None:
         self.publisher = publisher
-        self.readers = readers  # the hub's list: readers added later are served too
+        self.readers = readers  # the hub's lists: readers added later are served too
+        self.byte_readers = byte_readers
         self._outside = 0
         self._next_count = 0.0
 
     def publish(self, msg: Any) -> None:
         data = msg if isinstance(msg, bytes) else serialize_message(msg)
         for reader in self.readers:
-            reader(data)
+            reader(data, None)
+        if self._heard_outside():
+            self.publisher.publish(data)
+
+    def publish_values(self, values: Any, pack: Callable[[], bytes]) -> None:
+        """``values`` as the topic's parser reads them from ``pack()``'s bytes, which are made
+        only if a reader of the process or a subscriber outside needs them."""
+        outside = self._heard_outside()
+        data = pack() if outside or self.byte_readers else None
+        for reader in self.readers:
+            reader(data, values)
+        if outside:
+            self.publisher.publish(data)
+
+    def _heard_outside(self) -> bool:
         now = time.monotonic()
         if now >= self._next_count:
             self._outside = self.publisher.get_subscription_count()
             self._next_count = now + OUTSIDE_COUNT_REFRESH
-        if self._outside:
-            self.publisher.publish(data)
+        return self._outside > 0
 
     def get_subscription_count(self) -> int:
         return len(self.readers) + self.publisher.get_subscription_count()
@@ -129,27 +171,30 @@ def create_publisher(node: Node, msg_type: type, topic: str,
     publisher = node.create_publisher(msg_type, topic, qos)
     resolved = _hub.composed(node, topic) if _hub is not None else None
     if resolved is None:
-        return publisher
+        return DdsPublisher(publisher)
     assert _hub is not None
-    return InProcessPublisher(publisher, _hub.readers.setdefault(resolved, []))
+    return InProcessPublisher(publisher, _hub.readers.setdefault(resolved, []),
+                              _hub.byte_readers.setdefault(resolved, []))
 
 
 def create_subscription(node: Node, msg_type: type, topic: str, callback: Reader,
                         qos: QoSProfile | int, *, passive: bool = False) -> Subscribed:
-    """A raw subscription (``callback`` takes the CDR bytes). ``passive``: the callback only
-    reads, it publishes nothing (a recorder); it then sees each message before the others."""
+    """A raw subscription: ``callback(data, values)`` as a Reader; from DDS ``callback(data)``,
+    so ``values`` must default to None. ``passive``: the callback only reads, it publishes
+    nothing (a recorder); it then sees each message before the others, and always its bytes."""
     resolved = _hub.composed(node, topic) if _hub is not None else None
     if resolved is None:
         return node.create_subscription(msg_type, topic, callback, qos, raw=True)
     assert _hub is not None
-    _hub.add_reader(resolved, callback, passive)
+    _hub.add_reader(resolved, callback, passive, needs_bytes=passive)
     return InProcessSubscription(node, resolved)
 
 
-def add_reader(node: Node, topic: str, reader: Reader, passive: bool = False) -> None:
-    """A reader of a composed topic with no subscription object (the nodes' clocks)."""
+def add_reader(node: Node, topic: str, reader: Reader) -> None:
+    """A passive reader of a composed topic's values with no subscription object (the nodes'
+    clocks): called before the other readers, given the values only."""
     assert _hub is not None
     resolved = _hub.composed(node, topic)
     if resolved is None:
         raise ValueError(f"{topic} is not handed over in this process")
-    _hub.add_reader(resolved, reader, passive)
+    _hub.add_reader(resolved, reader, passive=True)

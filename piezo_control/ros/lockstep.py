@@ -40,6 +40,7 @@ from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.executors import Executor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 
 from piezo_control.core.interface import CLOCK, STREAM_DEPTH
@@ -59,7 +60,7 @@ CLOCK_EVERY = 10
 REFERENCE_LOOKAHEAD = 2 * CLOCK_EVERY  # [samples] references sent ahead of each /clock
 # [s] of wall time between two turns of the executor when every answer is in at once (nodes
 # handing samples over in the process): parameter sets, services and timers are served meanwhile.
-SERVE_EVERY = 1e-3
+SERVE_EVERY = 5e-3
 TIMEOUT_LOG_EVERY = 5.0  # [s] at most one timeout warning per this long (the count is exact)
 # The last episode's summary waits for a late subscriber, as a latched topic does in ROS 1.
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -123,6 +124,9 @@ class LockstepLoop:
         self.clock = Clock()
         self._last_warning = -float("inf")
 
+    def _clock_bytes(self) -> bytes:
+        return serialize_message(self.clock)
+
     def request(self, samples: int) -> None:
         """Start an episode of ``samples`` (> 0) from sim time 0; RuntimeError if one runs."""
         if self.running or self.requested is not None:
@@ -163,7 +167,7 @@ class LockstepLoop:
                 self.tick(k, stamp_ns)
                 if k % CLOCK_EVERY == 0:  # one message, reused
                     self.clock.clock.sec, self.clock.clock.nanosec = divmod(stamp_ns, 10**9)
-                    self.clock_publisher.publish(self.clock)
+                    self.clock_publisher.publish_values(stamp_ns, self._clock_bytes)
                 k += 1
         finally:  # a timeout must not go unnoticed: in the log and on the topic
             self.running = False

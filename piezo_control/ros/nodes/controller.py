@@ -14,6 +14,7 @@ the estimates and the references: a new run.
 
 from __future__ import annotations
 
+import logging
 import time
 
 from sensor_msgs.msg import JointState
@@ -28,6 +29,7 @@ from piezo_control.core.interface import (
     CONTROLLER_STATE,
     DISPLACEMENT,
     INPUT_DEPTH,
+    JOINT,
     REFERENCE,
     STATE_FIELDS,
     STREAM_DEPTH,
@@ -53,11 +55,10 @@ class ControllerNode(PiezoNode):
                                                                 depth)
         self.state_publisher = intra_process.create_publisher(self, JointState, CONTROLLER_STATE,
                                                               depth)
-        self.state_writer = cdr.JointStateWriter(STATE_FIELDS, frame_id=config.joint)
+        self.state_writer = cdr.JointStateWriter(STATE_FIELDS, frame_id=JOINT)
         self.runtime = ControllerRuntime(
             config, sim_time=sim_time, clock=self._sim_now if sim_time else time.monotonic,
-            listening=lambda: self.command_publisher.get_subscription_count() > 0,
-            log=self.log_event)
+            listening=lambda: self.command_publisher.get_subscription_count() > 0, log=self._log)
         # Set requests run in the executor thread, so a set is applied between two samples.
         accept_parameter_sets(self, self.runtime.configure)
         # Taken raw and parsed by the CDR codec: rclpy's conversions cost more than the law.
@@ -68,37 +69,52 @@ class ControllerNode(PiezoNode):
                                           STREAM_DEPTH if sim_time else INPUT_DEPTH)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_timer(WATCHDOG_CHECK, self._check_watchdog)
-        self.diagnostics = DiagnosticsPublisher(self, self.runtime.report, config.joint)
+        self.diagnostics = DiagnosticsPublisher(self, self.runtime.report, JOINT)
 
     def _sim_now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def _on_displacement(self, data: bytes) -> None:
-        try:
-            sample = read_raw(data, cdr.parse_joint_state, JointState)
-        except cdr.CdrError:
-            self.runtime.malformed_displacement()
-            return
+    def _log(self, level: int, message: str) -> None:
+        # a call site per severity: rclpy refuses one whose severity changes between calls
+        if level >= logging.WARNING:
+            self.get_logger().warning(message)
+        else:
+            self.get_logger().info(message)
+
+    # ``sample``, ``reference``: the parsed values, from a publisher of the process.
+    def _on_displacement(self, data: bytes | None, sample: tuple | None = None) -> None:
+        if sample is None:
+            try:
+                sample = read_raw(data, cdr.parse_joint_state, JointState)
+            except cdr.CdrError:
+                self.runtime.malformed_displacement()
+                return
         self._publish(self.runtime.on_displacement(*sample))
 
-    def _on_reference(self, data: bytes) -> None:
-        try:
-            reference = read_raw(data, cdr.parse_trajectory_point, JointTrajectory)
-        except cdr.CdrError:
-            self.runtime.malformed_reference()
-            return
+    def _on_reference(self, data: bytes | None, reference: tuple | None = None) -> None:
+        if reference is None:
+            try:
+                reference = read_raw(data, cdr.parse_trajectory_point, JointTrajectory)
+            except cdr.CdrError:
+                self.runtime.malformed_reference()
+                return
         self._publish(self.runtime.on_reference(*reference))
 
     def _publish(self, output: Output | None) -> None:
         if output is not None:
             stamp_ns, command, state = output
-            self.command_publisher.publish(cdr.pack_float64(command))
-            self.state_publisher.publish(self.state_writer.pack(stamp_ns, state))
+            self._publish_command(command)
+            self.state_publisher.publish_values(
+                None, lambda: self.state_writer.pack(stamp_ns, state))
+
+    def _publish_command(self, command: float) -> None:
+        command = float(command)
+        self.command_publisher.publish_values(command, lambda: cdr.pack_float64(command))
 
     def _check_watchdog(self) -> None:
         command = self.runtime.check_watchdog()
         if command is not None:
-            self.command_publisher.publish(cdr.pack_float64(command))
+            self._publish_command(command)
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self.runtime.reset()

@@ -48,6 +48,7 @@ class LoopConfig(Config):
     record: str = parameter("", "", "bag directory the process records the loop's topics to (its"
                             " node /recorder); empty: nothing recorded", read_only=True)
 
+
 class LoopNode(PiezoNode):
     """The composition's own node, as rclcpp's component container: it holds ``record``, which
     the composed nodes do not declare (a ``-p`` value goes to every node of the process)."""
@@ -82,21 +83,32 @@ class FollowerTicks:
         self.lead(k, stamp_ns)
 
 
-def follow_plant_clock(node: PiezoNode) -> None:
-    """A node on sim time takes the plant's /clock from the process instead of DDS: its time
-    source's DDS subscription goes, a reader setting the clock takes its place."""
-    if not node.get_parameter("use_sim_time").value:
-        return
-    for subscription in list(node.subscriptions):
-        if subscription.topic_name == interface.CLOCK:
-            node.destroy_subscription(subscription)
-    clock = node.get_clock()
+class SimClock:
+    """The plant's /clock for the nodes of the process on sim time, instead of their time
+    sources' DDS subscriptions: one in-process reader sets every node's clock, and ``seconds``
+    reads the last time without a call into rclpy (the controller's watchdog clock)."""
 
-    def set_time(data: bytes) -> None:
-        clock.set_ros_time_override(Time(nanoseconds=cdr.parse_clock(data),
-                                         clock_type=ClockType.ROS_TIME))
+    def __init__(self, nodes: list[PiezoNode]) -> None:
+        self.ns = 0  # an unset ROS time override reads 0 too
+        self.clocks = []
+        for node in nodes:
+            if not node.get_parameter("use_sim_time").value:
+                continue
+            for subscription in list(node.subscriptions):
+                if subscription.topic_name == interface.CLOCK:
+                    node.destroy_subscription(subscription)
+            self.clocks.append(node.get_clock())
+        if self.clocks:
+            intra_process.add_reader(nodes[0], interface.CLOCK, self.set)
 
-    intra_process.add_reader(node, interface.CLOCK, set_time, passive=True)
+    def set(self, data: bytes | None, ns: int | None = None) -> None:
+        self.ns = cdr.parse_clock(data) if ns is None else ns
+        time = Time(nanoseconds=self.ns, clock_type=ClockType.ROS_TIME)
+        for clock in self.clocks:
+            clock.set_ros_time_override(time)
+
+    def seconds(self) -> float:
+        return self.ns * 1e-9  # as the node's clock: get_clock().now().nanoseconds * 1e-9
 
 
 @contextmanager
@@ -113,8 +125,9 @@ def compose(nodes: list[PiezoNode], wall_clock: bool = True) -> Iterator[None]:
     if on_time and len(on_time) < 3:
         raise ValueError(f"only {', '.join(on_time)} would run on the wall clock: in lockstep the"
                          " plant needs clock_mode lockstep and the others use_sim_time true")
-    for node in nodes:
-        follow_plant_clock(node)
+    sim_clock = SimClock(nodes)
+    if controller.runtime.sim_time:
+        controller.runtime.clock = sim_clock.seconds
     if isinstance(plant.loop, DeadlineLoop) and reference_generator.loop is not None:
         plant.loop.tick = FollowerTicks(reference_generator.loop, plant.loop.tick)
     record = container.config.record

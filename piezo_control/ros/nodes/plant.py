@@ -26,7 +26,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from piezo_control.bags import cdr
-from piezo_control.core.interface import DISPLACEMENT, INPUT_DEPTH, VOLTAGE_COMMAND
+from piezo_control.core.interface import DISPLACEMENT, INPUT_DEPTH, JOINT, VOLTAGE_COMMAND
 from piezo_control.core.plant_runtime import PlantRuntime
 from piezo_control.core.safety import Report
 from piezo_control.core.tables import ClockMode, LockstepStart, PlantConfig
@@ -50,11 +50,12 @@ class PlantNode(PiezoNode):
         accept_parameter_sets(self, self.runtime.configure)
         self.publisher = intra_process.create_publisher(self, JointState, DISPLACEMENT,
                                                         stream_depth(self))
-        self.displacement_writer = cdr.JointStateWriter([config.joint], frame_id=config.joint)
+        self.joints = [JOINT]
+        self.displacement_writer = cdr.JointStateWriter(self.joints, frame_id=JOINT)
         self.command_subscription = intra_process.create_subscription(
             self, Float64, VOLTAGE_COMMAND, self._on_command, INPUT_DEPTH)
         self.create_service(Trigger, "~/reset", self._on_reset)
-        self.diagnostics = DiagnosticsPublisher(self, self._report, config.joint)
+        self.diagnostics = DiagnosticsPublisher(self, self._report, JOINT)
         if config.clock_mode is ClockMode.LOCKSTEP:
             on_request = config.lockstep_start is LockstepStart.ON_REQUEST
             self.loop = LockstepLoop(
@@ -90,10 +91,11 @@ class PlantNode(PiezoNode):
                 >= self.runtime.config.lockstep_subscribers
                 and self.command_subscription.get_publisher_count() > 0)
 
-    def _on_command(self, data: bytes) -> None:
+    def _on_command(self, data: bytes | None, command: float | None = None) -> None:
         now = time.monotonic()
         try:
-            self.runtime.on_command(read_raw(data, cdr.parse_float64, Float64), now)
+            self.runtime.on_command(
+                read_raw(data, cdr.parse_float64, Float64) if command is None else command, now)
         except cdr.CdrError:
             self.runtime.malformed_command()
         if self.probe is not None:
@@ -125,8 +127,10 @@ class PlantNode(PiezoNode):
         return response
 
     def _tick(self, k: int, stamp_ns: int) -> None:
-        measured = self.runtime.tick(k, time.monotonic())
-        self.publisher.publish(self.displacement_writer.pack(stamp_ns, (measured,)))
+        positions = (float(self.runtime.tick(k, time.monotonic())),)
+        self.publisher.publish_values(
+            (stamp_ns, self.joints, positions),
+            lambda: self.displacement_writer.pack(stamp_ns, positions))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -148,7 +148,7 @@ class RecorderNode(PiezoNode):
                                               passive=True)
             self.get_logger().info(f"recording {topic} ({msgtype})")
 
-    def _on_message(self, topic: str, data: bytes) -> None:
+    def _on_message(self, topic: str, data: bytes, values: object = None) -> None:
         # Reception time on the system clock, as rosbag2's log time. The middleware's own
         # timestamps (message info) would be better, but the EventsExecutor of this rclpy
         # build fails on callbacks that take the message info.

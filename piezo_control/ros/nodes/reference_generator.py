@@ -17,7 +17,7 @@ from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import JointTrajectory
 
 from piezo_control.bags import cdr
-from piezo_control.core.interface import CLOCK, REFERENCE, STREAM_DEPTH
+from piezo_control.core.interface import CLOCK, JOINT, REFERENCE, STREAM_DEPTH
 from piezo_control.core.reference_runtime import ReferenceRuntime
 from piezo_control.core.tables import ReferenceConfig
 from piezo_control.ros import intra_process
@@ -36,7 +36,8 @@ class ReferenceGeneratorNode(PiezoNode):
         accept_parameter_sets(self, self.runtime.configure)
         self.publisher = intra_process.create_publisher(self, JointTrajectory, REFERENCE,
                                                         stream_depth(self))
-        self.reference_writer = cdr.TrajectoryPointWriter([config.joint])
+        self.joints = [JOINT]
+        self.reference_writer = cdr.TrajectoryPointWriter(self.joints)
         if self.get_parameter("use_sim_time").value:
             intra_process.create_subscription(self, Clock, CLOCK, self._on_clock, STREAM_DEPTH)
             return
@@ -44,14 +45,18 @@ class ReferenceGeneratorNode(PiezoNode):
         # harm here: the coarse wait leaves the CPU to the plant and the controller.
         self.loop = DeadlineLoop(self, config.rate, self._tick, precise=False)
 
-    def _on_clock(self, data: bytes) -> None:
-        for k in self.runtime.on_clock(read_raw(data, cdr.parse_clock, Clock)):
+    def _on_clock(self, data: bytes | None, clock_ns: int | None = None) -> None:
+        if clock_ns is None:
+            clock_ns = read_raw(data, cdr.parse_clock, Clock)
+        for k in self.runtime.on_clock(clock_ns):
             self._tick(k, self.runtime.stamp_ns(k))
 
     def _tick(self, k: int, stamp_ns: int) -> None:
         point, t_ns = self.runtime.point(k)
-        self.publisher.publish(self.reference_writer.pack(
-            stamp_ns, (point.position,), (point.velocity,), (point.acceleration,), t_ns))
+        values = ((float(point.position),), (float(point.velocity),),
+                  (float(point.acceleration),))
+        self.publisher.publish_values((stamp_ns, self.joints, values),
+                                      lambda: self.reference_writer.pack(stamp_ns, *values, t_ns))
 
 
 def main(args: list[str] | None = None) -> int:
