@@ -26,7 +26,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from piezo_control.bags import cdr
-from piezo_control.core.interface import DISPLACEMENT, INPUT_DEPTH, JOINT, VOLTAGE_COMMAND
+from piezo_control.core.interface import DISPLACEMENT, INPUT_DEPTH, VOLTAGE_COMMAND
 from piezo_control.core.plant_runtime import PlantRuntime
 from piezo_control.core.safety import Report
 from piezo_control.core.tables import ClockMode, LockstepStart, PlantConfig
@@ -50,12 +50,12 @@ class PlantNode(PiezoNode):
         accept_parameter_sets(self, self.runtime.configure)
         self.publisher = intra_process.create_publisher(self, JointState, DISPLACEMENT,
                                                         stream_depth(self))
-        self.joints = [JOINT]
-        self.displacement_writer = cdr.JointStateWriter(self.joints, frame_id=JOINT)
+        self.joints = [config.joint]
+        self.displacement_writer = cdr.JointStateWriter(self.joints, frame_id=config.joint)
         self.command_subscription = intra_process.create_subscription(
             self, Float64, VOLTAGE_COMMAND, self._on_command, INPUT_DEPTH)
         self.create_service(Trigger, "~/reset", self._on_reset)
-        self.diagnostics = DiagnosticsPublisher(self, self._report, JOINT)
+        self.diagnostics = DiagnosticsPublisher(self, self._report, config.joint)
         if config.clock_mode is ClockMode.LOCKSTEP:
             on_request = config.lockstep_start is LockstepStart.ON_REQUEST
             self.loop = LockstepLoop(

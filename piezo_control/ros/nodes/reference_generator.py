@@ -17,7 +17,7 @@ from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import JointTrajectory
 
 from piezo_control.bags import cdr
-from piezo_control.core.interface import CLOCK, JOINT, REFERENCE, STREAM_DEPTH
+from piezo_control.core.interface import CLOCK, REFERENCE, STREAM_DEPTH
 from piezo_control.core.reference_runtime import ReferenceRuntime
 from piezo_control.core.tables import ReferenceConfig
 from piezo_control.ros import intra_process
@@ -36,7 +36,7 @@ class ReferenceGeneratorNode(PiezoNode):
         accept_parameter_sets(self, self.runtime.configure)
         self.publisher = intra_process.create_publisher(self, JointTrajectory, REFERENCE,
                                                         stream_depth(self))
-        self.joints = [JOINT]
+        self.joints = [config.joint]
         self.reference_writer = cdr.TrajectoryPointWriter(self.joints)
         if self.get_parameter("use_sim_time").value:
             intra_process.create_subscription(self, Clock, CLOCK, self._on_clock, STREAM_DEPTH)
