@@ -44,7 +44,9 @@
     # top of the spring) and a sgn boundary layer of 1 mm/s, above the velocity estimate's noise.
     regressor: desired
     k1: 300.0
-    k2: 100.0
+    # k2 200 (the sweep's 100 doubled) damps the 128-170 Hz mode a 10 ms square edge excites;
+    # with velocity_cutoff 400 Hz (below) it leaves the learning an error that repeats.
+    k2: 200.0
     beta_k: 0.0
     beta_0: 1.0e+4
     beta_1: 0.0
@@ -55,4 +57,40 @@
     # 5 s time constant, so that theta0_hat does not drift under sensor noise and load cycles
     # (docs/safety.md, the 30-minute run).
     leakage: 0.2         # [1/s]
-    velocity_cutoff: 100.0  # [Hz] low-pass of the velocity estimate x2
+    # [Hz] low-pass of the velocity estimate x2. At 100 Hz the filter and the loop's 1.5
+    # samples of delay leave the 170 Hz mode almost undamped: about 210 nm of the +/-50 um
+    # sine's error rang at 140-190 Hz and did not repeat, which no learning removes; 400 Hz
+    # leaves 36 nm of it (docs/control.md).
+    velocity_cutoff: 400.0
+    # The layers around the law, each switched live (the demo turns them on one by one;
+    # config/px300_best.yaml turns on the best: adaptive + feedforward + learning).
+    # Hysteresis feedforward eq. (H1): an inverse Prandtl-Ishlinskii model of px300 fitted by
+    # least squares (piezo_control.core.identify.fit_hysteresis) to an open-loop record of 1 Hz
+    # command sines of 7 V then 3 V, the first second left out: command fit RMS 14 mV. Eight
+    # play operators of radii 0, 4.3, ..., 30.1 um span the +/-50 um loop's width. Under the
+    # adaptive law the law's own spring feedforward theta1_initial/ke_initial comes off w_0.
+    feedforward: none
+    feedforward_radius: 4.3e-6      # [m]
+    feedforward_lead: 0.001         # [s] one sample: the stage's lag behind the command
+    feedforward_bias: 0.00128       # [V]
+    feedforward_weight_0: 138358.2  # [V/m]
+    feedforward_weight_1: -33074.4
+    feedforward_weight_2: -15840.4
+    feedforward_weight_3: -11377.6
+    feedforward_weight_4: -5776.6
+    feedforward_weight_5: -5590.0
+    feedforward_weight_6: 3787.1
+    feedforward_weight_7: -7993.9
+    # Learning eq. (L1)-(L3), its period from the reference generator (0). The Q filter's
+    # 100 Hz stops it below the mode, where the loop's response from reference to position
+    # reaches 3.2 at 170 Hz (learning would diverge there; 150 Hz drifted up slowly). Gain 1
+    # and one sample of lead match the loop's delay; 30 um bounds the correction.
+    learning: "off"
+    learning_period: 0.0      # [s]
+    learning_gain: 1.0
+    learning_lead: 0.001      # [s]
+    learning_cutoff: 100.0    # [Hz]
+    learning_bound: 30.0e-6   # [m]
+    # No notch: at 170 Hz it helped the square without learning but its phase moved the
+    # resonance to 140-160 Hz and brought the non-repeating ringing back on the sines.
+    notch_frequency: 0.0      # [Hz]

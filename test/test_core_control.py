@@ -34,6 +34,7 @@ from piezo_control.core.laws.adaptive import (
     smoothed_sign,
 )
 from piezo_control.core.laws.pi import PIConfig, pi_command
+from piezo_control.core.learning import LearningState
 from piezo_control.core.parameters import Config, ParamSpec, section, table, validated
 from piezo_control.core.waveforms import ReferencePoint
 
@@ -330,6 +331,10 @@ def test_the_controller_table_is_the_common_parameters_with_each_laws_in_place()
         "mode", "kp", "ki", "k1", "k2", "beta_k", "beta_0", "beta_1", "beta_2", "beta_3",
         "ke_initial", "theta0_initial", "theta1_initial", "theta2_initial", "theta3_initial",
         "ke_min", "ke_max", "theta_bound", "leakage", "regressor", "sgn_width", "dead_zone",
+        "learning", "learning_period", "learning_gain", "learning_lead", "learning_cutoff",
+        "learning_bound", "learning_forgetting", "feedforward", "feedforward_radius",
+        "feedforward_lead", "feedforward_bias", *(f"feedforward_weight_{i}" for i in range(8)),
+        "notch_frequency", "notch_quality",
         "velocity_cutoff", "period", "displacement_timeout", "voltage_min", "voltage_max",
         "joint"]
     assert list(table(PIConfig)) == ["kp", "ki"]
@@ -371,16 +376,25 @@ def test_the_array_layouts_across_the_numba_boundary_round_trip():
                 "ke_min": 0.5, "ke_max": 20.0, "theta0_initial": 11.0, "theta1_initial": 12.0,
                 "theta2_initial": 13.0, "theta3_initial": 14.0, "theta_bound": 100.0,
                 "leakage": 15.0, "regressor": "desired", "sgn_width": 16.0, "dead_zone": 0.017,
-                "velocity_cutoff": 18.0, "voltage_min": -19.0, "voltage_max": 21.0}
+                "velocity_cutoff": 18.0, "voltage_min": -19.0, "voltage_max": 21.0,
+                "learning": "repetitive", "learning_period": 0.5, "learning_gain": 0.9,
+                "learning_lead": 0.002, "learning_cutoff": 80.0, "learning_bound": 1e-5,
+                "learning_forgetting": 0.99, "feedforward": "hysteresis",
+                "feedforward_radius": 1e-6, "feedforward_lead": 0.003, "feedforward_bias": 0.4,
+                **{f"feedforward_weight_{i}": 100.0 * (i + 1) for i in range(8)},
+                "notch_frequency": 170.0, "notch_quality": 3.0}
     config = ControllerConfig.of(distinct)
     assert gains_of(gains_array(config)) == control_gains(config)
+    assert gains_of(gains_array(config, 0.25, 77.0)) == control_gains(config, 0.25, 77.0)
     state = ControllerState(True, 1.0, 2.0, AdaptiveTerms(3.0, 4.0, (5.0, 6.0, 7.0, 8.0)),
                             Estimates(9.0, 10.0, 11.0, 12.0, 13.0), 14.0,
-                            ReferencePoint(15.0, 16.0, 17.0), 18.0)
+                            ReferencePoint(15.0, 16.0, 17.0), 18.0,
+                            LearningState(19.0, 20.0, 21.0, 22.0, 23.0),
+                            tuple(float(i) for i in range(24, 32)), 32.0, (33.0, 34.0))
     stored = np.zeros(STATE_SIZE)
     store(state, stored)
     assert state_of(stored) == state
-    assert stored.tolist() == [1.0, *range(1, 19)]
+    assert stored.tolist() == [1.0, *range(1, STATE_SIZE)]
 
 
 def test_a_set_is_validated_once(monkeypatch):

@@ -6,13 +6,15 @@ The fit (piezo_control.core.identify) solves eq. (10) for the displacement x1, w
 from a Savitzky-Golay filter over ``--window`` samples. The excitation must reach the resonance
 for theta1 and KE to separate: `piezo reproduce` records a 1 Hz triangle (friction, stiffness)
 plus a 5-150 Hz chirp (inertia). Quality is reported as the RMS of the displacement fit and of
-a free run of eq. (10) with the fitted values.
+a free run of eq. (10) with the fitted values. The same record fits the hysteresis feedforward
+eq. (H1) (``feedforward_*`` parameters in the same file).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from dataclasses import asdict
 from pathlib import Path
 
@@ -23,6 +25,7 @@ DESCRIPTION = "fit the control model eq. (10) to an open-loop bag, as controller
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from piezo_control.core.hysteresis import FeedforwardConfig
     from piezo_control.core.identify import DEFAULT_WINDOW
 
     parser.add_argument("bag", type=Path, help="open-loop bag (displacement, voltage_command)")
@@ -34,21 +37,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--resonance", action="store_true",
                         help="also the stage's first mode (frequency, damping) from a sweep"
                         " through it (piezo_control.core.frequency_response, eq. (F2))")
+    parser.add_argument("--radius", type=float, default=FeedforwardConfig().feedforward_radius,
+                        help="feedforward_radius r of eq. (H1) [m]: play operator i has radius i r")
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(__name__, argv)
     require(*BAGS, "scipy", for_="piezo identify")
     from piezo_control.bags.runs import read_run
-    from piezo_control.core.identify import fit, write_parameter_file
+    from piezo_control.core.identify import fit, fit_hysteresis, write_parameter_file
 
     try:
         run = read_run(args.bag, args.namespace)
     except (OSError, ValueError) as error:
         return fail(str(error))
     result = fit(run.time, run.displacement, run.command, args.window)
-    write_parameter_file(result, args.output)
-    print(json.dumps(asdict(result), indent=2))
+    hysteresis = None
+    try:  # the first second left out: the play operators start from 0
+        hysteresis = fit_hysteresis(run.displacement, run.command, args.radius,
+                                    skip=int(run.time.searchsorted(run.time[0] + 1.0)))
+    except ValueError as error:
+        print(f"piezo identify: no feedforward: {error}", file=sys.stderr)
+    write_parameter_file(result, args.output, hysteresis=hysteresis)
+    print(json.dumps({**asdict(result), "hysteresis": hysteresis and asdict(hysteresis)},
+                     indent=2))
     if args.resonance:
         import numpy as np
 

@@ -2,16 +2,22 @@
 carried from sample to sample, and its configuration (the laws' and the common parameters).
 
 The step is compiled (:mod:`piezo_sim.jit`) on floats and named tuples: the configuration as
-:class:`ControlGains`, the state as :class:`ControllerState`, one step as
-:func:`controller_step`. :class:`Controller` holds both, as float arrays, for the controller
-runtime (:mod:`piezo_control.core.controller_runtime`); the offline loop (:mod:`.simulation`)
-runs the same step on the same values.
+:class:`ControlGains`, the state as :class:`ControllerState` (both in
+:mod:`.controller_layout`), one step as :func:`controller_step`. :class:`Controller` holds
+both, as float arrays, for the controller runtime (:mod:`.controller_runtime`); the offline
+loop (:mod:`.simulation`) runs the same step on the same values.
 
 To add a law: a module in :mod:`piezo_control.core.laws` with its Config and compiled command,
 then here its :class:`Mode`, its section of :class:`ControllerConfig` (its parameters join the
 table), its gains in :class:`ControlGains` and :func:`gains_of`, its branch in
 :func:`controller_step` and :meth:`Controller._align`, and any state of its own in
-:class:`ControllerState` and :func:`state_of` / :func:`store`.
+:class:`ControllerState` and :func:`state_of` / :func:`store` (in :mod:`.controller_layout`).
+
+Around the law, each a section of the configuration and a module of its equations: learning of
+a periodic reference's error (:mod:`.learning`, eq. (L1)-(L3): it shapes the law's reference
+and keeps one period in the :class:`Controller`'s fixed-size memory), the hysteresis
+feedforward inside the law's clamp (:mod:`.hysteresis`, eq. (H1)-(H2)) and the output path's
+notch (:mod:`.notch`, eq. (N1)).
 """
 
 from __future__ import annotations
@@ -20,23 +26,43 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
+from piezo_control.core.controller_layout import (
+    STATE_SIZE,
+    ControlGains,
+    ControllerState,
+    gains_of,
+    state_of,
+    store,
+)
+from piezo_control.core.hysteresis import FeedforwardConfig, hysteresis_feedforward, plays_of
 from piezo_control.core.interface import JOINT, STATE_FIELDS
 from piezo_control.core.laws.adaptive import (
     AdaptiveConfig,
-    AdaptiveGains,
     AdaptiveTerms,
-    Estimates,
     adaptive_align,
     adaptive_command,
+    limited,
     project,
 )
-from piezo_control.core.laws.pi import PIConfig, PIGains, pi_align, pi_command
+from piezo_control.core.laws.pi import PIConfig, pi_align, pi_command
+from piezo_control.core.learning import (
+    MEMORY_ROWS,
+    MEMORY_SAMPLES,
+    LearningConfig,
+    LearningState,
+    learning_gains,
+    learning_offset,
+    learning_record,
+    learning_start,
+    reference_key,
+)
+from piezo_control.core.notch import NotchConfig, notch_steady, notch_step
 from piezo_control.core.parameters import Config, parameter, section, table
-from piezo_control.core.waveforms import ReferencePoint, extrapolated
+from piezo_control.core.waveforms import ReferencePoint, Waveform, extrapolated
 from piezo_sim.jit import compiled
 from piezo_sim.signal_chain import clamp
 
@@ -63,6 +89,9 @@ class ControllerConfig(Config):
     mode: Mode = parameter(Mode.PI, "", "control law: PI, or the adaptive law eq. (15)-(17)")
     pi: PIConfig = section(PIConfig)
     adaptive: AdaptiveConfig = section(AdaptiveConfig)
+    learning: LearningConfig = section(LearningConfig)
+    feedforward: FeedforwardConfig = section(FeedforwardConfig)
+    notch: NotchConfig = section(NotchConfig)
     velocity_cutoff: float = parameter(
         200.0, "Hz", "low-pass corner of the velocity estimate x2 from displacement differences",
         0.1, 1e5)
@@ -83,6 +112,14 @@ class ControllerConfig(Config):
         if not self.voltage_min < self.voltage_max:
             raise ValueError(f"voltage_min ({self.voltage_min}) must be below voltage_max"
                              f" ({self.voltage_max})")
+        if self.learning.learning_period > MEMORY_SAMPLES * self.period:
+            raise ValueError(f"learning_period ({self.learning.learning_period} s) must be at"
+                             f" most {MEMORY_SAMPLES} periods ({MEMORY_SAMPLES * self.period} s)")
+        for name, frequency in (("learning_cutoff", self.learning.learning_cutoff),
+                                ("notch_frequency", self.notch.notch_frequency)):
+            if frequency >= 0.5 / self.period:
+                raise ValueError(f"{name} ({frequency} Hz) must be below the Nyquist frequency"
+                                 f" 1/(2 period) = {0.5 / self.period} Hz")
 
     @property
     def safe_output(self) -> float:
@@ -93,34 +130,18 @@ class ControllerConfig(Config):
 CONTROLLER_PARAMS = table(ControllerConfig)
 
 
-class ControlGains(NamedTuple):
-    """Everything a step reads of the configuration (:func:`control_gains` makes it)."""
-
-    mode: int  # Mode.index
-    velocity_cutoff: float  # [Hz]
-    voltage_min: float  # [V]
-    voltage_max: float  # [V]
-    pi: PIGains
-    adaptive: AdaptiveGains
 
 
-def control_gains(config: ControllerConfig) -> ControlGains:
+def control_gains(config: ControllerConfig, reference_period: float = 0.0,
+                  reference_key: float = 0.0) -> ControlGains:
+    """The step's gains, for a reference of that period [s] (0: not periodic) and shape key."""
     low, high = config.voltage_min, config.voltage_max
+    law = config.adaptive
+    spring = law.theta1_initial / law.ke_initial if config.mode is Mode.ADAPTIVE else 0.0
     return ControlGains(config.mode.index, config.velocity_cutoff, low, high, config.pi.gains(),
-                        config.adaptive.gains(low, high))
-
-
-class ControllerState(NamedTuple):
-    """What the controller carries from one sample to the next."""
-
-    started: bool  # a sample came since the reset: the velocity filter has x1 to difference
-    velocity: float  # x2, the filtered velocity estimate [m/s]
-    integrator: float  # PI's integral term's share of the output [V]
-    terms: AdaptiveTerms
-    estimates: Estimates
-    command: float  # the last command [V]
-    reference: ReferencePoint  # of the last accepted sample
-    x1: float  # the last accepted displacement sample [m]
+                        law.gains(low, high), learning_gains(config.learning, config.period,
+                                                             reference_period, reference_key),
+                        config.feedforward.gains(spring), config.notch.coefficients(config.period))
 
 
 @compiled
@@ -145,10 +166,13 @@ def finite_state(s: ControllerState) -> bool:
 
 @compiled
 def controller_step(
-    g: ControlGains, s: ControllerState, reference: ReferencePoint, x1: float, dt: float
+    g: ControlGains, s: ControllerState, reference: ReferencePoint, x1: float, dt: float,
+    memory: np.ndarray,
 ) -> ControllerState:
     """One command (the new state's ``command``) from one sample: the velocity estimate, the
-    law of ``g.mode``, then the output path to the clamp into the limits.
+    learning's shaped reference (L1), the law of ``g.mode`` with the feedforward (H1) inside its
+    clamp, then the output path, the notch (N1), to the clamp into the limits; the sample's
+    error goes into the learning's ``memory`` (L2), which updates at a period's end (L3).
 
     An unusable sample (a non-finite value, dt < 0), or one whose step would leave a non-finite
     state (an overflow, 0 * inf), holds the last command and changes nothing: one bad value must
@@ -162,18 +186,31 @@ def controller_step(
     if s.started and dt > 0.0:
         velocity = filtered_velocity(velocity, s.x1, x1, dt, g.velocity_cutoff)
     integrator, terms, estimates = s.integrator, s.terms, s.estimates
-    low, high = g.voltage_min, g.voltage_max
+    learning = learning_start(g.learning, s.learning, memory)
+    law_reference = ReferencePoint(
+        reference.position + learning_offset(g.learning, learning, memory), reference.velocity,
+        reference.acceleration)
+    plays = plays_of(s.plays, extrapolated(reference, g.feedforward.lead).position,
+                     g.feedforward.radius)
+    feedforward = hysteresis_feedforward(g.feedforward, plays)
+    # the law saturates (and stops integrating) where the law's share plus u_ff reach a limit
+    low, high = g.voltage_min - feedforward, g.voltage_max - feedforward
     if g.mode == _ADAPTIVE:
-        u, terms, estimates = adaptive_command(estimates, reference, x1, velocity, g.adaptive, dt)
+        u, terms, estimates = adaptive_command(estimates, law_reference, x1, velocity,
+                                               limited(g.adaptive, low, high), dt)
     else:
-        u, integrator = pi_command(integrator, reference.position - x1, g.pi.kp, g.pi.ki, dt, low,
-                                   high)
+        u, integrator = pi_command(integrator, law_reference.position - x1, g.pi.kp, g.pi.ki,
+                                   dt, low, high)
     # the output path: what acts on the law's command before the limits goes here
-    command = clamp(u, low, high)
-    new = ControllerState(True, velocity, integrator, terms, estimates, command, reference, x1)
+    u, notch = notch_step(g.notch, s.notch, u + feedforward)
+    command = clamp(u, g.voltage_min, g.voltage_max)
+    new = ControllerState(True, velocity, integrator, terms, estimates, command, reference, x1,
+                          learning, plays, feedforward, notch)
     if not (math.isfinite(u) and finite_state(new)):
         return s
-    return new
+    learning = learning_record(g.learning, learning, memory, reference.position - x1, dt)
+    return ControllerState(True, velocity, integrator, terms, estimates, command, reference, x1,
+                           learning, plays, feedforward, notch)
 
 
 @compiled
@@ -185,53 +222,22 @@ def state_values(g: ControlGains, s: ControllerState) -> tuple[float, ...]:
             est.theta0, est.theta1, est.theta2, est.theta3, 1.0 if g.mode == _ADAPTIVE else 0.0)
 
 
-# Controller's entry points. numba unboxes an array in one step and a tuple element by
-# element, so Controller keeps the gains and the state as float arrays, and these functions name
-# their elements again inside (test_core_control checks that each layout round-trips).
+# Controller's entry points, on the float arrays of :mod:`.controller_layout`.
 
-def gains_array(config: ControllerConfig) -> np.ndarray:
-    """control_gains(config) as the float array :func:`gains_of` reads: its fields in order,
+def gains_array(config: ControllerConfig, reference_period: float = 0.0,
+                reference_key: float = 0.0) -> np.ndarray:
+    """control_gains(config, ...) as the float array :func:`gains_of` reads: its fields in order,
     nested tuples flattened, bools and ints as floats."""
     def flat(value: Any) -> list[float]:
         return [x for item in value for x in flat(item)] if isinstance(value, tuple) else [
             float(value)]
-    return np.array(flat(control_gains(config)))
+    return np.array(flat(control_gains(config, reference_period, reference_key)))
 
 
 @compiled
-def gains_of(b: np.ndarray) -> ControlGains:
-    return ControlGains(
-        int(b[0]), b[1], b[2], b[3], PIGains(b[4], b[5]),
-        AdaptiveGains(b[6], b[7], b[8], b[9] != 0.0, b[10], b[11], b[12], b[13], b[14], b[15],
-                      (b[16], b[17], b[18], b[19]), b[20], (b[21], b[22], b[23], b[24]),
-                      (b[25], b[26], b[27], b[28])))
-
-
-STATE_SIZE = 19  # the floats of a ControllerState
-
-
-@compiled
-def state_of(a: np.ndarray) -> ControllerState:
-    return ControllerState(
-        a[0] != 0.0, a[1], a[2], AdaptiveTerms(a[3], a[4], (a[5], a[6], a[7], a[8])),
-        Estimates(a[9], a[10], a[11], a[12], a[13]), a[14], ReferencePoint(a[15], a[16], a[17]),
-        a[18])
-
-
-@compiled
-def store(s: ControllerState, a: np.ndarray) -> None:
-    """Write ``s`` into ``a`` in the layout :func:`state_of` reads."""
-    t, e, r = s.terms, s.estimates, s.reference
-    a[0], a[1], a[2] = 1.0 if s.started else 0.0, s.velocity, s.integrator
-    a[3], a[4] = t.z1, t.z2
-    a[5], a[6], a[7], a[8] = t.regressor
-    a[9], a[10], a[11], a[12], a[13] = e.ke, e.theta0, e.theta1, e.theta2, e.theta3
-    a[14], a[15], a[16], a[17], a[18] = s.command, r.position, r.velocity, r.acceleration, s.x1
-
-
-@compiled
-def array_step(b: np.ndarray, a: np.ndarray, position: float, velocity: float,
-               acceleration: float, ahead: float, x1: float, dt: float) -> tuple[float, ...]:
+def array_step(b: np.ndarray, a: np.ndarray, memory: np.ndarray, position: float,
+               velocity: float, acceleration: float, ahead: float, x1: float,
+               dt: float) -> tuple[float, ...]:
     """:func:`controller_step` on the arrays (``a`` becomes the new state), the reference
     (xm, xm', xm'') first advanced by ``ahead`` seconds; the new state's controller_state
     values."""
@@ -239,7 +245,7 @@ def array_step(b: np.ndarray, a: np.ndarray, position: float, velocity: float,
     point = ReferencePoint(position, velocity, acceleration)
     if ahead != 0.0:
         point = extrapolated(point, ahead)
-    new = controller_step(gains, state_of(a), point, x1, dt)
+    new = controller_step(gains, state_of(a), point, x1, dt, memory)
     store(new, a)
     return state_values(gains, new)
 
@@ -254,11 +260,13 @@ COMMAND = STATE_FIELDS.index("command")
 
 class Controller:
     """The law of ``config.mode``, switched live without a bump, with validated atomic
-    parameter changes.
+    parameter changes, and the learning's memory of the reference it follows
+    (:meth:`follow_reference`).
 
     ``step`` computes one command per displacement sample; the output is always finite and
-    inside [voltage_min, voltage_max]. ``gains`` and ``loop`` are what :func:`controller_step`
-    takes, for a caller that runs many steps at once (piezo_control.core.simulation).
+    inside [voltage_min, voltage_max]. ``gains``, ``loop`` and ``memory`` are what
+    :func:`controller_step` takes, for a caller that runs many steps at once
+    (piezo_control.core.simulation).
     """
 
     def __init__(self, config: ControllerConfig | Mapping[str, Any] | None = None) -> None:
@@ -266,14 +274,16 @@ class Controller:
         allowed, as at launch); ValueError if any is bad."""
         self.config = (config if isinstance(config, ControllerConfig)
                        else ControllerConfig.of(config))
+        self._reference = (0.0, 0.0)  # reference_key of the waveform followed
         self._gains = gains_array(self.config)  # array_step's form of the configuration
         self._state = np.zeros(STATE_SIZE)
+        self.memory = np.zeros((MEMORY_ROWS, MEMORY_SAMPLES))
         self.reset()
         self._compile()
 
     @property
     def gains(self) -> ControlGains:
-        return control_gains(self.config)
+        return control_gains(self.config, *self._reference)
 
     @property
     def loop(self) -> ControllerState:
@@ -292,43 +302,63 @@ class Controller:
         holds; the rest is discarded."""
         s, config = self.loop, self.config
         law = config.adaptive.gains(config.voltage_min, config.voltage_max)
-        array_step(self._gains, self._state.copy(), 0.0, 0.0, 0.0, 1e-3, 0.0, -1.0)
+        array_step(self._gains, self._state.copy(), self.memory.copy(), 0.0, 0.0, 0.0, 1e-3,
+                   0.0, -1.0)
         adaptive_align(s.estimates, s.command, s.reference, s.x1, s.velocity, law)
         integrator = pi_align(s.command, 0.0, config.pi.kp, config.pi.ki, config.period)
         finite_state(s._replace(estimates=project(s.estimates, law), integrator=integrator))
         extrapolated(s.reference, 0.0)
+        learning_offset(self.gains.learning, s.learning, self.memory)
+        notch_steady(self.gains.notch, 0.0)
 
     def reset(self) -> None:
-        """Integrator to zero, estimates to their initial values, output to the safe 0 V."""
+        """Integrator to zero, estimates to their initial values, learning's memory cleared,
+        output to the safe 0 V."""
+        self.memory[:] = 0.0
         self.loop = ControllerState(False, 0.0, 0.0, AdaptiveTerms(),
                                     self.config.adaptive.initial_estimates(),
-                                    self.config.safe_output, ReferencePoint(0.0, 0.0, 0.0), 0.0)
+                                    self.config.safe_output, ReferencePoint(0.0, 0.0, 0.0), 0.0,
+                                    LearningState(), (0.0,) * 8, 0.0, (0.0, 0.0))
 
     def configure(self, changes: Mapping[str, Any]) -> None:
         """Apply a set of changes atomically; ValueError, with nothing changed, if any is bad.
-        Changed projection bounds clamp the estimates at once."""
+        Changed projection bounds clamp the estimates at once; a new law or feedforward is
+        seeded so the output does not jump, a new notch starts at rest at the last command."""
         new = self.config.with_changes(changes)
         law = new.adaptive.gains(new.voltage_min, new.voltage_max)
-        old_mode, self.config, self._gains = self.config.mode, new, gains_array(new)
+        old, self.config, self._gains = self.config, new, gains_array(new, *self._reference)
         self.loop = self.loop._replace(estimates=project(self.loop.estimates, law))
-        if new.mode != old_mode:
+        if new.mode != old.mode or new.feedforward != old.feedforward:
             self._align()
+        if new.notch != old.notch:
+            self.loop = self.loop._replace(notch=notch_steady(self.gains.notch,
+                                                              self.loop.command))
+
+    def follow_reference(self, waveform: Waveform | None) -> None:
+        """The reference generator's waveform (None: unknown), for the learning's period when
+        learning_period is 0; a change of it clears the memory at the next step."""
+        self._reference = reference_key(waveform)
+        self._gains = gains_array(self.config, *self._reference)
 
     def _align(self) -> None:
         """Seed the law of the configuration so its first output equals the last one (unless
         the seed would not be finite: then the law starts from its state as it is)."""
-        s, config = self.loop, self.config
+        s, config, gains = self.loop, self.config, self.gains
+        feedforward = hysteresis_feedforward(gains.feedforward, s.plays)
+        law_share = s.command - feedforward
+        reference = s.reference._replace(position=s.reference.position + learning_offset(
+            gains.learning, s.learning, self.memory))
         if config.mode is Mode.PI:
             seeded = s._replace(integrator=pi_align(
-                s.command, s.reference.position - s.x1, config.pi.kp, config.pi.ki,
+                law_share, reference.position - s.x1, config.pi.kp, config.pi.ki,
                 config.period))
         else:
             law = config.adaptive.gains(config.voltage_min, config.voltage_max)
-            terms, estimates = adaptive_align(s.estimates, s.command, s.reference, s.x1,
+            terms, estimates = adaptive_align(s.estimates, law_share, reference, s.x1,
                                               s.velocity, law)
             seeded = s._replace(terms=terms, estimates=estimates)
         if finite_state(seeded):
-            self.loop = seeded
+            self.loop = seeded._replace(feedforward=feedforward)
 
     def resume_from(self, command: float, reference: tuple[float, float, float],
                     x1: float) -> None:
@@ -345,8 +375,8 @@ class Controller:
              ahead: float = 0.0) -> float:
         """One command from one sample (see :func:`controller_step`), the reference advanced
         by ``ahead`` seconds first."""
-        self._values = array_step(self._gains, self._state, reference[0], reference[1],
-                                  reference[2], ahead, x1, dt)
+        self._values = array_step(self._gains, self._state, self.memory, reference[0],
+                                  reference[1], reference[2], ahead, x1, dt)
         return self._values[COMMAND]
 
     def state_values(self) -> tuple[float, ...]:

@@ -17,7 +17,9 @@ One sample's path (:meth:`ControllerRuntime.on_displacement`):
 
 What the law computes, and the output path after it to the clamp into the limits, is the
 compiled step's (:func:`piezo_control.core.controller.controller_step`); this decides which
-samples and references reach it, and what is output when none can. Every drop passes through
+samples and references reach it, and what is output when none can. The reference generator's
+parameters (:meth:`ControllerRuntime.on_generator_parameters`) tell the learning the period
+and shape of the reference. Every drop passes through
 ``_drop`` and every event for the log through ``log``.
 """
 
@@ -43,7 +45,8 @@ from piezo_control.core.safety import (
     rate_report,
     watched_report,
 )
-from piezo_control.core.waveforms import ReferencePoint, extrapolated
+from piezo_control.core.tables import REFERENCE_PARAMS, ReferenceConfig
+from piezo_control.core.waveforms import ReferencePoint, Waveform, extrapolated
 
 # A reference older than this is held, not extrapolated further: its generator has stopped or
 # stalled, and a square edge's jerk makes long extrapolations wrong.
@@ -126,6 +129,8 @@ class ControllerRuntime:
         self.joint = config.joint  # read-only
         # In lockstep the plant's links match first: its commands are heard from the start.
         self.heard = sim_time
+        self.generator: dict[str, Any] = {}  # the reference generator's parameters known
+        self.waveform: Waveform | None = None  # the generator's, if its parameters are known
         self._start()
         self.cannot_act: str | None = None  # why the law outputs 0 V whatever the error
         self._say_whether_it_acts()
@@ -182,6 +187,22 @@ class ControllerRuntime:
         else:
             self.log(logging.INFO, f"the controller acts again: {config.mode.value} law")
         self.cannot_act = reason
+
+    def on_generator_parameters(self, values: Mapping[str, Any]) -> None:
+        """Parameters of the reference generator (all at start, then each change): the
+        waveform the learning takes its period and shape from (``learning_period`` 0)."""
+        self.generator.update((k, v) for k, v in values.items()
+                              if k in REFERENCE_PARAMS and v is not None)
+        try:
+            waveform: Waveform | None = ReferenceConfig.of(self.generator).wave
+        except ValueError:  # not all known yet, or a combination the generator refuses too
+            waveform = None
+        if waveform != self.waveform:
+            self.waveform = waveform
+            self.law.follow_reference(waveform)
+            if waveform is not None:
+                self.log(logging.INFO, f"reference: {waveform.kind} at {waveform.frequency:g} Hz;"
+                         f" learning memory cleared")
 
     def reset(self) -> None:
         """A new run: integrator, estimates, references and counters as at start."""

@@ -11,6 +11,10 @@ linear in (KE, theta0, theta2, theta3, 1) / theta1. x2 and x2' come from a Savit
 filter (local cubic over ``window`` samples, non-causal: this is batch identification). The
 excitation must reach the resonance for theta1 and KE to separate (see excitation()). Quality
 is the RMS of the displacement fit and of a free run of eq. (10) with the fitted values.
+
+:func:`fit_hysteresis` fits the inverse Prandtl-Ishlinskii feedforward eq. (H1)-(H2)
+(piezo_control.core.hysteresis) to the same record: u by least squares on the play operators
+of the displacement, u = b + sum_i w_i P_{i r}[x1].
 """
 
 from __future__ import annotations
@@ -95,13 +99,63 @@ def _free_run_rms(time: np.ndarray, x1: np.ndarray, u: np.ndarray, coef: np.ndar
     return float(np.sqrt(np.mean((predicted - x1) ** 2)))
 
 
-def write_parameter_file(result: Identification, path: Path, node: str = "/**/controller") -> None:
-    """A ROS parameter file that seeds the adaptive controller's initial estimates."""
+@dataclass(frozen=True)
+class HysteresisFit:
+    """The inverse Prandtl-Ishlinskii feedforward of eq. (H1) fitted to a record."""
+
+    radius: float  # [m], r: play operator i has radius i r
+    bias: float  # [V]
+    weights: tuple[float, ...]  # [V/m]
+    fit_rms: float  # [V], of the command
+
+    def parameters(self) -> dict[str, float]:
+        """The controller's feedforward parameters (feedforward itself left as it is)."""
+        return {"feedforward_radius": self.radius, "feedforward_bias": self.bias,
+                **{f"feedforward_weight_{i}": w for i, w in enumerate(self.weights)}}
+
+
+def play_outputs(x: np.ndarray, radius: float) -> np.ndarray:
+    """(samples, PLAYS): P_{i r}[x] of eq. (H2) for i = 0..PLAYS-1, each starting at 0."""
+    from piezo_control.core.hysteresis import PLAYS
+
+    radii = radius * np.arange(PLAYS)
+    out = np.empty((x.size, PLAYS))
+    previous = np.zeros(PLAYS)
+    for k, value in enumerate(x):
+        previous = np.minimum(np.maximum(previous, value - radii), value + radii)
+        out[k] = previous
+    return out
+
+
+def fit_hysteresis(x1: np.ndarray, u: np.ndarray, radius: float, skip: int = 0) -> HysteresisFit:
+    """Least squares of eq. (H1): u on the play operators of the displacement x1 [m], the first
+    ``skip`` samples (the plays' start from 0) left out. ValueError if the inverse it gives is
+    not monotone (a cumulative sum of the weights <= 0: the record does not excite the
+    hysteresis loop, or its radius does not fit it)."""
+    design = np.column_stack([play_outputs(x1, radius), np.ones_like(x1)])[skip:]
+    coef, *_ = np.linalg.lstsq(design, u[skip:], rcond=None)
+    weights = coef[:-1]
+    if not np.all(np.cumsum(weights) > 0.0):
+        raise ValueError(f"the fitted inverse is not monotone (weights {weights.round(1)} V/m):"
+                         " the record must sweep the hysteresis loop")
+    return HysteresisFit(radius, float(coef[-1]), tuple(float(w) for w in weights),
+                         float(np.sqrt(np.mean((design @ coef - u[skip:]) ** 2))))
+
+
+def write_parameter_file(result: Identification, path: Path, node: str = "/**/controller",
+                         hysteresis: HysteresisFit | None = None) -> None:
+    """A ROS parameter file that seeds the adaptive controller's initial estimates, and with
+    ``hysteresis`` its feedforward's weights."""
     import yaml
 
     header = (f"# Initial estimates of eq. (10) identified by `piezo identify` from an open-loop\n"
               f"# record: displacement fit RMS {result.fit_rms * 1e6:.3f} um, free-run RMS "
               f"{result.simulation_rms * 1e6:.3f} um over {result.samples} samples.\n")
-    body = yaml.safe_dump({node: {"ros__parameters": result.parameters()}}, sort_keys=False)
+    values = result.parameters()
+    if hysteresis is not None:
+        header += (f"# Feedforward eq. (H1) fitted to the same record: command fit RMS"
+                   f" {hysteresis.fit_rms * 1e3:.1f} mV (set feedforward: hysteresis to use it).\n")
+        values.update(hysteresis.parameters())
+    body = yaml.safe_dump({node: {"ros__parameters": values}}, sort_keys=False)
     path.write_text(header + body)
 

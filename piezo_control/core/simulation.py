@@ -80,18 +80,18 @@ def sensor_noise(scenario: Scenario) -> np.ndarray:
 def closed_loop(
     model: np.ndarray, chain: ChainConstants, substeps: int, gains: ControlGains,
     loop: ControllerState, closed: bool, shape: WaveShape, loads: np.ndarray,
-    noise: np.ndarray, period: float, out: np.ndarray,
+    noise: np.ndarray, period: float, out: np.ndarray, memory: np.ndarray,
 ) -> None:
     """Run out.shape[1] samples from rest into ``out`` (COLUMNS x samples): at each, the sensor
     reads the stage (``noise``: unit draws), the controller steps on the reference at t = k T
-    (``closed``; open loop: the reference is the command [V]), and the stage holds the command
-    over the period under ``loads`` [N]."""
+    (``closed``; open loop: the reference is the command [V]; ``memory``: the learning's), and
+    the stage holds the command over the period under ``loads`` [N]."""
     state = rest_state(model, chain, 0.0)
     for k in range(out.shape[1]):
         measured = measurement(chain, state[0], noise[k])
         reference = ReferencePoint(*reference_point(shape, k * period))
         if closed:
-            loop = controller_step(gains, loop, reference, measured, period)
+            loop = controller_step(gains, loop, reference, measured, period, memory)
             u = loop.command
             out[0, k] = reference.position
             values = state_values(gains, loop)
@@ -110,6 +110,7 @@ def simulate(scenario: Scenario) -> Run:
     # open loop: the default controller's gains and state go in unread (the kernel's
     # arguments need their types all the same)
     controller = Controller(scenario.controller)
+    controller.follow_reference(scenario.waveform)
     n, period, preset = scenario.samples, scenario.period, scenario.preset
     time = np.arange(n) * period  # t_k = k T, as the nodes stamp them
     loads = np.broadcast_to(load_at(scenario.load_steps, time), n).astype(float)
@@ -117,7 +118,7 @@ def simulate(scenario: Scenario) -> Run:
     closed = scenario.controller is not None
     closed_loop(preset.model_constants, preset.chain.constants, preset.substeps,
                 controller.gains, controller.loop, closed, scenario.waveform.shape, loads,
-                sensor_noise(scenario), period, out)
+                sensor_noise(scenario), period, out, controller.memory)
     state = dict(zip(STATE_FIELDS, out[3:])) if closed else {}
     return Run(time=time, reference=out[0], displacement=out[1], command=out[2],
                load_force=loads, state=state)
@@ -127,14 +128,14 @@ def simulate(scenario: Scenario) -> Run:
 def closed_loops(
     params: np.ndarray, chain: ChainConstants, substeps: int, gains: ControlGains,
     loop: ControllerState, shape: WaveShape, loads: np.ndarray, noise: np.ndarray,
-    period: float, out: np.ndarray, start: int, stop: int,
+    period: float, out: np.ndarray, memory: np.ndarray, start: int, stop: int,
 ) -> None:
     """:func:`closed_loop` for the plants ``params[start:stop]`` (rows of
-    piezo_sim.models.model_constants), each with ``loads[i]``, ``noise[i]`` and ``out[i]``
-    its own."""
+    piezo_sim.models.model_constants), each with ``loads[i]``, ``noise[i]`` and ``out[i]`` its
+    own, and the learning's memory ``memory[i]`` (one shared when it is off: then only cleared)."""
     for i in range(start, stop):
         closed_loop(params[i], chain, substeps, gains, loop, True, shape,
-                    loads[i], noise[i], period, out[i])
+                    loads[i], noise[i], period, out[i], memory[i % memory.shape[0]])
 
 
 def simulate_batch(scenarios: Sequence[Scenario]) -> Run:
@@ -156,6 +157,9 @@ def simulate_batch(scenarios: Sequence[Scenario]) -> Run:
                              " and seed")
     n, period, preset = first.samples, first.period, first.preset
     controller = Controller(first.controller)
+    controller.follow_reference(first.waveform)
+    learning = controller.gains.learning.on
+    memory = np.zeros((len(scenarios) if learning else 1, *controller.memory.shape))
     time = np.arange(n) * period
     loads = np.stack([np.broadcast_to(load_at(s.load_steps, time), n)
                       for s in scenarios]).astype(float)
@@ -165,7 +169,8 @@ def simulate_batch(scenarios: Sequence[Scenario]) -> Run:
 
     def run(start: int, stop: int) -> None:
         closed_loops(params, preset.chain.constants, preset.substeps, controller.gains,
-                     controller.loop, first.waveform.shape, loads, noise, period, out, start, stop)
+                     controller.loop, first.waveform.shape, loads, noise, period, out, memory,
+                     start, stop)
 
     # one share of the loops a core: the kernel releases the GIL
     bounds = np.linspace(0, len(scenarios), min(os.cpu_count() or 1, len(scenarios)) + 1)

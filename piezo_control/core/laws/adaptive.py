@@ -231,6 +231,13 @@ def project(est: Estimates, gains: AdaptiveGains) -> Estimates:
                      clamp(est.theta2, -limit[2], limit[2]), clamp(est.theta3, -limit[3], limit[3]))
 
 
+@compiled
+def limited(g: AdaptiveGains, low: float, high: float) -> AdaptiveGains:
+    """The adaptive gains with the law's own output limits [V] replaced."""
+    return AdaptiveGains(g.k1, g.k2, g.sgn_width, g.desired_regressor, low, high, g.dead_zone,
+                         g.beta_k, g.ke_min, g.ke_max, g.betas, g.leakage, g.initials, g.limits)
+
+
 def adaptive_align(
     est: Estimates, command: float, reference: ReferencePoint, x1: float, x2: float,
     gains: AdaptiveGains,

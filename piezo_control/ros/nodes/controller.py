@@ -9,13 +9,19 @@ The node converts messages and calls its ControllerRuntime (piezo_control.core.
 controller_runtime), which makes every decision. The displacement watchdog runs on the node's
 clock under sim time (a lockstep plant that pauses between episodes stops time, nothing is
 late), on the monotonic clock otherwise. ``~/reset`` (std_srvs/Trigger) clears the integrator,
-the estimates and the references: a new run.
+the estimates and the references: a new run. The reference generator of the node's namespace
+is asked for its parameters once it answers, and followed through /parameter_events: the
+learning takes the reference's period and shape from them.
 """
 
 from __future__ import annotations
 
+import logging
 import time
 
+from rcl_interfaces.msg import ParameterEvent
+from rcl_interfaces.srv import GetParameters
+from rclpy.parameter import parameter_value_to_python
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
@@ -28,11 +34,13 @@ from piezo_control.core.interface import (
     CONTROLLER_STATE,
     DISPLACEMENT,
     INPUT_DEPTH,
+    JOINT,
     REFERENCE,
     STATE_FIELDS,
     STREAM_DEPTH,
     VOLTAGE_COMMAND,
 )
+from piezo_control.core.tables import REFERENCE_PARAMS
 from piezo_control.ros import intra_process
 from piezo_control.ros.diagnostics import DiagnosticsPublisher
 from piezo_control.ros.executor import PiezoNode
@@ -41,6 +49,7 @@ from piezo_control.ros.messages import read_raw, stream_depth
 from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters
 
 WATCHDOG_CHECK = 0.01  # [s] the hold comes at most this late after displacement_timeout
+GENERATOR_POLL = 0.5  # [s] between looks for the reference generator's parameter service
 
 
 class ControllerNode(PiezoNode):
@@ -53,11 +62,10 @@ class ControllerNode(PiezoNode):
                                                                 depth)
         self.state_publisher = intra_process.create_publisher(self, JointState, CONTROLLER_STATE,
                                                               depth)
-        self.state_writer = cdr.JointStateWriter(STATE_FIELDS, frame_id=config.joint)
+        self.state_writer = cdr.JointStateWriter(STATE_FIELDS, frame_id=JOINT)
         self.runtime = ControllerRuntime(
             config, sim_time=sim_time, clock=self._sim_now if sim_time else time.monotonic,
-            listening=lambda: self.command_publisher.get_subscription_count() > 0,
-            log=self.log_event)
+            listening=lambda: self.command_publisher.get_subscription_count() > 0, log=self._log)
         # Set requests run in the executor thread, so a set is applied between two samples.
         accept_parameter_sets(self, self.runtime.configure)
         # Taken raw and parsed by the CDR codec: rclpy's conversions cost more than the law.
@@ -68,10 +76,44 @@ class ControllerNode(PiezoNode):
                                           STREAM_DEPTH if sim_time else INPUT_DEPTH)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_timer(WATCHDOG_CHECK, self._check_watchdog)
-        self.diagnostics = DiagnosticsPublisher(self, self.runtime.report, config.joint)
+        self.diagnostics = DiagnosticsPublisher(self, self.runtime.report, JOINT)
+        self._follow_generator()
+
+    def _follow_generator(self) -> None:
+        """The reference generator's parameters: asked once it answers, then its changes."""
+        self.generator = f"{self.get_namespace().rstrip('/')}/reference_generator"
+        self.create_subscription(ParameterEvent, "/parameter_events", self._on_parameter_event,
+                                 100)
+        client = self.create_client(GetParameters, f"{self.generator}/get_parameters")
+        names = list(REFERENCE_PARAMS)
+
+        def answered(future) -> None:  # noqa: ANN001 (an rclpy Future)
+            if future.result() is not None:
+                values = map(parameter_value_to_python, future.result().values)
+                self.runtime.on_generator_parameters(dict(zip(names, values)))
+
+        def ask() -> None:
+            if client.service_is_ready():
+                self.destroy_timer(asking)
+                client.call_async(GetParameters.Request(names=names)).add_done_callback(answered)
+
+        asking = self.create_timer(GENERATOR_POLL, ask)
+
+    def _on_parameter_event(self, event: ParameterEvent) -> None:
+        if event.node == self.generator:
+            self.runtime.on_generator_parameters({
+                p.name: parameter_value_to_python(p.value)
+                for p in (*event.new_parameters, *event.changed_parameters)})
 
     def _sim_now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
+
+    def _log(self, level: int, message: str) -> None:
+        # a call site per severity: rclpy refuses one whose severity changes between calls
+        if level >= logging.WARNING:
+            self.get_logger().warning(message)
+        else:
+            self.get_logger().info(message)
 
     # ``sample``, ``reference``: the parsed values, from a publisher of the process.
     def _on_displacement(self, data: bytes | None, sample: tuple | None = None) -> None:

@@ -1,0 +1,92 @@
+"""The controller's gains and state as the compiled step reads them, and their layouts as
+float arrays.
+
+numba unboxes an array in one step and a tuple element by element, so
+:class:`~piezo_control.core.controller.Controller` keeps the gains and the state as float
+arrays, and :func:`gains_of` and :func:`state_of` name their elements again inside
+(test_core_control checks that each layout round-trips).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from piezo_control.core.hysteresis import FeedforwardGains, Plays
+from piezo_control.core.laws.adaptive import AdaptiveGains, AdaptiveTerms, Estimates
+from piezo_control.core.laws.pi import PIGains
+from piezo_control.core.learning import Biquad, LearningGains, LearningState
+from piezo_control.core.waveforms import ReferencePoint
+from piezo_sim.jit import compiled
+
+
+class ControlGains(NamedTuple):
+    """Everything a step reads of the configuration (``controller.control_gains`` makes it)."""
+
+    mode: int  # Mode.index
+    velocity_cutoff: float  # [Hz]
+    voltage_min: float  # [V]
+    voltage_max: float  # [V]
+    pi: PIGains
+    adaptive: AdaptiveGains
+    learning: LearningGains
+    feedforward: FeedforwardGains
+    notch: Biquad  # eq. (N1)
+
+
+class ControllerState(NamedTuple):
+    """What the controller carries from one sample to the next."""
+
+    started: bool  # a sample came since the reset: the velocity filter has x1 to difference
+    velocity: float  # x2, the filtered velocity estimate [m/s]
+    integrator: float  # PI's integral term's share of the output [V]
+    terms: AdaptiveTerms
+    estimates: Estimates
+    command: float  # the last command [V]
+    reference: ReferencePoint  # of the last accepted sample
+    x1: float  # the last accepted displacement sample [m]
+    learning: LearningState
+    plays: Plays  # eq. (H2) of the reference
+    feedforward: float  # u_ff of eq. (H1) [V]
+    notch: tuple[float, float]  # eq. (N1)'s state
+
+
+@compiled
+def gains_of(b: np.ndarray) -> ControlGains:
+    return ControlGains(
+        int(b[0]), b[1], b[2], b[3], PIGains(b[4], b[5]),
+        AdaptiveGains(b[6], b[7], b[8], b[9] != 0.0, b[10], b[11], b[12], b[13], b[14], b[15],
+                      (b[16], b[17], b[18], b[19]), b[20], (b[21], b[22], b[23], b[24]),
+                      (b[25], b[26], b[27], b[28])),
+        LearningGains(b[29] != 0.0, int(b[30]), b[31], b[32], b[33], int(b[34]), b[35], b[36],
+                      (b[37], b[38], b[39], b[40], b[41])),
+        FeedforwardGains(b[42] != 0.0, b[43], b[44], b[45],
+                         (b[46], b[47], b[48], b[49], b[50], b[51], b[52], b[53])),
+        (b[54], b[55], b[56], b[57], b[58]))
+
+
+STATE_SIZE = 35  # the floats of a ControllerState
+
+
+@compiled
+def state_of(a: np.ndarray) -> ControllerState:
+    return ControllerState(
+        a[0] != 0.0, a[1], a[2], AdaptiveTerms(a[3], a[4], (a[5], a[6], a[7], a[8])),
+        Estimates(a[9], a[10], a[11], a[12], a[13]), a[14], ReferencePoint(a[15], a[16], a[17]),
+        a[18], LearningState(a[19], a[20], a[21], a[22], a[23]),
+        (a[24], a[25], a[26], a[27], a[28], a[29], a[30], a[31]), a[32], (a[33], a[34]))
+
+
+@compiled
+def store(s: ControllerState, a: np.ndarray) -> None:
+    """Write ``s`` into ``a`` in the layout :func:`state_of` reads."""
+    t, e, r = s.terms, s.estimates, s.reference
+    a[0], a[1], a[2] = 1.0 if s.started else 0.0, s.velocity, s.integrator
+    a[3], a[4] = t.z1, t.z2
+    a[5], a[6], a[7], a[8] = t.regressor
+    a[9], a[10], a[11], a[12], a[13] = e.ke, e.theta0, e.theta1, e.theta2, e.theta3
+    a[14], a[15], a[16], a[17], a[18] = s.command, r.position, r.velocity, r.acceleration, s.x1
+    a[19], a[20], a[21], a[22], a[23] = s.learning
+    a[24], a[25], a[26], a[27], a[28], a[29], a[30], a[31] = s.plays
+    a[32], a[33], a[34] = s.feedforward, s.notch[0], s.notch[1]

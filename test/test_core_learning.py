@@ -1,0 +1,184 @@
+"""Learning eq. (L1)-(L3), hysteresis feedforward eq. (H1)-(H2) and the notch eq. (N1), in the
+offline core: convergence, memory reset, limits, bumpless switching, identification."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from piezo_control.core.controller import Controller, ControllerConfig
+from piezo_control.core.controller_runtime import ControllerRuntime
+from piezo_control.core.hysteresis import PLAYS
+from piezo_control.core.identify import fit_hysteresis, play_outputs
+from piezo_control.core.learning import learning_offset
+from piezo_control.core.notch import NotchConfig, notch_step
+from piezo_control.core.simulation import Scenario, simulate
+from piezo_control.core.waveforms import Waveform
+from piezo_sim.presets import PX300
+from piezo_sim.stage import Stage
+
+DT = 1e-3
+SINE = Waveform("sine", 10e-6, 0.0, 1.0)
+with open("config/px300_demo.yaml") as file:
+    DEMO = yaml.safe_load(file)["/**/controller"]["ros__parameters"]
+ADAPTIVE = {k: v for k, v in DEMO.items() if not k.startswith(("learning", "feedforward",
+                                                                  "notch"))}
+ADAPTIVE.update(mode="adaptive", k2=200.0, velocity_cutoff=400.0)
+
+
+def period_errors(values: dict, waveform: Waveform = SINE, periods: int = 6) -> np.ndarray:
+    """RMS error [m] of each whole period of an offline run on px300."""
+    run = simulate(Scenario(PX300, values, waveform, periods / waveform.frequency))
+    error = (run.reference - run.displacement).reshape(periods, -1)
+    return np.sqrt(np.mean(error**2, axis=1))
+
+
+def test_learning_converges_where_the_law_alone_does_not():
+    without = period_errors(ADAPTIVE)
+    learned = period_errors({**ADAPTIVE, "learning": "repetitive"})
+    assert np.array_equal(learned[0], without[0])  # nothing is learned before a whole period
+    assert learned[-1] < 0.25 * without[-1]
+    assert np.all(np.diff(learned[1:]) < 0.0)  # falls period after period
+    assert learned[-1] < 100e-9 < without[-1]
+
+
+def test_a_non_periodic_reference_is_not_learned():
+    step = Waveform("step", 10e-6, 0.0, 1.0)
+    runs = [simulate(Scenario(PX300, {**ADAPTIVE, "learning": learning}, step, 2.5))
+            for learning in ("off", "repetitive")]
+    assert np.array_equal(runs[0].command, runs[1].command)
+
+
+def closed_loop(controller: Controller, stage: Stage, waveform: Waveform, start: int,
+                samples: int) -> np.ndarray:
+    """Commands of ``samples`` steps from sample ``start`` on a Python-stepped stage."""
+    commands = np.empty(samples)
+    for k in range(samples):
+        point = waveform.evaluate((start + k) * DT)
+        commands[k] = controller.step(tuple(point), stage.measure(), DT)
+        stage.step(commands[k], DT)
+    return commands
+
+
+def learned_controller(**values) -> tuple[Controller, Stage]:
+    controller = Controller({**ADAPTIVE, "learning": "repetitive", **values})
+    controller.follow_reference(SINE)
+    stage = Stage(PX300)
+    closed_loop(controller, stage, SINE, 0, 3000)
+    return controller, stage
+
+
+def test_the_memory_resets_on_a_change_of_period_or_shape():
+    controller, stage = learned_controller()
+    assert np.abs(controller.memory[0]).max() > 1e-8  # something was learned
+    for changed in (Waveform("sine", 10e-6, 0.0, 2.0), Waveform("sine", 20e-6, 0.0, 2.0),
+                    Waveform("triangle", 20e-6, 0.0, 2.0)):
+        controller.follow_reference(changed)
+        closed_loop(controller, stage, changed, 3000, 1)
+        assert not controller.memory[0].any() and controller.loop.learning.collected == 1.0
+        assert controller.loop.learning.samples == 500.0
+        closed_loop(controller, stage, changed, 3001, 1200)
+        assert controller.memory[0].any()  # learning again
+    controller.configure({"learning_period": 0.25})  # a fixed period overrides the reference's
+    closed_loop(controller, stage, SINE, 4201, 1)
+    assert controller.loop.learning.samples == 250.0 and not controller.memory[0].any()
+
+
+def test_learning_switches_on_and_off_without_a_bump():
+    controller, stage = learned_controller()
+    gains = controller.gains.learning
+    offsets, commands, start = [], [], 3000
+
+    def run(samples: int) -> None:
+        nonlocal start
+        for _ in range(samples):
+            commands.extend(closed_loop(controller, stage, SINE, start, 1))
+            offsets.append(learning_offset(gains, controller.loop.learning, controller.memory))
+            start += 1
+
+    run(1000)
+    steady = np.abs(np.diff(offsets)).max()  # how much c[n] moves from sample to sample
+    steady_command = np.abs(np.diff(commands)).max()
+    controller.configure({"learning": "off"})
+    run(1200)
+    assert offsets[1000] != 0.0 and offsets[-1] == 0.0  # faded out over one period
+    controller.configure({"learning": "repetitive"})
+    run(1200)
+    assert offsets[-1] != 0.0  # faded in again
+    assert np.abs(np.diff(offsets)).max() < 1.5 * steady
+    assert np.abs(np.diff(commands)).max() < 1.5 * steady_command  # no jump at either switch
+
+
+def test_the_output_limits_hold_with_every_layer_at_its_extreme():
+    rng = np.random.default_rng(1)
+    controller = Controller({
+        **ADAPTIVE, "learning": "repetitive", "learning_bound": 1e-3, "learning_gain": 2.0,
+        "learning_period": 0.01, "feedforward": "hysteresis", "feedforward_bias": 50.0,
+        **{f"feedforward_weight_{i}": 1e7 * (-1) ** i for i in range(PLAYS)},
+        "notch_frequency": 170.0, "notch_quality": 0.5})
+    for k in range(3000):
+        point = (rng.normal(0.0, 1e-4), rng.normal(0.0, 0.1), rng.normal(0.0, 100.0))
+        command = controller.step(point, rng.normal(0.0, 1e-4), DT)
+        assert -7.5 <= command <= 7.5
+
+
+def test_the_feedforward_sits_inside_the_law_clamp():
+    """The PI integrator does not wind up while the feedforward holds the output at a limit."""
+    controller = Controller({**DEMO, "mode": "pi", "feedforward": "hysteresis",
+                             "feedforward_weight_0": 1e6})
+    for _ in range(200):  # xm = 10 um: u_ff = 10 V, beyond the 7.5 V limit
+        assert controller.step((10e-6, 0.0, 0.0), 9e-6, DT) == 7.5
+    integrator = controller.loop.integrator
+    assert controller.step((10e-6, 0.0, 0.0), 9e-6, DT) == 7.5
+    assert controller.loop.integrator == integrator
+
+
+def test_switching_the_feedforward_and_the_notch_keeps_the_output():
+    controller, stage = learned_controller()
+    last = controller.loop.command
+    controller.configure({"feedforward": "hysteresis", "feedforward_weight_0": 2e5,
+                          "feedforward_weight_1": -5e4})
+    controller.configure({"notch_frequency": 170.0})
+    first = closed_loop(controller, stage, SINE, 3000, 1)[0]
+    assert abs(first - last) < 0.05
+
+
+def test_the_notch_passes_dc_and_removes_its_frequency():
+    c = NotchConfig(notch_frequency=170.0, notch_quality=2.0).coefficients(DT)
+    state, out = (0.0, 0.0), []
+    for k in range(3000):
+        y, state = notch_step(c, state, 1.0 + math.sin(2 * math.pi * 170.0 * k * DT))
+        out.append(y)
+    tail = np.array(out[-1000:])
+    assert abs(tail.mean() - 1.0) < 1e-3 and np.ptp(tail) < 1e-3
+    assert NotchConfig().coefficients(DT) == (1.0, 0.0, 0.0, 0.0, 0.0)
+
+
+def test_identification_recovers_known_play_weights():
+    t = np.arange(8000) * DT
+    x = np.where(t < 4.0, 40e-6, 15e-6) * np.sin(2 * math.pi * t)
+    radius = 4.3e-6
+    weights = np.array([1.4e5, -4e4, -1e4, -5e3, -1.2e4, -4e3, 3e3, -8e3])
+    u = 0.01 + play_outputs(x, radius) @ weights
+    fitted = fit_hysteresis(x, u, radius, skip=1000)
+    assert np.allclose(fitted.weights, weights, rtol=1e-6) and fitted.bias == pytest.approx(0.01)
+    assert fitted.fit_rms < 1e-9
+    assert ControllerConfig.of(fitted.parameters()).feedforward.weights == fitted.weights
+    with pytest.raises(ValueError, match="not monotone"):
+        fit_hysteresis(x, -u, radius, skip=1000)
+
+
+def test_the_runtime_takes_the_period_from_the_reference_generator():
+    runtime = ControllerRuntime.of({**ADAPTIVE, "learning": "repetitive"}, sim_time=False,
+                                   clock=lambda: 0.0, listening=lambda: True)
+    assert runtime.law.gains.learning.samples == 0  # nothing known: nothing learned
+    runtime.on_generator_parameters({"waveform": "sine", "amplitude": 1e-5, "offset": 0.0,
+                                     "frequency": 2.0, "edge_time": 0.01})
+    assert runtime.law.gains.learning.samples == 500
+    runtime.on_generator_parameters({"waveform": "step"})
+    assert runtime.law.gains.learning.samples == 0
+    runtime.on_generator_parameters({"frequency": -1.0})  # refused by the generator too
+    assert runtime.waveform is None and runtime.law.gains.learning.samples == 0
