@@ -25,9 +25,9 @@ class NodeRunner:
     lane starts its nodes once and runs all its cases through them, with a new session only for
     a case that needs other fixed parameters. In real time, each case gets its own processes,
     one case at a time (timing is the point there). A lockstep case whose run is broken (a
-    session that does not start, a recorder that missed samples) runs once more in a new
-    session, which warms its links up again; if that fails too, it is yielded as Failed and
-    the other cases go on.
+    session that does not start, a service that does not answer, a recorder that missed
+    samples) runs once more in a new session, which warms its links up again; if that fails
+    too, it is yielded as Failed and the other cases go on.
     """
 
     def __init__(self, lockstep: bool, log_dir: Path, lanes: int = 2) -> None:
@@ -52,7 +52,7 @@ class NodeRunner:
                 try:
                     run_nodes(scene, bag, lockstep=False, log_dir=self.log_dir / case.name)
                     yield case, scene, bag
-                except RuntimeError as error:  # the nodes did not come up
+                except (RuntimeError, TimeoutError) as error:  # the nodes did not come up
                     yield Failed((case, scene, bag), str(error))
             return
         todo: queue.Queue[Job] = queue.Queue()
@@ -88,7 +88,7 @@ class NodeRunner:
                         session.record(scene, bag)
                         done.put((case, scene, bag))
                         break
-                    except RuntimeError as error:  # e.g. a recorder starved on a loaded machine
+                    except (RuntimeError, TimeoutError) as error:  # e.g. a starved recorder
                         again = attempt == 1
                         self.repeated.append(f"{case.name}: {error}")
                         print(f"\n{case.name}: {error}; "
