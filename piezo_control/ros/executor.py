@@ -26,6 +26,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from piezo_control.core.config_files import check_params_file, params_files
 from piezo_control.ros.realtime import (
+    at_realtime_priority,
     on_deadlines,
     reduce_timer_slack,
     release_realtime_priority,
@@ -74,6 +75,9 @@ class DeadlineLoop:
     skips the missed ticks instead of bursting through them; ``skipped`` counts them.
     ``precise=False`` drops the short waits before each deadline: less CPU, wake-ups up to the
     scheduler's latency late (enough for a node whose output carries its own time).
+    A thread at SCHED_FIFO (PIEZO_REALTIME=1) sleeps through the last FINE_WINDOW instead
+    (clock_nanosleep, woken on time at its priority): short waits in a row would poll, taking a
+    CPU from every normal process; a callback that comes meanwhile is served after the tick.
     """
 
     def __init__(
@@ -89,6 +93,7 @@ class DeadlineLoop:
 
     def run(self, executor: Executor, stop: StopFlag) -> None:
         clock_origin_ns = self.node.get_clock().now().nanoseconds
+        sleep_fine = at_realtime_priority()
         t0 = time.monotonic()
         k = 0
         while not stop:
@@ -96,8 +101,11 @@ class DeadlineLoop:
             remaining = deadline - time.monotonic()
             while remaining > 0.0 and not stop:
                 fine = remaining <= self.fine_window
-                wait = FINE_TIMEOUT if fine else remaining - self.fine_window
-                executor.spin_once(timeout_sec=min(wait, remaining))
+                if fine and sleep_fine:
+                    time.sleep(remaining)
+                else:
+                    wait = FINE_TIMEOUT if fine else remaining - self.fine_window
+                    executor.spin_once(timeout_sec=min(wait, remaining))
                 remaining = deadline - time.monotonic()
             if stop:
                 return

@@ -11,7 +11,7 @@ from rclpy.node import Node
 
 # SCHED_FIFO priority by executable on the loop's critical path (sample -> command -> step);
 # the plant's deadline comes first. docs/performance.md has what each choice measured.
-REALTIME_PRIORITY = {"plant": 50, "controller": 49, "reference_generator": 40}
+REALTIME_PRIORITY = {"plant": 50, "controller": 49, "reference_generator": 40, "loop": 50}
 # The nodes whose wake-ups make the sample -> command -> step path keep the CPUs awake.
 IDLE_POLL_NODES = ("plant", "controller")
 
@@ -90,6 +90,11 @@ def on_deadlines(node: Node) -> bool:
         return False
     return not (node.has_parameter("clock_mode")
                 and node.get_parameter("clock_mode").value != "realtime")
+
+
+def at_realtime_priority() -> bool:
+    """Whether this thread runs under SCHED_FIFO."""
+    return hasattr(os, "SCHED_FIFO") and os.sched_getscheduler(0) == os.SCHED_FIFO
 
 
 def release_realtime_priority() -> None:
