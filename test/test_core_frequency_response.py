@@ -59,6 +59,18 @@ def test_a_first_order_loop_has_the_bandwidth_and_peak_sensitivity_of_its_transf
     assert d["bandwidth_3db_hz"] == loop.bandwidth and d["band_high_hz"] <= 450.0
 
 
+def test_an_oscillation_the_reference_does_not_drive_has_no_coherence():
+    """A limit cycle at 150.37 Hz (not locked to the reference) on a linear loop: |S| peaks
+    there, with gamma^2 near 0."""
+    r = samples(Waveform("multisine", 1e-6, 0.0, 1.0, 0.01, 300.0), 21.0)[1000:]
+    t = np.arange(r.size) * PERIOD
+    y = signal.lfilter(*first_order_loop(0.3), r) + 2e-6 * np.sin(2 * np.pi * 150.37 * t)
+    loop = closed_loop_response(r, y, PERIOD)
+    assert loop.peak_frequency == pytest.approx(150.37, abs=1.0)
+    assert loop.peak_coherence < 0.1 and loop.as_dict()["peak_coherence"] < 0.1
+    assert np.median(loop.sensitivity.coherence) > 0.9
+
+
 def test_no_crossing_in_the_band_is_no_bandwidth_and_a_constant_input_is_refused():
     r = samples(Waveform("multisine", 1.0, 0.0, 1.0, 0.01, 20.0), 11.0)[1000:]
     loop = closed_loop_response(r, signal.lfilter(*first_order_loop(0.9), r), PERIOD)

@@ -11,7 +11,8 @@ kept where the input excites the bin (its power within EXCITED of its peak). Noi
 averages out of H1; the coherence gamma^2 says how linear and noise-free each bin is.
 
 The -3 dB bandwidth is the lowest frequency where |T| falls below 1 / sqrt(2), interpolated in
-dB over log f between the two bins around it; the peak sensitivity is max |S| in dB.
+dB over log f between the two bins around it; the peak sensitivity is max |S| in dB, with the
+coherence there (near 0: an oscillation of the loop itself, not a response to the reference).
 
 The resonance fit (F2): the magnitude of one damped mode, K w_n^2 / |w_n^2 - w^2 + 2 j zeta w_n w|,
 times the zero-order hold's |sinc(f T)| (the command is held over each period), fitted in log
@@ -78,6 +79,7 @@ class ClosedLoopResponse:
     bandwidth: float  # [Hz], -3 dB of |T|; nan when |T| stays above it in the band
     peak_sensitivity: float  # [dB], max |S|
     peak_frequency: float  # [Hz], where it is
+    peak_coherence: float  # gamma^2 there: low for an oscillation the reference does not drive
 
     def as_dict(self) -> dict[str, float | None]:
         def number(value: float) -> float | None:
@@ -86,6 +88,7 @@ class ClosedLoopResponse:
         return {"bandwidth_3db_hz": number(self.bandwidth),
                 "peak_sensitivity_db": number(self.peak_sensitivity),
                 "peak_sensitivity_hz": number(self.peak_frequency),
+                "peak_coherence": number(self.peak_coherence),
                 "band_low_hz": float(f[0]), "band_high_hz": float(f[-1])}
 
 
@@ -96,7 +99,7 @@ def closed_loop_response(reference: np.ndarray, displacement: np.ndarray, period
     s = estimate(reference, reference - displacement, period, resolution)
     peak = int(np.argmax(np.abs(s.response)))
     return ClosedLoopResponse(t, s, bandwidth(t), float(decibels(s.response)[peak]),
-                              float(s.frequency[peak]))
+                              float(s.frequency[peak]), float(s.coherence[peak]))
 
 
 def bandwidth(t: FrequencyResponse) -> float:
@@ -175,11 +178,12 @@ def bode_figure(rows: Sequence[tuple[str, ClosedLoopResponse]], path: Path) -> P
         if not math.isnan(loop.bandwidth):
             magnitude.plot(loop.bandwidth, -3.0, "o", color=colour, ms=5)
             magnitude.annotate(f"{loop.bandwidth:.1f} Hz", (loop.bandwidth, -3.0), fontsize=7,
-                               xytext=(4, -10), textcoords="offset points")
+                               xytext=(4, -10 - 9 * i), textcoords="offset points",
+                               color=colour)
         magnitude.plot(loop.peak_frequency, loop.peak_sensitivity, "v", color=colour, ms=5)
         magnitude.annotate(f"{loop.peak_sensitivity:.1f} dB", (loop.peak_frequency,
                            loop.peak_sensitivity), fontsize=7, xytext=(4, 4),
-                           textcoords="offset points")
+                           textcoords="offset points", color=colour)
     magnitude.axhline(-3.0, color="0.6", lw=0.8, ls=":")
     magnitude.axhline(6.0, color="0.6", lw=0.8, ls=":")
     magnitude.set_ylabel("magnitude [dB]")
@@ -194,11 +198,12 @@ def bode_figure(rows: Sequence[tuple[str, ClosedLoopResponse]], path: Path) -> P
 
 
 def markdown_table(rows: Sequence[tuple[str, ClosedLoopResponse]]) -> str:
-    lines = ["| run | band [Hz] | -3 dB bandwidth [Hz] | peak sensitivity [dB] | at [Hz] |",
-             "|---|---|---|---|---|"]
+    lines = ["| run | band [Hz] | -3 dB bandwidth [Hz] | peak sensitivity [dB] | at [Hz] "
+             "| coherence there |", "|---|---|---|---|---|---|"]
     for label, loop in rows:
         d = loop.as_dict()
         band = "-" if d["bandwidth_3db_hz"] is None else f"{d['bandwidth_3db_hz']:.1f}"
         lines.append(f"| {label} | {d['band_low_hz']:g}-{d['band_high_hz']:g} | {band} "
-                     f"| {loop.peak_sensitivity:.2f} | {loop.peak_frequency:g} |")
+                     f"| {loop.peak_sensitivity:.2f} | {loop.peak_frequency:g} "
+                     f"| {loop.peak_coherence:.2f} |")
     return "\n".join(lines)
