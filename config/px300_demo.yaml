@@ -44,9 +44,7 @@
     # top of the spring) and a sgn boundary layer of 1 mm/s, above the velocity estimate's noise.
     regressor: desired
     k1: 300.0
-    # k2 200 (the sweep's 100 doubled) damps the 128-170 Hz mode a 10 ms square edge excites;
-    # with velocity_cutoff 400 Hz (below) it leaves the learning an error that repeats.
-    k2: 200.0
+    k2: 100.0
     beta_k: 0.0
     beta_0: 1.0e+4
     beta_1: 0.0
@@ -57,13 +55,9 @@
     # 5 s time constant, so that theta0_hat does not drift under sensor noise and load cycles
     # (docs/safety.md, the 30-minute run).
     leakage: 0.2         # [1/s]
-    # [Hz] low-pass of the velocity estimate x2. At 100 Hz the filter and the loop's 1.5
-    # samples of delay leave the 170 Hz mode almost undamped: about 210 nm of the +/-50 um
-    # sine's error rang at 140-190 Hz and did not repeat, which no learning removes; 400 Hz
-    # leaves 36 nm of it (docs/control.md).
-    velocity_cutoff: 400.0
-    # The layers around the law, each switched live (the demo turns them on one by one;
-    # config/px300_best.yaml turns on the best: adaptive + feedforward + learning).
+    velocity_cutoff: 100.0  # [Hz] low-pass of the velocity estimate x2
+    # The layers around the law, each switched live, all off here (the demo turns them on one
+    # by one; config/px300_best.yaml turns on the best with the adaptive gains it needs).
     # Hysteresis feedforward eq. (H1): an inverse Prandtl-Ishlinskii model of px300 fitted by
     # least squares (piezo_control.core.identify.fit_hysteresis) to an open-loop record of 1 Hz
     # command sines of 7 V then 3 V, the first second left out: command fit RMS 14 mV. Eight

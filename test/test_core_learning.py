@@ -182,3 +182,15 @@ def test_the_runtime_takes_the_period_from_the_reference_generator():
     assert runtime.law.gains.learning.samples == 0
     runtime.on_generator_parameters({"frequency": -1.0})  # refused by the generator too
     assert runtime.waveform is None and runtime.law.gains.learning.samples == 0
+
+
+def test_the_layers_table_runs_each_layer_on_each_stage():
+    from piezo_control.experiments.beyond import REFERENCES, markdown, stages, table
+
+    rows = table(["px300", "px300_pi:mass+20"], ["pi", "adaptive + learning"], duration=4.0)
+    assert [(r["stage"], r["controller"]) for r in rows] == [
+        ("px300", "pi"), ("px300", "adaptive + learning"),
+        ("px300_pi mass+20", "pi"), ("px300_pi mass+20", "adaptive + learning")]
+    sine = f"{next(iter(REFERENCES))} [nm]"
+    assert rows[1][sine] < 0.1 * rows[0][sine]  # learned after 3 s
+    assert len(markdown(rows[:2])) == 5 and ("px300", "mass+20") in stages()

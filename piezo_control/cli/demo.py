@@ -1,9 +1,11 @@
-"""`piezo demo`: the closed loop over DDS in three processes, PI against adaptive, one table.
+"""`piezo demo`: the closed loop over DDS in three processes, one table of the controller's
+layers: PI, adaptive, + hysteresis feedforward, + learning (docs/control.md).
 
 The nodes start once with config/px300_demo.yaml; each case is then selected live through the
 nodes' parameter services (as `ros2 param set` would): the reference's waveform and the
-controller's mode change on the running loop, bumplessly. After one period for the transient,
-the tracking error is read from the controller's controller_state stream.
+controller's mode and layers change on the running loop, bumplessly. After one period for the
+transient (SETTLE_LEARNING for the learning), the tracking error is read from the controller's
+controller_state stream.
 """
 
 from __future__ import annotations
@@ -21,24 +23,26 @@ from piezo_control.cli.verb import parse
 if TYPE_CHECKING:
     import numpy as np
 
-DESCRIPTION = "the closed loop over DDS, PI against adaptive on a sine and a square"
+DESCRIPTION = ("the closed loop over DDS: PI, adaptive, + feedforward, + learning on a sine and"
+               " a square")
 
 
 @dataclass(frozen=True)
 class DemoCase:
-    mode: str
+    controller: str  # a key of LAYERS
     waveform: str
     amplitude: float  # [m]
     offset: float  # [m]
     frequency: float  # [Hz]
 
 
-CASES = (
-    DemoCase("pi", "sine", 50e-6, 0.0, 1.0),
-    DemoCase("pi", "square", 25e-6, 25e-6, 1.0),
-    DemoCase("adaptive", "sine", 50e-6, 0.0, 1.0),
-    DemoCase("adaptive", "square", 25e-6, 25e-6, 1.0),
-)
+LAYERS = {  # each row's layer of piezo_control.experiments.beyond, set live
+    "pi": "pi", "adaptive": "adaptive", "+ feedforward": "adaptive + feedforward",
+    "+ learning": "adaptive + feedforward + learning",
+}
+CASES = tuple(DemoCase(layer, *reference) for reference in (
+    ("sine", 50e-6, 0.0, 1.0), ("square", 25e-6, 25e-6, 1.0)) for layer in LAYERS)
+SETTLE_LEARNING = 5  # periods: the learning's memory fills and converges
 WARMUP = 2.0  # [s] of closed loop before the first case: discovery and first calls slow it
 
 
@@ -79,9 +83,13 @@ def run_case(client, recorder: StateRecorder, case: DemoCase, periods: int) -> d
             "frequency": case.frequency,
         },
     )
-    client.set_or_raise("/controller", {"mode": case.mode})
+    from piezo_control.experiments.beyond import layer_parameters
+
+    controller = layer_parameters(LAYERS[case.controller])
+    client.set_or_raise("/controller", controller)
     period = 1.0 / case.frequency
-    client.spin_for(period)  # the switch's transient
+    learning = controller["learning"] != "off"
+    client.spin_for((SETTLE_LEARNING if learning else 1) * period)  # the switch's transient
     recorder.take()
     client.spin_for(periods * period)
     stamps, error, command = recorder.take().T
@@ -97,7 +105,7 @@ def run_case(client, recorder: StateRecorder, case: DemoCase, periods: int) -> d
 
 def print_table(results: list[tuple[DemoCase, dict[str, float]]]) -> None:
     header = (
-        f"{'controller':<10} {'reference':<22} {'RMS error':>11} {'max error':>11}"
+        f"{'controller':<13} {'reference':<22} {'RMS error':>11} {'max error':>11}"
         f" {'RMS/ampl.':>9} {'RMS cmd':>8} {'rate':>8}"
     )
     print(header)
@@ -108,8 +116,9 @@ def print_table(results: list[tuple[DemoCase, dict[str, float]]]) -> None:
             f"{1e6 * (case.offset + case.amplitude):+.0f} um {case.frequency:g} Hz"
         )
         print(
-            f"{case.mode:<10} {ref:<22} {1e6 * m['rms_error']:8.3f} um {1e6 * m['max_error']:8.3f}"
-            f" um {100 * m['rms_error'] / case.amplitude:8.2f}% {m['rms_command']:6.3f} V"
+            f"{case.controller:<13} {ref:<22} {1e6 * m['rms_error']:8.3f} um"
+            f" {1e6 * m['max_error']:8.3f} um {100 * m['rms_error'] / case.amplitude:8.2f}%"
+            f" {m['rms_command']:6.3f} V"
             f" {m['rate']:6.1f}Hz"
         )
 
@@ -118,8 +127,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--periods",
         type=int,
-        default=3,
-        help="reference periods measured per case, after one settling period",
+        default=2,
+        help="reference periods measured per case, after one settling period (learning: 5)",
     )
     parser.add_argument(
         "--params-file",
@@ -158,7 +167,8 @@ def main(argv: list[str] | None = None) -> int:
             client.spin_for(WARMUP)
             results = []
             for number, case in enumerate(CASES, 1):
-                print(f"[{number}/{len(CASES)}] {case.mode} {case.waveform} ...", flush=True)
+                print(f"[{number}/{len(CASES)}] {case.controller} {case.waveform} ...",
+                      flush=True)
                 results.append((case, run_case(client, recorder, case, args.periods)))
         finally:
             client.close()

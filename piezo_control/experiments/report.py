@@ -1,4 +1,5 @@
-"""report.md of `piezo reproduce`: PI against adaptive per case, targets, figures, all metrics."""
+"""report.md of `piezo reproduce`: PI against adaptive per case, targets, figures, all metrics,
+and beyond the paper the controller's layers (piezo_control.experiments.beyond)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import time
 from pathlib import Path
 
 from piezo_control.core.analysis import MICRO, figure, markdown_table
+from piezo_control.experiments.beyond import markdown, table
 from piezo_control.experiments.reproduction import CONFIGURATIONS, Outcome
 
 
@@ -121,6 +123,10 @@ def write_report(outcomes: list[Outcome], out: Path, mode: str, started: float) 
         lines += ["", "All metrics:", "",
                   markdown_table([o.analysed for o in analysed
                                   if o.case.configuration == configuration])]
+    lines += ["", "## Beyond the paper: the controller's layers (issue 13)", "",
+              "RMS error [nm] on px300 over the last second of 13 s (12 s of learning), the"
+              " offline core with config/px300_demo.yaml; docs/control.md has every stage"
+              " model (`piezo bench control`).", "", *markdown(table(["px300"]))]
     lines[2] = (f"Produced by `piezo reproduce` ({mode}) in {time.monotonic() - started:.0f} s"
                 f" on {platform.node()} ({os.cpu_count()} cores, Python"
                 f" {platform.python_version()}). Plant: the px300 preset with D/A, amplifier,"

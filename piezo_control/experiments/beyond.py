@@ -1,0 +1,95 @@
+"""Beyond the paper: the tracking table of issue 13 (docs/control.md), from the offline core.
+
+RMS error of each controller layer (PI, adaptive, each with the hysteresis feedforward and the
+learning) on each reference, over the last second of a run, with one configuration on every
+stage: config/px300_demo.yaml, the adaptive layers with config/px300_best.yaml's gains.
+`piezo bench control` prints it for every stage model; `piezo reproduce` adds px300's rows to
+its report.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from piezo_control.core.config_files import config_parameters
+from piezo_control.core.simulation import Scenario, simulate
+from piezo_control.core.waveforms import Waveform
+from piezo_sim.presets import PERTURBATIONS, PRESETS, get_preset
+
+DURATION = 13.0  # [s]: 12 s of learning, the error taken over the last one
+REFERENCES = {
+    "sine +/-50 um 1 Hz": Waveform("sine", 50e-6, 0.0, 1.0),
+    "sine +/-5 um 1 Hz": Waveform("sine", 5e-6, 0.0, 1.0),
+    "square 0-50 um 1 Hz": Waveform("square", 25e-6, 25e-6, 1.0, 0.01),
+    "triangle +/-50 um 10 Hz": Waveform("triangle", 50e-6, 0.0, 10.0, 0.01),
+}
+TARGETS = (50e-9, 50e-9, 250e-9, 250e-9)  # [m], issue 13's, in REFERENCES' order
+_OFF = {"feedforward": "none", "learning": "off"}
+LAYERS = {  # over the demo's controller parameters
+    "pi": {"mode": "pi", **_OFF},
+    "pi + feedforward": {"mode": "pi", **_OFF, "feedforward": "hysteresis"},
+    "pi + learning": {"mode": "pi", **_OFF, "learning": "repetitive"},
+    "pi + feedforward + learning": {"mode": "pi", "feedforward": "hysteresis",
+                                    "learning": "repetitive"},
+    "adaptive": {"mode": "adaptive", **_OFF},
+    "adaptive + feedforward": {"mode": "adaptive", **_OFF, "feedforward": "hysteresis"},
+    "adaptive + learning": {"mode": "adaptive", **_OFF, "learning": "repetitive"},
+    "adaptive + feedforward + learning": {"mode": "adaptive", "feedforward": "hysteresis",
+                                          "learning": "repetitive"},
+}
+DEMO_GAINS = "adaptive, px300_demo.yaml's gains"  # a row without px300_best.yaml's gains
+SWITCHES = ("mode", "feedforward", "learning")  # what LAYERS set
+SKIPPED = ("paper",)  # the paper's own stage: other units and gains than the px300 family
+
+
+def stages(names: list[str] | None = None) -> list[tuple[str, str]]:
+    """(preset, perturbation) pairs: the named ones ('px300' or 'px300:mass+20'), or every
+    preset but SKIPPED and px300 with each quantity +/-20 %."""
+    if names:
+        return [(name.partition(":")[0], name.partition(":")[2]) for name in names]
+    return ([(name, "") for name in PRESETS if name not in SKIPPED]
+            + [("px300", f"{q}{sign}20") for q in PERTURBATIONS for sign in "+-"])
+
+
+def layer_parameters(layer: str) -> dict[str, object]:
+    """A layer's controller parameters over the demo's: LAYERS' switches, and for the adaptive
+    law px300_best.yaml's gains (DEMO_GAINS: the demo's)."""
+    if layer == DEMO_GAINS:
+        return {"mode": "adaptive", **_OFF}
+    best = config_parameters("px300_best.yaml", "controller")
+    gains = {k: v for k, v in best.items() if k not in SWITCHES}
+    return {**(gains if LAYERS[layer]["mode"] == "adaptive" else {}), **LAYERS[layer]}
+
+
+def rms_error(preset: str, perturbation: str, controller: dict, waveform: Waveform,
+              duration: float = DURATION) -> float:
+    """RMS of reference - measured displacement [m] over the last second of the run."""
+    run = simulate(Scenario(get_preset(preset, perturbation), controller, waveform, duration))
+    tail = run.time >= duration - 1.0 - 1e-9
+    return float(np.sqrt(np.mean((run.reference[tail] - run.displacement[tail]) ** 2)))
+
+
+def table(stage_names: list[str] | None = None, layers: list[str] | None = None,
+          duration: float = DURATION) -> list[dict[str, object]]:
+    """A row per stage and layer: its RMS error [nm] on each reference."""
+    demo = config_parameters("px300_demo.yaml", "controller")
+    rows: list[dict[str, object]] = []
+    for preset, perturbation in stages(stage_names):
+        for layer in layers or [*LAYERS, DEMO_GAINS]:
+            row: dict[str, object] = {"stage": f"{preset} {perturbation}".strip(),
+                                      "controller": layer}
+            for reference, waveform in REFERENCES.items():
+                error = rms_error(preset, perturbation, {**demo, **layer_parameters(layer)},
+                                  waveform, duration)
+                row[f"{reference} [nm]"] = round(error * 1e9, 1)
+            rows.append(row)
+    return rows
+
+
+def markdown(rows: list[dict[str, object]]) -> list[str]:
+    """The rows of one stage as a markdown table, the targets first."""
+    head = ["| controller | " + " | ".join(REFERENCES) + " |", "|---" * 5 + "|",
+            "| target | " + " | ".join(f"<= {t * 1e9:.0f}" for t in TARGETS) + " |"]
+    return head + [f"| {row['controller']} | "
+                   + " | ".join(f"{row[f'{r} [nm]']:g}" for r in REFERENCES) + " |"
+                   for row in rows]
