@@ -26,7 +26,7 @@ setup(
     install_requires=["numpy", "numba", "PyYAML", "mcap", "rosbags", "matplotlib", "scipy"],
     extras_require={
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces"],
-        "test": ["pytest", "pytest-rerunfailures", "hypothesis", "ruff"],
+        "test": ["pytest", "hypothesis", "ruff"],
     },
     zip_safe=False,  # numba caches its compiled code beside the sources
     maintainer="piezo_control maintainers",

@@ -5,4 +5,4 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/setup_venv.sh"
 cd "$root"
 .venv/bin/ruff check .
-exec .venv/bin/python -m pytest -q -rR "$@"  # -rR: name any test that passed on a rerun
+exec .venv/bin/python -m pytest -q "$@"

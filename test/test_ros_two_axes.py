@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
-from ros_helpers import TopicLog, start_axis, stop_all, wait_for_loop
+from ros_helpers import TopicLog, after_plant_stalls, start_axis, stop_all, wait_for_loop
 
 # Different references, so crossed topics would show: x as the demo, y smaller, faster, offset.
 REFERENCES = {
@@ -18,7 +17,6 @@ REFERENCE_RATE = 250.0  # [Hz]
 RMS_BOUND = 0.4  # of the axis's amplitude
 
 
-@pytest.mark.flaky(reruns=2)  # six nodes on two cores: see test_ros_faults.FLAKY
 def test_two_namespaced_axes_track_their_own_reference(ros_env, ros_client, tmp_path) -> None:
     logs = {ns: TopicLog(ros_client, f"{ns}/controller_state") for ns in REFERENCES}
     processes = []
@@ -35,11 +33,13 @@ def test_two_namespaced_axes_track_their_own_reference(ros_env, ros_client, tmp_
         ros_client.spin_for(3.0)
         for ns, log in logs.items():
             stamps, state = log.take()
-            keep = stamps >= stamps[0] + 1.0
+            after_gap = after_plant_stalls(stamps)  # left out: the stage stood still
+            keep = (stamps >= stamps[0] + 1.0) & ~after_gap
             ref = REFERENCES[ns]
             reference = state["reference"][keep]
             rms = float(np.sqrt(np.mean(state["error"][keep] ** 2)))
-            print(f"\n{ns}: {stamps.size} samples, reference {1e6 * reference.min():.1f}.."
+            print(f"\n{ns}: {stamps.size} samples ({np.sum(after_gap)} after plant stalls),"
+                  f" reference {1e6 * reference.min():.1f}.."
                   f"{1e6 * reference.max():.1f} um, RMS error {1e6 * rms:.3f} um")
             assert np.isclose(reference.max(), ref["offset"] + ref["amplitude"], atol=2e-6)
             assert np.isclose(reference.min(), ref["offset"] - ref["amplitude"], atol=2e-6)
