@@ -13,6 +13,7 @@ from piezo_control.core.controller import Controller, ControllerConfig
 from piezo_control.core.controller_runtime import ControllerRuntime
 from piezo_control.core.hysteresis import PLAYS
 from piezo_control.core.identify import fit_hysteresis, play_outputs
+from piezo_control.core.interface import JOINT
 from piezo_control.core.learning import learning_offset
 from piezo_control.core.notch import NotchConfig, notch_step
 from piezo_control.core.simulation import Scenario, simulate
@@ -194,3 +195,17 @@ def test_the_layers_table_runs_each_layer_on_each_stage():
     sine = f"{next(iter(REFERENCES))} [nm]"
     assert rows[1][sine] < 0.1 * rows[0][sine]  # learned after 3 s
     assert len(markdown(rows[:2])) == 5 and ("px300", "mass+20") in stages()
+
+
+def test_a_gap_in_the_samples_keeps_the_learning_in_phase():
+    runtime = ControllerRuntime.of({**ADAPTIVE, "learning": "repetitive"}, sim_time=False,
+                                   clock=lambda: 0.0, listening=lambda: True)
+    runtime.on_generator_parameters({"waveform": "sine", "amplitude": 1e-5, "offset": 0.0,
+                                     "frequency": 1.0, "edge_time": 0.01})
+    runtime.on_reference(0, [JOINT], ((0.0,), (0.0,), (0.0,)))
+    for k in range(300):
+        runtime.on_displacement(k * 1_000_000, [JOINT], [0.0])
+    assert runtime.law.loop.learning.phase == pytest.approx(0.3, abs=2e-3)
+    runtime.on_displacement(500_000_000, [JOINT], [0.0])  # 200 ms of samples lost
+    learning = runtime.law.loop.learning
+    assert learning.phase == pytest.approx(0.501, abs=2e-3) and learning.collected == 1.0

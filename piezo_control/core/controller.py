@@ -371,6 +371,15 @@ class Controller:
             reference=ReferencePoint(*map(float, reference)), x1=float(x1))
         self._align()
 
+    def skip(self, seconds: float) -> None:
+        """Samples missed for ``seconds`` that no step's dt covered (an outage, a long gap): the
+        learning's phase moves on with the reference, and its next update waits for a whole
+        period of new errors."""
+        g, s = self.gains.learning, self.loop.learning
+        if g.samples and seconds > 0.0:
+            self.loop = self.loop._replace(learning=s._replace(
+                phase=(s.phase + seconds / g.period) % 1.0, collected=0.0))
+
     def step(self, reference: tuple[float, float, float], x1: float, dt: float,
              ahead: float = 0.0) -> float:
         """One command from one sample (see :func:`controller_step`), the reference advanced

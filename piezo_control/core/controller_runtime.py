@@ -156,6 +156,7 @@ class ControllerRuntime:
         self.reference_stamp_ns = 0
         self.references = ReferenceBuffer()  # by stamp (sim time)
         self.pending: Sample | None = None
+        self.stepped_ns: int | None = None  # the stamp of the last sample the law ran on
 
     @property
     def config(self) -> ControllerConfig:
@@ -274,6 +275,11 @@ class ControllerRuntime:
                 reference, ahead = tuple(extrapolated(ReferencePoint(*reference), ahead)), 0.0
             self.law.resume_from(self.safe_output, reference, x1)
             self.resuming = False
+        if self.stepped_ns is not None:  # a gap dt does not cover: the learning keeps its phase
+            missed = (stamp_ns - self.stepped_ns) * 1e-9 - dt
+            if missed > 0.5 * self.config.period:
+                self.law.skip(missed)
+        self.stepped_ns = stamp_ns
         self.samples += 1
         command = self.law.step(reference, x1, dt, ahead)
         return stamp_ns, command, self.law.state_values()
