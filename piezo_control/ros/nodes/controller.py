@@ -16,7 +16,6 @@ learning takes the reference's period and shape from them.
 
 from __future__ import annotations
 
-import logging
 import time
 
 from rcl_interfaces.msg import ParameterEvent
@@ -34,7 +33,6 @@ from piezo_control.core.interface import (
     CONTROLLER_STATE,
     DISPLACEMENT,
     INPUT_DEPTH,
-    JOINT,
     REFERENCE,
     STATE_FIELDS,
     STREAM_DEPTH,
@@ -62,10 +60,11 @@ class ControllerNode(PiezoNode):
                                                                 depth)
         self.state_publisher = intra_process.create_publisher(self, JointState, CONTROLLER_STATE,
                                                               depth)
-        self.state_writer = cdr.JointStateWriter(STATE_FIELDS, frame_id=JOINT)
+        self.state_writer = cdr.JointStateWriter(STATE_FIELDS, frame_id=config.joint)
         self.runtime = ControllerRuntime(
             config, sim_time=sim_time, clock=self._sim_now if sim_time else time.monotonic,
-            listening=lambda: self.command_publisher.get_subscription_count() > 0, log=self._log)
+            listening=lambda: self.command_publisher.get_subscription_count() > 0,
+            log=self.log_event)
         # Set requests run in the executor thread, so a set is applied between two samples.
         accept_parameter_sets(self, self.runtime.configure)
         # Taken raw and parsed by the CDR codec: rclpy's conversions cost more than the law.
@@ -76,7 +75,7 @@ class ControllerNode(PiezoNode):
                                           STREAM_DEPTH if sim_time else INPUT_DEPTH)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_timer(WATCHDOG_CHECK, self._check_watchdog)
-        self.diagnostics = DiagnosticsPublisher(self, self.runtime.report, JOINT)
+        self.diagnostics = DiagnosticsPublisher(self, self.runtime.report, config.joint)
         self._follow_generator()
 
     def _follow_generator(self) -> None:
@@ -107,13 +106,6 @@ class ControllerNode(PiezoNode):
 
     def _sim_now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
-
-    def _log(self, level: int, message: str) -> None:
-        # a call site per severity: rclpy refuses one whose severity changes between calls
-        if level >= logging.WARNING:
-            self.get_logger().warning(message)
-        else:
-            self.get_logger().info(message)
 
     # ``sample``, ``reference``: the parsed values, from a publisher of the process.
     def _on_displacement(self, data: bytes | None, sample: tuple | None = None) -> None:
