@@ -68,7 +68,11 @@ def test_bench_loop_storm_and_lockstep(ros_env, tmp_path):
         assert done.returncode == 0, done.stdout + done.stderr
         assert f"piezo bench {name}" in done.stdout
         rows[name] = json.loads(out.read_text())["rows"]
-    assert len(rows["loop"]) == 4 and all(r["rate_hz"] > 0 for r in rows["loop"])
+    assert len(rows["loop"]) >= 6 and all(r["rate_hz"] > 0 for r in rows["loop"])
+    # an outside subscriber and a recorder beside three processes and beside `loop`
+    attached = [r for r in rows["loop"] if r["recorder"]]
+    assert {r["nodes"] for r in attached} == {"three processes", "composed (loop)"}
+    assert all(r["outside_rate_hz"] > 0 for r in attached)
     # 0.5 s of 200 sets a second, answered and put back; the loop measured before, while the
     # storm client joins and during
     assert [row["sets"] for row in rows["storm"]] == [100, 100]
@@ -83,3 +87,5 @@ def test_bench_loop_storm_and_lockstep(ros_env, tmp_path):
     assert [row["timeouts"] for row in rows["lockstep"] if "SingleThreaded" not in row["way"]
             ] == [0] * 4
     assert all(row["overhead_per_run_s"] > 0 for row in rows["lockstep"])
+    # each row also as a share of the offline core's speed of the same run
+    assert all(0 < row["share_of_core_pct"] < 100 for row in rows["lockstep"])

@@ -49,11 +49,12 @@ def machine() -> dict[str, Any]:
 
 
 def print_table(title: str, rows: Sequence[dict[str, Any]]) -> None:
-    """The rows as right-aligned columns under their keys, floats to 4 digits."""
+    """The rows as right-aligned columns under their keys (every row's, in order of first
+    appearance; blank where a row has none), floats to 4 digits."""
     print(f"\n{title}")
-    keys = list(rows[0])
-    cells = [[f"{row[k]:.4g}" if isinstance(row[k], float) else str(row[k]) for k in keys]
-             for row in rows]
+    keys = list(dict.fromkeys(k for row in rows for k in row))
+    cells = [[f"{row[k]:.4g}" if isinstance(row.get(k), float) else str(row.get(k, ""))
+              for k in keys] for row in rows]
     widths = [max(len(k), *(len(c[i]) for c in cells)) for i, k in enumerate(keys)]
     print("  ".join(k.rjust(w) for k, w in zip(keys, widths)))
     print("  ".join("-" * w for w in widths))

@@ -1,6 +1,8 @@
 """`piezo bench lockstep`: how much faster than real time a lockstep run goes through the nodes:
-composed or in three processes, recorded or not, against the default executor and against new
-processes per run."""
+composed (`lockstep_loop`, the nodes handing samples over in memory) or in three processes,
+recorded or not, against the default executor and against new processes per run. Each row also
+gives its speed as a share of the offline core's, measured first in the same run, which carries
+to another machine better than a multiple of real time."""
 
 from __future__ import annotations
 
@@ -12,8 +14,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from piezo_control.cli.bench.common import demo_scenario, environment, finish
-from piezo_control.core.simulation import Scenario
+from piezo_control.cli.bench.common import demo_scenario, environment, finish, timed
+from piezo_control.core.simulation import Scenario, simulate
 from piezo_control.ros.processes import node_command, write_params_file
 from piezo_control.ros.session import LockstepSession, node_parameters
 
@@ -39,7 +41,7 @@ def lockstep_row(label: str, scene: Scenario, executor: str, session_per_run: bo
     assert summary is not None  # run() raises before the episode's end otherwise
     return {"way": label, "sim_s": scene.duration, "episode_wall_s": summary.wall_time,
             "x_real_time": scene.duration / summary.wall_time, "timeouts": summary.timeouts,
-            "overhead_per_run_s": wall - summary.wall_time, "target": "3x"}
+            "overhead_per_run_s": wall - summary.wall_time}
 
 
 def unrecorded_lockstep_row(scene: Scenario) -> dict[str, Any]:
@@ -57,19 +59,30 @@ def unrecorded_lockstep_row(scene: Scenario) -> dict[str, Any]:
     if result.returncode != 0 or found is None:
         raise RuntimeError(f"lockstep_loop failed ({result.returncode}): {result.stderr[-2000:]}")
     episode = float(found[3])
-    return {"way": "lockstep_loop alone, nothing recorded", "sim_s": scene.duration,
+    return {"way": "composed (lockstep_loop) alone, nothing recorded", "sim_s": scene.duration,
             "episode_wall_s": episode, "x_real_time": scene.duration / episode,
-            "timeouts": int(found[2]), "overhead_per_run_s": wall - episode, "target": "3x"}
+            "timeouts": int(found[2]), "overhead_per_run_s": wall - episode}
+
+
+def offline_x_real_time(scene: Scenario) -> float:
+    """The offline core's speed on the same loop, in wall time as the episodes are (compiled
+    first: the first call loads numba's cache)."""
+    simulate(demo_scenario(0.01))
+    return scene.duration / timed(lambda: simulate(scene), 3)[1]
 
 
 def run(args: argparse.Namespace) -> int:
     scene = demo_scenario(args.duration)
-    rows = [lockstep_row("composed (lockstep_loop) + recorder, runs through one session", scene,
-                         "events", False),
-            lockstep_row("three node processes + recorder, one session", scene, "events", False,
-                         composed=False),
-            unrecorded_lockstep_row(scene),
-            lockstep_row("naive: SingleThreadedExecutor, three processes", scene, "single", False,
-                         composed=False),
-            lockstep_row("naive: new processes per run", scene, "events", True)]
-    return finish("lockstep", rows, args.json)
+    core = offline_x_real_time(scene)
+    rows = [{**lockstep_row("composed (lockstep_loop) + recorder in the process, one session",
+                            scene, "events", False), "target": ">= 20x, >= 2 % of the core"},
+            {**lockstep_row("three node processes + recorder, one session", scene, "events",
+                            False, composed=False), "target": ">= 1x"},
+            {**unrecorded_lockstep_row(scene), "target": ">= 50x"},
+            {**lockstep_row("naive: SingleThreadedExecutor, three processes", scene, "single",
+                            False, composed=False), "target": "-"},
+            {**lockstep_row("naive: new processes per run", scene, "events", True),
+             "target": "-"}]
+    for row in rows:
+        row["share_of_core_pct"] = 100.0 * row["x_real_time"] / core
+    return finish("lockstep", rows, args.json, offline_core_x_real_time=core)

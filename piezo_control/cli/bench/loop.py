@@ -1,7 +1,9 @@
 """`piezo bench loop`: the real-time loop of three node processes over DDS, idle and beside a
-busy process, with the package's executor and priority and with the default ones: rate, period
-deviation, latency, stale samples, gaps between commands, CPU and memory of each node.
-measure_loop also serves the storm and join benchmarks, which run something beside the loop."""
+busy process, with the package's executor and priority and with the default ones, and with an
+outside subscriber and a recorder attached, three processes and composed (`loop`): rate, period
+deviation, latency, stale samples, gaps between commands, CPU and memory of each node, the rate
+the outside subscriber receives. measure_loop also serves the storm and join benchmarks, which
+run something beside the loop."""
 
 from __future__ import annotations
 
@@ -99,20 +101,52 @@ def busy_processes(count: int) -> Iterator[None]:
             hog.wait()
 
 
+def loop_nodes(params: list[str], timing: Path, composed: bool,
+               record: Path | None) -> list[tuple[str, list[str]]]:
+    """The node processes of a real-time loop, the plant writing its timing to ``timing``;
+    ``record``: a recorder writes the loop's topics there (in the process when composed)."""
+    plant = [*params, "-p", f"timing_output:={timing}"]
+    if composed:
+        return [("loop", [*plant, *(["-p", f"record:={record}"] if record else [])])]
+    nodes = [("plant", plant), ("reference_generator", params), ("controller", params)]
+    return nodes + ([("recorder", ["-p", f"output:={record}"])] if record else [])
+
+
+@contextmanager
+def outside_subscriber() -> Iterator[Callable[[float], dict[str, Any]]]:
+    """A subscriber of /displacement in this process, at normal priority: run(seconds) spins it
+    that long and gives the rate it received."""
+    client, arrivals = RosClient("piezo_bench_outside"), []
+    try:
+        client.node.create_subscription(JointState, "/displacement",
+                                        lambda data: arrivals.append(time.monotonic()), 10,
+                                        raw=True)
+
+        def run(seconds: float) -> dict[str, Any]:
+            arrivals.clear()
+            client.spin_for(seconds)
+            return {"outside_rate_hz": len(arrivals) / seconds}
+
+        yield run
+    finally:
+        client.close()
+
+
 def measure_loop(duration: float, executor: str, busy: int, log_dir: Path,
                  realtime: bool = True,
                  activity: Callable[[], AbstractContextManager[Callable[[float], dict[str, Any]]]]
-                 | None = None) -> dict[str, Any]:
+                 | None = None, composed: bool = False, record: bool = False) -> dict[str, Any]:
     """One row of the loop benchmark: the loop run for ``duration`` seconds after its warm-up,
-    beside ``busy`` busy processes (busy_processes).
+    beside ``busy`` busy processes (busy_processes); ``composed``: the `loop` process instead of
+    three; ``record``: a recorder attached (in the process when composed).
     With ``activity``: the loop's figures of QUIET seconds (at most ``duration``) come as
     ``before_*``; then ``activity()`` is entered (a client joins the graph) and its first JOIN
     seconds come as ``join_*``; then the activity runs for the duration (its figures join the
     row) and the row's main figures are of that."""
     params = ["--params-file", str(config_file("px300_demo.yaml"))]
-    timing = log_dir / f"timing_{executor}_{int(realtime)}_{busy}.npz"
-    nodes = [("plant", [*params, "-p", f"timing_output:={timing}"]),
-             ("reference_generator", params), ("controller", params)]
+    case = f"{executor}_{int(realtime)}_{busy}_{int(composed)}_{int(record)}"
+    timing = log_dir / f"timing_{case}.npz"
+    nodes = loop_nodes(params, timing, composed, log_dir / f"bag_{case}" if record else None)
     # A domain of its own unless one is set: another loop on the machine (a test, a demo) on
     # the same domain would answer this plant too.
     domain = os.environ.get("ROS_DOMAIN_ID") or str(201 + os.getpid() % 30)
@@ -150,7 +184,9 @@ def measure_loop(duration: float, executor: str, busy: int, log_dir: Path,
             rss = [peak_rss_mb(p.pid) for p in processes]
     data = np.load(timing)
     row: dict[str, Any] = {"executor": executor, "realtime": realtime,
-                           "load": f"{busy} core{'s' * (busy > 1)} busy" if busy else "idle"}
+                           "load": f"{busy} core{'s' * (busy > 1)} busy" if busy else "idle",
+                           "nodes": "composed (loop)" if composed else "three processes",
+                           "recorder": record}
     row.update(loop_statistics(data["ticks"], data["arrivals"], start, end))
     if activity is not None:
         for window, (first, last) in (("before", (quiet_start, join_start)),
@@ -178,6 +214,15 @@ def run(args: argparse.Namespace) -> int:
             print(f"loop: {executor} executor, {'SCHED_FIFO' if fifo else 'normal priority'},"
                   f" {'under load' if busy else 'idle'}, {args.duration:g} s ...", flush=True)
             rows.append(measure_loop(args.duration, executor, busy, log_dir, fifo))
-    targets = {"rate_hz": ">= 999", "stale_pct": "<= 0.1 (<= 1 under load)",
-               "latency_p99_ms": "<= 0.5", "period_dev_p99_ms": "<= 0.1"}
+    # What a user attaches: ros2 topic echo and a recorder, beside each way to run the loop.
+    for composed in (False, True):
+        for fifo in sorted({False, realtime}):
+            print(f"loop: {'composed' if composed else 'three processes'},"
+                  f" {'SCHED_FIFO' if fifo else 'normal priority'}, outside subscriber and"
+                  f" recorder, {args.duration:g} s ...", flush=True)
+            rows.append(measure_loop(args.duration, "events", 0, log_dir, fifo,
+                                     outside_subscriber, composed, record=True))
+    targets = {"rate_hz": ">= 999", "stale_pct": "<= 0.1 (<= 1 under load; composed <= 0.01)",
+               "latency_p99_ms": "<= 0.5 (composed <= 0.2)", "period_dev_p99_ms": "<= 0.1",
+               "outside_rate_hz": ">= 999"}
     return finish("loop", rows, args.json, targets=targets, logs=str(log_dir))
