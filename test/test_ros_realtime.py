@@ -1,6 +1,7 @@
-"""PIEZO_REALTIME=1's idle pollers (realtime.start_idle_pollers), for real: a plant started with
-it keeps one SCHED_IDLE busy loop per CPU, a lockstep plant none, and none outlives its node,
-not even a node killed with SIGKILL (a leftover would hold a CPU at 100 % for good)."""
+"""PIEZO_REALTIME=1 PIEZO_IDLE_POLL=1's idle pollers (realtime.start_idle_pollers), for real: a
+plant started with them keeps one SCHED_IDLE busy loop per CPU, a lockstep plant or one without
+PIEZO_IDLE_POLL=1 none, and none outlives its node, not even a node killed with SIGKILL (a
+leftover would hold a CPU at 100 % for good)."""
 
 from __future__ import annotations
 
@@ -48,7 +49,7 @@ def start_plant(env: dict[str, str], tmp_path: Path, *extra: str) -> object:
 
 def test_realtime_plant_keeps_one_idle_poller_per_cpu_which_die_with_it(
         ros_env: dict[str, str], tmp_path: Path) -> None:
-    plant = start_plant(dict(ros_env, PIEZO_REALTIME="1"), tmp_path)
+    plant = start_plant(dict(ros_env, PIEZO_REALTIME="1", PIEZO_IDLE_POLL="1"), tmp_path)
     try:
         cpus = os.cpu_count() or 1
         assert wait_for(lambda: len(children(plant.pid)) == cpus, START_TIMEOUT), \
@@ -71,9 +72,11 @@ def test_without_realtime_or_in_lockstep_a_plant_starts_no_pollers(
         ros_env: dict[str, str], tmp_path: Path) -> None:
     from piezo_control.ros.processes import stop
 
-    cases = {"normal": (dict(ros_env), ()),
+    cases = {"normal": (dict(ros_env, PIEZO_IDLE_POLL="1"), ()),
+             "not opted in": (dict(ros_env, PIEZO_REALTIME="1"), ()),
              "opted out": (dict(ros_env, PIEZO_REALTIME="1", PIEZO_IDLE_POLL="0"), ()),
-             "lockstep": (dict(ros_env, PIEZO_REALTIME="1"), ("-p", "clock_mode:=lockstep"))}
+             "lockstep": (dict(ros_env, PIEZO_REALTIME="1", PIEZO_IDLE_POLL="1"),
+                          ("-p", "clock_mode:=lockstep"))}
     for case, (env, extra) in cases.items():
         plant = start_plant(env, tmp_path, *extra)
         try:

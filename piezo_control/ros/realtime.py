@@ -59,15 +59,16 @@ while True:
 
 
 def start_idle_pollers(executable: str) -> list[subprocess.Popen[bytes]]:
-    """With PIEZO_REALTIME=1 (and PIEZO_IDLE_POLL not 0), for the IDLE_POLL_NODES: one
-    SCHED_IDLE busy loop per CPU, the user-space form of the kernel's idle=poll (or a 0 in
+    """With PIEZO_REALTIME=1 and PIEZO_IDLE_POLL=1, for the IDLE_POLL_NODES: one SCHED_IDLE
+    busy loop per CPU, the user-space form of the kernel's idle=poll (or a 0 in
     /dev/cpu_dma_latency) for machines that offer neither. A halted CPU, above all a virtual
     one, takes tens of microseconds to wake for the next sample or command; a busy one takes the
-    woken thread at once (docs/performance.md). They take no time from any other process, but
-    keep every CPU at 100 % while the node runs. Started before the node takes SCHED_FIFO and
-    before rclpy.init, so they inherit neither the priority nor DDS's threads."""
+    woken thread at once. Not by default: they keep every CPU at 100 % while the node runs, and
+    a subscriber at normal priority beside them was measured losing samples
+    (docs/performance.md). Started before the node takes SCHED_FIFO and before rclpy.init, so
+    they inherit neither the priority nor DDS's threads."""
     if (executable not in IDLE_POLL_NODES or os.environ.get("PIEZO_REALTIME", "0") != "1"
-            or os.environ.get("PIEZO_IDLE_POLL", "1") == "0" or not hasattr(os, "SCHED_IDLE")):
+            or os.environ.get("PIEZO_IDLE_POLL", "0") != "1" or not hasattr(os, "SCHED_IDLE")):
         return []
     return [subprocess.Popen([sys.executable, "-S", "-c", _IDLE_POLLER, str(os.getpid())],
                              stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
