@@ -61,6 +61,11 @@ REFERENCE_LOOKAHEAD = 2 * CLOCK_EVERY  # [samples] references sent ahead of each
 # [s] of wall time between two turns of the executor when every answer is in at once (nodes
 # handing samples over in the process): parameter sets, services and timers are served meanwhile.
 SERVE_EVERY = 5e-3
+# A turn runs the callbacks due, one a spin_once(0), up to SERVE_LIMIT: timers on sim time come
+# due as fast as the loop runs. A spin_once(0) longer than IDLE_SPIN found nothing and waited
+# (or ran a long callback): the turn ends there.
+SERVE_LIMIT = 50
+IDLE_SPIN = 3e-5  # [s]
 TIMEOUT_LOG_EVERY = 5.0  # [s] at most one timeout warning per this long (the count is exact)
 # The last episode's summary waits for a late subscriber, as a latched topic does in ROS 1.
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -152,9 +157,9 @@ class LockstepLoop:
         serve = start + SERVE_EVERY
         try:
             while not stop:
-                if k > 0 and self.answered() and (now := time.monotonic()) >= serve:
-                    executor.spin_once(timeout_sec=0.0)  # one event: a turn costs 70-110 us
-                    serve = now + SERVE_EVERY
+                if k > 0 and self.answered() and time.monotonic() >= serve:
+                    self._serve(executor)
+                    serve = time.monotonic() + SERVE_EVERY
                 if k > 0 and not self._wait_for_answer(executor, stop, k == 1):
                     if stop:
                         return
@@ -174,6 +179,14 @@ class LockstepLoop:
             summary = EpisodeSummary(self.episodes, k, self.timeouts, time.monotonic() - start)
             print(summary, flush=True)
             self.episode_publisher.publish(summary.to_status(self.node.get_fully_qualified_name()))
+
+    @staticmethod
+    def _serve(executor: Executor) -> None:
+        for _ in range(SERVE_LIMIT):
+            start = time.perf_counter()
+            executor.spin_once(timeout_sec=0.0)
+            if time.perf_counter() - start > IDLE_SPIN:
+                return
 
     def _wait_for_peers(self, executor: Executor, stop: StopFlag) -> bool:
         logger = self.node.get_logger()
