@@ -73,6 +73,12 @@ def test_reproduce_on_the_nodes_needs_ros_offline_does_not(tmp_path: Path) -> No
     assert "rclpy" in line and "requirements-ros.txt" in line and "--offline" in line
 
 
+def test_recorder_executable_without_mcap_stops_at_once(tmp_path: Path) -> None:
+    # `ros2 run piezo_control recorder` and `piezo run recorder` both import the node module
+    line = one_error_line(piezo("run", "recorder", blocked=("mcap",)))
+    assert "the recorder" in line and "pip install mcap" in line
+
+
 def test_identify_without_scipy_and_bag_repair_without_mcap(tmp_path: Path) -> None:
     assert "scipy" in one_error_line(piezo("identify", str(tmp_path), blocked=("scipy",)))
     line = one_error_line(piezo("bag", "repair", str(tmp_path), blocked=("mcap",)))

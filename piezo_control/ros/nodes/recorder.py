@@ -32,12 +32,17 @@ from rclpy.qos import (
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 from std_srvs.srv import Trigger
 
-from piezo_control.bags.writer import BagWriter, format_qos
-from piezo_control.core.tables import RecorderConfig
-from piezo_control.ros import intra_process
-from piezo_control.ros.executor import PiezoNode, StopFlag
-from piezo_control.ros.executor import main as run_nodes
-from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters
+from piezo_control.dependencies import BAGS, require
+
+# Before the bag writer imports mcap: a missing one is one line and exit 2, not a traceback.
+require(*BAGS, for_="the recorder")
+
+from piezo_control.bags.writer import BagWriter, format_qos  # noqa: E402
+from piezo_control.core.tables import RecorderConfig  # noqa: E402
+from piezo_control.ros import intra_process  # noqa: E402
+from piezo_control.ros.executor import PiezoNode, StopFlag  # noqa: E402
+from piezo_control.ros.executor import main as run_nodes  # noqa: E402
+from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters  # noqa: E402
 
 DISCOVERY_PERIOD = 0.5  # [s] how often the graph is checked for topics not yet recorded
 POLL_PERIOD = 0.1  # [s] how often an idle chunk is checked for its age (see BagWriter.poll)
