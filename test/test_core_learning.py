@@ -49,7 +49,7 @@ def test_learning_converges_where_the_law_alone_does_not():
 def test_a_non_periodic_reference_is_not_learned():
     step = Waveform("step", 10e-6, 0.0, 1.0)
     runs = [simulate(Scenario(PX300, {**ADAPTIVE, "learning": learning}, step, 2.5))
-            for learning in ("off", "repetitive")]
+            for learning in ("none", "repetitive")]
     assert np.array_equal(runs[0].command, runs[1].command)
 
 
@@ -103,7 +103,7 @@ def test_learning_switches_on_and_off_without_a_bump():
     run(1000)
     steady = np.abs(np.diff(offsets)).max()  # how much c[n] moves from sample to sample
     steady_command = np.abs(np.diff(commands)).max()
-    controller.configure({"learning": "off"})
+    controller.configure({"learning": "none"})
     run(1200)
     assert offsets[1000] != 0.0 and offsets[-1] == 0.0  # faded out over one period
     controller.configure({"learning": "repetitive"})

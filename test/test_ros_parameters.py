@@ -17,6 +17,7 @@ from piezo_control.ros.processes import node_command
     ("controller", "voltage_max:=.nan", "[-10000, 10000] V"),
     ("controller", "kp:=abc", "a float"),
     ("controller", "mode:=bogus", "one of pi, adaptive"),
+    ("controller", "feedforward:=off", "bare on/off/yes/no as a bool: quote it"),
     ("plant", "rate:=0.5", "[1, 100000] Hz"),
 ])
 def test_a_bad_launch_value_is_one_line_and_exit_2(ros_env, executable, value, takes):

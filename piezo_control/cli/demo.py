@@ -88,7 +88,7 @@ def run_case(client, recorder: StateRecorder, case: DemoCase, periods: int) -> d
     controller = layer_parameters(LAYERS[case.controller])
     client.set_or_raise("/controller", controller)
     period = 1.0 / case.frequency
-    learning = controller["learning"] != "off"
+    learning = controller["learning"] != "none"
     client.spin_for((SETTLE_LEARNING if learning else 1) * period)  # the switch's transient
     recorder.take()
     client.spin_for(periods * period)

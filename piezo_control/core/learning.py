@@ -42,14 +42,14 @@ Biquad = tuple[float, float, float, float, float]  # b0, b1, b2, a1, a2 (a0 = 1)
 class Learning(StrEnum):
     """What learns the periodic error (parameter ``learning``)."""
 
-    OFF = "off"
+    NONE = "none"  # not "off": YAML reads a bare off as false (ros2 param set, -p)
     REPETITIVE = "repetitive"  # eq. (L1)-(L3)
 
 
 @dataclass(frozen=True)
 class LearningConfig(Config):
     learning: Learning = parameter(
-        Learning.OFF, "", "learning of a periodic reference's error, eq. (L1)-(L3): off, or"
+        Learning.NONE, "", "learning of a periodic reference's error, eq. (L1)-(L3): none, or"
         " repetitive (a plug-in repetitive controller); switched without a bump")
     learning_period: float = parameter(
         0.0, "s", "period the memory holds; 0: 1/frequency of the reference generator's"

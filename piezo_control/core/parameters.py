@@ -73,7 +73,11 @@ class ParamSpec:
         if kind is int and isinstance(value, float) and value.is_integer():
             value = int(value)
         if not isinstance(value, kind) or (kind is not bool and isinstance(value, bool)):
-            raise ValueError(f"{self.name} must be a {kind.__name__}, got {type(value).__name__}")
+            # YAML (ros2 param set, -p NAME:=VALUE) reads a bare on, off, yes or no as a bool
+            quote = " (YAML reads a bare on/off/yes/no as a bool: quote it)" if (
+                kind is str and isinstance(value, bool)) else ""
+            raise ValueError(f"{self.name} must be a {kind.__name__}, got"
+                             f" {type(value).__name__}{quote}")
         if self.choices is not None and value not in self.choices:
             raise ValueError(f"{self.name} must be one of {', '.join(self.choices)}, got {value!r}")
         if kind in (float, int):

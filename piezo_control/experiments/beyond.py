@@ -24,7 +24,7 @@ REFERENCES = {
     "triangle +/-50 um 10 Hz": Waveform("triangle", 50e-6, 0.0, 10.0, 0.01),
 }
 TARGETS = (50e-9, 50e-9, 250e-9, 250e-9)  # [m], issue 13's, in REFERENCES' order
-_OFF = {"feedforward": "none", "learning": "off"}
+_OFF = {"feedforward": "none", "learning": "none"}
 LAYERS = {  # over the demo's controller parameters
     "pi": {"mode": "pi", **_OFF},
     "pi + feedforward": {"mode": "pi", **_OFF, "feedforward": "hysteresis"},
