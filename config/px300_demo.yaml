@@ -17,7 +17,10 @@
 
 /**/controller:
   ros__parameters:
-    mode: pi
+    # The best controller of docs/control.md: the adaptive law with the hysteresis feedforward
+    # and the learning on top. `mode: pi` with `feedforward: none` and `learning: none` gives
+    # the plain PI loop below.
+    mode: adaptive
     # The amplifier's 0..150 V is +/-7.5 V of command around its 75 V offset: beyond that the
     # stage only saturates, so the limits stop there and the integrator cannot wind up.
     voltage_min: -7.5
@@ -42,9 +45,10 @@
     # desired-compensation regressor (xm, xm' in place of x1, x2) leaves the spring in place and
     # holds with 6. With it, an offline sweep picked k1 = 300, k2 = 100 (stiffness 3e+4 1/s^2 on
     # top of the spring) and a sgn boundary layer of 1 mm/s, above the velocity estimate's noise.
+    # k2 is then doubled to 200: it damps the 128-170 Hz mode a 10 ms square edge excites.
     regressor: desired
     k1: 300.0
-    k2: 100.0
+    k2: 200.0
     beta_k: 0.0
     beta_0: 1.0e+4
     beta_1: 0.0
@@ -55,15 +59,17 @@
     # 5 s time constant, so that theta0_hat does not drift under sensor noise and load cycles
     # (docs/safety.md, the 30-minute run).
     leakage: 0.2         # [1/s]
-    velocity_cutoff: 100.0  # [Hz] low-pass of the velocity estimate x2
-    # The layers around the law, each switched live, all off here (the demo turns them on one
-    # by one; config/px300_best.yaml turns on the best with the adaptive gains it needs).
+    # [Hz] low-pass of the velocity estimate x2. At 100 Hz it and the loop's 1.5 samples of
+    # delay leave the 170 Hz mode almost undamped: about 210 nm of the +/-50 um sine's error
+    # rang at 140-190 Hz and did not repeat, which no learning removes; at 400 Hz 36 nm is left.
+    velocity_cutoff: 400.0
+    # The layers around the law, each switched live (the demo turns them on one by one).
     # Hysteresis feedforward eq. (H1): an inverse Prandtl-Ishlinskii model of px300 fitted by
     # least squares (piezo_control.core.identify.fit_hysteresis) to an open-loop record of 1 Hz
     # command sines of 7 V then 3 V, the first second left out: command fit RMS 14 mV. Eight
     # play operators of radii 0, 4.3, ..., 30.1 um span the +/-50 um loop's width. Under the
     # adaptive law the law's own spring feedforward theta1_initial/ke_initial comes off w_0.
-    feedforward: none
+    feedforward: hysteresis
     feedforward_radius: 4.3e-6      # [m]
     feedforward_lead: 0.001         # [s] one sample: the stage's lag behind the command
     feedforward_bias: 0.00128       # [V]
@@ -79,7 +85,7 @@
     # 100 Hz stops it below the mode, where the loop's response from reference to position
     # reaches 3.2 at 170 Hz (learning would diverge there; 150 Hz drifted up slowly). Gain 1
     # and one sample of lead match the loop's delay; 30 um bounds the correction.
-    learning: "off"
+    learning: repetitive
     learning_period: 0.0      # [s]
     learning_gain: 1.0
     learning_lead: 0.001      # [s]

@@ -54,6 +54,11 @@ def after_plant_stalls(stamps: np.ndarray, window: float = 0.1) -> np.ndarray:
     return np.any((stamps[:, None] >= resumed) & (stamps[:, None] < resumed + window), axis=1)
 
 
+# The controller as plain PI over config/px300_demo.yaml (which starts the best controller):
+# for tests that read PI's integrator or time PI's response.
+PI_LOOP = ("-p", "mode:=pi", "-p", "feedforward:=none", "-p", "learning:=none")
+
+
 def demo_params() -> dict[str, dict[str, object]]:
     """config/px300_demo.yaml's ros__parameters per node name (the '/**/' prefix dropped)."""
     import yaml

@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from ros_helpers import ROOT, STARTUP_TIMEOUT
+from ros_helpers import PI_LOOP, ROOT, STARTUP_TIMEOUT
 
 HOLD = 50e-6  # [m] the constant reference; the "stage" stays at 0, so the error is 50 um
 
@@ -31,7 +31,7 @@ def test_law_waits_for_a_command_subscriber_then_starts_from_0V(
     nodes = [start_node("reference_generator",
                         [*params, "-p", "waveform:=constant", "-p", f"offset:={HOLD}"], env,
                         tmp_path / "reference_generator.log"),
-             start_node("controller", params, env, tmp_path / "controller.log")]
+             start_node("controller", [*params, *PI_LOOP], env, tmp_path / "controller.log")]
     client = RosClient("piezo_link_test", domain_id=domain)
     try:
         states: list[tuple[float, ...]] = []  # reference, command, integrator, stamp [s]
@@ -78,7 +78,7 @@ def test_law_waits_for_a_command_subscriber_then_starts_from_0V(
         assert running.size > 100 and commands  # the law runs, and its commands arrive
         first = running[0]
         assert abs(heard[first, 0] - HOLD) < 1e-12  # on the reference it had all along
-        # resumed from 0 V (its first output 0 V, then ki e dt = 0.21 V a sample at 50 um), not
+        # PI resumed from 0 V (its first output 0 V, then ki e dt = 0.21 V a sample at 50 um), not
         # started afresh (kp e + ki e dt = 0.83 V at once)
         assert abs(heard[first, 1]) < 0.5
         # then the law's own steps, per sample period (a row this process or the controller

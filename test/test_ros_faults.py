@@ -18,7 +18,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from ros_helpers import ROOT, STARTUP_TIMEOUT, TopicLog, start_axis, stop_all, wait_for_loop
+from ros_helpers import (
+    PI_LOOP,
+    ROOT,
+    STARTUP_TIMEOUT,
+    TopicLog,
+    start_axis,
+    stop_all,
+    wait_for_loop,
+)
 
 from piezo_control.bags import cdr
 
@@ -32,7 +40,9 @@ MAX_LAG = 10  # [periods] a plant this far behind skips the ticks it missed (Dea
 LIMIT = 7.5  # [V] the demo's voltage limits
 TIMEOUT = 0.1  # [s] displacement_timeout and command_timeout (the defaults)
 NODES = ("plant", "reference_generator", "controller")
-EXTRA = {"reference_generator": ["-p", "waveform:=constant", "-p", f"offset:={HOLD}"]}
+# The storm test reads PI's gains back from controller_state: the controller runs PI.
+EXTRA = {"reference_generator": ["-p", "waveform:=constant", "-p", f"offset:={HOLD}"],
+         "controller": PI_LOOP}
 
 
 class Diagnostics:

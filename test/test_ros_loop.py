@@ -1,7 +1,8 @@
 """One axis over real DDS: plant, reference_generator and controller in three processes.
 
 The tests share one running system (starting it costs seconds) and run in file order; each puts
-back what it changed. Gains and reference are those of config/px300_demo.yaml (1 Hz, +/-50 um).
+back what it changed. Gains and reference are those of config/px300_demo.yaml (1 Hz, +/-50 um),
+the controller started as plain PI (PI_LOOP) and switched to the adaptive law by a test.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from ros_helpers import (
+    PI_LOOP,
     ROOT,
     TopicLog,
     after_plant_stalls,
@@ -45,7 +47,7 @@ def system(ros_env: dict[str, str], ros_client: object,
            tmp_path_factory: pytest.TempPathFactory) -> Iterator[System]:
     log_dir = tmp_path_factory.mktemp("loop_logs")
     state = TopicLog(ros_client, "/controller_state")
-    processes = start_axis("", ros_env, log_dir)
+    processes = start_axis("", ros_env, log_dir, {"controller": PI_LOOP})
     try:
         wait_for_loop(ros_client, state, processes, log_dir)
         yield System(ros_client, state, processes)

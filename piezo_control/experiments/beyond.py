@@ -2,7 +2,7 @@
 
 RMS error of each controller layer (PI, adaptive, each with the hysteresis feedforward and the
 learning) on each reference, over the last second of a run, with one configuration on every
-stage: config/px300_demo.yaml, the adaptive layers with config/px300_best.yaml's gains.
+stage: config/px300_demo.yaml's, each layer switched on or off over it.
 `piezo bench control` prints it for every stage model; `piezo reproduce` adds px300's rows to
 its report.
 """
@@ -37,8 +37,9 @@ LAYERS = {  # over the demo's controller parameters
     "adaptive + feedforward + learning": {"mode": "adaptive", "feedforward": "hysteresis",
                                           "learning": "repetitive"},
 }
-DEMO_GAINS = "adaptive, px300_demo.yaml's gains"  # a row without px300_best.yaml's gains
-SWITCHES = ("mode", "feedforward", "learning")  # what LAYERS set
+# The adaptive law with the gains of the first offline sweep, before k2 and the velocity
+# filter were raised for the learning (config/px300_demo.yaml says why).
+SWEEP_GAINS = "adaptive, k2 100, velocity_cutoff 100 Hz"
 SKIPPED = ("paper",)  # the paper's own stage: other units and gains than the px300 family
 
 
@@ -52,13 +53,11 @@ def stages(names: list[str] | None = None) -> list[tuple[str, str]]:
 
 
 def layer_parameters(layer: str) -> dict[str, object]:
-    """A layer's controller parameters over the demo's: LAYERS' switches, and for the adaptive
-    law px300_best.yaml's gains (DEMO_GAINS: the demo's)."""
-    if layer == DEMO_GAINS:
-        return {"mode": "adaptive", **_OFF}
-    best = config_parameters("px300_best.yaml", "controller")
-    gains = {k: v for k, v in best.items() if k not in SWITCHES}
-    return {**(gains if LAYERS[layer]["mode"] == "adaptive" else {}), **LAYERS[layer]}
+    """A layer's controller parameters over the demo's: LAYERS' switches (SWEEP_GAINS: the
+    adaptive law alone with the earlier gains)."""
+    if layer == SWEEP_GAINS:
+        return {"mode": "adaptive", **_OFF, "k2": 100.0, "velocity_cutoff": 100.0}
+    return dict(LAYERS[layer])
 
 
 def rms_error(preset: str, perturbation: str, controller: dict, waveform: Waveform,
@@ -75,7 +74,7 @@ def table(stage_names: list[str] | None = None, layers: list[str] | None = None,
     demo = config_parameters("px300_demo.yaml", "controller")
     rows: list[dict[str, object]] = []
     for preset, perturbation in stages(stage_names):
-        for layer in layers or [*LAYERS, DEMO_GAINS]:
+        for layer in layers or [*LAYERS, SWEEP_GAINS]:
             row: dict[str, object] = {"stage": f"{preset} {perturbation}".strip(),
                                       "controller": layer}
             for reference, waveform in REFERENCES.items():
