@@ -89,3 +89,20 @@ def test_bench_loop_storm_and_lockstep(ros_env, tmp_path):
     assert all(row["overhead_per_run_s"] > 0 for row in rows["lockstep"])
     # each row also as a share of the offline core's speed of the same run
     assert all(0 < row["share_of_core_pct"] < 100 for row in rows["lockstep"])
+
+
+@pytest.mark.slow
+def test_bench_tracking_composed(ros_env, tmp_path):
+    # 1 s of learning a case: the table's rows, each beside its offline figure.
+    out = tmp_path / "tracking.json"
+    done = subprocess.run([sys.executable, "-m", "piezo_control.cli", "bench", "tracking",
+                           "--duration", "1", "--nodes", "composed", "--json", str(out)],
+                          env=ros_env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout + done.stderr
+    rows = json.loads(out.read_text())["rows"]
+    learned = [r for r in rows if r["controller"] == "adaptive + feedforward + learning"]
+    assert len(learned) == 5 and all(r["nodes"] == "composed" for r in rows)
+    assert all(r["received_%"] > 50.0 and r["rms_nm"] > 0.0 for r in learned)
+    assert all(r["offline_nm"] > 0.0 for r in learned[:4])
+    bandwidths = [r for r in rows if "bandwidth_hz" in r]
+    assert [r["controller"] for r in bandwidths] == ["pi", "adaptive + feedforward"]

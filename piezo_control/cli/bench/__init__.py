@@ -1,6 +1,6 @@
-"""`piezo bench loop|storm|join|plant|offline|lockstep|control`: the timing figures of
-docs/performance.md (storm, join: of docs/safety.md); control: the tracking table of
-docs/control.md (RMS errors, not timings).
+"""`piezo bench loop|storm|join|plant|offline|lockstep|control|tracking`: the timing figures
+of docs/performance.md (storm, join: of docs/safety.md); control and tracking: the tracking
+tables of docs/control.md (RMS errors, not timings), offline and in real time.
 
 Each prints a table and writes it as JSON (``--json``, default ``bench_<name>.json``), and runs
 the naive way beside the package's: the default SingleThreadedExecutor instead of the
@@ -20,7 +20,7 @@ from piezo_control.cli.verb import parse
 
 DESCRIPTION = "the timing benchmarks of docs/performance.md, each beside the naive way"
 # Each benchmark is the module piezo_control.cli.bench.NAME with run(args) -> int.
-BENCHMARKS = ("loop", "storm", "join", "plant", "offline", "lockstep", "control")
+BENCHMARKS = ("loop", "storm", "join", "plant", "offline", "lockstep", "control", "tracking")
 WALL_CLOCK = ("loop", "join")  # --duration default 60 s of wall clock, the others 10 s
 
 
@@ -28,7 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("name", choices=sorted(BENCHMARKS))
     parser.add_argument("--duration", type=float, default=None,
                         help="seconds per case: loop, join 60 (wall), storm, offline 10, lockstep"
-                             " 10 (sim), control 13 (sim)")
+                             " 10 (sim), control 13 (sim), tracking 12 (of learning)")
     parser.add_argument("--periods", type=int, default=20000, help="plant: periods per preset")
     parser.add_argument("--batch", type=int, default=1000, help="offline: loops in the batch")
     parser.add_argument("--batch-duration", type=float, default=1.0,
@@ -38,6 +38,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              " default every preset and px300 +/-20 %%)")
     parser.add_argument("--layer", action="append", help="control: a controller layer, e.g."
                         " 'adaptive + learning' (repeatable; default all)")
+    parser.add_argument("--nodes", action="append", choices=("processes", "composed"),
+                        help="tracking: the three nodes in three processes or composed in one"
+                             " (repeatable; default both)")
     parser.add_argument("--json", type=Path, default=None, help="where to write the JSON")
 
 
@@ -45,5 +48,5 @@ def main(argv: list[str] | None = None) -> int:
     args = parse(__name__, argv)
     if args.duration is None:
         args.duration = (60.0 if args.name in WALL_CLOCK else 13.0 if args.name == "control"
-                         else 10.0)
+                         else 12.0 if args.name == "tracking" else 10.0)
     return importlib.import_module(f"{__name__}.{args.name}").run(args)

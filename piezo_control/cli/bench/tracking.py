@@ -1,0 +1,194 @@
+"""`piezo bench tracking`: issue 13's tracking table in real time, beside the offline core.
+
+The three nodes run at normal priority with config/px300_demo.yaml (the best controller:
+adaptive + feedforward + learning), in three processes and then composed in one process
+(`loop`); an outside subscriber reads controller_state.
+For each reference of piezo_control.experiments.beyond it measures the RMS error after
+``--duration`` (default 12 s) of learning, then with the learning off (the feedforward on).
+It then measures a change of frequency (+/-50 um sine, 1 -> 2 Hz, FREQUENCY_CHANGE_DELAY after
+it) and the closed loop's response to a multisine (-3 dB bandwidth, peak sensitivity). Each row
+has the offline core's figure for the same case beside it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from piezo_control.cli.bench.common import PERIOD, finish
+from piezo_control.core.config_files import config_file, config_parameters
+from piezo_control.core.frequency_response import closed_loop_response
+from piezo_control.core.simulation import Scenario, simulate
+from piezo_control.core.waveforms import Waveform
+from piezo_control.experiments.beyond import REFERENCES, TARGETS, layer_parameters
+from piezo_sim.presets import PX300
+
+WINDOW = 1.0  # [s] of whole periods for each figure
+LEARNING_OFF_SETTLE = 2.0  # [s] from switching the learning off to its figure
+FREQUENCY_CHANGE_DELAY = 3.0  # [s] from the change to its figure
+BEST = "adaptive + feedforward + learning"
+NO_LEARNING = "adaptive + feedforward"
+MULTISINE = Waveform("multisine", 2e-6, 0.0, 1.0, 0.5, 300.0)  # 1-300 Hz, 2 um
+MULTISINE_TIME = 10.0  # [s] recorded after one period of fade-in (at most --duration)
+
+
+class StateLog:
+    """reference, displacement and error of every controller_state received, with stamps."""
+
+    FIELDS = ("reference", "displacement", "error")
+
+    def __init__(self, client) -> None:
+        from sensor_msgs.msg import JointState
+
+        self.rows: list[tuple[float, ...]] = []
+        self._index: list[int] = []
+        client.node.create_subscription(JointState, "/controller_state", self._receive, 1000)
+
+    def _receive(self, msg) -> None:
+        if not self._index:
+            self._index = [list(msg.name).index(name) for name in self.FIELDS]
+        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        self.rows.append((stamp, *(msg.position[i] for i in self._index)))
+
+    def take(self) -> dict[str, np.ndarray]:
+        rows, self.rows = self.rows, []
+        columns = np.array(rows, dtype=float).reshape(-1, 1 + len(self.FIELDS)).T
+        return dict(zip(("stamp", *self.FIELDS), columns))
+
+
+def wave_parameters(wave: Waveform) -> dict[str, object]:
+    return {"waveform": wave.kind, "amplitude": wave.amplitude, "offset": wave.offset,
+            "frequency": wave.frequency, "edge_time": wave.edge_time,
+            "frequency_end": wave.frequency_end or 100.0}
+
+
+def measured(log: StateLog, client, seconds: float) -> dict[str, np.ndarray]:
+    log.take()
+    client.spin_for(seconds)
+    return log.take()
+
+
+def figures(record: dict[str, np.ndarray]) -> dict[str, float]:
+    error, stamps = record["error"], record["stamp"]
+    expected = 1 + round((stamps[-1] - stamps[0]) / PERIOD) if stamps.size else 0
+    return {"rms_nm": float(np.sqrt(np.mean(error**2))) * 1e9,
+            "max_nm": float(np.max(np.abs(error))) * 1e9,
+            "received_%": 100.0 * stamps.size / max(expected, 1)}
+
+
+def offline_rms(controller: dict, wave: Waveform, duration: float) -> float:
+    """RMS error [m] over the last WINDOW of an offline run from rest (the node's run comes
+    from the case before it)."""
+    run = simulate(Scenario(PX300, controller, wave, duration))
+    tail = (run.reference - run.displacement)[-round(WINDOW / PERIOD):]
+    return float(np.sqrt(np.mean(tail**2)))
+
+
+COMPOSITIONS = {  # how the three nodes run (`--nodes`): the executables started
+    "processes": ("plant", "reference_generator", "controller"),
+    "composed": ("loop",),
+}
+
+
+def run(args: argparse.Namespace) -> int:
+    learning = args.duration
+    demo = config_parameters("px300_demo.yaml", "controller")
+    offline = {  # the offline core's figure of each case, from rest
+        (name, layer): 1e9 * offline_rms({**demo, **layer_parameters(layer)}, wave, seconds
+                                         + WINDOW)
+        for name, wave in REFERENCES.items()
+        for layer, seconds in ((BEST, learning), (NO_LEARNING, LEARNING_OFF_SETTLE))}
+    rows: list[dict[str, object]] = []
+    for nodes in args.nodes or COMPOSITIONS:
+        measured_rows = measure(nodes, COMPOSITIONS[nodes], learning, demo)
+        if measured_rows is None:
+            return 1
+        for row in measured_rows:
+            key = (row["reference"], row["controller"])
+            rows.append({"nodes": nodes, **row,
+                         **({"offline_nm": offline[key]} if key in offline else {})})
+    return finish("tracking", rows, args.json, learning_time_s=learning, window_s=WINDOW,
+                  config="config/px300_demo.yaml", priority="normal")
+
+
+def measure(nodes: str, executables: tuple[str, ...], learning: float,
+            demo: dict) -> list[dict[str, object]] | None:
+    """Every case on the running nodes, in turn; None if the loop never closed."""
+    from piezo_control.ros.client import RosClient
+    from piezo_control.ros.processes import running
+
+    ros_args = ["--params-file", str(config_file("px300_demo.yaml"))]
+    log_dir = Path(tempfile.mkdtemp(prefix="piezo_bench_tracking_"))
+    print(f"{nodes}, normal priority, {config_file('px300_demo.yaml')}; logs {log_dir}")
+    rows: list[dict[str, object]] = []
+    with running([(name, ros_args) for name in executables],
+                 {**os.environ, "PIEZO_REALTIME": "0"}, log_dir):
+        client = RosClient("piezo_bench_tracking")
+        try:
+            log = StateLog(client)
+            if not client.spin_until(lambda: len(log.rows) > 100, 30.0):
+                print(f"no controller_state after 30 s; see {log_dir}")
+                return None
+            client.spin_for(2.0)
+            for (name, wave), target in zip(REFERENCES.items(), TARGETS):
+                print(f"{name}: {learning:g} s of learning ...", flush=True)
+                client.set_or_raise("/controller", layer_parameters(BEST))
+                client.set_or_raise("/reference_generator", wave_parameters(wave))
+                client.spin_for(learning)
+                rows.append({"reference": name, "controller": BEST, "target_nm": target * 1e9,
+                             **figures(measured(log, client, WINDOW))})
+                client.set_or_raise("/controller", layer_parameters(NO_LEARNING))
+                client.spin_for(LEARNING_OFF_SETTLE)
+                rows.append({"reference": name, "controller": NO_LEARNING,
+                             **figures(measured(log, client, WINDOW))})
+            rows.append(frequency_change(client, log, learning))
+            rows.extend(bandwidths(client, log, demo, min(MULTISINE_TIME, max(learning, 1.0))))
+        finally:
+            client.close()
+    return rows
+
+
+def frequency_change(client, log: StateLog, learning: float) -> dict[str, object]:
+    """The +/-50 um sine learned at 1 Hz, then 2 Hz: the error FREQUENCY_CHANGE_DELAY after."""
+    sine = REFERENCES["sine +/-50 um 1 Hz"]
+    print("frequency change 1 -> 2 Hz ...", flush=True)
+    client.set_or_raise("/controller", layer_parameters(BEST))
+    client.set_or_raise("/reference_generator", wave_parameters(sine))
+    client.spin_for(learning)
+    log.take()
+    started = time.monotonic()
+    client.set_or_raise("/reference_generator", {"frequency": 2.0})
+    client.spin_for(FREQUENCY_CHANGE_DELAY - (time.monotonic() - started))
+    during = log.take()
+    after = measured(log, client, WINDOW)
+    return {"reference": "sine +/-50 um, 1 -> 2 Hz, 3 s after", "controller": BEST,
+            "target_nm": 1000.0, **figures(after),
+            "max_since_change_nm": 1e9 * float(np.max(np.abs(during["error"])))}
+
+
+def bandwidths(client, log: StateLog, demo: dict, seconds: float) -> list[dict[str, object]]:
+    """The closed loop's response to MULTISINE, learning off, for PI and the adaptive law."""
+    rows = []
+    client.set_or_raise("/reference_generator", wave_parameters(MULTISINE))
+    for layer in ("pi", NO_LEARNING):
+        print(f"multisine 1-300 Hz, {layer} ...", flush=True)
+        client.set_or_raise("/controller", layer_parameters(layer))
+        client.spin_for(1.0 / MULTISINE.frequency + 1.0)
+        record = measured(log, client, seconds)
+        response = closed_loop_response(record["reference"], record["displacement"], PERIOD)
+        offline = simulate(Scenario(PX300, {**demo, **layer_parameters(layer)},
+                                    MULTISINE, seconds + 2.0))
+        skip = round(2.0 / PERIOD)
+        core = closed_loop_response(offline.reference[skip:], offline.displacement[skip:],
+                                    PERIOD)
+        rows.append({"reference": "multisine 2 um 1-300 Hz", "controller": layer,
+                     "bandwidth_hz": response.bandwidth,
+                     "peak_sensitivity_db": response.peak_sensitivity,
+                     "offline_bandwidth_hz": core.bandwidth,
+                     "offline_peak_sensitivity_db": core.peak_sensitivity})
+    return rows
