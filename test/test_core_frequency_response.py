@@ -10,15 +10,18 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 from scipy import signal
 
 from piezo_control.bags.runs import write_run
 from piezo_control.cli import analyze, identify
+from piezo_control.core.controller import Controller
 from piezo_control.core.frequency_response import (
     closed_loop_response,
     estimate,
     identify_resonance,
 )
+from piezo_control.core.notch import NotchConfig
 from piezo_control.core.simulation import Scenario, simulate
 from piezo_control.core.waveforms import Waveform
 from piezo_sim.presets import PRESETS
@@ -146,3 +149,29 @@ def test_identify_reports_the_resonance_of_an_open_loop_sweep_bag(tmp_path, caps
     m = preset.model.mechanics
     assert mode["frequency"] == pytest.approx(math.sqrt(m.stiffness / m.mass) / (2 * math.pi),
                                               rel=0.02)
+    written = yaml.safe_load((tmp_path / "p.yaml").read_text())["/**/controller"][
+        "ros__parameters"]
+    assert written["notch_frequency"] == pytest.approx(mode["frequency"])
+    assert written["notch_quality"] == NotchConfig().notch_quality
+    Controller(written)  # a file the controller takes as it is
+
+
+def test_identify_writes_the_notch_quality_asked_and_refuses_one_out_of_range(tmp_path):
+    run = simulate(Scenario(PRESETS["px300_bouc_wen"], None,
+                            Waveform("sweep", 0.3, 0.0, 5.0, 0.05, 450.0, 20.0), 40.0))
+    write_run(run, tmp_path / "sweep")
+    common = [str(tmp_path / "sweep"), "--resonance", "--output"]
+    assert identify.main([*common, str(tmp_path / "a.yaml"), "--notch-quality", "4"]) == 0
+    written = yaml.safe_load((tmp_path / "a.yaml").read_text())["/**/controller"][
+        "ros__parameters"]
+    assert written["notch_quality"] == 4.0
+    assert identify.main([*common, str(tmp_path / "b.yaml"), "--notch-quality", "0"]) == 2
+    assert not (tmp_path / "b.yaml").exists()
+
+
+def test_identify_without_resonance_writes_no_notch(tmp_path):
+    run = simulate(Scenario(PRESETS["px300_bouc_wen"], None,
+                            Waveform("sweep", 0.3, 0.0, 5.0, 0.05, 450.0, 20.0), 10.0))
+    write_run(run, tmp_path / "sweep")
+    assert identify.main([str(tmp_path / "sweep"), "--output", str(tmp_path / "p.yaml")]) == 0
+    assert "notch_frequency" not in (tmp_path / "p.yaml").read_text()

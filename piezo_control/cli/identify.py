@@ -27,6 +27,7 @@ DESCRIPTION = "fit the control model eq. (10) to an open-loop bag, as controller
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from piezo_control.core.hysteresis import FeedforwardConfig
     from piezo_control.core.identify import DEFAULT_WINDOW
+    from piezo_control.core.notch import NotchConfig
 
     parser.add_argument("bag", type=Path, help="open-loop bag (displacement, voltage_command)")
     parser.add_argument("--output", type=Path, default=Path("identified.yaml"),
@@ -36,7 +37,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--namespace", default="/", help="namespace the topics were under")
     parser.add_argument("--resonance", action="store_true",
                         help="also the stage's first mode (frequency, damping) from a sweep"
-                        " through it (piezo_control.core.frequency_response, eq. (F2))")
+                        " through it (piezo_control.core.frequency_response, eq. (F2)),"
+                        " written as the notch eq. (N1) on it")
+    parser.add_argument("--notch-quality", type=float, default=NotchConfig().notch_quality,
+                        help="notch_quality of the notch written with --resonance (centre over"
+                        " -3 dB width; default %(default)s, wide enough for a mode that moves)")
     parser.add_argument("--radius", type=float, default=FeedforwardConfig().feedforward_radius,
                         help="feedforward_radius r of eq. (H1) [m]: play operator i has radius i r")
 
@@ -58,9 +63,7 @@ def main(argv: list[str] | None = None) -> int:
                                     skip=int(run.time.searchsorted(run.time[0] + 1.0)))
     except ValueError as error:
         print(f"piezo identify: no feedforward: {error}", file=sys.stderr)
-    write_parameter_file(result, args.output, hysteresis=hysteresis)
-    print(json.dumps({**asdict(result), "hysteresis": hysteresis and asdict(hysteresis)},
-                     indent=2))
+    mode = None
     if args.resonance:
         import numpy as np
 
@@ -71,6 +74,19 @@ def main(argv: list[str] | None = None) -> int:
                                       float(np.median(np.diff(run.time))))
         except ValueError as error:
             return fail(f"--resonance: {error}")
+    notch = mode.notch_parameters(args.notch_quality) if mode else None
+    if notch:
+        from piezo_control.core.controller import CONTROLLER_PARAMS
+        from piezo_control.core.parameters import validated
+
+        try:  # the controller's own ranges: a file it would refuse is not written
+            validated(CONTROLLER_PARAMS, notch)
+        except ValueError as error:
+            return fail(f"--resonance: {error}")
+    write_parameter_file(result, args.output, hysteresis=hysteresis, notch=notch)
+    print(json.dumps({**asdict(result), "hysteresis": hysteresis and asdict(hysteresis)},
+                     indent=2))
+    if mode:
         print(json.dumps({"resonance": asdict(mode)}, indent=2))
     print(f"wrote {args.output}")
     return 0

@@ -121,6 +121,11 @@ class Resonance:
     gain: float  # K of (F2) [output / input at DC]
     fit_rms_db: float  # the fit's RMS log-magnitude error [dB]
 
+    def notch_parameters(self, quality: float) -> dict[str, float]:
+        """The controller's notch eq. (N1) on this mode, ``quality`` its centre over its
+        -3 dB width (notch itself is switched on by a non-zero notch_frequency)."""
+        return {"notch_frequency": self.frequency, "notch_quality": quality}
+
 
 def mode_magnitude(f: np.ndarray, gain: float, fn: float, zeta: float,
                    period: float) -> np.ndarray:

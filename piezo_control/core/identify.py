@@ -143,9 +143,11 @@ def fit_hysteresis(x1: np.ndarray, u: np.ndarray, radius: float, skip: int = 0) 
 
 
 def write_parameter_file(result: Identification, path: Path, node: str = "/**/controller",
-                         hysteresis: HysteresisFit | None = None) -> None:
-    """A ROS parameter file that seeds the adaptive controller's initial estimates, and with
-    ``hysteresis`` its feedforward's weights."""
+                         hysteresis: HysteresisFit | None = None,
+                         notch: dict[str, float] | None = None) -> None:
+    """A ROS parameter file that seeds the adaptive controller's initial estimates, with
+    ``hysteresis`` its feedforward's weights and with ``notch`` its output path's notch (from
+    the identified resonance, Resonance.notch_parameters)."""
     import yaml
 
     header = (f"# Initial estimates of eq. (10) identified by `piezo identify` from an open-loop\n"
@@ -156,6 +158,10 @@ def write_parameter_file(result: Identification, path: Path, node: str = "/**/co
         header += (f"# Feedforward eq. (H1) fitted to the same record: command fit RMS"
                    f" {hysteresis.fit_rms * 1e3:.1f} mV (set feedforward: hysteresis to use it).\n")
         values.update(hysteresis.parameters())
+    if notch is not None:
+        header += (f"# Notch eq. (N1) on the identified resonance, {notch['notch_frequency']:.1f}"
+                   f" Hz (notch_frequency 0 turns it off).\n")
+        values.update(notch)
     body = yaml.safe_dump({node: {"ros__parameters": values}}, sort_keys=False)
     path.write_text(header + body)
 
