@@ -1,4 +1,4 @@
-"""Learning eq. (L1)-(L3), hysteresis feedforward eq. (H1)-(H2) and the notch eq. (N1), in the
+"""Learning eq. (L1)-(L4), hysteresis feedforward eq. (H1)-(H2) and the notch eq. (N1), in the
 offline core: convergence, memory reset, limits, bumpless switching, identification."""
 
 from __future__ import annotations
@@ -9,12 +9,13 @@ import numpy as np
 import pytest
 import yaml
 
+from piezo_control.core.config_files import config_parameters
 from piezo_control.core.controller import Controller, ControllerConfig
 from piezo_control.core.controller_runtime import ControllerRuntime
 from piezo_control.core.hysteresis import PLAYS
 from piezo_control.core.identify import fit_hysteresis, play_outputs
 from piezo_control.core.interface import JOINT
-from piezo_control.core.learning import learning_offset
+from piezo_control.core.learning import inverse_mode_taps, learning_filter, learning_offset
 from piezo_control.core.notch import NotchConfig, notch_step
 from piezo_control.core.simulation import Scenario, simulate
 from piezo_control.core.waveforms import Waveform
@@ -44,6 +45,54 @@ def test_learning_converges_where_the_law_alone_does_not():
     assert learned[-1] < 0.25 * without[-1]
     assert np.all(np.diff(learned[1:]) < 0.0)  # falls period after period
     assert learned[-1] < 100e-9 < without[-1]
+
+
+def mode_response(u: np.ndarray, frequency: float, damping: float) -> np.ndarray:
+    """The periodic steady state of w^2 / (s^2 + 2 zeta w s + w^2) driven by ``u`` (one period
+    sampled at DT)."""
+    w, s = 2.0 * math.pi * frequency, 2j * math.pi * np.fft.rfftfreq(u.size, DT)
+    return np.fft.irfft(np.fft.rfft(u) * w**2 / (s**2 + 2.0 * damping * w * s + w**2), u.size)
+
+
+def test_the_learning_filter_inverts_the_mode_it_is_built_for():
+    t = np.arange(1000) * DT
+    u = sum(np.sin(2.0 * math.pi * f * t + f) for f in (1.0, 20.0, 45.0, 70.0))
+    for frequency, damping in ((200.0, 0.18), (150.0, 0.05)):
+        y = mode_response(u, frequency, damping)
+        taps = inverse_mode_taps(frequency, damping, DT)
+        inverted = np.array([learning_filter(taps, y, j) for j in range(t.size)])
+        assert np.abs(y - u).max() > 0.05 * np.abs(u).max()  # the mode does change it
+        assert np.abs(inverted - u).max() < 0.01 * np.abs(u).max()
+    assert sum(taps) == pytest.approx(1.0)  # a constant error passes as it is
+    assert inverse_mode_taps(0.0, 0.18, DT) == (0.0, 1.0, 0.0)  # 0 Hz: no filter
+
+
+def test_the_best_controller_learns_the_square_below_its_target_with_the_filter_only():
+    square = Waveform("square", 25e-6, 25e-6, 1.0, 0.01)  # 0-50 um, 10 ms edges
+    best = {**config_parameters("px300_demo.yaml", "controller"),
+            **config_parameters("px300_best.yaml", "controller")}
+    learned = period_errors(best, square, 13)
+    unfiltered = period_errors({**best, "learning_filter_frequency": 0.0}, square, 13)
+    assert learned[0] > 1e-6 and learned[-1] < 250e-9  # issue 13's target for the square
+    assert unfiltered[-1] > 2.0 * learned[-1]
+
+
+def test_the_adaptation_slows_only_while_a_period_is_learned():
+    slow = {**ADAPTIVE, "learning_adaptation": 0.2}
+    betas = ADAPTIVE["beta_0"], ADAPTIVE["beta_3"]
+    learning = Controller({**slow, "learning": "repetitive"})
+    learning.follow_reference(SINE)
+    assert learning.gains.adaptive.betas[0::3] == pytest.approx((0.2 * betas[0], 0.2 * betas[1]))
+    learning.follow_reference(Waveform("step", 10e-6, 0.0, 1.0))  # nothing to learn
+    assert learning.gains.adaptive.betas[0::3] == betas
+    off = Controller(slow)
+    off.follow_reference(SINE)
+    assert off.gains.adaptive.betas[0::3] == betas
+
+
+def test_a_negative_learning_filter_frequency_is_refused():
+    with pytest.raises(ValueError, match="learning_filter_frequency must be >= 0"):
+        Controller({**ADAPTIVE, "learning_filter_frequency": -200.0})
 
 
 def test_a_non_periodic_reference_is_not_learned():
@@ -119,6 +168,7 @@ def test_the_output_limits_hold_with_every_layer_at_its_extreme():
         **ADAPTIVE, "learning": "repetitive", "learning_bound": 1e-3, "learning_gain": 2.0,
         "learning_period": 0.01, "feedforward": "hysteresis", "feedforward_bias": 50.0,
         **{f"feedforward_weight_{i}": 1e7 * (-1) ** i for i in range(PLAYS)},
+        "learning_filter_frequency": 20.0, "learning_filter_damping": 10.0,
         "notch_frequency": 170.0, "notch_quality": 0.5})
     for k in range(3000):
         point = (rng.normal(0.0, 1e-4), rng.normal(0.0, 0.1), rng.normal(0.0, 100.0))
@@ -188,12 +238,12 @@ def test_the_runtime_takes_the_period_from_the_reference_generator():
 def test_the_layers_table_runs_each_layer_on_each_stage():
     from piezo_control.experiments.beyond import REFERENCES, markdown, stages, table
 
-    rows = table(["px300", "px300_pi:mass+20"], ["pi", "adaptive + learning"], duration=4.0)
+    rows = table(["px300", "px300_pi:mass+20"], ["pi", "adaptive + learning"], duration=5.0)
     assert [(r["stage"], r["controller"]) for r in rows] == [
         ("px300", "pi"), ("px300", "adaptive + learning"),
         ("px300_pi mass+20", "pi"), ("px300_pi mass+20", "adaptive + learning")]
     sine = f"{next(iter(REFERENCES))} [nm]"
-    assert rows[1][sine] < 0.1 * rows[0][sine]  # learned after 3 s
+    assert rows[1][sine] < 0.1 * rows[0][sine]  # learned after 4 s
     assert len(markdown(rows[:2])) == 5 and ("px300", "mass+20") in stages()
 
 

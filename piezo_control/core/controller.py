@@ -14,7 +14,7 @@ table), its gains in :class:`ControlGains` and :func:`gains_of`, its branch in
 :class:`ControllerState` and :func:`state_of` / :func:`store` (in :mod:`.controller_layout`).
 
 Around the law, each a section of the configuration and a module of its equations: learning of
-a periodic reference's error (:mod:`.learning`, eq. (L1)-(L3): it shapes the law's reference
+a periodic reference's error (:mod:`.learning`, eq. (L1)-(L4): it shapes the law's reference
 and keeps one period in the :class:`Controller`'s fixed-size memory), the hysteresis
 feedforward inside the law's clamp (:mod:`.hysteresis`, eq. (H1)-(H2)) and the output path's
 notch (:mod:`.notch`, eq. (N1)).
@@ -54,6 +54,7 @@ from piezo_control.core.learning import (
     MEMORY_SAMPLES,
     LearningConfig,
     LearningState,
+    adaptation_while_learning,
     learning_gains,
     learning_offset,
     learning_record,
@@ -138,10 +139,12 @@ def control_gains(config: ControllerConfig, reference_period: float = 0.0,
     low, high = config.voltage_min, config.voltage_max
     law = config.adaptive
     spring = law.theta1_initial / law.ke_initial if config.mode is Mode.ADAPTIVE else 0.0
+    learning = learning_gains(config.learning, config.period, reference_period, reference_key)
+    adaptive = adaptation_while_learning(law.gains(low, high),
+                                         config.learning.learning_adaptation, learning)
     return ControlGains(config.mode.index, config.velocity_cutoff, low, high, config.pi.gains(),
-                        law.gains(low, high), learning_gains(config.learning, config.period,
-                                                             reference_period, reference_key),
-                        config.feedforward.gains(spring), config.notch.coefficients(config.period))
+                        adaptive, learning, config.feedforward.gains(spring),
+                        config.notch.coefficients(config.period))
 
 
 @compiled

@@ -60,10 +60,10 @@ def gains_of(b: np.ndarray) -> ControlGains:
                       (b[16], b[17], b[18], b[19]), b[20], (b[21], b[22], b[23], b[24]),
                       (b[25], b[26], b[27], b[28])),
         LearningGains(b[29] != 0.0, int(b[30]), b[31], b[32], b[33], int(b[34]), b[35], b[36],
-                      (b[37], b[38], b[39], b[40], b[41])),
-        FeedforwardGains(b[42] != 0.0, b[43], b[44], b[45],
-                         (b[46], b[47], b[48], b[49], b[50], b[51], b[52], b[53])),
-        (b[54], b[55], b[56], b[57], b[58]))
+                      (b[37], b[38], b[39], b[40], b[41]), (b[42], b[43], b[44])),
+        FeedforwardGains(b[45] != 0.0, b[46], b[47], b[48],
+                         (b[49], b[50], b[51], b[52], b[53], b[54], b[55], b[56])),
+        (b[57], b[58], b[59], b[60], b[61]))
 
 
 STATE_SIZE = 35  # the floats of a ControllerState

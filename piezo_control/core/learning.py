@@ -1,5 +1,5 @@
 """Learning for periodic references: a plug-in repetitive controller that shapes the law's
-reference position, eq. (L1)-(L3).
+reference position, eq. (L1)-(L5).
 
 The memory holds one reference period of N samples; n is the sample's phase index in it. At
 each sample the law follows a shaped position and the error of the true reference is stored:
@@ -9,14 +9,26 @@ each sample the law follows a shaped position and the error of the true referenc
 
 and at the end of each period that collected a whole one since the last reset:
 
-    c[n] <- sat_B( Q{ alpha c[n] + gamma e[(n + lead) mod N] } ),  n = 0..N-1     (L3)
+    c[n] <- sat_B( Q{ alpha c[n] + gamma (L e)[(n + lead) mod N] } ),  n = 0..N-1 (L3)
 
 with Q a 2nd-order Butterworth low-pass at ``learning_cutoff`` run forward and backward over
 the circular buffer (zero phase, |Q|^2 = 1 / (1 + (f/fc)^4)): it stops the learning where the
-loop's response leaves the unit disc (the stage's resonance). The correction acts on the
-reference, so the law's clamp and anti-windup still hold. w in [0, 1] ramps up over a period
-when learning is switched on and down when off (bumpless both ways); a change of the period or
-of the reference's shape clears the memory. docs/control.md has the design and its figures.
+loop's response leaves the unit disc (the stage's resonance). The learning filter L, applied to
+the stored error in (L3) in place of e, inverts the loop's resonance at f_L, w_L = 2 pi f_L:
+
+    (L e)[n] = e[n] + (2 zeta_L / w_L) (e[n+1] - e[n-1]) / (2 T) + (e[n+1] - 2 e[n] + e[n-1])
+               / (w_L T)^2                                                       (L4)
+
+a non-causal 3-tap FIR over the circular buffer (1 + 2 zeta_L s / w_L + s^2 / w_L^2 with s by
+central differences), so Q may pass the learning up to the mode: the loop's response T from
+the law's reference to the position peaks there, and L T stays near 1 below it. f_L = 0 is
+L = 1. While a period is learned the adaptive law adapts kappa times slower:
+
+    beta_k, beta_i  ->  kappa beta_k, kappa beta_i                                   (L5)
+ The correction acts on the reference, so the law's clamp and anti-windup still hold.
+w in [0, 1] ramps up over a period when learning is switched on and down when off (bumpless
+both ways); a change of the period or of the reference's shape clears the memory.
+docs/control.md has the design and its figures.
 """
 
 from __future__ import annotations
@@ -29,6 +41,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from piezo_control.core.laws.adaptive import AdaptiveGains
 from piezo_control.core.parameters import Config, parameter
 from piezo_control.core.waveforms import Waveform
 from piezo_sim.jit import compiled
@@ -37,19 +50,20 @@ from piezo_sim.signal_chain import clamp
 MEMORY_SAMPLES = 10000  # the longest period the memory holds [samples]
 MEMORY_ROWS = 4  # correction c, error e, and two rows (L3) works in
 Biquad = tuple[float, float, float, float, float]  # b0, b1, b2, a1, a2 (a0 = 1)
+Taps = tuple[float, float, float]  # h_-1, h_0, h_+1 of eq. (L4)
 
 
 class Learning(StrEnum):
     """What learns the periodic error (parameter ``learning``)."""
 
     OFF = "off"
-    REPETITIVE = "repetitive"  # eq. (L1)-(L3)
+    REPETITIVE = "repetitive"  # eq. (L1)-(L4)
 
 
 @dataclass(frozen=True)
 class LearningConfig(Config):
     learning: Learning = parameter(
-        Learning.OFF, "", "learning of a periodic reference's error, eq. (L1)-(L3): off, or"
+        Learning.OFF, "", "learning of a periodic reference's error, eq. (L1)-(L4): off, or"
         " repetitive (a plug-in repetitive controller); switched without a bump")
     learning_period: float = parameter(
         0.0, "s", "period the memory holds; 0: 1/frequency of the reference generator's"
@@ -62,6 +76,13 @@ class LearningConfig(Config):
     learning_bound: float = parameter(30e-6, "m", "B of eq. (L3): |c| <= B", 0.0, 1e-3)
     learning_forgetting: float = parameter(1.0, "", "alpha of eq. (L3); below 1 the memory"
                                            " leaks", 0.0, 1.0)
+    learning_filter_frequency: float = parameter(
+        0.0, "Hz", "f_L of the learning filter eq. (L4), the inverse of the loop's resonance;"
+        " 0: no filter", 0.0, 1e5)
+    learning_filter_damping: float = parameter(0.1, "", "zeta_L of eq. (L4)", 0.0, 10.0)
+    learning_adaptation: float = parameter(
+        1.0, "", "kappa of eq. (L5): factor on the adaptive law's rates beta_k, beta_0..3 while"
+        " a periodic reference is learned", 0.0, 1.0)
 
 
 class LearningGains(NamedTuple):
@@ -76,6 +97,7 @@ class LearningGains(NamedTuple):
     bound: float  # [m]
     forgetting: float
     q: Biquad
+    taps: Taps  # of eq. (L4)
 
 
 class LearningState(NamedTuple):
@@ -94,6 +116,16 @@ def butterworth(cutoff: float, dt: float) -> Biquad:
     k = 1.0 + math.sqrt(2.0) * w + w * w
     b0 = w * w / k
     return b0, 2.0 * b0, b0, 2.0 * (w * w - 1.0) / k, (1.0 - math.sqrt(2.0) * w + w * w) / k
+
+
+def inverse_mode_taps(frequency: float, damping: float, dt: float) -> Taps:
+    """The taps of eq. (L4): 1 + 2 zeta s / w + s^2 / w^2 with s by central differences,
+    the inverse of a mode at ``frequency`` [Hz]; 0 Hz gives the identity."""
+    if frequency <= 0.0:
+        return 0.0, 1.0, 0.0
+    wt = 2.0 * math.pi * frequency * dt
+    second, first = 1.0 / (wt * wt), damping / wt
+    return second - first, 1.0 - 2.0 * second, second + first
 
 
 PERIODIC = ("sine", "square", "triangle", "multisine", "noise")  # repeat every 1/frequency
@@ -120,7 +152,19 @@ def learning_gains(config: LearningConfig, dt: float, reference_period: float,
     return LearningGains(config.learning is Learning.REPETITIVE, samples, key, period,
                          config.learning_gain, round(config.learning_lead / dt),
                          config.learning_bound, config.learning_forgetting,
-                         butterworth(config.learning_cutoff, dt))
+                         butterworth(config.learning_cutoff, dt),
+                         inverse_mode_taps(config.learning_filter_frequency,
+                                           config.learning_filter_damping, dt))
+
+
+def adaptation_while_learning(law: AdaptiveGains, kappa: float,
+                              learning: LearningGains) -> AdaptiveGains:
+    """Eq. (L5): the adaptation rates times kappa while a period is learned, so that the
+    estimates, driven by z2 against the shaped reference, do not chase the correction."""
+    if not (learning.on and learning.samples):
+        return law
+    return law._replace(beta_k=kappa * law.beta_k, betas=(
+        kappa * law.betas[0], kappa * law.betas[1], kappa * law.betas[2], kappa * law.betas[3]))
 
 
 @compiled
@@ -145,6 +189,13 @@ def zero_phase(c: Biquad, x: np.ndarray, out: np.ndarray, work: np.ndarray) -> N
     for _ in range(2):
         for i in range(n - 1, -1, -1):
             out[i] = biquad(c, work[i], s)
+
+
+@compiled
+def learning_filter(h: Taps, e: np.ndarray, j: int) -> float:
+    """(L e)[j] of eq. (L4) on the periodic buffer ``e`` (j taken modulo its length)."""
+    n = e.shape[0]
+    return h[0] * e[(j - 1) % n] + h[1] * e[j % n] + h[2] * e[(j + 1) % n]
 
 
 @compiled
@@ -185,8 +236,10 @@ def learning_record(g: LearningGains, s: LearningState, memory: np.ndarray, erro
         phase -= math.floor(phase)
         if g.on and collected >= n:
             work = memory[2, :n]
+            errors = memory[1, :n]
             for i in range(n):
-                work[i] = g.forgetting * memory[0, i] + g.gain * memory[1, (i + g.lead) % n]
+                work[i] = (g.forgetting * memory[0, i]
+                           + g.gain * learning_filter(g.taps, errors, i + g.lead))
             zero_phase(g.q, work, memory[0, :n], memory[3, :n])
             for i in range(n):
                 memory[0, i] = clamp(memory[0, i], -g.bound, g.bound)
