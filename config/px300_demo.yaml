@@ -60,9 +60,10 @@
     # (docs/safety.md, the 30-minute run).
     leakage: 0.2         # [1/s]
     # [Hz] low-pass of the velocity estimate x2. At 100 Hz it and the loop's 1.5 samples of
-    # delay leave the 170 Hz mode almost undamped: about 210 nm of the +/-50 um sine's error
-    # rang at 140-190 Hz and did not repeat, which no learning removes; at 400 Hz 36 nm is left.
-    velocity_cutoff: 400.0
+    # delay leave the 170 Hz mode almost undamped: the +/-50 um sine's error rang at 140-190 Hz
+    # without repeating, which no learning removes. 450 Hz leaves least of it with the
+    # learning filter below.
+    velocity_cutoff: 450.0
     # The layers around the law, each switched live (the demo turns them on one by one).
     # Hysteresis feedforward eq. (H1): an inverse Prandtl-Ishlinskii model of px300 fitted by
     # least squares (piezo_control.core.identify.fit_hysteresis) to an open-loop record of 1 Hz
@@ -71,7 +72,9 @@
     # adaptive law the law's own spring feedforward theta1_initial/ke_initial comes off w_0.
     feedforward: hysteresis
     feedforward_radius: 4.3e-6      # [m]
-    feedforward_lead: 0.001         # [s] one sample: the stage's lag behind the command
+    # [s] No lead: with the learning on, the feedforward one sample ahead left the square
+    # 100 nm worse (it steps before the law's reference does at each edge).
+    feedforward_lead: 0.0
     feedforward_bias: 0.00128       # [V]
     feedforward_weight_0: 138358.2  # [V/m]
     feedforward_weight_1: -33074.4
@@ -81,16 +84,26 @@
     feedforward_weight_5: -5590.0
     feedforward_weight_6: 3787.1
     feedforward_weight_7: -7993.9
-    # Learning eq. (L1)-(L3), its period from the reference generator (0). The Q filter's
-    # 100 Hz stops it below the mode, where the loop's response from reference to position
-    # reaches 3.2 at 170 Hz (learning would diverge there; 150 Hz drifted up slowly). Gain 1
-    # and one sample of lead match the loop's delay; 30 um bounds the correction.
+    # Learning eq. (L1)-(L4), its period from the reference generator (0). The learning
+    # filter eq. (L4) inverts the loop's resonance from the law's reference to the position
+    # (a peak of 5-9 at 195-230 Hz on px300 and its +/-20 % stages): with it Q may pass the
+    # learning up to 225 Hz, where the ringing after the square's 10 ms edges and the
+    # triangle's corners lies (Q at 100 Hz without the filter left 532 nm on the square).
+    # Gain below 1: at 1 the +/-20 % stages drifted up, where the mode has moved away from the
+    # filter's. One sample of lead matches the loop's delay; 30 um bounds the correction.
     learning: repetitive
     learning_period: 0.0      # [s]
-    learning_gain: 1.0
+    learning_gain: 0.75
     learning_lead: 0.001      # [s]
-    learning_cutoff: 100.0    # [Hz]
+    learning_cutoff: 225.0    # [Hz]
     learning_bound: 30.0e-6   # [m]
+    learning_filter_frequency: 200.0  # [Hz]
+    learning_filter_damping: 0.18
+    # Eq. (L5): while learning, the adaptation 5x slower than beta_0, beta_3 above: with the
+    # learning passing up to 225 Hz the estimates, driven by z2 against the shaped reference,
+    # wandered at a few Hz from period to period (an error no learning removes); without
+    # theta3's adaptation at all the +/-20 % gain and stiffness stages diverged.
+    learning_adaptation: 0.2
     # No notch: at 170 Hz it helped the square without learning but its phase moved the
     # resonance to 140-160 Hz and brought the non-repeating ringing back on the sines.
     notch_frequency: 0.0      # [Hz]

@@ -25,11 +25,16 @@ REFERENCES = {
 }
 TARGETS = (50e-9, 50e-9, 250e-9, 250e-9)  # [m], issue 13's, in REFERENCES' order
 _OFF = {"feedforward": "none", "learning": "none"}
+# PI's layers as tuned for its slower loop: the demo's learning filter, Q and gain are set to
+# the adaptive loop's resonance (config/px300_demo.yaml), which PI's loop does not have, and
+# PI's feedforward works best one sample ahead.
+_PI = {"mode": "pi", "feedforward_lead": 1e-3, "learning_gain": 1.0, "learning_cutoff": 100.0,
+       "learning_filter_frequency": 0.0}
 LAYERS = {  # over the demo's controller parameters
-    "pi": {"mode": "pi", **_OFF},
-    "pi + feedforward": {"mode": "pi", **_OFF, "feedforward": "hysteresis"},
-    "pi + learning": {"mode": "pi", **_OFF, "learning": "repetitive"},
-    "pi + feedforward + learning": {"mode": "pi", "feedforward": "hysteresis",
+    "pi": {**_PI, **_OFF},
+    "pi + feedforward": {**_PI, **_OFF, "feedforward": "hysteresis"},
+    "pi + learning": {**_PI, **_OFF, "learning": "repetitive"},
+    "pi + feedforward + learning": {**_PI, "feedforward": "hysteresis",
                                     "learning": "repetitive"},
     "adaptive": {"mode": "adaptive", **_OFF},
     "adaptive + feedforward": {"mode": "adaptive", **_OFF, "feedforward": "hysteresis"},
@@ -40,6 +45,7 @@ LAYERS = {  # over the demo's controller parameters
 # The adaptive law with the gains of the first offline sweep, before k2 and the velocity
 # filter were raised for the learning (config/px300_demo.yaml says why).
 SWEEP_GAINS = "adaptive, k2 100, velocity_cutoff 100 Hz"
+_SWEEP = {"k2": 100.0, "velocity_cutoff": 100.0}
 SKIPPED = ("paper",)  # the paper's own stage: other units and gains than the px300 family
 
 
@@ -53,11 +59,15 @@ def stages(names: list[str] | None = None) -> list[tuple[str, str]]:
 
 
 def layer_parameters(layer: str) -> dict[str, object]:
-    """A layer's controller parameters over the demo's: LAYERS' switches (SWEEP_GAINS: the
-    adaptive law alone with the earlier gains)."""
+    """A layer's controller parameters over the demo's: LAYERS' (SWEEP_GAINS: the adaptive law
+    alone with the earlier gains), and the demo's own values of what other layers change, so
+    that layers set one after the other on a running controller each give their row."""
+    demo = config_parameters("px300_demo.yaml", "controller")
+    changed = {name for values in (*LAYERS.values(), _SWEEP) for name in values}
+    restored = {name: demo[name] for name in changed if name in demo}
     if layer == SWEEP_GAINS:
-        return {"mode": "adaptive", **_OFF, "k2": 100.0, "velocity_cutoff": 100.0}
-    return dict(LAYERS[layer])
+        return {**restored, "mode": "adaptive", **_OFF, **_SWEEP}
+    return {**restored, **LAYERS[layer]}
 
 
 def rms_error(preset: str, perturbation: str, controller: dict, waveform: Waveform,
