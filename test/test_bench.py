@@ -105,4 +105,5 @@ def test_bench_tracking_composed(ros_env, tmp_path):
     assert all(r["received_%"] > 50.0 and r["rms_nm"] > 0.0 for r in learned)
     assert all(r["offline_nm"] > 0.0 for r in learned[:4])
     bandwidths = [r for r in rows if "bandwidth_hz" in r]
-    assert [r["controller"] for r in bandwidths] == ["pi", "adaptive + feedforward"]
+    assert [r["controller"] for r in bandwidths] == [
+        "pi", "adaptive + feedforward", "adaptive + feedforward, no friction term"]

@@ -334,8 +334,18 @@ def test_kill_controller_stage_returns_and_restart_tracks_within_200ms(system: S
 
     system.state.take()
     skipped_before = int(diag.fresh(client, "/plant")["skipped_ticks"])
+    restarted = time.monotonic()
     system.restart("controller")
-    assert client.spin_until(lambda: len(system.state.rows) > 500, STARTUP_TIMEOUT)
+    # Discovery matches the new controller's two inputs one after the other: the reference
+    # came 0-0.4 s after the first displacement in 12 restarts here, over 1 s once in a full
+    # run. The claim starts at the first sample that carries the reference, so wait for it.
+    def referenced_rows() -> bool:
+        column = 1 + system.state.names.index("reference") if system.state.names else 0
+        return column > 0 and any(abs(row[column] - HOLD) < 1e-12
+                                  for row in system.state.rows[-50:])
+
+    assert client.spin_until(referenced_rows, STARTUP_TIMEOUT)
+    linked = time.monotonic() - restarted
     client.spin_for(0.5)
     stamps, state = system.state.take()
     skipped = int(diag.fresh(client, "/plant")["skipped_ticks"]) - skipped_before
@@ -353,7 +363,8 @@ def test_kill_controller_stage_returns_and_restart_tracks_within_200ms(system: S
     print(f"controller restarted: within 5 % of 50 um {1e3 * resumed:.0f} ms of plant time"
           f" ({tracking[0]} samples received) after its first"
           f" command with the reference ({1e3 * (stamps[tracking[0]] - stamps[0]):.0f} ms of"
-          f" wall time, {skipped} plant ticks skipped; {referenced[0]} samples held before it)")
+          f" wall time, {skipped} plant ticks skipped; {referenced[0]} samples held before it,"
+          f" the reference {linked:.2f} s after the restart)")
     assert resumed < 0.2
     assert np.all(np.abs(state["error"][tracking[0] + 100:]) < 0.05 * HOLD)
 

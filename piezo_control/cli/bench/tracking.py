@@ -6,7 +6,7 @@ adaptive + feedforward + learning), in three processes and then composed in one 
 For each reference of piezo_control.experiments.beyond it measures the RMS error after
 ``--duration`` (default 12 s) of learning, then with the learning off (the feedforward on).
 It then measures a change of frequency (+/-50 um sine, 1 -> 2 Hz, FREQUENCY_CHANGE_DELAY after
-it) and the closed loop's response to a multisine (-3 dB bandwidth, peak sensitivity). Each row
+it) and the closed loop's response to a sweep (-3 dB bandwidth, peak sensitivity). Each row
 has the offline core's figure for the same case beside it.
 """
 
@@ -33,8 +33,12 @@ LEARNING_OFF_SETTLE = 2.0  # [s] from switching the learning off to its figure
 FREQUENCY_CHANGE_DELAY = 3.0  # [s] from the change to its figure
 BEST = "adaptive + feedforward + learning"
 NO_LEARNING = "adaptive + feedforward"
-MULTISINE = Waveform("multisine", 2e-6, 0.0, 1.0, 0.5, 300.0)  # 1-300 Hz, 2 um
-MULTISINE_TIME = 10.0  # [s] recorded after one period of fade-in (at most --duration)
+# A log chirp of 10 um, 1-300 Hz (its fade 0.1 s), and the seconds of one sweep: as long as
+# it is recorded (10 s, at most --duration).
+SWEEP = ("sweep", 10e-6, 0.0, 1.0, 0.1, 300.0, 10.0)
+FRICTION_OFF = {"theta0_initial": 0.0, "beta_0": 0.0}
+BANDWIDTH_CASES = (("pi", "pi", {}), (NO_LEARNING, NO_LEARNING, {}),
+                   (f"{NO_LEARNING}, no friction term", NO_LEARNING, FRICTION_OFF))
 
 
 class StateLog:
@@ -147,7 +151,7 @@ def measure(nodes: str, executables: tuple[str, ...], learning: float,
                 rows.append({"reference": name, "controller": NO_LEARNING,
                              **figures(measured(log, client, WINDOW))})
             rows.append(frequency_change(client, log, learning))
-            rows.extend(bandwidths(client, log, demo, min(MULTISINE_TIME, max(learning, 1.0))))
+            rows.extend(bandwidths(client, log, demo, min(SWEEP[-1], max(learning, 1.0))))
         finally:
             client.close()
     return rows
@@ -172,23 +176,30 @@ def frequency_change(client, log: StateLog, learning: float) -> dict[str, object
 
 
 def bandwidths(client, log: StateLog, demo: dict, seconds: float) -> list[dict[str, object]]:
-    """The closed loop's response to MULTISINE, learning off, for PI and the adaptive law."""
+    """The closed loop's response to a SWEEP of ``seconds``, learning off, for PI, the adaptive
+    law with the feedforward, and the same without its friction term (theta0_hat sgn(xm'), a
+    square wave at the sweep's frequency that no linear response describes)."""
+    sweep = Waveform(*SWEEP[:-1], seconds)
     rows = []
-    client.set_or_raise("/reference_generator", wave_parameters(MULTISINE))
-    for layer in ("pi", NO_LEARNING):
-        print(f"multisine 1-300 Hz, {layer} ...", flush=True)
-        client.set_or_raise("/controller", layer_parameters(layer))
-        client.spin_for(1.0 / MULTISINE.frequency + 1.0)
+    client.set_or_raise("/reference_generator", {**wave_parameters(sweep),
+                                                 "sweep_time": seconds})
+    for name, layer, extra in BANDWIDTH_CASES:
+        print(f"sweep 1-300 Hz, {name} ...", flush=True)
+        client.set_or_raise("/controller", {**layer_parameters(layer), **extra})
+        client.spin_for(1.0)
         record = measured(log, client, seconds)
-        response = closed_loop_response(record["reference"], record["displacement"], PERIOD)
-        offline = simulate(Scenario(PX300, {**demo, **layer_parameters(layer)},
-                                    MULTISINE, seconds + 2.0))
-        skip = round(2.0 / PERIOD)
+        resolution = max(1.0, 2.0 / seconds)  # [Hz] at least two segments in the record
+        response = closed_loop_response(record["reference"], record["displacement"], PERIOD,
+                                        resolution)
+        offline = simulate(Scenario(PX300, {**demo, **layer_parameters(layer), **extra}, sweep,
+                                    seconds + 1.0))
+        skip = round(1.0 / PERIOD)
         core = closed_loop_response(offline.reference[skip:], offline.displacement[skip:],
-                                    PERIOD)
-        rows.append({"reference": "multisine 2 um 1-300 Hz", "controller": layer,
-                     "bandwidth_hz": response.bandwidth,
+                                    PERIOD, resolution)
+        rows.append({"reference": f"sweep {sweep.amplitude * 1e6:g} um 1-300 Hz",
+                     "controller": name, "bandwidth_hz": response.bandwidth,
                      "peak_sensitivity_db": response.peak_sensitivity,
                      "offline_bandwidth_hz": core.bandwidth,
                      "offline_peak_sensitivity_db": core.peak_sensitivity})
+    client.set_or_raise("/controller", {name: demo[name] for name in FRICTION_OFF})
     return rows
