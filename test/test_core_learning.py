@@ -258,3 +258,15 @@ def test_a_gap_in_the_samples_keeps_the_learning_in_phase():
     runtime.on_displacement(500_000_000, [JOINT], [0.0])  # 200 ms of samples lost
     learning = runtime.law.loop.learning
     assert learning.phase == pytest.approx(0.501, abs=2e-3) and learning.collected == 1.0
+
+
+def test_behind_a_notch_at_the_mode_pi_takes_three_times_its_gains():
+    from piezo_control.experiments.beyond import PI_NOTCH, layer_parameters, rms_error
+
+    demo = config_parameters("px300_demo.yaml", "controller")
+    pi, notched = ({**demo, **layer_parameters(layer)} for layer in ("pi", PI_NOTCH))
+    raised = {**notched, "notch_frequency": 0.0}  # the same gains without the notch
+    errors = [rms_error("px300", "", values, SINE, 3.0) for values in (pi, notched, raised)]
+    assert notched["kp"] == 3.0 * pi["kp"] and notched["notch_frequency"] > 0.0
+    assert errors[1] < 0.5 * errors[0]  # the raised gains track better
+    assert errors[2] > 10.0 * errors[0]  # and without the notch the mode takes over

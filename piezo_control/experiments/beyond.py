@@ -42,6 +42,8 @@ LAYERS = {  # over the demo's controller parameters
     "adaptive + feedforward + learning": {"mode": "adaptive", "feedforward": "hysteresis",
                                           "learning": "repetitive"},
 }
+# PI with three times its gains behind a notch at the mode (config/px300_pi_notch.yaml).
+PI_NOTCH = "pi, gains x3 behind a notch"
 # The adaptive law with the gains of the first offline sweep, before k2 and the velocity
 # filter were raised for the learning (config/px300_demo.yaml says why).
 SWEEP_GAINS = "adaptive, k2 100, velocity_cutoff 100 Hz"
@@ -59,14 +61,18 @@ def stages(names: list[str] | None = None) -> list[tuple[str, str]]:
 
 
 def layer_parameters(layer: str) -> dict[str, object]:
-    """A layer's controller parameters over the demo's: LAYERS' (SWEEP_GAINS: the adaptive law
-    alone with the earlier gains), and the demo's own values of what other layers change, so
-    that layers set one after the other on a running controller each give their row."""
+    """A layer's controller parameters over the demo's: LAYERS' (PI_NOTCH: px300_pi_notch.yaml;
+    SWEEP_GAINS: the adaptive law alone with the earlier gains), and the demo's own values of
+    what other layers change, so that layers set one after the other on a running controller
+    each give their row."""
     demo = config_parameters("px300_demo.yaml", "controller")
-    changed = {name for values in (*LAYERS.values(), _SWEEP) for name in values}
+    notched = config_parameters("px300_pi_notch.yaml", "controller")
+    changed = {name for values in (*LAYERS.values(), _SWEEP, notched) for name in values}
     restored = {name: demo[name] for name in changed if name in demo}
     if layer == SWEEP_GAINS:
         return {**restored, "mode": "adaptive", **_OFF, **_SWEEP}
+    if layer == PI_NOTCH:
+        return {**restored, **_PI, **notched}
     return {**restored, **LAYERS[layer]}
 
 
@@ -84,7 +90,7 @@ def table(stage_names: list[str] | None = None, layers: list[str] | None = None,
     demo = config_parameters("px300_demo.yaml", "controller")
     rows: list[dict[str, object]] = []
     for preset, perturbation in stages(stage_names):
-        for layer in layers or [*LAYERS, SWEEP_GAINS]:
+        for layer in layers or [*LAYERS, PI_NOTCH, SWEEP_GAINS]:
             row: dict[str, object] = {"stage": f"{preset} {perturbation}".strip(),
                                       "controller": layer}
             for reference, waveform in REFERENCES.items():

@@ -25,7 +25,7 @@ from piezo_control.core.config_files import config_file, config_parameters
 from piezo_control.core.frequency_response import closed_loop_response
 from piezo_control.core.simulation import Scenario, simulate
 from piezo_control.core.waveforms import Waveform
-from piezo_control.experiments.beyond import REFERENCES, TARGETS, layer_parameters
+from piezo_control.experiments.beyond import PI_NOTCH, REFERENCES, TARGETS, layer_parameters
 from piezo_sim.presets import PX300
 
 WINDOW = 1.0  # [s] of whole periods for each figure
@@ -37,7 +37,7 @@ NO_LEARNING = "adaptive + feedforward"
 # it is recorded (10 s, at most --duration).
 SWEEP = ("sweep", 10e-6, 0.0, 1.0, 0.1, 300.0, 10.0)
 FRICTION_OFF = {"theta0_initial": 0.0, "beta_0": 0.0}
-BANDWIDTH_CASES = (("pi", "pi", {}), (NO_LEARNING, NO_LEARNING, {}),
+BANDWIDTH_CASES = (("pi", "pi", {}), (PI_NOTCH, PI_NOTCH, {}), (NO_LEARNING, NO_LEARNING, {}),
                    (f"{NO_LEARNING}, no friction term", NO_LEARNING, FRICTION_OFF))
 
 
@@ -176,9 +176,10 @@ def frequency_change(client, log: StateLog, learning: float) -> dict[str, object
 
 
 def bandwidths(client, log: StateLog, demo: dict, seconds: float) -> list[dict[str, object]]:
-    """The closed loop's response to a SWEEP of ``seconds``, learning off, for PI, the adaptive
-    law with the feedforward, and the same without its friction term (theta0_hat sgn(xm'), a
-    square wave at the sweep's frequency that no linear response describes)."""
+    """The closed loop's response to a SWEEP of ``seconds``, learning off, for PI (the demo's
+    gains, and three times them behind a notch), the adaptive law with the feedforward, and the
+    same without its friction term (theta0_hat sgn(xm'), a square wave at the sweep's frequency
+    that no linear response describes)."""
     sweep = Waveform(*SWEEP[:-1], seconds)
     rows = []
     client.set_or_raise("/reference_generator", {**wave_parameters(sweep),
