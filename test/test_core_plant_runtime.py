@@ -217,3 +217,20 @@ def test_the_band_waveforms_take_their_parameters_as_a_combination():
     # a sine reads none of them: the same wave whatever they are
     sine = ReferenceConfig.of({"frequency_end": 3.0, "sweep_time": 0.0, "seed": 9})
     assert sine.wave == Waveform("sine", sine.amplitude, 0.0, 1.0)
+
+
+def test_the_plant_is_ready_to_step_on_a_fresh_command_or_once_none_is_coming():
+    runtime = PlantRuntime.of({"command_timeout": 0.01})
+    assert not runtime.ready_to_step  # nothing came yet
+    runtime.on_command(1.0, 0.0)
+    assert runtime.ready_to_step
+    runtime.tick(1, 0.001)
+    assert not runtime.ready_to_step  # the command was taken: the next one is awaited
+    runtime.tick(2, 0.02)  # no command for longer than the timeout: 0 V, nothing to wait for
+    assert runtime.ready_to_step
+
+
+def test_command_grace_must_leave_most_of_the_period():
+    with pytest.raises(ValueError, match="command_grace must be below half the period"):
+        PlantRuntime.of({"command_grace": 0.5e-3})
+    assert PlantRuntime.of({"command_grace": 0.0}).config.command_grace == 0.0

@@ -67,6 +67,12 @@ class PlantRuntime:
         """A command came since the last tick."""
         return self.input.fresh
 
+    @property
+    def ready_to_step(self) -> bool:
+        """Nothing to wait for at a deadline: the command came, or none has come for longer
+        than the watchdog's timeout (the stage gets 0 V; no controller is answering)."""
+        return self.input.fresh or self.input.watchdog.expired
+
     def on_command(self, value: float, now: float) -> None:
         expired = self.input.watchdog.expired
         self.input.receive(value, now)

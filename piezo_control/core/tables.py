@@ -59,6 +59,13 @@ class PlantConfig(Config):
     command_timeout: float = parameter(
         0.1, "s", "watchdog: no voltage_command for this long and the stage gets 0 V (WARN)",
         1e-3, 60.0, read_only=True)
+    # Scheduling jitter of a loaded machine delays a command past the next deadline now and
+    # then; waiting a little for it keeps the loop's one sample of delay instead of stepping
+    # on the previous command (a stale step), while the next deadline stays where it is.
+    command_grace: float = parameter(
+        0.3e-3, "s", "realtime: how long past a deadline the plant waits for the command of the"
+        " previous sample before it steps without it (stale); 0: never waits", 0.0, 1.0,
+        read_only=True)
     clock_mode: ClockMode = parameter(
         ClockMode.REALTIME, "",
         "realtime: sample on the wall clock; lockstep: publish /clock, step on each command",
@@ -88,6 +95,9 @@ class PlantConfig(Config):
         # the dataclass is frozen; a malformed schedule or perturbation is refused here
         object.__setattr__(self, "load_steps", parse_load_schedule(self.load_schedule))
         perturbations(self.perturbation)
+        if not self.command_grace < 0.5 / self.rate:
+            raise ValueError(f"command_grace must be below half the period ({0.5 / self.rate:g}"
+                             f" s), got {self.command_grace:g}")
 
     @property
     def period(self) -> float:

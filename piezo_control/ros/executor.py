@@ -75,6 +75,8 @@ class DeadlineLoop:
     skips the missed ticks instead of bursting through them; ``skipped`` counts them.
     ``precise=False`` drops the short waits before each deadline: less CPU, wake-ups up to the
     scheduler's latency late (enough for a node whose output carries its own time).
+    ``ready`` and ``grace``: at a deadline where ``ready()`` is false the loop serves callbacks
+    for up to ``grace`` seconds until it is true, then ticks (the stamp stays the deadline's).
     A thread at SCHED_FIFO (PIEZO_REALTIME=1) sleeps through the last FINE_WINDOW instead
     (clock_nanosleep, woken on time at its priority): short waits in a row would poll, taking a
     CPU from every normal process; a callback that comes meanwhile is served after the tick.
@@ -82,7 +84,7 @@ class DeadlineLoop:
 
     def __init__(
         self, node: Node, rate: float, tick: Callable[[int, int], None], max_lag: int = 10,
-        precise: bool = True,
+        precise: bool = True, ready: Callable[[], bool] | None = None, grace: float = 0.0,
     ) -> None:
         self.node = node
         self.period = 1.0 / rate
@@ -90,6 +92,8 @@ class DeadlineLoop:
         self.max_lag = max_lag
         self.fine_window = FINE_WINDOW if precise else 0.0
         self.skipped = 0
+        self.ready = ready
+        self.grace = grace
 
     def run(self, executor: Executor, stop: StopFlag) -> None:
         clock_origin_ns = self.node.get_clock().now().nanoseconds
@@ -114,8 +118,16 @@ class DeadlineLoop:
                 self.skipped += behind
                 k += behind
                 deadline = t0 + k * self.period
+            elif self.ready is not None:
+                self._wait_for_ready(executor, deadline + self.grace)
             self.tick(k, clock_origin_ns + round((deadline - t0) * 1e9))
             k += 1
+
+
+    def _wait_for_ready(self, executor: Executor, until: float) -> None:
+        """Serve callbacks until ``ready()`` or the monotonic time ``until``."""
+        while not self.ready() and (left := until - time.monotonic()) > 0.0:
+            executor.spin_once(timeout_sec=left)
 
 
 class PiezoNode(Node):

@@ -64,7 +64,9 @@ class PlantNode(PiezoNode):
             if on_request:
                 self.create_service(Trigger, "~/run_episode", self._on_run_episode)
         else:
-            self.loop = DeadlineLoop(self, config.rate, self._tick)
+            self.loop = DeadlineLoop(self, config.rate, self._tick,
+                                     ready=lambda: self.runtime.ready_to_step,
+                                     grace=config.command_grace)
         self.probe = TimingProbe(config.timing_output) if config.timing_output else None
         if self.probe is not None:
             self.loop.tick = self.probe.wrap(self.loop.tick)

@@ -1,0 +1,74 @@
+"""DeadlineLoop's wait for a late input (the plant's command_grace), with a stub node and
+executor: the order of events and the lower bounds of the waits, never an upper bound (that is
+the machine's)."""
+
+from __future__ import annotations
+
+import time
+
+from piezo_control.ros.executor import DeadlineLoop
+
+PERIOD = 0.01  # [s]
+GRACE = 0.003  # [s]
+
+
+class Clock:
+    def now(self) -> object:
+        return type("Time", (), {"nanoseconds": 0})()
+
+
+class Node:
+    def get_clock(self) -> Clock:
+        return Clock()
+
+
+class Executor:
+    """spin_once waits a little; ``events`` are (monotonic time, action) run once due."""
+
+    def __init__(self) -> None:
+        self.events: list[tuple[float, object]] = []
+
+    def spin_once(self, timeout_sec: float) -> None:
+        time.sleep(min(timeout_sec, 1e-4))
+        now = time.monotonic()
+        for event in [e for e in self.events if e[0] <= now]:
+            self.events.remove(event)
+            event[1]()
+
+
+class Stop:
+    def __init__(self) -> None:
+        self.stopped = False
+
+    def __bool__(self) -> bool:
+        return self.stopped
+
+
+def test_a_tick_waits_for_its_input_up_to_the_grace_and_keeps_its_stamp():
+    executor, stop = Executor(), Stop()
+    ready = {"value": True}
+    ticks: list[tuple[int, int, float, bool]] = []  # k, stamp, monotonic time, ready then
+    loop: DeadlineLoop
+
+    def tick(k: int, stamp_ns: int) -> None:
+        ticks.append((k, stamp_ns, time.monotonic(), ready["value"]))
+        deadline = start + (k + 1) * PERIOD
+        if k == 0:  # the input of tick 1 comes 1 ms after its deadline
+            ready["value"] = False
+            executor.events.append((deadline + 0.001, lambda: ready.update(value=True)))
+        elif k == 1:  # the input of tick 2 never comes
+            ready["value"] = False
+        elif k == 2:
+            ready["value"] = True
+        else:
+            stop.stopped = True
+
+    loop = DeadlineLoop(Node(), 1.0 / PERIOD, tick, ready=lambda: ready["value"], grace=GRACE)
+    start = time.monotonic()
+    loop.run(executor, stop)
+    assert [k for k, *_ in ticks] == [0, 1, 2, 3]
+    assert [stamp for _, stamp, *_ in ticks] == [round(k * PERIOD * 1e9) for k in range(4)]
+    late = [t - (start + k * PERIOD) for k, _, t, _ in ticks]  # the loop's t0 is >= start
+    assert ticks[1][3] and late[1] >= 0.001  # tick 1 waited for its input
+    assert not ticks[2][3] and late[2] >= GRACE  # tick 2 stepped without it after the grace
+    assert late[1] < late[2]
