@@ -21,17 +21,15 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from mcap.writer import CompressionType, Writer
 
 from piezo_control.bags.definitions import full_name, message_definition
+from piezo_control.bags.mcap_file import McapFile
 
 METADATA_FILE = "metadata.yaml"
 BAG_VERSION = 9  # the rosbag2 metadata version of Jazzy
 ROS_DISTRO = "jazzy"
 SERIALIZATION = "cdr"
 MCAP_LIBRARY = "piezo_control.bag"  # the writer's name in each file's header, as in older bags
-# The chunking is done by BagWriter (by size and by age), so mcap's own size trigger is off.
-_NO_AUTO_CHUNK = 2**62
 
 # libyaml's emitter where PyYAML has it: the same document as yaml.safe_dump (long quoted strings
 # fold at other points) in a tenth of the time; BagWriter rewrites metadata.yaml at every flush.
@@ -66,8 +64,7 @@ class BagWriter:
     """
 
     def __init__(self, path: str | os.PathLike[str], *, chunk_size: int = 256 * 1024,
-                 flush_period: float = 0.5, compression: str = "",
-                 file_name: str | None = None) -> None:
+                 flush_period: float = 0.5, file_name: str | None = None) -> None:
         self.path = Path(path)
         if self.path.exists() and any(self.path.iterdir()):
             raise FileExistsError(f"bag directory {self.path} exists and is not empty")
@@ -77,14 +74,9 @@ class BagWriter:
         self.flush_period = flush_period
         self._topics: dict[str, _Topic] = {}
         self._schemas: dict[str, int] = {}
-        self._start_ns: int | None = None
-        self._end_ns = 0
-        self._pending = 0
         self._last_flush = time.monotonic()
         self._file = open(self.path / self.file_name, "wb")  # closed by close()
-        self._mcap = Writer(self._file, chunk_size=_NO_AUTO_CHUNK,
-                            compression=CompressionType[compression.upper() or "NONE"])
-        self._mcap.start(profile="ros2", library=MCAP_LIBRARY)
+        self._mcap = McapFile(self._file, profile="ros2", library=MCAP_LIBRARY)
         self.closed = False
         self._write_metadata()  # a readable (empty) bag from the start
 
@@ -119,13 +111,9 @@ class BagWriter:
         entry = self._topics[topic]
         self._mcap.add_message(entry.channel_id, log_time_ns, data,
                                log_time_ns if publish_time_ns is None else publish_time_ns,
-                               sequence=entry.count)
+                               entry.count)
         entry.count += 1
-        if self._start_ns is None or log_time_ns < self._start_ns:
-            self._start_ns = log_time_ns
-        self._end_ns = max(self._end_ns, log_time_ns)
-        self._pending += len(data)
-        if self._pending >= self.chunk_size:
+        if len(self._mcap.chunk) >= self.chunk_size:
             self.flush()
         else:
             self.poll()
@@ -138,7 +126,7 @@ class BagWriter:
     def flush(self) -> None:
         """Write the open chunk to the file, then metadata.yaml matching the file's content."""
         self._mcap.flush()
-        self._pending = 0
+        self._file.flush()
         self._last_flush = time.monotonic()
         self._write_metadata()
 
@@ -146,6 +134,7 @@ class BagWriter:
         """Finish the MCAP file (summary, footer) and write the final metadata; the counts."""
         if not self.closed:
             self.closed = True
+            self._mcap.flush()  # the last chunk first: the metadata below covers it
             # As rosbag2's MCAP plugin: the bag's metadata also inside the MCAP file.
             self._mcap.add_metadata("rosbag2", {
                 "serialized_metadata": _yaml_text(self._metadata()["rosbag2_bagfile_information"]),
@@ -156,8 +145,8 @@ class BagWriter:
         return self.counts
 
     def _metadata(self) -> dict[str, Any]:
-        start = self._start_ns or 0
-        duration = self._end_ns - start if self._start_ns is not None else 0
+        start = self._mcap.start_ns or 0
+        duration = self._mcap.end_ns - start if self._mcap.start_ns is not None else 0
         total = sum(topic.count for topic in self._topics.values())
         return {"rosbag2_bagfile_information": {
             "version": BAG_VERSION,
