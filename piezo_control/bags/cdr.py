@@ -11,8 +11,8 @@ Plain CDR (XCDR1), as Fast DDS and Cyclone DDS send ROS 2 messages:
 
 ``Cursor`` reads a message by these rules: the ``parse_*`` functions read the loop's messages
 with it, and ``bags.layout`` walks a message of any type with it to decode whole topics at once.
-``_Template`` writes by the same rules: the ``*Writer`` classes build a message's bytes once and
-write the numbers in place for each sample.
+``_Template`` writes by the same rules: the ``*Writer`` classes lay a message out once, then pack
+each sample's numbers with its fixed bytes (names, counts, padding) in one struct call.
 
 The nodes take the per-sample topics raw and publish them as bytes, as rclpy's conversion to
 Python objects and back was most of their work at 1 kHz (docs/performance.md). A message these
@@ -175,6 +175,7 @@ class _Template:
 
     def __init__(self) -> None:
         self.buffer = bytearray(ENCAPSULATION)
+        self.fields: list[tuple[int, str]] = []  # the numbers' (offset, struct format)
 
     def room(self, size: int, align: int) -> int:
         """Room for ``size`` bytes aligned as ``Cursor.take`` steps over them; its offset."""
@@ -197,19 +198,26 @@ class _Template:
         for text in texts:
             self.string(text)
 
-    def sequence(self, fmt: str, n: int) -> tuple[int, struct.Struct]:
-        """A sequence of n primitives of format ``fmt``: its data's offset and layout."""
+    def sequence(self, fmt: str, n: int) -> None:
+        """A sequence of n primitives of format ``fmt``, written later."""
         self.count(n)
         size = SIZES[fmt]
-        return self.room(n * size, size), struct.Struct(f"<{n}{fmt}")
+        self.fields.append((self.room(n * size, size), f"{n}{fmt}"))
 
-    def time(self) -> int:
-        """Room for a Time or Duration; its offset (for ``_write_time``)."""
-        return self.room(_TIME.size, _TIME_ALIGN)
+    def time(self) -> None:
+        """A Time or Duration, written later."""
+        self.fields.append((self.room(_TIME.size, _TIME_ALIGN), _TIME_FORMAT))
 
-
-def _write_time(buffer: bytearray, offset: int, ns: int) -> None:
-    _TIME.pack_into(buffer, offset, *time_fields(ns))
+    def packer(self) -> tuple[struct.Struct, list[bytes]]:
+        """The whole message as one struct: the fixed bytes before, between and after the
+        numbers are ``s`` fields, given back to pack with the numbers between them."""
+        fmt, fixed, position = "<", [], 0
+        for offset, numbers in self.fields:
+            fixed.append(bytes(self.buffer[position:offset]))
+            fmt += f"{offset - position}s{numbers}"
+            position = offset + struct.calcsize("<" + numbers)
+        fixed.append(bytes(self.buffer[position:]))
+        return struct.Struct(f"{fmt}{len(self.buffer) - position}s"), fixed
 
 
 class JointStateWriter:
@@ -218,18 +226,17 @@ class JointStateWriter:
 
     def __init__(self, names: Sequence[str], frame_id: str = "") -> None:
         template = _Template()
-        self._stamp = template.time()
+        template.time()
         template.string(frame_id)
         template.strings(names)
-        self._position, self._positions = template.sequence(PRIMITIVES["float64"], len(names))
+        template.sequence(PRIMITIVES["float64"], len(names))
         template.count(0)  # velocity
         template.count(0)  # effort
-        self._buffer = template.buffer
+        self._struct, self._fixed = template.packer()
 
     def pack(self, stamp_ns: int, positions: Sequence[float]) -> bytes:
-        _write_time(self._buffer, self._stamp, stamp_ns)
-        self._positions.pack_into(self._buffer, self._position, *positions)
-        return bytes(self._buffer)
+        head, names, tail = self._fixed
+        return self._struct.pack(head, *time_fields(stamp_ns), names, *positions, tail)
 
 
 class TrajectoryPointWriter:
@@ -238,20 +245,19 @@ class TrajectoryPointWriter:
 
     def __init__(self, names: Sequence[str], frame_id: str = "") -> None:
         template = _Template()
-        self._stamp = template.time()
+        template.time()
         template.string(frame_id)
         template.strings(names)
         template.count(1)  # points
-        self._fields = [template.sequence(PRIMITIVES["float64"], len(names)) for _ in range(3)]
+        for _ in range(3):  # positions, velocities, accelerations
+            template.sequence(PRIMITIVES["float64"], len(names))
         template.count(0)  # effort
-        self._time_from_start = template.time()
-        self._buffer = template.buffer
+        template.time()  # time_from_start
+        self._struct, self._fixed = template.packer()
 
     def pack(self, stamp_ns: int, positions: Sequence[float], velocities: Sequence[float],
              accelerations: Sequence[float], time_from_start_ns: int) -> bytes:
-        buffer = self._buffer
-        _write_time(buffer, self._stamp, stamp_ns)
-        for (offset, layout), values in zip(self._fields, (positions, velocities, accelerations)):
-            layout.pack_into(buffer, offset, *values)
-        _write_time(buffer, self._time_from_start, time_from_start_ns)
-        return bytes(buffer)
+        head, names, between, before, effort, tail = self._fixed
+        return self._struct.pack(head, *time_fields(stamp_ns), names, *positions, between,
+                                 *velocities, before, *accelerations, effort,
+                                 *time_fields(time_from_start_ns), tail)
