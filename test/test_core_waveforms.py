@@ -193,3 +193,18 @@ def test_reference_point_extrapolation_is_the_second_order_taylor_step():
     ahead = sine.evaluate(0.3).extrapolated(4e-3)
     assert abs(ahead.position - sine.evaluate(0.304).position) < 50e-6 * (2 * math.pi) ** 3 * (
         4e-3) ** 3 / 6 * 1.01
+
+
+BAND_CASES = [Waveform("sweep", 1e-5, 0.0, 1.0, frequency_end=100.0, sweep_time=2.0),
+              Waveform("multisine", 1e-5, 0.0, 1.0, frequency_end=50.0),
+              Waveform("noise", 1e-5, 0.0, 1.0, frequency_end=50.0, seed=3)]
+
+
+@pytest.mark.parametrize("w", CASES + BAND_CASES, ids=lambda w: f"{w.kind}-{w.frequency}")
+@pytest.mark.parametrize("period", [1e-3, 1.0 / 3000.0])
+def test_samples_in_one_call_are_each_samples_evaluation_bit_for_bit(w, period):
+    """What the reference generator sends ahead in lockstep equals its point by point values."""
+    for start in (0, 123457):
+        assert w.samples(start, start + 400, period) == [
+            list(w.evaluate(k * period)) for k in range(start, start + 400)]
+    assert w.samples(5, 5, period) == []

@@ -51,6 +51,11 @@ class ReferenceRuntime:
         t = k * self.period
         return self.config.wave.evaluate(t), round(t * 1e9)
 
+    def points(self, ks: range) -> list[list[float]]:
+        """[xm, xm', xm''] of each sample of ``ks`` (consecutive), computed in one call: the
+        numbers ``point`` gives."""
+        return self.config.wave.samples(ks.start, ks.stop, self.period)
+
     def stamp_ns(self, k: int) -> int:
         """Sample k's stamp on sim time."""
         return round(k * self.period * 1e9)

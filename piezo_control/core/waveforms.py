@@ -35,6 +35,8 @@ import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+import numpy as np
+
 from piezo_sim.jit import compiled
 
 WAVEFORMS = ("sine", "square", "triangle", "step", "constant", "sweep", "multisine", "noise")
@@ -252,6 +254,16 @@ def reference_point(w: WaveShape, t: float) -> tuple[float, float, float]:
     return w.offset + a * shape, a * rate, a * curvature
 
 
+@compiled
+def reference_points(w: WaveShape, start: int, stop: int, period: float) -> np.ndarray:
+    """Rows (xm, xm', xm'') of samples k = start .. stop-1 at t_k = k period, in one call: the
+    numbers :func:`reference_point` gives at each."""
+    points = np.empty((max(stop - start, 0), 3))
+    for i in range(points.shape[0]):
+        points[i, 0], points[i, 1], points[i, 2] = reference_point(w, (start + i) * period)
+    return points
+
+
 @dataclass(frozen=True)
 class Waveform:
     """A periodic reference; ``evaluate(t)`` gives the point at time t [s] from the start."""
@@ -309,3 +321,7 @@ class Waveform:
 
     def evaluate(self, t: float) -> ReferencePoint:
         return ReferencePoint(*reference_point(self.shape, t))
+
+    def samples(self, start: int, stop: int, period: float) -> list[list[float]]:
+        """[xm, xm', xm''] of samples start .. stop-1 at t_k = k period, in one call."""
+        return reference_points(self.shape, start, stop, period).tolist()

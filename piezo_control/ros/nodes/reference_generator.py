@@ -13,6 +13,8 @@ reference_runtime) holds the waveform and decides which references to send.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import JointTrajectory
 
@@ -48,15 +50,20 @@ class ReferenceGeneratorNode(PiezoNode):
     def _on_clock(self, data: bytes | None, clock_ns: int | None = None) -> None:
         if clock_ns is None:
             clock_ns = read_raw(data, cdr.parse_clock, Clock)
-        for k in self.runtime.on_clock(clock_ns):
-            self._tick(k, self.runtime.stamp_ns(k))
+        ks = self.runtime.on_clock(clock_ns)
+        for k, point in zip(ks, self.runtime.points(ks)):
+            stamp_ns = self.runtime.stamp_ns(k)
+            self._publish(stamp_ns, point, stamp_ns)  # on sim time: evaluated at its stamp
 
     def _tick(self, k: int, stamp_ns: int) -> None:
         point, t_ns = self.runtime.point(k)
-        values = ((float(point.position),), (float(point.velocity),),
-                  (float(point.acceleration),))
-        self.publisher.publish_values((stamp_ns, self.joints, values),
-                                      lambda: self.reference_writer.pack(stamp_ns, *values, t_ns))
+        self._publish(stamp_ns, point, t_ns)
+
+    def _publish(self, stamp_ns: int, point: Sequence[float], t_ns: int) -> None:
+        """The reference xm, xm', xm'' = ``point`` stamped ``stamp_ns``, evaluated at ``t_ns``."""
+        values = ((float(point[0]),), (float(point[1]),), (float(point[2]),))
+        self.publisher.publish_values((stamp_ns, self.joints, values), self.reference_writer.pack,
+                                      stamp_ns, *values, t_ns)
 
 
 def main(args: list[str] | None = None) -> int:
