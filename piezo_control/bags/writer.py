@@ -63,7 +63,7 @@ class BagWriter:
     each flush, so a killed writer leaves a bag that is readable up to the last flush.
     """
 
-    def __init__(self, path: str | os.PathLike[str], *, chunk_size: int = 256 * 1024,
+    def __init__(self, path: str | os.PathLike[str], *, chunk_size: int = 1024 * 1024,
                  flush_period: float = 0.5, file_name: str | None = None) -> None:
         self.path = Path(path)
         if self.path.exists() and any(self.path.iterdir()):
@@ -113,10 +113,9 @@ class BagWriter:
                                log_time_ns if publish_time_ns is None else publish_time_ns,
                                entry.count)
         entry.count += 1
-        if len(self._mcap.chunk) >= self.chunk_size:
+        if (len(self._mcap.chunk) >= self.chunk_size
+                or time.monotonic() - self._last_flush >= self.flush_period):
             self.flush()
-        else:
-            self.poll()
 
     def poll(self) -> None:
         """Flush if the open chunk is older than flush_period (call it when idle, too)."""

@@ -7,9 +7,10 @@ to DDS. In a composition (nodes/loop.py) a publication of a composed topic first
 subscription of the process on that topic directly, in the order published, and then goes to
 DDS only if a subscriber outside the process listens: the in-process subscriptions hold no DDS
 reader, so a topic nobody outside hears costs no DDS publish. A node publishing with
-``publish_values`` hands the readers the values it packs (those the topic's parser reads from
-the bytes, to the bit), so no reader of the process parses what a node of the process packed,
-and the bytes are packed only for the readers needing them (a recorder) and for DDS. The graph
+``publish_values(values, pack, *args)`` hands the readers the values ``pack(*args)`` packs
+(those the topic's parser reads from the bytes, to the bit), so no reader of the process parses
+what a node of the process packed, and the bytes are packed only for the readers needing them (a
+recorder) and for DDS. The graph
 counts the nodes look at (``get_subscription_count``, ``get_publisher_count``) include the
 in-process ends.
 
@@ -44,7 +45,7 @@ class Publishing(Protocol):
 
     def publish(self, msg: Any) -> None: ...
 
-    def publish_values(self, values: Any, pack: Callable[[], bytes]) -> None: ...
+    def publish_values(self, values: Any, pack: Callable[..., bytes], *args: Any) -> None: ...
 
     def get_subscription_count(self) -> int: ...
 
@@ -91,8 +92,8 @@ class DdsPublisher:
     def publish(self, msg: Any) -> None:
         self.publisher.publish(msg)
 
-    def publish_values(self, values: Any, pack: Callable[[], bytes]) -> None:
-        self.publisher.publish(pack())
+    def publish_values(self, values: Any, pack: Callable[..., bytes], *args: Any) -> None:
+        self.publisher.publish(pack(*args))
 
     def __getattr__(self, name: str) -> Any:  # get_subscription_count, topic_name, ...
         return getattr(self.publisher, name)
@@ -115,11 +116,11 @@ class InProcessPublisher:
         if self._heard_outside():
             self.publisher.publish(data)
 
-    def publish_values(self, values: Any, pack: Callable[[], bytes]) -> None:
-        """``values`` as the topic's parser reads them from ``pack()``'s bytes, which are made
-        only if a reader of the process or a subscriber outside needs them."""
+    def publish_values(self, values: Any, pack: Callable[..., bytes], *args: Any) -> None:
+        """``values`` as the topic's parser reads them from ``pack(*args)``'s bytes, which are
+        made only if a reader of the process or a subscriber outside needs them."""
         outside = self._heard_outside()
-        data = pack() if outside or self.byte_readers else None
+        data = pack(*args) if outside or self.byte_readers else None
         for reader in self.readers:
             reader(data, values)
         if outside:

@@ -130,12 +130,11 @@ class ControllerNode(PiezoNode):
         if output is not None:
             stamp_ns, command, state = output
             self._publish_command(command)
-            self.state_publisher.publish_values(
-                None, lambda: self.state_writer.pack(stamp_ns, state))
+            self.state_publisher.publish_values(None, self.state_writer.pack, stamp_ns, state)
 
     def _publish_command(self, command: float) -> None:
         command = float(command)
-        self.command_publisher.publish_values(command, lambda: cdr.pack_float64(command))
+        self.command_publisher.publish_values(command, cdr.pack_float64, command)
 
     def _check_watchdog(self) -> None:
         command = self.runtime.check_watchdog()

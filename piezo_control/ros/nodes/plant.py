@@ -128,9 +128,8 @@ class PlantNode(PiezoNode):
 
     def _tick(self, k: int, stamp_ns: int) -> None:
         positions = (float(self.runtime.tick(k, time.monotonic())),)
-        self.publisher.publish_values(
-            (stamp_ns, self.joints, positions),
-            lambda: self.displacement_writer.pack(stamp_ns, positions))
+        self.publisher.publish_values((stamp_ns, self.joints, positions),
+                                      self.displacement_writer.pack, stamp_ns, positions)
 
 
 def main(args: list[str] | None = None) -> int:
