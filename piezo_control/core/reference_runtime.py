@@ -15,6 +15,8 @@ from piezo_control.core.safety import Log
 from piezo_control.core.tables import ReferenceConfig
 from piezo_control.core.waveforms import ReferencePoint
 
+AHEAD = 1000  # [samples] computed at once under sim time, where /clock asks for a few at a time
+
 
 class ReferenceRuntime:
     """``point(k)`` is reference k; ``on_clock`` says which ones a /clock tick answers: those up
@@ -31,6 +33,8 @@ class ReferenceRuntime:
         self.lookahead = lookahead
         self.published_k = -1  # the last sample whose reference is out
         self.clock_k = -1  # the sample of the last /clock
+        self._ahead: list[list[float]] = []  # points of samples _ahead_k, _ahead_k + 1, ...
+        self._ahead_k = 0
 
     def configure(self, changes: Mapping[str, Any]) -> None:
         """One parameter set, all or nothing: ValueError says why it is refused (a combination
@@ -38,6 +42,7 @@ class ReferenceRuntime:
         wave = self.config.wave
         self.config = self.config.with_changes(changes)
         if self.config.wave != wave:
+            self._ahead = []  # computed with the old waveform
             self.log(logging.INFO, self.describe())
 
     def describe(self) -> str:
@@ -52,9 +57,14 @@ class ReferenceRuntime:
         return self.config.wave.evaluate(t), round(t * 1e9)
 
     def points(self, ks: range) -> list[list[float]]:
-        """[xm, xm', xm''] of each sample of ``ks`` (consecutive), computed in one call: the
-        numbers ``point`` gives."""
-        return self.config.wave.samples(ks.start, ks.stop, self.period)
+        """[xm, xm', xm''] of each sample of ``ks`` (consecutive): the numbers ``point`` gives,
+        computed AHEAD samples at a time in one compiled call."""
+        offset = ks.start - self._ahead_k
+        if offset < 0 or offset + len(ks) > len(self._ahead):
+            self._ahead_k, offset = ks.start, 0
+            self._ahead = self.config.wave.samples(ks.start, ks.start + max(len(ks), AHEAD),
+                                                   self.period)
+        return self._ahead[offset:offset + len(ks)]
 
     def stamp_ns(self, k: int) -> int:
         """Sample k's stamp on sim time."""
