@@ -35,6 +35,9 @@ class ReferenceRuntime:
         self.clock_k = -1  # the sample of the last /clock
         self._ahead: list[list[float]] = []  # points of samples _ahead_k, _ahead_k + 1, ...
         self._ahead_k = 0
+        # Load both ways' compiled code now: the first reference must not wait for it.
+        self.point(0)
+        config.wave.samples(0, 1, self.period)
 
     def configure(self, changes: Mapping[str, Any]) -> None:
         """One parameter set, all or nothing: ValueError says why it is refused (a combination
