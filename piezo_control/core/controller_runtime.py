@@ -72,12 +72,14 @@ class ReferenceBuffer:
 
     def __init__(self, depth: int = STREAM_DEPTH) -> None:
         self._items: deque[tuple[int, Point]] = deque(maxlen=depth)
+        self._newest_ns: float = -math.inf  # the stamp of the last one added
 
     def add(self, stamp_ns: int, point: Point) -> None:
         self._items.append((stamp_ns, point))
+        self._newest_ns = stamp_ns
 
     def ready(self, stamp_ns: int) -> bool:
-        return bool(self._items) and self._items[-1][0] >= stamp_ns
+        return self._newest_ns >= stamp_ns
 
     def take(self, stamp_ns: int) -> tuple[Point, float]:
         """(the latest reference at or before ``stamp_ns``, the seconds from it to the stamp)."""
@@ -98,13 +100,12 @@ def joint_reference(names: Sequence[str], point: Sequence[Sequence[float]],
     positions, velocities, accelerations = point
     if len(positions) <= index:
         return None
-    reference = (float(positions[index]), _component(velocities, index),
-                 _component(accelerations, index))
-    return reference if all(map(math.isfinite, reference)) else None
-
-
-def _component(values: Sequence[float], index: int) -> float:
-    return float(values[index]) if len(values) > index else 0.0
+    xm = float(positions[index])
+    velocity = float(velocities[index]) if len(velocities) > index else 0.0
+    acceleration = float(accelerations[index]) if len(accelerations) > index else 0.0
+    if math.isfinite(xm) and math.isfinite(velocity) and math.isfinite(acceleration):
+        return xm, velocity, acceleration
+    return None
 
 
 class ControllerRuntime:

@@ -157,10 +157,11 @@ class LockstepLoop:
         serve = start + SERVE_EVERY
         try:
             while not stop:
-                if k > 0 and self.answered() and time.monotonic() >= serve:
-                    self._serve(executor)
-                    serve = time.monotonic() + SERVE_EVERY
-                if k > 0 and not self._wait_for_answer(executor, stop, k == 1):
+                if k > 0 and self.answered():  # composed: the answer came within the tick
+                    if time.monotonic() >= serve:
+                        self._serve(executor)
+                        serve = time.monotonic() + SERVE_EVERY
+                elif k > 0 and not self._wait_for_answer(executor, stop, k == 1):
                     if stop:
                         return
                     self._timed_out(k)
