@@ -194,15 +194,15 @@ def test_the_references_a_clock_asks_for_are_their_points_and_follow_a_waveform_
     refs = ReferenceRuntime(ReferenceConfig.of({"waveform": "triangle"}), lookahead=20)
     ms = 1_000_000
 
-    def expected(ks: range) -> list[list[float]]:
-        return [list(refs.point(k)[0]) for k in ks]
+    def expected(ks: range) -> list[tuple[int, float, float, float]]:
+        return [(refs.stamp_ns(k), *refs.point(k)[0]) for k in ks]
 
     for clock_ns in (0, 10 * ms, 10 * ms, 990 * ms, 1000 * ms, 0):  # on, again, past AHEAD, back
         ks = refs.on_clock(clock_ns)
         assert refs.points(ks) == expected(ks)
     refs.configure({"amplitude": 3e-6})  # mid-episode: the next answer has the new waveform
     ks = refs.on_clock(10 * ms)
-    assert refs.points(ks) == expected(ks) and refs.points(ks)[0][0] != 0.0
+    assert refs.points(ks) == expected(ks) and refs.points(ks)[0][1] != 0.0
 
 
 def test_a_waveform_change_no_waveform_takes_is_refused():

@@ -16,6 +16,7 @@ from piezo_control.core.tables import ReferenceConfig
 from piezo_control.core.waveforms import ReferencePoint
 
 AHEAD = 1000  # [samples] computed at once under sim time, where /clock asks for a few at a time
+Stamped = tuple[int, float, float, float]  # stamp [ns], xm [m], xm' [m/s], xm'' [m/s^2]
 
 
 class ReferenceRuntime:
@@ -33,7 +34,7 @@ class ReferenceRuntime:
         self.lookahead = lookahead
         self.published_k = -1  # the last sample whose reference is out
         self.clock_k = -1  # the sample of the last /clock
-        self._ahead: list[list[float]] = []  # points of samples _ahead_k, _ahead_k + 1, ...
+        self._ahead: list[Stamped] = []  # samples _ahead_k, _ahead_k + 1, ...
         self._ahead_k = 0
         # Load both ways' compiled code now: the first reference must not wait for it.
         self.point(0)
@@ -59,14 +60,16 @@ class ReferenceRuntime:
         t = k * self.period
         return self.config.wave.evaluate(t), round(t * 1e9)
 
-    def points(self, ks: range) -> list[list[float]]:
-        """[xm, xm', xm''] of each sample of ``ks`` (consecutive): the numbers ``point`` gives,
-        computed AHEAD samples at a time in one compiled call."""
+    def points(self, ks: range) -> list[Stamped]:
+        """(stamp [ns], xm, xm', xm'') of each sample of ``ks`` (consecutive) on sim time: the
+        numbers ``stamp_ns`` and ``point`` give, computed AHEAD samples at a time, the points in
+        one compiled call."""
         offset = ks.start - self._ahead_k
         if offset < 0 or offset + len(ks) > len(self._ahead):
             self._ahead_k, offset = ks.start, 0
-            self._ahead = self.config.wave.samples(ks.start, ks.start + max(len(ks), AHEAD),
-                                                   self.period)
+            ahead = range(ks.start, ks.start + max(len(ks), AHEAD))
+            self._ahead = [(self.stamp_ns(k), *point) for k, point in zip(
+                ahead, self.config.wave.samples(ahead.start, ahead.stop, self.period))]
         return self._ahead[offset:offset + len(ks)]
 
     def stamp_ns(self, k: int) -> int:

@@ -13,8 +13,6 @@ reference_runtime) holds the waveform and decides which references to send.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import JointTrajectory
 
@@ -50,18 +48,18 @@ class ReferenceGeneratorNode(PiezoNode):
     def _on_clock(self, data: bytes | None, clock_ns: int | None = None) -> None:
         if clock_ns is None:
             clock_ns = read_raw(data, cdr.parse_clock, Clock)
-        ks = self.runtime.on_clock(clock_ns)
-        for k, point in zip(ks, self.runtime.points(ks)):
-            stamp_ns = self.runtime.stamp_ns(k)
-            self._publish(stamp_ns, point, stamp_ns)  # on sim time: evaluated at its stamp
+        for stamp_ns, xm, velocity, acceleration in self.runtime.points(
+                self.runtime.on_clock(clock_ns)):
+            self._publish(stamp_ns, xm, velocity, acceleration, stamp_ns)  # evaluated at its stamp
 
     def _tick(self, k: int, stamp_ns: int) -> None:
         point, t_ns = self.runtime.point(k)
-        self._publish(stamp_ns, point, t_ns)
+        self._publish(stamp_ns, *point, t_ns)
 
-    def _publish(self, stamp_ns: int, point: Sequence[float], t_ns: int) -> None:
-        """The reference xm, xm', xm'' = ``point`` stamped ``stamp_ns``, evaluated at ``t_ns``."""
-        values = ((float(point[0]),), (float(point[1]),), (float(point[2]),))
+    def _publish(self, stamp_ns: int, xm: float, velocity: float, acceleration: float,
+                 t_ns: int) -> None:
+        """The reference xm, xm', xm'' stamped ``stamp_ns``, evaluated at ``t_ns``."""
+        values = ((xm,), (velocity,), (acceleration,))  # floats: compiled code's results
         self.publisher.publish_values((stamp_ns, self.joints, values), self.reference_writer.pack,
                                       stamp_ns, *values, t_ns)
 
