@@ -177,6 +177,34 @@ def test_metadata_yaml_holds_the_writers_metadata(tmp_path):
         writer._metadata())
 
 
+def test_the_mcap_file_passes_mcaps_checks_with_every_message_indexed(tmp_path):
+    """Chunks flushed by size, two channels interleaved: mcap's reader checks every CRC, finds
+    each message through the chunk and message indexes, and the summary counts them."""
+    from mcap.reader import make_reader
+    from mcap.stream_reader import StreamReader
+
+    written = []
+    with BagWriter(tmp_path / "bag", chunk_size=2000, flush_period=float("inf")) as writer:
+        writer.add_topic("/a", "sensor_msgs/msg/JointState")
+        writer.add_topic("/b", "std_msgs/msg/Float64")
+        for k in range(300):
+            topic, data = ("/a", joint_state(["stage"], [float(k)], sec=k)) if k % 3 else (
+                "/b", bytes(4) + float(k).hex().encode()[:8])
+            writer.write(topic, data, 1000 + k, 2000 + k)
+            written.append((topic, 1000 + k, 2000 + k, data))
+    with open(tmp_path / "bag" / "bag_0.mcap", "rb") as stream:
+        assert sum(1 for _ in StreamReader(stream, validate_crcs=True).records) > 300
+        stream.seek(0)
+        mcap = make_reader(stream, validate_crcs=True)
+        assert [(channel.topic, message.log_time, message.publish_time, message.data)
+                for _, channel, message in mcap.iter_messages()] == written
+        summary = mcap.get_summary()
+    assert summary.statistics.message_count == 300 and len(summary.chunk_indexes) > 10
+    assert summary.statistics.channel_message_counts == {1: 200, 2: 100}
+    assert (summary.statistics.message_start_time, summary.statistics.message_end_time) == (
+        1000, 1299)
+
+
 def test_a_killed_writers_bag_reads_to_its_last_flush_and_piezo_bag_repair_completes_it(
         tmp_path, capsys):
     bag, killed = tmp_path / "bag", tmp_path / "killed"

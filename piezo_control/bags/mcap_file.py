@@ -3,9 +3,10 @@ summary), but with each message packed straight into the open chunk: one struct 
 copy of its bytes, where the Writer builds a record object and writes it field by field (most
 of a recorder's time per message at 1 kHz).
 
-The rare records (header, schemas, channels, chunks, indexes, statistics, metadata, footer) are
-mcap's own record classes; only the Message and MessageIndex records are packed here, by the
-MCAP specification (https://mcap.dev/spec): opcode uint8, length uint64, then the fields.
+The rare records (header, schemas, channels, chunk indexes, statistics, metadata, footer) are
+mcap's own record classes; the Message, Chunk and MessageIndex records are packed here, by the
+MCAP specification (https://mcap.dev/spec): opcode uint8, length uint64, then the fields; a
+chunk goes to the file without a copy.
 """
 
 from __future__ import annotations
@@ -19,7 +20,6 @@ from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
 from mcap.records import (
     Channel,
-    Chunk,
     ChunkIndex,
     DataEnd,
     Footer,
@@ -38,6 +38,10 @@ _MESSAGE = struct.Struct("<BQHIQQ")
 _MESSAGE_FIELDS = _MESSAGE.size - 9  # the length counts what follows opcode and length
 # MessageIndex: opcode, length, channel_id uint16, byte length of its (log_time, offset) pairs.
 _MESSAGE_INDEX = struct.Struct("<BQHI")
+# Chunk, uncompressed: opcode, length, message_start_time, message_end_time, uncompressed_size
+# uint64, uncompressed_crc uint32, compression '' (its length uint32), the records' byte length
+# uint64; the records follow.
+_CHUNK = struct.Struct("<BQQQQIIQ")
 _FOOTER_PREFIX = struct.Struct("<BQQQ")  # what the footer's CRC covers besides the summary
 
 
@@ -97,26 +101,26 @@ class McapFile:
             return
         times = [t for pairs in indexes.values() for t in pairs[::2]]
         start, end = min(times), max(times)
-        data = bytes(self.chunk)
+        data, size = self.chunk, len(self.chunk)
         offset = self.stream.tell()
-        chunk = _record(Chunk(compression="", data=data, message_start_time=start,
-                              message_end_time=end, uncompressed_crc=zlib.crc32(data),
-                              uncompressed_size=len(data)))
-        index_start = offset + len(chunk)
-        records, offsets = [chunk], {}
+        self.stream.write(_CHUNK.pack(Opcode.CHUNK, _CHUNK.size - 9 + size, start, end, size,
+                                      zlib.crc32(data), 0, size))
+        self.stream.write(data)
+        chunk_length = _CHUNK.size + size
+        index, offsets = bytearray(), {}
         for channel, pairs in indexes.items():
-            offsets[channel] = index_start + sum(map(len, records[1:]))
-            records.append(_MESSAGE_INDEX.pack(Opcode.MESSAGE_INDEX, 6 + 8 * len(pairs), channel,
-                                               8 * len(pairs)) + struct.pack(f"<{len(pairs)}Q",
-                                                                             *pairs))
+            offsets[channel] = offset + chunk_length + len(index)
+            index += _MESSAGE_INDEX.pack(Opcode.MESSAGE_INDEX, 6 + 8 * len(pairs), channel,
+                                         8 * len(pairs))
+            index += struct.pack(f"<{len(pairs)}Q", *pairs)
             self.counts[channel] += len(pairs) // 2
             pairs.clear()
-        self.stream.write(b"".join(records))
+        self.stream.write(index)
         self.chunk_indexes.append(ChunkIndex(
             message_start_time=start, message_end_time=end, chunk_start_offset=offset,
-            chunk_length=len(chunk), message_index_offsets=offsets,
-            message_index_length=sum(map(len, records[1:])), compression="",
-            compressed_size=len(data), uncompressed_size=len(data)))
+            chunk_length=chunk_length, message_index_offsets=offsets,
+            message_index_length=len(index), compression="", compressed_size=size,
+            uncompressed_size=size))
         self.start_ns = start if self.start_ns is None else min(self.start_ns, start)
         self.end_ns = max(self.end_ns, end)
         self.chunk.clear()
