@@ -35,6 +35,7 @@ from mcap.writer import MCAP0_MAGIC
 
 # Message: opcode, length, channel_id uint16, sequence uint32, log_time, publish_time uint64.
 _MESSAGE = struct.Struct("<BQHIQQ")
+_MESSAGE_OPCODE = int(Opcode.MESSAGE)  # an int: struct converts an IntEnum member slowly
 _MESSAGE_FIELDS = _MESSAGE.size - 9  # the length counts what follows opcode and length
 # MessageIndex: opcode, length, channel_id uint16, byte length of its (log_time, offset) pairs.
 _MESSAGE_INDEX = struct.Struct("<BQHI")
@@ -90,7 +91,7 @@ class McapFile:
                     sequence: int) -> None:
         chunk = self.chunk
         self.indexes[channel_id] += (log_time, len(chunk))
-        chunk += _MESSAGE.pack(Opcode.MESSAGE, _MESSAGE_FIELDS + len(data), channel_id,
+        chunk += _MESSAGE.pack(_MESSAGE_OPCODE, _MESSAGE_FIELDS + len(data), channel_id,
                                sequence, log_time, publish_time)
         chunk += data
 
