@@ -191,7 +191,8 @@ def test_each_reference_is_the_waveform_at_its_sample_time():
 
 
 def test_the_references_a_clock_asks_for_are_their_points_and_follow_a_waveform_change():
-    refs = ReferenceRuntime(ReferenceConfig.of({"waveform": "triangle"}), lookahead=20)
+    refs = ReferenceRuntime(ReferenceConfig.of({"waveform": "triangle", "rate": 3000.0}),
+                            lookahead=20)
     ms = 1_000_000
 
     def expected(ks: range) -> list[tuple[int, float, float, float]]:

@@ -128,6 +128,7 @@ class ControllerRuntime:
         self.listening = listening
         self.log = log
         self.joint = config.joint  # read-only
+        self.period = config.period  # [s] read-only
         # In lockstep the plant's links match first: its commands are heard from the start.
         self.heard = sim_time
         self.generator: dict[str, Any] = {}  # the reference generator's parameters known
@@ -278,7 +279,7 @@ class ControllerRuntime:
             self.resuming = False
         if self.stepped_ns is not None:  # a gap dt does not cover: the learning keeps its phase
             missed = (stamp_ns - self.stepped_ns) * 1e-9 - dt
-            if missed > 0.5 * self.config.period:
+            if missed > 0.5 * self.period:
                 self.law.skip(missed)
         self.stepped_ns = stamp_ns
         self.samples += 1

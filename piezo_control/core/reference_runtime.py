@@ -11,6 +11,8 @@ import logging
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
+
 from piezo_control.core.safety import Log
 from piezo_control.core.tables import ReferenceConfig
 from piezo_control.core.waveforms import ReferencePoint
@@ -67,9 +69,11 @@ class ReferenceRuntime:
         offset = ks.start - self._ahead_k
         if offset < 0 or offset + len(ks) > len(self._ahead):
             self._ahead_k, offset = ks.start, 0
-            ahead = range(ks.start, ks.start + max(len(ks), AHEAD))
-            self._ahead = [(self.stamp_ns(k), *point) for k, point in zip(
-                ahead, self.config.wave.samples(ahead.start, ahead.stop, self.period))]
+            stop = ks.start + max(len(ks), AHEAD)
+            # stamp_ns's round(k * period * 1e9): the same products, rounded half to even
+            stamps = np.rint(np.arange(ks.start, stop) * self.period * 1e9).astype(np.int64)
+            self._ahead = [(stamp, *point) for stamp, point in zip(
+                stamps.tolist(), self.config.wave.samples(ks.start, stop, self.period))]
         return self._ahead[offset:offset + len(ks)]
 
     def stamp_ns(self, k: int) -> int:
