@@ -2,7 +2,8 @@
 
 The topic is absolute, as diagnostic_updater and diagnostic_aggregator expect; each status is
 named by the node's fully qualified name (``/controller``, ``/y/plant``), so two axes stay
-apart. The content comes from a ``safety.Report``.
+apart. The content comes from a ``safety.Report``. A status nobody subscribes to is not sent
+(the topic is volatile: a subscriber that joins gets the next one either way).
 """
 
 from __future__ import annotations
@@ -27,7 +28,9 @@ class DiagnosticsPublisher:
         self.timer = node.create_timer(PERIOD, self.publish)
 
     def publish(self) -> None:
-        report = self.report()
+        report = self.report()  # a new report period, heard or not
+        if self.publisher.get_subscription_count() == 0:
+            return  # nobody would receive it: the message costs 85 us to build and send
         status = DiagnosticStatus(
             level=bytes([report.level]), name=self.node.get_fully_qualified_name(),
             message=report.message, hardware_id=self.hardware_id,
