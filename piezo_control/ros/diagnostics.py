@@ -30,7 +30,7 @@ class DiagnosticsPublisher:
     def publish(self) -> None:
         report = self.report()  # a new report period, heard or not
         if self.publisher.get_subscription_count() == 0:
-            return  # nobody would receive it: the message costs 85 us to build and send
+            return  # nobody would receive it: building and sending it is a status's cost
         status = DiagnosticStatus(
             level=bytes([report.level]), name=self.node.get_fully_qualified_name(),
             message=report.message, hardware_id=self.hardware_id,

@@ -10,9 +10,8 @@ reader, so a topic nobody outside hears costs no DDS publish. A node publishing 
 ``publish_values(values, pack, *args)`` hands the readers the values ``pack(*args)`` packs
 (those the topic's parser reads from the bytes, to the bit), so no reader of the process parses
 what a node of the process packed, and the bytes are packed only for the readers needing them (a
-recorder) and for DDS. The graph
-counts the nodes look at (``get_subscription_count``, ``get_publisher_count``) include the
-in-process ends.
+recorder) and for DDS. The graph counts the nodes look at (``get_subscription_count``,
+``get_publisher_count``) include the in-process ends.
 
 A publication runs its readers within the call: the plant's tick publishes a sample, the
 controller answers inside it, and the plant's command callback runs inside that. Passive readers
