@@ -11,9 +11,14 @@ import logging
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
+
 from piezo_control.core.safety import Log
 from piezo_control.core.tables import ReferenceConfig
 from piezo_control.core.waveforms import ReferencePoint
+
+AHEAD = 1000  # [samples] computed at once under sim time, where /clock asks for a few at a time
+Stamped = tuple[int, float, float, float]  # stamp [ns], xm [m], xm' [m/s], xm'' [m/s^2]
 
 
 class ReferenceRuntime:
@@ -31,6 +36,11 @@ class ReferenceRuntime:
         self.lookahead = lookahead
         self.published_k = -1  # the last sample whose reference is out
         self.clock_k = -1  # the sample of the last /clock
+        self._ahead: list[Stamped] = []  # samples _ahead_k, _ahead_k + 1, ...
+        self._ahead_k = 0
+        # Load both ways' compiled code now: the first reference must not wait for it.
+        self.point(0)
+        config.wave.samples(0, 1, self.period)
 
     def configure(self, changes: Mapping[str, Any]) -> None:
         """One parameter set, all or nothing: ValueError says why it is refused (a combination
@@ -38,6 +48,7 @@ class ReferenceRuntime:
         wave = self.config.wave
         self.config = self.config.with_changes(changes)
         if self.config.wave != wave:
+            self._ahead = []  # computed with the old waveform
             self.log(logging.INFO, self.describe())
 
     def describe(self) -> str:
@@ -50,6 +61,20 @@ class ReferenceRuntime:
         """(xm, xm', xm'') of sample k, and its instant t_k [ns] (time_from_start)."""
         t = k * self.period
         return self.config.wave.evaluate(t), round(t * 1e9)
+
+    def points(self, ks: range) -> list[Stamped]:
+        """(stamp [ns], xm, xm', xm'') of each sample of ``ks`` (consecutive) on sim time: the
+        numbers ``stamp_ns`` and ``point`` give, computed AHEAD samples at a time, the points in
+        one compiled call."""
+        offset = ks.start - self._ahead_k
+        if offset < 0 or offset + len(ks) > len(self._ahead):
+            self._ahead_k, offset = ks.start, 0
+            stop = ks.start + max(len(ks), AHEAD)
+            # stamp_ns's round(k * period * 1e9): the same products, rounded half to even
+            stamps = np.rint(np.arange(ks.start, stop) * self.period * 1e9).astype(np.int64)
+            self._ahead = [(stamp, *point) for stamp, point in zip(
+                stamps.tolist(), self.config.wave.samples(ks.start, stop, self.period))]
+        return self._ahead[offset:offset + len(ks)]
 
     def stamp_ns(self, k: int) -> int:
         """Sample k's stamp on sim time."""

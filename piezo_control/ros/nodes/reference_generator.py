@@ -48,15 +48,20 @@ class ReferenceGeneratorNode(PiezoNode):
     def _on_clock(self, data: bytes | None, clock_ns: int | None = None) -> None:
         if clock_ns is None:
             clock_ns = read_raw(data, cdr.parse_clock, Clock)
-        for k in self.runtime.on_clock(clock_ns):
-            self._tick(k, self.runtime.stamp_ns(k))
+        for stamp_ns, xm, velocity, acceleration in self.runtime.points(
+                self.runtime.on_clock(clock_ns)):
+            self._publish(stamp_ns, xm, velocity, acceleration, stamp_ns)  # evaluated at its stamp
 
     def _tick(self, k: int, stamp_ns: int) -> None:
         point, t_ns = self.runtime.point(k)
-        values = ((float(point.position),), (float(point.velocity),),
-                  (float(point.acceleration),))
-        self.publisher.publish_values((stamp_ns, self.joints, values),
-                                      lambda: self.reference_writer.pack(stamp_ns, *values, t_ns))
+        self._publish(stamp_ns, *point, t_ns)
+
+    def _publish(self, stamp_ns: int, xm: float, velocity: float, acceleration: float,
+                 t_ns: int) -> None:
+        """The reference xm, xm', xm'' stamped ``stamp_ns``, evaluated at ``t_ns``."""
+        values = ((xm,), (velocity,), (acceleration,))  # floats: compiled code's results
+        self.publisher.publish_values((stamp_ns, self.joints, values), self.reference_writer.pack,
+                                      stamp_ns, *values, t_ns)
 
 
 def main(args: list[str] | None = None) -> int:
