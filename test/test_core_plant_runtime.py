@@ -206,6 +206,25 @@ def test_the_references_a_clock_asks_for_are_their_points_and_follow_a_waveform_
     assert refs.points(ks) == expected(ks) and refs.points(ks)[0][1] != 0.0
 
 
+def test_a_change_of_frequency_keeps_the_phase_and_a_new_episode_starts_from_zero():
+    refs = ReferenceRuntime(ReferenceConfig.of({"amplitude": 10e-6}), lookahead=5)  # 1 Hz sine
+    crest = refs.point(250)[0]  # a quarter period in
+    refs.configure({"frequency": 2.0})
+    after = refs.point(251)[0]
+    # From the crest on at 2 Hz: no jump (from t = 0.251 s at 2 Hz it would be about -0.1 um)
+    assert crest.position == pytest.approx(10e-6)
+    assert after.position == pytest.approx(10e-6 * math.cos(2 * math.pi * 2.0 * 1e-3), rel=1e-9)
+    assert after.velocity < 0.0
+    assert refs.point(251 + 500)[0].position == pytest.approx(after.position, rel=1e-9)
+    refs.configure({"amplitude": 5e-6})  # not the frequency: the phase stays as it is
+    assert refs.point(251)[0].position == pytest.approx(0.5 * after.position, rel=1e-9)
+    # Under sim time a /clock back at 0 is a new episode: the waveform from t = 0 again
+    refs.on_clock(5_000_000)
+    ks = refs.on_clock(0)
+    assert [list(point[1:]) for point in refs.points(ks)] == Waveform(
+        "sine", 5e-6, 0.0, 2.0).samples(0, len(ks), 1e-3)
+
+
 def test_a_waveform_change_no_waveform_takes_is_refused():
     refs = ReferenceRuntime(ReferenceConfig.of({"waveform": "square"}))
     before = refs.config

@@ -2,7 +2,10 @@
 and, under sim time, which references each /clock tick asks for.
 
 The waveform's time is the sample time t_k = k T (T = 1 / rate) from node start, never
-restarted in real time, so a live change of the waveform keeps the phase continuous.
+restarted in real time, less a shift: a live change of a sine's, square's or triangle's
+frequency moves the shift so that the phase at the latest sample stays (xm does not jump; a
+change of amplitude or offset moves it, as asked). A new lockstep episode starts from shift 0,
+as the offline core does.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ from piezo_control.core.tables import ReferenceConfig
 from piezo_control.core.waveforms import ReferencePoint
 
 AHEAD = 1000  # [samples] computed at once under sim time, where /clock asks for a few at a time
+PHASED = ("sine", "square", "triangle")  # waveforms whose phase a change of frequency keeps
 Stamped = tuple[int, float, float, float]  # stamp [ns], xm [m], xm' [m/s], xm'' [m/s^2]
 
 
@@ -38,6 +42,8 @@ class ReferenceRuntime:
         self.clock_k = -1  # the sample of the last /clock
         self._ahead: list[Stamped] = []  # samples _ahead_k, _ahead_k + 1, ...
         self._ahead_k = 0
+        self.shift = 0.0  # [s] the waveform's time is k T - shift
+        self.latest_k = 0  # the latest sample evaluated
         # Load both ways' compiled code now: the first reference must not wait for it.
         self.point(0)
         config.wave.samples(0, 1, self.period)
@@ -47,7 +53,12 @@ class ReferenceRuntime:
         no waveform takes too, e.g. edge_time against half the period)."""
         wave = self.config.wave
         self.config = self.config.with_changes(changes)
-        if self.config.wave != wave:
+        new = self.config.wave
+        if new != wave:
+            if wave.kind in PHASED and new.kind in PHASED and new.frequency != wave.frequency:
+                t = self.latest_k * self.period
+                phase = (wave.frequency * (t - self.shift)) % 1.0
+                self.shift = t - phase / new.frequency
             self._ahead = []  # computed with the old waveform
             self.log(logging.INFO, self.describe())
 
@@ -60,7 +71,8 @@ class ReferenceRuntime:
     def point(self, k: int) -> tuple[ReferencePoint, int]:
         """(xm, xm', xm'') of sample k, and its instant t_k [ns] (time_from_start)."""
         t = k * self.period
-        return self.config.wave.evaluate(t), round(t * 1e9)
+        self.latest_k = k
+        return self.config.wave.evaluate(t - self.shift), round(t * 1e9)
 
     def points(self, ks: range) -> list[Stamped]:
         """(stamp [ns], xm, xm', xm'') of each sample of ``ks`` (consecutive) on sim time: the
@@ -73,7 +85,9 @@ class ReferenceRuntime:
             # stamp_ns's round(k * period * 1e9): the same products, rounded half to even
             stamps = np.rint(np.arange(ks.start, stop) * self.period * 1e9).astype(np.int64)
             self._ahead = [(stamp, *point) for stamp, point in zip(
-                stamps.tolist(), self.config.wave.samples(ks.start, stop, self.period))]
+                stamps.tolist(), self.config.wave.samples(ks.start, stop, self.period,
+                                                          self.shift))]
+        self.latest_k = ks.stop - 1
         return self._ahead[offset:offset + len(ks)]
 
     def stamp_ns(self, k: int) -> int:
@@ -87,6 +101,8 @@ class ReferenceRuntime:
         now_k = round(clock_ns * 1e-9 / self.period)
         if now_k <= self.clock_k:
             self.published_k = now_k - 1
+            if now_k == 0 and self.shift != 0.0:  # a new episode: the waveform from t = 0
+                self.shift, self._ahead = 0.0, []
         self.clock_k = now_k
         answer = range(max(self.published_k + 1, now_k), now_k + self.lookahead + 1)
         self.published_k = now_k + self.lookahead

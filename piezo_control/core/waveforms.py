@@ -255,12 +255,14 @@ def reference_point(w: WaveShape, t: float) -> tuple[float, float, float]:
 
 
 @compiled
-def reference_points(w: WaveShape, start: int, stop: int, period: float) -> np.ndarray:
-    """Rows (xm, xm', xm'') of samples k = start .. stop-1 at t_k = k period, in one call: the
-    numbers :func:`reference_point` gives at each."""
+def reference_points(w: WaveShape, start: int, stop: int, period: float,
+                     shift: float) -> np.ndarray:
+    """Rows (xm, xm', xm'') of samples k = start .. stop-1 at t_k = k period - shift, in one
+    call: the numbers :func:`reference_point` gives at each."""
     points = np.empty((max(stop - start, 0), 3))
     for i in range(points.shape[0]):
-        points[i, 0], points[i, 1], points[i, 2] = reference_point(w, (start + i) * period)
+        points[i, 0], points[i, 1], points[i, 2] = reference_point(w, (start + i) * period
+                                                                   - shift)
     return points
 
 
@@ -322,6 +324,7 @@ class Waveform:
     def evaluate(self, t: float) -> ReferencePoint:
         return ReferencePoint(*reference_point(self.shape, t))
 
-    def samples(self, start: int, stop: int, period: float) -> list[list[float]]:
-        """[xm, xm', xm''] of samples start .. stop-1 at t_k = k period, in one call."""
-        return reference_points(self.shape, start, stop, period).tolist()
+    def samples(self, start: int, stop: int, period: float,
+                shift: float = 0.0) -> list[list[float]]:
+        """[xm, xm', xm''] of samples start .. stop-1 at t_k = k period - shift, in one call."""
+        return reference_points(self.shape, start, stop, period, shift).tolist()
