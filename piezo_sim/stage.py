@@ -192,6 +192,16 @@ def stage_measurement(chain: tuple[bool | float, ...], x: float, noise: float) -
     return measurement(ChainConstants(*chain), x, noise)
 
 
+@compiled
+def stage_step_measured(model: np.ndarray, chain: tuple[bool | float, ...], state: State,
+                        command: float, load: float, period: float, substeps: int,
+                        noise: float) -> tuple[State, float]:
+    """:func:`stage_step`, then :func:`stage_measurement` of the new state: one call."""
+    constants = ChainConstants(*chain)
+    state = plant_step(model, constants, state, command, load, period, substeps)
+    return state, measurement(constants, state[0], noise)
+
+
 def noise_source(seed: int | None) -> Callable[[], float]:
     """The sensor noise's unit normal draws for ``seed``: one sequence for the plant node and
     the offline loop alike."""
@@ -213,6 +223,8 @@ class Stage:
         # Compile the step (or load it from numba's cache) now, not in the first sample period.
         stage_step(self._model, self._chain, self.state, 0.0, 0.0, 1e-3, self.substeps)
         stage_measurement(self._chain, self.state[0], 0.0)
+        stage_step_measured(self._model, self._chain, self.state, 0.0, 0.0, 1e-3,
+                            self.substeps, 0.0)
 
     def reset(self, command: float = 0.0) -> None:
         """Rest at the static equilibrium of ``command`` [V], no load, bristles relaxed."""
@@ -228,6 +240,14 @@ class Stage:
         """The sensor reading now [m], from the sensor's zero (mid-travel on px300)."""
         noise = self._gauss() if self._noisy else 0.0
         return stage_measurement(self._chain, self.state[0], noise)
+
+    def step_and_measure(self, command: float, period: float) -> float:
+        """:meth:`step`, then :meth:`measure`, in one compiled call (a sample of the plant)."""
+        noise = self._gauss() if self._noisy else 0.0
+        self.state, reading = stage_step_measured(
+            self._model, self._chain, self.state, float(command), float(self.load_force),
+            float(period), self.substeps, noise)
+        return reading
 
     @property
     def displacement(self) -> float:

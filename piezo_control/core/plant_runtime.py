@@ -88,16 +88,20 @@ class PlantRuntime:
         load due at t_k; the sensor reading [m]."""
         if k > 0:
             trips = self.input.watchdog.trips
-            self.stage.step(self.input.take(now), self.period)
+            reading = self.stage.step_and_measure(self.input.take(now), self.period)
             if self.input.watchdog.trips > trips:
                 self.log(logging.WARNING, f"no voltage_command for over"
                          f" {self.input.timeout:g} s: the stage gets 0 V")
+        else:
+            reading = self.stage.measure()
+        # The loads due at t_k act from t_k on: on the next step (the reading does not see
+        # the load force).
         t = k * self.period
         while self.next_load < len(self.load_steps) and begun(self.load_steps[self.next_load][0],
                                                                t):
             self.stage.load_force = self.load_steps[self.next_load][1]
             self.next_load += 1
-        return self.stage.measure()
+        return reading
 
     def report(self) -> Report:
         return self.input.report()
