@@ -42,7 +42,7 @@ LAYERS = {  # each row's layer of piezo_control.experiments.beyond, set live
 }
 CASES = tuple(DemoCase(layer, *reference) for reference in (
     ("sine", 50e-6, 0.0, 1.0), ("square", 25e-6, 25e-6, 1.0)) for layer in LAYERS)
-SETTLE_LEARNING = 5  # periods: the learning's memory fills and converges
+SETTLE_LEARNING = 12  # periods: the learning converges (issue 13 measures after 12 s)
 WARMUP = 2.0  # [s] of closed loop before the first case: discovery and first calls slow it
 
 
@@ -128,7 +128,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--periods",
         type=int,
         default=2,
-        help="reference periods measured per case, after one settling period (learning: 5)",
+        help="reference periods measured per case, after one settling period (learning: 12)",
     )
     parser.add_argument(
         "--params-file",
