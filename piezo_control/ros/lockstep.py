@@ -60,12 +60,13 @@ CLOCK_EVERY = 10
 REFERENCE_LOOKAHEAD = 2 * CLOCK_EVERY  # [samples] references sent ahead of each /clock
 # [s] of wall time between two turns of the executor when every answer is in at once (nodes
 # handing samples over in the process): parameter sets, services and timers are served meanwhile.
-SERVE_EVERY = 5e-3
-# A turn runs the callbacks due, one a spin_once(0), up to SERVE_LIMIT: timers on sim time come
-# due as fast as the loop runs. A spin_once(0) longer than IDLE_SPIN found nothing and waited
-# (or ran a long callback): the turn ends there.
+SERVE_EVERY = 1e-2
+# A turn runs the callbacks due, one a spin_once(0), up to SERVE_LIMIT or for SERVE_BUDGET of
+# wall time: an empty spin_once(0) and a short callback take alike (30-50 us), so the time spent
+# is what ends a turn; ending it at the first slow call left requests waiting behind callbacks
+# that each took longer, for over 10 s.
 SERVE_LIMIT = 50
-IDLE_SPIN = 3e-5  # [s]
+SERVE_BUDGET = 5e-4  # [s]
 TIMEOUT_LOG_EVERY = 5.0  # [s] at most one timeout warning per this long (the count is exact)
 # The last episode's summary waits for a late subscriber, as a latched topic does in ROS 1.
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -183,10 +184,10 @@ class LockstepLoop:
 
     @staticmethod
     def _serve(executor: Executor) -> None:
+        end = time.perf_counter() + SERVE_BUDGET
         for _ in range(SERVE_LIMIT):
-            start = time.perf_counter()
             executor.spin_once(timeout_sec=0.0)
-            if time.perf_counter() - start > IDLE_SPIN:
+            if time.perf_counter() > end:
                 return
 
     def _wait_for_peers(self, executor: Executor, stop: StopFlag) -> bool:
