@@ -29,8 +29,10 @@ from piezo_control.experiments.beyond import PI_NOTCH, REFERENCES, TARGETS, laye
 from piezo_sim.presets import PX300
 
 WINDOW = 1.0  # [s] of whole periods for each figure
-LEARNING_OFF_SETTLE = 2.0  # [s] from switching the learning off to its figure
-FREQUENCY_CHANGE_DELAY = 3.0  # [s] from the change to its figure
+# [s] from switching the learning off to its figure, and from the change of frequency to its
+# figure (each at most --duration, for short runs)
+LEARNING_OFF_SETTLE = 2.0
+FREQUENCY_CHANGE_DELAY = 3.0
 BEST = "adaptive + feedforward + learning"
 NO_LEARNING = "adaptive + feedforward"
 # A log chirp of 10 um, 1-300 Hz (its fade 0.1 s), and the seconds of one sweep: as long as
@@ -106,7 +108,8 @@ def run(args: argparse.Namespace) -> int:
         (name, layer): 1e9 * offline_rms({**demo, **layer_parameters(layer)}, wave, seconds
                                          + WINDOW)
         for name, wave in REFERENCES.items()
-        for layer, seconds in ((BEST, learning), (NO_LEARNING, LEARNING_OFF_SETTLE))}
+        for layer, seconds in ((BEST, learning),
+                               (NO_LEARNING, min(LEARNING_OFF_SETTLE, learning)))}
     rows: list[dict[str, object]] = []
     for nodes in args.nodes or COMPOSITIONS:
         measured_rows = measure(nodes, COMPOSITIONS[nodes], learning, demo)
@@ -147,7 +150,7 @@ def measure(nodes: str, executables: tuple[str, ...], learning: float,
                 rows.append({"reference": name, "controller": BEST, "target_nm": target * 1e9,
                              **figures(measured(log, client, WINDOW))})
                 client.set_or_raise("/controller", layer_parameters(NO_LEARNING))
-                client.spin_for(LEARNING_OFF_SETTLE)
+                client.spin_for(min(LEARNING_OFF_SETTLE, learning))
                 rows.append({"reference": name, "controller": NO_LEARNING,
                              **figures(measured(log, client, WINDOW))})
             rows.append(frequency_change(client, log, learning))
@@ -167,10 +170,11 @@ def frequency_change(client, log: StateLog, learning: float) -> dict[str, object
     log.take()
     started = time.monotonic()
     client.set_or_raise("/reference_generator", {"frequency": 2.0})
-    client.spin_for(FREQUENCY_CHANGE_DELAY - (time.monotonic() - started))
+    delay = min(FREQUENCY_CHANGE_DELAY, learning)
+    client.spin_for(delay - (time.monotonic() - started))
     during = log.take()
     after = measured(log, client, WINDOW)
-    return {"reference": "sine +/-50 um, 1 -> 2 Hz, 3 s after", "controller": BEST,
+    return {"reference": f"sine +/-50 um, 1 -> 2 Hz, {delay:g} s after", "controller": BEST,
             "target_nm": 1000.0, **figures(after),
             "max_since_change_nm": 1e9 * float(np.max(np.abs(during["error"])))}
 
