@@ -17,6 +17,7 @@ learning takes the reference's period and shape from them.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 from rcl_interfaces.msg import ParameterEvent
 from rcl_interfaces.srv import GetParameters
@@ -110,21 +111,17 @@ class ControllerNode(PiezoNode):
     # ``sample``, ``reference``: the parsed values, from a publisher of the process.
     def _on_displacement(self, data: bytes | None, sample: tuple | None = None) -> None:
         if sample is None:
-            try:
-                sample = read_raw(data, cdr.parse_joint_state, JointState)
-            except cdr.CdrError:
-                self.runtime.malformed_displacement()
-                return
-        self._publish(self.runtime.on_displacement(*sample))
+            sample = parsed(data, cdr.parse_joint_state, JointState,
+                            self.runtime.malformed_displacement)
+        if sample is not None:
+            self._publish(self.runtime.on_displacement(*sample))
 
     def _on_reference(self, data: bytes | None, reference: tuple | None = None) -> None:
         if reference is None:
-            try:
-                reference = read_raw(data, cdr.parse_trajectory_point, JointTrajectory)
-            except cdr.CdrError:
-                self.runtime.malformed_reference()
-                return
-        self._publish(self.runtime.on_reference(*reference))
+            reference = parsed(data, cdr.parse_trajectory_point, JointTrajectory,
+                               self.runtime.malformed_reference)
+        if reference is not None:
+            self._publish(self.runtime.on_reference(*reference))
 
     def _publish(self, output: Output | None) -> None:
         if output is not None:
@@ -146,6 +143,17 @@ class ControllerNode(PiezoNode):
         response.success = True
         response.message = "integrator, estimates and references reset, output 0 V"
         return response
+
+
+def parsed(data: bytes | None, parse: Callable[[bytes], tuple], msg_type: type,
+           malformed: Callable[[], None]) -> tuple | None:
+    """The message's values, or None after counting it with ``malformed`` (bytes no parser
+    reads)."""
+    try:
+        return read_raw(data, parse, msg_type)
+    except cdr.CdrError:
+        malformed()
+        return None
 
 
 def main(args: list[str] | None = None) -> int:
