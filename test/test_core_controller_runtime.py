@@ -17,7 +17,7 @@ from piezo_control.core.controller_runtime import (
     joint_reference,
 )
 from piezo_control.core.interface import STATE_FIELDS
-from piezo_control.core.waveforms import ReferencePoint
+from piezo_control.core.waveforms import ReferencePoint, Waveform
 
 DT = 1e-3
 MS = 1_000_000  # [ns]
@@ -133,8 +133,47 @@ def test_realtime_extrapolates_a_stale_reference_by_at_most_max_extrapolation():
     h.reference(0, 1e-6, 1e-3, 0.0)
     out = h.sample(10, 0.0)  # 10 ms old
     assert value(out, "reference") == pytest.approx(1e-6 + 1e-3 * MAX_EXTRAPOLATION, rel=1e-12)
+    h = Harness()
     h.reference(0, 1e-6, 1e-3, 0.0, stamp_ns=20 * MS)
-    assert value(h.sample(11, 0.0), "reference") == 1e-6  # from the future: not moved back
+    assert value(h.sample(11, 0.0), "reference") == 1e-6  # only from the future: not moved back
+
+
+def square_references(phase_ns: int, count: int) -> list[tuple[int, ReferencePoint]]:
+    """A 0-50 um 1 Hz square's references from a generator ``phase_ns`` after the samples."""
+    wave = Waveform("square", 25e-6, 25e-6, 1.0)
+    return [(k * MS + phase_ns, wave.evaluate((k * MS + phase_ns) * 1e-9))
+            for k in range(count)]
+
+
+def test_realtime_interpolates_the_references_around_the_samples_instant():
+    """A generator in another process runs at its own phase; with its references sent ahead
+    of their instants, each sample gets the waveform at its own instant, edges included."""
+    wave = Waveform("square", 25e-6, 25e-6, 1.0)
+    h = Harness()
+    references = square_references(370_000, 1000)
+    errors = []
+    for k in range(995):
+        for stamp, point in references[k:k + 5] if k == 0 else references[k + 4:k + 5]:
+            h.reference(0, *point, stamp_ns=stamp)  # each 5 ms ahead
+        reference = value(h.sample(k, 0.0), "reference")
+        errors.append(abs(reference - wave.evaluate(k * DT).position))
+    # Exact but where one of the two edges starts or ends between two references: there
+    # within 5 nm (extrapolating the latest misses an edge by up to 0.5 um)
+    assert sum(error > 1e-15 for error in errors) <= 4
+    assert max(errors) < 5e-9
+
+
+def test_reference_buffer_gives_the_point_between_the_references_around_a_stamp():
+    buffer = ReferenceBuffer()
+    assert buffer.at(0) is None
+    buffer.add(MS, (1.0, 2.0, 0.0))
+    assert buffer.at(MS - 1) is None  # all later
+    assert buffer.at(MS) == (1.0, 2.0, 0.0)  # its own
+    assert buffer.at(MS + 1) is None  # none later
+    buffer.add(3 * MS, (1.004, 2.0, 0.0))
+    assert buffer.at(2 * MS) == pytest.approx((1.002, 2.0, 0.0), rel=1e-12)  # the line
+    buffer.add(0, (5.0, 0.0, 0.0))  # a stamp back: a new publisher, the buffer starts again
+    assert buffer.at(0) == (5.0, 0.0, 0.0) and buffer.at(2 * MS) is None
 
 
 def test_without_a_reference_the_stage_is_held_where_the_first_sample_found_it():

@@ -180,6 +180,15 @@ def test_each_clock_tick_asks_for_the_references_not_sent_yet_ahead_of_it():
     assert refs.stamp_ns(7) == 7 * ms
 
 
+def test_in_real_time_each_tick_sends_the_references_up_to_the_preview_not_sent_yet():
+    config = ReferenceConfig.of({"preview": 0.005})
+    refs = ReferenceRuntime(config, lookahead=config.preview_samples)
+    assert list(refs.due(0)) == list(range(0, 6))  # the first: all up to its preview
+    assert list(refs.due(1)) == [6]
+    assert list(refs.due(4)) == [7, 8, 9]  # after skipped ticks: the ones they would have sent
+    assert ReferenceConfig.of({"preview": 0.0}).preview_samples == 0
+
+
 def test_each_reference_is_the_waveform_at_its_sample_time():
     config = ReferenceConfig.of({"waveform": "square", "amplitude": 2e-5, "frequency": 5.0,
                                  "rate": 500.0})

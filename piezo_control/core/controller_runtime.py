@@ -9,9 +9,10 @@ One sample's path (:meth:`ControllerRuntime.on_displacement`):
    counted by reason in ``dropped`` and changes nothing else;
 3. the displacement watchdog is fed; while no one subscribes to the commands yet, the output is
    the safe one and the law waits (it would wind up against a stage it does not drive);
-4. the reference: sim time, the one of the sample's stamp (:class:`ReferenceBuffer`); real
-   time, the latest one advanced to the sample, by at most MAX_EXTRAPOLATION; none yet, the
-   stage held where the first sample found it;
+4. the reference (:class:`ReferenceBuffer`): sim time, the one of the sample's stamp; real
+   time, the two around the sample's instant interpolated to it, or without a later one the
+   latest advanced to it by at most MAX_EXTRAPOLATION; none yet, the stage held where the
+   first sample found it;
 5. after an outage the law resumes bumplessly from the safe output it held;
 6. the law's step: (stamp, command, controller_state values) for the node to publish.
 
@@ -46,7 +47,7 @@ from piezo_control.core.safety import (
     watched_report,
 )
 from piezo_control.core.tables import REFERENCE_PARAMS, ReferenceConfig
-from piezo_control.core.waveforms import ReferencePoint, Waveform, extrapolated
+from piezo_control.core.waveforms import ReferencePoint, Waveform, extrapolated, interpolated
 
 # A reference older than this is held, not extrapolated further: its generator has stopped or
 # stalled, and a square edge's jerk makes long extrapolations wrong.
@@ -63,11 +64,13 @@ def _ignore(level: int, message: str) -> None:
 
 
 class ReferenceBuffer:
-    """References by stamp, for the controller under sim time: sample t_k takes reference t_k.
+    """References by stamp: sample t_k takes the reference of its instant.
 
-    ``ready(t)`` once a reference stamped t or later is in; ``take(t)`` gives the latest stamped
-    at or before t with how far to advance it to t (0 in lockstep), and forgets the older ones.
-    References come in stamp order (one publisher), so a deque suffices.
+    ``ready(t)`` once a reference stamped t or later is in; ``take(t)`` (sim time) gives the
+    latest stamped at or before t with how far to advance it to t (0 in lockstep); ``at(t)``
+    (real time) the point at t between the references around it. Both forget the older ones.
+    References come in stamp order (one publisher), so a deque suffices; one stamped before the
+    newest (a new publisher, or its clock set back) starts the buffer again.
     """
 
     def __init__(self, depth: int = STREAM_DEPTH) -> None:
@@ -75,6 +78,8 @@ class ReferenceBuffer:
         self._newest_ns: float = -math.inf  # the stamp of the last one added
 
     def add(self, stamp_ns: int, point: Point) -> None:
+        if stamp_ns < self._newest_ns:
+            self._items.clear()
         self._items.append((stamp_ns, point))
         self._newest_ns = stamp_ns
 
@@ -83,10 +88,29 @@ class ReferenceBuffer:
 
     def take(self, stamp_ns: int) -> tuple[Point, float]:
         """(the latest reference at or before ``stamp_ns``, the seconds from it to the stamp)."""
-        while len(self._items) > 1 and self._items[1][0] <= stamp_ns:
-            self._items.popleft()
+        self._forget_before(stamp_ns)
         stamp, point = self._items[0]
         return point, max(stamp_ns - stamp, 0) * 1e-9
+
+    def at(self, stamp_ns: int) -> Point | None:
+        """The reference at ``stamp_ns``: its own, or interpolated between the two around it;
+        None unless references on both sides are in."""
+        self._forget_before(stamp_ns)
+        if not self._items or self._items[0][0] > stamp_ns:
+            return None
+        before_ns, before = self._items[0]
+        if before_ns == stamp_ns:
+            return before
+        if len(self._items) < 2:
+            return None
+        after_ns, after = self._items[1]
+        return tuple(interpolated(ReferencePoint(*before), ReferencePoint(*after),
+                                  (after_ns - before_ns) * 1e-9, (stamp_ns - before_ns) * 1e-9))
+
+    def _forget_before(self, stamp_ns: int) -> None:
+        """Drop the references before the latest one at or before ``stamp_ns``."""
+        while len(self._items) > 1 and self._items[1][0] <= stamp_ns:
+            self._items.popleft()
 
 
 def joint_reference(names: Sequence[str], point: Sequence[Sequence[float]],
@@ -133,6 +157,8 @@ class ControllerRuntime:
         self.heard = sim_time
         self.generator: dict[str, Any] = {}  # the reference generator's parameters known
         self.waveform: Waveform | None = None  # the generator's, if its parameters are known
+        # Loaded now, as the law's code is: a first call at a sample would stall it.
+        interpolated(ReferencePoint(0.0, 0.0, 0.0), ReferencePoint(0.0, 0.0, 0.0), 1.0, 0.0)
         self._start()
         self.cannot_act: str | None = None  # why the law outputs 0 V whatever the error
         self._say_whether_it_acts()
@@ -154,9 +180,9 @@ class ControllerRuntime:
         self.since_report = SinceReport()
         self.samples = 0  # the samples the law ran on
         self.resuming = False  # the next sample the law runs on resumes from the safe output
-        self.reference: Point | None = None  # the latest (real time)
+        self.reference: Point | None = None  # the latest
         self.reference_stamp_ns = 0
-        self.references = ReferenceBuffer()  # by stamp (sim time)
+        self.references = ReferenceBuffer()
         self.pending: Sample | None = None
         self.stepped_ns: int | None = None  # the stamp of the last sample the law ran on
 
@@ -225,9 +251,9 @@ class ControllerRuntime:
             return None
         self.foreign_reference = False
         self.reference, self.reference_stamp_ns = reference, stamp_ns
+        self.references.add(stamp_ns, reference)
         if not self.sim_time:
             return None
-        self.references.add(stamp_ns, reference)
         if self.pending is None or not self.references.ready(self.pending[0]):
             return None
         pending, self.pending = self.pending, None
@@ -269,6 +295,8 @@ class ControllerRuntime:
             self.reference, self.reference_stamp_ns = (x1, 0.0, 0.0), stamp_ns
         if self.sim_time:
             reference, ahead = self.references.take(stamp_ns)
+        elif (reference := self.references.at(stamp_ns)) is not None:
+            ahead = 0.0
         else:
             reference = self.reference
             ahead = min(max((stamp_ns - self.reference_stamp_ns) * 1e-9, 0.0), MAX_EXTRAPOLATION)

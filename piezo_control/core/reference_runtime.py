@@ -1,5 +1,5 @@
 """The reference generator node's decisions, without ROS: the waveform of its configuration
-and, under sim time, which references each /clock tick asks for.
+and which references go out at each tick (real time) or /clock (sim time).
 
 The waveform's time is the sample time t_k = k T (T = 1 / rate) from node start, never
 restarted in real time, less a shift: a live change of a sine's, square's or triangle's
@@ -26,10 +26,10 @@ Stamped = tuple[int, float, float, float]  # stamp [ns], xm [m], xm' [m/s], xm''
 
 
 class ReferenceRuntime:
-    """``point(k)`` is reference k; ``on_clock`` says which ones a /clock tick answers: those up
-    to ``lookahead`` samples ahead of it not sent yet (the plant ticks /clock only every few
-    samples, and the controller needs each reference before its sample). ``log`` receives the
-    waveform at start and at each change."""
+    """``point(k)`` is reference k; ``due(k)`` says which ones go out at tick k: those up to
+    ``lookahead`` samples ahead of it not sent yet (the controller needs the references around
+    each sample before it), ``on_clock`` the same for a /clock tick (the plant ticks /clock only
+    every few samples). ``log`` receives the waveform at start and at each change."""
 
     def __init__(self, config: ReferenceConfig, lookahead: int = 0,
                  log: Log | None = None) -> None:
@@ -104,6 +104,10 @@ class ReferenceRuntime:
             if now_k == 0 and self.shift != 0.0:  # a new episode: the waveform from t = 0
                 self.shift, self._ahead = 0.0, []
         self.clock_k = now_k
-        answer = range(max(self.published_k + 1, now_k), now_k + self.lookahead + 1)
-        self.published_k = now_k + self.lookahead
+        return self.due(now_k)
+
+    def due(self, k: int) -> range:
+        """The samples whose references go out at sample k."""
+        answer = range(max(self.published_k + 1, k), k + self.lookahead + 1)
+        self.published_k = k + self.lookahead
         return answer

@@ -136,12 +136,16 @@ class ReferenceConfig(Config):
     sweep_time: float = parameter(10.0, "s", "sweep: duration of one log chirp f0..f1, repeated",
                                   0.0, 1e5)
     seed: int = parameter(0, "", "noise: seed of its random phases", 0, 2**31 - 1)
-    # 1 kHz by default: the controller advances each reference to its sample by its
-    # derivatives, which a square edge's jerk makes wrong over a few milliseconds.
     rate: float = parameter(
-        1000.0, "Hz", "publication rate in real time (the controller advances each reference to"
-        " its sample by its derivatives); under sim time every /clock tick is answered", 1.0,
-        1e5, read_only=True)
+        1000.0, "Hz", "publication rate in real time (the controller interpolates the references"
+        " around each sample); under sim time every /clock tick is answered", 1.0, 1e5,
+        read_only=True)
+    # A few periods ahead: a controller in another process then has the references on both
+    # sides of each sample however late a reference's wake-up or delivery is.
+    preview: float = parameter(
+        0.005, "s", "real time: each reference is published this long before its instant, so"
+        " that the controller interpolates it to each sample (0: at its instant)", 0.0, 1.0,
+        read_only=True)
     wave: Waveform = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -156,6 +160,10 @@ class ReferenceConfig(Config):
     @property
     def period(self) -> float:
         return 1.0 / self.rate
+
+    @property
+    def preview_samples(self) -> int:
+        return round(self.preview * self.rate)
 
 
 @dataclass(frozen=True)

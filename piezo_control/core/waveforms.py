@@ -72,6 +72,23 @@ def extrapolated(point: ReferencePoint, dt: float) -> ReferencePoint:
 
 
 @compiled
+def interpolated(a: ReferencePoint, b: ReferencePoint, h: float, t: float) -> ReferencePoint:
+    """The point t seconds after ``a`` on the quintic that meets ``a`` and ``b`` (h seconds
+    later) in position, velocity and acceleration: exact on a square edge's smoothstep."""
+    gap = b.position - (a.position + h * (a.velocity + 0.5 * h * a.acceleration))
+    slope = h * (b.velocity - (a.velocity + h * a.acceleration))
+    bend = h * h * (b.acceleration - a.acceleration)
+    c3 = (20.0 * gap - 8.0 * slope + bend) / (2.0 * h**3)
+    c4 = (-30.0 * gap + 14.0 * slope - 2.0 * bend) / (2.0 * h**4)
+    c5 = (12.0 * gap - 6.0 * slope + bend) / (2.0 * h**5)
+    return ReferencePoint(
+        a.position + t * (a.velocity + t * (0.5 * a.acceleration + t * (c3 + t * (c4 + t * c5)))),
+        a.velocity + t * (a.acceleration + t * (3.0 * c3 + t * (4.0 * c4 + t * 5.0 * c5))),
+        a.acceleration + t * (6.0 * c3 + t * (12.0 * c4 + t * 20.0 * c5)),
+    )
+
+
+@compiled
 def smoothstep(s: float) -> tuple[float, float, float]:
     """Quintic smoothstep E(s) and its first two derivatives, clamped outside [0, 1]."""
     if s <= 0.0:

@@ -1,7 +1,9 @@
 """reference_generator: publishes the reference xm, xm', xm'' at a fixed rate.
 
-``reference`` is trajectory_msgs/JointTrajectory with one point for joint 'stage'. Time runs from
-node start and is never restarted, so changing the waveform live keeps the phase continuous.
+``reference`` is trajectory_msgs/JointTrajectory with one point for joint 'stage', stamped with
+the instant it is evaluated at. Time runs from node start and is never restarted, so changing
+the waveform live keeps the phase continuous. In real time each reference goes out ``preview``
+seconds before its instant (the first tick sends all up to then).
 
 With ``use_sim_time: true`` (lockstep, see piezo_control.ros.lockstep) it has no loop of its own:
 each ``/clock`` t_k is answered with the references up to t_k+REFERENCE_LOOKAHEAD not sent yet,
@@ -32,13 +34,15 @@ class ReferenceGeneratorNode(PiezoNode):
     def __init__(self) -> None:
         super().__init__("reference_generator")
         config = declare_parameters(self, ReferenceConfig)
-        self.runtime = ReferenceRuntime(config, REFERENCE_LOOKAHEAD, self.log_event)
+        sim_time = self.get_parameter("use_sim_time").value
+        lookahead = REFERENCE_LOOKAHEAD if sim_time else config.preview_samples
+        self.runtime = ReferenceRuntime(config, lookahead, self.log_event)
         accept_parameter_sets(self, self.runtime.configure)
         self.publisher = intra_process.create_publisher(self, JointTrajectory, REFERENCE,
                                                         stream_depth(self))
         self.joints = [config.joint]
         self.reference_writer = cdr.TrajectoryPointWriter(self.joints)
-        if self.get_parameter("use_sim_time").value:
+        if sim_time:
             intra_process.create_subscription(self, Clock, CLOCK, self._on_clock, STREAM_DEPTH)
             return
         # Each point carries xm, xm' and xm'' of its nominal instant, so wake-up jitter does no
@@ -53,8 +57,10 @@ class ReferenceGeneratorNode(PiezoNode):
             self._publish(stamp_ns, xm, velocity, acceleration, stamp_ns)  # evaluated at its stamp
 
     def _tick(self, k: int, stamp_ns: int) -> None:
-        point, t_ns = self.runtime.point(k)
-        self._publish(stamp_ns, *point, t_ns)
+        for ahead_k in self.runtime.due(k):
+            point, t_ns = self.runtime.point(ahead_k)
+            self._publish(stamp_ns + round((ahead_k - k) * self.runtime.period * 1e9), *point,
+                          t_ns)
 
     def _publish(self, stamp_ns: int, xm: float, velocity: float, acceleration: float,
                  t_ns: int) -> None:
