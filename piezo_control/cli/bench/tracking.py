@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from piezo_control.bags import cdr
 from piezo_control.cli.bench.common import PERIOD, finish
 from piezo_control.core.config_files import config_file, config_parameters
 from piezo_control.core.frequency_response import closed_loop_response
@@ -28,7 +29,7 @@ from piezo_control.core.waveforms import Waveform
 from piezo_control.experiments.beyond import PI_NOTCH, REFERENCES, TARGETS, layer_parameters
 from piezo_sim.presets import PX300
 
-WINDOW = 1.0  # [s] of whole periods for each figure
+WINDOW = 3.0  # [s] of whole periods for each figure (at most --duration, for short runs)
 # [s] from switching the learning off to its figure, and from the change of frequency to its
 # figure (each at most --duration, for short runs)
 LEARNING_OFF_SETTLE = 2.0
@@ -44,26 +45,29 @@ BANDWIDTH_CASES = (("pi", "pi", {}), (PI_NOTCH, PI_NOTCH, {}), (NO_LEARNING, NO_
 
 
 class StateLog:
-    """reference, displacement and error of every controller_state received, with stamps."""
+    """reference, displacement and error of every controller_state received, with stamps. The
+    messages are kept raw and read at ``take``, so that the subscriber takes little CPU from
+    the loop it measures (on two cores it competes with the three nodes)."""
 
     FIELDS = ("reference", "displacement", "error")
 
     def __init__(self, client) -> None:
         from sensor_msgs.msg import JointState
 
-        self.rows: list[tuple[float, ...]] = []
-        self._index: list[int] = []
-        client.node.create_subscription(JointState, "/controller_state", self._receive, 1000)
+        self.rows: list[bytes] = []
+        client.node.create_subscription(JointState, "/controller_state",
+                                        lambda data: self.rows.append(data), 1000, raw=True)
 
-    def _receive(self, msg) -> None:
-        if not self._index:
-            self._index = [list(msg.name).index(name) for name in self.FIELDS]
-        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        self.rows.append((stamp, *(msg.position[i] for i in self._index)))
+    def clear(self) -> None:
+        self.rows = []
 
     def take(self) -> dict[str, np.ndarray]:
-        rows, self.rows = self.rows, []
-        columns = np.array(rows, dtype=float).reshape(-1, 1 + len(self.FIELDS)).T
+        """The samples since the last take or clear: stamp [s] and FIELDS [m]."""
+        raw, self.rows = self.rows, []
+        states = [cdr.parse_joint_state(data) for data in raw]
+        index = [states[0][1].index(name) for name in self.FIELDS] if states else []
+        columns = np.array([(stamp_ns * 1e-9, *(positions[i] for i in index))
+                            for stamp_ns, _, positions in states]).reshape(-1, 4).T
         return dict(zip(("stamp", *self.FIELDS), columns))
 
 
@@ -74,7 +78,7 @@ def wave_parameters(wave: Waveform) -> dict[str, object]:
 
 
 def measured(log: StateLog, client, seconds: float) -> dict[str, np.ndarray]:
-    log.take()
+    log.clear()
     client.spin_for(seconds)
     return log.take()
 
@@ -87,11 +91,16 @@ def figures(record: dict[str, np.ndarray]) -> dict[str, float]:
             "received_%": 100.0 * stamps.size / max(expected, 1)}
 
 
-def offline_rms(controller: dict, wave: Waveform, duration: float) -> float:
-    """RMS error [m] over the last WINDOW of an offline run from rest (the node's run comes
-    from the case before it)."""
+def window(learning: float) -> float:
+    """The seconds each figure is taken over."""
+    return min(WINDOW, learning)
+
+
+def offline_rms(controller: dict, wave: Waveform, duration: float, seconds: float) -> float:
+    """RMS error [m] over the last ``seconds`` of an offline run from rest (the node's run
+    comes from the case before it)."""
     run = simulate(Scenario(PX300, controller, wave, duration))
-    tail = (run.reference - run.displacement)[-round(WINDOW / PERIOD):]
+    tail = (run.reference - run.displacement)[-round(seconds / PERIOD):]
     return float(np.sqrt(np.mean(tail**2)))
 
 
@@ -105,8 +114,8 @@ def run(args: argparse.Namespace) -> int:
     learning = args.duration
     demo = config_parameters("px300_demo.yaml", "controller")
     offline = {  # the offline core's figure of each case, from rest
-        (name, layer): 1e9 * offline_rms({**demo, **layer_parameters(layer)}, wave, seconds
-                                         + WINDOW)
+        (name, layer): 1e9 * offline_rms({**demo, **layer_parameters(layer)}, wave,
+                                         seconds + window(learning), window(learning))
         for name, wave in REFERENCES.items()
         for layer, seconds in ((BEST, learning),
                                (NO_LEARNING, min(LEARNING_OFF_SETTLE, learning)))}
@@ -119,8 +128,8 @@ def run(args: argparse.Namespace) -> int:
             key = (row["reference"], row["controller"])
             rows.append({"nodes": nodes, **row,
                          **({"offline_nm": offline[key]} if key in offline else {})})
-    return finish("tracking", rows, args.json, learning_time_s=learning, window_s=WINDOW,
-                  config="config/px300_demo.yaml", priority="normal")
+    return finish("tracking", rows, args.json, learning_time_s=learning,
+                  window_s=window(learning), config="config/px300_demo.yaml", priority="normal")
 
 
 def measure(nodes: str, executables: tuple[str, ...], learning: float,
@@ -148,11 +157,11 @@ def measure(nodes: str, executables: tuple[str, ...], learning: float,
                 client.set_or_raise("/reference_generator", wave_parameters(wave))
                 client.spin_for(learning)
                 rows.append({"reference": name, "controller": BEST, "target_nm": target * 1e9,
-                             **figures(measured(log, client, WINDOW))})
+                             **figures(measured(log, client, window(learning)))})
                 client.set_or_raise("/controller", layer_parameters(NO_LEARNING))
                 client.spin_for(min(LEARNING_OFF_SETTLE, learning))
                 rows.append({"reference": name, "controller": NO_LEARNING,
-                             **figures(measured(log, client, WINDOW))})
+                             **figures(measured(log, client, window(learning)))})
             rows.append(frequency_change(client, log, learning))
             rows.extend(bandwidths(client, log, demo, min(SWEEP[-1], max(learning, 1.0))))
         finally:
@@ -167,13 +176,13 @@ def frequency_change(client, log: StateLog, learning: float) -> dict[str, object
     client.set_or_raise("/controller", layer_parameters(BEST))
     client.set_or_raise("/reference_generator", wave_parameters(sine))
     client.spin_for(learning)
-    log.take()
+    log.clear()
     started = time.monotonic()
     client.set_or_raise("/reference_generator", {"frequency": 2.0})
     delay = min(FREQUENCY_CHANGE_DELAY, learning)
     client.spin_for(delay - (time.monotonic() - started))
     during = log.take()
-    after = measured(log, client, WINDOW)
+    after = measured(log, client, window(learning))
     return {"reference": f"sine +/-50 um, 1 -> 2 Hz, {delay:g} s after", "controller": BEST,
             "target_nm": 1000.0, **figures(after),
             "max_since_change_nm": 1e9 * float(np.max(np.abs(during["error"])))}
