@@ -4,6 +4,7 @@ The figures themselves are not asserted (docs/performance.md has them, from full
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -56,39 +57,56 @@ def test_loop_statistics_pairs_commands_with_their_samples():
     assert silent["stalls_over_100ms"] == 1
 
 
+# One case of each kind, chosen by --case (the suite's time): each starts its own processes.
+LOOP_CASES = {
+    "loop": ("three processes, normal priority, outside", "composed, normal priority, outside"),
+    "storm": ("events executor",), "join": ("UDP",),
+    "lockstep": ("one session", "nothing recorded"),
+}
+
+
 @pytest.mark.slow
 def test_bench_loop_storm_and_lockstep(ros_env, tmp_path):
     # In child processes: rclpy needs real file descriptors, which pytest's capture replaces.
     rows = {}
     for name, duration in (("loop", "1"), ("storm", "0.5"), ("join", "5"), ("lockstep", "0.5")):
         out = tmp_path / f"{name}.json"
+        cases = [argument for case in LOOP_CASES[name] for argument in ("--case", case)]
         done = subprocess.run([sys.executable, "-m", "piezo_control.cli", "bench", name,
-                               "--duration", duration, "--json", str(out)], env=ros_env,
-                              capture_output=True, text=True, timeout=600)
+                               "--duration", duration, *cases, "--json", str(out)],
+                              env=ros_env, capture_output=True, text=True, timeout=600)
         assert done.returncode == 0, done.stdout + done.stderr
         assert f"piezo bench {name}" in done.stdout
         rows[name] = json.loads(out.read_text())["rows"]
-    assert len(rows["loop"]) >= 6 and all(r["rate_hz"] > 0 for r in rows["loop"])
     # an outside subscriber and a recorder beside three processes and beside `loop`
-    attached = [r for r in rows["loop"] if r["recorder"]]
-    assert {r["nodes"] for r in attached} == {"three processes", "composed (loop)"}
-    assert all(r["outside_rate_hz"] > 0 for r in attached)
+    assert [r["nodes"] for r in rows["loop"]] == ["three processes", "composed (loop)"]
+    assert all(r["rate_hz"] > 0 and r["recorder"] and r["outside_rate_hz"] > 0
+               for r in rows["loop"])
     # 0.5 s of 200 sets a second, answered and put back; the loop measured before, while the
     # storm client joins and during
-    assert [row["sets"] for row in rows["storm"]] == [100, 100]
+    assert [row["sets"] for row in rows["storm"]] == [100]
     assert all(0 < row["answered"] <= row["sets"] and 0 <= row["before_stale_pct"] <= 100
                and 0 <= row["join_stale_pct"] <= 100
                for row in rows["storm"])
-    # one client joins in 5 s, with each transport
-    assert [row["joins"] for row in rows["join"]] == [1, 1]
+    # one client joins in 5 s, over the nodes' own transport
+    assert [(row["transport"], row["joins"]) for row in rows["join"]] == [
+        ("UDP (the nodes' own)", 1)]
     assert all(row["stalls_over_100ms"] >= 0 for row in rows["join"])
-    # The package's ways never time out; the naive default executor loses messages at 1 kHz
-    # (why the nodes use the EventsExecutor), so its row reports its timeouts instead.
-    assert [row["timeouts"] for row in rows["lockstep"] if "SingleThreaded" not in row["way"]
-            ] == [0] * 4
+    # composed and three processes with a recorder, and composed alone: none times out
+    assert [row["timeouts"] for row in rows["lockstep"]] == [0] * 3
     assert all(row["overhead_per_run_s"] > 0 for row in rows["lockstep"])
     # each row also as a share of the offline core's speed of the same run
     assert all(0 < row["share_of_core_pct"] < 100 for row in rows["lockstep"])
+
+
+def test_bench_case_that_matches_nothing_names_the_cases():
+    done = subprocess.run([sys.executable, "-m", "piezo_control.cli", "bench", "storm",
+                           "--case", "no such case"], capture_output=True, text=True,
+                          stdin=subprocess.DEVNULL, env={**os.environ, "PIEZO_REALTIME": "0"})
+    assert done.returncode == 1 and done.stdout == ""
+    assert done.stderr.strip().splitlines() == [
+        "piezo bench: no case matches --case no such case; the cases: events executor,"
+        " normal priority; single executor, normal priority"]
 
 
 @pytest.mark.slow

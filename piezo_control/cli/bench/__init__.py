@@ -41,6 +41,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--nodes", action="append", choices=("processes", "composed"),
                         help="tracking: the three nodes in three processes or composed in one"
                              " (repeatable; default both)")
+    parser.add_argument("--case", action="append",
+                        help="loop, storm, join, lockstep: only the cases whose description"
+                             " contains this text (repeatable; default all)")
     parser.add_argument("--json", type=Path, default=None, help="where to write the JSON")
 
 

@@ -35,6 +35,11 @@ def package_realtime() -> bool:
     return os.environ.get("PIEZO_REALTIME", "1") != "0"
 
 
+def priority(fifo: bool) -> str:
+    """How a case's nodes are scheduled, for its description."""
+    return "SCHED_FIFO" if fifo else "normal priority"
+
+
 def machine() -> dict[str, Any]:
     """What the figures came from."""
     model = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text()
@@ -71,6 +76,19 @@ def finish(name: str, rows: list[dict[str, Any]], path: Path | None, **extra: An
                                indent=2))
     print(f"\nwritten to {path}")
     return 0
+
+
+Case = tuple[str, Callable[[], dict[str, Any]]]  # (description, measure one row)
+
+
+def chosen(cases: Sequence[Case], wanted: Sequence[str] | None) -> list[Case]:
+    """The cases whose description contains one of ``wanted`` (all without it); SystemExit
+    naming every description when none does."""
+    picked = [case for case in cases if not wanted or any(w in case[0] for w in wanted)]
+    if not picked:
+        raise SystemExit(f"piezo bench: no case matches --case {' / '.join(wanted or ())};"
+                         f" the cases: {'; '.join(description for description, _ in cases)}")
+    return picked
 
 
 def timed(run: Callable[[], object], repeats: int = 1) -> tuple[float, float]:

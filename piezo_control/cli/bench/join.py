@@ -9,10 +9,11 @@ import tempfile
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from functools import partial
 from pathlib import Path
 from typing import Any
 
-from piezo_control.cli.bench.common import environment, finish, package_realtime
+from piezo_control.cli.bench.common import Case, chosen, environment, finish, package_realtime
 from piezo_control.cli.bench.loop import measure_loop
 from piezo_control.ros.client import RosClient
 
@@ -48,15 +49,21 @@ def run(args: argparse.Namespace) -> int:
     memory."""
     log_dir = Path(tempfile.mkdtemp(prefix="piezo_bench_join_"))
     realtime = package_realtime()
+    def measure(label: str, transport: dict[str, str]) -> dict[str, Any]:
+        with environment(**transport):
+            return {"transport": label, **measure_loop(args.duration, "events", JOIN_HOGS,
+                                                       log_dir, realtime,
+                                                       activity=repeated_joins)}
+
+    cases: list[Case] = [
+        (label, partial(measure, label, transport))
+        for label, transport in (("UDP (the nodes' own)", {}),
+                                 ("shared memory (Fast DDS's default)",
+                                  {"FASTDDS_BUILTIN_TRANSPORTS": "DEFAULT"}))]
     rows = []
-    for label, transport in (("UDP (the nodes' own)", {}),
-                             ("shared memory (Fast DDS's default)",
-                              {"FASTDDS_BUILTIN_TRANSPORTS": "DEFAULT"})):
+    for label, measure_case in chosen(cases, args.case):
         print(f"join: nodes over {label}, {JOIN_HOGS} busy processes, {args.duration:g} s ...",
               flush=True)
-        with environment(**transport):
-            row = measure_loop(args.duration, "events", JOIN_HOGS, log_dir, realtime,
-                               activity=repeated_joins)
-        rows.append({"transport": label, **row})
+        rows.append(measure_case())
     return finish("join", rows, args.json, targets={"stalls_over_100ms": "0"},
                   logs=str(log_dir))

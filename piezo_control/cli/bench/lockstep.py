@@ -11,13 +11,16 @@ import re
 import subprocess
 import tempfile
 import time
+from functools import partial
 from pathlib import Path
 from typing import Any
 
-from piezo_control.cli.bench.common import demo_scenario, environment, finish, timed
+from piezo_control.cli.bench.common import Case, chosen, demo_scenario, environment, finish, timed
 from piezo_control.core.simulation import Scenario, simulate
 from piezo_control.ros.processes import node_command, write_params_file
 from piezo_control.ros.session import LockstepSession, node_parameters
+
+UNRECORDED = "composed (lockstep_loop) alone, nothing recorded"
 
 
 def lockstep_row(label: str, scene: Scenario, executor: str, session_per_run: bool,
@@ -59,7 +62,7 @@ def unrecorded_lockstep_row(scene: Scenario) -> dict[str, Any]:
     if result.returncode != 0 or found is None:
         raise RuntimeError(f"lockstep_loop failed ({result.returncode}): {result.stderr[-2000:]}")
     episode = float(found[3])
-    return {"way": "composed (lockstep_loop) alone, nothing recorded", "sim_s": scene.duration,
+    return {"way": UNRECORDED, "sim_s": scene.duration,
             "episode_wall_s": episode, "x_real_time": scene.duration / episode,
             "timeouts": int(found[2]), "overhead_per_run_s": wall - episode}
 
@@ -74,15 +77,23 @@ def offline_x_real_time(scene: Scenario) -> float:
 def run(args: argparse.Namespace) -> int:
     scene = demo_scenario(args.duration)
     core = offline_x_real_time(scene)
-    rows = [{**lockstep_row("composed (lockstep_loop) + recorder in the process, one session",
-                            scene, "events", False), "target": ">= 20x, >= 2 % of the core"},
-            {**lockstep_row("three node processes + recorder, one session", scene, "events",
-                            False, composed=False), "target": ">= 1x"},
-            {**unrecorded_lockstep_row(scene), "target": ">= 50x"},
-            {**lockstep_row("naive: SingleThreadedExecutor, three processes", scene, "single",
-                            False, composed=False), "target": "-"},
-            {**lockstep_row("naive: new processes per run", scene, "events", True),
-             "target": "-"}]
+
+    def in_session(label: str, executor: str, session_per_run: bool, composed: bool = True,
+                 ) -> Case:
+        return label, partial(lockstep_row, label, scene, executor, session_per_run, composed)
+
+    cases: list[tuple[Case, str]] = [
+        (in_session("composed (lockstep_loop) + recorder in the process, one session", "events",
+                  False), ">= 20x, >= 2 % of the core"),
+        (in_session("three node processes + recorder, one session", "events", False, False),
+         ">= 1x"),
+        ((UNRECORDED, partial(unrecorded_lockstep_row, scene)), ">= 50x"),
+        (in_session("naive: SingleThreadedExecutor, three processes", "single", False, False),
+         "-"),
+        (in_session("naive: new processes per run", "events", True), "-")]
+    targets = {case[0]: target for case, target in cases}
+    rows = [{**measure(), "target": targets[label]}
+            for label, measure in chosen([case for case, _ in cases], args.case)]
     for row in rows:
         row["share_of_core_pct"] = 100.0 * row["x_real_time"] / core
     return finish("lockstep", rows, args.json, offline_core_x_real_time=core)

@@ -15,13 +15,22 @@ import tempfile
 import time
 from collections.abc import Callable, Iterator
 from contextlib import AbstractContextManager, ExitStack, contextmanager
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from sensor_msgs.msg import JointState
 
-from piezo_control.cli.bench.common import PERIOD, environment, finish, package_realtime
+from piezo_control.cli.bench.common import (
+    PERIOD,
+    Case,
+    chosen,
+    environment,
+    finish,
+    package_realtime,
+    priority,
+)
 from piezo_control.core.config_files import config_file
 from piezo_control.ros.client import RosClient
 from piezo_control.ros.processes import running
@@ -208,20 +217,23 @@ def run(args: argparse.Namespace) -> int:
     log_dir = Path(tempfile.mkdtemp(prefix="piezo_bench_loop_"))
     # The package's way, then the naive way: the default executor at normal priority.
     realtime = package_realtime()
-    rows = []
+    cases: list[Case] = []
     for executor, fifo in (("events", realtime), ("single", False)):
         for busy in (0, 1):
-            print(f"loop: {executor} executor, {'SCHED_FIFO' if fifo else 'normal priority'},"
-                  f" {'under load' if busy else 'idle'}, {args.duration:g} s ...", flush=True)
-            rows.append(measure_loop(args.duration, executor, busy, log_dir, fifo))
+            cases.append((f"{executor} executor, {priority(fifo)},"
+                          f" {'under load' if busy else 'idle'}",
+                          partial(measure_loop, args.duration, executor, busy, log_dir, fifo)))
     # What a user attaches: ros2 topic echo and a recorder, beside each way to run the loop.
     for composed in (False, True):
         for fifo in sorted({False, realtime}):
-            print(f"loop: {'composed' if composed else 'three processes'},"
-                  f" {'SCHED_FIFO' if fifo else 'normal priority'}, outside subscriber and"
-                  f" recorder, {args.duration:g} s ...", flush=True)
-            rows.append(measure_loop(args.duration, "events", 0, log_dir, fifo,
-                                     outside_subscriber, composed, record=True))
+            cases.append((f"{'composed' if composed else 'three processes'}, {priority(fifo)},"
+                          " outside subscriber and recorder",
+                          partial(measure_loop, args.duration, "events", 0, log_dir, fifo,
+                                  outside_subscriber, composed, record=True)))
+    rows = []
+    for description, measure in chosen(cases, args.case):
+        print(f"loop: {description}, {args.duration:g} s ...", flush=True)
+        rows.append(measure())
     targets = {"rate_hz": ">= 999", "stale_pct": "<= 0.1 (<= 1 under load; composed <= 0.01)",
                "latency_p99_ms": "<= 0.5 (composed <= 0.2)", "period_dev_p99_ms": "<= 0.1",
                "outside_rate_hz": ">= 999"}

@@ -9,6 +9,7 @@ import tempfile
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +17,7 @@ import numpy as np
 from rcl_interfaces.msg import Parameter
 from rcl_interfaces.srv import SetParametersAtomically
 
-from piezo_control.cli.bench.common import finish, package_realtime
+from piezo_control.cli.bench.common import Case, chosen, finish, package_realtime, priority
 from piezo_control.cli.bench.loop import measure_loop
 from piezo_control.ros.client import RosClient, to_parameter_value
 
@@ -97,10 +98,14 @@ def run(args: argparse.Namespace) -> int:
     storm's."""
     log_dir = Path(tempfile.mkdtemp(prefix="piezo_bench_storm_"))
     realtime = package_realtime()
+    cases: list[Case] = [
+        (f"{executor} executor, {priority(fifo)}",
+         partial(measure_loop, args.duration, executor, 0, log_dir, fifo,
+                 activity=parameter_storm))
+        for executor, fifo in (("events", realtime), ("single", False))]
     rows = []
-    for executor, fifo in (("events", realtime), ("single", False)):
-        print(f"storm: {executor} executor, {'SCHED_FIFO' if fifo else 'normal priority'},"
-              f" {STORM_RATE:g} sets/s for {args.duration:g} s ...", flush=True)
-        rows.append(measure_loop(args.duration, executor, 0, log_dir, fifo,
-                                 activity=parameter_storm))
+    for description, measure in chosen(cases, args.case):
+        print(f"storm: {description}, {STORM_RATE:g} sets/s for {args.duration:g} s ...",
+              flush=True)
+        rows.append(measure())
     return finish("storm", rows, args.json, targets={"stale_pct": "<= 0.5"}, logs=str(log_dir))
