@@ -88,8 +88,10 @@ class ReferenceBuffer:
 
     def take(self, stamp_ns: int) -> tuple[Point, float]:
         """(the latest reference at or before ``stamp_ns``, the seconds from it to the stamp)."""
-        self._forget_before(stamp_ns)
-        stamp, point = self._items[0]
+        items = self._items  # _forget_before, inline: once a sample in lockstep
+        while len(items) > 1 and items[1][0] <= stamp_ns:
+            items.popleft()
+        stamp, point = items[0]
         return point, max(stamp_ns - stamp, 0) * 1e-9
 
     def at(self, stamp_ns: int) -> Point | None:
@@ -118,9 +120,14 @@ def joint_reference(names: Sequence[str], point: Sequence[Sequence[float]],
     """The joint's (xm, xm', xm'') of a trajectory point's (positions, velocities,
     accelerations), or () for no point; None without a finite position for the joint. A
     velocity or acceleration left empty (positions only) is 0."""
-    if joint not in names or not point:
+    if not point:
         return None
-    index = names.index(joint)
+    if len(names) == 1 and names[0] == joint:  # what the reference generator sends
+        index = 0
+    elif joint in names:
+        index = names.index(joint)
+    else:
+        return None
     positions, velocities, accelerations = point
     if len(positions) <= index:
         return None

@@ -21,8 +21,8 @@ several topics comes in publication order.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Iterable
+from time import monotonic
 from typing import Any, Protocol
 
 from rclpy.node import Node
@@ -126,8 +126,7 @@ class InProcessPublisher:
             self.publisher.publish(data)
 
     def _heard_outside(self) -> bool:
-        now = time.monotonic()
-        if now >= self._next_count:
+        if (now := monotonic()) >= self._next_count:
             self._outside = self.publisher.get_subscription_count()
             self._next_count = now + OUTSIDE_COUNT_REFRESH
         return self._outside > 0

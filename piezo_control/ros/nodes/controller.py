@@ -113,21 +113,20 @@ class ControllerNode(PiezoNode):
         if sample is None:
             sample = parsed(data, cdr.parse_joint_state, JointState,
                             self.runtime.malformed_displacement)
-        if sample is not None:
-            self._publish(self.runtime.on_displacement(*sample))
+        if sample is not None and (output := self.runtime.on_displacement(*sample)) is not None:
+            self._publish(output)
 
     def _on_reference(self, data: bytes | None, reference: tuple | None = None) -> None:
         if reference is None:
             reference = parsed(data, cdr.parse_trajectory_point, JointTrajectory,
                                self.runtime.malformed_reference)
-        if reference is not None:
-            self._publish(self.runtime.on_reference(*reference))
+        if reference is not None and (output := self.runtime.on_reference(*reference)) is not None:
+            self._publish(output)
 
-    def _publish(self, output: Output | None) -> None:
-        if output is not None:
-            stamp_ns, command, state = output
-            self._publish_command(command)
-            self.state_publisher.publish_values(None, self.state_writer.pack, stamp_ns, state)
+    def _publish(self, output: Output) -> None:
+        stamp_ns, command, state = output
+        self._publish_command(command)
+        self.state_publisher.publish_values(None, self.state_writer.pack, stamp_ns, state)
 
     def _publish_command(self, command: float) -> None:
         command = float(command)
