@@ -167,6 +167,7 @@ class Config:
         return out
 
 
+@functools.cache  # a parameter set reads them a dozen times
 def _parameter_fields(cls: type) -> tuple[dataclasses.Field[Any], ...]:
     return tuple(item for item in dataclasses.fields(cls) if item.init)
 
