@@ -200,6 +200,8 @@ def bandwidths(client, log: StateLog, demo: dict, seconds: float) -> list[dict[s
     for name, layer, extra in BANDWIDTH_CASES:
         print(f"sweep 1-300 Hz, {name} ...", flush=True)
         client.set_or_raise("/controller", {**layer_parameters(layer), **extra})
+        if extra:  # the estimates to their (new) initial values: theta0_hat to 0
+            client.trigger("/controller/reset")
         client.spin_for(1.0)
         record = measured(log, client, seconds)
         resolution = max(1.0, 2.0 / seconds)  # [Hz] at least two segments in the record
