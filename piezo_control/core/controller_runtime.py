@@ -164,8 +164,6 @@ class ControllerRuntime:
         self.heard = sim_time
         self.generator: dict[str, Any] = {}  # the reference generator's parameters known
         self.waveform: Waveform | None = None  # the generator's, if its parameters are known
-        # Loaded now, as the law's code is: a first call at a sample would stall it.
-        interpolated(ReferencePoint(0.0, 0.0, 0.0), ReferencePoint(0.0, 0.0, 0.0), 1.0, 0.0)
         self._start()
         self.cannot_act: str | None = None  # why the law outputs 0 V whatever the error
         self._say_whether_it_acts()

@@ -71,10 +71,11 @@ def extrapolated(point: ReferencePoint, dt: float) -> ReferencePoint:
     )
 
 
-@compiled
 def interpolated(a: ReferencePoint, b: ReferencePoint, h: float, t: float) -> ReferencePoint:
     """The point t seconds after ``a`` on the quintic that meets ``a`` and ``b`` (h seconds
-    later) in position, velocity and acceleration: exact on a square edge's smoothstep."""
+    later) in position, velocity and acceleration: exact on a square edge's smoothstep. Not
+    compiled: the controller calls it from Python once a sample, where a compiled call's
+    dispatch costs more than the arithmetic."""
     gap = b.position - (a.position + h * (a.velocity + 0.5 * h * a.acceleration))
     slope = h * (b.velocity - (a.velocity + h * a.acceleration))
     bend = h * h * (b.acceleration - a.acceleration)
