@@ -63,7 +63,7 @@ class PlantConfig(Config):
     # then; waiting a little for it keeps the loop's one sample of delay instead of stepping
     # on the previous command (a stale step), while the next deadline stays where it is.
     command_grace: float = parameter(
-        0.3e-3, "s", "realtime: how long past a deadline the plant waits for the command of the"
+        0.45e-3, "s", "realtime: how long past a deadline the plant waits for the command of the"
         " previous sample before it steps without it (stale); 0: never waits", 0.0, 1.0,
         read_only=True)
     clock_mode: ClockMode = parameter(
