@@ -8,6 +8,7 @@ test_ros_lockstep.py: its composed session is this in-process composition with i
 
 from __future__ import annotations
 
+import random
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -210,19 +211,27 @@ def test_loop_records_in_process_the_bag_a_recorder_process_writes(ros_env, tmp_
     from piezo_control.ros.processes import node_command, start_node, stop
 
     inside, outside = tmp_path / "inside", tmp_path / "outside"
-    recorder = start_node("recorder", ["-p", f"output:={outside}"], log=tmp_path / "rec.log")
+    # A domain of their own: the outside recorder records whatever it discovers on a topic, and
+    # no endpoint of the session's other nodes may join its bag.
+    env = {**ros_env, "ROS_DOMAIN_ID": str(random.randint(201, 232))}
+    recorder = start_node("recorder", ["-p", f"output:={outside}"], env,
+                          log=tmp_path / "rec.log")
     try:
         result = subprocess.run(
             node_command("loop", [*DEMO, *LOCKSTEP, "-p", "lockstep_duration:=0.5",
                                   "-p", "lockstep_subscribers:=3", "-p", f"record:={inside}"]),
-            capture_output=True, text=True, timeout=180, stdin=subprocess.DEVNULL)
+            env=env, capture_output=True, text=True, timeout=180, stdin=subprocess.DEVNULL)
     finally:
         stop(recorder)
     assert result.returncode == 0, result.stdout + result.stderr
     assert "lockstep: 500 samples, 0 timeouts" in result.stdout
     ours, theirs = bag_topics(inside), bag_topics(outside)
     assert set(ours) == {"/displacement", "/reference", "/voltage_command", "/controller_state"}
-    assert ours == theirs
+    differing = {topic: {key: (value, theirs.get(topic, {}).get(key))
+                         for key, value in ours[topic].items()
+                         if value != theirs.get(topic, {}).get(key)}
+                 for topic in ours if ours[topic] != theirs.get(topic)}
+    assert not differing and set(theirs) == set(ours), f"in / outside the process: {differing}"
     for topic in ("/displacement", "/voltage_command", "/controller_state"):
         assert ours[topic]["count"] == 500
     a, b = contents(inside), contents(outside)
