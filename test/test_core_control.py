@@ -417,6 +417,21 @@ def test_read_only_parameters_are_set_at_launch_only():
     assert config.with_changes({"kp": 1.0}).period == 0.002
 
 
+@pytest.mark.parametrize("changes", [
+    {"kp": 5.0, "ki": 1e3},  # one section
+    {"mode": "adaptive", "k1": 50.0, "notch_frequency": 160.0, "learning": "repetitive"},
+    {"velocity_cutoff": 300.0},  # the top level
+    {},
+])
+def test_a_set_rebuilds_what_it_changes_and_equals_a_configuration_of_all_values(changes):
+    old = ControllerConfig.of({"mode": "pi", "kp": 2.0})
+    new = old.with_changes(changes)
+    assert new == ControllerConfig.of({**old.values(), **changes})
+    assert new.adaptive is old.adaptive or "k1" in changes  # a section nothing in is kept
+    with pytest.raises(ValueError, match="Nyquist"):  # the checks across sections still run
+        old.with_changes({**changes, "notch_frequency": 600.0})
+
+
 def test_a_parameter_in_two_sections_is_refused():
     @dataclass(frozen=True)
     class Twice(Config):

@@ -153,7 +153,7 @@ class Config:
     def with_changes(self: C, changes: Mapping[str, Any]) -> C:
         """This configuration after one set request: validated, read-only parameters refused,
         the other values kept. ValueError (naming the parameter) refuses the whole set."""
-        return _build(type(self), {**self.values(), **validated(table(type(self)), changes)})
+        return _replaced(self, validated(table(type(self)), changes))
 
     def values(self) -> dict[str, Value]:
         """Every parameter by name, as ROS holds it (a choice as its string)."""
@@ -183,6 +183,21 @@ def table(cls: type[Config]) -> dict[str, ParamSpec]:
             raise TypeError(f"{cls.__name__}: parameter {', '.join(sorted(clash))} twice")
         specs.update(part)
     return specs
+
+
+def _replaced(config: C, values: Mapping[str, Any]) -> C:
+    """``config`` with validated ``values`` in place: the sections holding none are kept as they
+    are, the others rebuilt, so the checks of each changed configuration run again and no
+    other's (a parameter set costs the controller's sample path its time)."""
+    kwargs: dict[str, Any] = {}
+    for item in _parameter_fields(type(config)):
+        if _SECTION in item.metadata:
+            if values.keys() & table(item.metadata[_SECTION]).keys():
+                kwargs[item.name] = _replaced(getattr(config, item.name), values)
+        elif item.name in values:
+            value = values[item.name]
+            kwargs[item.name] = item.metadata[_ENUM](value) if _ENUM in item.metadata else value
+    return dataclasses.replace(config, **kwargs) if kwargs else config
 
 
 def _build(cls: type[C], values: Mapping[str, Any]) -> C:
