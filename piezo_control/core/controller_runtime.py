@@ -88,10 +88,8 @@ class ReferenceBuffer:
 
     def take(self, stamp_ns: int) -> tuple[Point, float]:
         """(the latest reference at or before ``stamp_ns``, the seconds from it to the stamp)."""
-        items = self._items  # _forget_before, inline: once a sample in lockstep
-        while len(items) > 1 and items[1][0] <= stamp_ns:
-            items.popleft()
-        stamp, point = items[0]
+        self._forget_before(stamp_ns)
+        stamp, point = self._items[0]
         return point, max(stamp_ns - stamp, 0) * 1e-9
 
     def at(self, stamp_ns: int) -> Point | None:
