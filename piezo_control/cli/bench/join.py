@@ -49,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
     memory."""
     log_dir = Path(tempfile.mkdtemp(prefix="piezo_bench_join_"))
     realtime = package_realtime()
+
     def measure(label: str, transport: dict[str, str]) -> dict[str, Any]:
         with environment(**transport):
             return {"transport": label, **measure_loop(args.duration, "events", JOIN_HOGS,
