@@ -66,8 +66,9 @@ class StateLog:
         raw, self.rows = self.rows, []
         states = [cdr.parse_joint_state(data) for data in raw]
         index = [states[0][1].index(name) for name in self.FIELDS] if states else []
-        columns = np.array([(stamp_ns * 1e-9, *(positions[i] for i in index))
-                            for stamp_ns, _, positions in states]).reshape(-1, 4).T
+        rows = [(stamp_ns * 1e-9, *(positions[i] for i in index))
+                for stamp_ns, _, positions in states]
+        columns = np.array(rows).reshape(-1, 1 + len(self.FIELDS)).T
         return dict(zip(("stamp", *self.FIELDS), columns))
 
 
