@@ -16,9 +16,8 @@ table), its gains in :class:`ControlGains` and :func:`gains_of`, its branch in
 Around the law, each a section of the configuration and a module of its equations: learning of
 a periodic reference's error (:mod:`.learning`, eq. (L1)-(L4): it shapes the law's reference
 and keeps one period in the :class:`Controller`'s fixed-size memory), the hysteresis
-feedforward inside the law's clamp (:mod:`.hysteresis`, eq. (H1)-(H2)) and the output path's
-notch (:mod:`.notch`, eq. (N1)).
-"""
+feedforward inside the law's clamp (:mod:`.hysteresis`, eq. (H1)-(H2)) and the output
+path's notch (:mod:`.notch`, eq. (N1))."""
 
 from __future__ import annotations
 
@@ -211,7 +210,8 @@ def controller_step(
                           learning, plays, feedforward, notch)
     if not (math.isfinite(u) and finite_state(new)):
         return s
-    learning = learning_record(g.learning, learning, memory, reference.position - x1, dt)
+    learning = learning_record(g.learning, learning, memory, reference.position - x1, dt,
+                               not g.voltage_min < command < g.voltage_max)
     return ControllerState(True, velocity, integrator, terms, estimates, command, reference, x1,
                            learning, plays, feedforward, notch)
 

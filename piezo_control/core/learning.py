@@ -27,7 +27,8 @@ L = 1. While a period is learned the adaptive law adapts kappa times slower:
     beta_k, beta_i  ->  kappa beta_k, kappa beta_i                                   (L5)
  The correction acts on the reference, so the law's clamp and anti-windup still hold.
 w in [0, 1] ramps up over a period when learning is switched on and down when off (bumpless
-both ways); a change of the period or of the reference's shape clears the memory.
+both ways); a change of the period or of the reference's shape clears the memory. An update
+needs a whole period without the output at its limits: a transient there is not learned.
 docs/control.md has the design and its figures.
 """
 
@@ -222,13 +223,16 @@ def learning_offset(g: LearningGains, s: LearningState, memory: np.ndarray) -> f
 
 @compiled
 def learning_record(g: LearningGains, s: LearningState, memory: np.ndarray, error: float,
-                    dt: float) -> LearningState:
-    """Store e[n] (L2), advance the phase by dt, ramp w, and at the period's end update c (L3)."""
+                    dt: float, saturated: bool) -> LearningState:
+    """Store e[n] (L2), advance the phase by dt, ramp w, and at the period's end update c (L3).
+    A ``saturated`` output restarts the collection: an error the loop could not act on (a
+    transient at the limits, a burst of late commands) is not learned and replayed each period;
+    the next update waits for a whole period of errors since."""
     if g.samples == 0:
         return s
     n = g.samples
     weight = clamp(s.weight + (dt if g.on else -dt) / g.period, 0.0, 1.0)
-    collected = s.collected + 1.0 if g.on else 0.0
+    collected = s.collected + 1.0 if g.on and not saturated else 0.0
     if g.on:
         memory[1, learning_index(g, s)] = error
     phase = s.phase + dt / g.period
