@@ -69,9 +69,10 @@ class PlantRuntime:
 
     @property
     def ready_to_step(self) -> bool:
-        """Nothing to wait for at a deadline: the command came, or none has come for longer
-        than the watchdog's timeout (the stage gets 0 V; no controller is answering)."""
-        return self.input.fresh or self.input.watchdog.expired
+        """Nothing to wait for at a deadline: the latest sample's command came, or none has
+        come for longer than the watchdog's timeout (the stage gets 0 V; no controller is
+        answering)."""
+        return self.input.answered or self.input.watchdog.expired
 
     def on_command(self, value: float, now: float) -> None:
         expired = self.input.watchdog.expired
@@ -101,6 +102,7 @@ class PlantRuntime:
                                                                t):
             self.stage.load_force = self.load_steps[self.next_load][1]
             self.next_load += 1
+        self.input.sampled()
         return reading
 
     def report(self) -> Report:

@@ -212,7 +212,11 @@ class CommandInput:
     """The plant's input: the latest finite command (zero-order hold), 0 V once none came for
     longer than ``timeout``: a dead controller must not leave its last voltage on the stage.
 
-    ``stale`` counts the steps taken without a fresh command (a late or lost one).
+    ``stale`` counts the steps taken without the command of the latest sample (a late or lost
+    one). The controller answers each sample once, in order: ``answered`` holds while every
+    sample published (:meth:`sampled`) has had its command, so a late answer to an older sample
+    is not taken for the newest one's (the plant would otherwise step on it without waiting,
+    and stay a sample behind for as long as the answers stay late).
     """
 
     def __init__(self, timeout: float) -> None:
@@ -224,10 +228,22 @@ class CommandInput:
         self.watchdog = Watchdog(self.timeout)
         self.since_report = SinceReport()
         self.value = 0.0
-        self.fresh = False
+        self.fresh = False  # a command came since the last step
+        self.unanswered = 0  # samples published whose command has not come
+        self.owed_twice = False  # the last step, too, had a command but not the latest one
         self.steps = self.stale = self.dropped = 0
 
+    @property
+    def answered(self) -> bool:
+        """The latest sample's command has come (and every one before it)."""
+        return self.fresh and self.unanswered == 0
+
+    def sampled(self) -> None:
+        """A sample was published: its command is owed."""
+        self.unanswered += 1
+
     def receive(self, value: float, now: float) -> None:
+        self.unanswered = max(self.unanswered - 1, 0)  # a NaN answers its sample too
         if not math.isfinite(value):  # never drive the stage with NaN/inf
             self.dropped += 1
             return
@@ -241,8 +257,14 @@ class CommandInput:
     def take(self, now: float) -> float:
         """The command to hold over the next step."""
         self.steps += 1
-        if not self.fresh:
+        owed = self.unanswered > 0
+        if owed or not self.fresh:
             self.stale += 1
+        # Commands came but not the latest sample's, twice in a row: one was lost (a full
+        # subscriber history drops samples), not late; count from the latest again.
+        if owed and self.fresh and self.owed_twice:
+            self.unanswered = 0
+        self.owed_twice = owed and self.fresh
         self.fresh = False
         self.watchdog.check(now)
         return 0.0 if self.watchdog.expired else self.value
