@@ -45,10 +45,12 @@
     # desired-compensation regressor (xm, xm' in place of x1, x2) leaves the spring in place and
     # holds with 6. With it, an offline sweep picked k1 = 300, k2 = 100 (stiffness 3e+4 1/s^2 on
     # top of the spring) and a sgn boundary layer of 1 mm/s, above the velocity estimate's noise.
-    # k2 is then doubled to 200: it damps the 128-170 Hz mode a 10 ms square edge excites.
+    # k2 = 50: the loop must hold when a command comes a sample late (a loaded machine, a
+    # hardware driver's transport). With k2 100 or more it ran away at the limits under one
+    # sample of delay; at 50 it stays bounded, and the learning below does the tracking.
     regressor: desired
     k1: 300.0
-    k2: 200.0
+    k2: 50.0
     beta_k: 0.0
     beta_0: 1.0e+4
     beta_1: 0.0
@@ -89,11 +91,13 @@
     # (a peak of 5-9 at 195-230 Hz on px300 and its +/-20 % stages): with it Q may pass the
     # learning up to 225 Hz, where the ringing after the square's 10 ms edges and the
     # triangle's corners lies (Q at 100 Hz without the filter left 532 nm on the square).
-    # Gain below 1: at 1 the +/-20 % stages drifted up, where the mode has moved away from the
-    # filter's. One sample of lead matches the loop's delay; 30 um bounds the correction.
+    # Gain 0.5: with k2 50 the mode is less damped, and at 0.6 or more the +/-50 um sine on
+    # the stages of 20 % more mass or less stiffness (a lower mode, away from the filter's)
+    # kept 100-190 nm of ringing. One sample of lead matches the loop's delay; 30 um bounds
+    # the correction.
     learning: repetitive
     learning_period: 0.0      # [s]
-    learning_gain: 0.75
+    learning_gain: 0.5
     learning_lead: 0.001      # [s]
     learning_cutoff: 225.0    # [Hz]
     learning_bound: 30.0e-6   # [m]

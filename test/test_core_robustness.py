@@ -11,14 +11,17 @@ import numpy as np
 import pytest
 
 from piezo_control.core.config_files import config_parameters
+from piezo_control.core.controller import Controller
 from piezo_control.core.simulation import Scenario, simulate
 from piezo_control.core.waveforms import Waveform
 from piezo_control.experiments.beyond import PI_NOTCH, SKIPPED, layer_parameters
 from piezo_sim.presets import PERTURBATIONS, PRESETS, get_preset
+from piezo_sim.stage import Stage
 
 STAGES = [(base, f"{quantity}{sign}20") for base in PRESETS if base not in SKIPPED
           for quantity in PERTURBATIONS for sign in "+-"]
 HOLD = Waveform("constant", 0.0, 10e-6, 0.0)
+DT = 1e-3  # [s]
 
 
 @pytest.mark.parametrize("layer", ["adaptive + feedforward + learning", PI_NOTCH, "pi"])
@@ -34,3 +37,38 @@ def test_a_constant_reference_is_held_on_every_perturbed_stage(layer):
         assert any(name.startswith("px300_bouc_wen") for name in oscillating)
     else:
         assert oscillating == []
+
+
+def delayed_loop(controller: dict, seconds: float, late: range) -> tuple[np.ndarray, np.ndarray]:
+    """(error [m], command [V]) of px300 on the demo's +/-50 um sine, the commands of the
+    samples in ``late`` applied a sample late (held from t_k+1, not t_k), as the nodes apply
+    them when a loaded machine delays the controller."""
+    law = Controller(controller)
+    sine = Waveform("sine", 50e-6, 0.0, 1.0)
+    law.follow_reference(sine)
+    stage = Stage(get_preset("px300"))
+    reading, previous = stage.measure(), 0.0
+    samples = round(seconds / DT)
+    error, command = np.empty(samples), np.empty(samples)
+    for k in range(samples):
+        reference = sine.evaluate(k * DT)
+        command[k] = law.step(tuple(reference), reading, DT)
+        error[k] = reference.position - reading
+        reading = stage.step_and_measure(previous if k in late else command[k], DT)
+        previous = command[k]
+    return error, command
+
+
+def test_the_best_controller_rides_out_a_burst_of_late_commands():
+    """0.4 s of commands a sample late: config/px300_demo.yaml stays off the limits and comes
+    back; with k2 200 it ran away at the limits (120 um RMS). A sample of delay for good is
+    beyond it (docs/control.md)."""
+    demo = config_parameters("px300_demo.yaml", "controller")
+    error, command = delayed_loop(demo, 5.0, range(1500, 1900))
+    assert np.abs(command).max() < demo["voltage_max"]
+    rms = [np.sqrt(np.mean(error[k:k + 500] ** 2)) for k in (1500, 2500, 4500)]
+    assert rms[0] < 20e-6  # measured 9.7 um over the burst's 0.5 s
+    # the learning replays what it saw, less each period: 3.3 um a period after, 1.6 um 3 later
+    assert rms[2] < 0.6 * rms[1] and rms[2] < 3e-6
+    _, faster = delayed_loop({**demo, "k2": 200.0}, 2.5, range(1500, 1900))
+    assert np.abs(faster).max() == demo["voltage_max"]  # the yardstick: k2 200 does not
