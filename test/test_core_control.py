@@ -336,8 +336,8 @@ def test_the_controller_table_is_the_common_parameters_with_each_laws_in_place()
         "learning_filter_damping", "learning_adaptation", "feedforward", "feedforward_radius",
         "feedforward_lead", "feedforward_bias", *(f"feedforward_weight_{i}" for i in range(8)),
         "notch_frequency", "notch_quality",
-        "velocity_cutoff", "period", "displacement_timeout", "voltage_min", "voltage_max",
-        "joint"]
+        "velocity_cutoff", "period", "displacement_timeout", "start_ramp", "voltage_min",
+        "voltage_max", "joint"]
     assert list(table(PIConfig)) == ["kp", "ki"]
     assert table(AdaptiveConfig).items() <= CONTROLLER_PARAMS.items()
     assert CONTROLLER_PARAMS["mode"].choices == ("pi", "adaptive")

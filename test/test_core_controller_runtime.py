@@ -21,7 +21,7 @@ from piezo_control.core.waveforms import ReferencePoint, Waveform
 
 DT = 1e-3
 MS = 1_000_000  # [ns]
-PI = {"kp": 1000.0, "ki": 1e5, "period": DT}
+PI = {"kp": 1000.0, "ki": 1e5, "period": DT, "start_ramp": 0.0}  # the reference at once
 FIELD = {name: i for i, name in enumerate(STATE_FIELDS)}
 
 
@@ -184,6 +184,34 @@ def test_without_a_reference_the_stage_is_held_where_the_first_sample_found_it()
     assert second[1] < 0.0  # the stage is above its target: the command pulls it back
     h.reference(2, 1e-6)
     assert value(h.sample(2, 6e-6), "reference") == 1e-6
+
+
+def ramp_run(h: Harness, samples: range, stage: float = 0.0) -> list[float]:
+    """The law's reference at each sample of a stage held at ``stage``, the references 20 um
+    from the start."""
+    positions = []
+    for k in samples:
+        h.reference(k, 20e-6)
+        positions.append(value(h.sample(k, stage), "reference"))
+    return positions
+
+
+def test_the_law_joins_the_reference_from_the_stage_over_start_ramp():
+    """A start (here the first sample heard), and the first reference after a held position,
+    ramp the law's reference over start_ramp from the stage's position: no 20 um step."""
+    h = Harness({"start_ramp": 0.1}, listening=False)
+    h.sample(0, 3e-6)
+    h.listening = True
+    joined = ramp_run(h, range(1, 151), 3e-6)
+    assert joined[0] == pytest.approx(3e-6)  # from the stage's position
+    steps = [b - a for a, b in zip(joined, joined[1:])]
+    assert max(abs(step) for step in steps) < 20e-6 / 100 * 2  # at most twice a linear ramp's
+    assert joined[99] < 20e-6 and joined[100:] == [20e-6] * 50  # joined after 0.1 s
+    held = Harness({"start_ramp": 0.1})
+    assert value(held.sample(0, 5e-6), "reference") == 5e-6  # no reference yet: held there
+    replaced = ramp_run(held, range(1, 102), 5e-6)
+    assert replaced[0] == pytest.approx(5e-6) and replaced[-1] == 20e-6
+    assert ramp_run(Harness({"start_ramp": 0.0}), range(1))[0] == 20e-6  # 0: at once
 
 
 def test_lockstep_takes_the_reference_of_the_samples_stamp():

@@ -177,8 +177,10 @@ def test_resume_after_an_outage_without_jump_or_windup(mode):
     steps = np.abs(np.diff(commands[1500:]))
     print(f"\n{mode}: largest command step after the resume {steps.max():.3f} V, peak"
           f" {1e6 * x[1500:].max():.2f} um")
-    assert steps.max() < 0.25  # measured 0.21 V (PI: ki e dt at 50 um), 0.14 V (adaptive)
-    assert x[1500:].max() < 53e-6  # measured 51.8 um (PI), 51.1 um (adaptive)
+    # the law's reference joins 50 um over start_ramp: measured 0.08 V (PI), 0.09 V (adaptive);
+    # without the ramp 0.21 V (PI: ki e dt at 50 um) and 0.14 V
+    assert steps.max() < 0.25
+    assert x[1500:].max() < 54e-6  # measured 53.4 um (PI, behind the ramp), 50.1 um (adaptive)
     settled = np.flatnonzero(np.abs(x[1500:] - 50e-6) < 1e-6)[0] * DT
     assert settled < 0.2  # measured 52 ms (PI), 76 ms (adaptive)
 

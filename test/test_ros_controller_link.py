@@ -77,9 +77,13 @@ def test_law_waits_for_a_command_subscriber_then_starts_from_0V(
         running = np.flatnonzero(heard[:, 1] != 0.0)
         assert running.size > 100 and commands  # the law runs, and its commands arrive
         first = running[0]
-        assert abs(heard[first, 0] - HOLD) < 1e-12  # on the reference it had all along
-        # PI resumed from 0 V (its first output 0 V, then ki e dt = 0.21 V a sample at 50 um), not
-        # started afresh (kp e + ki e dt = 0.83 V at once)
+        # from the stage's 0 um onto the reference it had all along, over start_ramp (0.1 s):
+        # no 50 um step, however late the first reference came
+        assert abs(heard[first, 0]) < 0.01 * HOLD
+        joined = first + np.flatnonzero(heard[first:, 0] == HOLD)[0]
+        assert heard[joined, 3] - heard[first, 3] < 0.1 + 2e-3
+        # PI resumed from 0 V (its first output 0 V, then small steps behind the ramp), not
+        # started afresh (kp e + ki e dt = 0.83 V at once at 50 um)
         assert abs(heard[first, 1]) < 0.5
         # then the law's own steps, per sample period (a row this process or the controller
         # missed spans several: the integrator integrates over the stamps' interval)

@@ -2,10 +2,10 @@
 carried from sample to sample, and its configuration (the laws' and the common parameters).
 
 The step is compiled (:mod:`piezo_sim.jit`) on floats and named tuples: the configuration as
-:class:`ControlGains`, the state as :class:`ControllerState` (both in
-:mod:`.controller_layout`), one step as :func:`controller_step`. :class:`Controller` holds
-both, as float arrays, for the controller runtime (:mod:`.controller_runtime`); the offline
-loop (:mod:`.simulation`) runs the same step on the same values.
+:class:`ControlGains`, the state as :class:`ControllerState` (both in :mod:`.controller_layout`),
+one step as :func:`controller_step`. :class:`Controller` holds both, as float arrays, for the
+controller runtime (:mod:`.controller_runtime`); the offline loop (:mod:`.simulation`) runs the
+same step on the same values.
 
 To add a law: a module in :mod:`piezo_control.core.laws` with its Config and compiled command,
 then here its :class:`Mode`, its section of :class:`ControllerConfig` (its parameters join the
@@ -33,6 +33,7 @@ from piezo_control.core.controller_layout import (
     STATE_SIZE,
     ControlGains,
     ControllerState,
+    finite_state,
     gains_of,
     state_of,
     store,
@@ -100,6 +101,9 @@ class ControllerConfig(Config):
     displacement_timeout: float = parameter(
         0.1, "s", "watchdog: no displacement for this long and the controller holds 0 V (WARN)",
         1e-3, 60.0, read_only=True)
+    start_ramp: float = parameter(
+        0.1, "s", "at a start, a resume and the first reference the law's reference joins the"
+        " reference from the stage's position over this long (quintic); 0: at once", 0.0, 10.0)
     # By default the px300 amplifier's 0..150 V: +/-7.5 V of command around its 75 V offset.
     voltage_min: float = parameter(-7.5, "V", "lowest command ever published", -1e4, 1e4,
                                    read_only=True)
@@ -130,8 +134,6 @@ class ControllerConfig(Config):
 CONTROLLER_PARAMS = table(ControllerConfig)
 
 
-
-
 def control_gains(config: ControllerConfig, reference_period: float = 0.0,
                   reference_key: float = 0.0) -> ControlGains:
     """The step's gains, for a reference of that period [s] (0: not periodic) and shape key."""
@@ -154,16 +156,6 @@ def filtered_velocity(velocity: float, previous: float, x1: float, dt: float,
     raw = (x1 - previous) / dt
     gain = 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
     return velocity + gain * (raw - velocity)
-
-
-@compiled
-def finite_state(s: ControllerState) -> bool:
-    est = s.estimates
-    return (math.isfinite(s.velocity) and math.isfinite(s.integrator)
-            and math.isfinite(s.terms.z1) and math.isfinite(s.terms.z2)
-            and math.isfinite(est.ke) and math.isfinite(est.theta0)
-            and math.isfinite(est.theta1) and math.isfinite(est.theta2)
-            and math.isfinite(est.theta3))
 
 
 @compiled
@@ -334,8 +326,7 @@ class Controller:
         if new.mode != old.mode or new.feedforward != old.feedforward:
             self._align()
         if new.notch != old.notch:
-            self.loop = self.loop._replace(notch=notch_steady(self.gains.notch,
-                                                              self.loop.command))
+            self.loop = self.loop._replace(notch=notch_steady(self.gains.notch, self.loop.command))
 
     def follow_reference(self, waveform: Waveform | None) -> None:
         """The reference generator's waveform (None: unknown), for the learning's period when
@@ -369,9 +360,12 @@ class Controller:
         estimate at x1, so no difference is taken across the gap, and seed the current law as
         in a mode switch, so its next output for (reference, x1) equals ``command``. Nothing
         was integrated while no samples came, so nothing is wound up."""
-        self.loop = self.loop._replace(  # floats, the state's types
-            started=True, velocity=0.0, command=float(command),
-            reference=ReferencePoint(*map(float, reference)), x1=float(x1))
+        feedforward, point = self.gains.feedforward, ReferencePoint(*map(float, reference))
+        # the feedforward's plays moved to the reference, as the next step moves them
+        plays = plays_of(self.loop.plays, extrapolated(point, feedforward.lead).position,
+                         feedforward.radius)
+        self.loop = self.loop._replace(started=True, velocity=0.0, command=float(command),
+                                       reference=point, x1=float(x1), plays=plays)
         self._align()
 
     def skip(self, seconds: float) -> None:

@@ -9,6 +9,7 @@ arrays, and :func:`gains_of` and :func:`state_of` name their elements again insi
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -90,3 +91,14 @@ def store(s: ControllerState, a: np.ndarray) -> None:
     a[19], a[20], a[21], a[22], a[23] = s.learning
     a[24], a[25], a[26], a[27], a[28], a[29], a[30], a[31] = s.plays
     a[32], a[33], a[34] = s.feedforward, s.notch[0], s.notch[1]
+
+
+@compiled
+def finite_state(s: ControllerState) -> bool:
+    """Every float of the state that a step integrates is finite."""
+    est = s.estimates
+    return (math.isfinite(s.velocity) and math.isfinite(s.integrator)
+            and math.isfinite(s.terms.z1) and math.isfinite(s.terms.z2)
+            and math.isfinite(est.ke) and math.isfinite(est.theta0)
+            and math.isfinite(est.theta1) and math.isfinite(est.theta2)
+            and math.isfinite(est.theta3))

@@ -12,7 +12,8 @@ One sample's path (:meth:`ControllerRuntime.on_displacement`):
 4. the reference (:class:`ReferenceBuffer`): sim time, the one of the sample's stamp; real
    time, the two around the sample's instant interpolated to it, or without a later one the
    latest advanced to it by at most MAX_EXTRAPOLATION; none yet, the stage held where the
-   first sample found it;
+   first sample found it; for ``start_ramp`` after a start, a resume or that first reference,
+   the law's reference joins it from the stage's position (no step for the stage);
 5. after an outage the law resumes bumplessly from the safe output it held;
 6. the law's step: (stamp, command, controller_state values) for the node to publish.
 
@@ -47,7 +48,13 @@ from piezo_control.core.safety import (
     watched_report,
 )
 from piezo_control.core.tables import REFERENCE_PARAMS, ReferenceConfig
-from piezo_control.core.waveforms import ReferencePoint, Waveform, extrapolated, interpolated
+from piezo_control.core.waveforms import (
+    ReferencePoint,
+    Waveform,
+    approached,
+    extrapolated,
+    interpolated,
+)
 
 # A reference older than this is held, not extrapolated further: its generator has stopped or
 # stalled, and a square edge's jerk makes long extrapolations wrong.
@@ -185,6 +192,10 @@ class ControllerRuntime:
         self.resuming = False  # the next sample the law runs on resumes from the safe output
         self.reference: Point | None = None  # the latest
         self.reference_stamp_ns = 0
+        self.held_target = False  # the reference is the position the first sample found
+        # start_ramp: the position the law's reference leaves from, and the ramp's first stamp
+        self.ramp_origin: float | None = None
+        self.ramp_start_ns: int | None = None
         self.references = ReferenceBuffer()
         self.pending: Sample | None = None
         self.stepped_ns: int | None = None  # the stamp of the last sample the law ran on
@@ -253,6 +264,9 @@ class ControllerRuntime:
                 self.log(logging.WARNING, f"reference dropped: {self._foreign(names)}")
             return None
         self.foreign_reference = False
+        if self.held_target:  # the held position gives way to the first reference: join it
+            self.held_target = False
+            self._ramp_from(self.reference[0])
         self.reference, self.reference_stamp_ns = reference, stamp_ns
         self.references.add(stamp_ns, reference)
         if not self.sim_time:
@@ -296,6 +310,7 @@ class ControllerRuntime:
             return stamp_ns, self.safe_output, self.law.state_values()
         if self.reference is None:  # a fixed target: the integrator and estimates cannot drift
             self.reference, self.reference_stamp_ns = (x1, 0.0, 0.0), stamp_ns
+            self.held_target = True
         if self.sim_time:
             reference, ahead = self.references.take(stamp_ns)
         elif (reference := self.references.at(stamp_ns)) is not None:
@@ -303,6 +318,10 @@ class ControllerRuntime:
         else:
             reference = self.reference
             ahead = min(max((stamp_ns - self.reference_stamp_ns) * 1e-9, 0.0), MAX_EXTRAPOLATION)
+        if self.resuming:
+            self._ramp_from(x1)
+        if self.ramp_origin is not None:
+            reference, ahead = self._ramped(stamp_ns, reference, ahead)
         if self.resuming:
             if ahead != 0.0:
                 reference, ahead = tuple(extrapolated(ReferencePoint(*reference), ahead)), 0.0
@@ -316,6 +335,23 @@ class ControllerRuntime:
         self.samples += 1
         command = self.law.step(reference, x1, dt, ahead)
         return stamp_ns, command, self.law.state_values()
+
+    def _ramp_from(self, position: float) -> None:
+        """Start the law's reference at ``position`` [m] at the next sample (start_ramp)."""
+        if self.config.start_ramp > 0.0:
+            self.ramp_origin, self.ramp_start_ns = position, None
+
+    def _ramped(self, stamp_ns: int, reference: Point, ahead: float) -> tuple[Point, float]:
+        """(reference, ahead) for the law while the ramp lasts, the ramp's point joining the
+        reference (advanced by ``ahead``); the reference itself once it is over."""
+        if self.ramp_start_ns is None:
+            self.ramp_start_ns = stamp_ns
+        elapsed, duration = (stamp_ns - self.ramp_start_ns) * 1e-9, self.config.start_ramp
+        if elapsed >= duration or self.ramp_origin is None:  # over (None: for the type checker)
+            self.ramp_origin = None
+            return reference, ahead
+        target = extrapolated(ReferencePoint(*reference), ahead)
+        return tuple(approached(self.ramp_origin, target, elapsed, duration)), 0.0
 
     def _foreign(self, names: Sequence[str]) -> str:
         """A message naming other joints, said with both names."""

@@ -104,6 +104,21 @@ def smoothstep(s: float) -> tuple[float, float, float]:
     )
 
 
+def approached(origin: float, target: ReferencePoint, t: float,
+               duration: float) -> ReferencePoint:
+    """``target`` reached from rest at ``origin`` [m] over ``duration`` [s], t seconds in:
+    origin + E(t / duration) (target - origin), with its derivatives (E the quintic smoothstep,
+    so position, velocity and acceleration join both ends without a step)."""
+    e, de, dde = smoothstep(t / duration)
+    gap = target.position - origin
+    return ReferencePoint(
+        origin + e * gap,
+        e * target.velocity + de * gap / duration,
+        e * target.acceleration + 2.0 * de * target.velocity / duration
+        + dde * gap / duration**2,
+    )
+
+
 @compiled
 def smoothstep_integral(s: float) -> float:
     """Integral of E from 0 to s, for s in [0, 1]: s^6 - 3 s^5 + 2.5 s^4."""
