@@ -168,10 +168,11 @@ def test_resume_after_an_outage_without_jump_or_windup(mode):
     unguarded loop (the law's state from before the outage, the velocity differenced across
     it) jumps from 0 to about 4 V in one sample and overshoots to about 89 um."""
     commands, x = closed_loop_outage(mode)
-    # holding 50 um (within the A/D's step) on about 3.125 V, the spring's 4 N: the bristles
-    # carry the rest, which depends on the path there (3.07 V with the adaptive law's gains)
-    assert x[1099] == pytest.approx(50e-6, abs=0.1e-6)
-    assert commands[1099] == pytest.approx(3.125, abs=0.1)
+    # holding 50 um (the adaptive law 0.14 um off still: theta3_hat adapts since its start) on
+    # about 3.125 V, the spring's 4 N: the bristles carry the rest, which depends on the path
+    # there (measured 3.12 V with PI, 3.74 V with the adaptive law)
+    assert x[1099] == pytest.approx(50e-6, abs=0.2e-6)
+    assert 2.5 < commands[1099] < 4.0
     assert commands[1100] == 0.0  # the watchdog's hold
     assert commands[1500] == pytest.approx(0.0, abs=1e-9)  # resumed exactly from it
     steps = np.abs(np.diff(commands[1500:]))

@@ -102,8 +102,8 @@ class ControllerConfig(Config):
         0.1, "s", "watchdog: no displacement for this long and the controller holds 0 V (WARN)",
         1e-3, 60.0, read_only=True)
     start_ramp: float = parameter(
-        0.1, "s", "at a start, a resume and the first reference the law's reference joins the"
-        " reference from the stage's position over this long (quintic); 0: at once", 0.0, 10.0)
+        0.1, "s", "realtime: at a start, a resume and a first reference the law's reference joins"
+        " it from the stage's position over this long (quintic); 0: at once", 0.0, 10.0)
     # By default the px300 amplifier's 0..150 V: +/-7.5 V of command around its 75 V offset.
     voltage_min: float = parameter(-7.5, "V", "lowest command ever published", -1e4, 1e4,
                                    read_only=True)

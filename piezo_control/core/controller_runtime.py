@@ -12,8 +12,8 @@ One sample's path (:meth:`ControllerRuntime.on_displacement`):
 4. the reference (:class:`ReferenceBuffer`): sim time, the one of the sample's stamp; real
    time, the two around the sample's instant interpolated to it, or without a later one the
    latest advanced to it by at most MAX_EXTRAPOLATION; none yet, the stage held where the
-   first sample found it; for ``start_ramp`` after a start, a resume or that first reference,
-   the law's reference joins it from the stage's position (no step for the stage);
+   first sample found it; in real time, for ``start_ramp`` after a start, a resume or that
+   first reference, the law's reference joins it from the stage's position (no step);
 5. after an outage the law resumes bumplessly from the safe output it held;
 6. the law's step: (stamp, command, controller_state values) for the node to publish.
 
@@ -318,7 +318,7 @@ class ControllerRuntime:
         else:
             reference = self.reference
             ahead = min(max((stamp_ns - self.reference_stamp_ns) * 1e-9, 0.0), MAX_EXTRAPOLATION)
-        if self.resuming:
+        if self.resuming or self.stepped_ns is None:  # a resume, the law's first sample
             self._ramp_from(x1)
         if self.ramp_origin is not None:
             reference, ahead = self._ramped(stamp_ns, reference, ahead)
@@ -337,8 +337,9 @@ class ControllerRuntime:
         return stamp_ns, command, self.law.state_values()
 
     def _ramp_from(self, position: float) -> None:
-        """Start the law's reference at ``position`` [m] at the next sample (start_ramp)."""
-        if self.config.start_ramp > 0.0:
+        """Start the law's reference at ``position`` [m] at the next sample (start_ramp); real
+        time only: lockstep starts all at sim time 0, as the offline loop it equals."""
+        if self.config.start_ramp > 0.0 and not self.sim_time:
             self.ramp_origin, self.ramp_start_ns = position, None
 
     def _ramped(self, stamp_ns: int, reference: Point, ahead: float) -> tuple[Point, float]:
