@@ -44,8 +44,8 @@ LAYERS = {  # over the demo's controller parameters
 }
 # PI with three times its gains behind a notch at the mode (config/px300_pi_notch.yaml).
 PI_NOTCH = "pi, gains x3 behind a notch"
-# The adaptive law with the gains of the first offline sweep, before k2 and the velocity
-# filter were raised for the learning (config/px300_demo.yaml says why).
+# The adaptive law with the gains of the first offline sweep, before the velocity filter was
+# raised for the learning and k2 moved (config/px300_demo.yaml says why): issue 13's "today".
 SWEEP_GAINS = "adaptive, k2 100, velocity_cutoff 100 Hz"
 _SWEEP = {"k2": 100.0, "velocity_cutoff": 100.0}
 SKIPPED = ("paper",)  # the paper's own stage: other units and gains than the px300 family
