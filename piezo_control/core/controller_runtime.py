@@ -321,7 +321,7 @@ class ControllerRuntime:
         if self.resuming or self.stepped_ns is None:  # a resume, the law's first sample
             self._ramp_from(x1)
         if self.ramp_origin is not None:
-            reference, ahead = self._ramped(stamp_ns, reference, ahead)
+            reference, ahead = self._ramped(self.ramp_origin, stamp_ns, reference, ahead)
         if self.resuming:
             if ahead != 0.0:
                 reference, ahead = tuple(extrapolated(ReferencePoint(*reference), ahead)), 0.0
@@ -342,17 +342,17 @@ class ControllerRuntime:
         if self.config.start_ramp > 0.0 and not self.sim_time:
             self.ramp_origin, self.ramp_start_ns = position, None
 
-    def _ramped(self, stamp_ns: int, reference: Point, ahead: float) -> tuple[Point, float]:
-        """(reference, ahead) for the law while the ramp lasts, the ramp's point joining the
-        reference (advanced by ``ahead``); the reference itself once it is over."""
+    def _ramped(self, origin: float, stamp_ns: int, reference: Point,
+                ahead: float) -> tuple[Point, float]:
+        """The law's (reference, ahead) on the ramp from ``origin``; the reference once over."""
         if self.ramp_start_ns is None:
             self.ramp_start_ns = stamp_ns
         elapsed, duration = (stamp_ns - self.ramp_start_ns) * 1e-9, self.config.start_ramp
-        if elapsed >= duration or self.ramp_origin is None:  # over (None: for the type checker)
+        if elapsed >= duration:
             self.ramp_origin = None
             return reference, ahead
         target = extrapolated(ReferencePoint(*reference), ahead)
-        return tuple(approached(self.ramp_origin, target, elapsed, duration)), 0.0
+        return tuple(approached(origin, target, elapsed, duration)), 0.0
 
     def _foreign(self, names: Sequence[str]) -> str:
         """A message naming other joints, said with both names."""
