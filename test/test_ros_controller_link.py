@@ -77,11 +77,14 @@ def test_law_waits_for_a_command_subscriber_then_starts_from_0V(
         running = np.flatnonzero(heard[:, 1] != 0.0)
         assert running.size > 100 and commands  # the law runs, and its commands arrive
         first = running[0]
-        # from the stage's 0 um onto the reference it had all along, over start_ramp (0.1 s):
-        # no 50 um step, however late the first reference came
-        assert abs(heard[first, 0]) < 0.01 * HOLD
+        # from the stage's 0 um onto the reference it had all along, over start_ramp (0.1 s;
+        # test_core_controller_runtime times it): no 50 um step, however late the first
+        # reference came. Per ms of stamps the law's reference rises at most 1.5 um (a quintic
+        # over 0.1 s: 0.94 um; rows this process missed under load span several ms)
         joined = first + np.flatnonzero(heard[first:, 0] == HOLD)[0]
-        assert heard[joined, 3] - heard[first, 3] < 0.1 + 2e-3
+        assert heard[first, 0] < 0.1 * HOLD
+        ramp = heard[first - 1:joined + 1]
+        assert np.all(np.diff(ramp[:, 0]) / np.maximum(np.diff(ramp[:, 3]), 1e-3) < 1.5e-3)
         # PI resumed from 0 V (its first output 0 V, then small steps behind the ramp), not
         # started afresh (kp e + ki e dt = 0.83 V at once at 50 um)
         assert abs(heard[first, 1]) < 0.5
