@@ -223,10 +223,14 @@ def gains_array(config: ControllerConfig, reference_period: float = 0.0,
                 reference_key: float = 0.0) -> np.ndarray:
     """control_gains(config, ...) as the float array :func:`gains_of` reads: its fields in order,
     nested tuples flattened, bools and ints as floats."""
-    def flat(value: Any) -> list[float]:
-        return [x for item in value for x in flat(item)] if isinstance(value, tuple) else [
-            float(value)]
-    return np.array(flat(control_gains(config, reference_period, reference_key)))
+    values: list[float] = []
+
+    def flatten(value: tuple) -> None:
+        for item in value:
+            flatten(item) if isinstance(item, tuple) else values.append(float(item))
+
+    flatten(control_gains(config, reference_period, reference_key))
+    return np.array(values)
 
 
 @compiled
@@ -320,9 +324,10 @@ class Controller:
         Changed projection bounds clamp the estimates at once; a new law or feedforward is
         seeded so the output does not jump, a new notch starts at rest at the last command."""
         new = self.config.with_changes(changes)
-        law = new.adaptive.gains(new.voltage_min, new.voltage_max)
         old, self.config, self._gains = self.config, new, gains_array(new, *self._reference)
-        self.loop = self.loop._replace(estimates=project(self.loop.estimates, law))
+        if new.adaptive is not old.adaptive:  # the projection's bounds may have moved
+            law = new.adaptive.gains(new.voltage_min, new.voltage_max)
+            self.loop = self.loop._replace(estimates=project(self.loop.estimates, law))
         if new.mode != old.mode or new.feedforward != old.feedforward:
             self._align()
         if new.notch != old.notch:
