@@ -74,6 +74,36 @@ def test_own_dump_loads_but_for_the_read_only_ones(controller):
     assert controller.runtime.config.pi.kp == 123.0
 
 
+def test_a_set_request_waits_for_the_loop_between_samples(controller):
+    """No executor spins the parameter services: a set request from another node is answered
+    only when a loop says it is between samples, and is then applied in the node."""
+    from rcl_interfaces.msg import Parameter
+    from rcl_interfaces.srv import SetParametersAtomically
+
+    from piezo_control.ros.client import RosClient, to_parameter_value
+    from piezo_control.ros.parameter_requests import between_samples
+
+    client = RosClient("test_parameter_requests")
+    try:
+        service = client.node.create_client(SetParametersAtomically,
+                                            "/controller/set_parameters_atomically")
+        assert client.spin_until(service.service_is_ready, 10.0)
+        future = service.call_async(SetParametersAtomically.Request(
+            parameters=[Parameter(name="kp", value=to_parameter_value(321.0))]))
+        client.spin_for(0.3)
+        assert not future.done()
+        assert controller.runtime.config.pi.kp != 321.0
+        for _ in range(500):
+            between_samples()
+            if client.spin_until(future.done, 0.01):
+                break
+        assert future.result().result.successful
+        assert controller.runtime.config.pi.kp == 321.0
+        assert controller.get_parameter("kp").value == 321.0
+    finally:
+        client.close()
+
+
 def _param(name: str, value: object) -> object:
     from rclpy.parameter import Parameter
 

@@ -19,12 +19,13 @@ from typing import Any
 
 import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import Executor, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from piezo_control.core.config_files import check_params_file, params_files
+from piezo_control.ros.parameter_requests import ParameterRequests, ServingExecutor, between_samples
 from piezo_control.ros.realtime import (
     at_realtime_priority,
     on_deadlines,
@@ -95,7 +96,7 @@ class DeadlineLoop:
         self.ready = ready
         self.grace = grace
 
-    def run(self, executor: Executor, stop: StopFlag) -> None:
+    def run(self, executor: ServingExecutor, stop: StopFlag) -> None:
         clock_origin_ns = self.node.get_clock().now().nanoseconds
         sleep_fine = at_realtime_priority()
         t0 = time.monotonic()
@@ -121,19 +122,29 @@ class DeadlineLoop:
             elif self.ready is not None:
                 self._wait_for_ready(executor, deadline + self.grace)
             self.tick(k, clock_origin_ns + round((deadline - t0) * 1e9))
+            between_samples()
             k += 1
 
 
-    def _wait_for_ready(self, executor: Executor, until: float) -> None:
+    def _wait_for_ready(self, executor: ServingExecutor, until: float) -> None:
         """Serve callbacks until ``ready()`` or the monotonic time ``until``."""
         while not self.ready() and (left := until - time.monotonic()) > 0.0:
             executor.spin_once(timeout_sec=left)
 
 
 class PiezoNode(Node):
-    """A node that owns its loop: its DeadlineLoop if it set one, else it serves callbacks."""
+    """A node that owns its loop: its DeadlineLoop if it set one, else it serves callbacks. Its
+    parameter services are answered between samples (:mod:`.parameter_requests`)."""
 
     loop: DeadlineLoop | None = None
+
+    def __init__(self, name: str, **options: Any) -> None:
+        super().__init__(name, start_parameter_services=False, **options)
+        self.parameter_requests = ParameterRequests(self)
+
+    def destroy_node(self) -> None:
+        self.parameter_requests.destroy()
+        super().destroy_node()
 
     def log_event(self, level: int, message: str) -> None:
         """A runtime's event (core.safety.Log) in the node's log."""
@@ -143,7 +154,7 @@ class PiezoNode(Node):
         else:
             self.get_logger().info(message)
 
-    def run(self, executor: Executor, stop: StopFlag) -> None:
+    def run(self, executor: ServingExecutor, stop: StopFlag) -> None:
         if self.loop is not None:
             self.loop.run(executor, stop)
             return
@@ -176,7 +187,7 @@ def main(node_classes: Sequence[Callable[[], PiezoNode]], args: list[str] | None
     stop = StopFlag()
     # PIEZO_EXECUTOR=single: the default executor, only as `piezo bench`'s naive baseline.
     single = os.environ.get("PIEZO_EXECUTOR") == "single"
-    executor = SingleThreadedExecutor() if single else EventsExecutor()
+    executor = ServingExecutor(SingleThreadedExecutor() if single else EventsExecutor())
     nodes: list[PiezoNode] = []
     starting = True  # until the loop runs: a ValueError is a bad launch value or combination
     try:

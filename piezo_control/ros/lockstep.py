@@ -37,7 +37,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-from rclpy.executors import Executor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
@@ -46,6 +45,7 @@ from rosgraph_msgs.msg import Clock
 from piezo_control.core.interface import CLOCK, STREAM_DEPTH
 from piezo_control.ros import intra_process
 from piezo_control.ros.executor import StopFlag
+from piezo_control.ros.parameter_requests import ServingExecutor
 
 SETTLE = 1.0  # [s] after the plant's links match: the readers must match the writers too
 POLL = 0.01  # [s] spin timeout while waiting for peers
@@ -140,7 +140,7 @@ class LockstepLoop:
             raise RuntimeError("an episode is already running")
         self.requested = samples
 
-    def run(self, executor: Executor, stop: StopFlag) -> None:
+    def run(self, executor: ServingExecutor, stop: StopFlag) -> None:
         if not self._wait_for_peers(executor, stop):
             return
         while not stop:
@@ -152,7 +152,7 @@ class LockstepLoop:
             if not self.on_request:
                 return
 
-    def _episode(self, executor: Executor, stop: StopFlag, samples: int) -> None:
+    def _episode(self, executor: ServingExecutor, stop: StopFlag, samples: int) -> None:
         self.running, self.timeouts = True, 0
         self.episodes += 1
         k, start = 0, time.monotonic()
@@ -184,14 +184,14 @@ class LockstepLoop:
             self.episode_publisher.publish(summary.to_status(self.node.get_fully_qualified_name()))
 
     @staticmethod
-    def _serve(executor: Executor) -> None:
+    def _serve(executor: ServingExecutor) -> None:
         end = time.perf_counter() + SERVE_BUDGET
         for _ in range(SERVE_LIMIT):
             executor.spin_once(timeout_sec=0.0)
             if time.perf_counter() > end:
                 return
 
-    def _wait_for_peers(self, executor: Executor, stop: StopFlag) -> bool:
+    def _wait_for_peers(self, executor: ServingExecutor, stop: StopFlag) -> bool:
         logger = self.node.get_logger()
         logger.info("lockstep: waiting for the controller and the reference generator")
         while not stop and not (self.peers_ready()
@@ -204,7 +204,8 @@ class LockstepLoop:
             logger.info("lockstep: peers matched, sim time starts at 0")
         return not stop
 
-    def _wait_for_answer(self, executor: Executor, stop: StopFlag, first: bool = False) -> bool:
+    def _wait_for_answer(self, executor: ServingExecutor, stop: StopFlag,
+                         first: bool = False) -> bool:
         # The first answer also waits for discovery: the controller's time source can match
         # /clock a second or more before the reference generator's does, and sample 0 needs both.
         timeout = max(self.timeout, FIRST_ANSWER_TIMEOUT) if first else self.timeout

@@ -45,6 +45,7 @@ from piezo_control.ros.diagnostics import DiagnosticsPublisher
 from piezo_control.ros.executor import PiezoNode
 from piezo_control.ros.executor import main as run_nodes
 from piezo_control.ros.messages import read_raw, stream_depth
+from piezo_control.ros.parameter_requests import between_samples
 from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters
 
 WATCHDOG_CHECK = 0.01  # [s] the hold comes at most this late after displacement_timeout
@@ -127,6 +128,8 @@ class ControllerNode(PiezoNode):
         stamp_ns, command, state = output
         self._publish_command(command)
         self.state_publisher.publish_values(None, self.state_writer.pack, stamp_ns, state)
+        if not self.runtime.sim_time:  # in lockstep the plant's turn serves them
+            between_samples()
 
     def _publish_command(self, command: float) -> None:
         command = float(command)

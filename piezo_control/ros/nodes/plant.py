@@ -20,7 +20,6 @@ from __future__ import annotations
 import time
 from dataclasses import replace
 
-from rclpy.executors import Executor
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
@@ -37,6 +36,7 @@ from piezo_control.ros.executor import DeadlineLoop, PiezoNode, StopFlag
 from piezo_control.ros.executor import main as run_nodes
 from piezo_control.ros.lockstep import LockstepLoop
 from piezo_control.ros.messages import read_raw, stream_depth
+from piezo_control.ros.parameter_requests import ServingExecutor
 from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters
 
 CONTROLLER_POLL = 0.01  # [s] while the plant waits for a controller
@@ -71,7 +71,7 @@ class PlantNode(PiezoNode):
         if self.probe is not None:
             self.loop.tick = self.probe.wrap(self.loop.tick)
 
-    def run(self, executor: Executor, stop: StopFlag) -> None:
+    def run(self, executor: ServingExecutor, stop: StopFlag) -> None:
         if isinstance(self.loop, DeadlineLoop) and self.runtime.config.wait_for_controller:
             self.get_logger().info("waiting for the first voltage_command")
             while not stop and not self.runtime.fresh:
