@@ -45,7 +45,7 @@ from rosgraph_msgs.msg import Clock
 from piezo_control.core.interface import CLOCK, STREAM_DEPTH
 from piezo_control.ros import intra_process
 from piezo_control.ros.executor import StopFlag
-from piezo_control.ros.parameter_requests import ServingExecutor
+from piezo_control.ros.parameter_requests import ServingExecutor, between_samples
 
 SETTLE = 1.0  # [s] after the plant's links match: the readers must match the writers too
 POLL = 0.01  # [s] spin timeout while waiting for peers
@@ -185,6 +185,7 @@ class LockstepLoop:
 
     @staticmethod
     def _serve(executor: ServingExecutor) -> None:
+        between_samples()
         end = time.perf_counter() + SERVE_BUDGET
         for _ in range(SERVE_LIMIT):
             executor.spin_once(timeout_sec=0.0)
