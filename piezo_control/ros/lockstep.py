@@ -59,8 +59,9 @@ FIRST_ANSWER_TIMEOUT = 10.0  # [s]
 CLOCK_EVERY = 10
 REFERENCE_LOOKAHEAD = 2 * CLOCK_EVERY  # [samples] references sent ahead of each /clock
 # [s] of wall time between two turns of the executor when every answer is in at once (nodes
-# handing samples over in the process): parameter sets, services and timers are served meanwhile.
-# A turn takes at least one empty spin_once (about 60 us) and up to SERVE_BUDGET: 5 % at most.
+# handing samples over in the process): parameter requests, services and timers are served
+# meanwhile. A turn takes at least one empty spin_once (about 60 us) and up to SERVE_BUDGET, the
+# parameter requests included: 5 % at most.
 SERVE_EVERY = 1e-2
 # A turn runs the callbacks due, one a spin_once(0), up to SERVE_LIMIT or for SERVE_BUDGET of
 # wall time: an empty spin_once(0) and a short callback take alike (30-50 us), so the time spent
@@ -185,8 +186,8 @@ class LockstepLoop:
 
     @staticmethod
     def _serve(executor: ServingExecutor) -> None:
-        between_samples()
         end = time.perf_counter() + SERVE_BUDGET
+        between_samples()
         for _ in range(SERVE_LIMIT):
             executor.spin_once(timeout_sec=0.0)
             if time.perf_counter() > end:
