@@ -124,7 +124,7 @@ class McapFile:
             uncompressed_size=size))
         self.start_ns = start if self.start_ns is None else min(self.start_ns, start)
         self.end_ns = max(self.end_ns, end)
-        self.chunk.clear()
+        self.chunk = bytearray()  # the stream may still hold the last one
 
     def add_metadata(self, name: str, metadata: Mapping[str, str]) -> None:
         record = _record(Metadata(name=name, metadata=dict(metadata)))

@@ -8,7 +8,9 @@ What survives a SIGKILL of the writer: every chunk flushed so far, i.e. all mess
 of the last ``flush_period`` seconds (or ``chunk_size`` bytes), because ``BagWriter`` flushes a
 chunk to the OS at least that often and then rewrites ``metadata.yaml`` with the counts of what
 is in the file. The file then lacks its summary and footer (``bags.repair``). A power loss can
-lose more: nothing is fsync'ed, to keep the write cost per message small.
+lose more: nothing is fsync'ed, to keep the write cost per message small. A thread of the
+writer's own writes the file and metadata.yaml (``BackgroundFile``): ``write`` never waits on
+the disk.
 """
 
 from __future__ import annotations
@@ -17,11 +19,13 @@ import os
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from piezo_control.bags.background_file import BackgroundFile, replace_text
 from piezo_control.bags.definitions import full_name, message_definition
 from piezo_control.bags.mcap_file import McapFile
 
@@ -75,10 +79,11 @@ class BagWriter:
         self._topics: dict[str, _Topic] = {}
         self._schemas: dict[str, int] = {}
         self._last_flush = time.monotonic()
-        self._file = open(self.path / self.file_name, "wb")  # closed by close()
+        self._file = BackgroundFile(self.path / self.file_name)  # closed by close()
         self._mcap = McapFile(self._file, profile="ros2", library=MCAP_LIBRARY)
         self.closed = False
-        self._write_metadata()  # a readable (empty) bag from the start
+        # a readable (empty) bag from the start
+        replace_text(self.path / METADATA_FILE, partial(_yaml_text, self._metadata()))
 
     def __enter__(self) -> BagWriter:
         return self
@@ -115,15 +120,21 @@ class BagWriter:
         entry.count += 1
         if (len(self._mcap.chunk) >= self.chunk_size
                 or time.monotonic() - self._last_flush >= self.flush_period):
-            self.flush()
+            self._hand_over()
 
     def poll(self) -> None:
         """Flush if the open chunk is older than flush_period (call it when idle, too)."""
         if time.monotonic() - self._last_flush >= self.flush_period:
-            self.flush()
+            self._hand_over()
 
     def flush(self) -> None:
-        """Write the open chunk to the file, then metadata.yaml matching the file's content."""
+        """Write the open chunk to the file, then metadata.yaml matching the file's content;
+        return when both are written."""
+        self._hand_over()
+        self._file.wait()
+
+    def _hand_over(self) -> None:
+        """The open chunk, then metadata.yaml, to the writing thread."""
         self._mcap.flush()
         self._file.flush()
         self._last_flush = time.monotonic()
@@ -139,8 +150,8 @@ class BagWriter:
                 "serialized_metadata": _yaml_text(self._metadata()["rosbag2_bagfile_information"]),
                 "ROS_DISTRO": ROS_DISTRO})
             self._mcap.finish()
-            self._file.close()
             self._write_metadata()
+            self._file.close()
         return self.counts
 
     def _metadata(self) -> dict[str, Any]:
@@ -172,7 +183,5 @@ class BagWriter:
         }}
 
     def _write_metadata(self) -> None:
-        # Replaced atomically: a kill during the write leaves the previous metadata, never half.
-        temporary = self.path / (METADATA_FILE + ".tmp")
-        temporary.write_text(_yaml_text(self._metadata()))
-        os.replace(temporary, self.path / METADATA_FILE)
+        """metadata.yaml of what is written so far, after it (its YAML made by the thread)."""
+        self._file.replace(self.path / METADATA_FILE, partial(_yaml_text, self._metadata()))
