@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from piezo_control.cli import main as cli
+from piezo_control.cli.bench import host
 from piezo_control.cli.bench.loop import loop_statistics
 
 
@@ -30,6 +31,25 @@ def test_bench_plant_and_offline(capsys, tmp_path):
     offline = run(capsys, tmp_path, "offline", "--duration", "0.2", "--batch", "20",
                   "--batch-duration", "0.1")
     assert all(row["samples_per_s"] > 0 for row in offline["rows"])
+
+
+def test_bench_host(ros_env, capfd, tmp_path, monkeypatch):
+    # capfd: the EventsExecutor's faulthandler needs stderr's file descriptor
+    monkeypatch.setattr(host, "WAKE_UPS", 50)
+    rows = {row["case"]: row for row in run(capfd, tmp_path, "host", "--duration", "0.4")["rows"]}
+    slack = rows["sleep 1 ms, timer slack 1 ns"]
+    assert 0.0 <= slack["late_p50_us"] <= slack["late_p99_us"] <= slack["late_max_us"]
+    assert rows["1 kHz loop on deadlines, 0.4 s"]["longest_ms"] >= 1.0
+    assert "EventsExecutor.spin_once 1 ms, nothing to do" in rows
+
+
+def test_host_stalls_count_the_long_periods():
+    ticks = np.arange(6001) * 1e-3  # 6 s at 1 kHz ...
+    ticks[3000:] += 4e-3  # ... with one 5 ms period
+    figures = host.stalls(ticks, 6.0)
+    assert figures["stalls_per_min"] == pytest.approx(10.0)
+    assert figures["longest_ms"] == pytest.approx(5.0)
+    assert figures["period_dev_p99_ms"] == pytest.approx(0.0, abs=1e-9)
 
 
 def test_loop_statistics_pairs_commands_with_their_samples():
