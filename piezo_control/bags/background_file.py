@@ -13,11 +13,11 @@ from pathlib import Path
 Job = Callable[[], object]
 
 
-def replace_text(path: Path, text: Callable[[], str]) -> None:
-    """Write ``text()`` to ``path`` atomically: a kill during the write leaves the file before,
+def replace_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically: a kill during the write leaves the file before,
     never half of it."""
     temporary = path.with_name(path.name + ".tmp")
-    temporary.write_text(text())
+    temporary.write_text(text)
     os.replace(temporary, path)
 
 
@@ -31,7 +31,7 @@ class BackgroundFile:
         self._file = open(path, "wb")  # closed by close()
         self._position = 0
         self._jobs: queue.SimpleQueue[Job | threading.Event | None] = queue.SimpleQueue()
-        self._error: OSError | None = None
+        self._error: Exception | None = None
         self._worker = threading.Thread(target=self._work, name=f"write {path.name}",
                                         daemon=True)
         self._worker.start()
@@ -48,8 +48,8 @@ class BackgroundFile:
         """Hand what is written so far to the OS (after the writes before it)."""
         self._submit(self._file.flush)
 
-    def replace(self, path: Path, text: Callable[[], str]) -> None:
-        """After the writes before it, replace ``path`` by ``text()`` (replace_text)."""
+    def replace(self, path: Path, text: str) -> None:
+        """After the writes before it, replace ``path`` by ``text`` (replace_text)."""
         self._submit(partial(replace_text, path, text))
 
     def wait(self) -> None:
@@ -72,8 +72,10 @@ class BackgroundFile:
         self._jobs.put(job)
 
     def _raise_failure(self) -> None:
-        if self._error is not None:
+        if isinstance(self._error, OSError):
             raise OSError(f"writing {self._file.name} failed: {self._error}") from self._error
+        if self._error is not None:
+            raise self._error
 
     def _work(self) -> None:
         while (job := self._jobs.get()) is not None:
@@ -82,5 +84,5 @@ class BackgroundFile:
             elif self._error is None:  # after a failure the rest is dropped, not half written
                 try:
                     job()
-                except OSError as error:
+                except Exception as error:  # the caller's next call raises it
                     self._error = error

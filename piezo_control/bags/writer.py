@@ -19,7 +19,6 @@ import os
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +33,7 @@ BAG_VERSION = 9  # the rosbag2 metadata version of Jazzy
 ROS_DISTRO = "jazzy"
 SERIALIZATION = "cdr"
 MCAP_LIBRARY = "piezo_control.bag"  # the writer's name in each file's header, as in older bags
+PLACEHOLDER = 7 * 10**18  # the first of metadata.yaml's placeholder figures (_metadata_text)
 
 # libyaml's emitter where PyYAML has it: the same document as yaml.safe_dump (long quoted strings
 # fold at other points) in a tenth of the time; BagWriter rewrites metadata.yaml at every flush.
@@ -82,8 +82,8 @@ class BagWriter:
         self._file = BackgroundFile(self.path / self.file_name)  # closed by close()
         self._mcap = McapFile(self._file, profile="ros2", library=MCAP_LIBRARY)
         self.closed = False
-        # a readable (empty) bag from the start
-        replace_text(self.path / METADATA_FILE, partial(_yaml_text, self._metadata()))
+        self._template: tuple[int, str | None] | None = None  # see _metadata_text
+        replace_text(self.path / METADATA_FILE, self._metadata_text())  # a bag from the start
 
     def __enter__(self) -> BagWriter:
         return self
@@ -154,10 +154,16 @@ class BagWriter:
             self._file.close()
         return self.counts
 
-    def _metadata(self) -> dict[str, Any]:
+    def _figures(self) -> tuple[int, ...]:
+        """What metadata.yaml says of the content: duration, start, message count, and each
+        topic's count, in the order of _metadata's arguments."""
         start = self._mcap.start_ns or 0
         duration = self._mcap.end_ns - start if self._mcap.start_ns is not None else 0
-        total = sum(topic.count for topic in self._topics.values())
+        counts = [topic.count for topic in self._topics.values()]
+        return (duration, start, sum(counts), *counts)
+
+    def _metadata(self, figures: Sequence[int] | None = None) -> dict[str, Any]:
+        duration, start, total, *counts = self._figures() if figures is None else figures
         return {"rosbag2_bagfile_information": {
             "version": BAG_VERSION,
             "storage_identifier": "mcap",
@@ -169,8 +175,8 @@ class BagWriter:
                                     "serialization_format": SERIALIZATION,
                                     "offered_qos_profiles": topic.offered_qos_profiles,
                                     "type_description_hash": topic.type_hash},
-                 "message_count": topic.count}
-                for topic in self._topics.values()],
+                 "message_count": count}
+                for topic, count in zip(self._topics.values(), counts)],
             "compression_format": "",
             "compression_mode": "",
             "relative_file_paths": [self.file_name],
@@ -182,6 +188,24 @@ class BagWriter:
             "ros_distro": ROS_DISTRO,
         }}
 
+    def _metadata_text(self) -> str:
+        """metadata.yaml of what is written so far: dumped once per set of topics with a
+        placeholder for each figure, then filled in (a dump at every flush took most of a
+        millisecond, and the writing thread holds the interpreter while it runs)."""
+        figures = self._figures()
+        if self._template is None or self._template[0] != len(figures):
+            placeholders = [str(PLACEHOLDER + i) for i in range(len(figures))]
+            text = _yaml_text(self._metadata([PLACEHOLDER + i for i in range(len(figures))]))
+            # duration, start and total appear twice (the bag's and its file's), counts once
+            usable = all(text.count(p) == (2 if i < 3 else 1) for i, p in enumerate(placeholders))
+            self._template = (len(figures), text if usable else None)
+        template = self._template[1]
+        if template is None:  # a placeholder's digits elsewhere in the text: dump each time
+            return _yaml_text(self._metadata(figures))
+        for i, value in enumerate(figures):
+            template = template.replace(str(PLACEHOLDER + i), str(value))
+        return template
+
     def _write_metadata(self) -> None:
-        """metadata.yaml of what is written so far, after it (its YAML made by the thread)."""
-        self._file.replace(self.path / METADATA_FILE, partial(_yaml_text, self._metadata()))
+        """metadata.yaml of what is written so far, after it."""
+        self._file.replace(self.path / METADATA_FILE, self._metadata_text())
