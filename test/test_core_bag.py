@@ -15,7 +15,12 @@ from piezo_control.bags import reader  # noqa: E402
 from piezo_control.bags.layout import cdr_layout, fixed_layout  # noqa: E402
 from piezo_control.bags.repair import is_complete  # noqa: E402
 from piezo_control.bags.runs import write_run  # noqa: E402
-from piezo_control.bags.writer import METADATA_FILE, BagWriter, format_qos  # noqa: E402
+from piezo_control.bags.writer import (  # noqa: E402
+    METADATA_FILE,
+    BagWriter,
+    _yaml_text,
+    format_qos,
+)
 from piezo_control.cli.main import main as piezo  # noqa: E402
 from piezo_control.core.interface import TOPIC_TYPES  # noqa: E402
 from piezo_control.core.simulation import Scenario, simulate  # noqa: E402
@@ -158,6 +163,18 @@ def test_write_run_names_the_joint_it_is_given(open_run, tmp_path):
 
 def _stamp(time):
     return time.sec * 1_000_000_000 + time.nanosec
+
+
+def test_metadata_text_filled_into_its_template_is_the_yaml_dump(tmp_path):
+    writer = BagWriter(tmp_path / "template")
+    for topic in ("/displacement", "/reference"):  # the second one changes the template
+        writer.add_topic(topic, "sensor_msgs/msg/JointState")
+        # the duration then reads as the first topic's placeholder: filled in once, not twice
+        for stamp in (0, 7 * 10**18 + 3):
+            writer.write(topic, joint_state(["stage"], [1.0]), stamp)
+            writer.flush()
+            assert writer._metadata_text() == _yaml_text(writer._metadata())
+    writer.close()
 
 
 def test_metadata_yaml_holds_the_writers_metadata(tmp_path):

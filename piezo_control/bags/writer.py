@@ -16,6 +16,7 @@ the disk.
 from __future__ import annotations
 
 import os
+import re
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -42,6 +43,16 @@ _YAML_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 
 def _yaml_text(data: Any) -> str:
     return yaml.dump(data, Dumper=_YAML_DUMPER, sort_keys=False)
+
+
+def _template(text: str, count: int) -> list[str] | None:
+    """``text`` split around its placeholders (odd items), if it holds placeholders 0 .. count-1
+    and nothing else like them: duration, start and total twice (the bag's and its file's),
+    each topic's count once."""
+    parts = re.split(f"({PLACEHOLDER // 10**15}\\d{{15}})", text)
+    found = [int(part) - PLACEHOLDER for part in parts[1::2]]
+    wanted = sorted([0, 0, 1, 1, 2, 2, *range(3, count)])
+    return parts if sorted(found) == wanted else None
 
 
 def format_qos(profiles: Sequence[Mapping[str, Any]]) -> str:
@@ -82,7 +93,7 @@ class BagWriter:
         self._file = BackgroundFile(self.path / self.file_name)  # closed by close()
         self._mcap = McapFile(self._file, profile="ros2", library=MCAP_LIBRARY)
         self.closed = False
-        self._template: tuple[int, str | None] | None = None  # see _metadata_text
+        self._template: tuple[int, list[str] | None] | None = None  # see _metadata_text
         replace_text(self.path / METADATA_FILE, self._metadata_text())  # a bag from the start
 
     def __enter__(self) -> BagWriter:
@@ -191,20 +202,17 @@ class BagWriter:
     def _metadata_text(self) -> str:
         """metadata.yaml of what is written so far: dumped once per set of topics with a
         placeholder for each figure, then filled in (a dump at every flush took most of a
-        millisecond, and the writing thread holds the interpreter while it runs)."""
+        millisecond of the interpreter, the loop's as much as the writing thread's)."""
         figures = self._figures()
         if self._template is None or self._template[0] != len(figures):
-            placeholders = [str(PLACEHOLDER + i) for i in range(len(figures))]
-            text = _yaml_text(self._metadata([PLACEHOLDER + i for i in range(len(figures))]))
-            # duration, start and total appear twice (the bag's and its file's), counts once
-            usable = all(text.count(p) == (2 if i < 3 else 1) for i, p in enumerate(placeholders))
-            self._template = (len(figures), text if usable else None)
+            self._template = (len(figures), _template(
+                _yaml_text(self._metadata([PLACEHOLDER + i for i in range(len(figures))])),
+                len(figures)))
         template = self._template[1]
         if template is None:  # a placeholder's digits elsewhere in the text: dump each time
             return _yaml_text(self._metadata(figures))
-        for i, value in enumerate(figures):
-            template = template.replace(str(PLACEHOLDER + i), str(value))
-        return template
+        return "".join(part if i % 2 == 0 else str(figures[int(part) - PLACEHOLDER])
+                       for i, part in enumerate(template))
 
     def _write_metadata(self) -> None:
         """metadata.yaml of what is written so far, after it."""
