@@ -40,6 +40,12 @@ def priority(fifo: bool) -> str:
     return "SCHED_FIFO" if fifo else "normal priority"
 
 
+def cpu_times() -> tuple[int, int]:
+    """(steal, total) clock ticks of the whole machine since boot (/proc/stat)."""
+    fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+    return fields[7], sum(fields[:8])  # user nice system idle iowait irq softirq steal
+
+
 def machine() -> dict[str, Any]:
     """What the figures came from."""
     model = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text()

@@ -14,21 +14,11 @@ from typing import Any
 
 import numpy as np
 
-from piezo_control.cli.bench.common import PERIOD, finish
+from piezo_control.cli.bench.common import PERIOD, cpu_times, finish
 from piezo_control.ros.realtime import reduce_timer_slack
 
 STALL = 2.5e-3  # [s] a period this long is a stall: the loop's grace and a sample are gone
 WAKE_UPS = 2000  # sleeps of one period in the wake-up rows
-
-
-def cpu_times() -> tuple[int, int]:
-    """(steal, total) jiffies of all CPUs since boot (Linux; (0, 0) elsewhere)."""
-    try:
-        with open("/proc/stat") as stat:
-            fields = [int(value) for value in stat.readline().split()[1:]]
-    except OSError:
-        return 0, 0
-    return (fields[7] if len(fields) > 7 else 0), sum(fields)
 
 
 @contextmanager

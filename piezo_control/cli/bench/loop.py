@@ -26,6 +26,7 @@ from piezo_control.cli.bench.common import (
     PERIOD,
     Case,
     chosen,
+    cpu_times,
     environment,
     finish,
     package_realtime,
@@ -88,12 +89,6 @@ def loop_statistics(ticks: np.ndarray, arrivals: np.ndarray, start: float,
             "longest_command_gap_ms": 1e3 * float(gaps.max(initial=0.0)),
             "stalls_over_100ms": int(np.count_nonzero(gaps >= STALL)),
             "commands_per_sample": in_window / t.size}
-
-
-def cpu_times() -> tuple[int, int]:
-    """(steal, total) clock ticks of the whole machine since boot (/proc/stat)."""
-    fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
-    return fields[7], sum(fields[:8])  # user nice system idle iowait irq softirq steal
 
 
 @contextmanager
