@@ -29,16 +29,24 @@ LOCKSTEP = ["-p", "clock_mode:=lockstep", "-p", "use_sim_time:=true"]
 
 
 class FakePublisher:
-    def __init__(self, topic: str) -> None:
+    def __init__(self, topic: str, event_callbacks: object = None) -> None:
         self.topic_name = topic
         self.sent: list[bytes] = []
         self.outside = 0
+        self.event_callbacks = event_callbacks
 
     def publish(self, data: bytes) -> None:
         self.sent.append(data)
 
     def get_subscription_count(self) -> int:
         return self.outside
+
+    def match(self, count: int) -> None:
+        """DDS matched (or unmatched) subscribers outside: ``count`` of them now."""
+        from types import SimpleNamespace
+
+        self.outside = count
+        self.event_callbacks.matched(SimpleNamespace(current_count=count))
 
 
 class FakeNode:
@@ -53,8 +61,9 @@ class FakeNode:
     def resolve_topic_name(self, topic: str) -> str:
         return topic if topic.startswith("/") else f"/ns/{topic}"
 
-    def create_publisher(self, msg_type: type, topic: str, qos: int) -> FakePublisher:
-        self.publishers[topic] = FakePublisher(self.resolve_topic_name(topic))
+    def create_publisher(self, msg_type: type, topic: str, qos: int,
+                         event_callbacks: object = None) -> FakePublisher:
+        self.publishers[topic] = FakePublisher(self.resolve_topic_name(topic), event_callbacks)
         self.graph.append(self.publishers[topic])
         return self.publishers[topic]
 
@@ -101,11 +110,13 @@ def test_in_process_readers_get_the_bytes_in_order_and_dds_only_what_outside_hea
     assert plant.publishers["displacement"].sent == []  # nobody outside: no DDS publication
     assert displacement.get_subscription_count() == 2  # controller and recorder
     assert recorded.get_publisher_count() == 1
-    plant.publishers["displacement"].outside = 1
-    displacement._next_count = 0.0  # the cached outside count is due now
+    plant.publishers["displacement"].match(1)  # a subscriber outside: at once on DDS
     displacement.publish(b"x2")
     assert plant.publishers["displacement"].sent == [b"x2"]
     assert displacement.get_subscription_count() == 3
+    plant.publishers["displacement"].match(0)  # and gone
+    displacement.publish(b"x3")
+    assert plant.publishers["displacement"].sent == [b"x2"]
 
 
 def test_readers_get_the_values_packed_and_bytes_only_where_needed(hub):
@@ -132,8 +143,7 @@ def test_readers_get_the_values_packed_and_bytes_only_where_needed(hub):
     assert seen[1:] == [("recorder", b"x1", (1, ["stage"], (2.5,))),
                         ("controller", b"x1", (1, ["stage"], (2.5,)))]
     assert packed == [1] and plant.publishers["displacement"].sent == []
-    plant.publishers["displacement"].outside = 1
-    displacement._next_count = 0.0
+    plant.publishers["displacement"].match(1)
     displacement.publish_values((2, ["stage"], (3.5,)), lambda: pack(2))
     assert packed == [1, 2] and plant.publishers["displacement"].sent == [b"x2"]
 

@@ -22,16 +22,12 @@ several topics comes in publication order.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
-from time import monotonic
 from typing import Any, Protocol
 
+from rclpy.event_handler import PublisherEventCallbacks, QoSPublisherMatchedInfo
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.serialization import serialize_message
-
-# [s] how long a publisher trusts its count of outside subscribers: a tool that subscribes
-# misses at most this much (matching takes longer anyway); counting costs 3 us a call.
-OUTSIDE_COUNT_REFRESH = 0.01
 
 # A reader gets the CDR bytes (None when no reader of the topic needs them and no subscriber
 # outside hears it) and, from a publisher of the process, the values its parser would read from
@@ -99,37 +95,40 @@ class DdsPublisher:
 
 
 class InProcessPublisher:
-    """A DDS publisher whose messages first go to the process's readers of its topic."""
+    """A DDS publisher whose messages first go to the process's readers of its topic.
 
-    def __init__(self, publisher: Any, readers: list[Reader], byte_readers: list[Reader]) -> None:
-        self.publisher = publisher
+    It knows how many subscribers outside the process it has from the publisher's matched
+    events, as DDS matches and unmatches them: a count polled every few milliseconds left an
+    outside recorder without the first 400 samples of a lockstep run, which passes 10 ms of
+    wall time in as many samples."""
+
+    def __init__(self, node: Node, msg_type: type, topic: str, qos: QoSProfile | int,
+                 readers: list[Reader], byte_readers: list[Reader]) -> None:
+        self.publisher = node.create_publisher(
+            msg_type, topic, qos, event_callbacks=PublisherEventCallbacks(matched=self._matched))
         self.readers = readers  # the hub's lists: readers added later are served too
         self.byte_readers = byte_readers
-        self._outside = 0
-        self._next_count = 0.0
+        self._outside = self.publisher.get_subscription_count()
+
+    def _matched(self, info: QoSPublisherMatchedInfo) -> None:
+        self._outside = info.current_count
 
     def publish(self, msg: Any) -> None:
         data = msg if isinstance(msg, bytes) else serialize_message(msg)
         for reader in self.readers:
             reader(data, None)
-        if self._heard_outside():
+        if self._outside > 0:
             self.publisher.publish(data)
 
     def publish_values(self, values: Any, pack: Callable[..., bytes], *args: Any) -> None:
         """``values`` as the topic's parser reads them from ``pack(*args)``'s bytes, which are
         made only if a reader of the process or a subscriber outside needs them."""
-        outside = self._heard_outside()
+        outside = self._outside > 0
         data = pack(*args) if outside or self.byte_readers else None
         for reader in self.readers:
             reader(data, values)
         if outside:
             self.publisher.publish(data)
-
-    def _heard_outside(self) -> bool:
-        if (now := monotonic()) >= self._next_count:
-            self._outside = self.publisher.get_subscription_count()
-            self._next_count = now + OUTSIDE_COUNT_REFRESH
-        return self._outside > 0
 
     def get_subscription_count(self) -> int:
         return len(self.readers) + self.publisher.get_subscription_count()
@@ -167,12 +166,11 @@ def disable() -> None:
 
 def create_publisher(node: Node, msg_type: type, topic: str,
                      qos: QoSProfile | int) -> Publishing:
-    publisher = node.create_publisher(msg_type, topic, qos)
     resolved = _hub.composed(node, topic) if _hub is not None else None
     if resolved is None:
-        return DdsPublisher(publisher)
+        return DdsPublisher(node.create_publisher(msg_type, topic, qos))
     assert _hub is not None
-    return InProcessPublisher(publisher, _hub.readers.setdefault(resolved, []),
+    return InProcessPublisher(node, msg_type, topic, qos, _hub.readers.setdefault(resolved, []),
                               _hub.byte_readers.setdefault(resolved, []))
 
 
