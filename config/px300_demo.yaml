@@ -17,9 +17,9 @@
 
 /**/controller:
   ros__parameters:
-    # The best controller of docs/control.md: the adaptive law with the hysteresis feedforward
-    # and the learning on top. `mode: pi` with `feedforward: none` and `learning: none` gives
-    # the plain PI loop below.
+    # The best controller of docs/control.md: the adaptive law with the LuGre friction
+    # feedforward and the learning on top. `mode: pi` with `feedforward: none` (or hysteresis)
+    # and `learning: none` gives the plain PI loop below; PI refuses `feedforward: lugre`.
     mode: adaptive
     # The amplifier's 0..150 V is +/-7.5 V of command around its 75 V offset: beyond that the
     # stage only saturates, so the limits stop there and the integrator cannot wind up.
@@ -67,12 +67,24 @@
     # learning filter below.
     velocity_cutoff: 450.0
     # The layers around the law, each switched live (the demo turns them on one by one).
-    # Hysteresis feedforward eq. (H1): an inverse Prandtl-Ishlinskii model of px300 fitted by
-    # least squares (piezo_control.core.identify.fit_hysteresis) to an open-loop record of 1 Hz
-    # command sines of 7 V then 3 V, the first second left out: command fit RMS 14 mV. Eight
-    # play operators of radii 0, 4.3, ..., 30.1 um span the +/-50 um loop's width. Under the
-    # adaptive law the law's own spring feedforward theta1_initial/ke_initial comes off w_0.
-    feedforward: hysteresis
+    # Friction feedforward eq. (H3)-(H4): the LuGre friction of the stage's measured motion,
+    # fitted (piezo_control.core.identify.fit_lugre) to an open-loop record of 1 Hz command
+    # sines of 7 V then 3 V, the first second left out: command fit RMS 1.3 mV; px300's own
+    # values are 46875 V/m, 0.781 V, 0.938 V and 1e-4 m/s. Slow sines do not show the bristles'
+    # damping (fitted 0). It replaces the law's sgn friction term; after a step the stage
+    # rings and its friction relaxes, which the hysteresis model below cannot know (learning
+    # off: the square 512 nm against 3346 nm with it).
+    feedforward: lugre
+    feedforward_bristle_stiffness: 46952.0  # [V/m]
+    feedforward_bristle_damping: 0.0        # [V s/m]
+    feedforward_coulomb: 0.7864             # [V]
+    feedforward_stiction: 0.9558            # [V]
+    feedforward_stribeck_velocity: 1.023e-4  # [m/s]
+    # Hysteresis feedforward eq. (H1) (`feedforward: hysteresis`; the PI rows of
+    # docs/control.md use it): an inverse Prandtl-Ishlinskii model of px300 fitted by least
+    # squares (fit_hysteresis) to the same record: command fit RMS 14 mV. Eight play operators
+    # of radii 0, 4.3, ..., 30.1 um span the +/-50 um loop's width. Under the adaptive law the
+    # law's own spring feedforward theta1_initial/ke_initial comes off w_0.
     feedforward_radius: 4.3e-6      # [m]
     # [s] No lead: with the learning on, the feedforward one sample ahead left the square
     # 100 nm worse (it steps before the law's reference does at each edge).
@@ -91,23 +103,24 @@
     # (a peak of 5-9 at 195-230 Hz on px300 and its +/-20 % stages): with it Q may pass the
     # learning up to 225 Hz, where the ringing after the square's 10 ms edges and the
     # triangle's corners lies (Q at 100 Hz without the filter left 532 nm on the square).
-    # Gain 0.5: with k2 50 the mode is less damped, and at 0.6 or more the +/-50 um sine on
+    # Gain 0.45: with k2 50 the mode is less damped, and at 0.6 or more the +/-50 um sine on
     # the stages of 20 % more mass or less stiffness (a lower mode, away from the filter's)
-    # kept 100-190 nm of ringing. One sample of lead matches the loop's delay; 30 um bounds
-    # the correction.
+    # kept 100-190 nm of ringing; 0.45 rather than 0.5 with the friction feedforward keeps
+    # every stage's square within 2x of px300's at 13, 20 and 30 s. One sample of lead
+    # matches the loop's delay; 30 um bounds the correction.
     learning: repetitive
     learning_period: 0.0      # [s]
-    learning_gain: 0.5
+    learning_gain: 0.45
     learning_lead: 0.001      # [s]
     learning_cutoff: 225.0    # [Hz]
     learning_bound: 30.0e-6   # [m]
     learning_filter_frequency: 200.0  # [Hz]
     learning_filter_damping: 0.18
-    # Eq. (L5): while learning, the adaptation 5x slower than beta_0, beta_3 above: with the
+    # Eq. (L5): while learning, the adaptation about 5x slower than beta_0, beta_3 above: with the
     # learning passing up to 225 Hz the estimates, driven by z2 against the shaped reference,
     # wandered at a few Hz from period to period (an error no learning removes); without
     # theta3's adaptation at all the +/-20 % gain and stiffness stages diverged.
-    learning_adaptation: 0.2
+    learning_adaptation: 0.21
     # No notch: at 170 Hz it helped the square without learning but its phase moved the
     # resonance to 140-160 Hz and brought the non-repeating ringing back on the sines.
     notch_frequency: 0.0      # [Hz]

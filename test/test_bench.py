@@ -144,5 +144,4 @@ def test_bench_tracking_composed(ros_env, tmp_path):
     assert all(r["offline_nm"] > 0.0 for r in learned[:4])
     bandwidths = [r for r in rows if "bandwidth_hz" in r]
     assert [r["controller"] for r in bandwidths] == [
-        "pi", "pi, gains x3 behind a notch", "adaptive + feedforward",
-        "adaptive + feedforward, no friction term"]
+        "pi", "pi, gains x3 behind a notch", "adaptive + feedforward"]

@@ -335,6 +335,8 @@ def test_the_controller_table_is_the_common_parameters_with_each_laws_in_place()
         "learning_bound", "learning_forgetting", "learning_filter_frequency",
         "learning_filter_damping", "learning_adaptation", "feedforward", "feedforward_radius",
         "feedforward_lead", "feedforward_bias", *(f"feedforward_weight_{i}" for i in range(8)),
+        "feedforward_bristle_stiffness", "feedforward_bristle_damping", "feedforward_coulomb",
+        "feedforward_stiction", "feedforward_stribeck_velocity",
         "notch_frequency", "notch_quality",
         "velocity_cutoff", "period", "displacement_timeout", "start_ramp", "voltage_min",
         "voltage_max", "joint"]
@@ -383,15 +385,22 @@ def test_the_array_layouts_across_the_numba_boundary_round_trip():
                 "learning_forgetting": 0.99, "feedforward": "hysteresis",
                 "feedforward_radius": 1e-6, "feedforward_lead": 0.003, "feedforward_bias": 0.4,
                 **{f"feedforward_weight_{i}": 100.0 * (i + 1) for i in range(8)},
+                "feedforward_bristle_stiffness": 900.0, "feedforward_bristle_damping": 901.0,
+                "feedforward_coulomb": 902.0, "feedforward_stiction": 903.0,
+                "feedforward_stribeck_velocity": 0.904,
                 "notch_frequency": 170.0, "notch_quality": 3.0}
     config = ControllerConfig.of(distinct)
     assert gains_of(gains_array(config)) == control_gains(config)
     assert gains_of(gains_array(config, 0.25, 77.0)) == control_gains(config, 0.25, 77.0)
+    lugre = ControllerConfig.of({**distinct, "feedforward": "lugre"})
+    assert gains_of(gains_array(lugre)) == control_gains(lugre)
+    assert control_gains(config).adaptive.friction_term
+    assert not control_gains(lugre).adaptive.friction_term  # the feedforward carries it
     state = ControllerState(True, 1.0, 2.0, AdaptiveTerms(3.0, 4.0, (5.0, 6.0, 7.0, 8.0)),
                             Estimates(9.0, 10.0, 11.0, 12.0, 13.0), 14.0,
                             ReferencePoint(15.0, 16.0, 17.0), 18.0,
                             LearningState(19.0, 20.0, 21.0, 22.0, 23.0),
-                            tuple(float(i) for i in range(24, 32)), 32.0, (33.0, 34.0))
+                            tuple(float(i) for i in range(24, 32)), 32.0, 33.0, (34.0, 35.0))
     stored = np.zeros(STATE_SIZE)
     store(state, stored)
     assert state_of(stored) == state

@@ -76,13 +76,16 @@ def test_the_learning_filter_inverts_the_mode_it_is_built_for():
     assert inverse_mode_taps(0.0, 0.18, DT) == (0.0, 1.0, 0.0)  # 0 Hz: no filter
 
 
-def test_the_best_controller_learns_the_square_below_its_target_with_the_filter_only():
+def test_the_best_controller_learns_the_square_below_its_target_the_filter_helping():
     square = Waveform("square", 25e-6, 25e-6, 1.0, 0.01)  # 0-50 um, 10 ms edges
     best = config_parameters("px300_demo.yaml", "controller")
     learned = period_errors(best, square, 13)
     unfiltered = period_errors({**best, "learning_filter_frequency": 0.0}, square, 13)
-    assert learned[0] > 1e-6 and learned[-1] < 250e-9  # issue 13's target for the square
-    assert unfiltered[-1] > 250e-9  # measured 319 nm against 231 nm with the filter
+    alone = period_errors({**best, "learning": "none"}, square, 13)
+    assert learned[-1] < 250e-9 < alone[-1]  # issue 13's target for the square
+    assert learned[-1] < 0.25 * alone[-1]  # measured 72 against 512 nm
+    # the learning filter's share: 64-72 against 78-154 nm over the last four periods
+    assert learned[-4:].mean() < 0.75 * unfiltered[-4:].mean()
 
 
 def test_the_adaptation_slows_only_while_a_period_is_learned():

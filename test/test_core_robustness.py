@@ -61,14 +61,16 @@ def delayed_loop(controller: dict, seconds: float, late: range) -> tuple[np.ndar
 
 def test_the_best_controller_rides_out_a_burst_of_late_commands():
     """0.4 s of commands a sample late: config/px300_demo.yaml stays off the limits and comes
-    back; with k2 200 it ran away at the limits (120 um RMS). A sample of delay for good is
-    beyond it (docs/control.md)."""
+    back; with k2 200 and the hysteresis feedforward it ran away at the limits (97 um RMS). A
+    sample of delay for good is beyond it (docs/control.md)."""
     demo = config_parameters("px300_demo.yaml", "controller")
     error, command = delayed_loop(demo, 5.0, range(1500, 1900))
     assert np.abs(command).max() < demo["voltage_max"]
     rms = [np.sqrt(np.mean(error[k:k + 500] ** 2)) for k in (1500, 2500, 4500)]
-    assert rms[0] < 20e-6  # measured 9.7 um over the burst's 0.5 s
-    # the learning replays what it saw, less each period: 3.3 um a period after, 1.6 um 3 later
-    assert rms[2] < 0.6 * rms[1] and rms[2] < 3e-6
-    _, faster = delayed_loop({**demo, "k2": 200.0}, 2.5, range(1500, 1900))
-    assert np.abs(faster).max() == demo["voltage_max"]  # the yardstick: k2 200 does not
+    # measured 0.33 um over the burst's 0.5 s (9.7 um with the hysteresis feedforward)
+    assert rms[0] < 1e-6
+    # the learning replays what it saw, less each period: 0.15 um a period after, 0.06 3 later
+    assert rms[2] < 0.6 * rms[1] and rms[2] < 0.2e-6
+    _, faster = delayed_loop({**demo, "k2": 200.0, "feedforward": "hysteresis"}, 2.5,
+                             range(1500, 1900))
+    assert np.abs(faster).max() == demo["voltage_max"]  # the yardstick runs away

@@ -144,7 +144,8 @@ def test_reports_waiting_holding_and_running():
 def closed_loop_outage(mode: str) -> tuple[np.ndarray, np.ndarray]:
     """The px300 stage held at 50 um, displacement lost for 0.5 s from t = 1 s (the plant
     drops to 0 V 0.1 s into it, the stage falls back to 0 um), then back: command, x."""
-    rt, clock = realtime(dict(GAINS, mode=mode, displacement_timeout=0.1))
+    rt, clock = realtime(dict(GAINS, mode=mode, displacement_timeout=0.1,
+                              feedforward="lugre" if mode == "adaptive" else "hysteresis"))
     stage = Stage(PX300)
     commands, positions, u = [], [], 0.0
     for k in range(2500):

@@ -24,8 +24,9 @@ def test_two_namespaced_axes_track_their_own_reference(ros_env, ros_client, tmp_
         for ns, ref in REFERENCES.items():
             extra = [arg for name, value in {**ref, "rate": REFERENCE_RATE}.items()
                      for arg in ("-p", f"{name}:={value!r}")]
+            pi = ["-p", "mode:=pi", "-p", "feedforward:=none"]
             processes += start_axis(ns, ros_env, tmp_path, {"reference_generator": extra,
-                                                            "controller": ["-p", "mode:=pi"]})
+                                                            "controller": pi})
         for log in logs.values():
             wait_for_loop(ros_client, log, processes, tmp_path)
         for log in logs.values():

@@ -1,5 +1,5 @@
 """`piezo demo`: the closed loop over DDS in three processes, one table of the controller's
-layers: PI, adaptive, + hysteresis feedforward, + learning (docs/control.md).
+layers: PI, adaptive, + friction feedforward, + learning (docs/control.md).
 
 The nodes start once with config/px300_demo.yaml; each case is then selected live through the
 nodes' parameter services (as `ros2 param set` would): the reference's waveform and the
@@ -86,7 +86,7 @@ def run_case(client, recorder: StateRecorder, case: DemoCase, periods: int) -> d
     from piezo_control.experiments.beyond import layer_parameters
 
     controller = layer_parameters(LAYERS[case.controller])
-    client.set_or_raise("/controller", controller)
+    client.set_or_raise("/controller", controller, atomically=True)
     period = 1.0 / case.frequency
     learning = controller["learning"] != "none"
     client.spin_for((SETTLE_LEARNING if learning else 1) * period)  # the switch's transient

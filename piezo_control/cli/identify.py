@@ -7,7 +7,8 @@ from a Savitzky-Golay filter over ``--window`` samples. The excitation must reac
 for theta1 and KE to separate: `piezo reproduce` records a 1 Hz triangle (friction, stiffness)
 plus a 5-150 Hz chirp (inertia). Quality is reported as the RMS of the displacement fit and of
 a free run of eq. (10) with the fitted values. The same record fits the hysteresis feedforward
-eq. (H1) (``feedforward_*`` parameters in the same file).
+eq. (H1) and the LuGre friction feedforward eq. (H3)-(H4) (``feedforward_*`` parameters in the
+same file); both want slow sines of a few amplitudes rather than the chirp.
 """
 
 from __future__ import annotations
@@ -50,19 +51,23 @@ def main(argv: list[str] | None = None) -> int:
     args = parse(__name__, argv)
     require(*BAGS, "scipy", for_="piezo identify")
     from piezo_control.bags.runs import read_run
-    from piezo_control.core.identify import fit, fit_hysteresis, write_parameter_file
+    from piezo_control.core.identify import fit, fit_hysteresis, fit_lugre, write_parameter_file
 
     try:
         run = read_run(args.bag, args.namespace)
     except (OSError, ValueError) as error:
         return fail(str(error))
     result = fit(run.time, run.displacement, run.command, args.window)
-    hysteresis = None
-    try:  # the first second left out: the play operators start from 0
-        hysteresis = fit_hysteresis(run.displacement, run.command, args.radius,
-                                    skip=int(run.time.searchsorted(run.time[0] + 1.0)))
+    hysteresis = lugre = None
+    skip = int(run.time.searchsorted(run.time[0] + 1.0))  # the plays and z start from 0
+    try:
+        hysteresis = fit_hysteresis(run.displacement, run.command, args.radius, skip=skip)
     except ValueError as error:
-        print(f"piezo identify: no feedforward: {error}", file=sys.stderr)
+        print(f"piezo identify: no hysteresis feedforward: {error}", file=sys.stderr)
+    try:
+        lugre = fit_lugre(run.time, run.displacement, run.command, args.window, skip=skip)
+    except ValueError as error:
+        print(f"piezo identify: no lugre feedforward: {error}", file=sys.stderr)
     mode = None
     if args.resonance:
         import numpy as np
@@ -83,9 +88,9 @@ def main(argv: list[str] | None = None) -> int:
             validated(CONTROLLER_PARAMS, notch)
         except ValueError as error:
             return fail(f"--resonance: {error}")
-    write_parameter_file(result, args.output, hysteresis=hysteresis, notch=notch)
-    print(json.dumps({**asdict(result), "hysteresis": hysteresis and asdict(hysteresis)},
-                     indent=2))
+    write_parameter_file(result, args.output, hysteresis=hysteresis, lugre=lugre, notch=notch)
+    print(json.dumps({**asdict(result), "hysteresis": hysteresis and asdict(hysteresis),
+                      "lugre": lugre and asdict(lugre)}, indent=2))
     if mode:
         print(json.dumps({"resonance": asdict(mode)}, indent=2))
     print(f"wrote {args.output}")

@@ -16,7 +16,7 @@ table), its gains in :class:`ControlGains` and :func:`gains_of`, its branch in
 Around the law, each a section of the configuration and a module of its equations: learning of
 a periodic reference's error (:mod:`.learning`, eq. (L1)-(L4): it shapes the law's reference
 and keeps one period in the :class:`Controller`'s fixed-size memory), the hysteresis
-feedforward inside the law's clamp (:mod:`.hysteresis`, eq. (H1)-(H2)) and the output
+feedforward inside the law's clamp (:mod:`.hysteresis`, eq. (H1)-(H4)) and the output
 path's notch (:mod:`.notch`, eq. (N1))."""
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ from piezo_control.core.controller_layout import (
     state_of,
     store,
 )
-from piezo_control.core.hysteresis import FeedforwardConfig, hysteresis_feedforward, plays_of
+from piezo_control.core.hysteresis import FeedforwardConfig, feedforward_at, feedforward_step
 from piezo_control.core.interface import JOINT, STATE_FIELDS
 from piezo_control.core.laws.adaptive import (
     AdaptiveConfig,
@@ -119,6 +119,9 @@ class ControllerConfig(Config):
         if self.learning.learning_period > MEMORY_SAMPLES * self.period:
             raise ValueError(f"learning_period ({self.learning.learning_period} s) must be at"
                              f" most {MEMORY_SAMPLES} periods ({MEMORY_SAMPLES * self.period} s)")
+        if self.mode is Mode.PI and self.feedforward.carries_friction:
+            raise ValueError("feedforward lugre needs mode adaptive (PI leaves the loop its"
+                             " friction closes undamped): set feedforward none or hysteresis")
         for name, frequency in (("learning_cutoff", self.learning.learning_cutoff),
                                 ("notch_frequency", self.notch.notch_frequency)):
             if frequency >= 0.5 / self.period:
@@ -141,7 +144,8 @@ def control_gains(config: ControllerConfig, reference_period: float = 0.0,
     law = config.adaptive
     spring = law.theta1_initial / law.ke_initial if config.mode is Mode.ADAPTIVE else 0.0
     learning = learning_gains(config.learning, config.period, reference_period, reference_key)
-    adaptive = adaptation_while_learning(law.gains(low, high),
+    friction_term = not config.feedforward.carries_friction
+    adaptive = adaptation_while_learning(law.gains(low, high, friction_term),
                                          config.learning.learning_adaptation, learning)
     return ControlGains(config.mode.index, config.velocity_cutoff, low, high, config.pi.gains(),
                         adaptive, learning, config.feedforward.gains(spring),
@@ -164,7 +168,7 @@ def controller_step(
     memory: np.ndarray,
 ) -> ControllerState:
     """One command (the new state's ``command``) from one sample: the velocity estimate, the
-    learning's shaped reference (L1), the law of ``g.mode`` with the feedforward (H1) inside its
+    learning's shaped reference (L1), the law of ``g.mode`` with the feedforward (H1)/(H3) in its
     clamp, then the output path, the notch (N1), to the clamp into the limits; the sample's
     error goes into the learning's ``memory`` (L2), which updates at a period's end (L3).
 
@@ -184,9 +188,8 @@ def controller_step(
     law_reference = ReferencePoint(
         reference.position + learning_offset(g.learning, learning, memory), reference.velocity,
         reference.acceleration)
-    plays = plays_of(s.plays, extrapolated(reference, g.feedforward.lead).position,
-                     g.feedforward.radius)
-    feedforward = hysteresis_feedforward(g.feedforward, plays)
+    plays, bristle, feedforward = feedforward_step(g.feedforward, s.plays, s.bristle, reference,
+                                                   velocity * dt if s.started else 0.0, dt)
     # the law saturates (and stops integrating) where the law's share plus u_ff reach a limit
     low, high = g.voltage_min - feedforward, g.voltage_max - feedforward
     if g.mode == _ADAPTIVE:
@@ -199,13 +202,13 @@ def controller_step(
     u, notch = notch_step(g.notch, s.notch, u + feedforward)
     command = clamp(u, g.voltage_min, g.voltage_max)
     new = ControllerState(True, velocity, integrator, terms, estimates, command, reference, x1,
-                          learning, plays, feedforward, notch)
+                          learning, plays, bristle, feedforward, notch)
     if not (math.isfinite(u) and finite_state(new)):
         return s
     learning = learning_record(g.learning, learning, memory, reference.position - x1, dt,
                                not g.voltage_min < command < g.voltage_max)
     return ControllerState(True, velocity, integrator, terms, estimates, command, reference, x1,
-                           learning, plays, feedforward, notch)
+                           learning, plays, bristle, feedforward, notch)
 
 
 @compiled
@@ -295,10 +298,8 @@ class Controller:
 
     def _compile(self) -> None:
         """Compile (or load from numba's cache) now whatever a sample, a parameter change, a
-        mode switch or a resume will call, with the types they call it with: a first call in
-        the loop would stall the controller for the load or the compile, samples lost
-        meanwhile. Nothing changes: a step with dt < 0 runs the whole function's code and
-        holds; the rest is discarded."""
+        mode switch or a resume will call, so that no first call stalls the loop. Nothing
+        changes: a step with dt < 0 runs the whole step's code and holds."""
         s, config = self.loop, self.config
         law = config.adaptive.gains(config.voltage_min, config.voltage_max)
         array_step(self._gains, self._state.copy(), self.memory.copy(), 0.0, 0.0, 0.0, 1e-3,
@@ -317,7 +318,7 @@ class Controller:
         self.loop = ControllerState(False, 0.0, 0.0, AdaptiveTerms(),
                                     self.config.adaptive.initial_estimates(),
                                     self.config.safe_output, ReferencePoint(0.0, 0.0, 0.0), 0.0,
-                                    LearningState(), (0.0,) * 8, 0.0, (0.0, 0.0))
+                                    LearningState(), (0.0,) * 8, 0.0, 0.0, (0.0, 0.0))
 
     def configure(self, changes: Mapping[str, Any]) -> None:
         """Apply a set of changes atomically; ValueError, with nothing changed, if any is bad.
@@ -343,7 +344,7 @@ class Controller:
         """Seed the law of the configuration so its first output equals the last one (unless
         the seed would not be finite: then the law starts from its state as it is)."""
         s, config, gains = self.loop, self.config, self.gains
-        feedforward = hysteresis_feedforward(gains.feedforward, s.plays)
+        feedforward = feedforward_at(gains.feedforward, s.plays, s.bristle, s.velocity)
         law_share = s.command - feedforward
         reference = s.reference._replace(position=s.reference.position + learning_offset(
             gains.learning, s.learning, self.memory))
@@ -352,9 +353,8 @@ class Controller:
                 law_share, reference.position - s.x1, config.pi.kp, config.pi.ki,
                 config.period))
         else:
-            law = config.adaptive.gains(config.voltage_min, config.voltage_max)
             terms, estimates = adaptive_align(s.estimates, law_share, reference, s.x1,
-                                              s.velocity, law)
+                                              s.velocity, gains.adaptive)
             seeded = s._replace(terms=terms, estimates=estimates)
         if finite_state(seeded):
             self.loop = seeded._replace(feedforward=feedforward)
@@ -365,10 +365,10 @@ class Controller:
         estimate at x1, so no difference is taken across the gap, and seed the current law as
         in a mode switch, so its next output for (reference, x1) equals ``command``. Nothing
         was integrated while no samples came, so nothing is wound up."""
-        feedforward, point = self.gains.feedforward, ReferencePoint(*map(float, reference))
+        point = ReferencePoint(*map(float, reference))
         # the feedforward's plays moved to the reference, as the next step moves them
-        plays = plays_of(self.loop.plays, extrapolated(point, feedforward.lead).position,
-                         feedforward.radius)
+        plays, _, _ = feedforward_step(self.gains.feedforward, self.loop.plays, self.loop.bristle,
+                                       point, 0.0, 0.0)
         self.loop = self.loop._replace(started=True, velocity=0.0, command=float(command),
                                        reference=point, x1=float(x1), plays=plays)
         self._align()

@@ -14,7 +14,9 @@ is the RMS of the displacement fit and of a free run of eq. (10) with the fitted
 
 :func:`fit_hysteresis` fits the inverse Prandtl-Ishlinskii feedforward eq. (H1)-(H2)
 (piezo_control.core.hysteresis) to the same record: u by least squares on the play operators
-of the displacement, u = b + sum_i w_i P_{i r}[x1].
+of the displacement, u = b + sum_i w_i P_{i r}[x1]. :func:`fit_lugre` fits the LuGre friction
+feedforward eq. (H3)-(H4): u = b + a x2' + c x2 + k x1 + s0 z + s1 z', linear in those for a
+given shape of z (the presliding length fc/s0, fs/fc and vs), which a grid searches.
 """
 
 from __future__ import annotations
@@ -142,8 +144,75 @@ def fit_hysteresis(x1: np.ndarray, u: np.ndarray, radius: float, skip: int = 0) 
                          float(np.sqrt(np.mean((design @ coef - u[skip:]) ** 2))))
 
 
+@dataclass(frozen=True)
+class LuGreFit:
+    """The LuGre friction feedforward of eq. (H3)-(H4) fitted to a record, in volts of command."""
+
+    bristle_stiffness: float  # s0 [V/m]
+    bristle_damping: float  # s1 [V s/m]
+    coulomb: float  # fc [V]
+    stiction: float  # fs [V]
+    stribeck_velocity: float  # vs [m/s]
+    fit_rms: float  # [V], of the command
+
+    def parameters(self) -> dict[str, float]:
+        return {f"feedforward_{name}": getattr(self, name) for name in (
+            "bristle_stiffness", "bristle_damping", "coulomb", "stiction", "stribeck_velocity")}
+
+
+PRESLIDING = np.geomspace(1e-6, 1e-4, 21)  # [m], fc / s0
+STICTION_RATIO = np.linspace(1.0, 2.0, 11)  # fs / fc
+STRIBECK = np.geomspace(1e-5, 1e-2, 13)  # [m/s]
+
+
+def fit_lugre(time: np.ndarray, x1: np.ndarray, u: np.ndarray, window: int = DEFAULT_WINDOW,
+              skip: int = 0) -> LuGreFit:
+    """Least squares of eq. (H3)-(H4) with the stage's inertia, damping and spring, over the
+    grid of z's shape (PRESLIDING, STICTION_RATIO, STRIBECK), then polished from the grid's
+    best by Nelder-Mead; x2 and x2' from a Savitzky-Golay filter as in fit(). The record must
+    sweep the velocity from 0 to the fastest the stage will move, both ways (slow sines of
+    several amplitudes): a constant speed (a triangle) fits only g at that speed. ValueError
+    if no shape gives a friction that opposes the motion."""
+    from scipy.optimize import minimize
+    from scipy.signal import savgol_filter
+
+    from piezo_control.core.hysteresis import FeedforwardGains, bristle_trajectory
+
+    dt = float(np.median(np.diff(time)))
+    x2 = savgol_filter(x1, window, 3, deriv=1, delta=dt)
+    accel = savgol_filter(x1, window, 3, deriv=2, delta=dt)
+    u_mid = np.concatenate([u[:1], 0.5 * (u[1:] + u[:-1])])[max(window, skip):-window]
+
+    def solve(shape: np.ndarray) -> tuple[float, np.ndarray]:
+        """(RMS [V], coefficients) for shape = (log presliding length, fs / fc, log vs)."""
+        length, ratio, vs = math.exp(shape[0]), shape[1], math.exp(shape[2])
+        if ratio < 1.0:
+            return math.inf, np.zeros(6)
+        # fc = 1: z / length is the friction over fc, so its coefficient is fc itself
+        gains = FeedforwardGains(0, 0.0, 0.0, 0.0, (0.0,) * 8, (1.0 / length, 0.0, 1.0, ratio, vs))
+        z, rate = bristle_trajectory(gains, x2, dt)
+        design = np.column_stack([np.ones_like(x1), accel, x2, x1, z / length,
+                                  rate])[max(window, skip):-window]
+        coef, *_ = np.linalg.lstsq(design, u_mid, rcond=None)
+        if coef[4] <= 0.0:
+            return math.inf, coef
+        return float(np.sqrt(np.mean((design @ coef - u_mid) ** 2))), coef
+
+    grid = [np.array([math.log(length), ratio, math.log(vs)]) for length in PRESLIDING
+            for ratio in STICTION_RATIO for vs in STRIBECK]
+    start = min(grid, key=lambda shape: solve(shape)[0])
+    if not math.isfinite(solve(start)[0]):
+        raise ValueError("no LuGre friction fits the record: it must move the stage both ways")
+    shape = minimize(lambda shape: solve(shape)[0], start, method="Nelder-Mead",
+                     options={"xatol": 1e-3, "fatol": 1e-7}).x
+    rms, coef = solve(shape)
+    length, fc = math.exp(shape[0]), float(coef[4])
+    return LuGreFit(fc / length, max(float(coef[5]), 0.0), fc, float(shape[1]) * fc,
+                    math.exp(shape[2]), rms)
+
+
 def write_parameter_file(result: Identification, path: Path, node: str = "/**/controller",
-                         hysteresis: HysteresisFit | None = None,
+                         hysteresis: HysteresisFit | None = None, lugre: LuGreFit | None = None,
                          notch: dict[str, float] | None = None) -> None:
     """A ROS parameter file that seeds the adaptive controller's initial estimates, with
     ``hysteresis`` its feedforward's weights and with ``notch`` its output path's notch (from
@@ -158,6 +227,10 @@ def write_parameter_file(result: Identification, path: Path, node: str = "/**/co
         header += (f"# Feedforward eq. (H1) fitted to the same record: command fit RMS"
                    f" {hysteresis.fit_rms * 1e3:.1f} mV (set feedforward: hysteresis to use it).\n")
         values.update(hysteresis.parameters())
+    if lugre is not None:
+        header += (f"# Feedforward eq. (H3)-(H4) fitted to the same record: command fit RMS"
+                   f" {lugre.fit_rms * 1e3:.1f} mV (feedforward: lugre, with mode adaptive).\n")
+        values.update(lugre.parameters())
     if notch is not None:
         header += (f"# Notch eq. (N1) on the identified resonance, {notch['notch_frequency']:.1f}"
                    f" Hz (notch_frequency 0 turns it off).\n")

@@ -1,8 +1,9 @@
 """Beyond the paper: the tracking table of issue 13 (docs/control.md), from the offline core.
 
-RMS error of each controller layer (PI, adaptive, each with the hysteresis feedforward and the
-learning) on each reference, over the last second of a run, with one configuration on every
-stage: config/px300_demo.yaml's, each layer switched on or off over it.
+RMS error of each controller layer (PI with the hysteresis feedforward, adaptive with the LuGre
+friction feedforward, each with the learning) on each reference, over the last second of a
+run, with one configuration on every stage: config/px300_demo.yaml's, each layer switched on
+or off over it.
 `piezo bench control` prints it for every stage model; `piezo reproduce` adds px300's rows to
 its report.
 """
@@ -37,9 +38,9 @@ LAYERS = {  # over the demo's controller parameters
     "pi + feedforward + learning": {**_PI, "feedforward": "hysteresis",
                                     "learning": "repetitive"},
     "adaptive": {"mode": "adaptive", **_OFF},
-    "adaptive + feedforward": {"mode": "adaptive", **_OFF, "feedforward": "hysteresis"},
+    "adaptive + feedforward": {"mode": "adaptive", **_OFF, "feedforward": "lugre"},
     "adaptive + learning": {"mode": "adaptive", **_OFF, "learning": "repetitive"},
-    "adaptive + feedforward + learning": {"mode": "adaptive", "feedforward": "hysteresis",
+    "adaptive + feedforward + learning": {"mode": "adaptive", "feedforward": "lugre",
                                           "learning": "repetitive"},
 }
 # PI with three times its gains behind a notch at the mode (config/px300_pi_notch.yaml).

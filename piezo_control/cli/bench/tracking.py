@@ -39,9 +39,7 @@ NO_LEARNING = "adaptive + feedforward"
 # A log chirp of 10 um, 1-300 Hz (its fade 0.1 s), and the seconds of one sweep: as long as
 # it is recorded (10 s, at most --duration).
 SWEEP = ("sweep", 10e-6, 0.0, 1.0, 0.1, 300.0, 10.0)
-FRICTION_OFF = {"theta0_initial": 0.0, "beta_0": 0.0}
-BANDWIDTH_CASES = (("pi", "pi", {}), (PI_NOTCH, PI_NOTCH, {}), (NO_LEARNING, NO_LEARNING, {}),
-                   (f"{NO_LEARNING}, no friction term", NO_LEARNING, FRICTION_OFF))
+BANDWIDTH_CASES = ("pi", PI_NOTCH, NO_LEARNING)  # layers of piezo_control.experiments.beyond
 
 
 class StateLog:
@@ -154,12 +152,13 @@ def measure(nodes: str, executables: tuple[str, ...], learning: float,
             client.spin_for(2.0)
             for (name, wave), target in zip(REFERENCES.items(), TARGETS):
                 print(f"{name}: {learning:g} s of learning ...", flush=True)
-                client.set_or_raise("/controller", layer_parameters(BEST))
+                client.set_or_raise("/controller", layer_parameters(BEST), atomically=True)
                 client.set_or_raise("/reference_generator", wave_parameters(wave))
                 client.spin_for(learning)
                 rows.append({"reference": name, "controller": BEST, "target_nm": target * 1e9,
                              **figures(measured(log, client, window(learning)))})
-                client.set_or_raise("/controller", layer_parameters(NO_LEARNING))
+                client.set_or_raise("/controller", layer_parameters(NO_LEARNING),
+                                    atomically=True)
                 client.spin_for(min(LEARNING_OFF_SETTLE, learning))
                 rows.append({"reference": name, "controller": NO_LEARNING,
                              **figures(measured(log, client, window(learning)))})
@@ -174,7 +173,7 @@ def frequency_change(client, log: StateLog, learning: float) -> dict[str, object
     """The +/-50 um sine learned at 1 Hz, then 2 Hz: the error FREQUENCY_CHANGE_DELAY after."""
     sine = REFERENCES["sine +/-50 um 1 Hz"]
     print("frequency change 1 -> 2 Hz ...", flush=True)
-    client.set_or_raise("/controller", layer_parameters(BEST))
+    client.set_or_raise("/controller", layer_parameters(BEST), atomically=True)
     client.set_or_raise("/reference_generator", wave_parameters(sine))
     client.spin_for(learning)
     log.clear()
@@ -191,32 +190,27 @@ def frequency_change(client, log: StateLog, learning: float) -> dict[str, object
 
 def bandwidths(client, log: StateLog, demo: dict, seconds: float) -> list[dict[str, object]]:
     """The closed loop's response to a SWEEP of ``seconds``, learning off, for PI (the demo's
-    gains, and three times them behind a notch), the adaptive law with the feedforward, and the
-    same without its friction term (theta0_hat sgn(xm'), a square wave at the sweep's frequency
-    that no linear response describes)."""
+    gains, and three times them behind a notch) and the adaptive law with the feedforward."""
     sweep = Waveform(*SWEEP[:-1], seconds)
     rows = []
     client.set_or_raise("/reference_generator", {**wave_parameters(sweep),
                                                  "sweep_time": seconds})
-    for name, layer, extra in BANDWIDTH_CASES:
-        print(f"sweep 1-300 Hz, {name} ...", flush=True)
-        client.set_or_raise("/controller", {**layer_parameters(layer), **extra})
-        if extra:  # the estimates to their (new) initial values: theta0_hat to 0
-            client.trigger("/controller/reset")
+    for layer in BANDWIDTH_CASES:
+        print(f"sweep 1-300 Hz, {layer} ...", flush=True)
+        client.set_or_raise("/controller", layer_parameters(layer), atomically=True)
         client.spin_for(1.0)
         record = measured(log, client, seconds)
         resolution = max(1.0, 2.0 / seconds)  # [Hz] at least two segments in the record
         response = closed_loop_response(record["reference"], record["displacement"], PERIOD,
                                         resolution)
-        offline = simulate(Scenario(PX300, {**demo, **layer_parameters(layer), **extra}, sweep,
+        offline = simulate(Scenario(PX300, {**demo, **layer_parameters(layer)}, sweep,
                                     seconds + 1.0))
         skip = round(1.0 / PERIOD)
         core = closed_loop_response(offline.reference[skip:], offline.displacement[skip:],
                                     PERIOD, resolution)
         rows.append({"reference": f"sweep {sweep.amplitude * 1e6:g} um 1-300 Hz",
-                     "controller": name, "bandwidth_hz": response.bandwidth,
+                     "controller": layer, "bandwidth_hz": response.bandwidth,
                      "peak_sensitivity_db": response.peak_sensitivity,
                      "offline_bandwidth_hz": core.bandwidth,
                      "offline_peak_sensitivity_db": core.peak_sensitivity})
-    client.set_or_raise("/controller", {name: demo[name] for name in FRICTION_OFF})
     return rows

@@ -83,13 +83,15 @@ class AdaptiveConfig(Config):
     def initial_estimates(self) -> Estimates:
         return Estimates(self.ke_initial, *self.initials)
 
-    def gains(self, voltage_min: float, voltage_max: float) -> AdaptiveGains:
-        """What the compiled law reads, with the output limits it saturates at."""
+    def gains(self, voltage_min: float, voltage_max: float,
+              friction_term: bool = True) -> AdaptiveGains:
+        """What the compiled law reads, with the output limits it saturates at; without
+        ``friction_term`` phi_0 is 0 (a feedforward carries the friction)."""
         return AdaptiveGains(
             self.k1, self.k2, self.sgn_width, self.regressor is Regressor.DESIRED, voltage_min,
             voltage_max, self.dead_zone, self.beta_k, self.ke_min, self.ke_max,
             (self.beta_0, self.beta_1, self.beta_2, self.beta_3), self.leakage, self.initials,
-            (self.limit(0), self.limit(1), self.limit(2), self.limit(3)))
+            (self.limit(0), self.limit(1), self.limit(2), self.limit(3)), friction_term)
 
 
 class AdaptiveGains(NamedTuple):
@@ -109,6 +111,7 @@ class AdaptiveGains(NamedTuple):
     leakage: float  # [1/s]
     initials: Four  # theta_i_initial
     limits: Four  # the projection bounds, AdaptiveConfig.limit
+    friction_term: bool  # phi_0 = sgn; False: 0, the friction fed forward (hysteresis.py)
 
 
 class Estimates(NamedTuple):
@@ -141,11 +144,13 @@ def smoothed_sign(v: float, width: float) -> float:
 def regressor(reference: ReferencePoint, x1: float, x2: float, gains: AdaptiveGains) -> Four:
     """phi = (sgn x2, x1, x2, 1) of eq. (10), or with ``regressor = desired`` the same built
     from the reference (xm, xm'): the desired-compensation variant (Sadegh and Horowitz,
-    1990), whose feedforward carries no measurement delay or noise."""
+    1990), whose feedforward carries no measurement delay or noise. Without the law's
+    friction term, phi_0 is 0."""
+    velocity = reference.velocity if gains.desired_regressor else x2
+    sign = smoothed_sign(velocity, gains.sgn_width) if gains.friction_term else 0.0
     if gains.desired_regressor:
-        return (smoothed_sign(reference.velocity, gains.sgn_width), reference.position,
-                reference.velocity, 1.0)
-    return smoothed_sign(x2, gains.sgn_width), x1, x2, 1.0
+        return sign, reference.position, reference.velocity, 1.0
+    return sign, x1, x2, 1.0
 
 
 @compiled
@@ -235,7 +240,8 @@ def project(est: Estimates, gains: AdaptiveGains) -> Estimates:
 def limited(g: AdaptiveGains, low: float, high: float) -> AdaptiveGains:
     """The adaptive gains with the law's own output limits [V] replaced."""
     return AdaptiveGains(g.k1, g.k2, g.sgn_width, g.desired_regressor, low, high, g.dead_zone,
-                         g.beta_k, g.ke_min, g.ke_max, g.betas, g.leakage, g.initials, g.limits)
+                         g.beta_k, g.ke_min, g.ke_max, g.betas, g.leakage, g.initials, g.limits,
+                         g.friction_term)
 
 
 def adaptive_align(
