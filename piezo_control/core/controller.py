@@ -121,7 +121,7 @@ class ControllerConfig(Config):
                              f" most {MEMORY_SAMPLES} periods ({MEMORY_SAMPLES * self.period} s)")
         if self.mode is Mode.PI and self.feedforward.carries_friction:
             raise ValueError("feedforward lugre needs mode adaptive (PI leaves the loop its"
-                             " friction closes undamped): set feedforward none or hysteresis")
+                             " friction closes undamped); with mode pi use none or hysteresis")
         for name, frequency in (("learning_cutoff", self.learning.learning_cutoff),
                                 ("notch_frequency", self.notch.notch_frequency)):
             if frequency >= 0.5 / self.period:
@@ -307,7 +307,8 @@ class Controller:
         adaptive_align(s.estimates, s.command, s.reference, s.x1, s.velocity, law)
         integrator = pi_align(s.command, 0.0, config.pi.kp, config.pi.ki, config.period)
         finite_state(s._replace(estimates=project(s.estimates, law), integrator=integrator))
-        extrapolated(s.reference, 0.0)
+        feedforward_step(self.gains.feedforward, s.plays, s.bristle, s.reference, 0.0, 0.0)
+        feedforward_at(self.gains.feedforward, s.plays, s.bristle, s.velocity)
         learning_offset(self.gains.learning, s.learning, self.memory)
         notch_steady(self.gains.notch, 0.0)
 

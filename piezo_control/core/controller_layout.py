@@ -50,7 +50,7 @@ class ControllerState(NamedTuple):
     learning: LearningState
     plays: Plays  # eq. (H2) of the reference
     bristle: float  # z of eq. (H4) [m]
-    feedforward: float  # u_ff of eq. (H1) [V]
+    feedforward: float  # u_ff of eq. (H1) or (H3) [V]
     notch: tuple[float, float]  # eq. (N1)'s state
 
 

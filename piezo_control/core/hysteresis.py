@@ -163,8 +163,10 @@ def bristle_step(g: FeedforwardGains, z: float, dx: float, dt: float) -> tuple[f
     """z of eq. (H4) after a move of dx [m] over dt [s], and its mean rate over it [m/s]; z
     stays as it is without the parameters."""
     s0 = g.friction[0]
-    friction = sliding_friction(g, dx / dt if dt > 0.0 else 0.0)
-    if not (s0 > 0.0 and friction > 0.0 and dt > 0.0) or dx == 0.0:
+    if not (s0 > 0.0 and dt > 0.0) or dx == 0.0:
+        return z, 0.0
+    friction = sliding_friction(g, dx / dt)
+    if not friction > 0.0:
         return z, 0.0
     steady = math.copysign(friction / s0, dx)
     new = steady + (z - steady) * math.exp(-s0 * abs(dx) / friction)
