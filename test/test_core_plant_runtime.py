@@ -189,6 +189,17 @@ def test_in_real_time_each_tick_sends_the_references_up_to_the_preview_not_sent_
     assert ReferenceConfig.of({"preview": 0.0}).preview_samples == 0
 
 
+def test_a_generator_that_wakes_less_often_still_sends_every_reference_ahead():
+    config = ReferenceConfig.of({"preview": 0.01, "publish_period": 0.005})
+    refs = ReferenceRuntime(config, lookahead=config.preview_samples)
+    assert refs.wake(0) == (0, range(0, 11))
+    sent = [list(refs.wake(tick)[1]) for tick in (1, 2)]
+    assert sent == [list(range(11, 16)), list(range(16, 21))]  # each 5-10 ms before its instant
+    for bad in ({"publish_period": 0.0025}, {"publish_period": 0.02}):  # off the grid; > preview
+        with pytest.raises(ValueError, match="publish_period"):
+            ReferenceConfig.of({"preview": 0.01, **bad})
+
+
 def test_each_reference_is_the_waveform_at_its_sample_time():
     config = ReferenceConfig.of({"waveform": "square", "amplitude": 2e-5, "frequency": 5.0,
                                  "rate": 500.0})

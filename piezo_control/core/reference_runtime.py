@@ -26,7 +26,8 @@ Stamped = tuple[int, float, float, float]  # stamp [ns], xm [m], xm' [m/s], xm''
 
 
 class ReferenceRuntime:
-    """``point(k)`` is reference k; ``due(k)`` says which ones go out at tick k: those up to
+    """``point(k)`` is reference k; ``due(k)`` says which ones go out at sample k (``wake`` at a
+    wake-up of the real-time loop, every publish_period): those up to
     ``lookahead`` samples ahead of it not sent yet (the controller needs the references around
     each sample before it), ``on_clock`` the same for a /clock tick (the plant ticks /clock only
     every few samples). ``log`` receives the waveform at start and at each change."""
@@ -105,6 +106,12 @@ class ReferenceRuntime:
                 self.shift, self._ahead = 0.0, []
         self.clock_k = now_k
         return self.due(now_k)
+
+    def wake(self, tick: int) -> tuple[int, range]:
+        """Wake-up ``tick`` of the real-time loop, one every publish_period: the sample at its
+        deadline and the references that go out then."""
+        k = tick * self.config.publish_samples
+        return k, self.due(k)
 
     def due(self, k: int) -> range:
         """The samples whose references go out at sample k."""

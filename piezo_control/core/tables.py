@@ -137,8 +137,8 @@ class ReferenceConfig(Config):
                                   0.0, 1e5)
     seed: int = parameter(0, "", "noise: seed of its random phases", 0, 2**31 - 1)
     rate: float = parameter(
-        1000.0, "Hz", "publication rate in real time (the controller interpolates the references"
-        " around each sample); under sim time every /clock tick is answered", 1.0, 1e5,
+        1000.0, "Hz", "references per second, each at its instant (the controller interpolates"
+        " them around each sample); under sim time every /clock tick is answered", 1.0, 1e5,
         read_only=True)
     # A few periods ahead: a controller in another process then has the references on both
     # sides of each sample however late a reference's wake-up or delivery is.
@@ -146,6 +146,11 @@ class ReferenceConfig(Config):
         0.005, "s", "real time: each reference is published this long before its instant, so"
         " that the controller interpolates it to each sample (0: at its instant)", 0.0, 1.0,
         read_only=True)
+    # Fewer wake-ups of the generator, not fewer references: each still has its own message.
+    publish_period: float = parameter(
+        0.0, "s", "real time: the generator wakes this often and publishes every reference due"
+        " by then, each one point at its own instant (a multiple of 1/rate, at most preview); 0:"
+        " at each reference's 1/rate", 0.0, 1.0, read_only=True)
     wave: Waveform = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -156,6 +161,13 @@ class ReferenceConfig(Config):
                 if self.waveform in BAND_WAVEFORMS else ())
         object.__setattr__(self, "wave", Waveform(self.waveform, self.amplitude, self.offset,
                                                   self.frequency, self.edge_time, *band))
+        batch = self.publish_period * self.rate
+        if self.publish_period and (abs(batch - round(batch)) > 1e-9 or round(batch) < 1):
+            raise ValueError(f"publish_period ({self.publish_period} s) must be a multiple of"
+                             f" 1/rate ({1.0 / self.rate} s)")
+        if round(batch) > 1 and self.publish_period > self.preview:
+            raise ValueError(f"publish_period ({self.publish_period} s) must be at most preview"
+                             f" ({self.preview} s): each reference must go out before its instant")
 
     @property
     def period(self) -> float:
@@ -164,6 +176,11 @@ class ReferenceConfig(Config):
     @property
     def preview_samples(self) -> int:
         return round(self.preview * self.rate)
+
+    @property
+    def publish_samples(self) -> int:
+        """References per wake-up of the generator."""
+        return max(1, round(self.publish_period * self.rate))
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,8 @@
 ``reference`` is trajectory_msgs/JointTrajectory with one point for joint 'stage', stamped with
 the instant it is evaluated at. Time runs from node start and is never restarted, so changing
 the waveform live keeps the phase continuous. In real time each reference goes out ``preview``
-seconds before its instant (the first tick sends all up to then).
+seconds before its instant (the first tick sends all up to then); the generator wakes every
+``publish_period`` and sends every reference due by then.
 
 With ``use_sim_time: true`` (lockstep, see piezo_control.ros.lockstep) it has no loop of its own:
 each ``/clock`` t_k is answered with the references up to t_k+REFERENCE_LOOKAHEAD not sent yet,
@@ -47,7 +48,8 @@ class ReferenceGeneratorNode(PiezoNode):
             return
         # Each point carries xm, xm' and xm'' of its nominal instant, so wake-up jitter does no
         # harm here: the coarse wait leaves the CPU to the plant and the controller.
-        self.loop = DeadlineLoop(self, config.rate, self._tick, precise=False)
+        self.loop = DeadlineLoop(self, config.rate / config.publish_samples, self._tick,
+                                 precise=False)
 
     def _on_clock(self, data: bytes | None, clock_ns: int | None = None) -> None:
         if clock_ns is None:
@@ -56,8 +58,9 @@ class ReferenceGeneratorNode(PiezoNode):
                 self.runtime.on_clock(clock_ns)):
             self._publish(stamp_ns, xm, velocity, acceleration, stamp_ns)  # evaluated at its stamp
 
-    def _tick(self, k: int, stamp_ns: int) -> None:
-        for ahead_k in self.runtime.due(k):
+    def _tick(self, tick: int, stamp_ns: int) -> None:
+        k, due = self.runtime.wake(tick)
+        for ahead_k in due:
             point, t_ns = self.runtime.point(ahead_k)
             self._publish(stamp_ns + round((ahead_k - k) * self.runtime.period * 1e9), *point,
                           t_ns)
