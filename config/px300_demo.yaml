@@ -14,6 +14,12 @@
     amplitude: 50.0e-6   # [m], +/-50 um as in the paper's Fig. 9
     offset: 0.0          # [m]
     frequency: 1.0       # [Hz]
+    # Every reference still goes out at 1 kHz, each its own message, 5-10 ms before its
+    # instant; the generator wakes every 5 ms to send them. On a host that wakes threads
+    # slowly its 1 kHz wake-ups cost it 20-25 % of a CPU, and without them three processes
+    # left about a quarter fewer samples without their command (docs/performance.md).
+    preview: 0.01          # [s]
+    publish_period: 0.005  # [s]
 
 /**/controller:
   ros__parameters:

@@ -195,9 +195,10 @@ def test_a_generator_that_wakes_less_often_still_sends_every_reference_ahead():
     assert refs.wake(0) == (0, range(0, 11))
     sent = [list(refs.wake(tick)[1]) for tick in (1, 2)]
     assert sent == [list(range(11, 16)), list(range(16, 21))]  # each 5-10 ms before its instant
-    for bad in ({"publish_period": 0.0025}, {"publish_period": 0.02}):  # off the grid; > preview
-        with pytest.raises(ValueError, match="publish_period"):
-            ReferenceConfig.of({"preview": 0.01, **bad})
+    # in whole references, never beyond the preview: a rate or preview set apart still works
+    assert ReferenceConfig.of({"publish_period": 0.005, "rate": 250.0}).publish_samples == 1
+    assert ReferenceConfig.of({"publish_period": 0.02, "preview": 0.01}).publish_samples == 10
+    assert ReferenceConfig.of({"publish_period": 0.005, "preview": 0.0}).publish_samples == 1
 
 
 def test_each_reference_is_the_waveform_at_its_sample_time():

@@ -148,9 +148,9 @@ class ReferenceConfig(Config):
         read_only=True)
     # Fewer wake-ups of the generator, not fewer references: each still has its own message.
     publish_period: float = parameter(
-        0.0, "s", "real time: the generator wakes this often and publishes every reference due"
-        " by then, each one point at its own instant (a multiple of 1/rate, at most preview); 0:"
-        " at each reference's 1/rate", 0.0, 1.0, read_only=True)
+        0.0, "s", "real time: the generator wakes about this often (in whole references of"
+        " 1/rate, at least one, at most preview's) and publishes every reference due by then,"
+        " each one point at its own instant; 0: at each reference", 0.0, 1.0, read_only=True)
     wave: Waveform = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -161,13 +161,6 @@ class ReferenceConfig(Config):
                 if self.waveform in BAND_WAVEFORMS else ())
         object.__setattr__(self, "wave", Waveform(self.waveform, self.amplitude, self.offset,
                                                   self.frequency, self.edge_time, *band))
-        batch = self.publish_period * self.rate
-        if self.publish_period and (abs(batch - round(batch)) > 1e-9 or round(batch) < 1):
-            raise ValueError(f"publish_period ({self.publish_period} s) must be a multiple of"
-                             f" 1/rate ({1.0 / self.rate} s)")
-        if round(batch) > 1 and self.publish_period > self.preview:
-            raise ValueError(f"publish_period ({self.publish_period} s) must be at most preview"
-                             f" ({self.preview} s): each reference must go out before its instant")
 
     @property
     def period(self) -> float:
@@ -179,8 +172,8 @@ class ReferenceConfig(Config):
 
     @property
     def publish_samples(self) -> int:
-        """References per wake-up of the generator."""
-        return max(1, round(self.publish_period * self.rate))
+        """References per wake-up of the generator: each goes out before its instant."""
+        return max(1, min(round(self.publish_period * self.rate), self.preview_samples))
 
 
 @dataclass(frozen=True)
