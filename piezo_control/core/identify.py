@@ -59,16 +59,23 @@ def excitation(duration: float = 6.0, period: float = 1e-3) -> np.ndarray:
     return np.array([triangle.evaluate(tk).position for tk in t]) + chirp
 
 
-def fit(time: np.ndarray, x1: np.ndarray, u: np.ndarray, window: int = DEFAULT_WINDOW,
-        sgn_width: float = 1e-3) -> Identification:
-    """Fit eq. (10); ``sgn_width`` [m/s] smooths sgn(x2) as the controller does."""
+def record_signals(time: np.ndarray, x1: np.ndarray, u: np.ndarray,
+                   window: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """x2 and x2' of a record from a Savitzky-Golay filter (local cubic over ``window``
+    samples), and the command as the stage answers it around each sample: u_k is held over
+    [t_k, t_k+1), so around t_k the mean of u_k-1 and u_k."""
     from scipy.signal import savgol_filter
 
     dt = float(np.median(np.diff(time)))
     x2 = savgol_filter(x1, window, 3, deriv=1, delta=dt)
     accel = savgol_filter(x1, window, 3, deriv=2, delta=dt)
-    # u_k is held over [t_k, t_k+1): around t_k the stage answers the mean of u_k-1 and u_k.
-    u_mid = np.concatenate([u[:1], 0.5 * (u[1:] + u[:-1])])
+    return x2, accel, np.concatenate([u[:1], 0.5 * (u[1:] + u[:-1])])
+
+
+def fit(time: np.ndarray, x1: np.ndarray, u: np.ndarray, window: int = DEFAULT_WINDOW,
+        sgn_width: float = 1e-3) -> Identification:
+    """Fit eq. (10); ``sgn_width`` [m/s] smooths sgn(x2) as the controller does."""
+    x2, accel, u_mid = record_signals(time, x1, u, window)
     sgn = np.clip(x2 / sgn_width, -1.0, 1.0) if sgn_width > 0 else np.sign(x2)
     design = np.column_stack([u_mid, -sgn, -x2, -np.ones_like(x1), -accel])
     keep = slice(window, -window)  # the filter's ends are extrapolations
@@ -174,14 +181,12 @@ def fit_lugre(time: np.ndarray, x1: np.ndarray, u: np.ndarray, window: int = DEF
     several amplitudes): a constant speed (a triangle) fits only g at that speed. ValueError
     if no shape gives a friction that opposes the motion."""
     from scipy.optimize import minimize
-    from scipy.signal import savgol_filter
 
     from piezo_control.core.hysteresis import FeedforwardGains, bristle_trajectory
 
     dt = float(np.median(np.diff(time)))
-    x2 = savgol_filter(x1, window, 3, deriv=1, delta=dt)
-    accel = savgol_filter(x1, window, 3, deriv=2, delta=dt)
-    u_mid = np.concatenate([u[:1], 0.5 * (u[1:] + u[:-1])])[max(window, skip):-window]
+    x2, accel, u_mid = record_signals(time, x1, u, window)
+    u_mid = u_mid[max(window, skip):-window]
 
     def solve(shape: np.ndarray) -> tuple[float, np.ndarray]:
         """(RMS [V], coefficients) for shape = (log presliding length, fs / fc, log vs)."""
