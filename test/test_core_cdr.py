@@ -85,6 +85,9 @@ def test_joint_state_both_ways(ns: int, joints: list[str], frame: str, data: st.
     plain.header = msg.header
     assert (cdr.JointStateWriter(joints, frame).pack(ns, positions)
             == rosbags_bytes("sensor_msgs/msg/JointState", plain))
+    plain.effort = list(msg.effort)  # the plant's: the command it held
+    assert (cdr.JointStateWriter(joints, frame, len(msg.effort)).pack(ns, positions, msg.effort)
+            == rosbags_bytes("sensor_msgs/msg/JointState", plain))
 
 
 @given(stamps, names, st.integers(min_value=0, max_value=10**12), st.data())

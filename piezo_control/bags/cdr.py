@@ -222,21 +222,26 @@ class _Template:
 
 class JointStateWriter:
     """sensor_msgs/JointState of fixed ``names`` and frame_id, one position per name, no
-    velocity or effort: ``pack(stamp_ns, positions)`` gives its bytes."""
+    velocity, ``efforts`` effort values (0: none): ``pack(stamp_ns, positions, efforts)``."""
 
-    def __init__(self, names: Sequence[str], frame_id: str = "") -> None:
+    def __init__(self, names: Sequence[str], frame_id: str = "", efforts: int = 0) -> None:
         template = _Template()
         template.time()
         template.string(frame_id)
         template.strings(names)
         template.sequence(PRIMITIVES["float64"], len(names))
         template.count(0)  # velocity
-        template.count(0)  # effort
+        if efforts:
+            template.sequence(PRIMITIVES["float64"], efforts)
+        else:
+            template.count(0)
         self._struct, self._fixed = template.packer()
 
-    def pack(self, stamp_ns: int, positions: Sequence[float]) -> bytes:
-        head, names, tail = self._fixed
-        return self._struct.pack(head, *time_fields(stamp_ns), names, *positions, tail)
+    def pack(self, stamp_ns: int, positions: Sequence[float],
+             efforts: Sequence[float] = ()) -> bytes:
+        head, names, *between, tail = self._fixed
+        return self._struct.pack(head, *time_fields(stamp_ns), names, *positions, *between,
+                                 *efforts, tail)
 
 
 class TrajectoryPointWriter:

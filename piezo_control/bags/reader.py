@@ -8,6 +8,7 @@ all at once; any other message by message with rosbags' Jazzy types.
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
@@ -82,10 +83,12 @@ def load_run(path: str | os.PathLike[str], namespace: str = "/",
              joint: str = JOINT) -> dict[str, dict[str, Any]]:
     """The loop's four topics as numpy arrays, by topic then by column; times are int64 ns.
 
-    displacement: log_time, stamp, position; reference: log_time, stamp, position, velocity,
-    acceleration (xm, xm', xm''); voltage_command: log_time, value; controller_state: log_time,
-    stamp and one column per field name. Positions are ``joint``'s (the first joint's if it
-    has none). Decoded with rosbags' Jazzy types, without rclpy.
+    displacement: log_time, stamp, position, and effort where every message has one per joint
+    (the plant's: the command held over the step that ended at the sample); reference:
+    log_time, stamp, position, velocity, acceleration (xm, xm', xm''); voltage_command:
+    log_time, value; controller_state: log_time, stamp and one column per field name.
+    Positions are ``joint``'s (the first joint's if it has none). Decoded with rosbags' Jazzy
+    types, without rclpy.
     """
     from rosbags.typesys import Stores, get_typestore
 
@@ -115,6 +118,8 @@ def decode_topic(typestore: Any, name: str, msgtype: str, log_times: Sequence[in
     if name == DISPLACEMENT:
         index = _joint_index(first.name, joint)
         columns["position"] = layout.column(rows, ("position",))[:, index]
+        if len(first.effort) == len(first.name):
+            columns["effort"] = layout.column(rows, ("effort",))[:, index]
     elif name == REFERENCE:
         index = _joint_index(first.joint_names, joint)
         for column, field in _REFERENCE_COLUMNS:
@@ -145,12 +150,18 @@ def decode_each(typestore: Any, name: str, msgtype: str, log_times: Sequence[int
             continue
         stamp = cdr.time_ns(int(msg.header.stamp.sec), int(msg.header.stamp.nanosec))
         if name == DISPLACEMENT:
-            add(stamp=stamp, position=msg.position[_joint_index(msg.name, joint)])
+            index = _joint_index(msg.name, joint)
+            has_effort = len(msg.effort) == len(msg.name)
+            add(stamp=stamp, position=msg.position[index],
+                effort=msg.effort[index] if has_effort else math.nan)
         elif name == REFERENCE:
             point, index = msg.points[0], _joint_index(msg.joint_names, joint)
             add(stamp=stamp, **{column: getattr(point, field)[index]
                                 for column, field in _REFERENCE_COLUMNS})
         else:
             add(stamp=stamp, **dict(zip(msg.name, msg.position)))
-    return {key: np.asarray(values, dtype=np.int64 if key in ("log_time", "stamp")
-                            else np.float64) for key, values in columns.items()}
+    tables = {key: np.asarray(values, dtype=np.int64 if key in ("log_time", "stamp")
+                              else np.float64) for key, values in columns.items()}
+    if "effort" in tables and np.isnan(tables["effort"]).all():
+        del tables["effort"]  # a plant that gives none
+    return tables

@@ -41,7 +41,9 @@ def write_run(run: Run, path: str | os.PathLike[str], namespace: str = "/",
     stamps = np.round(np.asarray(run.time) * 1e9).astype(np.int64)
     stamp = time_values(("header", "stamp"), stamps)
     fields: dict[str, dict[FieldPath, np.ndarray]] = {
-        DISPLACEMENT: {**stamp, ("position",): run.displacement},
+        # effort: the command held over the step that ended at the sample, as the plant says
+        DISPLACEMENT: {**stamp, ("position",): run.displacement,
+                       ("effort",): np.concatenate([[0.0], run.command[:-1]])},
         VOLTAGE_COMMAND: {("data",): run.command},
     }
     if closed_loop:
@@ -73,7 +75,7 @@ def _template(store: Any, topic: str, run: Run, joint: str) -> Any:
         stamp=types["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id=joint)
     if topic == DISPLACEMENT:
         return types[TOPIC_TYPES[topic]](header=header, name=[joint], position=one, velocity=empty,
-                                         effort=empty)
+                                         effort=one)
     if topic == VOLTAGE_COMMAND:
         return types[TOPIC_TYPES[topic]](data=0.0)
     if topic == REFERENCE:
@@ -100,8 +102,9 @@ def _serialized(store: Any, msgtype: str, template: Any, count: int,
 
 def read_run(path: str | os.PathLike[str], namespace: str = "/", joint: str = JOINT) -> Run:
     """The per-sample signals of a bag, from controller_state when the loop was closed, else
-    from ``joint``'s displacement with the command in force at each sample (open loop). Time
-    starts at 0."""
+    from ``joint``'s displacement with the command held over the step after each sample (open
+    loop): from the next sample's effort where the plant gives it (the last sample's then NaN),
+    else the command logged before the next sample. Time starts at 0."""
     tables = load_run(path, namespace, joint)
     state = tables[CONTROLLER_STATE]
     if state:
@@ -115,9 +118,16 @@ def read_run(path: str | os.PathLike[str], namespace: str = "/", joint: str = JO
         raise ValueError(f"{path}: no {CONTROLLER_STATE} nor {DISPLACEMENT} and {VOLTAGE_COMMAND}"
                          f" messages under namespace {namespace}")
     stamps = samples["stamp"]
-    # The command held over [t_k, t_k+1) is the last one logged at or before the sample.
-    index = np.searchsorted(commands["log_time"], samples["log_time"], side="right") - 1
-    command = np.where(index >= 0, commands["value"][np.maximum(index, 0)], np.nan)
+    if "effort" in samples:  # the plant's own word: the command held over each step
+        command = np.append(samples["effort"][1:], np.nan)
+    else:
+        # The command held over [t_k, t_k+1) answers sample k: the last one logged before
+        # sample k+1 (a recorder logs it after sample k). Through the nodes in real time this
+        # can be wrong where a command came late: the recorder heard it in time, the plant
+        # did not and held the one before.
+        following = np.append(samples["log_time"][1:], np.iinfo(np.int64).max)
+        index = np.searchsorted(commands["log_time"], following, side="left") - 1
+        command = np.where(index >= 0, commands["value"][np.maximum(index, 0)], np.nan)
     return Run(time=(stamps - stamps[0]) * 1e-9, reference=np.full(stamps.size, np.nan),
                displacement=samples["position"], command=command,
                load_force=np.full(stamps.size, np.nan))

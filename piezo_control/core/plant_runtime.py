@@ -60,6 +60,7 @@ class PlantRuntime:
         self.stage.load_force = self.config.load_force
         self.load_steps = self.config.load_steps
         self.next_load = 0  # index of the first load step not applied yet
+        self.applied = 0.0  # [V] the command the stage held over the latest step
         self.input.reset()
 
     @property
@@ -89,7 +90,8 @@ class PlantRuntime:
         load due at t_k; the sensor reading [m]."""
         if k > 0:
             trips = self.input.watchdog.trips
-            reading = self.stage.step_and_measure(self.input.take(now), self.period)
+            self.applied = self.input.take(now)
+            reading = self.stage.step_and_measure(self.applied, self.period)
             if self.input.watchdog.trips > trips:
                 self.log(logging.WARNING, f"no voltage_command for over"
                          f" {self.input.timeout:g} s: the stage gets 0 V")

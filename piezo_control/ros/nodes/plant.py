@@ -1,7 +1,9 @@
 """plant: the simulated stage at a fixed rate; applies the latest voltage_command (zero-order hold).
 
 Publishes ``displacement`` (sensor_msgs/JointState, joint 'stage', stamp = sampling instant) at
-t_k = t0 + k / rate, k = 0 being the initial state; subscribes ``voltage_command``
+t_k = t0 + k / rate, k = 0 being the initial state, its effort the command [V] the stage held
+over [t_k-1, t_k] (0 at k = 0; a D/A's readback: which command a late one left in force);
+subscribes ``voltage_command``
 (std_msgs/Float64). Service ``~/reset`` (std_srvs/Trigger). With no command for
 ``command_timeout`` the stage gets 0 V: a dead controller must not leave its last voltage on.
 Stale steps (no fresh command), dropped commands and timeouts are reported on /diagnostics.
@@ -51,7 +53,8 @@ class PlantNode(PiezoNode):
         self.publisher = intra_process.create_publisher(self, JointState, DISPLACEMENT,
                                                         stream_depth(self))
         self.joints = [config.joint]
-        self.displacement_writer = cdr.JointStateWriter(self.joints, frame_id=config.joint)
+        self.displacement_writer = cdr.JointStateWriter(self.joints, frame_id=config.joint,
+                                                        efforts=1)
         self.command_subscription = intra_process.create_subscription(
             self, Float64, VOLTAGE_COMMAND, self._on_command, INPUT_DEPTH)
         self.create_service(Trigger, "~/reset", self._on_reset)
@@ -131,7 +134,8 @@ class PlantNode(PiezoNode):
     def _tick(self, k: int, stamp_ns: int) -> None:
         positions = (float(self.runtime.tick(k, time.monotonic())),)
         self.publisher.publish_values((stamp_ns, self.joints, positions),
-                                      self.displacement_writer.pack, stamp_ns, positions)
+                                      self.displacement_writer.pack, stamp_ns, positions,
+                                      (float(self.runtime.applied),))
 
 
 def main(args: list[str] | None = None) -> int:
