@@ -3,12 +3,16 @@
     x2' = KE u - [theta0 sgn(x2) + theta1 x1 + theta2 x2 + theta3]                (10)
 
 The fit (piezo_control.core.identify) solves eq. (10) for the displacement x1, with x2 and x2'
-from a Savitzky-Golay filter over ``--window`` samples. The excitation must reach the resonance
-for theta1 and KE to separate: `piezo reproduce` records a 1 Hz triangle (friction, stiffness)
-plus a 5-150 Hz chirp (inertia). Quality is reported as the RMS of the displacement fit and of
-a free run of eq. (10) with the fitted values. The same record fits the hysteresis feedforward
-eq. (H1) and the LuGre friction feedforward eq. (H3)-(H4) (``feedforward_*`` parameters in the
-same file); both want slow sines of a few amplitudes rather than the chirp.
+from a Savitzky-Golay filter over ``--window`` samples; the hysteresis feedforward eq. (H1) and
+the LuGre friction feedforward eq. (H3)-(H4) are fitted to the same record (``feedforward_*``
+parameters in the same file). Each model wants its own excitation: eq. (10) a chirp towards
+the resonance (for theta1 and KE to separate), the feedforwards slow sines of a few
+amplitudes, ``--resonance`` a small sweep through the mode. The ``excitation`` node's program
+(`piezo run excitation`, piezo_control.core.excitation) records all three, a rest of 0 V after
+each, and the fits take the record apart at its rests: eq. (10) on the first fast section,
+the feedforwards on the longest slow one, the resonance on the last fast one. A record
+without rests (`piezo reproduce`'s triangle and chirp) is fitted whole. Quality is reported as
+the RMS of each fit, and for eq. (10) of a free run with the fitted values.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ from piezo_control.cli.verb import fail, parse
 from piezo_control.dependencies import BAGS, require
 
 DESCRIPTION = "fit the control model eq. (10) to an open-loop bag, as controller parameters"
+HELD_WARN = 0.005  # of the slow section's steps holding the command before: say so
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -50,33 +55,41 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(argv: list[str] | None = None) -> int:
     args = parse(__name__, argv)
     require(*BAGS, "scipy", for_="piezo identify")
+    import numpy as np
+
     from piezo_control.bags.runs import read_run
-    from piezo_control.core.identify import fit, fit_hysteresis, fit_lugre, write_parameter_file
+    from piezo_control.core.identify import fit_record, write_parameter_file
 
     try:
         run = read_run(args.bag, args.namespace)
     except (OSError, ValueError) as error:
         return fail(str(error))
-    result = fit(run.time, run.displacement, run.command, args.window)
-    hysteresis = lugre = None
-    skip = int(run.time.searchsorted(run.time[0] + 1.0))  # the plays and z start from 0
-    try:
-        hysteresis = fit_hysteresis(run.displacement, run.command, args.radius, skip=skip)
-    except ValueError as error:
-        print(f"piezo identify: no hysteresis feedforward: {error}", file=sys.stderr)
-    try:
-        lugre = fit_lugre(run.time, run.displacement, run.command, args.window, skip=skip)
-    except ValueError as error:
-        print(f"piezo identify: no lugre feedforward: {error}", file=sys.stderr)
+    # The samples with the command held after them: a recorder may hear the samples before
+    # the commands, and the last sample's is not known.
+    known = np.flatnonzero(np.isfinite(run.command))
+    if known.size < 2 or known.size != known[-1] - known[0] + 1:
+        return fail(f"{args.bag}: no command known for {run.command.size - known.size} of its"
+                    f" {run.command.size} samples, not only at its ends")
+    if known[0]:
+        print(f"piezo identify: the first {known[0]} samples left out: recorded before the"
+              " first voltage_command", file=sys.stderr)
+    keep = slice(known[0], known[-1] + 1)
+    time, displacement, command = run.time[keep], run.displacement[keep], run.command[keep]
+    fitted = fit_record(time, displacement, command, args.radius, args.window)
+    for name, why in fitted.refused.items():
+        print(f"piezo identify: no {name} feedforward: {why}", file=sys.stderr)
+    if fitted.held_share > HELD_WARN:
+        print(f"piezo identify: {fitted.held_share:.1%} of the slow section's steps held the"
+              " command before (late commands): the friction fit is off; record it in lockstep,"
+              " or on a machine that answers in time", file=sys.stderr)
     mode = None
     if args.resonance:
-        import numpy as np
-
         from piezo_control.core.frequency_response import identify_resonance
 
+        period = float(np.median(np.diff(time)))
         try:
-            mode = identify_resonance(run.command, run.displacement,
-                                      float(np.median(np.diff(run.time))))
+            mode = identify_resonance(*fitted.sections["resonance"].of(command, displacement),
+                                      period)
         except ValueError as error:
             return fail(f"--resonance: {error}")
     notch = mode.notch_parameters(args.notch_quality) if mode else None
@@ -88,9 +101,14 @@ def main(argv: list[str] | None = None) -> int:
             validated(CONTROLLER_PARAMS, notch)
         except ValueError as error:
             return fail(f"--resonance: {error}")
-    write_parameter_file(result, args.output, hysteresis=hysteresis, lugre=lugre, notch=notch)
-    print(json.dumps({**asdict(result), "hysteresis": hysteresis and asdict(hysteresis),
-                      "lugre": lugre and asdict(lugre)}, indent=2))
+    write_parameter_file(fitted.dynamics, args.output, hysteresis=fitted.hysteresis,
+                         lugre=fitted.lugre, notch=notch)
+    sections = {name: [round(float(time[s.start]), 3), round(float(time[s.stop - 1]), 3)]
+                for name, s in fitted.sections.items()}
+    print(json.dumps({**asdict(fitted.dynamics),
+                      "hysteresis": fitted.hysteresis and asdict(fitted.hysteresis),
+                      "lugre": fitted.lugre and asdict(fitted.lugre), "sections_s": sections},
+                     indent=2))
     if mode:
         print(json.dumps({"resonance": asdict(mode)}, indent=2))
     print(f"wrote {args.output}")

@@ -9,7 +9,8 @@ eq. (10) is solved for the well-measured displacement and fitted as
 
 linear in (KE, theta0, theta2, theta3, 1) / theta1. x2 and x2' come from a Savitzky-Golay
 filter (local cubic over ``window`` samples, non-causal: this is batch identification). The
-excitation must reach the resonance for theta1 and KE to separate (see excitation()). Quality
+excitation must reach the resonance for theta1 and KE to separate (the ``dynamics`` section of
+piezo_control.core.excitation). Quality
 is the RMS of the displacement fit and of a free run of eq. (10) with the fitted values.
 
 :func:`fit_hysteresis` fits the inverse Prandtl-Ishlinskii feedforward eq. (H1)-(H2)
@@ -26,8 +27,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-
-from piezo_control.core.waveforms import Waveform
 
 DEFAULT_WINDOW = 7  # samples: passes the chirp up to 150 Hz, smooths the A/D steps
 
@@ -48,15 +47,6 @@ class Identification:
         return {"ke_initial": self.ke, "theta0_initial": self.theta0,
                 "theta1_initial": self.theta1, "theta2_initial": self.theta2,
                 "theta3_initial": self.theta3}
-
-
-def excitation(duration: float = 6.0, period: float = 1e-3) -> np.ndarray:
-    """Command [V] per sample: 5 V 1 Hz triangle plus a 0.5 V chirp from 5 to 150 Hz."""
-    t = np.arange(int(round(duration / period))) * period
-    triangle = Waveform("triangle", 5.0, 0.0, 1.0, edge_time=0.02)
-    f0, f1 = 5.0, 150.0
-    chirp = 0.5 * np.sin(2 * np.pi * (f0 * t + (f1 - f0) * t**2 / (2 * duration)))
-    return np.array([triangle.evaluate(tk).position for tk in t]) + chirp
 
 
 def record_signals(time: np.ndarray, x1: np.ndarray, u: np.ndarray,
@@ -214,6 +204,89 @@ def fit_lugre(time: np.ndarray, x1: np.ndarray, u: np.ndarray, window: int = DEF
     length, fc = math.exp(shape[0]), float(coef[4])
     return LuGreFit(fc / length, max(float(coef[5]), 0.0), fc, float(shape[1]) * fc,
                     math.exp(shape[2]), rms)
+
+
+RESTING = 0.25  # [s]: a command held this long separates two sections of a record
+FAST_BAND = 0.025  # [s]: what a moving mean over this leaves of the command is its fast part
+FAST_SHARE = 1e-3  # a section is fast if its fast part has more of its variance than this
+FEEDFORWARD_SKIP = 1.0  # [s] of a section left out of the feedforward fits: plays, z from 0
+
+
+@dataclass(frozen=True)
+class RecordSection:
+    start: int  # its first sample
+    stop: int  # past its last
+    slow: bool  # its command has next to nothing above 1 / FAST_BAND
+
+    def of(self, *signals: np.ndarray) -> tuple[np.ndarray, ...]:
+        return tuple(signal[self.start:self.stop] for signal in signals)
+
+
+def record_sections(time: np.ndarray, u: np.ndarray) -> list[RecordSection]:
+    """The stretches of a record between its rests (the command held for RESTING s or more),
+    each slow or fast: the sections of an identification program (core.excitation). Fast is
+    by the share of the variance a moving mean over FAST_BAND leaves, not by the largest step:
+    through the nodes a late command shows as a step of a few samples' worth."""
+    dt = float(np.median(np.diff(time)))
+    held = np.concatenate([[False], np.diff(u) == 0.0, [False]])  # u_k == u_k-1
+    edges = np.flatnonzero(np.diff(held.astype(np.int8)))
+    rests = [(a, b) for a, b in zip(edges[::2], edges[1::2]) if (b - a) * dt >= RESTING]
+    bounds = [0, *[k for rest in rests for k in rest], u.size]
+    width = max(1, round(FAST_BAND / dt))
+    sections = []
+    for start, stop in zip(bounds[::2], bounds[1::2]):
+        if stop - start > width:
+            part = u[start:stop] - np.mean(u[start:stop])
+            fast = part - np.convolve(part, np.ones(width) / width, mode="same")
+            share = float(np.var(fast[width:-width]) / max(np.var(part), 1e-30))
+            sections.append(RecordSection(int(start), int(stop), share <= FAST_SHARE))
+    return sections or [RecordSection(0, u.size, False)]
+
+
+@dataclass(frozen=True)
+class RecordFit:
+    """What `piezo identify` fits to a record, and on which of its sections: eq. (10) on the
+    first fast one, the feedforwards on the longest slow one, the resonance on the last fast
+    one; a record of one section (no rests) is fitted whole. ``refused``: why a feedforward
+    could not be fitted. ``held_share``: of the feedforward section's steps, those that held
+    the command of the step before (through the nodes, a command that came late: the
+    friction fit is off once they are more than about one in a hundred)."""
+
+    dynamics: Identification
+    hysteresis: HysteresisFit | None
+    lugre: LuGreFit | None
+    sections: dict[str, RecordSection]  # dynamics, feedforward, resonance
+    refused: dict[str, str]  # hysteresis, lugre -> why
+    held_share: float
+
+
+def fit_record(time: np.ndarray, x1: np.ndarray, u: np.ndarray, radius: float,
+               window: int = DEFAULT_WINDOW) -> RecordFit:
+    """Every fit of `piezo identify` on the sections of the record that suit it (RecordFit);
+    ``radius`` [m] of eq. (H1)'s plays."""
+    found = record_sections(time, u)
+    whole = RecordSection(0, u.size, False)
+    fast = [section for section in found if not section.slow] or [whole]
+    slow = [section for section in found if section.slow]
+    chosen = {"dynamics": fast[0], "resonance": fast[-1],
+              "feedforward": max(slow, key=lambda s: s.stop - s.start) if slow else whole}
+    if len(found) == 1:
+        chosen = dict.fromkeys(chosen, whole)
+    dynamics = fit(*chosen["dynamics"].of(time, x1, u), window)
+    t, x, command = chosen["feedforward"].of(time, x1, u)
+    skip = int(t.searchsorted(t[0] + FEEDFORWARD_SKIP))
+    hysteresis = lugre = None
+    refused = {}
+    try:
+        hysteresis = fit_hysteresis(x, command, radius, skip=skip)
+    except ValueError as error:
+        refused["hysteresis"] = str(error)
+    try:
+        lugre = fit_lugre(t, x, command, window, skip=skip)
+    except ValueError as error:
+        refused["lugre"] = str(error)
+    held = float(np.mean(np.diff(command) == 0.0))
+    return RecordFit(dynamics, hysteresis, lugre, chosen, refused, held)
 
 
 def write_parameter_file(result: Identification, path: Path, node: str = "/**/controller",

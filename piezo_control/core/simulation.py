@@ -124,6 +124,21 @@ def simulate(scenario: Scenario) -> Run:
                load_force=loads, state=state)
 
 
+def open_loop_run(preset: Preset, commands: np.ndarray, period: float = 1e-3) -> Run:
+    """The stage under a command [V] per sample, each held over [t_k, t_k+1), from rest: the
+    record an open-loop excitation gives (what the plant node does under the excitation node)."""
+    from piezo_sim.stage import Stage
+
+    stage = Stage(preset)
+    measured = np.empty(commands.size)
+    for k, command in enumerate(commands):
+        measured[k] = stage.measure()
+        stage.step(float(command), period)
+    n = commands.size
+    return Run(time=np.arange(n) * period, reference=np.full(n, np.nan), displacement=measured,
+               command=np.asarray(commands, dtype=float), load_force=np.zeros(n))
+
+
 @compiled_nogil
 def closed_loops(
     params: np.ndarray, chain: ChainConstants, substeps: int, gains: ControlGains,

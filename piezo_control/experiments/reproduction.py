@@ -28,13 +28,13 @@ import numpy as np
 from piezo_control.bags.runs import read_run, write_run
 from piezo_control.core.analysis import Analysed, analyse
 from piezo_control.core.config_files import config_parameters
-from piezo_control.core.identify import Identification, excitation, fit, write_parameter_file
+from piezo_control.core.excitation import dynamics_command
+from piezo_control.core.identify import Identification, fit, write_parameter_file
 from piezo_control.core.metrics import recovery_time
-from piezo_control.core.simulation import Run, Scenario, simulate
+from piezo_control.core.simulation import Run, Scenario, open_loop_run, simulate
 from piezo_control.core.tables import CONTROLLER_PARAMS
 from piezo_control.core.waveforms import Waveform
 from piezo_sim.presets import PX300_AMPLIFIER_GAIN, PX300_SENSOR_GAIN, Preset, get_preset
-from piezo_sim.stage import Stage
 
 UM = 1e-6
 LOAD_FORCE = -10.0  # [N], pushes the mover forward: the 0-50 um square stays within the
@@ -136,16 +136,10 @@ def scenario(case: Case, identified: Identification | None) -> Scenario:
 
 
 def identification_run(duration: float = 6.0) -> Run:
-    """The open-loop excitation of identify.excitation() on the px300 stage, as a Run."""
-    commands = excitation(duration)
-    stage = Stage(get_preset("px300"))
-    measured = np.empty(commands.size)
-    for k, command in enumerate(commands):
-        measured[k] = stage.measure()
-        stage.step(float(command), 1e-3)
-    time_axis = np.arange(commands.size) * 1e-3
-    return Run(time=time_axis, reference=np.full(commands.size, np.nan),
-               displacement=measured, command=commands, load_force=np.zeros(commands.size))
+    """The identification program's dynamics section (core.excitation) on the px300 stage:
+    eq. (10) is what the paper's controller needs."""
+    t = np.arange(round(duration / 1e-3)) * 1e-3
+    return open_loop_run(get_preset("px300"), dynamics_command(t, duration=duration))
 
 
 @dataclass
