@@ -41,6 +41,7 @@ setup(
             "recorder = piezo_control.ros.nodes.recorder:main",
             "lockstep_loop = piezo_control.ros.nodes.lockstep_loop:main",
             "loop = piezo_control.ros.nodes.loop:main",
+            "excitation = piezo_control.ros.nodes.excitation:main",
             "piezo = piezo_control.cli.main:main",
         ],
     },

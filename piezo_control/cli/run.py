@@ -16,6 +16,7 @@ NODES = {
     "recorder": "piezo_control.ros.nodes.recorder",
     "lockstep_loop": "piezo_control.ros.nodes.lockstep_loop",
     "loop": "piezo_control.ros.nodes.loop",
+    "excitation": "piezo_control.ros.nodes.excitation",
 }
 
 

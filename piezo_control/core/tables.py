@@ -1,7 +1,7 @@
 """Every node's parameters: the ParamSpec tables the nodes declare, the docs list
 (tools/param_tables.py) and the core validates with, and the typed configurations of the plant,
-the reference generator and the recorder. The controller's configuration is composed of its
-laws' (piezo_control.core.controller).
+the reference generator, the recorder and the excitation. The controller's configuration is
+composed of its laws' (piezo_control.core.controller).
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import StrEnum
 
-from piezo_control.core import interface
+from piezo_control.core import excitation, interface
 from piezo_control.core.controller import CONTROLLER_PARAMS, ControllerConfig
 from piezo_control.core.load_schedule import parse_load_schedule
 from piezo_control.core.parameters import Config, ParamSpec, parameter, table
@@ -188,16 +188,37 @@ class RecorderConfig(Config):
                                100000, read_only=True)
 
 
+@dataclass(frozen=True)
+class ExcitationConfig(Config):
+    joint: str = parameter(interface.JOINT, "", "the joint whose displacement samples it answers",
+                           read_only=True)
+    rate: float = parameter(1000.0, "Hz", "the plant's sample rate: the program has a command a"
+                            " sample", 1.0, 1e5, read_only=True)
+    amplitude: float = parameter(
+        excitation.DEFAULT_AMPLITUDE, "V", "the program's largest command (its first sine);"
+        " every section scales with it", 0.01, 10.0, read_only=True)
+    subscribers: int = parameter(
+        2, "", "voltage_command subscriptions (the plant's, a recorder's) to wait for: until"
+        " then it holds 0 V and the program does not start, so a recorder has all of it", 1, 100,
+        read_only=True)
+
+    @property
+    def period(self) -> float:
+        return 1.0 / self.rate
+
+
 PLANT_PARAMS = table(PlantConfig)
 REFERENCE_PARAMS = table(ReferenceConfig)
 RECORDER_PARAMS = table(RecorderConfig)
+EXCITATION_PARAMS = table(ExcitationConfig)
 
 # Each node's table, in the order the docs list them.
 NODE_PARAMS: dict[str, dict[str, ParamSpec]] = {
     "plant": PLANT_PARAMS, "reference_generator": REFERENCE_PARAMS,
     "controller": CONTROLLER_PARAMS, "recorder": RECORDER_PARAMS,
+    "excitation": EXCITATION_PARAMS,
 }
 
 __all__ = ["CONTROLLER_PARAMS", "ControllerConfig", "PlantConfig", "ReferenceConfig",
            "RecorderConfig", "ClockMode", "LockstepStart", "PLANT_PARAMS", "REFERENCE_PARAMS",
-           "RECORDER_PARAMS", "NODE_PARAMS"]
+           "RECORDER_PARAMS", "ExcitationConfig", "EXCITATION_PARAMS", "NODE_PARAMS"]

@@ -195,7 +195,8 @@ class LockstepLoop:
 
     def _wait_for_peers(self, executor: ServingExecutor, stop: StopFlag) -> bool:
         logger = self.node.get_logger()
-        logger.info("lockstep: waiting for the controller and the reference generator")
+        logger.info("lockstep: waiting for a voltage_command publisher (the controller) and"
+                    " lockstep_subscribers displacement subscriptions")
         while not stop and not (self.peers_ready()
                                 and self.clock_publisher.get_subscription_count() > 0):
             executor.spin_once(timeout_sec=POLL)

@@ -1,0 +1,57 @@
+"""The excitation node through DDS with a lockstep plant and a recorder: the bag holds the
+identification program, each command paired with its sample by the plant's effort, and the
+stage's record equals the offline stage under those commands, to the bit."""
+
+from __future__ import annotations
+
+import subprocess
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+pytest.importorskip("rosbags")
+
+from piezo_control.bags.runs import read_run  # noqa: E402
+from piezo_control.core.excitation import program_commands  # noqa: E402
+from piezo_control.core.simulation import open_loop_run  # noqa: E402
+from piezo_control.ros.processes import node_command, running, write_params_file  # noqa: E402
+from piezo_sim.presets import PX300  # noqa: E402
+
+DURATION = 3.0  # [s] of sim time: the friction section's first half
+
+
+def test_the_recorded_program_is_the_offline_stage_under_its_commands(ros_env, tmp_path):
+    bag = tmp_path / "identification"
+    params = write_params_file(tmp_path / "params.yaml", {
+        "plant": {"clock_mode": "lockstep", "lockstep_duration": DURATION,
+                  "lockstep_subscribers": 2},  # the excitation and the recorder
+        "excitation": {"use_sim_time": True},
+        "recorder": {"output": str(bag)}})
+    args = ["--params-file", str(params)]
+    with running([("recorder", args), ("excitation", args), ("plant", args)], ros_env,
+                 tmp_path) as (recorder, excitation, plant):
+        plant.wait(120)  # an episode of DURATION, then the lockstep plant exits
+        time.sleep(1.0)  # the recorder's last messages
+        assert excitation.poll() is None  # the program is not done
+    assert plant.returncode == 0
+    run = read_run(bag)
+    samples = round(DURATION * 1000)
+    assert run.time.size == samples  # k = 0 .. DURATION / T - 1
+    held = run.command[:-1]  # the plant's effort: the command held after each sample
+    # 0 V until the recorder's voltage_command subscription is there, then the program
+    start = int(np.flatnonzero(held)[0]) - 1
+    assert np.array_equal(held, np.concatenate([np.zeros(start), program_commands(1e-3)])[
+        :samples - 1])
+    replay = open_loop_run(PX300, held)
+    assert np.array_equal(replay.displacement, run.displacement[:-1])
+
+
+def test_the_excitation_refuses_a_bad_amplitude_in_one_line(ros_env):
+    result = subprocess.run(node_command("excitation", ["-p", "amplitude:=20.0"]),
+                            capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL,
+                            env=ros_env)
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines()[-1].startswith("error:")
+    assert "amplitude" in result.stderr and "Traceback" not in result.stderr
