@@ -21,7 +21,8 @@ tar -C "$root" --exclude=.git --exclude=.venv --exclude=build --exclude=install 
   cat "$ws/build.log"; echo "colcon build failed" >&2; exit 1; }
 status=0
 for file in lib/piezo_control/plant lib/piezo_control/controller \
-    lib/piezo_control/reference_generator lib/piezo_control/recorder lib/piezo_control/piezo \
+    lib/piezo_control/reference_generator lib/piezo_control/recorder lib/piezo_control/excitation \
+    lib/piezo_control/loop lib/piezo_control/piezo \
     share/ament_index/resource_index/packages/piezo_control share/piezo_control/package.xml \
     share/piezo_control/launch/piezo_control.launch.py share/piezo_control/config/px300_demo.yaml; do
   if [ -e "$ws/install/piezo_control/$file" ]; then
