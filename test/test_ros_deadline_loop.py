@@ -72,3 +72,26 @@ def test_a_tick_waits_for_its_input_up_to_the_grace_and_keeps_its_stamp():
     assert ticks[1][3] and late[1] >= 0.001  # tick 1 waited for its input
     assert not ticks[2][3] and late[2] >= GRACE  # tick 2 stepped without it after the grace
     assert late[1] < late[2]
+
+
+def test_a_tick_woken_late_takes_the_input_that_came_and_waits_for_each_while_catching_up():
+    """A plant held off the CPU past a tick's grace: the command that came meanwhile is
+    taken, and each tick it is behind with waits up to the grace for its own."""
+    executor, stop = Executor(), Stop()
+    ready = {"value": True}
+    ticks: list[tuple[int, bool]] = []  # k, ready then
+
+    def tick(k: int, stamp_ns: int) -> None:
+        ticks.append((k, ready["value"]))
+        now = time.monotonic()
+        if k in (0, 1):  # the next tick's input comes 1 ms after this one
+            ready["value"] = False
+            executor.events.append((now + 0.001, lambda: ready.update(value=True)))
+        if k == 0:  # then a stall: ticks 1 and 2 are due at once when it ends
+            time.sleep(2 * PERIOD + 2 * GRACE)
+        if k == 2:
+            stop.stopped = True
+
+    DeadlineLoop(Node(), 1.0 / PERIOD, tick, ready=lambda: ready["value"],
+                 grace=GRACE).run(executor, stop)
+    assert ticks == [(0, True), (1, True), (2, True)]

@@ -61,10 +61,13 @@ class PlantConfig(Config):
         1e-3, 60.0, read_only=True)
     # Scheduling jitter of a loaded machine delays a command past the next deadline now and
     # then; waiting a little for it keeps the loop's one sample of delay instead of stepping
-    # on the previous command (a stale step), while the next deadline stays where it is.
+    # on the previous command (a stale step), while the next deadline stays where it is. A
+    # plant itself held off the CPU catches up waiting for each answer, as its stage would not
+    # have stalled.
     command_grace: float = parameter(
-        0.45e-3, "s", "realtime: how long past a deadline the plant waits for the command of the"
-        " previous sample before it steps without it (stale); 0: never waits", 0.0, 1.0,
+        0.45e-3, "s", "realtime: how long past a deadline (or past its wake-up, woken late) the"
+        " plant waits for the command of the previous sample before it steps without it (stale);"
+        " 0: never waits", 0.0, 1.0,
         read_only=True)
     clock_mode: ClockMode = parameter(
         ClockMode.REALTIME, "",

@@ -77,7 +77,8 @@ class DeadlineLoop:
     ``precise=False`` drops the short waits before each deadline: less CPU, wake-ups up to the
     scheduler's latency late (enough for a node whose output carries its own time).
     ``ready`` and ``grace``: at a deadline where ``ready()`` is false the loop serves callbacks
-    for up to ``grace`` seconds until it is true, then ticks (the stamp stays the deadline's).
+    until it is true, for up to ``grace`` seconds past the deadline, or past its wake-up if it
+    woke later, then ticks (the stamp stays the deadline's).
     A thread at SCHED_FIFO (PIEZO_REALTIME=1) sleeps through the last FINE_WINDOW instead
     (clock_nanosleep, woken on time at its priority): short waits in a row would poll, taking a
     CPU from every normal process; a callback that comes meanwhile is served after the tick.
@@ -120,7 +121,9 @@ class DeadlineLoop:
                 k += behind
                 deadline = t0 + k * self.period
             elif self.ready is not None:
-                self._wait_for_ready(executor, deadline + self.grace)
+                # from the later of the deadline and the wake-up: woken late, the plant first
+                # takes what came meanwhile, and in catching up waits for each answer
+                self._wait_for_ready(executor, max(deadline, time.monotonic()) + self.grace)
             self.tick(k, clock_origin_ns + round((deadline - t0) * 1e9))
             between_samples()
             k += 1
