@@ -5,7 +5,6 @@ stage's record equals the offline stage under those commands, to the bit."""
 from __future__ import annotations
 
 import subprocess
-import time
 
 import numpy as np
 import pytest
@@ -33,9 +32,10 @@ def test_the_recorded_program_is_the_offline_stage_under_its_commands(ros_env, t
     with running([("recorder", args), ("excitation", args), ("plant", args)], ros_env,
                  tmp_path) as (recorder, excitation, plant):
         plant.wait(120)  # an episode of DURATION, then the lockstep plant exits
-        time.sleep(1.0)  # the recorder's last messages
-        assert excitation.poll() is None  # the program is not done
-    assert plant.returncode == 0
+        excitation.wait(30)  # once no sample came for PLANT_GONE
+    assert plant.returncode == 0 and excitation.returncode == 0
+    said = (tmp_path / "1_excitation.log").read_text()
+    assert "the samples stopped at" in said and "the record is incomplete" in said
     run = read_run(bag)
     samples = round(DURATION * 1000)
     assert run.time.size == samples  # k = 0 .. DURATION / T - 1

@@ -10,8 +10,9 @@ eq. (10) is solved for the well-measured displacement and fitted as
 linear in (KE, theta0, theta2, theta3, 1) / theta1. x2 and x2' come from a Savitzky-Golay
 filter (local cubic over ``window`` samples, non-causal: this is batch identification). The
 excitation must reach the resonance for theta1 and KE to separate (the ``dynamics`` section of
-piezo_control.core.excitation). Quality
-is the RMS of the displacement fit and of a free run of eq. (10) with the fitted values.
+piezo_control.core.excitation). Quality is the RMS of the displacement fit and of a free run
+of eq. (10) with the fitted values. :func:`fit_record` fits every model on the section of an
+identification record made for it.
 
 :func:`fit_hysteresis` fits the inverse Prandtl-Ishlinskii feedforward eq. (H1)-(H2)
 (piezo_control.core.hysteresis) to the same record: u by least squares on the play operators

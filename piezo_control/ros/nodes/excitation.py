@@ -73,10 +73,18 @@ class ExcitationNode(PiezoNode):
 
     def run(self, executor: ServingExecutor, stop: StopFlag) -> None:
         # Under sim time it answers 0 V after the program until the lockstep plant's episode
-        # ends: a plant left without a command would wait lockstep_timeout for each sample.
-        while not stop and not (self.runtime.done and (
-                not self.sim_time or time.monotonic() - self.last_sample > PLANT_GONE)):
+        # ends (a plant left without a command would wait lockstep_timeout for each sample),
+        # and it ends with the episode.
+        while not stop and not (self.runtime.done and not self.sim_time):
             executor.spin_once(timeout_sec=IDLE_TIMEOUT)
+            if self.sim_time and self.runtime.first_ns is not None \
+                    and time.monotonic() - self.last_sample > PLANT_GONE:
+                break
+        if not stop and self.runtime.first_ns is not None and not self.runtime.done:
+            at = (self.runtime.latest + 1) * self.runtime.period
+            self.get_logger().warning(
+                f"the samples stopped at {at:.3f} s of the program's {self.runtime.duration:g} s:"
+                " the record is incomplete (in lockstep: a longer lockstep_duration)")
 
     def _on_displacement(self, data: bytes | None, sample: tuple | None = None) -> None:
         if sample is None:
