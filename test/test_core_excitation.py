@@ -149,3 +149,18 @@ def test_a_clean_run_reports_ok():
         runtime.on_displacement(k * 1_000_000, ["stage"], True)
     report = runtime.report()
     assert report.level == OK and "0.010 of 23.5 s" in report.message
+
+
+def test_a_late_command_is_counted_where_the_plant_held_the_one_before():
+    """`piezo analyze`'s late commands: the steps whose held command (the plant's effort) is
+    not the one the controller sent for the sample before."""
+    from dataclasses import replace
+
+    from piezo_control.core.analysis import late_share
+
+    run = open_loop_run(PX300, COMMANDS[:1000], DT)
+    assert late_share(run, 0.0) != late_share(run, 0.0)  # NaN: no held commands known
+    held = run.command.copy()
+    held[500:510] = held[499]  # a 10 ms stall: the plant held sample 499's command
+    assert late_share(replace(run, held=held), 0.0) == pytest.approx(10 / 1000)
+    assert late_share(replace(run, held=held), 0.6) == 0.0

@@ -50,6 +50,7 @@ def test_analyze_writes_the_metrics_of_the_run(pi_run, tmp_path):
     expected = tracking_metrics(pi_run.time, pi_run.reference, pi_run.displacement,
                                 pi_run.command, 1.0, None, (-7.5, 7.5)).as_dict()
     got = json.loads((out / "metrics.json").read_text())["pi"]
+    assert got.pop("late_command_share") == 0.0  # offline, every command in time
     assert got == pytest.approx(expected, nan_ok=True)
     assert got["edges"] == 2  # in [1 s, 2 s): the fall at 1 s and the rise at 1.5 s
     assert (out / "figure.png").stat().st_size > 10_000

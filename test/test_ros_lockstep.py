@@ -15,6 +15,7 @@ pytest.importorskip("rclpy")
 pytest.importorskip("rosbags")
 
 from piezo_control.bags.reader import read_bag  # noqa: E402
+from piezo_control.core.analysis import late_share  # noqa: E402
 from piezo_control.core.metrics import tracking_metrics  # noqa: E402
 from piezo_control.core.simulation import Scenario, simulate  # noqa: E402
 from piezo_control.core.waveforms import Waveform  # noqa: E402
@@ -70,6 +71,9 @@ def test_lockstep_equals_the_offline_core(session_runs, index):
     for name in ("reference", "displacement", "command"):
         assert np.allclose(getattr(run, name), getattr(offline, name), rtol=1e-9, atol=0.0), name
     assert np.array_equal(run.load_force, offline.load_force)
+    # the plant's effort: it held each command over the step after its sample, none late
+    assert np.array_equal(run.held[:-1], run.command[:-1]) and np.isnan(run.held[-1])
+    assert late_share(run, 0.0) == 0.0
     ours, theirs = (tracking_metrics(r.time, r.reference, r.displacement, r.command, 0.2,
                                      voltage_limits=(-7.5, 7.5)).as_dict()
                     for r in (run, offline))

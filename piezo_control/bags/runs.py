@@ -104,22 +104,24 @@ def read_run(path: str | os.PathLike[str], namespace: str = "/", joint: str = JO
     """The per-sample signals of a bag, from controller_state when the loop was closed, else
     from ``joint``'s displacement with the command held over the step after each sample (open
     loop): from the next sample's effort where the plant gives it (the last sample's then NaN),
-    else the command logged before the next sample. Time starts at 0."""
+    else the command logged before the next sample. Time starts at 0. A closed loop's ``held``
+    is that effort too, beside the command the controller sent."""
     tables = load_run(path, namespace, joint)
-    state = tables[CONTROLLER_STATE]
+    state, samples = tables[CONTROLLER_STATE], tables[DISPLACEMENT]
+    commands = tables[VOLTAGE_COMMAND]
     if state:
         stamps = state["stamp"]
         fields = {k: v for k, v in state.items() if k not in ("log_time", "stamp")}
         return Run(time=(stamps - stamps[0]) * 1e-9, reference=fields["reference"],
                    displacement=fields["displacement"], command=fields["command"],
-                   load_force=np.full(stamps.size, np.nan), state=fields)
-    samples, commands = tables[DISPLACEMENT], tables[VOLTAGE_COMMAND]
+                   load_force=np.full(stamps.size, np.nan), state=fields,
+                   held=_held_after(stamps, samples))
     if not samples or not commands:
         raise ValueError(f"{path}: no {CONTROLLER_STATE} nor {DISPLACEMENT} and {VOLTAGE_COMMAND}"
                          f" messages under namespace {namespace}")
     stamps = samples["stamp"]
     if "effort" in samples:  # the plant's own word: the command held over each step
-        command = np.append(samples["effort"][1:], np.nan)
+        command = _held_after(stamps, samples)
     else:
         # The command held over [t_k, t_k+1) answers sample k: the last one logged before
         # sample k+1 (a recorder logs it after sample k). Through the nodes in real time this
@@ -131,3 +133,15 @@ def read_run(path: str | os.PathLike[str], namespace: str = "/", joint: str = JO
     return Run(time=(stamps - stamps[0]) * 1e-9, reference=np.full(stamps.size, np.nan),
                displacement=samples["position"], command=command,
                load_force=np.full(stamps.size, np.nan))
+
+
+def _held_after(stamps: np.ndarray, samples: dict[str, np.ndarray]) -> np.ndarray | None:
+    """The command the plant held over the step after each stamp: the effort of the sample
+    that follows it (NaN where that sample is not in the bag); None without efforts."""
+    if "effort" not in samples:
+        return None
+    at = np.searchsorted(samples["stamp"], stamps)
+    following = np.minimum(at + 1, samples["stamp"].size - 1)
+    found = (at + 1 < samples["stamp"].size) & (samples["stamp"][np.minimum(
+        at, samples["stamp"].size - 1)] == stamps)
+    return np.where(found, samples["effort"][following], np.nan)

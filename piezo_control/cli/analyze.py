@@ -56,7 +56,8 @@ def main(argv: list[str] | None = None) -> int:
     limits = tuple(args.voltage_limits) if args.voltage_limits else None
     rows = [analyse(bag.name, run, args.skip, limits) for bag, run in zip(args.bags, runs)]
     table = markdown_table(rows)
-    metrics = {row.label: None if row.metrics is None else row.metrics.as_dict() for row in rows}
+    metrics = {row.label: None if row.metrics is None else {
+        **row.metrics.as_dict(), "late_command_share": row.late_share} for row in rows}
     written = [args.out / "metrics.md", args.out / "metrics.json"]
     if args.frequency_response:
         try:

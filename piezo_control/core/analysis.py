@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from piezo_control.core.metrics import Metrics, rms, tracking_metrics
+from piezo_control.core.metrics import Metrics, rms, tracking_metrics, window
 from piezo_control.core.simulation import Run
 
 if TYPE_CHECKING:
@@ -26,33 +26,48 @@ class Analysed:
     label: str
     run: Run
     metrics: Metrics | None  # None for an open-loop run (no reference)
+    # of the steps after ``skip``, those on which the plant held another command than the
+    # controller sent for the sample before (it came late); NaN where the bag does not say
+    late_share: float = math.nan
 
 
 def analyse(label: str, run: Run, skip: float,
             voltage_limits: tuple[float, float] | None = None) -> Analysed:
     if np.all(np.isnan(run.reference)):
         return Analysed(label, run, None)
-    return Analysed(label, run, tracking_metrics(run.time, run.reference, run.displacement,
-                                                 run.command, skip, None, voltage_limits))
+    metrics = tracking_metrics(run.time, run.reference, run.displacement, run.command, skip,
+                               None, voltage_limits)
+    return Analysed(label, run, metrics, late_share(run, skip))
+
+
+def late_share(run: Run, skip: float) -> float:
+    """The share of the steps after ``skip`` s whose held command is not the one sent."""
+    if run.held is None:
+        return math.nan
+    known = window(run.time, skip) & np.isfinite(run.held)
+    if not known.any():
+        return math.nan
+    return float(np.mean(run.held[known] != run.command[known]))
 
 
 def markdown_table(rows: Sequence[Analysed]) -> str:
     head = ("| run | window [s] | RMS error [um] | max error [um] | IAE [um s] | overshoot [%] "
             "| settling 2 % [ms] | steady-state [um] | RMS cmd [V] | peak cmd [V] "
-            "| saturated [s] |")
-    lines = [head, "|" + "---|" * 11]
+            "| saturated [s] | late commands [%] |")
+    lines = [head, "|" + "---|" * 12]
     for row in rows:
         m = row.metrics
         if m is None:
             lines.append(f"| {row.label} | open loop | | | | | | | {rms(row.run.command):.3f}"
-                         f" | {np.max(np.abs(row.run.command)):.3f} | |")
+                         f" | {np.max(np.abs(row.run.command)):.3f} | | |")
             continue
         lines.append(
             f"| {row.label} | {m.window_start:.3f}-{m.window_end:.3f} "
             f"| {m.rms_error * MICRO:.3f} | {m.max_error * MICRO:.3f} | {m.iae * MICRO:.3f} "
             f"| {fmt(100 * m.overshoot, 1)} | {fmt(1e3 * m.settling_time, 0)} "
             f"| {fmt(m.steady_state_error * MICRO, 3)} | {m.rms_command:.3f} "
-            f"| {m.peak_command:.3f} | {fmt(m.saturated_time, 3)} |")
+            f"| {m.peak_command:.3f} | {fmt(m.saturated_time, 3)}"
+            f" | {fmt(100 * row.late_share, 2)} |")
     return "\n".join(lines)
 
 

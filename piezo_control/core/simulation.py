@@ -62,6 +62,9 @@ class Run:
     command: np.ndarray  # [V]
     load_force: np.ndarray  # [N]
     state: dict[str, np.ndarray] = field(default_factory=dict)
+    # [V] the command the plant held over the step after each sample (a bag whose plant gives
+    # its effort), to tell where a late command left the one before in force; None: unknown
+    held: np.ndarray | None = None
 
 
 COLUMNS = 3 + len(STATE_FIELDS)  # reference, measurement, command, controller_state
