@@ -50,6 +50,10 @@ class ReferenceGeneratorNode(PiezoNode):
         # harm here: the coarse wait leaves the CPU to the plant and the controller.
         self.loop = DeadlineLoop(self, config.rate / config.publish_samples, self._tick,
                                  precise=False)
+        self.get_logger().info(
+            f"real time: wakes every {config.publish_samples / config.rate:g} s and sends the"
+            f" references of the next {config.preview_samples / config.rate:g} s not sent yet"
+            " (publish_period, preview), one message a reference")
 
     def _on_clock(self, data: bytes | None, clock_ns: int | None = None) -> None:
         if clock_ns is None:
