@@ -96,7 +96,8 @@ class ExcitationNode(PiezoNode):
         if self.waiting is not None:
             self.destroy_timer(self.waiting)
             self.waiting = None
-        ready = self.publisher.get_subscription_count() >= self.subscribers
+        ready = (self.runtime.first_ns is not None  # started: no graph query at 1 kHz
+                 or self.publisher.get_subscription_count() >= self.subscribers)
         self.last_sample = time.monotonic()
         done = self.runtime.done
         command = self.runtime.on_displacement(sample[0], sample[1], ready)
