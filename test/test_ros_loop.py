@@ -257,6 +257,11 @@ def test_cli_param_set_and_get(system: System, ros_env: dict[str, str]) -> None:
     result = piezo("set", CONTROLLER, "voltage_max", "1.0")
     assert result.returncode == 1
     assert result.stderr.startswith("Setting parameter failed: ")
+    # the parameter's own type, not YAML's: an integer for a double, a bare off for a string
+    assert piezo("set", CONTROLLER, "kp", "15001").returncode == 0
+    assert get(system, "kp") == {"kp": 15001.0}
+    result = piezo("set", CONTROLLER, "learning", "off")
+    assert result.returncode == 1 and "learning must be one of none, repetitive" in result.stderr
     assert piezo("set", CONTROLLER, "kp", str(kp)).returncode == 0
     assert get(system, "kp") == {"kp": kp}
 

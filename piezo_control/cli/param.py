@@ -83,8 +83,26 @@ def cmd_get(client: RosClient, args: argparse.Namespace) -> int:
     return 0
 
 
+def declared_value(value: Any, text: str, declared: int) -> Any:
+    """``value`` (parse_value's of ``text``) in the parameter's declared type, where YAML's
+    reading is only a spelling: 300 for a double is 300.0, a bare off or 3 for a string the
+    text itself. rclpy would refuse either as the wrong type, naming no value."""
+    if type_name(declared) == "double" and type(value) is int:
+        return float(value)
+    if type_name(declared) == "string" and not isinstance(value, str):
+        return text
+    return value
+
+
 def cmd_set(client: RosClient, args: argparse.Namespace) -> int:
-    [(successful, reason)] = client.set_parameters(args.node, {args.name: parse_value(args.value)})
+    from rcl_interfaces.srv import DescribeParameters
+
+    value = parse_value(args.value)
+    described = client.call(DescribeParameters, f"{args.node}/describe_parameters",
+                            DescribeParameters.Request(names=[args.name]))
+    if described.descriptors:
+        value = declared_value(value, args.value, described.descriptors[0].type)
+    [(successful, reason)] = client.set_parameters(args.node, {args.name: value})
     suffix = f": {reason}" if reason else ""
     if successful:
         print(f"Set parameter successful{suffix}")
