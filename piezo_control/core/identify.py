@@ -250,8 +250,8 @@ class RecordFit:
     first fast one, the feedforwards on the longest slow one, the resonance on the last fast
     one; a record of one section (no rests) is fitted whole. ``refused``: why a feedforward
     could not be fitted. ``held_share``: of the feedforward section's steps, those that held
-    the command of the step before (through the nodes, a command that came late: the
-    friction fit is off once they are more than about one in a hundred)."""
+    the command of the step before (through the nodes, a command that came late; in bursts
+    they bias the friction fit, see docs/control.md)."""
 
     dynamics: Identification
     hysteresis: HysteresisFit | None

@@ -97,10 +97,9 @@ class DdsPublisher:
 class InProcessPublisher:
     """A DDS publisher whose messages first go to the process's readers of its topic.
 
-    It knows how many subscribers outside the process it has from the publisher's matched
-    events, as DDS matches and unmatches them: a count polled every few milliseconds left an
-    outside recorder without the first 400 samples of a lockstep run, which passes 10 ms of
-    wall time in as many samples."""
+    It counts the subscribers outside the process from the publisher's matched events, so one
+    is served from the sample DDS matches it (a lockstep run passes hundreds of samples in the
+    time a polled count would be trusted)."""
 
     def __init__(self, node: Node, msg_type: type, topic: str, qos: QoSProfile | int,
                  readers: list[Reader], byte_readers: list[Reader]) -> None:
