@@ -28,12 +28,11 @@ from piezo_control.core.config_files import check_params_file, params_files
 from piezo_control.ros.parameter_requests import ParameterRequests, ServingExecutor, between_samples
 from piezo_control.ros.realtime import (
     at_realtime_priority,
+    hold_cpus_awake,
     on_deadlines,
     reduce_timer_slack,
     release_realtime_priority,
     set_realtime_priority,
-    start_idle_pollers,
-    stop_idle_pollers,
 )
 from piezo_control.ros.transport import use_own_transport
 
@@ -184,7 +183,6 @@ def main(node_classes: Sequence[Callable[[], PiezoNode]], args: list[str] | None
     reduce_timer_slack()
     use_own_transport()
     executable = executable or node_classes[0].__module__.rsplit(".", 1)[-1]
-    pollers = start_idle_pollers(executable)
     realtime = set_realtime_priority(executable) is not None
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = StopFlag()
@@ -192,6 +190,7 @@ def main(node_classes: Sequence[Callable[[], PiezoNode]], args: list[str] | None
     single = os.environ.get("PIEZO_EXECUTOR") == "single"
     executor = ServingExecutor(SingleThreadedExecutor() if single else EventsExecutor())
     nodes: list[PiezoNode] = []
+    awake: int | None = None  # the request that keeps idle CPUs polling (realtime.py)
     starting = True  # until the loop runs: a ValueError is a bad launch value or combination
     try:
         for node_class in node_classes:
@@ -202,9 +201,12 @@ def main(node_classes: Sequence[Callable[[], PiezoNode]], args: list[str] | None
                              " process only in lockstep (the plant's clock_mode lockstep,"
                              " use_sim_time true for the others)")
         if not on_time:  # lockstep: nothing is late, every CPU is busy anyway
-            stop_idle_pollers(pollers)
             if realtime:
                 release_realtime_priority()
+        else:
+            awake, notice = hold_cpus_awake(executable)
+            if notice:
+                nodes[0].get_logger().info(notice)
         with compose(nodes) if compose is not None else nullcontext():
             for node in nodes:
                 executor.add_node(node)
@@ -220,5 +222,6 @@ def main(node_classes: Sequence[Callable[[], PiezoNode]], args: list[str] | None
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
-        stop_idle_pollers(pollers)
+        if awake is not None:
+            os.close(awake)
     return 0

@@ -1,10 +1,11 @@
-"""PIEZO_REALTIME=1: SCHED_FIFO for the loop's nodes and SCHED_IDLE pollers; timer slack."""
+"""Real-time settings: SCHED_FIFO for the loop's nodes (PIEZO_REALTIME=1), idle CPUs kept polling
+(PIEZO_IDLE_POLL), timer slack."""
 
 
 from __future__ import annotations
 
 import os
-import subprocess
+import struct
 import sys
 
 from rclpy.node import Node
@@ -13,7 +14,8 @@ from rclpy.node import Node
 # the plant's deadline comes first. docs/performance.md has what each choice measured.
 REALTIME_PRIORITY = {"plant": 50, "controller": 49, "reference_generator": 40, "loop": 50}
 # The nodes whose wake-ups make the sample -> command -> step path keep the CPUs awake.
-IDLE_POLL_NODES = ("plant", "controller")
+WAKEFUL_NODES = ("plant", "controller", "excitation", "loop")
+CPU_LATENCY_REQUEST = "/dev/cpu_dma_latency"  # PM QoS, include/linux/pm_qos.h
 
 
 def reduce_timer_slack() -> None:
@@ -44,44 +46,26 @@ def set_realtime_priority(executable: str) -> int | None:
     return priority
 
 
-# A poller: SCHED_IDLE, so it runs only on a CPU that would otherwise halt, and killed with the
-# node (PR_SET_PDEATHSIG; if the node died before that took effect, it ends at once).
-_IDLE_POLLER = """
-import ctypes, os, signal, sys
-os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
-signal.signal(signal.SIGINT, signal.SIG_IGN)
-ctypes.CDLL(None).prctl(1, signal.SIGKILL)
-if os.getppid() != int(sys.argv[1]):
-    raise SystemExit
-while True:
-    pass
-"""
-
-
-def start_idle_pollers(executable: str) -> list[subprocess.Popen[bytes]]:
-    """With PIEZO_REALTIME=1 and PIEZO_IDLE_POLL=1, for the IDLE_POLL_NODES: one SCHED_IDLE
-    busy loop per CPU, the user-space form of the kernel's idle=poll (or a 0 in
-    /dev/cpu_dma_latency) for machines that offer neither. A halted CPU, above all a virtual
-    one, takes tens of microseconds to wake for the next sample or command; a busy one takes the
-    woken thread at once. Not by default: they keep every CPU at 100 % while the node runs, and
-    a subscriber at normal priority beside them was measured losing samples
-    (docs/performance.md). Started before the node takes SCHED_FIFO and before rclpy.init, so
-    they inherit neither the priority nor DDS's threads."""
-    if (executable not in IDLE_POLL_NODES or os.environ.get("PIEZO_REALTIME", "0") != "1"
-            or os.environ.get("PIEZO_IDLE_POLL", "0") != "1" or not hasattr(os, "SCHED_IDLE")):
-        return []
-    return [subprocess.Popen([sys.executable, "-S", "-c", _IDLE_POLLER, str(os.getpid())],
-                             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                             stderr=subprocess.DEVNULL)
-            for _ in range(os.cpu_count() or 1)]
-
-
-def stop_idle_pollers(pollers: list[subprocess.Popen[bytes]]) -> None:
-    for poller in pollers:
-        poller.kill()
-    for poller in pollers:
-        poller.wait()
-    pollers.clear()
+def hold_cpus_awake(executable: str) -> tuple[int | None, str]:
+    """For the WAKEFUL_NODES on the wall clock, unless PIEZO_IDLE_POLL=0: a PM QoS request of
+    0 us CPU wake-up latency, held while the returned descriptor is open (the kernel drops it
+    when the process ends, however it ends), and what the node should log of it ("": nothing).
+    An idle CPU then polls in the kernel's idle loop instead of halting: a halted CPU, above all
+    a virtual one, takes tens of microseconds to wake for the next sample or command. The poll
+    is what a CPU does when no thread wants it, so it takes no time from any process; its cost
+    is power, and a hypervisor sees the vCPUs busy. Writing the request needs root or a udev
+    rule (docs/performance.md)."""
+    if (executable not in WAKEFUL_NODES or os.environ.get("PIEZO_IDLE_POLL", "1") == "0"
+            or not sys.platform.startswith("linux")):
+        return None, ""
+    try:
+        request = os.open(CPU_LATENCY_REQUEST, os.O_WRONLY)
+    except OSError as error:
+        return None, (f"idle CPUs may halt between samples, each wake-up then costs tens of us:"
+                      f" {CPU_LATENCY_REQUEST} refused ({error.strerror}; docs/performance.md)")
+    os.write(request, struct.pack("i", 0))
+    return request, ("idle CPUs poll instead of halting while this node runs"
+                     f" ({CPU_LATENCY_REQUEST} 0 us; PIEZO_IDLE_POLL=0 lets them halt)")
 
 
 def on_deadlines(node: Node) -> bool:
