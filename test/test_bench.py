@@ -41,6 +41,10 @@ def test_bench_host(ros_env, capfd, tmp_path, monkeypatch):
     assert 0.0 <= slack["late_p50_us"] <= slack["late_p99_us"] <= slack["late_max_us"]
     assert rows["1 kHz loop on deadlines, 0.4 s"]["longest_ms"] >= 1.0
     assert "EventsExecutor.spin_once 1 ms, nothing to do" in rows
+    # measured where the kernel takes the request, else the node's reason instead
+    polling = rows["sleep 1 ms, timer slack 1 ns, idle CPUs polling"]
+    assert ("late_p50_us" in polling) != ("note" in polling)
+    assert polling.get("late_p50_us", 0.0) >= 0.0
 
 
 def test_host_stalls_count_the_long_periods():

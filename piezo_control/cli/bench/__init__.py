@@ -5,10 +5,10 @@ timings), offline and in real time.
 
 Each prints a table and writes it as JSON (``--json``, default ``bench_<name>.json``), and runs
 the naive way beside the package's: the default SingleThreadedExecutor instead of the
-EventsExecutor (loop, storm, lockstep), plain backward Euler with 10 sub-steps instead of the
-extrapolated integrator (plant), one scalar loop after the other instead of the batch (offline),
-Fast DDS's default shared memory instead of the nodes' UDP (join), the default timer slack
-instead of the nodes' 1 ns (host).
+EventsExecutor (loop, storm, lockstep), idle CPUs left to halt instead of polling (loop), plain
+backward Euler with 10 sub-steps instead of the extrapolated integrator (plant), one scalar loop
+after the other instead of the batch (offline), Fast DDS's default shared memory instead of the
+nodes' UDP (join), the default timer slack instead of the nodes' 1 ns (host).
 Figures are measured, never asserted: the tests only run short versions.
 """
 

@@ -1,12 +1,14 @@
 """`piezo bench host`: what this machine gives a 1 kHz loop before any node runs, in the manner of
 cyclictest: how late a sleeping thread wakes and what each wake-up costs, how often a 1 kHz
 deadline loop of sleeps stalls, how often the host takes a running CPU (a busy loop's gaps),
-and an idle EventsExecutor turn. The loop figures of `piezo bench loop` cannot be better than
-these; on a virtual machine they say how much of a stale sample is the host's."""
+and an idle EventsExecutor turn; the wake-ups also with idle CPUs polling, as the loop's nodes
+keep them. The loop figures of `piezo bench loop` cannot be better than these; on a virtual
+machine they say how much of a stale sample is the host's."""
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -15,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from piezo_control.cli.bench.common import PERIOD, cpu_times, finish
-from piezo_control.ros.realtime import reduce_timer_slack
+from piezo_control.ros.realtime import hold_cpus_awake, reduce_timer_slack
 
 STALL = 2.5e-3  # [s] a period this long is a stall: the loop's grace and a sample are gone
 WAKE_UPS = 2000  # sleeps of one period in the wake-up rows
@@ -107,6 +109,20 @@ def idle_executor_wake_ups() -> dict[str, Any]:
         return wake_ups(turn)
 
 
+def with_cpus_polling(measure: Callable[[], dict[str, Any]]) -> Callable[[], dict[str, Any]]:
+    """``measure`` with idle CPUs polling, as the loop's nodes keep them (realtime.hold_cpus_awake);
+    where that is refused, the refusal instead."""
+    def measured() -> dict[str, Any]:
+        request, notice = hold_cpus_awake("plant")
+        if request is None:
+            return {"note": notice}
+        try:
+            return measure()
+        finally:
+            os.close(request)
+    return measured
+
+
 def row(description: str, measure: Callable[[], dict[str, Any]]) -> dict[str, Any]:
     print(f"host: {description} ...", flush=True)
     with steal_share() as steal:
@@ -120,7 +136,11 @@ def run(args: argparse.Namespace) -> int:
     reduce_timer_slack()  # as every node does: the rows below are what the nodes get
     rows += [
         row("sleep 1 ms, timer slack 1 ns", lambda: wake_ups(time.sleep)),
+        row("sleep 1 ms, timer slack 1 ns, idle CPUs polling",
+            with_cpus_polling(lambda: wake_ups(time.sleep))),
         row("EventsExecutor.spin_once 1 ms, nothing to do", idle_executor_wake_ups),
+        row("EventsExecutor.spin_once 1 ms, nothing to do, idle CPUs polling",
+            with_cpus_polling(idle_executor_wake_ups)),
         row(f"1 kHz loop on deadlines, {duration:g} s",
             lambda: stalls(deadline_loop(duration), duration)),
         row(f"busy loop, {duration / 2:g} s", lambda: busy_gaps(duration / 2)),

@@ -35,6 +35,7 @@ from piezo_control.cli.bench.common import (
 from piezo_control.core.config_files import config_file
 from piezo_control.ros.client import RosClient
 from piezo_control.ros.processes import running
+from piezo_control.ros.realtime import CPU_LATENCY_REQUEST
 
 WARMUP = 2.0  # [s] of a running loop before the loop benchmark measures
 QUIET = 5.0  # [s] of the loop measured before an activity, to compare with
@@ -139,16 +140,18 @@ def outside_subscriber() -> Iterator[Callable[[float], dict[str, Any]]]:
 def measure_loop(duration: float, executor: str, busy: int, log_dir: Path,
                  realtime: bool = True,
                  activity: Callable[[], AbstractContextManager[Callable[[float], dict[str, Any]]]]
-                 | None = None, composed: bool = False, record: bool = False) -> dict[str, Any]:
+                 | None = None, composed: bool = False, record: bool = False,
+                 idle_poll: bool = True) -> dict[str, Any]:
     """One row of the loop benchmark: the loop run for ``duration`` seconds after its warm-up,
     beside ``busy`` busy processes (busy_processes); ``composed``: the `loop` process instead of
-    three; ``record``: a recorder attached (in the process when composed).
+    three; ``record``: a recorder attached (in the process when composed); ``idle_poll``: False
+    lets idle CPUs halt (PIEZO_IDLE_POLL=0, realtime.hold_cpus_awake).
     With ``activity``: the loop's figures of QUIET seconds (at most ``duration``) come as
     ``before_*``; then ``activity()`` is entered (a client joins the graph) and its first JOIN
     seconds come as ``join_*``; then the activity runs for the duration (its figures join the
     row) and the row's main figures are of that."""
     params = ["--params-file", str(config_file("px300_demo.yaml"))]
-    case = f"{executor}_{int(realtime)}_{busy}_{int(composed)}_{int(record)}"
+    case = f"{executor}_{int(realtime)}_{busy}_{int(composed)}_{int(record)}_{int(idle_poll)}"
     timing = log_dir / f"timing_{case}.npz"
     nodes = loop_nodes(params, timing, composed, log_dir / f"bag_{case}" if record else None)
     # A domain of its own unless one is set: another loop on the machine (a test, a demo) on
@@ -156,7 +159,7 @@ def measure_loop(duration: float, executor: str, busy: int, log_dir: Path,
     domain = os.environ.get("ROS_DOMAIN_ID") or str(201 + os.getpid() % 30)
     with busy_processes(busy), \
             environment(PIEZO_EXECUTOR=executor, PIEZO_REALTIME=str(int(realtime)),
-                        ROS_DOMAIN_ID=domain), \
+                        PIEZO_IDLE_POLL=str(int(idle_poll)), ROS_DOMAIN_ID=domain), \
             running(nodes, log_dir=log_dir) as processes:
         # Started once a sample comes, not on the graph's counts, which can still hold the
         # previous case's endpoints; the plant samples once a command has come.
@@ -190,7 +193,8 @@ def measure_loop(duration: float, executor: str, busy: int, log_dir: Path,
     row: dict[str, Any] = {"executor": executor, "realtime": realtime,
                            "load": f"{busy} core{'s' * (busy > 1)} busy" if busy else "idle",
                            "nodes": "composed (loop)" if composed else "three processes",
-                           "recorder": record}
+                           "recorder": record,
+                           "idle_cpus_poll": idle_poll and os.access(CPU_LATENCY_REQUEST, os.W_OK)}
     row.update(loop_statistics(data["ticks"], data["arrivals"], start, end))
     if activity is not None:
         for window, (first, last) in (("before", (quiet_start, join_start)),
@@ -225,6 +229,11 @@ def run(args: argparse.Namespace) -> int:
                           " outside subscriber and recorder",
                           partial(measure_loop, args.duration, "events", 0, log_dir, fifo,
                                   outside_subscriber, composed, record=True)))
+    # ... and the same with the CPUs left to halt when idle: what keeping them polling buys
+    cases.append(("three processes, normal priority, idle CPUs may halt (PIEZO_IDLE_POLL=0),"
+                  " outside subscriber and recorder",
+                  partial(measure_loop, args.duration, "events", 0, log_dir, False,
+                          outside_subscriber, False, record=True, idle_poll=False)))
     rows = []
     for description, measure in chosen(cases, args.case):
         print(f"loop: {description}, {args.duration:g} s ...", flush=True)
