@@ -50,7 +50,9 @@ def after_plant_stalls(stamps: np.ndarray, window: float = 0.1) -> np.ndarray:
     """Which samples come less than ``window`` s after the plant skipped ticks (a gap in its
     stamps of over DeadlineLoop.max_lag periods: it had no CPU). Its stage stood still while
     the reference moved on, so tracking errors there measure the machine, not the loop."""
-    resumed = stamps[1:][np.diff(stamps) > 10e-3]
+    from piezo_control.ros.executor import MAX_LAG
+
+    resumed = stamps[1:][np.diff(stamps) > MAX_LAG * 1e-3]
     return np.any((stamps[:, None] >= resumed) & (stamps[:, None] < resumed + window), axis=1)
 
 

@@ -29,6 +29,7 @@ from ros_helpers import (
 )
 
 from piezo_control.bags import cdr
+from piezo_control.ros.executor import MAX_LAG
 
 HOLD = 50e-6  # [m] the constant reference
 # These tests time real processes over DDS on two cores shared with other work. A plant that
@@ -36,7 +37,6 @@ HOLD = 50e-6  # [m] the constant reference
 # move meanwhile: times the claims are about are counted in the plant's samples (PERIOD each),
 # which a stall neither adds to nor takes from; wall-clock figures are printed beside them.
 PERIOD = 1e-3  # [s] the plant's sample period (rate 1 kHz)
-MAX_LAG = 10  # [periods] a plant this far behind skips the ticks it missed (DeadlineLoop)
 LIMIT = 7.5  # [V] the demo's voltage limits
 TIMEOUT = 0.1  # [s] displacement_timeout and command_timeout (the defaults)
 NODES = ("plant", "reference_generator", "controller")

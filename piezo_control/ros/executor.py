@@ -39,6 +39,9 @@ from piezo_control.ros.transport import use_own_transport
 FINE_WINDOW = 2e-4  # [s] before a deadline: short waits only, so a late wake-up stays small
 FINE_TIMEOUT = 5e-5  # [s] a short wait (0 s would poll and take the other nodes' CPU)
 IDLE_TIMEOUT = 0.1  # [s] longest wait of an event-driven node (bounds the reaction to a signal)
+# [periods] a DeadlineLoop further behind skips the ticks it missed (a suspended process); less
+# (a host's stall of some ms) it catches up tick by tick, so a plant's stage loses no time
+MAX_LAG = 50
 
 
 class StopFlag:
@@ -71,8 +74,8 @@ class DeadlineLoop:
     Deadlines are absolute, so the rate does not drift with the work done per tick.
     ``stamp_ns`` is the node clock's time at the deadline in ns (not at the late wake-up), i.e.
     the sampling instant.
-    If the loop falls more than ``max_lag`` periods behind (a stall, a suspended process) it
-    skips the missed ticks instead of bursting through them; ``skipped`` counts them.
+    If the loop falls more than ``max_lag`` periods behind (a suspended process) it skips the
+    missed ticks instead of bursting through them; ``skipped`` counts them.
     ``precise=False`` drops the short waits before each deadline: less CPU, wake-ups up to the
     scheduler's latency late (enough for a node whose output carries its own time).
     ``ready`` and ``grace``: at a deadline where ``ready()`` is false the loop serves callbacks
@@ -84,7 +87,7 @@ class DeadlineLoop:
     """
 
     def __init__(
-        self, node: Node, rate: float, tick: Callable[[int, int], None], max_lag: int = 10,
+        self, node: Node, rate: float, tick: Callable[[int, int], None], max_lag: int = MAX_LAG,
         precise: bool = True, ready: Callable[[], bool] | None = None, grace: float = 0.0,
     ) -> None:
         self.node = node
