@@ -140,8 +140,7 @@ def _held_after(stamps: np.ndarray, samples: dict[str, np.ndarray]) -> np.ndarra
     that follows it (NaN where that sample is not in the bag); None without efforts."""
     if "effort" not in samples:
         return None
-    at = np.searchsorted(samples["stamp"], stamps)
-    following = np.minimum(at + 1, samples["stamp"].size - 1)
-    found = (at + 1 < samples["stamp"].size) & (samples["stamp"][np.minimum(
-        at, samples["stamp"].size - 1)] == stamps)
-    return np.where(found, samples["effort"][following], np.nan)
+    sample_stamps, last = samples["stamp"], samples["stamp"].size - 1
+    at = np.minimum(np.searchsorted(sample_stamps, stamps), last)  # the sample of each stamp
+    found = (sample_stamps[at] == stamps) & (at < last)  # ... and one after it
+    return np.where(found, samples["effort"][np.minimum(at + 1, last)], np.nan)

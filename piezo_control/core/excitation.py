@@ -3,7 +3,8 @@
 reproduction's identification record.
 
 The identification program is three sections, each followed by REST seconds of 0 V (the stage
-settles, and `piezo identify` finds the sections again at the rests, :func:`sections`):
+settles, and `piezo identify` finds the sections again at the rests,
+piezo_control.core.identify.record_sections):
 
 1. ``friction``: sines of ``amplitude`` and 3/7 of it at 1 Hz, three periods each, one after
    the other: slow enough for the rate-independent hysteresis eq. (H1) and the friction
