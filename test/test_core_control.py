@@ -19,12 +19,12 @@ from piezo_control.core.controller import (
     ControllerState,
     Mode,
     control_gains,
-    filtered_velocity,
     gains_array,
     gains_of,
     state_of,
     store,
 )
+from piezo_control.core.controller_step import filtered_velocity
 from piezo_control.core.laws.adaptive import (
     AdaptiveConfig,
     AdaptiveTerms,
@@ -337,7 +337,7 @@ def test_the_controller_table_is_the_common_parameters_with_each_laws_in_place()
         "feedforward_lead", "feedforward_bias", *(f"feedforward_weight_{i}" for i in range(8)),
         "feedforward_bristle_stiffness", "feedforward_bristle_damping", "feedforward_coulomb",
         "feedforward_stiction", "feedforward_stribeck_velocity",
-        "notch_frequency", "notch_quality",
+        "notch_frequency", "notch_quality", "forecast_horizon",
         "velocity_cutoff", "period", "displacement_timeout", "start_ramp", "voltage_min",
         "voltage_max", "joint"]
     assert list(table(PIConfig)) == ["kp", "ki"]

@@ -10,13 +10,9 @@ import math
 import pytest
 
 from piezo_control.core.controller import Controller
-from piezo_control.core.controller_runtime import (
-    MAX_EXTRAPOLATION,
-    ControllerRuntime,
-    ReferenceBuffer,
-    joint_reference,
-)
+from piezo_control.core.controller_runtime import ControllerRuntime
 from piezo_control.core.interface import STATE_FIELDS
+from piezo_control.core.references import MAX_EXTRAPOLATION, ReferenceBuffer, joint_reference
 from piezo_control.core.waveforms import ReferencePoint, Waveform
 
 DT = 1e-3

@@ -13,6 +13,7 @@ from piezo_control.core.safety import HEALTHY_SAMPLES, OK, WARN, CommandInput
 from piezo_control.core.tables import ReferenceConfig
 
 DT = 1e-3
+STAMP = 1_000_000  # [ns] a period
 MS = 1_000_000  # [ns]
 
 
@@ -90,10 +91,10 @@ def test_the_plant_says_when_its_watchdog_trips_and_when_commands_return():
     assert "sampling px300 at 1000 Hz" in plant.sampling()
     for k in range(5):
         plant.on_command(1.0, k * DT)
-        plant.tick(k, k * DT)
+        plant.tick(k, k * DT, k * STAMP)
     assert log == []
     for k in range(5, 100):  # no commands
-        plant.tick(k, k * DT)
+        plant.tick(k, k * DT, k * STAMP)
     assert log == [(logging.WARNING, "no voltage_command for over 0.01 s: the stage gets 0 V")]
     plant.on_command(1.0, 0.1)
     plant.on_command(1.0, 0.101)
@@ -115,7 +116,7 @@ def test_the_reference_generator_says_its_waveform_at_start_and_each_change():
 def test_a_plant_whose_commands_come_late_is_warn():
     """52 % stale steps over a report period (the issue's loaded machine): WARN, though no
     watchdog tripped; the next period with every command fresh is OK again."""
-    cmd = CommandInput(timeout=0.1)
+    cmd = CommandInput(timeout=0.1, joint="stage", period=DT)
     for k in range(1000):
         if k % 25 < 12:
             cmd.receive(1.0, k * DT)
@@ -130,7 +131,7 @@ def test_a_plant_whose_commands_come_late_is_warn():
 
 
 def test_a_watchdog_trip_since_the_last_report_is_warn():
-    cmd = CommandInput(timeout=0.01)
+    cmd = CommandInput(timeout=0.01, joint="stage", period=DT)
     for k in range(200):
         if not 50 <= k < 100:  # the controller paused for 50 ms
             cmd.receive(1.0, k * DT)

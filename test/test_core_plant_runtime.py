@@ -22,6 +22,7 @@ from piezo_control.core.waveforms import Waveform
 from piezo_sim.presets import PRESETS, PX300, perturbed
 
 DT = 1e-3
+STAMP = 1_000_000  # [ns] a period
 
 
 # --------------------------------------------------------------------------------------------
@@ -43,7 +44,7 @@ def test_the_plant_applies_each_load_at_the_sample_the_offline_loop_does():
     plant = PlantRuntime.of({"load_schedule": format_load_schedule(steps), "load_force": 0.5})
     applied = []
     for k in range(12):
-        plant.tick(k, k * DT)
+        plant.tick(k, k * DT, k * STAMP)
         applied.append(plant.stage.load_force)
     offline = [float(load_at(steps, k * DT)) for k in range(12)]
     # the same from the first step on; before it the plant holds its load_force parameter
@@ -53,11 +54,11 @@ def test_the_plant_applies_each_load_at_the_sample_the_offline_loop_does():
 
 def test_a_live_load_force_acts_at_once_until_the_next_step():
     plant = PlantRuntime.of({"load_schedule": "0.005:3"})
-    plant.tick(0, 0.0)
+    plant.tick(0, 0.0, 0)
     plant.configure({"load_force": -2.0})
     assert plant.stage.load_force == -2.0
     for k in range(1, 6):
-        plant.tick(k, k * DT)
+        plant.tick(k, k * DT, k * STAMP)
     assert plant.stage.load_force == 3.0
 
 
@@ -71,11 +72,11 @@ def test_a_bad_set_changes_nothing_and_a_new_schedule_starts_at_the_restart():
     assert plant.config is before and plant.stage.load_force == 0.0
     plant.configure({"load_schedule": "0.001:7"})
     for k in range(3):
-        plant.tick(k, k * DT)
+        plant.tick(k, k * DT, k * STAMP)
     assert plant.stage.load_force == 1.0  # the running episode keeps its schedule
     plant.restart()
-    plant.tick(0, 0.0)
-    plant.tick(1, DT)
+    plant.tick(0, 0.0, 0)
+    plant.tick(1, DT, STAMP)
     assert plant.stage.load_force == 7.0
 
 
@@ -94,22 +95,22 @@ def test_the_plant_ticks_as_the_offline_open_loop_steps():
                              "load_schedule": format_load_schedule(steps)})
     measured = []
     for k in range(100):
-        measured.append(plant.tick(k, k * DT))
+        measured.append(plant.tick(k, k * DT, k * STAMP))
         plant.on_command(waveform.evaluate(k * DT).position, k * DT)
     assert np.array_equal(np.array(measured), run.displacement)
 
 
 def test_command_watchdog_drops_the_stage_to_zero_volts():
     plant = PlantRuntime.of({"command_timeout": 0.01, "signal_chain": False})
-    plant.tick(0, 0.0)
+    plant.tick(0, 0.0, 0)
     plant.on_command(100.0, 0.0)
     for k in range(1, 11):
         plant.on_command(100.0, k * DT)
-        plant.tick(k, k * DT)
+        plant.tick(k, k * DT, k * STAMP)
     pushed = plant.stage.measure()
     assert pushed > 1e-5 and plant.report().level == OK
     for k in range(11, 200):  # the controller died: no more commands
-        plant.tick(k, k * DT)
+        plant.tick(k, k * DT, k * STAMP)
     assert plant.input.watchdog.trips == 1 and plant.report().level == WARN
     assert abs(plant.stage.measure()) < 1e-3 * pushed  # 0 V: the stage returned
     report = plant.report().values
@@ -118,13 +119,13 @@ def test_command_watchdog_drops_the_stage_to_zero_volts():
 
 def test_stale_steps_and_dropped_commands_are_counted():
     plant = PlantRuntime.of()
-    plant.tick(0, 0.0)
+    plant.tick(0, 0.0, 0)
     plant.on_command(1.0, 0.0)
-    plant.tick(1, DT)  # fresh
-    plant.tick(2, 2 * DT)  # stale: no new command
+    plant.tick(1, DT, STAMP)  # fresh
+    plant.tick(2, 2 * DT, 2 * STAMP)  # stale: no new command
     plant.on_command(math.nan, 2 * DT)
     plant.malformed_command()
-    plant.tick(3, 3 * DT)  # stale: the NaN never reached the stage
+    plant.tick(3, 3 * DT, 3 * STAMP)  # stale: the NaN never reached the stage
     assert plant.input.steps == 3 and plant.input.stale == 2 and plant.input.dropped == 2
     assert plant.input.value == 1.0
     assert plant.report().values["stale_share"] == f"{2 / 3:.6f}"
@@ -135,15 +136,15 @@ def test_stale_steps_and_dropped_commands_are_counted():
 
 def test_restart_is_a_new_episode_from_rest_with_the_current_seed():
     plant = PlantRuntime.of({"sensor_noise": 0.01, "seed": 1})
-    first = [plant.tick(k, k * DT) for k in range(5)]
+    first = [plant.tick(k, k * DT, k * STAMP) for k in range(5)]
     plant.on_command(3.0, 5 * DT)
-    plant.tick(5, 5 * DT)
+    plant.tick(5, 5 * DT, 5 * STAMP)
     plant.restart()
     assert (plant.input.steps, plant.input.stale, plant.fresh) == (0, 0, False)
-    assert [plant.tick(k, k * DT) for k in range(5)] == first  # at rest, the same noise
+    assert [plant.tick(k, k * DT, k * STAMP) for k in range(5)] == first  # at rest, the same noise
     plant.configure({"seed": 2})
     plant.restart()
-    assert [plant.tick(k, k * DT) for k in range(5)] != first
+    assert [plant.tick(k, k * DT, k * STAMP) for k in range(5)] != first
 
 
 def test_the_plant_configuration_builds_its_model():
@@ -280,9 +281,10 @@ def test_the_plant_is_ready_to_step_on_a_fresh_command_or_once_none_is_coming():
     assert not runtime.ready_to_step  # nothing came yet
     runtime.on_command(1.0, 0.0)
     assert runtime.ready_to_step
-    runtime.tick(1, 0.001)
+    runtime.tick(1, 0.001, STAMP)
     assert not runtime.ready_to_step  # the command was taken: the next one is awaited
-    runtime.tick(2, 0.02)  # no command for longer than the timeout: 0 V, nothing to wait for
+    # no command for longer than the timeout: 0 V, nothing to wait for
+    runtime.tick(2, 0.02, 2 * STAMP)
     assert runtime.ready_to_step
 
 

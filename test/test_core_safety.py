@@ -188,7 +188,7 @@ def test_resume_after_an_outage_without_jump_or_windup(mode):
 
 
 def test_command_input_holds_counts_and_drops_to_zero():
-    cmd = CommandInput(timeout=0.1)
+    cmd = CommandInput(timeout=0.1, joint="stage", period=1e-3)
     assert cmd.take(0.0) == 0.0 and cmd.stale == 1  # nothing received: 0 V
     assert cmd.report().level == WARN
     cmd.receive(math.nan, 0.0)
@@ -210,13 +210,13 @@ def test_command_input_holds_counts_and_drops_to_zero():
 def test_a_late_answer_to_an_older_sample_is_not_taken_for_the_newest():
     """The plant must not step on the answer to sample k-1 as if it were sample k's: it would
     stop waiting and stay a sample behind while the answers stay late."""
-    cmd = CommandInput(timeout=1.0)
-    cmd.sampled()  # sample 0
+    cmd = CommandInput(timeout=1.0, joint="stage", period=1e-3)
+    cmd.sampled(0)  # sample 0
     cmd.receive(1.0, 0.0)
     assert cmd.answered and cmd.take(0.001) == 1.0 and cmd.stale == 0
-    cmd.sampled()  # sample 1, its answer late
+    cmd.sampled(1_000_000)  # sample 1, its answer late
     assert not cmd.answered and cmd.take(0.002) == 1.0 and cmd.stale == 1
-    cmd.sampled()  # sample 2
+    cmd.sampled(2_000_000)  # sample 2
     cmd.receive(2.0, 0.0025)  # sample 1's answer, after the step
     assert not cmd.answered  # sample 2's is still owed: wait for it
     cmd.receive(3.0, 0.0026)
@@ -224,14 +224,14 @@ def test_a_late_answer_to_an_older_sample_is_not_taken_for_the_newest():
 
 
 def test_a_lost_answer_costs_two_steps_not_every_step_after():
-    cmd = CommandInput(timeout=1.0)
-    cmd.sampled()  # sample 0's answer is lost
+    cmd = CommandInput(timeout=1.0, joint="stage", period=1e-3)
+    cmd.sampled(0)  # sample 0's answer is lost
     stale_steps = []
     for k in range(1, 8):
         stale_before = cmd.stale
         cmd.take(k * 1e-3)
         stale_steps.append(cmd.stale - stale_before)
-        cmd.sampled()  # sample k, answered
+        cmd.sampled(k * 1_000_000)  # sample k, answered
         cmd.receive(float(k), k * 1e-3 + 3e-4)
     assert stale_steps == [1, 1, 1, 0, 0, 0, 0]
     assert cmd.answered

@@ -139,6 +139,11 @@ def parse_float64(data: bytes) -> float:
     return Cursor(data).read(PRIMITIVES["float64"])[0]
 
 
+def parse_stamp(data: bytes) -> int:
+    """A message that starts with a std_msgs/Header: its stamp in ns."""
+    return Cursor(data).time()
+
+
 def parse_clock(data: bytes) -> int:
     """rosgraph_msgs/Clock: its time in ns."""
     return Cursor(data).time()
@@ -164,6 +169,26 @@ def parse_trajectory_point(data: bytes) -> tuple[int, list[str], tuple[tuple[flo
         return stamp, names, ()
     float64 = PRIMITIVES["float64"]
     return stamp, names, tuple(cursor.sequence(float64) for _ in range(3))
+
+
+def parse_command_forecast(data: bytes) -> tuple[int, list[str], list[int], list[float]]:
+    """trajectory_msgs/JointTrajectory as a command forecast (eq. (P1)): (header stamp in ns,
+    joint_names, each point's time_from_start in ns, each point's first effort [V])."""
+    cursor = Cursor(data)
+    stamp = cursor.time()
+    cursor.string_span()  # frame_id
+    names = cursor.strings()
+    float64 = PRIMITIVES["float64"]
+    offsets, commands = [], []
+    for _ in range(cursor.count()):
+        for _ in range(3):  # positions, velocities, accelerations
+            cursor.sequence(float64)
+        effort = cursor.sequence(float64)
+        if not effort:
+            raise CdrError(f"a forecast point without effort at byte {cursor.pos}")
+        commands.append(effort[0])
+        offsets.append(cursor.time())
+    return stamp, names, offsets, commands
 
 
 def pack_float64(value: float) -> bytes:
@@ -266,3 +291,30 @@ class TrajectoryPointWriter:
         return self._struct.pack(head, *time_fields(stamp_ns), names, *positions, between,
                                  *velocities, before, *accelerations, effort,
                                  *time_fields(time_from_start_ns), tail)
+
+
+class CommandForecastWriter:
+    """trajectory_msgs/JointTrajectory of fixed ``names`` (one joint) with ``count`` points, each
+    only an effort (the predicted command [V]) and its time_from_start:
+    ``pack(stamp_ns, offsets_ns, commands)`` (eq. (P1))."""
+
+    def __init__(self, names: Sequence[str], count: int) -> None:
+        template = _Template()
+        template.time()
+        template.string("")
+        template.strings(names)
+        template.count(count)  # points
+        for _ in range(count):
+            for _ in range(3):  # positions, velocities, accelerations
+                template.count(0)
+            template.sequence(PRIMITIVES["float64"], 1)  # effort
+            template.time()  # time_from_start
+        self.count = count
+        self._struct, self._fixed = template.packer()
+
+    def pack(self, stamp_ns: int, offsets_ns: Sequence[int], commands: Sequence[float]) -> bytes:
+        head, *between, tail = self._fixed  # before each effort and each time_from_start
+        values: list[Any] = [head, *time_fields(stamp_ns)]
+        for j, (offset, command) in enumerate(zip(offsets_ns, commands)):
+            values += [between[2 * j], command, between[2 * j + 1], *time_fields(offset)]
+        return self._struct.pack(*values, tail)

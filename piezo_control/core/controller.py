@@ -3,28 +3,28 @@ carried from sample to sample, and its configuration (the laws' and the common p
 
 The step is compiled (:mod:`piezo_sim.jit`) on floats and named tuples: the configuration as
 :class:`ControlGains`, the state as :class:`ControllerState` (both in :mod:`.controller_layout`),
-one step as :func:`controller_step`. :class:`Controller` holds both, as float arrays, for the
-controller runtime (:mod:`.controller_runtime`); the offline loop (:mod:`.simulation`) runs the
-same step on the same values.
+one step as :func:`~.controller_step.controller_step`. :class:`Controller` holds both, as float
+arrays, for the controller runtime (:mod:`.controller_runtime`); the offline loop
+(:mod:`.simulation`) runs the same step on the same values.
 
 To add a law: a module in :mod:`piezo_control.core.laws` with its Config and compiled command,
-then here its :class:`Mode`, its section of :class:`ControllerConfig` (its parameters join the
-table), its gains in :class:`ControlGains` and :func:`gains_of`, its branch in
-:func:`controller_step` and :meth:`Controller._align`, and any state of its own in
-:class:`ControllerState` and :func:`state_of` / :func:`store` (in :mod:`.controller_layout`).
+then its :class:`~.controller_step.Mode` and its branch in :func:`~.controller_step.command_step`,
+here its section of :class:`ControllerConfig` (its parameters join the table) and its branch in
+:meth:`Controller._align`, its gains in :class:`ControlGains` and :func:`gains_of`, and any state
+of its own in :class:`ControllerState` and :func:`state_of` / :func:`store` (in
+:mod:`.controller_layout`).
 
 Around the law, each a section of the configuration and a module of its equations: learning of
 a periodic reference's error (:mod:`.learning`, eq. (L1)-(L4): it shapes the law's reference
 and keeps one period in the :class:`Controller`'s fixed-size memory), the hysteresis
 feedforward inside the law's clamp (:mod:`.hysteresis`, eq. (H1)-(H4)) and the output
-path's notch (:mod:`.notch`, eq. (N1))."""
+path's notch (:mod:`.notch`, eq. (N1)); after it, the forecast of the next commands
+(:mod:`.forecast`, eq. (P1))."""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -38,17 +38,22 @@ from piezo_control.core.controller_layout import (
     state_of,
     store,
 )
+from piezo_control.core.controller_step import (
+    Mode,
+    controller_step,
+    forecast_commands,
+    state_values,
+)
+from piezo_control.core.forecast import ForecastConfig
 from piezo_control.core.hysteresis import FeedforwardConfig, feedforward_at, feedforward_step
 from piezo_control.core.interface import JOINT, STATE_FIELDS
 from piezo_control.core.laws.adaptive import (
     AdaptiveConfig,
     AdaptiveTerms,
     adaptive_align,
-    adaptive_command,
-    limited,
     project,
 )
-from piezo_control.core.laws.pi import PIConfig, pi_align, pi_command
+from piezo_control.core.laws.pi import PIConfig, pi_align
 from piezo_control.core.learning import (
     MEMORY_ROWS,
     MEMORY_SAMPLES,
@@ -57,30 +62,13 @@ from piezo_control.core.learning import (
     adaptation_while_learning,
     learning_gains,
     learning_offset,
-    learning_record,
-    learning_start,
     reference_key,
 )
-from piezo_control.core.notch import NotchConfig, notch_steady, notch_step
+from piezo_control.core.notch import NotchConfig, notch_steady
 from piezo_control.core.parameters import Config, parameter, section, table
 from piezo_control.core.waveforms import ReferencePoint, Waveform, extrapolated
 from piezo_sim.jit import compiled
 from piezo_sim.signal_chain import clamp
-
-
-class Mode(StrEnum):
-    """The control law (parameter ``mode``)."""
-
-    PI = "pi"
-    ADAPTIVE = "adaptive"
-
-    @property
-    def index(self) -> int:
-        """Its number in the compiled step (ControlGains.mode)."""
-        return list(Mode).index(self)
-
-
-_ADAPTIVE = Mode.ADAPTIVE.index  # a global: numba compiles it in as a constant
 
 
 @dataclass(frozen=True)
@@ -93,6 +81,7 @@ class ControllerConfig(Config):
     learning: LearningConfig = section(LearningConfig)
     feedforward: FeedforwardConfig = section(FeedforwardConfig)
     notch: NotchConfig = section(NotchConfig)
+    forecast: ForecastConfig = section(ForecastConfig)
     velocity_cutoff: float = parameter(
         200.0, "Hz", "low-pass corner of the velocity estimate x2 from displacement differences",
         0.1, 1e5)
@@ -152,74 +141,6 @@ def control_gains(config: ControllerConfig, reference_period: float = 0.0,
                         config.notch.coefficients(config.period))
 
 
-@compiled
-def filtered_velocity(velocity: float, previous: float, x1: float, dt: float,
-                      cutoff: float) -> float:
-    """x2 from displacement samples: the backward difference through a first-order low-pass
-    of ``cutoff`` [Hz], one step of dt from ``velocity``."""
-    raw = (x1 - previous) / dt
-    gain = 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
-    return velocity + gain * (raw - velocity)
-
-
-@compiled
-def controller_step(
-    g: ControlGains, s: ControllerState, reference: ReferencePoint, x1: float, dt: float,
-    memory: np.ndarray,
-) -> ControllerState:
-    """One command (the new state's ``command``) from one sample: the velocity estimate, the
-    learning's shaped reference (L1), the law of ``g.mode`` with the feedforward (H1)/(H3) in its
-    clamp, then the output path, the notch (N1), to the clamp into the limits; the sample's
-    error goes into the learning's ``memory`` (L2), which updates at a period's end (L3).
-
-    An unusable sample (a non-finite value, dt < 0), or one whose step would leave a non-finite
-    state (an overflow, 0 * inf), holds the last command and changes nothing: one bad value must
-    not poison the filter or the estimates, and a degenerate step must never reach the amplifier.
-    """
-    if not (dt >= 0.0 and math.isfinite(x1) and math.isfinite(dt)
-            and math.isfinite(reference.position) and math.isfinite(reference.velocity)
-            and math.isfinite(reference.acceleration)):
-        return s
-    velocity = s.velocity
-    if s.started and dt > 0.0:
-        velocity = filtered_velocity(velocity, s.x1, x1, dt, g.velocity_cutoff)
-    integrator, terms, estimates = s.integrator, s.terms, s.estimates
-    learning = learning_start(g.learning, s.learning, memory)
-    law_reference = ReferencePoint(
-        reference.position + learning_offset(g.learning, learning, memory), reference.velocity,
-        reference.acceleration)
-    plays, bristle, feedforward = feedforward_step(g.feedforward, s.plays, s.bristle, reference,
-                                                   velocity * dt if s.started else 0.0, dt)
-    # the law saturates (and stops integrating) where the law's share plus u_ff reach a limit
-    low, high = g.voltage_min - feedforward, g.voltage_max - feedforward
-    if g.mode == _ADAPTIVE:
-        u, terms, estimates = adaptive_command(estimates, law_reference, x1, velocity,
-                                               limited(g.adaptive, low, high), dt)
-    else:
-        u, integrator = pi_command(integrator, law_reference.position - x1, g.pi.kp, g.pi.ki,
-                                   dt, low, high)
-    # the output path: what acts on the law's command before the limits goes here
-    u, notch = notch_step(g.notch, s.notch, u + feedforward)
-    command = clamp(u, g.voltage_min, g.voltage_max)
-    new = ControllerState(True, velocity, integrator, terms, estimates, command, reference, x1,
-                          learning, plays, bristle, feedforward, notch)
-    if not (math.isfinite(u) and finite_state(new)):
-        return s
-    learning = learning_record(g.learning, learning, memory, reference.position - x1, dt,
-                               not g.voltage_min < command < g.voltage_max)
-    return ControllerState(True, velocity, integrator, terms, estimates, command, reference, x1,
-                           learning, plays, bristle, feedforward, notch)
-
-
-@compiled
-def state_values(g: ControlGains, s: ControllerState) -> tuple[float, ...]:
-    """The fields of controller_state, in STATE_FIELDS order."""
-    est, terms, reference = s.estimates, s.terms, s.reference
-    return (reference.position, reference.velocity, reference.acceleration, s.x1, s.velocity,
-            reference.position - s.x1, s.command, s.integrator, terms.z1, terms.z2, est.ke,
-            est.theta0, est.theta1, est.theta2, est.theta3, 1.0 if g.mode == _ADAPTIVE else 0.0)
-
-
 # Controller's entry points, on the float arrays of :mod:`.controller_layout`.
 
 def gains_array(config: ControllerConfig, reference_period: float = 0.0,
@@ -250,6 +171,12 @@ def array_step(b: np.ndarray, a: np.ndarray, memory: np.ndarray, position: float
     new = controller_step(gains, state_of(a), point, x1, dt, memory)
     store(new, a)
     return state_values(gains, new)
+
+
+@compiled
+def array_forecast(b: np.ndarray, a: np.ndarray, memory: np.ndarray, references: np.ndarray,
+                   dt: float, out: np.ndarray) -> None:
+    forecast_commands(gains_of(b), state_of(a), memory, references, dt, out)
 
 
 @compiled
@@ -311,6 +238,7 @@ class Controller:
         feedforward_at(self.gains.feedforward, s.plays, s.bristle, s.velocity)
         learning_offset(self.gains.learning, s.learning, self.memory)
         notch_steady(self.gains.notch, 0.0)
+        self.forecast(np.zeros((1, 3)))
 
     def reset(self) -> None:
         """Integrator to zero, estimates to their initial values, learning's memory cleared,
@@ -390,6 +318,14 @@ class Controller:
         self._values = array_step(self._gains, self._state, self.memory, reference[0],
                                   reference[1], reference[2], ahead, x1, dt)
         return self._values[COMMAND]
+
+    def forecast(self, references: np.ndarray) -> np.ndarray:
+        """Eq. (P1): the commands of the next samples, ``references[j]`` (xm, xm', xm'') that of
+        the j + 1-th after the last step's; nothing changes."""
+        commands = np.empty(references.shape[0])
+        array_forecast(self._gains, self._state, self.memory, references, self.config.period,
+                       commands)
+        return commands
 
     def state_values(self) -> tuple[float, ...]:
         """The fields of controller_state, in STATE_FIELDS order."""

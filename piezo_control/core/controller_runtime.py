@@ -28,13 +28,19 @@ and shape of the reference. Every drop passes through
 from __future__ import annotations
 
 import logging
-import math
-from collections import Counter, deque
+from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
+import numpy as np
+
 from piezo_control.core.controller import Controller, ControllerConfig, Mode
-from piezo_control.core.interface import STREAM_DEPTH
+from piezo_control.core.references import (
+    MAX_EXTRAPOLATION,
+    Point,
+    ReferenceBuffer,
+    joint_reference,
+)
 from piezo_control.core.safety import (
     DROP_REASONS,
     MALFORMED,
@@ -53,14 +59,8 @@ from piezo_control.core.waveforms import (
     Waveform,
     approached,
     extrapolated,
-    interpolated,
 )
 
-# A reference older than this is held, not extrapolated further: its generator has stopped or
-# stalled, and a square edge's jerk makes long extrapolations wrong.
-MAX_EXTRAPOLATION = 0.002  # [s]
-
-Point = tuple[float, float, float]  # xm [m], xm' [m/s], xm'' [m/s^2]
 Sample = tuple[int, Sequence[str], Sequence[float]]  # stamp [ns], name[], position[]
 Output = tuple[int, float, tuple[float, ...]]  # stamp [ns], command [V], controller_state values
 Log = Callable[[int, str], None]  # (logging level, message)
@@ -68,80 +68,6 @@ Log = Callable[[int, str], None]  # (logging level, message)
 
 def _ignore(level: int, message: str) -> None:
     pass
-
-
-class ReferenceBuffer:
-    """References by stamp: sample t_k takes the reference of its instant.
-
-    ``ready(t)`` once a reference stamped t or later is in; ``take(t)`` (sim time) gives the
-    latest stamped at or before t with how far to advance it to t (0 in lockstep); ``at(t)``
-    (real time) the point at t between the references around it. Both forget the older ones.
-    References come in stamp order (one publisher), so a deque suffices; one stamped before the
-    newest (a new publisher, or its clock set back) starts the buffer again.
-    """
-
-    def __init__(self, depth: int = STREAM_DEPTH) -> None:
-        self._items: deque[tuple[int, Point]] = deque(maxlen=depth)
-        self._newest_ns: float = -math.inf  # the stamp of the last one added
-
-    def add(self, stamp_ns: int, point: Point) -> None:
-        if stamp_ns < self._newest_ns:
-            self._items.clear()
-        self._items.append((stamp_ns, point))
-        self._newest_ns = stamp_ns
-
-    def ready(self, stamp_ns: int) -> bool:
-        return self._newest_ns >= stamp_ns
-
-    def take(self, stamp_ns: int) -> tuple[Point, float]:
-        """(the latest reference at or before ``stamp_ns``, the seconds from it to the stamp)."""
-        self._forget_before(stamp_ns)
-        stamp, point = self._items[0]
-        return point, max(stamp_ns - stamp, 0) * 1e-9
-
-    def at(self, stamp_ns: int) -> Point | None:
-        """The reference at ``stamp_ns``: its own, or interpolated between the two around it;
-        None unless references on both sides are in."""
-        self._forget_before(stamp_ns)
-        if not self._items or self._items[0][0] > stamp_ns:
-            return None
-        before_ns, before = self._items[0]
-        if before_ns == stamp_ns:
-            return before
-        if len(self._items) < 2:
-            return None
-        after_ns, after = self._items[1]
-        return tuple(interpolated(ReferencePoint(*before), ReferencePoint(*after),
-                                  (after_ns - before_ns) * 1e-9, (stamp_ns - before_ns) * 1e-9))
-
-    def _forget_before(self, stamp_ns: int) -> None:
-        """Drop the references before the latest one at or before ``stamp_ns``."""
-        while len(self._items) > 1 and self._items[1][0] <= stamp_ns:
-            self._items.popleft()
-
-
-def joint_reference(names: Sequence[str], point: Sequence[Sequence[float]],
-                    joint: str) -> Point | None:
-    """The joint's (xm, xm', xm'') of a trajectory point's (positions, velocities,
-    accelerations), or () for no point; None without a finite position for the joint. A
-    velocity or acceleration left empty (positions only) is 0."""
-    if not point:
-        return None
-    if len(names) == 1 and names[0] == joint:  # what the reference generator sends
-        index = 0
-    elif joint in names:
-        index = names.index(joint)
-    else:
-        return None
-    positions, velocities, accelerations = point
-    if len(positions) <= index:
-        return None
-    xm = float(positions[index])
-    velocity = float(velocities[index]) if len(velocities) > index else 0.0
-    acceleration = float(accelerations[index]) if len(accelerations) > index else 0.0
-    if math.isfinite(xm) and math.isfinite(velocity) and math.isfinite(acceleration):
-        return xm, velocity, acceleration
-    return None
 
 
 class ControllerRuntime:
@@ -335,6 +261,21 @@ class ControllerRuntime:
         self.samples += 1
         command = self.law.step(reference, x1, dt, ahead)
         return stamp_ns, command, self.law.state_values()
+
+    def forecast(self, stamp_ns: int) -> tuple[list[int], list[float]] | None:
+        """Eq. (P1) after the command the law gave the sample ``stamp_ns``: each predicted
+        command's time after that sample [ns] and the commands [V]; None in lockstep, with
+        forecast_horizon 0, if the law did not run on that sample or is on its start ramp."""
+        count = self.law.config.forecast.samples(self.period)
+        if (self.sim_time or count == 0 or self.stepped_ns != stamp_ns
+                or self.ramp_origin is not None):
+            return None
+        period_ns = round(self.period * 1e9)
+        references = np.empty((count, 3))
+        if not self.references.ahead(stamp_ns, period_ns, references):
+            references[:] = (self.reference[0], 0.0, 0.0)  # a held target
+        commands = self.law.forecast(references).tolist()
+        return [period_ns * (j + 1) for j in range(count)], commands
 
     def _ramp_from(self, position: float) -> None:
         """Start the law's reference at ``position`` [m] at the next sample (start_ramp); real

@@ -12,6 +12,10 @@ DISPLACEMENT = "displacement"  # sensor_msgs/JointState: position [m], stamp = s
 REFERENCE = "reference"  # trajectory_msgs/JointTrajectory: one point, xm, xm', xm''
 VOLTAGE_COMMAND = "voltage_command"  # std_msgs/Float64: the command u [V]
 CONTROLLER_STATE = "controller_state"  # sensor_msgs/JointState: STATE_FIELDS by name
+# trajectory_msgs/JointTrajectory, real time only: stamp = the sample a command answered, a point
+# per later sample: effort = its predicted command [V], time_from_start = its time after the
+# stamp (eq. (P1), core/forecast.py). Not recorded by default.
+VOLTAGE_COMMAND_FORECAST = "voltage_command_forecast"
 CLOCK = "/clock"  # rosgraph_msgs/Clock, published by a lockstep plant
 DIAGNOSTICS = "/diagnostics"  # diagnostic_msgs/DiagnosticArray, one status per node
 

@@ -248,3 +248,12 @@ def learning_record(g: LearningGains, s: LearningState, memory: np.ndarray, erro
             for i in range(n):
                 memory[0, i] = clamp(memory[0, i], -g.bound, g.bound)
     return LearningState(s.samples, s.key, phase, collected, weight)
+
+
+@compiled
+def learning_ahead(g: LearningGains, s: LearningState, dt: float) -> LearningState:
+    """The state dt later with nothing recorded: where a forecast (P1) reads c."""
+    if g.samples == 0:
+        return s
+    phase = s.phase + dt / g.period
+    return LearningState(s.samples, s.key, phase - math.floor(phase), s.collected, s.weight)

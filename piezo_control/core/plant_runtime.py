@@ -10,9 +10,10 @@ t_k apply for [t_k, t_k+1), as the offline loop applies them; the tick gives the
 from __future__ import annotations
 
 import logging
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
+from piezo_control.core.forecast import Contents
 from piezo_control.core.load_schedule import begun
 from piezo_control.core.safety import CommandInput, Log, Report
 from piezo_control.core.tables import PlantConfig
@@ -33,7 +34,7 @@ class PlantRuntime:
         self.log: Log = (lambda level, message: None) if log is None else log
         self.period = config.period  # [s] rate is read-only
         self.model = config.model()
-        self.input = CommandInput(config.command_timeout)
+        self.input = CommandInput(config.command_timeout, config.joint, config.period)
         self.restart()
 
     @classmethod
@@ -85,9 +86,13 @@ class PlantRuntime:
         """Bytes no Float64 parser reads: dropped, like a NaN."""
         self.input.malformed()
 
-    def tick(self, k: int, now: float) -> float:
-        """Sample k: advance the stage to t_k under the held command (from k = 1), apply the
-        load due at t_k; the sensor reading [m]."""
+    def on_forecast(self, stamp_ns: int, contents: Callable[[], Contents]) -> None:
+        """A voltage_command_forecast (eq. (P1)) of the sample stamped ``stamp_ns``."""
+        self.input.forecast.receive(stamp_ns, contents)
+
+    def tick(self, k: int, now: float, stamp_ns: int) -> float:
+        """Sample k, stamped ``stamp_ns``: advance the stage to t_k under the held command (from
+        k = 1), apply the load due at t_k; the sensor reading [m]."""
         if k > 0:
             trips = self.input.watchdog.trips
             self.applied = self.input.take(now)
@@ -104,7 +109,7 @@ class PlantRuntime:
                                                                t):
             self.stage.load_force = self.load_steps[self.next_load][1]
             self.next_load += 1
-        self.input.sampled()
+        self.input.sampled(stamp_ns)
         return reading
 
     def report(self) -> Report:

@@ -20,6 +20,8 @@ from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
+from piezo_control.core.forecast import ForecastInput
+
 OK, WARN, ERROR = 0, 1, 2  # the levels of diagnostic_msgs/DiagnosticStatus
 MAX_GAP_PERIODS = 5  # a stamp gap above this many periods (a pause, a restart) uses the nominal
 
@@ -216,11 +218,14 @@ class CommandInput:
     one). The controller answers each sample once, in order: ``answered`` holds while every
     sample published (:meth:`sampled`) has had its command, so a late answer to an older sample
     is not taken for the newest one's (the plant would otherwise step on it without waiting,
-    and stay a sample behind for as long as the answers stay late).
+    and stay a sample behind for as long as the answers stay late). A stale step takes the
+    command the controller's forecast (eq. (P1), ``forecast``) predicted for that sample, if it
+    has one; ``forecasted`` counts those steps.
     """
 
-    def __init__(self, timeout: float) -> None:
+    def __init__(self, timeout: float, joint: str, period: float) -> None:
         self.timeout = timeout
+        self.forecast = ForecastInput(joint, period)
         self.reset()
 
     def reset(self) -> None:
@@ -230,6 +235,9 @@ class CommandInput:
         self.value = 0.0
         self.fresh = False  # a command came since the last step
         self.unanswered = 0  # samples published whose command has not come
+        self.sample_ns = 0  # the stamp of the latest sample published
+        self.forecast.reset()
+        self.forecasted = 0
         self.owed_twice = False  # the last step, too, had a command but not the latest one
         self.steps = self.stale = self.dropped = 0
 
@@ -238,9 +246,10 @@ class CommandInput:
         """The latest sample's command has come (and every one before it)."""
         return self.fresh and self.unanswered == 0
 
-    def sampled(self) -> None:
-        """A sample was published: its command is owed."""
+    def sampled(self, stamp_ns: int) -> None:
+        """The sample stamped ``stamp_ns`` was published: its command is owed."""
         self.unanswered += 1
+        self.sample_ns = stamp_ns
 
     def receive(self, value: float, now: float) -> None:
         self.unanswered = max(self.unanswered - 1, 0)  # a NaN answers its sample too
@@ -267,7 +276,12 @@ class CommandInput:
         self.owed_twice = owed and self.fresh
         self.fresh = False
         self.watchdog.check(now)
-        return 0.0 if self.watchdog.expired else self.value
+        if self.watchdog.expired:
+            return 0.0
+        if owed and (predicted := self.forecast.command_for(self.sample_ns)) is not None:
+            self.forecasted += 1
+            return predicted
+        return self.value
 
     def report(self) -> Report:
         """The health since start, WARN too if the last report period had over STALE_WARN
@@ -278,7 +292,8 @@ class CommandInput:
         recent_share = recent["stale"] / recent["steps"] if recent["steps"] else 0.0
         values = {"steps": str(self.steps), "stale": str(self.stale),
                   "stale_share": f"{share:.6f}", "recent_stale_share": f"{recent_share:.6f}",
-                  "dropped_commands": str(self.dropped)}
+                  "dropped_commands": str(self.dropped), "forecast_steps": str(self.forecasted),
+                  "dropped_forecasts": str(self.forecast.dropped)}
         problems = []
         if recent["steps"] >= MIN_STEPS and recent_share > STALE_WARN:
             problems.append(f"{recent_share:.0%} of the last {recent['steps']} steps without a"

@@ -18,13 +18,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from piezo_control.core.controller import (
-    ControlGains,
-    Controller,
-    ControllerState,
-    controller_step,
-    state_values,
-)
+from piezo_control.core.controller import ControlGains, Controller, ControllerState
+from piezo_control.core.controller_step import controller_step, state_values
 from piezo_control.core.interface import STATE_FIELDS
 from piezo_control.core.load_schedule import LoadSteps, load_at
 from piezo_control.core.parameters import Value

@@ -3,7 +3,9 @@
 Subscribes ``displacement`` (sensor_msgs/JointState) and ``reference``
 (trajectory_msgs/JointTrajectory); publishes ``voltage_command`` (std_msgs/Float64) and
 ``controller_state`` (sensor_msgs/JointState: name = STATE_FIELDS, position = their values,
-stamp = the sample's). Malformed input is dropped and counted, never acted on.
+stamp = the sample's); in real time, after each command, ``voltage_command_forecast``
+(trajectory_msgs/JointTrajectory: the commands predicted for the next samples, eq. (P1)), while
+someone subscribes. Malformed input is dropped and counted, never acted on.
 
 The node converts messages and calls its ControllerRuntime (piezo_control.core.
 controller_runtime), which makes every decision. The displacement watchdog runs on the node's
@@ -38,6 +40,7 @@ from piezo_control.core.interface import (
     STATE_FIELDS,
     STREAM_DEPTH,
     VOLTAGE_COMMAND,
+    VOLTAGE_COMMAND_FORECAST,
 )
 from piezo_control.core.tables import REFERENCE_PARAMS
 from piezo_control.ros import intra_process
@@ -63,6 +66,10 @@ class ControllerNode(PiezoNode):
         self.state_publisher = intra_process.create_publisher(self, JointState, CONTROLLER_STATE,
                                                               depth)
         self.state_writer = cdr.JointStateWriter(STATE_FIELDS, frame_id=config.joint)
+        self.forecast_publisher = intra_process.create_publisher(
+            self, JointTrajectory, VOLTAGE_COMMAND_FORECAST, INPUT_DEPTH)
+        self.forecast_writers: dict[int, cdr.CommandForecastWriter] = {}  # by length
+        self.joints = [config.joint]
         self.runtime = ControllerRuntime(
             config, sim_time=sim_time, clock=self._sim_now if sim_time else time.monotonic,
             listening=lambda: self.command_publisher.get_subscription_count() > 0,
@@ -127,6 +134,15 @@ class ControllerNode(PiezoNode):
     def _publish(self, output: Output) -> None:
         stamp_ns, command, state = output
         self._publish_command(command)
+        if (not self.runtime.sim_time and self.forecast_publisher.get_subscription_count() > 0
+                and (forecast := self.runtime.forecast(stamp_ns)) is not None):
+            offsets, commands = forecast
+            writer = self.forecast_writers.get(len(offsets))
+            if writer is None:
+                writer = self.forecast_writers[len(offsets)] = cdr.CommandForecastWriter(
+                    self.joints, len(offsets))
+            self.forecast_publisher.publish_values((stamp_ns, self.joints, offsets, commands),
+                                                   writer.pack, stamp_ns, offsets, commands)
         self.state_publisher.publish_values(None, self.state_writer.pack, stamp_ns, state)
         if not self.runtime.sim_time:  # in lockstep the plant's turn serves them
             between_samples()

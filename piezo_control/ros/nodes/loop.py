@@ -40,7 +40,7 @@ from piezo_control.ros.parameters import declare_parameters
 from piezo_control.ros.realtime import on_deadlines
 
 # What the nodes of the process hand each other in memory: every per-sample topic and /clock.
-COMPOSED_TOPICS = (*interface.LOOP_TOPICS, interface.CLOCK)
+COMPOSED_TOPICS = (*interface.LOOP_TOPICS, interface.VOLTAGE_COMMAND_FORECAST, interface.CLOCK)
 
 
 @dataclass(frozen=True)

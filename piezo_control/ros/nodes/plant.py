@@ -3,8 +3,9 @@
 Publishes ``displacement`` (sensor_msgs/JointState, joint 'stage', stamp = sampling instant) at
 t_k = t0 + k / rate, k = 0 being the initial state, its effort the command [V] the stage held
 over [t_k-1, t_k] (0 at k = 0; a D/A's readback: which command a late one left in force);
-subscribes ``voltage_command``
-(std_msgs/Float64). Service ``~/reset`` (std_srvs/Trigger). With no command for
+subscribes ``voltage_command`` (std_msgs/Float64) and, in real time,
+``voltage_command_forecast`` (eq. (P1)): a step whose command is late takes the one the
+controller predicted for it. Service ``~/reset`` (std_srvs/Trigger). With no command for
 ``command_timeout`` the stage gets 0 V: a dead controller must not leave its last voltage on.
 Stale steps (no fresh command), dropped commands and timeouts are reported on /diagnostics.
 The node converts messages and runs the loop; its PlantRuntime (piezo_control.core.
@@ -25,9 +26,15 @@ from dataclasses import replace
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
 
 from piezo_control.bags import cdr
-from piezo_control.core.interface import DISPLACEMENT, INPUT_DEPTH, VOLTAGE_COMMAND
+from piezo_control.core.interface import (
+    DISPLACEMENT,
+    INPUT_DEPTH,
+    VOLTAGE_COMMAND,
+    VOLTAGE_COMMAND_FORECAST,
+)
 from piezo_control.core.plant_runtime import PlantRuntime
 from piezo_control.core.safety import Report
 from piezo_control.core.tables import ClockMode, LockstepStart, PlantConfig
@@ -70,6 +77,8 @@ class PlantNode(PiezoNode):
             self.loop = DeadlineLoop(self, config.rate, self._tick,
                                      ready=lambda: self.runtime.ready_to_step,
                                      grace=config.command_grace)
+            intra_process.create_subscription(self, JointTrajectory, VOLTAGE_COMMAND_FORECAST,
+                                              self._on_forecast, INPUT_DEPTH)
         self.probe = TimingProbe(config.timing_output) if config.timing_output else None
         if self.probe is not None:
             self.loop.tick = self.probe.wrap(self.loop.tick)
@@ -106,6 +115,20 @@ class PlantNode(PiezoNode):
         if self.probe is not None:
             self.probe.arrived(now)
 
+    def _on_forecast(self, data: bytes | None, forecast: tuple | None = None) -> None:
+        """Kept by its stamp; the rest is read only if a late command needs it."""
+        if forecast is not None:
+            stamp_ns, names, offsets, commands = forecast
+            self.runtime.on_forecast(stamp_ns, lambda: (names, offsets, commands))
+            return
+        try:
+            stamp_ns = read_raw(data, cdr.parse_stamp, JointTrajectory)
+        except cdr.CdrError:
+            self.runtime.input.forecast.dropped += 1
+            return
+        self.runtime.on_forecast(
+            stamp_ns, lambda: read_raw(data, cdr.parse_command_forecast, JointTrajectory)[1:])
+
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         if isinstance(self.loop, LockstepLoop) and self.loop.running:
             response.message = "refused: a lockstep episode is running"
@@ -132,7 +155,7 @@ class PlantNode(PiezoNode):
         return response
 
     def _tick(self, k: int, stamp_ns: int) -> None:
-        positions = (float(self.runtime.tick(k, time.monotonic())),)
+        positions = (float(self.runtime.tick(k, time.monotonic(), stamp_ns)),)
         self.publisher.publish_values((stamp_ns, self.joints, positions),
                                       self.displacement_writer.pack, stamp_ns, positions,
                                       (float(self.runtime.applied),))

@@ -1,0 +1,97 @@
+"""Command forecast, eq. (P1): with each command the controller predicts the commands of the
+samples after it, and the plant steps on that prediction while a command is late, as in
+packetized predictive control over a network that delays or drops packets (Bemporad, "Predictive
+control of teleoperated systems with time-varying delays", CDC 1998; Quevedo and Nesic,
+"Input-to-state stability of packetized predictive control over unreliable networks", IEEE TAC
+2011).
+
+    (P1)  u^_k+j = step(s^_k+j-1, r_k+j, x1 = r_k+j - e_k),  j = 1..N,  s^_k = s_k
+
+Each predicted command is the law's own step (controller_step.forecast_commands) from the state
+the one before it left, on the reference of that sample and a displacement that keeps the
+latest error e_k = r_k - x1_k; nothing is learned from it. The references come from the
+generator's preview (:meth:`.references.ReferenceBuffer.ahead`); past the newest the last is
+advanced by at most MAX_EXTRAPOLATION and then held, as the controller does with a late one.
+
+Why: a process that gets no CPU for some ms (a host's stall) leaves the stage on the last command
+while the reference runs on; on a 10 Hz triangle that is micrometres. Stepping on the forecast,
+the stage follows what the controller would have commanded had its samples been on time.
+N = ``forecast_horizon`` / period. In lockstep nothing is late and no forecast is made.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+from piezo_control.core.parameters import Config, parameter
+
+
+@dataclass(frozen=True)
+class ForecastConfig(Config):
+    forecast_horizon: float = parameter(
+        0.02, "s", "realtime: how far ahead each command is followed by the commands predicted"
+        " for the samples after it (voltage_command_forecast, eq. (P1)); the plant steps on them"
+        " while a command is late. 0: none", 0.0, 0.1)
+
+    def samples(self, period: float) -> int:
+        """N of eq. (P1): the forecast's commands."""
+        return round(self.forecast_horizon / period)
+
+
+# A forecast's (joint_names, each command's time after its sample [ns], the commands [V]), read
+# from the message only when a late command needs it (on few steps: parsing costs more than the
+# step).
+Contents = tuple[Sequence[str], Sequence[int], Sequence[float]]
+
+
+class ForecastInput:
+    """The plant's side of eq. (P1): the newest forecast, and the command it predicts for a
+    sample. ``dropped`` counts the forecasts refused: malformed, for another joint, a non-finite
+    command, or not one rising positive time a command."""
+
+    def __init__(self, joint: str, period: float) -> None:
+        self.joint = joint
+        self.half_period_ns = round(0.5 * period * 1e9)
+        self.dropped = 0
+        self.reset()
+
+    def reset(self) -> None:
+        self.stamp_ns: int | None = None  # of the sample whose command the forecast follows
+        self._contents: Callable[[], Contents] | None = None
+        self._read: Contents | None = None
+
+    def receive(self, stamp_ns: int, contents: Callable[[], Contents]) -> None:
+        """A forecast of the sample stamped ``stamp_ns``: kept if it is the newest;
+        ``contents()`` reads it (ValueError if it is malformed)."""
+        if self.stamp_ns is None or stamp_ns > self.stamp_ns:
+            self.stamp_ns, self._contents, self._read = stamp_ns, contents, None
+
+    def command_for(self, stamp_ns: int) -> float | None:
+        """The predicted command of the sample stamped ``stamp_ns``, if the newest forecast has
+        one (within half a period of its time)."""
+        if self.stamp_ns is None or stamp_ns <= self.stamp_ns or not self._usable():
+            return None
+        assert self._read is not None
+        _, offsets, commands = self._read
+        after = stamp_ns - self.stamp_ns
+        j = min(max(round(after / offsets[0]) - 1, 0), len(offsets) - 1)
+        if abs(offsets[j] - after) > self.half_period_ns:
+            return None
+        return commands[j]
+
+    def _usable(self) -> bool:
+        if self._contents is not None:
+            contents, self._contents = self._contents, None
+            try:
+                names, offsets, commands = contents()
+            except ValueError:
+                names, offsets, commands = (), (), ()
+            if (list(names) == [self.joint] and len(offsets) == len(commands) > 0
+                    and all(math.isfinite(u) for u in commands)
+                    and all(a < b for a, b in zip((0, *offsets), offsets))):
+                self._read = names, offsets, commands
+            else:
+                self.dropped += 1
+        return self._read is not None
