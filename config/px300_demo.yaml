@@ -14,11 +14,13 @@
     amplitude: 50.0e-6   # [m], +/-50 um as in the paper's Fig. 9
     offset: 0.0          # [m]
     frequency: 1.0       # [Hz]
-    # Every reference still goes out at 1 kHz, each its own message, 5-10 ms before its
+    # Every reference still goes out at 1 kHz, each its own message, 25-30 ms before its
     # instant; the generator wakes every 5 ms to send them. On a host that wakes threads
     # slowly its 1 kHz wake-ups cost it 20-25 % of a CPU, and without them three processes
-    # left about a quarter fewer samples without their command (docs/performance.md).
-    preview: 0.01          # [s]
+    # left about a quarter fewer samples without their command (docs/performance.md). 30 ms
+    # covers the controller's command forecast (forecast_horizon): it predicts on the
+    # references it has.
+    preview: 0.03          # [s]
     publish_period: 0.005  # [s]
 
 /**/controller:
@@ -130,3 +132,8 @@
     # No notch: at 170 Hz it helped the square without learning but its phase moved the
     # resonance to 140-160 Hz and brought the non-repeating ringing back on the sines.
     notch_frequency: 0.0      # [Hz]
+    # Eq. (P1): every 10 ms the commands predicted for the next 30 ms go to the plant, which
+    # steps on them while a command is late (the controller's process stalled); the reference
+    # generator's preview above covers them.
+    forecast_horizon: 0.03    # [s]
+    forecast_period: 0.01     # [s]

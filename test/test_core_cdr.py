@@ -107,6 +107,27 @@ def test_trajectory_point_both_ways(ns: int, joints: list[str], from_start: int,
             == rosbags_bytes("trajectory_msgs/msg/JointTrajectory", msg))
 
 
+@given(stamps, ros_text, st.lists(st.tuples(st.integers(min_value=1, max_value=10**9), numbers),
+                                   min_size=1, max_size=25))
+def test_command_forecast_both_ways(ns: int, joint: str, points: list[tuple[int, float]]) -> None:
+    offsets, commands = [offset for offset, _ in points], [command for _, command in points]
+    msg = JointTrajectory(joint_names=[joint], points=[
+        JointTrajectoryPoint(effort=[command], time_from_start=Duration(
+            sec=offset // cdr.NS_PER_S, nanosec=offset % cdr.NS_PER_S))
+        for offset, command in points])
+    msg.header.stamp = ros_time(ns)
+    assert cdr.parse_command_forecast(serialize(msg)) == (ns, [joint], offsets, commands)
+    assert cdr.parse_stamp(serialize(msg)) == ns
+    assert (cdr.CommandForecastWriter([joint], len(points)).pack(ns, offsets, commands)
+            == rosbags_bytes("trajectory_msgs/msg/JointTrajectory", msg))
+
+
+def test_a_forecast_point_without_effort_is_refused() -> None:
+    msg = JointTrajectory(joint_names=["stage"], points=[JointTrajectoryPoint(positions=[1.0])])
+    with pytest.raises(cdr.CdrError, match="without effort"):
+        cdr.parse_command_forecast(serialize(msg))
+
+
 def test_trajectory_without_points_has_no_point() -> None:
     assert cdr.parse_trajectory_point(serialize(JointTrajectory(joint_names=["stage"]))) == (
         0, ["stage"], ())
@@ -120,7 +141,7 @@ def test_non_finite_numbers_pass_through_for_the_nodes_to_drop() -> None:
 @given(st.binary(max_size=80))
 def test_any_bytes_parse_or_raise_cdr_error(data: bytes) -> None:
     for parse in (cdr.parse_float64, cdr.parse_clock, cdr.parse_joint_state,
-                  cdr.parse_trajectory_point):
+                  cdr.parse_trajectory_point, cdr.parse_command_forecast):
         try:
             parse(data)
         except cdr.CdrError:

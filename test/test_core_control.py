@@ -337,7 +337,7 @@ def test_the_controller_table_is_the_common_parameters_with_each_laws_in_place()
         "feedforward_lead", "feedforward_bias", *(f"feedforward_weight_{i}" for i in range(8)),
         "feedforward_bristle_stiffness", "feedforward_bristle_damping", "feedforward_coulomb",
         "feedforward_stiction", "feedforward_stribeck_velocity",
-        "notch_frequency", "notch_quality", "forecast_horizon",
+        "notch_frequency", "notch_quality", "forecast_horizon", "forecast_period",
         "velocity_cutoff", "period", "displacement_timeout", "start_ramp", "voltage_min",
         "voltage_max", "joint"]
     assert list(table(PIConfig)) == ["kp", "ki"]

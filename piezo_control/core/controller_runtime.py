@@ -125,6 +125,7 @@ class ControllerRuntime:
         self.references = ReferenceBuffer()
         self.pending: Sample | None = None
         self.stepped_ns: int | None = None  # the stamp of the last sample the law ran on
+        self.forecast_ns: int | None = None  # the stamp of the last sample a forecast followed
 
     @property
     def config(self) -> ControllerConfig:
@@ -263,13 +264,20 @@ class ControllerRuntime:
         return stamp_ns, command, self.law.state_values()
 
     def forecast(self, stamp_ns: int) -> tuple[list[int], list[float]] | None:
-        """Eq. (P1) after the command the law gave the sample ``stamp_ns``: each predicted
-        command's time after that sample [ns] and the commands [V]; None in lockstep, with
-        forecast_horizon 0, if the law did not run on that sample or is on its start ramp."""
-        count = self.law.config.forecast.samples(self.period)
+        """Eq. (P1) after the command the law gave the sample ``stamp_ns``, if one is due
+        (``forecast_period``): each predicted command's time after that sample [ns] and the
+        commands [V]. None in lockstep, with forecast_horizon 0, if the law did not run on that
+        sample or is on its start ramp."""
+        config = self.law.config.forecast
+        count = config.samples(self.period)
         if (self.sim_time or count == 0 or self.stepped_ns != stamp_ns
                 or self.ramp_origin is not None):
             return None
+        last = self.forecast_ns
+        if last is not None and 0 <= stamp_ns - last < (config.forecast_period
+                                                        - 0.5 * self.period) * 1e9:
+            return None
+        self.forecast_ns = stamp_ns
         period_ns = round(self.period * 1e9)
         references = np.empty((count, 3))
         if not self.references.ahead(stamp_ns, period_ns, references):

@@ -16,7 +16,9 @@ advanced by at most MAX_EXTRAPOLATION and then held, as the controller does with
 Why: a process that gets no CPU for some ms (a host's stall) leaves the stage on the last command
 while the reference runs on; on a 10 Hz triangle that is micrometres. Stepping on the forecast,
 the stage follows what the controller would have commanded had its samples been on time.
-N = ``forecast_horizon`` / period. In lockstep nothing is late and no forecast is made.
+N = ``forecast_horizon`` / period. A forecast follows a command every ``forecast_period`` only:
+one from up to 10 ms before a stall predicts it about as well (offline: docs/control.md), at a
+tenth of the messages. In lockstep nothing is late and no forecast is made.
 """
 
 from __future__ import annotations
@@ -31,9 +33,18 @@ from piezo_control.core.parameters import Config, parameter
 @dataclass(frozen=True)
 class ForecastConfig(Config):
     forecast_horizon: float = parameter(
-        0.02, "s", "realtime: how far ahead each command is followed by the commands predicted"
-        " for the samples after it (voltage_command_forecast, eq. (P1)); the plant steps on them"
-        " while a command is late. 0: none", 0.0, 0.1)
+        0.03, "s", "realtime: how far ahead a forecast (voltage_command_forecast, eq. (P1))"
+        " predicts the commands; the plant steps on them while a command is late. 0: none",
+        0.0, 0.1)
+    forecast_period: float = parameter(
+        0.01, "s", "realtime: a forecast follows the first command at least this long after the"
+        " last forecast's (each is a message); 0: every command", 0.0, 1.0)
+
+    def __post_init__(self) -> None:
+        if 0.0 < self.forecast_horizon <= self.forecast_period:
+            raise ValueError(f"forecast_horizon ({self.forecast_horizon} s) must be longer than"
+                             f" forecast_period ({self.forecast_period} s): a command late just"
+                             " before the next forecast needs the last one to reach it")
 
     def samples(self, period: float) -> int:
         """N of eq. (P1): the forecast's commands."""
