@@ -14,6 +14,7 @@ from piezo_control.core.controller_runtime import ControllerRuntime
 from piezo_control.core.safety import (
     DUPLICATE,
     EMPTY,
+    LOST_AFTER,
     MALFORMED,
     NON_FINITE,
     OK,
@@ -223,15 +224,15 @@ def test_a_late_answer_to_an_older_sample_is_not_taken_for_the_newest():
     assert cmd.answered and cmd.take(0.003) == 3.0 and cmd.stale == 1
 
 
-def test_a_lost_answer_costs_two_steps_not_every_step_after():
+def test_a_lost_answer_costs_lost_after_steps_not_every_step_after():
     cmd = CommandInput(timeout=1.0, joint="stage", period=1e-3)
     cmd.sampled(0)  # sample 0's answer is lost
     stale_steps = []
-    for k in range(1, 8):
+    for k in range(1, LOST_AFTER + 10):
         stale_before = cmd.stale
         cmd.take(k * 1e-3)
         stale_steps.append(cmd.stale - stale_before)
         cmd.sampled(k * 1_000_000)  # sample k, answered
         cmd.receive(float(k), k * 1e-3 + 3e-4)
-    assert stale_steps == [1, 1, 1, 0, 0, 0, 0]
+    assert stale_steps == [1] * (LOST_AFTER + 1) + [0] * 8
     assert cmd.answered

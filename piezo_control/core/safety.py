@@ -23,6 +23,7 @@ from dataclasses import dataclass, replace
 from piezo_control.core.forecast import ForecastInput
 
 OK, WARN, ERROR = 0, 1, 2  # the levels of diagnostic_msgs/DiagnosticStatus
+LOST_AFTER = 20  # [steps] CommandInput: owed this long while commands come, an answer was lost
 MAX_GAP_PERIODS = 5  # a stamp gap above this many periods (a pause, a restart) uses the nominal
 
 # Why a displacement sample is dropped (the keys of ControllerRuntime.dropped).
@@ -238,7 +239,7 @@ class CommandInput:
         self.sample_ns = 0  # the stamp of the latest sample published
         self.forecast.reset()
         self.forecasted = 0
-        self.owed_twice = False  # the last step, too, had a command but not the latest one
+        self.owed_steps = 0  # steps in a row that had commands but not the latest sample's
         self.steps = self.stale = self.dropped = 0
 
     @property
@@ -269,11 +270,12 @@ class CommandInput:
         owed = self.unanswered > 0
         if owed or not self.fresh:
             self.stale += 1
-        # Commands came but not the latest sample's, twice in a row: one was lost (a full
-        # subscriber history drops samples), not late; count from the latest again.
-        if owed and self.fresh and self.owed_twice:
-            self.unanswered = 0
-        self.owed_twice = owed and self.fresh
+        # Commands came but not the latest sample's, LOST_AFTER steps in a row: one was lost (a
+        # full subscriber history drops samples), not late; count from the latest again. Fewer
+        # is a controller catching up after a stall: its answers still come, a few samples late.
+        self.owed_steps = self.owed_steps + 1 if owed and self.fresh else 0
+        if self.owed_steps >= LOST_AFTER:
+            self.unanswered = self.owed_steps = 0
         self.fresh = False
         self.watchdog.check(now)
         if self.watchdog.expired:
