@@ -146,6 +146,9 @@ def test_bench_tracking_composed(ros_env, tmp_path):
     assert len(learned) == 5 and all(r["nodes"] == "composed" for r in rows)
     assert all(r["received_%"] > 50.0 and r["rms_nm"] > 0.0 for r in learned)
     assert all(r["offline_nm"] > 0.0 for r in learned[:4])
+    # the plant's own counts, from its diagnostics: a forecast step is a stale one
+    counted = [r for r in rows if "stale_steps" in r]
+    assert counted and all(0 <= r["forecast_steps"] <= r["stale_steps"] for r in counted)
     bandwidths = [r for r in rows if "bandwidth_hz" in r]
     assert [r["controller"] for r in bandwidths] == [
         "pi", "pi, gains x3 behind a notch", "adaptive + feedforward"]

@@ -7,7 +7,8 @@ For each reference of piezo_control.experiments.beyond it measures the RMS error
 ``--duration`` (default 12 s) of learning, then with the learning off (the feedforward on).
 It then measures a change of frequency (+/-50 um sine, 1 -> 2 Hz, FREQUENCY_CHANGE_DELAY after
 it) and the closed loop's response to a sweep (-3 dB bandwidth, peak sensitivity). Each row
-has the offline core's figure for the same case beside it.
+has the offline core's figure for the same case beside it, and the plant's stale and forecast
+steps (eq. (P1)) over the window from its /diagnostics.
 """
 
 from __future__ import annotations
@@ -43,31 +44,51 @@ BANDWIDTH_CASES = ("pi", PI_NOTCH, NO_LEARNING)  # layers of piezo_control.exper
 
 
 class StateLog:
-    """reference, displacement and error of every controller_state received, with stamps. The
-    messages are kept raw and read at ``take``, so that the subscriber takes little CPU from
-    the loop it measures (on two cores it competes with the three nodes)."""
+    """reference, displacement and error of every controller_state received, with stamps, and
+    the plant's stale and forecast steps from its /diagnostics (reported once a second, so
+    counted over the window give or take a second). The messages are kept raw and read at
+    ``take``, so that the subscriber takes little CPU from the loop it measures (on two cores
+    it competes with the three nodes)."""
 
     FIELDS = ("reference", "displacement", "error")
+    COUNTS = {"stale": "stale_steps", "forecast_steps": "forecast_steps"}
 
     def __init__(self, client) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
         from sensor_msgs.msg import JointState
 
         self.rows: list[bytes] = []
+        self.counts: dict[str, int] = {}
+        self.counts_at_clear: dict[str, int] = {}
         client.node.create_subscription(JointState, "/controller_state",
                                         lambda data: self.rows.append(data), 1000, raw=True)
+        client.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics,
+                                        10)
+
+    def _on_diagnostics(self, message) -> None:  # noqa: ANN001 (a DiagnosticArray)
+        for status in message.status:
+            if status.name == "/plant":
+                values = {item.key: item.value for item in status.values}
+                self.counts = {key: int(values[key]) for key in self.COUNTS if key in values}
 
     def clear(self) -> None:
         self.rows = []
+        self.counts_at_clear = dict(self.counts)
 
     def take(self) -> dict[str, np.ndarray]:
-        """The samples since the last take or clear: stamp [s] and FIELDS [m]."""
+        """The samples since the last take or clear: stamp [s] and FIELDS [m]; and the plant's
+        steps counted since (COUNTS' names), if it reported."""
         raw, self.rows = self.rows, []
         states = [cdr.parse_joint_state(data) for data in raw]
         index = [states[0][1].index(name) for name in self.FIELDS] if states else []
         rows = [(stamp_ns * 1e-9, *(positions[i] for i in index))
                 for stamp_ns, _, positions in states]
         columns = np.array(rows).reshape(-1, 1 + len(self.FIELDS)).T
-        return dict(zip(("stamp", *self.FIELDS), columns))
+        counted = {name: np.array(self.counts[key] - self.counts_at_clear[key])
+                   for key, name in self.COUNTS.items()
+                   if key in self.counts and key in self.counts_at_clear}
+        self.counts_at_clear = dict(self.counts)
+        return {**dict(zip(("stamp", *self.FIELDS), columns)), **counted}
 
 
 def wave_parameters(wave: Waveform) -> dict[str, object]:
@@ -87,7 +108,8 @@ def figures(record: dict[str, np.ndarray]) -> dict[str, float]:
     expected = 1 + round((stamps[-1] - stamps[0]) / PERIOD) if stamps.size else 0
     return {"rms_nm": float(np.sqrt(np.mean(error**2))) * 1e9,
             "max_nm": float(np.max(np.abs(error))) * 1e9,
-            "received_%": 100.0 * stamps.size / max(expected, 1)}
+            "received_%": 100.0 * stamps.size / max(expected, 1),
+            **{name: int(record[name]) for name in StateLog.COUNTS.values() if name in record}}
 
 
 def window(learning: float) -> float:
