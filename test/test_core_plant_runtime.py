@@ -292,3 +292,16 @@ def test_command_grace_must_leave_most_of_the_period():
     with pytest.raises(ValueError, match="command_grace must be below half the period"):
         PlantRuntime.of({"command_grace": 0.5e-3})
     assert PlantRuntime.of({"command_grace": 0.0}).config.command_grace == 0.0
+
+
+def test_a_forecast_stamped_after_the_latest_sample_is_refused():
+    plant = PlantRuntime.of({"preset": "px300"})
+    plant.tick(0, 0.0, 0)
+    forecast = (["stage"], [STAMP * (j + 1) for j in range(5)], [2.0] * 5)
+    plant.on_forecast(10 * STAMP, lambda: forecast)  # no such sample yet: a rogue one
+    plant.on_command(1.0, 0.0)  # sample 0's command, and its forecast
+    plant.on_forecast(0, lambda: forecast)
+    plant.tick(1, DT, STAMP)
+    plant.tick(2, 2 * DT, 2 * STAMP)  # sample 1's command is late: sample 0's forecast has it
+    assert plant.applied == 2.0 and plant.input.forecast.dropped == 1
+    assert plant.report().values["forecast_steps"] == "1"

@@ -181,6 +181,7 @@ def test_rogue_messages_are_dropped_counted_and_reported(system: System) -> None
     displacement = node.create_publisher(JointState, "/displacement", 10)
     reference = node.create_publisher(JointTrajectory, "/reference", 10)
     command = node.create_publisher(Float64, "/voltage_command", 10)
+    forecast = node.create_publisher(JointTrajectory, "/voltage_command_forecast", 10)
     client.spin_for(0.5)  # discovery of the rogue publishers
     system.commands.take()
     bad_displacement = {  # each three times: one of them gets through an overrun queue
@@ -218,9 +219,14 @@ def test_rogue_messages_are_dropped_counted_and_reported(system: System) -> None
         send(command, Float64(data=value))
     for data in malformed:
         send(command, data)
+    # a forecast for a sample the plant has not taken yet (kept, it would shut out the real ones)
+    future = JointTrajectory(joint_names=["stage"], points=[JointTrajectoryPoint(effort=[7.0])])
+    future.header.stamp.sec = 2**31 - 1
+    for data in (*malformed, future):
+        send(forecast, data)
     stamps, state = record(system, 1.5)
     after = {name: counts(diag.fresh(client, f"/{name}")) for name in ("controller", "plant")}
-    for publisher in (displacement, reference, command):
+    for publisher in (displacement, reference, command, forecast):
         node.destroy_publisher(publisher)
 
     assert all(p.poll() is None for p in system.processes), "no node crashed"
@@ -237,6 +243,7 @@ def test_rogue_messages_are_dropped_counted_and_reported(system: System) -> None
     assert 1 <= controller["dropped_out_of_order_stamp"] + controller[
         "dropped_duplicate_stamp"] <= 3
     assert 1 <= delta["plant"]["dropped_commands"] <= 3 + len(malformed)
+    assert 1 <= delta["plant"]["dropped_forecasts"] <= 1 + len(malformed)
     commands = system.commands.take()[:, 1]
     finite = np.isfinite(commands)
     assert np.sum(~finite) == 3  # only the rogue ones this process sent (it hears itself)

@@ -130,12 +130,11 @@ def command_step(
 def forecast_commands(g: ControlGains, s: ControllerState, memory: np.ndarray,
                       references: np.ndarray, dt: float, out: np.ndarray) -> None:
     """Eq. (P1): into ``out[j]`` the command of the sample j + 1 after the one that left ``s``,
-    on ``references[j]`` (xm, xm', xm'') and a displacement that keeps the latest error; the
-    memory is only read. A step that would not be finite holds the command before it."""
-    error = s.reference.position - s.x1
+    on ``references[j]`` (xm, xm', xm'') and a displacement on that reference; the memory is
+    only read. A step that would not be finite holds the command before it."""
     for j in range(references.shape[0]):
         point = ReferencePoint(references[j, 0], references[j, 1], references[j, 2])
-        ok, new = command_step(g, s, point, point.position - error, dt, memory)
+        ok, new = command_step(g, s, point, point.position, dt, memory)
         if ok:
             s = with_learning(new, learning_ahead(g.learning, new.learning, dt))
         out[j] = s.command

@@ -3,9 +3,10 @@
 Subscribes ``displacement`` (sensor_msgs/JointState) and ``reference``
 (trajectory_msgs/JointTrajectory); publishes ``voltage_command`` (std_msgs/Float64) and
 ``controller_state`` (sensor_msgs/JointState: name = STATE_FIELDS, position = their values,
-stamp = the sample's); in real time, after each command, ``voltage_command_forecast``
-(trajectory_msgs/JointTrajectory: the commands predicted for the next samples, eq. (P1)), while
-someone subscribes. Malformed input is dropped and counted, never acted on.
+stamp = the sample's); in real time, after a command every ``forecast_period``,
+``voltage_command_forecast`` (trajectory_msgs/JointTrajectory: the commands predicted for the
+next samples, eq. (P1)), while someone subscribes. Malformed input is dropped and counted, never
+acted on.
 
 The node converts messages and calls its ControllerRuntime (piezo_control.core.
 controller_runtime), which makes every decision. The displacement watchdog runs on the node's

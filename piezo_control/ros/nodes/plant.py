@@ -124,7 +124,7 @@ class PlantNode(PiezoNode):
         try:
             stamp_ns = read_raw(data, cdr.parse_stamp, JointTrajectory)
         except cdr.CdrError:
-            self.runtime.input.forecast.dropped += 1
+            self.runtime.malformed_forecast()
             return
         self.runtime.on_forecast(
             stamp_ns, lambda: read_raw(data, cdr.parse_command_forecast, JointTrajectory)[1:])
