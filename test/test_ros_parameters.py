@@ -121,6 +121,10 @@ def test_nodes_of_another_joint_track(ros_env, ros_client, topic_log, tmp_path):
         "plant", "reference_generator", "controller")})
     try:
         wait_for_loop(ros_client, state, processes, tmp_path)
+        # The plant is another participant than the controller: hearing controller_state does
+        # not mean this process has matched displacement yet (a missed first announcement
+        # waits for the next, seconds later, on a loaded machine).
+        ros_client.spin_until(lambda: bool(displacement.names), 10.0)
         state.take()
         ros_client.spin_for(2.0)
         _, values = state.take()
