@@ -253,6 +253,25 @@ def test_rogue_messages_are_dropped_counted_and_reported(system: System) -> None
     assert diag.level("/controller") == 0 and diag.count["/controller"] >= 3  # OK, about 1 Hz
 
 
+def test_a_stalled_controller_is_stepped_through_on_its_forecast(system: System) -> None:
+    """The controller's process stopped for 30 ms (SIGSTOP, as a host's stall): the plant
+    steps on the commands the controller predicted for those samples (eq. (P1)), counts them
+    in forecast_steps, and the stage holds."""
+    client, diag = system.client, system.diagnostics
+    before = counts(diag.fresh(client, "/plant"))
+    controller = system.processes[NODES.index("controller")]
+    controller.send_signal(signal.SIGSTOP)
+    time.sleep(0.03)
+    controller.send_signal(signal.SIGCONT)
+    after = counts(diag.fresh(client, "/plant"))
+    stepped, stale = (after[key] - before[key] for key in ("forecast_steps", "stale"))
+    print(f"\ncontroller stopped 30 ms: {stale} stale steps, {stepped} on its forecast")
+    assert 10 <= stepped <= stale
+    assert after["dropped_forecasts"] == before["dropped_forecasts"]
+    _, state = record(system, 0.3)
+    assert np.max(np.abs(state["error"])) < 2e-6  # holding 50 um
+
+
 def test_parameter_storm_no_torn_sets_and_few_stale_samples(system: System) -> None:
     """200 atomic sets a second for 10 s, each a pair (kp, ki = R kp) of several kp. Every
     sample's effective gains, recovered from controller_state (kp = (command - integrator) /
