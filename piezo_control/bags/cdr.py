@@ -309,7 +309,6 @@ class CommandForecastWriter:
                 template.count(0)
             template.sequence(PRIMITIVES["float64"], 1)  # effort
             template.time()  # time_from_start
-        self.count = count
         self._struct, self._fixed = template.packer()
 
     def pack(self, stamp_ns: int, offsets_ns: Sequence[int], commands: Sequence[float]) -> bytes:

@@ -48,7 +48,6 @@ class Mode(StrEnum):
 _ADAPTIVE = Mode.ADAPTIVE.index  # a global: numba compiles it in as a constant
 
 
-
 @compiled
 def filtered_velocity(velocity: float, previous: float, x1: float, dt: float,
                       cutoff: float) -> float:

@@ -70,6 +70,10 @@ class ForecastInput:
         self.dropped = 0
         self.reset()
 
+    def refuse(self) -> None:
+        """A forecast refused before it is kept (unreadable, or not an answer yet)."""
+        self.dropped += 1
+
     def reset(self) -> None:
         self.stamp_ns: int | None = None  # of the sample whose command the forecast follows
         self._contents: Callable[[], Contents] | None = None

@@ -91,13 +91,13 @@ class PlantRuntime:
         (counted) if no sample of that stamp was published yet: kept as the newest, a stamp
         from the future would shut out every forecast after it."""
         if stamp_ns > self.input.sample_ns:
-            self.input.forecast.dropped += 1
+            self.input.forecast.refuse()
             return
         self.input.forecast.receive(stamp_ns, contents)
 
     def malformed_forecast(self) -> None:
         """Bytes whose header no parser reads: counted with the forecasts refused."""
-        self.input.forecast.dropped += 1
+        self.input.forecast.refuse()
 
     def tick(self, k: int, now: float, stamp_ns: int) -> float:
         """Sample k, stamped ``stamp_ns``: advance the stage to t_k under the held command (from

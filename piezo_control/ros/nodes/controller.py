@@ -135,8 +135,10 @@ class ControllerNode(PiezoNode):
     def _publish(self, output: Output) -> None:
         stamp_ns, command, state = output
         self._publish_command(command)
-        if (not self.runtime.sim_time and self.forecast_publisher.get_subscription_count() > 0
-                and (forecast := self.runtime.forecast(stamp_ns)) is not None):
+        # the runtime first: it says no (lockstep, not due) for nine samples in ten, cheaper
+        # than asking rcl for the subscribers
+        if ((forecast := self.runtime.forecast(stamp_ns)) is not None
+                and self.forecast_publisher.get_subscription_count() > 0):
             offsets, commands = forecast
             writer = self.forecast_writers.get(len(offsets))
             if writer is None:
