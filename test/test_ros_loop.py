@@ -257,6 +257,10 @@ def test_cli_param_set_and_get(system: System, ros_env: dict[str, str]) -> None:
     result = piezo("set", CONTROLLER, "voltage_max", "1.0")
     assert result.returncode == 1
     assert result.stderr.startswith("Setting parameter failed: ")
+    result = piezo("set", CONTROLLER, "waveform", "sine")  # the generator's, not the controller's
+    assert result.returncode == 1 and result.stderr.strip() == (
+        f"Setting parameter failed: {CONTROLLER} has no parameter waveform"
+        f" (`piezo param list {CONTROLLER}` lists them)")
     # the parameter's own type, not YAML's: an integer for a double, a bare off for a string
     assert piezo("set", CONTROLLER, "kp", "15001").returncode == 0
     assert get(system, "kp") == {"kp": 15001.0}

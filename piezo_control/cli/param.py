@@ -100,8 +100,11 @@ def cmd_set(client: RosClient, args: argparse.Namespace) -> int:
     value = parse_value(args.value)
     described = client.call(DescribeParameters, f"{args.node}/describe_parameters",
                             DescribeParameters.Request(names=[args.name]))
-    if described.descriptors:
-        value = declared_value(value, args.value, described.descriptors[0].type)
+    if not described.descriptors:  # rclpy's own reason names no parameter ("[]")
+        print(f"Setting parameter failed: {args.node} has no parameter {args.name}"
+              f" (`piezo param list {args.node}` lists them)", file=sys.stderr)
+        return 1
+    value = declared_value(value, args.value, described.descriptors[0].type)
     [(successful, reason)] = client.set_parameters(args.node, {args.name: value})
     suffix = f": {reason}" if reason else ""
     if successful:
