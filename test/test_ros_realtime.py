@@ -1,6 +1,8 @@
 """The request that keeps idle CPUs polling (realtime.hold_cpus_awake), for real: a real-time
 plant holds /dev/cpu_dma_latency at 0 us while it runs, one with PIEZO_IDLE_POLL=0 or in
-lockstep does not; where the request is refused the node says so and runs."""
+lockstep does not; where the request is refused the node says so and runs. Plant and controller
+on one CPU (realtime.share_loop_cpu): with PIEZO_LOOP_CPU=auto every thread of a real-time plant
+runs on the last CPU, in lockstep or without it on any."""
 
 from __future__ import annotations
 
@@ -85,3 +87,53 @@ def test_a_refused_request_is_said_and_nothing_is_held(
     assert notice.startswith("idle CPUs may halt between samples") and "refused" in notice
     # not on the loop's critical path: nothing held, nothing said
     assert realtime.hold_cpus_awake("reference_generator") == (None, "")
+
+
+def cpus_of_threads(pid: int) -> set[str]:
+    """The Cpus_allowed_list of each thread of the process."""
+    return {line.split(":", 1)[1].strip() for task in Path(f"/proc/{pid}/task").iterdir()
+            for line in (task / "status").read_text().splitlines()
+            if line.startswith("Cpus_allowed_list")}
+
+
+several_cpus = pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="one CPU here")
+
+
+@several_cpus
+def test_with_loop_cpu_auto_every_thread_of_a_real_time_plant_runs_on_the_last_cpu(
+        ros_env: dict[str, str], tmp_path: Path) -> None:
+    from piezo_control.ros.processes import stop
+
+    last = str(max(os.sched_getaffinity(0)))
+    cases = {"auto": (dict(ros_env, PIEZO_LOOP_CPU="auto"), (), {last}),
+             "unset": (ros_env, (), None),
+             "lockstep": (dict(ros_env, PIEZO_LOOP_CPU="auto"), ("-p", "clock_mode:=lockstep"),
+                          None)}
+    for case, (env, extra, expected) in cases.items():
+        plant, log = started_plant(env, tmp_path, *extra)
+        try:
+            threads = cpus_of_threads(plant.pid)
+            if expected is None:
+                assert last not in threads, case  # the default list, e.g. 0-1
+                assert "run on CPU" not in log, case
+            else:
+                assert threads == expected, case  # DDS's threads too, made before the call
+                assert f"this node's threads run on CPU {last} (PIEZO_LOOP_CPU=auto)" in log
+        finally:
+            stop(plant)
+
+
+def test_loop_cpu_is_refused_unless_auto_off_or_a_cpu_of_the_process(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    allowed = os.sched_getaffinity(0)
+    for value in ("9999", "x", "-1"):
+        monkeypatch.setenv("PIEZO_LOOP_CPU", value)
+        with pytest.raises(ValueError, match=f"PIEZO_LOOP_CPU must be auto, off or a CPU this"
+                                             f" process may use .*got '{value}'"):
+            realtime.share_loop_cpu("plant")
+    # off, empty, or not a node of the sample -> command path: nothing changes, nothing said
+    for value, executable in (("off", "plant"), ("", "controller"),
+                              ("auto", "reference_generator"), ("auto", "recorder")):
+        monkeypatch.setenv("PIEZO_LOOP_CPU", value)
+        assert realtime.share_loop_cpu(executable) == ""
+        assert os.sched_getaffinity(0) == allowed

@@ -33,6 +33,7 @@ from piezo_control.ros.realtime import (
     reduce_timer_slack,
     release_realtime_priority,
     set_realtime_priority,
+    share_loop_cpu,
 )
 from piezo_control.ros.transport import use_own_transport
 
@@ -208,8 +209,9 @@ def main(node_classes: Sequence[Callable[[], PiezoNode]], args: list[str] | None
                 release_realtime_priority()
         else:
             awake, notice = hold_cpus_awake(executable)
-            if notice:
-                nodes[0].get_logger().info(notice)
+            for line in (notice, share_loop_cpu(executable)):
+                if line:
+                    nodes[0].get_logger().info(line)
         with compose(nodes) if compose is not None else nullcontext():
             for node in nodes:
                 executor.add_node(node)

@@ -1,5 +1,5 @@
 """Real-time settings: SCHED_FIFO for the loop's nodes (PIEZO_REALTIME=1), idle CPUs kept polling
-(PIEZO_IDLE_POLL), timer slack."""
+(PIEZO_IDLE_POLL), plant and controller on one CPU (PIEZO_LOOP_CPU), timer slack."""
 
 
 from __future__ import annotations
@@ -16,6 +16,8 @@ REALTIME_PRIORITY = {"plant": 50, "controller": 49, "reference_generator": 40, "
 # The nodes whose wake-ups make the sample -> command -> step path keep the CPUs awake.
 WAKEFUL_NODES = ("plant", "controller", "excitation", "loop")
 CPU_LATENCY_REQUEST = "/dev/cpu_dma_latency"  # PM QoS, include/linux/pm_qos.h
+# The processes of the sample -> command -> step path that PIEZO_LOOP_CPU puts on one CPU.
+PATH_NODES = ("plant", "controller", "excitation")
 
 
 def reduce_timer_slack() -> None:
@@ -66,6 +68,35 @@ def hold_cpus_awake(executable: str) -> tuple[int | None, str]:
     os.write(request, struct.pack("i", 0))
     return request, ("idle CPUs poll instead of halting while this node runs"
                      f" ({CPU_LATENCY_REQUEST} 0 us; PIEZO_IDLE_POLL=0 lets them halt)")
+
+
+def share_loop_cpu(executable: str) -> str:
+    """For the PATH_NODES on the wall clock, with PIEZO_LOOP_CPU set: every thread of this
+    process, and each it starts later, on one CPU: ``auto`` the last this process may use, or
+    the one named; unset, empty or ``off``: any. Returns what the node should log ("": nothing).
+
+    Plant and controller take turns (the plant waits for the command), so one CPU serves both.
+    On a virtual machine whose host stops a vCPU for milliseconds, a controller woken onto the
+    stopped vCPU misses every sample until it runs again, while the plant steps on; on one CPU
+    the host stops both, and the plant catches up. A wake-up between them is then local too, no
+    interrupt to another CPU (docs/performance.md). Raises ValueError for a CPU this process may
+    not use."""
+    setting = os.environ.get("PIEZO_LOOP_CPU", "").strip().lower()
+    if executable not in PATH_NODES or setting in ("", "off") \
+            or not hasattr(os, "sched_setaffinity"):
+        return ""
+    allowed = os.sched_getaffinity(0)
+    cpu = max(allowed) if setting == "auto" else int(setting) if setting.isdigit() else -1
+    if cpu not in allowed:
+        raise ValueError(f"PIEZO_LOOP_CPU must be auto, off or a CPU this process may use"
+                         f" ({', '.join(map(str, sorted(allowed)))}), got {setting!r}")
+    for tid in os.listdir("/proc/self/task"):
+        try:
+            os.sched_setaffinity(int(tid), {cpu})
+        except OSError:  # the thread has ended
+            pass
+    return (f"this node's threads run on CPU {cpu} (PIEZO_LOOP_CPU={setting}), where plant and"
+            " controller take turns")
 
 
 def on_deadlines(node: Node) -> bool:
