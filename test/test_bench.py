@@ -83,8 +83,9 @@ def test_loop_statistics_pairs_commands_with_their_samples():
 
 # One case of each kind, chosen by --case (the suite's time): each starts its own processes.
 LOOP_CASES = {
-    "loop": ("three processes, normal priority, outside", "composed, normal priority, outside"),
-    "storm": ("events executor",), "join": ("UDP",),
+    "loop": ("three processes, normal priority, outside", "composed, normal priority, outside",
+             "on one CPU"),
+    "storm": ("on one CPU",), "join": ("UDP",),
     "lockstep": ("one session", "nothing recorded"),
 }
 
@@ -102,13 +103,15 @@ def test_bench_loop_storm_and_lockstep(ros_env, tmp_path):
         assert done.returncode == 0, done.stdout + done.stderr
         assert f"piezo bench {name}" in done.stdout
         rows[name] = json.loads(out.read_text())["rows"]
-    # an outside subscriber and a recorder beside three processes and beside `loop`
-    assert [r["nodes"] for r in rows["loop"]] == ["three processes", "composed (loop)"]
+    # an outside subscriber and a recorder beside three processes, beside `loop`, and beside
+    # three processes with plant and controller on one CPU
+    assert [(r["nodes"], r["loop_cpu"]) for r in rows["loop"]] == [
+        ("three processes", "any"), ("composed (loop)", "any"), ("three processes", "auto")]
     assert all(r["rate_hz"] > 0 and r["recorder"] and r["outside_rate_hz"] > 0
                for r in rows["loop"])
     # 0.5 s of 200 sets a second, answered and put back; the loop measured before, while the
     # storm client joins and during
-    assert [row["sets"] for row in rows["storm"]] == [100]
+    assert [(row["sets"], row["loop_cpu"]) for row in rows["storm"]] == [(100, "auto")]
     assert all(0 < row["answered"] <= row["sets"] and 0 <= row["before_stale_pct"] <= 100
                and 0 <= row["join_stale_pct"] <= 100
                for row in rows["storm"])
@@ -130,7 +133,8 @@ def test_bench_case_that_matches_nothing_names_the_cases():
     assert done.returncode == 1 and done.stdout == ""
     assert done.stderr.strip().splitlines() == [
         "piezo bench: no case matches --case no such case; the cases: events executor,"
-        " normal priority; single executor, normal priority"]
+        " normal priority; single executor, normal priority; events executor, normal priority,"
+        " plant and controller on one CPU (PIEZO_LOOP_CPU=auto)"]
 
 
 @pytest.mark.slow

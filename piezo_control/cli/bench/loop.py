@@ -141,17 +141,20 @@ def measure_loop(duration: float, executor: str, busy: int, log_dir: Path,
                  realtime: bool = True,
                  activity: Callable[[], AbstractContextManager[Callable[[float], dict[str, Any]]]]
                  | None = None, composed: bool = False, record: bool = False,
-                 idle_poll: bool = True) -> dict[str, Any]:
+                 idle_poll: bool = True, loop_cpu: str | None = None) -> dict[str, Any]:
     """One row of the loop benchmark: the loop run for ``duration`` seconds after its warm-up,
     beside ``busy`` busy processes (busy_processes); ``composed``: the `loop` process instead of
     three; ``record``: a recorder attached (in the process when composed); ``idle_poll``: False
-    lets idle CPUs halt (PIEZO_IDLE_POLL=0, realtime.hold_cpus_awake).
+    lets idle CPUs halt (PIEZO_IDLE_POLL=0, realtime.hold_cpus_awake); ``loop_cpu``: the
+    PIEZO_LOOP_CPU of the nodes (realtime.share_loop_cpu), None: this process's.
     With ``activity``: the loop's figures of QUIET seconds (at most ``duration``) come as
     ``before_*``; then ``activity()`` is entered (a client joins the graph) and its first JOIN
     seconds come as ``join_*``; then the activity runs for the duration (its figures join the
     row) and the row's main figures are of that."""
     params = ["--params-file", str(config_file("px300_demo.yaml"))]
-    case = f"{executor}_{int(realtime)}_{busy}_{int(composed)}_{int(record)}_{int(idle_poll)}"
+    loop_cpu = os.environ.get("PIEZO_LOOP_CPU", "") if loop_cpu is None else loop_cpu
+    case = (f"{executor}_{int(realtime)}_{busy}_{int(composed)}_{int(record)}_{int(idle_poll)}"
+            f"_{loop_cpu or 'any'}")
     timing = log_dir / f"timing_{case}.npz"
     nodes = loop_nodes(params, timing, composed, log_dir / f"bag_{case}" if record else None)
     # A domain of its own unless one is set: another loop on the machine (a test, a demo) on
@@ -159,7 +162,8 @@ def measure_loop(duration: float, executor: str, busy: int, log_dir: Path,
     domain = os.environ.get("ROS_DOMAIN_ID") or str(201 + os.getpid() % 30)
     with busy_processes(busy), \
             environment(PIEZO_EXECUTOR=executor, PIEZO_REALTIME=str(int(realtime)),
-                        PIEZO_IDLE_POLL=str(int(idle_poll)), ROS_DOMAIN_ID=domain), \
+                        PIEZO_IDLE_POLL=str(int(idle_poll)), PIEZO_LOOP_CPU=loop_cpu,
+                        ROS_DOMAIN_ID=domain), \
             running(nodes, log_dir=log_dir) as processes:
         # Started once a sample comes, not on the graph's counts, which can still hold the
         # previous case's endpoints; the plant samples once a command has come.
@@ -194,7 +198,8 @@ def measure_loop(duration: float, executor: str, busy: int, log_dir: Path,
                            "load": f"{busy} core{'s' * (busy > 1)} busy" if busy else "idle",
                            "nodes": "composed (loop)" if composed else "three processes",
                            "recorder": record,
-                           "idle_cpus_poll": idle_poll and os.access(CPU_LATENCY_REQUEST, os.W_OK)}
+                           "idle_cpus_poll": idle_poll and os.access(CPU_LATENCY_REQUEST, os.W_OK),
+                           "loop_cpu": loop_cpu or "any"}
     row.update(loop_statistics(data["ticks"], data["arrivals"], start, end))
     if activity is not None:
         for window, (first, last) in (("before", (quiet_start, join_start)),
@@ -234,6 +239,11 @@ def run(args: argparse.Namespace) -> int:
                   " outside subscriber and recorder",
                   partial(measure_loop, args.duration, "events", 0, log_dir, False,
                           outside_subscriber, False, record=True, idle_poll=False)))
+    # ... and with plant and controller on one CPU: what that buys where a host stops vCPUs
+    cases.append(("three processes, normal priority, plant and controller on one CPU"
+                  " (PIEZO_LOOP_CPU=auto), outside subscriber and recorder",
+                  partial(measure_loop, args.duration, "events", 0, log_dir, False,
+                          outside_subscriber, False, record=True, loop_cpu="auto")))
     rows = []
     for description, measure in chosen(cases, args.case):
         print(f"loop: {description}, {args.duration:g} s ...", flush=True)

@@ -103,6 +103,10 @@ def run(args: argparse.Namespace) -> int:
          partial(measure_loop, args.duration, executor, 0, log_dir, fifo,
                  activity=parameter_storm))
         for executor, fifo in (("events", realtime), ("single", False))]
+    cases.append(("events executor, normal priority, plant and controller on one CPU"
+                  " (PIEZO_LOOP_CPU=auto)",
+                  partial(measure_loop, args.duration, "events", 0, log_dir, False,
+                          activity=parameter_storm, loop_cpu="auto")))
     rows = []
     for description, measure in chosen(cases, args.case):
         print(f"storm: {description}, {STORM_RATE:g} sets/s for {args.duration:g} s ...",
