@@ -1,6 +1,9 @@
 """One axis: plant, reference_generator and controller with a parameter file and a namespace.
 
     ros2 launch piezo_control piezo_control.launch.py namespace:=x params_file:=/path/gains.yaml
+
+``loop_cpu:=auto`` (or a CPU number) runs plant and controller on one CPU (PIEZO_LOOP_CPU,
+README); give each axis its own: ``namespace:=x loop_cpu:=1``, ``namespace:=y loop_cpu:=2``.
 """
 
 import os
@@ -20,12 +23,17 @@ def generate_launch_description() -> LaunchDescription:
     )
     params_file = LaunchConfiguration("params_file")
     namespace = LaunchConfiguration("namespace")
+    loop_cpu = LaunchConfiguration("loop_cpu")
     return LaunchDescription([
         DeclareLaunchArgument("params_file", default_value=default_params,
                               description="ROS parameter file for the three nodes"),
         DeclareLaunchArgument("namespace", default_value="",
                               description="namespace of this axis, e.g. x"),
+        DeclareLaunchArgument("loop_cpu", default_value="",
+                              description="plant and controller on this CPU: auto (the last),"
+                                          " a number, or empty for any"),
         *(Node(package="piezo_control", executable=name, name=name, namespace=namespace,
-               parameters=[params_file], output="screen", emulate_tty=True)
+               parameters=[params_file], output="screen", emulate_tty=True,
+               additional_env={"PIEZO_LOOP_CPU": loop_cpu})
           for name in EXECUTABLES),
     ])

@@ -11,6 +11,7 @@ controller_state stream.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import tempfile
 import time
@@ -150,8 +151,10 @@ def main(argv: list[str] | None = None) -> int:
     log_dir.mkdir(parents=True, exist_ok=True)
     ros_args = ["--params-file", str(params)]
     nodes = [(name, ros_args) for name in ("plant", "reference_generator", "controller")]
+    # one axis: plant and controller take turns on one CPU unless the caller says otherwise
+    env = {**os.environ, "PIEZO_LOOP_CPU": os.environ.get("PIEZO_LOOP_CPU", "auto")}
     print(f"starting plant, reference_generator and controller ({params}); logs in {log_dir}")
-    with running(nodes, log_dir=log_dir) as processes:
+    with running(nodes, env=env, log_dir=log_dir) as processes:
         client = RosClient("piezo_demo")
         try:
             recorder = StateRecorder(client, "/controller_state")
