@@ -1,6 +1,6 @@
 """DeadlineLoop's wait for a late input (the plant's command_grace), with a stub node and
-executor: the order of events and the lower bounds of the waits, never an upper bound (that is
-the machine's)."""
+executor: the order of events, the lower bounds of the waits and the budget each wait is given,
+never an upper bound on time (that is the machine's)."""
 
 from __future__ import annotations
 
@@ -95,3 +95,35 @@ def test_a_tick_woken_late_takes_the_input_that_came_and_waits_for_each_while_ca
     DeadlineLoop(Node(), 1.0 / PERIOD, tick, ready=lambda: ready["value"],
                  grace=GRACE).run(executor, stop)
     assert ticks == [(0, True), (1, True), (2, True)]
+
+
+def test_catching_up_a_tick_waits_up_to_a_period_while_the_inputs_come():
+    """Held off with the plant, a producer answers from a backlog: more than a period behind,
+    each tick waits up to a period for its input while the last tick had its own, the grace
+    once one did not come (a dead producer must not keep the plant behind)."""
+    executor, stop = Executor(), Stop()
+    ready = {"value": True}
+    ticks: list[tuple[int, bool]] = []  # k, ready then
+    budgets: dict[int, float] = {}  # k: the time the wait for its input was given [s]
+
+    def tick(k: int, stamp_ns: int) -> None:
+        ticks.append((k, ready["value"]))
+        ready["value"] = False
+        if k == 0:  # a stall of three periods; then tick 1's input comes after twice the grace
+            time.sleep(3 * PERIOD)
+            executor.events.append((time.monotonic() + 2 * GRACE,
+                                    lambda: ready.update(value=True)))
+        stop.stopped = k == 3  # after tick 1 no input comes
+
+    loop = DeadlineLoop(Node(), 1.0 / PERIOD, tick, ready=lambda: ready["value"], grace=GRACE)
+    wait_for_ready = loop._wait_for_ready
+
+    def recorded(executor_: object, until: float) -> None:
+        budgets[len(ticks)] = until - time.monotonic()
+        wait_for_ready(executor_, until)
+
+    loop._wait_for_ready = recorded
+    loop.run(executor, stop)
+    assert ticks == [(0, True), (1, True), (2, False), (3, False)]
+    assert budgets[1] > 2 * GRACE and budgets[2] > 2 * GRACE  # catching up, inputs came
+    assert budgets[3] <= GRACE  # the last one did not come

@@ -67,7 +67,8 @@ class PlantConfig(Config):
     command_grace: float = parameter(
         0.45e-3, "s", "realtime: how long past a deadline (or past its wake-up, woken late) the"
         " plant waits for the command of the previous sample before it steps without it (stale);"
-        " 0: never waits", 0.0, 1.0,
+        " catching up more than a period behind, a period while the commands come; 0: never"
+        " waits", 0.0, 1.0,
         read_only=True)
     clock_mode: ClockMode = parameter(
         ClockMode.REALTIME, "",

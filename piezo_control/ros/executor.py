@@ -81,7 +81,9 @@ class DeadlineLoop:
     scheduler's latency late (enough for a node whose output carries its own time).
     ``ready`` and ``grace``: at a deadline where ``ready()`` is false the loop serves callbacks
     until it is true, for up to ``grace`` seconds past the deadline, or past its wake-up if it
-    woke later, then ticks (the stamp stays the deadline's).
+    woke later, then ticks (the stamp stays the deadline's). More than a period behind, while
+    each tick had its input, it waits up to a period: the producer, held off with it, answers
+    from a backlog.
     A thread at SCHED_FIFO (PIEZO_REALTIME=1) sleeps through the last FINE_WINDOW instead
     (clock_nanosleep, woken on time at its priority): short waits in a row would poll, taking a
     CPU from every normal process; a callback that comes meanwhile is served after the tick.
@@ -105,6 +107,7 @@ class DeadlineLoop:
         sleep_fine = at_realtime_priority()
         t0 = time.monotonic()
         k = 0
+        answered = True  # whether the last tick had its input
         while not stop:
             deadline = t0 + k * self.period
             remaining = deadline - time.monotonic()
@@ -126,7 +129,12 @@ class DeadlineLoop:
             elif self.ready is not None:
                 # from the later of the deadline and the wake-up: woken late, the plant first
                 # takes what came meanwhile, and in catching up waits for each answer
-                self._wait_for_ready(executor, max(deadline, time.monotonic()) + self.grace)
+                now = time.monotonic()
+                catching_up = now - deadline > self.period
+                wait = (self.period if self.grace > 0.0 and answered and catching_up
+                        else self.grace)
+                self._wait_for_ready(executor, max(deadline, now) + wait)
+                answered = self.ready()
             self.tick(k, clock_origin_ns + round((deadline - t0) * 1e9))
             between_samples()
             k += 1
