@@ -118,9 +118,9 @@ def test_catching_up_a_tick_waits_up_to_a_period_while_the_inputs_come():
     loop = DeadlineLoop(Node(), 1.0 / PERIOD, tick, ready=lambda: ready["value"], grace=GRACE)
     wait_for_ready = loop._wait_for_ready
 
-    def recorded(executor_: object, until: float) -> None:
+    def recorded(executor_: object, until: float) -> bool:
         budgets[len(ticks)] = until - time.monotonic()
-        wait_for_ready(executor_, until)
+        return wait_for_ready(executor_, until)
 
     loop._wait_for_ready = recorded
     loop.run(executor, stop)

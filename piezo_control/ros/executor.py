@@ -133,17 +133,17 @@ class DeadlineLoop:
                 catching_up = now - deadline > self.period
                 wait = (self.period if self.grace > 0.0 and answered and catching_up
                         else self.grace)
-                self._wait_for_ready(executor, max(deadline, now) + wait)
-                answered = self.ready()
+                answered = self._wait_for_ready(executor, max(deadline, now) + wait)
             self.tick(k, clock_origin_ns + round((deadline - t0) * 1e9))
             between_samples()
             k += 1
 
 
-    def _wait_for_ready(self, executor: ServingExecutor, until: float) -> None:
-        """Serve callbacks until ``ready()`` or the monotonic time ``until``."""
-        while not self.ready() and (left := until - time.monotonic()) > 0.0:
+    def _wait_for_ready(self, executor: ServingExecutor, until: float) -> bool:
+        """Serve callbacks until ``ready()`` or the monotonic time ``until``; whether ready."""
+        while not (ready := self.ready()) and (left := until - time.monotonic()) > 0.0:
             executor.spin_once(timeout_sec=left)
+        return ready
 
 
 class PiezoNode(Node):

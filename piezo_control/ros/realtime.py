@@ -7,6 +7,7 @@ from __future__ import annotations
 import os
 import struct
 import sys
+from collections.abc import Callable
 
 from rclpy.node import Node
 
@@ -90,11 +91,7 @@ def share_loop_cpu(executable: str) -> str:
     if cpu not in allowed:
         raise ValueError(f"PIEZO_LOOP_CPU must be auto, off or a CPU this process may use"
                          f" ({', '.join(map(str, sorted(allowed)))}), got {setting!r}")
-    for tid in os.listdir("/proc/self/task"):
-        try:
-            os.sched_setaffinity(int(tid), {cpu})
-        except OSError:  # the thread has ended
-            pass
+    every_thread(lambda tid: os.sched_setaffinity(tid, {cpu}))
     return (f"this node's threads run on CPU {cpu} (PIEZO_LOOP_CPU={setting}), where plant and"
             " controller take turns")
 
@@ -115,8 +112,13 @@ def at_realtime_priority() -> bool:
 
 def release_realtime_priority() -> None:
     """Every thread of this process back to the normal policy."""
+    every_thread(lambda tid: os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0)))
+
+
+def every_thread(apply: Callable[[int], object]) -> None:
+    """``apply(tid)`` for each thread of this process; one that has ended meanwhile is passed."""
     for tid in os.listdir("/proc/self/task"):
         try:
-            os.sched_setscheduler(int(tid), os.SCHED_OTHER, os.sched_param(0))
+            apply(int(tid))
         except OSError:  # the thread has ended
             pass
