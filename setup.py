@@ -1,4 +1,4 @@
-"""ament_python package piezo_control: ROS 2 nodes plus the core (piezo_sim), compiled by numba."""
+"""ament_python package piezo_control: ROS 2 nodes over a ROS-free core, compiled by numba."""
 
 from glob import glob
 
@@ -9,7 +9,7 @@ PACKAGE = "piezo_control"
 setup(
     name=PACKAGE,
     version="0.1.0",
-    packages=find_packages(include=[PACKAGE, f"{PACKAGE}.*", "piezo_sim", "piezo_sim.*"]),
+    packages=find_packages(include=[PACKAGE, f"{PACKAGE}.*"]),
     package_data={f"{PACKAGE}.ros": ["fastdds_localhost_udp.xml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
@@ -18,9 +18,9 @@ setup(
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
     ],
     python_requires=">=3.10",
-    # numba compiles the core (piezo_sim.jit); PyYAML reads parameter files; mcap and rosbags
-    # write and read the bags (the recorder, analyze, identify, reproduce); matplotlib draws the
-    # figures, scipy filters for identify. The same as package.xml's exec_depends. rclpy and the
+    # numba compiles the core (piezo_control.numerics.jit); PyYAML reads parameter files; mcap and
+    # rosbags write and read the bags (the recorder, analyze, identify, reproduce); matplotlib draws
+    # the figures, scipy filters for identify. The same as package.xml's exec_depends. rclpy and the
     # message packages come from the ROS install (or requirements-ros.txt / the 'ros' extra
     # without one), never as a hard pip dependency: wheels would shadow /opt/ros.
     install_requires=["numpy", "numba", "PyYAML", "mcap", "rosbags", "matplotlib", "scipy"],

@@ -76,7 +76,7 @@
     velocity_cutoff: 450.0
     # The layers around the law, each switched live (the demo turns them on one by one).
     # Friction feedforward eq. (H3)-(H4): the LuGre friction of the stage's measured motion,
-    # fitted (piezo_control.core.identify.fit_lugre) to an open-loop record of 1 Hz command
+    # fitted (piezo_control.analysis.identify.fit_lugre) to an open-loop record of 1 Hz command
     # sines of 7 V then 3 V, the first second left out: command fit RMS 1.3 mV; px300's own
     # values are 46875 V/m, 0.781 V, 0.938 V and 1e-4 m/s. Slow sines do not show the bristles'
     # damping (fitted 0). It replaces the law's sgn friction term; after a step the stage

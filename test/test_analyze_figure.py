@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from piezo_control.core.analysis import (
+from piezo_control.analysis.run_report import (
     COLUMN_WIDTH,
     FIGURE_DPI,
     FIGURE_HEIGHT,
@@ -13,7 +13,7 @@ from piezo_control.core.analysis import (
     envelope,
     figure,
 )
-from piezo_control.core.simulation import Run
+from piezo_control.analysis.simulation import Run
 
 
 def test_envelope_keeps_each_buckets_extremes_in_sample_order():

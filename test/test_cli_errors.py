@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from piezo_control.core.config_files import check_params_file, params_files
+from piezo_control.params.files import check_params_file, params_files
 
 ROOT = Path(__file__).resolve().parent.parent
 

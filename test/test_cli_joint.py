@@ -7,11 +7,11 @@ import json
 import numpy as np
 import pytest
 
+from piezo_control.analysis.simulation import Scenario, simulate
 from piezo_control.bags.runs import write_run
 from piezo_control.cli.analyze import main as analyze
-from piezo_control.core.simulation import Scenario, simulate
-from piezo_control.core.tables import ReferenceConfig
-from piezo_sim.presets import PX300
+from piezo_control.plant.presets import PX300
+from piezo_control.references.config import ReferenceConfig
 
 
 def test_analyze_reads_the_given_joint(tmp_path):

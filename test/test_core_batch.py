@@ -7,10 +7,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from piezo_control.core.config_files import config_parameters
-from piezo_control.core.simulation import Scenario, simulate, simulate_batch
-from piezo_control.core.waveforms import Waveform
-from piezo_sim.presets import PX300, Preset
+from piezo_control.analysis.simulation import Scenario, simulate, simulate_batch
+from piezo_control.params.files import config_parameters
+from piezo_control.plant.presets import PX300, Preset
+from piezo_control.references.waveforms import Waveform
 
 ADAPTIVE = {**config_parameters("px300_demo.yaml", "controller"), "mode": "adaptive"}
 PI = dict(mode="pi", kp=12501.0, ki=4.17e6, voltage_min=-7.5, voltage_max=7.5)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from piezo_control.core.controller import (
+from piezo_control.control.controller import (
     CONTROLLER_PARAMS,
     STATE_SIZE,
     Controller,
@@ -24,8 +24,7 @@ from piezo_control.core.controller import (
     state_of,
     store,
 )
-from piezo_control.core.controller_step import filtered_velocity
-from piezo_control.core.laws.adaptive import (
+from piezo_control.control.laws.adaptive import (
     AdaptiveConfig,
     AdaptiveTerms,
     Estimates,
@@ -33,10 +32,11 @@ from piezo_control.core.laws.adaptive import (
     adaptive_command,
     smoothed_sign,
 )
-from piezo_control.core.laws.pi import PIConfig, pi_command
-from piezo_control.core.learning import LearningState
-from piezo_control.core.parameters import Config, ParamSpec, section, table, validated
-from piezo_control.core.waveforms import ReferencePoint
+from piezo_control.control.laws.pi import PIConfig, pi_command
+from piezo_control.control.learning import LearningState
+from piezo_control.control.step import filtered_velocity
+from piezo_control.params.spec import Config, ParamSpec, section, table, validated
+from piezo_control.references.waveforms import ReferencePoint
 
 DT = 1e-3
 

@@ -1,4 +1,4 @@
-"""Core tests of the controller runtime (piezo_control.core.controller_runtime): every decision
+"""Core tests of the controller runtime (piezo_control.control.runtime): every decision
 the controller node makes, without ROS. The sample checks, drop counts, reports and the outage
 on the stage are in test_core_safety.py."""
 
@@ -9,11 +9,15 @@ import math
 
 import pytest
 
-from piezo_control.core.controller import Controller
-from piezo_control.core.controller_runtime import ControllerRuntime
-from piezo_control.core.interface import STATE_FIELDS
-from piezo_control.core.references import MAX_EXTRAPOLATION, ReferenceBuffer, joint_reference
-from piezo_control.core.waveforms import ReferencePoint, Waveform
+from piezo_control.control.controller import Controller
+from piezo_control.control.reference_buffer import (
+    MAX_EXTRAPOLATION,
+    ReferenceBuffer,
+    joint_reference,
+)
+from piezo_control.control.runtime import ControllerRuntime
+from piezo_control.params.interface import STATE_FIELDS
+from piezo_control.references.waveforms import ReferencePoint, Waveform
 
 DT = 1e-3
 MS = 1_000_000  # [ns]

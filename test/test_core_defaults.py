@@ -7,10 +7,11 @@ import logging
 
 import numpy as np
 
-from piezo_control.core.controller import ControllerConfig
-from piezo_control.core.controller_runtime import ControllerRuntime
-from piezo_control.core.simulation import Scenario, simulate
-from piezo_control.core.tables import PlantConfig, ReferenceConfig
+from piezo_control.analysis.simulation import Scenario, simulate
+from piezo_control.control.controller import ControllerConfig
+from piezo_control.control.runtime import ControllerRuntime
+from piezo_control.plant.config import PlantConfig
+from piezo_control.references.config import ReferenceConfig
 
 
 def test_the_defaults_close_a_stable_loop_that_tracks():

@@ -9,10 +9,13 @@ import numpy as np
 import pytest
 import yaml
 
+from piezo_control.analysis.identify import fit_record, record_sections
+from piezo_control.analysis.simulation import open_loop_run
 from piezo_control.bags.runs import read_run, write_run
 from piezo_control.bags.writer import BagWriter
 from piezo_control.cli import identify
-from piezo_control.core.excitation import (
+from piezo_control.plant.presets import PX300
+from piezo_control.references.excitation import (
     DEFAULT_AMPLITUDE,
     IDENTIFICATION,
     REST,
@@ -20,10 +23,7 @@ from piezo_control.core.excitation import (
     program_commands,
     program_duration,
 )
-from piezo_control.core.identify import fit_record, record_sections
-from piezo_control.core.safety import OK, WARN
-from piezo_control.core.simulation import open_loop_run
-from piezo_sim.presets import PX300
+from piezo_control.safety.diagnostics import OK, WARN
 
 DT = 1e-3
 COMMANDS = program_commands(DT)
@@ -87,7 +87,7 @@ def test_identify_writes_every_model_of_the_programs_record(record, tmp_path, ca
                         "feedforward": [0.0, 5.999]}
     params = yaml.safe_load(out.read_text())["/**/controller"]["ros__parameters"]
     assert params["feedforward_coulomb"] == pytest.approx(LUGRE.coulomb_force / VOLTS, rel=0.03)
-    # the small-signal mode, where the stiffness is k + sigma0 (piezo_sim.presets)
+    # the small-signal mode, where the stiffness is k + sigma0 (piezo_control.plant.presets)
     mode = math.sqrt((LUGRE.stiffness + LUGRE.sigma0) / LUGRE.mass) / (2 * math.pi)
     assert params["notch_frequency"] == pytest.approx(mode, rel=0.01)
 
@@ -156,7 +156,7 @@ def test_a_late_command_is_counted_where_the_plant_held_the_one_before():
     not the one the controller sent for the sample before."""
     from dataclasses import replace
 
-    from piezo_control.core.analysis import late_share
+    from piezo_control.analysis.run_report import late_share
 
     run = open_loop_run(PX300, COMMANDS[:1000], DT)
     assert late_share(run, 0.0) != late_share(run, 0.0)  # NaN: no held commands known

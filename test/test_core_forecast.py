@@ -1,4 +1,4 @@
-"""Core tests of the command forecast, eq. (P1) (piezo_control.core.forecast): what the
+"""Core tests of the command forecast, eq. (P1) (piezo_control.control.forecast): what the
 controller predicts, how the plant pairs a prediction with a late sample, and what it buys when
 the controller's answers stall."""
 
@@ -9,14 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from piezo_control.core.config_files import config_parameters
-from piezo_control.core.controller import Controller
-from piezo_control.core.controller_runtime import ControllerRuntime
-from piezo_control.core.forecast import ForecastInput
-from piezo_control.core.plant_runtime import PlantRuntime
-from piezo_control.core.references import MAX_EXTRAPOLATION, ReferenceBuffer
-from piezo_control.core.safety import CommandInput
-from piezo_control.core.waveforms import Waveform
+from piezo_control.control.controller import Controller
+from piezo_control.control.reference_buffer import MAX_EXTRAPOLATION, ReferenceBuffer
+from piezo_control.control.runtime import ControllerRuntime
+from piezo_control.params.files import config_parameters
+from piezo_control.plant.runtime import PlantRuntime
+from piezo_control.references.waveforms import Waveform
+from piezo_control.safety.command_input import CommandInput, ForecastInput
 
 DT = 1e-3
 STAMP = 1_000_000  # [ns] a period

@@ -1,7 +1,7 @@
-"""Frequency responses from records (piezo_control.core.frequency_response) against systems whose
-response is known: a first-order discrete loop's bandwidth and peak sensitivity, a second-order
-plant's resonance, the simulated Bouc-Wen stage's mode; and `piezo analyze --frequency-response`
-on a bag."""
+"""Frequency responses from records (piezo_control.analysis.frequency_response) against systems
+whose response is known: a first-order discrete loop's bandwidth and peak sensitivity, a
+second-order plant's resonance, the simulated Bouc-Wen stage's mode; and `piezo analyze
+--frequency-response` on a bag."""
 
 from __future__ import annotations
 
@@ -13,18 +13,18 @@ import pytest
 import yaml
 from scipy import signal
 
-from piezo_control.bags.runs import write_run
-from piezo_control.cli import analyze, identify
-from piezo_control.core.controller import Controller
-from piezo_control.core.frequency_response import (
+from piezo_control.analysis.frequency_response import (
     closed_loop_response,
     estimate,
     identify_resonance,
 )
-from piezo_control.core.notch import NotchConfig
-from piezo_control.core.simulation import Scenario, simulate
-from piezo_control.core.waveforms import Waveform
-from piezo_sim.presets import PRESETS
+from piezo_control.analysis.simulation import Scenario, simulate
+from piezo_control.bags.runs import write_run
+from piezo_control.cli import analyze, identify
+from piezo_control.control.controller import Controller
+from piezo_control.control.notch import NotchConfig
+from piezo_control.plant.presets import PRESETS
+from piezo_control.references.waveforms import Waveform
 
 PERIOD = 1e-3  # [s]
 
@@ -97,7 +97,8 @@ def test_a_second_order_plant_gives_its_resonance_and_damping():
 
 
 def test_the_bouc_wen_stage_sweep_gives_its_mode():
-    """The stage's one mode (piezo_sim.mechanics) is exact: 170 Hz, damping 0.05."""
+    """The stage's one mode (piezo_control.plant.models.mechanics) is exact: 170 Hz, damping
+    0.05."""
     preset = PRESETS["px300_bouc_wen"].without_chain()
     run = simulate(Scenario(preset, None, Waveform("sweep", 3.0, 0.0, 5.0, 0.05, 450.0, 20.0),
                             40.0))

@@ -8,15 +8,15 @@ import math
 import numpy as np
 import pytest
 
-from piezo_control.core.config_files import config_parameters
-from piezo_control.core.controller import Controller, ControllerConfig
-from piezo_control.core.hysteresis import bristle_step, bristle_trajectory
-from piezo_control.core.identify import fit_lugre
-from piezo_control.core.simulation import Scenario, simulate
-from piezo_control.core.waveforms import Waveform
-from piezo_sim.models import X, Z
-from piezo_sim.presets import PX300
-from piezo_sim.stage import Stage
+from piezo_control.analysis.identify import fit_lugre
+from piezo_control.analysis.simulation import Scenario, simulate
+from piezo_control.control.controller import Controller, ControllerConfig
+from piezo_control.control.feedforward import bristle_step, bristle_trajectory
+from piezo_control.params.files import config_parameters
+from piezo_control.plant.models.family import X, Z
+from piezo_control.plant.presets import PX300
+from piezo_control.plant.stage import Stage
+from piezo_control.references.waveforms import Waveform
 
 DT = 1e-3
 LUGRE = PX300.model

@@ -9,13 +9,11 @@ import numpy as np
 import pytest
 import yaml
 
-from piezo_control.core.config_files import config_parameters
-from piezo_control.core.controller import Controller, ControllerConfig
-from piezo_control.core.controller_runtime import ControllerRuntime
-from piezo_control.core.hysteresis import PLAYS
-from piezo_control.core.identify import fit_hysteresis, play_outputs
-from piezo_control.core.interface import JOINT
-from piezo_control.core.learning import (
+from piezo_control.analysis.identify import fit_hysteresis, play_outputs
+from piezo_control.analysis.simulation import Scenario, simulate
+from piezo_control.control.controller import Controller, ControllerConfig
+from piezo_control.control.feedforward import PLAYS
+from piezo_control.control.learning import (
     LearningConfig,
     LearningState,
     inverse_mode_taps,
@@ -25,11 +23,13 @@ from piezo_control.core.learning import (
     learning_record,
     learning_start,
 )
-from piezo_control.core.notch import NotchConfig, notch_step
-from piezo_control.core.simulation import Scenario, simulate
-from piezo_control.core.waveforms import Waveform
-from piezo_sim.presets import PX300
-from piezo_sim.stage import Stage
+from piezo_control.control.notch import NotchConfig, notch_step
+from piezo_control.control.runtime import ControllerRuntime
+from piezo_control.params.files import config_parameters
+from piezo_control.params.interface import JOINT
+from piezo_control.plant.presets import PX300
+from piezo_control.plant.stage import Stage
+from piezo_control.references.waveforms import Waveform
 
 DT = 1e-3
 SINE = Waveform("sine", 10e-6, 0.0, 1.0)

@@ -6,11 +6,13 @@ from __future__ import annotations
 
 import logging
 
-from piezo_control.core.controller_runtime import ControllerRuntime
-from piezo_control.core.plant_runtime import PlantRuntime
-from piezo_control.core.reference_runtime import ReferenceRuntime
-from piezo_control.core.safety import HEALTHY_SAMPLES, OK, WARN, CommandInput
-from piezo_control.core.tables import ReferenceConfig
+from piezo_control.control.runtime import ControllerRuntime
+from piezo_control.plant.runtime import PlantRuntime
+from piezo_control.references.config import ReferenceConfig
+from piezo_control.references.runtime import ReferenceRuntime
+from piezo_control.safety.command_input import CommandInput
+from piezo_control.safety.diagnostics import OK, WARN
+from piezo_control.safety.displacement import HEALTHY_SAMPLES
 
 DT = 1e-3
 STAMP = 1_000_000  # [ns] a period
@@ -169,7 +171,9 @@ def test_a_controller_of_another_joint_says_so_once_with_both_names_and_holds():
 
 
 def test_joint_is_a_read_only_parameter_of_each_loop_node():
-    from piezo_control.core.tables import CONTROLLER_PARAMS, PLANT_PARAMS, REFERENCE_PARAMS
+    from piezo_control.control.controller import CONTROLLER_PARAMS
+    from piezo_control.plant.config import PLANT_PARAMS
+    from piezo_control.references.config import REFERENCE_PARAMS
 
     for table in (PLANT_PARAMS, REFERENCE_PARAMS, CONTROLLER_PARAMS):
         assert table["joint"].default == "stage" and table["joint"].read_only

@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 from ros_helpers import demo_params
 
-from piezo_control.core.controller import CONTROLLER_PARAMS, ControllerConfig
-from piezo_control.core.parameters import defaults
-from piezo_control.core.simulation import Run, Scenario, simulate
-from piezo_control.core.waveforms import Waveform
-from piezo_sim.presets import PX300
+from piezo_control.analysis.simulation import Run, Scenario, simulate
+from piezo_control.control.controller import CONTROLLER_PARAMS, ControllerConfig
+from piezo_control.params.spec import defaults
+from piezo_control.plant.presets import PX300
+from piezo_control.references.waveforms import Waveform
 
 MINUTES = int(os.environ.get("PIEZO_LONG_RUN_MINUTES", "4"))
 CONFIG = {**defaults(CONTROLLER_PARAMS), **demo_params()["controller"], "mode": "adaptive"}

@@ -1,8 +1,8 @@
 """Core tests of the plant model: eq. (1)-(5) by hand, the integrator against a Radau reference,
 and stiffness (finite state, bristle bound) at 1 ms periods.
 
-The Radau reference uses piezo_sim.lugre.derivatives as its right-hand side (that function is
-itself checked against the printed equations by hand below); the integrator under test
+The Radau reference uses piezo_control.plant.models.lugre.derivatives as its right-hand side (that
+function is itself checked against the printed equations by hand below); the integrator under test
 (Stage / advance / extrapolated_step / implicit_step) is different code.
 """
 
@@ -15,15 +15,15 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from piezo_sim.lugre import (
+from piezo_control.plant.models.lugre import (
     LuGreParams,
     derivatives,
     friction_force,
     implicit_step,
     stribeck_h,
 )
-from piezo_sim.presets import PAPER, PX300, get_preset
-from piezo_sim.stage import Stage, advance
+from piezo_control.plant.presets import PAPER, PX300, get_preset
+from piezo_control.plant.stage import Stage, advance
 
 PERIOD = 1e-3
 

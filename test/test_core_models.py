@@ -1,6 +1,6 @@
-"""Core tests of the family of stage models (piezo_sim.models): each preset's loop width and
-first mode against its calibration (piezo_sim.presets), the perturbations, passivity, the
-exact per-period solution against scipy's Radau, one kernel for every kind."""
+"""Core tests of the family of stage models (piezo_control.plant.models.family): each preset's loop
+width and first mode against its calibration (piezo_control.plant.presets), the perturbations,
+passivity, the exact per-period solution against scipy's Radau, one kernel for every kind."""
 
 from __future__ import annotations
 
@@ -14,15 +14,15 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from piezo_control.core.simulation import Scenario, simulate, simulate_batch
-from piezo_control.core.waveforms import Waveform
-from piezo_sim.bouc_wen import BoucWen, hysteresis_after
-from piezo_sim.characterise import first_mode, hysteresis_loop, loop_width
-from piezo_sim.lugre import LuGreParams
-from piezo_sim.mechanics import Mechanics
-from piezo_sim.models import STATE_SIZE
-from piezo_sim.presets import PRESETS, PX300_MODE, get_preset, perturbations, perturbed
-from piezo_sim.stage import Stage
+from piezo_control.analysis.simulation import Scenario, simulate, simulate_batch
+from piezo_control.plant.characterise import first_mode, hysteresis_loop, loop_width
+from piezo_control.plant.models.bouc_wen import BoucWen, hysteresis_after
+from piezo_control.plant.models.family import STATE_SIZE
+from piezo_control.plant.models.lugre import LuGreParams
+from piezo_control.plant.models.mechanics import Mechanics
+from piezo_control.plant.presets import PRESETS, PX300_MODE, get_preset, perturbations, perturbed
+from piezo_control.plant.stage import Stage
+from piezo_control.references.waveforms import Waveform
 
 MODELS = ["px300", "px300_bouc_wen", "px300_pi"]
 ALL = [*MODELS, *(f"{name}_creep" for name in MODELS)]
@@ -170,8 +170,8 @@ def test_free_response_loses_energy(name):
 
 
 def effective_voltages(model, volts):
-    """e per period, by a different route than piezo_sim.stage: Bouc-Wen's (BW3) integrated
-    numerically along each jump of u, the plays (PI2) in numpy."""
+    """e per period, by a different route than piezo_control.plant.stage: Bouc-Wen's (BW3)
+    integrated numerically along each jump of u, the plays (PI2) in numpy."""
     out = np.empty(len(volts))
     if isinstance(model, BoucWen):
         h, u0 = 0.0, volts[0]
@@ -283,8 +283,8 @@ def test_batch_of_different_models_equals_scalar_runs():
 
 RUN = """
 import numpy as np, sys
-from piezo_sim.presets import PRESETS
-from piezo_sim.stage import Stage
+from piezo_control.plant.presets import PRESETS
+from piezo_control.plant.stage import Stage
 out = []
 for name in ("px300_bouc_wen_creep", "px300_pi_creep", "px300_creep"):
     stage = Stage(PRESETS[name])

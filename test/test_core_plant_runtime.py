@@ -1,4 +1,4 @@
-"""Core tests of the plant and reference generator runtimes (piezo_control.core.plant_runtime,
+"""Core tests of the plant and reference generator runtimes (piezo_control.plant.runtime,
 reference_runtime) and of the load schedule: every decision those nodes make, without ROS."""
 
 from __future__ import annotations
@@ -8,18 +8,19 @@ import math
 import numpy as np
 import pytest
 
-from piezo_control.core.load_schedule import (
+from piezo_control.analysis.simulation import Scenario, simulate
+from piezo_control.plant.config import PLANT_PARAMS, PlantConfig
+from piezo_control.plant.load_schedule import (
     format_load_schedule,
     load_at,
     parse_load_schedule,
 )
-from piezo_control.core.plant_runtime import PlantRuntime
-from piezo_control.core.reference_runtime import ReferenceRuntime
-from piezo_control.core.safety import OK, WARN
-from piezo_control.core.simulation import Scenario, simulate
-from piezo_control.core.tables import PLANT_PARAMS, PlantConfig, ReferenceConfig
-from piezo_control.core.waveforms import Waveform
-from piezo_sim.presets import PRESETS, PX300, perturbed
+from piezo_control.plant.presets import PRESETS, PX300, perturbed
+from piezo_control.plant.runtime import PlantRuntime
+from piezo_control.references.config import ReferenceConfig
+from piezo_control.references.runtime import ReferenceRuntime
+from piezo_control.references.waveforms import Waveform
+from piezo_control.safety.diagnostics import OK, WARN
 
 DT = 1e-3
 STAMP = 1_000_000  # [ns] a period

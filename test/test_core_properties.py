@@ -9,9 +9,9 @@ import math
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from piezo_control.core.controller import CONTROLLER_PARAMS, Controller
-from piezo_control.core.parameters import Value
-from piezo_control.core.waveforms import ReferencePoint
+from piezo_control.control.controller import CONTROLLER_PARAMS, Controller
+from piezo_control.params.spec import Value
+from piezo_control.references.waveforms import ReferencePoint
 
 # Plausible values exercise the dynamics; any float (NaN, inf, huge, subnormal) the guards.
 ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True)

@@ -10,13 +10,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from piezo_control.core.config_files import config_parameters
-from piezo_control.core.controller import Controller
-from piezo_control.core.simulation import Scenario, simulate
-from piezo_control.core.waveforms import Waveform
+from piezo_control.analysis.simulation import Scenario, simulate
+from piezo_control.control.controller import Controller
 from piezo_control.experiments.beyond import PI_NOTCH, SKIPPED, layer_parameters
-from piezo_sim.presets import PERTURBATIONS, PRESETS, get_preset
-from piezo_sim.stage import Stage
+from piezo_control.params.files import config_parameters
+from piezo_control.plant.presets import PERTURBATIONS, PRESETS, get_preset
+from piezo_control.plant.stage import Stage
+from piezo_control.references.waveforms import Waveform
 
 STAGES = [(base, f"{quantity}{sign}20") for base in PRESETS if base not in SKIPPED
           for quantity in PERTURBATIONS for sign in "+-"]

@@ -1,4 +1,4 @@
-"""Core tests of piezo_control.core.safety and the controller runtime's use of it: watchdogs,
+"""Core tests of piezo_control.safety and the controller runtime's use of it: watchdogs,
 sample checks and drop counts, the safe output and the bumpless resume after an outage, on the
 offline PX300 stage (no ROS)."""
 
@@ -10,24 +10,22 @@ import numpy as np
 import pytest
 from ros_helpers import demo_params
 
-from piezo_control.core.controller_runtime import ControllerRuntime
-from piezo_control.core.safety import (
+from piezo_control.control.runtime import ControllerRuntime
+from piezo_control.plant.presets import PX300
+from piezo_control.plant.stage import Stage
+from piezo_control.safety.command_input import LOST_AFTER, CommandInput
+from piezo_control.safety.diagnostics import OK, WARN
+from piezo_control.safety.displacement import (
     DUPLICATE,
     EMPTY,
-    LOST_AFTER,
     MALFORMED,
     NON_FINITE,
-    OK,
     OUT_OF_ORDER,
-    WARN,
     WRONG_JOINT,
-    CommandInput,
     DisplacementChecks,
-    Watchdog,
     joint_value,
 )
-from piezo_sim.presets import PX300
-from piezo_sim.stage import Stage
+from piezo_control.safety.watchdog import Watchdog
 
 DT = 1e-3
 MS = 1_000_000  # [ns]

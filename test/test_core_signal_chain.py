@@ -12,9 +12,9 @@ import math
 import numpy as np
 import pytest
 
-from piezo_sim.presets import PAPER, PX300
-from piezo_sim.signal_chain import Converter, SignalChain, quantise
-from piezo_sim.stage import Stage
+from piezo_control.plant.presets import PAPER, PX300
+from piezo_control.plant.signal_chain import Converter, SignalChain, quantise
+from piezo_control.plant.stage import Stage
 
 DAC_LSB = 20.0 / 65535.0  # 16 bit over -10..+10 V
 ADC_LSB = 10.0 / 4095.0  # 12 bit over -5..+5 V

@@ -1,4 +1,4 @@
-"""Core tests of the offline closed loop (piezo_control.core.simulation) on the PX300 preset."""
+"""Core tests of the offline closed loop (piezo_control.analysis.simulation) on the PX300 preset."""
 
 from __future__ import annotations
 
@@ -11,10 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from piezo_control.core.load_schedule import load_at
-from piezo_control.core.simulation import Scenario, simulate
-from piezo_control.core.waveforms import Waveform
-from piezo_sim.presets import PAPER, PX300
+from piezo_control.analysis.simulation import Scenario, simulate
+from piezo_control.plant.load_schedule import load_at
+from piezo_control.plant.presets import PAPER, PX300
+from piezo_control.references.waveforms import Waveform
 
 PI_GAINS = dict(mode="pi", kp=12501.0, ki=4.17e6, voltage_min=-7.5, voltage_max=7.5)
 

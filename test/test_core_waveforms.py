@@ -17,7 +17,12 @@ import math
 import numpy as np
 import pytest
 
-from piezo_control.core.waveforms import ReferencePoint, Waveform, smoothstep, smoothstep_integral
+from piezo_control.references.waveforms import (
+    ReferencePoint,
+    Waveform,
+    smoothstep,
+    smoothstep_integral,
+)
 
 EPS = np.finfo(float).eps
 H = 1e-7

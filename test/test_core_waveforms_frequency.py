@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from piezo_control.core.waveforms import Waveform
+from piezo_control.references.waveforms import Waveform
 
 H = 1e-7
 

@@ -1,4 +1,5 @@
-"""piezo_sim and every module of piezo_control.core import and run with no ROS at all.
+"""Every module of the core's rooms (everything but piezo_control.ros and piezo_control.cli)
+imports and runs with no ROS at all.
 
 Each check runs in a fresh interpreter whose import system refuses rclpy, the rcl and rmw
 layers, rosidl, builtin_interfaces and every message, service and interface package, and
@@ -14,6 +15,9 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+# The rooms below ros/ and cli/: none of them may import ROS.
+CORE_ROOMS = ("numerics", "plant", "control", "references", "safety", "params", "analysis",
+              "bags", "experiments")
 
 # Runs in the child: install the refusing finder, import what it is asked to, report as JSON.
 CHILD = r"""
@@ -58,7 +62,8 @@ def modules(package):
 
 request = json.loads(sys.argv[1])
 imported, errors = [], {}
-for name in [*modules("piezo_sim"), *modules("piezo_control.core"), *request["extra"]]:
+core = [name for room in request["rooms"] for name in modules(f"piezo_control.{room}")]
+for name in [*core, *request["extra"]]:
     try:
         importlib.import_module(name)
         imported.append(name)
@@ -67,9 +72,9 @@ for name in [*modules("piezo_sim"), *modules("piezo_control.core"), *request["ex
 
 result = {"imported": imported, "errors": errors, "attempts": attempts}
 if request["simulate"] and not errors:
-    from piezo_control.core.simulation import Scenario, simulate
-    from piezo_control.core.waveforms import Waveform
-    from piezo_sim.presets import PX300
+    from piezo_control.analysis.simulation import Scenario, simulate
+    from piezo_control.references.waveforms import Waveform
+    from piezo_control.plant.presets import PX300
 
     run = simulate(Scenario(PX300, {"mode": "pi", "kp": 12501.0, "ki": 4.167e6},
                             Waveform("sine", 10e-6, 0.0, 1.0), duration=1.0))
@@ -96,19 +101,20 @@ def modules_in(folder: str) -> set[str]:
 def run_child(extra: list[str], simulate: bool) -> dict:
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         p for p in (str(ROOT), os.environ.get("PYTHONPATH", "")) if p))
-    done = subprocess.run([sys.executable, "-c", CHILD, json.dumps({"extra": extra,
-                                                                    "simulate": simulate})],
+    request = json.dumps({"extra": extra, "simulate": simulate, "rooms": CORE_ROOMS})
+    done = subprocess.run([sys.executable, "-c", CHILD, request],
                           capture_output=True, text=True, env=env, cwd=ROOT, timeout=300)
     assert done.returncode == 0, done.stderr
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def test_piezo_sim_and_every_core_module_import_and_simulate_without_ros():
+def test_every_module_of_the_core_rooms_imports_and_simulates_without_ros():
     result = run_child([], simulate=True)
     assert not result["errors"], result["errors"]
     assert not result["attempts"], f"a ROS-free module tried to import {result['attempts']}"
     assert not result["loaded"]
-    assert set(result["imported"]) >= modules_in("piezo_sim") | modules_in("piezo_control/core")
+    assert set(result["imported"]) >= set().union(
+        *(modules_in(f"piezo_control/{room}") for room in CORE_ROOMS))
     assert result["samples"] == 1000
     # a loop that tracks: the error is a small part of the 10 um sine (0 V would leave all of it)
     assert result["rms_reference"] > 6e-6

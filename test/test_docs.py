@@ -3,7 +3,7 @@
 import runpy
 from pathlib import Path
 
-from piezo_control.core import interface
+from piezo_control.params import interface
 
 ROOT = Path(__file__).resolve().parent.parent
 INTERFACE = ROOT / "docs" / "interface.md"

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from piezo_control.core.metrics import (
+from piezo_control.analysis.metrics import (
     integral_abs,
     max_abs,
     recovery_time,

@@ -28,7 +28,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore  # noqa: E
 from piezo_control.bags.reader import load_run  # noqa: E402
 from piezo_control.bags.repair import is_complete  # noqa: E402
 from piezo_control.bags.writer import METADATA_FILE  # noqa: E402
-from piezo_control.core.interface import STREAM_DEPTH  # noqa: E402
+from piezo_control.params.interface import STREAM_DEPTH  # noqa: E402
 from piezo_control.ros.processes import stop  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -7,12 +7,11 @@ import numpy as np
 import pytest
 import yaml
 
+from piezo_control.analysis.identify import Identification
+from piezo_control.analysis.metrics import tracking_metrics
+from piezo_control.analysis.simulation import Scenario, simulate
 from piezo_control.bags.runs import read_run, write_run
 from piezo_control.cli import analyze, identify
-from piezo_control.core.identify import Identification
-from piezo_control.core.metrics import tracking_metrics
-from piezo_control.core.simulation import Scenario, simulate
-from piezo_control.core.waveforms import Waveform
 from piezo_control.experiments.report import write_report
 from piezo_control.experiments.reproduction import (
     Case,
@@ -23,7 +22,8 @@ from piezo_control.experiments.reproduction import (
     scenario,
     summary,
 )
-from piezo_sim.presets import PX300
+from piezo_control.plant.presets import PX300
+from piezo_control.references.waveforms import Waveform
 
 PI = {"mode": "pi", "kp": 12501.0, "ki": 4.167e6, "voltage_min": -7.5, "voltage_max": 7.5}
 

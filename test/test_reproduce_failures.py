@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
+from piezo_control.analysis.simulation import Scenario, simulate
 from piezo_control.bags.runs import write_run
-from piezo_control.core.simulation import Scenario, simulate
 from piezo_control.experiments.report import write_report
 from piezo_control.experiments.reproduction import reproduce, summary
 

@@ -30,7 +30,7 @@ from ros_helpers import (
 
 CONTROLLER = "/controller"
 SETTLE = 1.0  # [s] discarded at the start of a tracking window
-# Offline (piezo_control.core.simulation, same gains) the RMS errors are about 3.6 um (PI) and
+# Offline (piezo_control.analysis.simulation, same gains) the RMS errors are about 3.6 um (PI) and
 # 1.6 um (adaptive); the bounds leave room for the late commands of a loaded machine.
 RMS_BOUND = {"pi": 7.5e-6, "adaptive": 7.5e-6}  # [m]
 

@@ -32,7 +32,7 @@ for file in lib/piezo_control/plant lib/piezo_control/controller \
     status=1
   fi
 done
-for module in piezo_control/ros/nodes/plant.py piezo_control/ros/fastdds_localhost_udp.xml piezo_control/core/laws/adaptive.py piezo_sim/stage.py; do
+for module in piezo_control/ros/nodes/plant.py piezo_control/ros/fastdds_localhost_udp.xml piezo_control/control/laws/adaptive.py piezo_control/plant/stage.py; do
   if compgen -G "$ws/install/piezo_control/lib/python3*/site-packages/$module" >/dev/null; then
     echo "ok       site-packages/$module"
   else

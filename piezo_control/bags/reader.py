@@ -20,7 +20,7 @@ from mcap.records import Channel, Schema
 from piezo_control.bags import cdr
 from piezo_control.bags.layout import fixed_layout
 from piezo_control.bags.repair import intact_records, unfinished_mcap
-from piezo_control.core.interface import (
+from piezo_control.params.interface import (
     DISPLACEMENT,
     JOINT,
     LOOP_TOPICS,

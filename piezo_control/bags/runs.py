@@ -11,10 +11,11 @@ from typing import Any
 
 import numpy as np
 
+from piezo_control.analysis.simulation import Run
 from piezo_control.bags.layout import FieldPath, cdr_layout, time_values
 from piezo_control.bags.reader import load_run
 from piezo_control.bags.writer import BagWriter
-from piezo_control.core.interface import (
+from piezo_control.params.interface import (
     CONTROLLER_STATE,
     DISPLACEMENT,
     JOINT,
@@ -22,7 +23,6 @@ from piezo_control.core.interface import (
     TOPIC_TYPES,
     VOLTAGE_COMMAND,
 )
-from piezo_control.core.simulation import Run
 
 
 def write_run(run: Run, path: str | os.PathLike[str], namespace: str = "/",

@@ -5,7 +5,7 @@ topics. Metrics are taken after the first reference period (``--skip`` seconds o
 each row says its window. Several bags go side by side in one table and one figure.
 
 ``--frequency-response``: for runs whose reference is a sweep, multisine or noise, the
-closed-loop T = Y/R and S = E/R (piezo_control.core.frequency_response, eq. (F1)) as a Bode plot
+closed-loop T = Y/R and S = E/R (piezo_control.analysis.frequency_response, eq. (F1)) as a Bode plot
 (bode.png), with each run's -3 dB bandwidth and peak sensitivity in metrics.md and metrics.json.
 """
 
@@ -16,8 +16,8 @@ import json
 from pathlib import Path
 
 from piezo_control.cli.verb import fail, output_directory, parse
-from piezo_control.core.interface import JOINT
 from piezo_control.dependencies import BAGS, require
+from piezo_control.params.interface import JOINT
 
 DESCRIPTION = "metrics (Markdown, JSON) and paper-style figures of recorded bags"
 
@@ -43,8 +43,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parse(__name__, argv)
     require(*BAGS, "matplotlib", *(["scipy"] if args.frequency_response else []),
             for_="piezo analyze")
+    from piezo_control.analysis.run_report import analyse, figure, markdown_table
     from piezo_control.bags.runs import read_run
-    from piezo_control.core.analysis import analyse, figure, markdown_table
 
     try:  # a missing, empty or unreadable bag: one line naming it
         runs = [read_run(bag, args.namespace, args.joint) for bag in args.bags]
@@ -78,7 +78,7 @@ def frequency_responses(rows: list, args: argparse.Namespace, metrics: dict) -> 
     'frequency_response'), bode.png and the Markdown table returned."""
     import numpy as np
 
-    from piezo_control.core import frequency_response as fr
+    from piezo_control.analysis import frequency_response as fr
 
     loops = []
     for row in rows:

@@ -73,7 +73,7 @@ class StateRecorder:
 
 
 def run_case(client, recorder: StateRecorder, case: DemoCase, periods: int) -> dict[str, float]:
-    from piezo_control.core.metrics import max_abs, rms
+    from piezo_control.analysis.metrics import max_abs, rms
 
     client.set_or_raise(
         "/reference_generator",
@@ -142,7 +142,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(__name__, argv)
-    from piezo_control.core.config_files import config_file
+    from piezo_control.params.files import config_file
     from piezo_control.ros.client import RosClient
     from piezo_control.ros.processes import running
 

@@ -2,13 +2,13 @@
 
     x2' = KE u - [theta0 sgn(x2) + theta1 x1 + theta2 x2 + theta3]                (10)
 
-The fit (piezo_control.core.identify) solves eq. (10) for the displacement x1, with x2 and x2'
+The fit (piezo_control.analysis.identify) solves eq. (10) for the displacement x1, with x2 and x2'
 from a Savitzky-Golay filter over ``--window`` samples; the hysteresis feedforward eq. (H1) and
 the LuGre friction feedforward eq. (H3)-(H4) are fitted to the same record (``feedforward_*``
 parameters in the same file). Each model wants its own excitation: eq. (10) a chirp towards
 the resonance (for theta1 and KE to separate), the feedforwards slow sines of a few
 amplitudes, ``--resonance`` a small sweep through the mode. The ``excitation`` node's program
-(`piezo run excitation`, piezo_control.core.excitation) records all three, a rest of 0 V after
+(`piezo run excitation`, piezo_control.references.excitation) records all three, a rest of 0 V after
 each, and the fits take the record apart at its rests: eq. (10) on the first fast section,
 the feedforwards on the longest slow one, the resonance on the last fast one. A record
 without rests (`piezo reproduce`'s triangle and chirp) is fitted whole. Quality is reported as
@@ -31,9 +31,9 @@ HELD_WARN = 0.005  # of the slow section's steps holding the command before: say
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from piezo_control.core.hysteresis import FeedforwardConfig
-    from piezo_control.core.identify import DEFAULT_WINDOW
-    from piezo_control.core.notch import NotchConfig
+    from piezo_control.analysis.identify import DEFAULT_WINDOW
+    from piezo_control.control.feedforward import FeedforwardConfig
+    from piezo_control.control.notch import NotchConfig
 
     parser.add_argument("bag", type=Path, help="open-loop bag (displacement, voltage_command)")
     parser.add_argument("--output", type=Path, default=Path("identified.yaml"),
@@ -43,7 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--namespace", default="/", help="namespace the topics were under")
     parser.add_argument("--resonance", action="store_true",
                         help="also the stage's first mode (frequency, damping) from a sweep"
-                        " through it (piezo_control.core.frequency_response, eq. (F2)),"
+                        " through it (piezo_control.analysis.frequency_response, eq. (F2)),"
                         " written as the notch eq. (N1) on it")
     parser.add_argument("--notch-quality", type=float, default=NotchConfig().notch_quality,
                         help="notch_quality of the notch written with --resonance (centre over"
@@ -57,8 +57,8 @@ def main(argv: list[str] | None = None) -> int:
     require(*BAGS, "scipy", for_="piezo identify")
     import numpy as np
 
+    from piezo_control.analysis.identify import fit_record, write_parameter_file
     from piezo_control.bags.runs import read_run
-    from piezo_control.core.identify import fit_record, write_parameter_file
 
     try:
         run = read_run(args.bag, args.namespace)
@@ -84,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
               " or on a machine that answers in time", file=sys.stderr)
     mode = None
     if args.resonance:
-        from piezo_control.core.frequency_response import identify_resonance
+        from piezo_control.analysis.frequency_response import identify_resonance
 
         period = float(np.median(np.diff(time)))
         try:
@@ -94,8 +94,8 @@ def main(argv: list[str] | None = None) -> int:
             return fail(f"--resonance: {error}")
     notch = mode.notch_parameters(args.notch_quality) if mode else None
     if notch:
-        from piezo_control.core.controller import CONTROLLER_PARAMS
-        from piezo_control.core.parameters import validated
+        from piezo_control.control.controller import CONTROLLER_PARAMS
+        from piezo_control.params.spec import validated
 
         try:  # the controller's own ranges: a file it would refuse is not written
             validated(CONTROLLER_PARAMS, notch)

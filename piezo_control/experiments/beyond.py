@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from piezo_control.core.config_files import config_parameters
-from piezo_control.core.simulation import Scenario, simulate
-from piezo_control.core.waveforms import Waveform
-from piezo_sim.presets import PERTURBATIONS, PRESETS, get_preset
+from piezo_control.analysis.simulation import Scenario, simulate
+from piezo_control.params.files import config_parameters
+from piezo_control.plant.presets import PERTURBATIONS, PRESETS, get_preset
+from piezo_control.references.waveforms import Waveform
 
 DURATION = 13.0  # [s]: 12 s of learning, the error taken over the last one
 REFERENCES = {

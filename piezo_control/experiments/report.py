@@ -10,7 +10,7 @@ import platform
 import time
 from pathlib import Path
 
-from piezo_control.core.analysis import MICRO, figure, markdown_table
+from piezo_control.analysis.run_report import MICRO, figure, markdown_table
 from piezo_control.experiments.beyond import markdown, table
 from piezo_control.experiments.reproduction import CONFIGURATIONS, Outcome
 

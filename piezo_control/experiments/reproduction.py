@@ -25,16 +25,16 @@ from typing import Any
 
 import numpy as np
 
+from piezo_control.analysis.identify import Identification, fit, write_parameter_file
+from piezo_control.analysis.metrics import recovery_time
+from piezo_control.analysis.run_report import Analysed, analyse
+from piezo_control.analysis.simulation import Run, Scenario, open_loop_run, simulate
 from piezo_control.bags.runs import read_run, write_run
-from piezo_control.core.analysis import Analysed, analyse
-from piezo_control.core.config_files import config_parameters
-from piezo_control.core.excitation import dynamics_command
-from piezo_control.core.identify import Identification, fit, write_parameter_file
-from piezo_control.core.metrics import recovery_time
-from piezo_control.core.simulation import Run, Scenario, open_loop_run, simulate
-from piezo_control.core.tables import CONTROLLER_PARAMS
-from piezo_control.core.waveforms import Waveform
-from piezo_sim.presets import PX300_AMPLIFIER_GAIN, PX300_SENSOR_GAIN, Preset, get_preset
+from piezo_control.control.controller import CONTROLLER_PARAMS
+from piezo_control.params.files import config_parameters
+from piezo_control.plant.presets import PX300_AMPLIFIER_GAIN, PX300_SENSOR_GAIN, Preset, get_preset
+from piezo_control.references.excitation import dynamics_command
+from piezo_control.references.waveforms import Waveform
 
 UM = 1e-6
 LOAD_FORCE = -10.0  # [N], pushes the mover forward: the 0-50 um square stays within the

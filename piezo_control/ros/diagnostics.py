@@ -13,7 +13,7 @@ from collections.abc import Callable
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
-from piezo_control.core.safety import Report
+from piezo_control.safety.diagnostics import Report
 
 TOPIC = "/diagnostics"
 PERIOD = 1.0  # [s]

@@ -24,7 +24,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from piezo_control.core.config_files import check_params_file, params_files
+from piezo_control.params.files import check_params_file, params_files
 from piezo_control.ros.parameter_requests import ParameterRequests, ServingExecutor, between_samples
 from piezo_control.ros.realtime import (
     at_realtime_priority,

@@ -25,7 +25,7 @@ running nodes serves many runs (``piezo_control.ros.session``). The controller a
 reference generator take a /clock that goes back to 0 as a new run.
 
 Without a timeout every sample gets the command computed from it, whatever the load of the
-machine, so a run equals the offline core's (piezo_control.core.simulation) and repeats exactly.
+machine, so a run equals the offline core's (piezo_control.analysis.simulation) and repeats exactly.
 A command that arrives after its timeout is taken as the next sample's (Float64 carries no
 stamp to tell), so a run with timeouts is neither: piezo_control.ros.session treats it as failed.
 """
@@ -42,7 +42,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 
-from piezo_control.core.interface import CLOCK, STREAM_DEPTH
+from piezo_control.params.interface import CLOCK, STREAM_DEPTH
 from piezo_control.ros import intra_process
 from piezo_control.ros.executor import StopFlag
 from piezo_control.ros.parameter_requests import ServingExecutor, between_samples

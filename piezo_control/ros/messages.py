@@ -10,7 +10,7 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
 
 from piezo_control.bags import cdr
-from piezo_control.core.interface import REALTIME_STREAM_DEPTH, STREAM_DEPTH
+from piezo_control.params.interface import REALTIME_STREAM_DEPTH, STREAM_DEPTH
 from piezo_control.ros.realtime import on_deadlines
 
 Parsed = TypeVar("Parsed")

@@ -19,7 +19,7 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from piezo_control.core.parameters import Config, ParamSpec, table
+from piezo_control.params.spec import Config, ParamSpec, table
 
 _INT64_MAX = 2**63 - 1
 

@@ -11,7 +11,7 @@ import threading
 from collections.abc import Iterator
 from pathlib import Path
 
-from piezo_control.core.simulation import Scenario
+from piezo_control.analysis.simulation import Scenario
 from piezo_control.experiments.reproduction import Failed, Job, run_offline
 from piezo_control.ros.run import run_nodes
 from piezo_control.ros.session import LockstepSession

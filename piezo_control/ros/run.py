@@ -21,9 +21,9 @@ import time
 from pathlib import Path
 from typing import Any
 
+from piezo_control.analysis.simulation import Run, Scenario
 from piezo_control.bags.runs import read_run
-from piezo_control.core.load_schedule import load_at
-from piezo_control.core.simulation import Run, Scenario
+from piezo_control.plant.load_schedule import load_at
 from piezo_control.ros.client import RosClient
 from piezo_control.ros.processes import running, start_node, stop, write_params_file
 from piezo_control.ros.session import (

@@ -27,12 +27,13 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.srv import SetParametersAtomically
 from std_srvs.srv import Trigger
 
+from piezo_control.analysis.simulation import Run, Scenario
 from piezo_control.bags.runs import read_run
-from piezo_control.core import interface
-from piezo_control.core.load_schedule import format_load_schedule, load_at
-from piezo_control.core.parameters import ParamSpec
-from piezo_control.core.simulation import Run, Scenario
-from piezo_control.core.tables import CONTROLLER_PARAMS, PlantConfig
+from piezo_control.control.controller import CONTROLLER_PARAMS
+from piezo_control.params import interface
+from piezo_control.params.spec import ParamSpec
+from piezo_control.plant.config import PlantConfig
+from piezo_control.plant.load_schedule import format_load_schedule, load_at
 from piezo_control.ros.client import RosClient
 from piezo_control.ros.lockstep import LATCHED, EpisodeSummary
 from piezo_control.ros.processes import start_node, stop, write_params_file

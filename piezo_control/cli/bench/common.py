@@ -15,10 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from piezo_control.core.config_files import config_parameters
-from piezo_control.core.simulation import Scenario
-from piezo_control.core.waveforms import Waveform
-from piezo_sim.presets import PX300
+from piezo_control.analysis.simulation import Scenario
+from piezo_control.params.files import config_parameters
+from piezo_control.plant.presets import PX300
+from piezo_control.references.waveforms import Waveform
 
 PERIOD = 1e-3  # [s]
 

@@ -15,8 +15,8 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
+from piezo_control.analysis.simulation import Scenario, simulate
 from piezo_control.cli.bench.common import Case, chosen, demo_scenario, environment, finish, timed
-from piezo_control.core.simulation import Scenario, simulate
 from piezo_control.ros.processes import node_command, write_params_file
 from piezo_control.ros.session import LockstepSession, node_parameters
 

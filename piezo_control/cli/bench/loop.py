@@ -32,7 +32,7 @@ from piezo_control.cli.bench.common import (
     package_realtime,
     priority,
 )
-from piezo_control.core.config_files import config_file
+from piezo_control.params.files import config_file
 from piezo_control.ros.client import RosClient
 from piezo_control.ros.processes import running
 from piezo_control.ros.realtime import CPU_LATENCY_REQUEST

@@ -11,9 +11,9 @@ from dataclasses import replace
 
 import numpy as np
 
+from piezo_control.analysis.simulation import Scenario, simulate, simulate_batch
 from piezo_control.cli.bench.common import PERIOD, demo_scenario, finish, timed
-from piezo_control.core.simulation import Scenario, simulate, simulate_batch
-from piezo_sim.presets import PX300
+from piezo_control.plant.presets import PX300
 
 
 def varied(size: int, duration: float) -> list[Scenario]:
@@ -34,7 +34,7 @@ def pure_python_seconds(duration: float) -> float:
     """CPU seconds of the scalar loop run as the Python source it is compiled from
     (NUMBA_DISABLE_JIT=1, in a process of its own: numba reads it at import)."""
     code = ("import time; from piezo_control.cli.bench.common import demo_scenario;"
-            " from piezo_control.core.simulation import simulate; s = demo_scenario(%r);"
+            " from piezo_control.analysis.simulation import simulate; s = demo_scenario(%r);"
             " t = time.process_time(); simulate(s); print(time.process_time() - t)")
     done = subprocess.run([sys.executable, "-c", code % duration], capture_output=True,
                           text=True, check=True, env={**os.environ, "NUMBA_DISABLE_JIT": "1"})

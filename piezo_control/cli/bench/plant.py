@@ -10,17 +10,17 @@ from collections.abc import Callable
 import numpy as np
 
 from piezo_control.cli.bench.common import PERIOD, finish
-from piezo_sim.jit import compiled
-from piezo_sim.lugre import (
+from piezo_control.numerics.jit import compiled
+from piezo_control.plant.models.lugre import (
     LuGreConstants,
     applied_force,
     frozen_step,
     frozen_terms,
     step_constants,
 )
-from piezo_sim.presets import PRESETS
-from piezo_sim.signal_chain import ChainConstants, actuator_voltage
-from piezo_sim.stage import Stage, State
+from piezo_control.plant.presets import PRESETS
+from piezo_control.plant.signal_chain import ChainConstants, actuator_voltage
+from piezo_control.plant.stage import Stage, State
 
 NAIVE_SUBSTEPS = 10  # sub-steps of plain backward Euler per period (0.08 % error on Fig. 2)
 
@@ -37,7 +37,7 @@ def cpu_per_period(step: Callable[[float], None], periods: int) -> float:
 @compiled
 def naive_period(p: tuple[float, ...], chain: tuple[bool | float, ...], state: State,
                  command: float, load: float) -> State:
-    """Stage.step's period (plain tuples in, as piezo_sim.stage.stage_step's) with plain
+    """Stage.step's period (plain tuples in, as piezo_control.plant.stage.stage_step's) with plain
     backward Euler, NAIVE_SUBSTEPS sub-steps, no extrapolation: the rows compare the
     integrators only."""
     lugre = LuGreConstants(*p)

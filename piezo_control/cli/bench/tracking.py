@@ -21,14 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
+from piezo_control.analysis.frequency_response import closed_loop_response
+from piezo_control.analysis.simulation import Scenario, simulate
 from piezo_control.bags import cdr
 from piezo_control.cli.bench.common import PERIOD, finish
-from piezo_control.core.config_files import config_file, config_parameters
-from piezo_control.core.frequency_response import closed_loop_response
-from piezo_control.core.simulation import Scenario, simulate
-from piezo_control.core.waveforms import Waveform
 from piezo_control.experiments.beyond import PI_NOTCH, REFERENCES, TARGETS, layer_parameters
-from piezo_sim.presets import PX300
+from piezo_control.params.files import config_file, config_parameters
+from piezo_control.plant.presets import PX300
+from piezo_control.references.waveforms import Waveform
 
 WINDOW = 3.0  # [s] of whole periods for each figure (at most --duration, for short runs)
 # [s] from switching the learning off to its figure, and from the change of frequency to its

@@ -31,9 +31,9 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from piezo_control.bags import cdr
-from piezo_control.core.controller import ControllerConfig
-from piezo_control.core.controller_runtime import ControllerRuntime, Output
-from piezo_control.core.interface import (
+from piezo_control.control.controller import ControllerConfig
+from piezo_control.control.runtime import ControllerRuntime, Output
+from piezo_control.params.interface import (
     CONTROLLER_STATE,
     DISPLACEMENT,
     INPUT_DEPTH,
@@ -43,7 +43,7 @@ from piezo_control.core.interface import (
     VOLTAGE_COMMAND,
     VOLTAGE_COMMAND_FORECAST,
 )
-from piezo_control.core.tables import REFERENCE_PARAMS
+from piezo_control.references.config import REFERENCE_PARAMS
 from piezo_control.ros import intra_process
 from piezo_control.ros.diagnostics import DiagnosticsPublisher
 from piezo_control.ros.executor import PiezoNode

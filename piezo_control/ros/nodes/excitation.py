@@ -26,9 +26,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from piezo_control.bags import cdr
-from piezo_control.core.excitation import ExcitationRuntime
-from piezo_control.core.interface import DISPLACEMENT, INPUT_DEPTH, VOLTAGE_COMMAND
-from piezo_control.core.tables import ExcitationConfig
+from piezo_control.params.interface import DISPLACEMENT, INPUT_DEPTH, VOLTAGE_COMMAND
+from piezo_control.references.config import ExcitationConfig
+from piezo_control.references.excitation import ExcitationRuntime
 from piezo_control.ros import intra_process
 from piezo_control.ros.diagnostics import DiagnosticsPublisher
 from piezo_control.ros.executor import IDLE_TIMEOUT, PiezoNode, StopFlag

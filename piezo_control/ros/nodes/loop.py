@@ -27,8 +27,8 @@ from rclpy.parameter import Parameter
 from rclpy.time import Time
 
 from piezo_control.bags import cdr
-from piezo_control.core import interface
-from piezo_control.core.parameters import Config, parameter
+from piezo_control.params import interface
+from piezo_control.params.spec import Config, parameter
 from piezo_control.ros import intra_process
 from piezo_control.ros.executor import DeadlineLoop, PiezoNode
 from piezo_control.ros.executor import main as run_nodes

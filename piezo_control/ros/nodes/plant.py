@@ -29,16 +29,14 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from piezo_control.bags import cdr
-from piezo_control.core.interface import (
+from piezo_control.params.interface import (
     DISPLACEMENT,
     INPUT_DEPTH,
     VOLTAGE_COMMAND,
     VOLTAGE_COMMAND_FORECAST,
 )
-from piezo_control.core.plant_runtime import PlantRuntime
-from piezo_control.core.safety import Report
-from piezo_control.core.tables import ClockMode, LockstepStart, PlantConfig
-from piezo_control.core.timing import TimingProbe
+from piezo_control.plant.config import ClockMode, LockstepStart, PlantConfig
+from piezo_control.plant.runtime import PlantRuntime
 from piezo_control.ros import intra_process
 from piezo_control.ros.diagnostics import DiagnosticsPublisher
 from piezo_control.ros.executor import DeadlineLoop, PiezoNode, StopFlag
@@ -47,6 +45,8 @@ from piezo_control.ros.lockstep import LockstepLoop
 from piezo_control.ros.messages import read_raw, stream_depth
 from piezo_control.ros.parameter_requests import ServingExecutor
 from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters
+from piezo_control.ros.timing_probe import TimingProbe
+from piezo_control.safety.diagnostics import Report
 
 CONTROLLER_POLL = 0.01  # [s] while the plant waits for a controller
 

@@ -37,8 +37,8 @@ from piezo_control.dependencies import BAGS, require
 # Before the bag writer imports mcap: a missing one is one line and exit 2, not a traceback.
 require(*BAGS, for_="the recorder")
 
+from piezo_control.bags.config import RecorderConfig  # noqa: E402
 from piezo_control.bags.writer import BagWriter, format_qos  # noqa: E402
-from piezo_control.core.tables import RecorderConfig  # noqa: E402
 from piezo_control.ros import intra_process  # noqa: E402
 from piezo_control.ros.executor import PiezoNode, StopFlag  # noqa: E402
 from piezo_control.ros.executor import main as run_nodes  # noqa: E402

@@ -20,9 +20,9 @@ from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import JointTrajectory
 
 from piezo_control.bags import cdr
-from piezo_control.core.interface import CLOCK, REFERENCE, STREAM_DEPTH
-from piezo_control.core.reference_runtime import ReferenceRuntime
-from piezo_control.core.tables import ReferenceConfig
+from piezo_control.params.interface import CLOCK, REFERENCE, STREAM_DEPTH
+from piezo_control.references.config import ReferenceConfig
+from piezo_control.references.runtime import ReferenceRuntime
 from piezo_control.ros import intra_process
 from piezo_control.ros.executor import DeadlineLoop, PiezoNode
 from piezo_control.ros.executor import main as run_nodes

@@ -1,0 +1,346 @@
+"""The controller node's decisions, without ROS, as control_toolbox's PidROS wraps its Pid: the
+node converts messages and calls this; this owns the law and everything around it.
+
+One sample's path (:meth:`ControllerRuntime.on_displacement`):
+
+1. under sim time (lockstep) a sample whose reference has not come yet waits for it
+   (``pending``; :meth:`~ControllerRuntime.on_reference` releases it);
+2. the checks (:class:`~piezo_control.safety.DisplacementChecks`): a dropped sample is
+   counted by reason in ``dropped`` and changes nothing else;
+3. the displacement watchdog is fed; while no one subscribes to the commands yet, the output is
+   the safe one and the law waits (it would wind up against a stage it does not drive);
+4. the reference (:class:`ReferenceBuffer`): sim time, the one of the sample's stamp; real
+   time, the two around the sample's instant interpolated to it, or without a later one the
+   latest advanced to it by at most MAX_EXTRAPOLATION; none yet, the stage held where the
+   first sample found it; in real time, for ``start_ramp`` after a start, a resume or that
+   first reference, the law's reference joins it from the stage's position (no step);
+5. after an outage the law resumes bumplessly from the safe output it held;
+6. the law's step: (stamp, command, controller_state values) for the node to publish.
+
+What the law computes, and the output path after it to the clamp into the limits, is the
+compiled step's (:func:`piezo_control.control.controller.controller_step`); this decides which
+samples and references reach it, and what is output when none can. The reference generator's
+parameters (:meth:`ControllerRuntime.on_generator_parameters`) tell the learning the period
+and shape of the reference. Every drop passes through
+``_drop`` and every event for the log through ``log``.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import Counter
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from piezo_control.control.controller import Controller, ControllerConfig, Mode
+from piezo_control.control.reference_buffer import (
+    MAX_EXTRAPOLATION,
+    Point,
+    ReferenceBuffer,
+    joint_reference,
+)
+from piezo_control.references.config import REFERENCE_PARAMS, ReferenceConfig
+from piezo_control.references.waveforms import (
+    ReferencePoint,
+    Waveform,
+    approached,
+    extrapolated,
+)
+from piezo_control.safety.diagnostics import Report, SinceReport, rate_report
+from piezo_control.safety.displacement import (
+    DROP_REASONS,
+    MALFORMED,
+    WRONG_JOINT,
+    DisplacementChecks,
+    DropLog,
+)
+from piezo_control.safety.watchdog import Watchdog, watched_report
+
+Sample = tuple[int, Sequence[str], Sequence[float]]  # stamp [ns], name[], position[]
+Output = tuple[int, float, tuple[float, ...]]  # stamp [ns], command [V], controller_state values
+Log = Callable[[int, str], None]  # (logging level, message)
+
+
+def _ignore(level: int, message: str) -> None:
+    pass
+
+
+class ControllerRuntime:
+    """Everything the controller node decides (see the module docstring).
+
+    ``sim_time``: the node runs on sim time (lockstep). ``clock``: seconds of the clock the
+    displacement watchdog runs on (the node's clock under sim time, where a paused plant stops
+    time; the monotonic clock otherwise). ``listening``: whether voltage_command has a
+    subscriber, asked only until it has. ``log`` receives what the node should log, once per
+    event. The configuration's ``joint`` is the joint whose displacement and reference are
+    taken.
+    """
+
+    def __init__(self, config: ControllerConfig, *, sim_time: bool,
+                 clock: Callable[[], float], listening: Callable[[], bool],
+                 log: Log = _ignore) -> None:
+        self.law = Controller(config)
+        self.sim_time = sim_time
+        self.clock = clock
+        self.listening = listening
+        self.log = log
+        self.joint = config.joint  # read-only
+        self.period = config.period  # [s] read-only
+        # In lockstep the plant's links match first: its commands are heard from the start.
+        self.heard = sim_time
+        self.generator: dict[str, Any] = {}  # the reference generator's parameters known
+        self.waveform: Waveform | None = None  # the generator's, if its parameters are known
+        self._start()
+        self.cannot_act: str | None = None  # why the law outputs 0 V whatever the error
+        self._say_whether_it_acts()
+
+    @classmethod
+    def of(cls, values: Mapping[str, Any] | None = None, **options: Any) -> ControllerRuntime:
+        """A runtime of parameter values over the defaults (as at launch)."""
+        return cls(ControllerConfig.of(values), **options)
+
+    def _start(self) -> None:
+        """Counters, checks, watchdog and references as at start."""
+        config = self.law.config
+        self.checks = DisplacementChecks(self.joint, config.period)
+        self.watchdog = Watchdog(config.displacement_timeout)
+        self.dropped: Counter[str] = Counter(dict.fromkeys(DROP_REASONS, 0))
+        self.dropped_reference = 0
+        self.drop_log = DropLog()
+        self.foreign_reference = False  # said: references name other joints
+        self.since_report = SinceReport()
+        self.samples = 0  # the samples the law ran on
+        self.resuming = False  # the next sample the law runs on resumes from the safe output
+        self.reference: Point | None = None  # the latest
+        self.reference_stamp_ns = 0
+        self.held_target = False  # the reference is the position the first sample found
+        # start_ramp: the position the law's reference leaves from, and the ramp's first stamp
+        self.ramp_origin: float | None = None
+        self.ramp_start_ns: int | None = None
+        self.references = ReferenceBuffer()
+        self.pending: Sample | None = None
+        self.stepped_ns: int | None = None  # the stamp of the last sample the law ran on
+        self.forecast_ns: int | None = None  # the stamp of the last sample a forecast followed
+
+    @property
+    def config(self) -> ControllerConfig:
+        return self.law.config
+
+    @property
+    def safe_output(self) -> float:
+        return self.law.config.safe_output
+
+    @property
+    def holding(self) -> bool:
+        """No displacement yet, or none for longer than the timeout: the output is the safe one."""
+        return self.watchdog.waiting or self.watchdog.expired
+
+    def configure(self, changes: Mapping[str, Any]) -> None:
+        """One parameter set, all or nothing: ValueError says why it is refused."""
+        self.law.configure(changes)
+        self._say_whether_it_acts()
+
+    def _say_whether_it_acts(self) -> None:
+        """Log once when the configuration leaves the law unable to act, and once when it can
+        again."""
+        config = self.law.config
+        reason = config.pi.cannot_act() if config.mode is Mode.PI else None
+        if reason == self.cannot_act:
+            return
+        if reason is not None:
+            self.log(logging.WARNING, f"the controller cannot act: {reason} (set the gains)")
+        else:
+            self.log(logging.INFO, f"the controller acts again: {config.mode.value} law")
+        self.cannot_act = reason
+
+    def on_generator_parameters(self, values: Mapping[str, Any]) -> None:
+        """Parameters of the reference generator (all at start, then each change): the
+        waveform the learning takes its period and shape from (``learning_period`` 0)."""
+        self.generator.update((k, v) for k, v in values.items()
+                              if k in REFERENCE_PARAMS and v is not None)
+        try:
+            waveform: Waveform | None = ReferenceConfig.of(self.generator).wave
+        except ValueError:  # not all known yet, or a combination the generator refuses too
+            waveform = None
+        if waveform != self.waveform:
+            self.waveform = waveform
+            self.law.follow_reference(waveform)
+            if waveform is not None:
+                self.log(logging.INFO, f"reference: {waveform.kind} at {waveform.frequency:g} Hz;"
+                         f" learning memory cleared")
+
+    def reset(self) -> None:
+        """A new run: integrator, estimates, references and counters as at start."""
+        self.law.reset()
+        self._start()
+
+    def on_reference(self, stamp_ns: int, names: Sequence[str],
+                     point: Sequence[Sequence[float]]) -> Output | None:
+        """A reference message's (stamp, joint names, (positions, velocities,
+        accelerations)); under sim time the output of the sample it releases, if one waited."""
+        reference = joint_reference(names, point, self.joint)
+        if reference is None:
+            self.dropped_reference += 1
+            if self.joint not in names and not self.foreign_reference:
+                self.foreign_reference = True
+                self.log(logging.WARNING, f"reference dropped: {self._foreign(names)}")
+            return None
+        self.foreign_reference = False
+        if self.held_target:  # the held position gives way to the first reference: join it
+            self.held_target = False
+            self._ramp_from(self.reference[0])
+        self.reference, self.reference_stamp_ns = reference, stamp_ns
+        self.references.add(stamp_ns, reference)
+        if not self.sim_time:
+            return None
+        if self.pending is None or not self.references.ready(self.pending[0]):
+            return None
+        pending, self.pending = self.pending, None
+        return self._sample(*pending)
+
+    def malformed_reference(self) -> None:
+        """Bytes no trajectory parser reads: counted with the unusable references."""
+        self.dropped_reference += 1
+
+    def on_displacement(self, stamp_ns: int, names: Sequence[str],
+                        positions: Sequence[float]) -> Output | None:
+        """A displacement message's (stamp, names, positions): what to publish, or None."""
+        if self.sim_time and not self.references.ready(stamp_ns):
+            self.pending = (stamp_ns, names, positions)  # its reference is on the way
+            return None
+        return self._sample(stamp_ns, names, positions)
+
+    def malformed_displacement(self) -> None:
+        """Bytes no JointState parser reads: counted, nothing else."""
+        self._drop(MALFORMED)
+
+    def _drop(self, reason: str, detail: str = "") -> None:
+        self.dropped[reason] += 1
+        self.drop_log.dropped(reason, detail)
+
+    def _sample(self, stamp_ns: int, names: Sequence[str],
+                positions: Sequence[float]) -> Output | None:
+        checked = self.checks.accept(names, positions, stamp_ns, self.watchdog.expired)
+        if isinstance(checked, str):
+            self._drop(checked, self._foreign(names) if checked == WRONG_JOINT else "")
+            return None
+        x1, dt = checked
+        if (healthy := self.drop_log.used()) is not None:
+            self.log(logging.INFO, healthy)
+        self.resuming = self.watchdog.feed(self.clock()) or self.resuming
+        if not self.heard and not self._hear():
+            return stamp_ns, self.safe_output, self.law.state_values()
+        if self.reference is None:  # a fixed target: the integrator and estimates cannot drift
+            self.reference, self.reference_stamp_ns = (x1, 0.0, 0.0), stamp_ns
+            self.held_target = True
+        if self.sim_time:
+            reference, ahead = self.references.take(stamp_ns)
+        elif (reference := self.references.at(stamp_ns)) is not None:
+            ahead = 0.0
+        else:
+            reference = self.reference
+            ahead = min(max((stamp_ns - self.reference_stamp_ns) * 1e-9, 0.0), MAX_EXTRAPOLATION)
+        if self.resuming or self.stepped_ns is None:  # a resume, the law's first sample
+            self._ramp_from(x1)
+        if self.ramp_origin is not None:
+            reference, ahead = self._ramped(self.ramp_origin, stamp_ns, reference, ahead)
+        if self.resuming:
+            if ahead != 0.0:
+                reference, ahead = tuple(extrapolated(ReferencePoint(*reference), ahead)), 0.0
+            self.law.resume_from(self.safe_output, reference, x1)
+            self.resuming = False
+        if self.stepped_ns is not None:  # a gap dt does not cover: the learning keeps its phase
+            missed = (stamp_ns - self.stepped_ns) * 1e-9 - dt
+            if missed > 0.5 * self.period:
+                self.law.skip(missed)
+        self.stepped_ns = stamp_ns
+        self.samples += 1
+        command = self.law.step(reference, x1, dt, ahead)
+        return stamp_ns, command, self.law.state_values()
+
+    def forecast(self, stamp_ns: int) -> tuple[list[int], list[float]] | None:
+        """Eq. (P1) after the command the law gave the sample ``stamp_ns``, if one is due
+        (``forecast_period``): each predicted command's time after that sample [ns] and the
+        commands [V]. None in lockstep, with forecast_horizon 0, if the law did not run on that
+        sample or is on its start ramp."""
+        config = self.law.config.forecast
+        count = config.samples(self.period)
+        if (self.sim_time or count == 0 or self.stepped_ns != stamp_ns
+                or self.ramp_origin is not None):
+            return None
+        last = self.forecast_ns
+        if last is not None and 0 <= stamp_ns - last < (config.forecast_period
+                                                        - 0.5 * self.period) * 1e9:
+            return None
+        self.forecast_ns = stamp_ns
+        period_ns = round(self.period * 1e9)
+        references = np.empty((count, 3))
+        if not self.references.ahead(stamp_ns, period_ns, references):
+            references[:] = (self.reference[0], 0.0, 0.0)  # a held target
+        commands = self.law.forecast(references).tolist()
+        return [period_ns * (j + 1) for j in range(count)], commands
+
+    def _ramp_from(self, position: float) -> None:
+        """Start the law's reference at ``position`` [m] at the next sample (start_ramp); real
+        time only: lockstep starts all at sim time 0, as the offline loop it equals."""
+        if self.config.start_ramp > 0.0 and not self.sim_time:
+            self.ramp_origin, self.ramp_start_ns = position, None
+
+    def _ramped(self, origin: float, stamp_ns: int, reference: Point,
+                ahead: float) -> tuple[Point, float]:
+        """The law's (reference, ahead) on the ramp from ``origin``; the reference once over."""
+        if self.ramp_start_ns is None:
+            self.ramp_start_ns = stamp_ns
+        elapsed, duration = (stamp_ns - self.ramp_start_ns) * 1e-9, self.config.start_ramp
+        if elapsed >= duration:
+            self.ramp_origin = None
+            return reference, ahead
+        target = extrapolated(ReferencePoint(*reference), ahead)
+        return tuple(approached(origin, target, elapsed, duration)), 0.0
+
+    def _foreign(self, names: Sequence[str]) -> str:
+        """A message naming other joints, said with both names."""
+        return f"it names {', '.join(names) or 'no joint'}, the controller's joint is {self.joint}"
+
+    def _hear(self) -> bool:
+        """Whether voltage_command has a subscriber now; until it has, each sample is held at
+        the safe output and the first one heard resumes from it, as after an outage."""
+        self.heard = self.listening()
+        if self.heard:
+            self.log(logging.INFO, "voltage_command has a subscriber: the law runs")
+            return True
+        if not self.resuming:  # the first such sample
+            self.log(logging.INFO, "no subscriber of voltage_command yet: holding"
+                     f" {self.safe_output:g} V, the law waits")
+        self.resuming = True
+        return False
+
+    def check_watchdog(self) -> float | None:
+        """The command to publish now, if any: the safe output once when displacement has just
+        stopped; in real time also for as long as none comes (before the first sample too): a
+        plant (re)started into the loop samples only once it hears a command. Under sim time
+        once only, as a stopped clock means nothing is late."""
+        if (news := self.drop_log.news()) is not None:
+            self.log(logging.WARNING, news)
+        stopped = self.watchdog.check(self.clock())
+        if stopped and (message := self.drop_log.stopped(self._status().message)) is not None:
+            self.log(logging.WARNING, message)
+        if stopped or (not self.sim_time and self.holding):
+            return self.safe_output
+        return None
+
+    def report(self) -> Report:
+        """The status, WARN too after a watchdog trip in the last report period (each call
+        starts a new period)."""
+        trips = self.since_report.take(trips=self.watchdog.trips)["trips"]
+        return rate_report(self._status(), [f"{trips} displacement timeouts since the last"
+                                            " report"] if trips else [])
+
+    def _status(self) -> Report:
+        total = sum(self.dropped.values()) + self.dropped_reference
+        values = {"samples": str(self.samples), "dropped_reference": str(self.dropped_reference),
+                  **{f"dropped_{reason}": str(n) for reason, n in self.dropped.items()}}
+        return watched_report(self.watchdog, "displacement", self.safe_output, values,
+                              f"running; {total} messages dropped in all")

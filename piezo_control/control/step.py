@@ -1,0 +1,150 @@
+"""The controller's compiled step: one command from one sample (:func:`controller_step`), the
+commands it predicts for the next samples (:func:`forecast_commands`, eq. (P1) of
+:mod:`.forecast`), and the controller_state values of a state (:func:`state_values`).
+
+A step is the velocity estimate, the learning's shaped reference (L1), the law of the gains'
+``mode`` with the feedforward (H1)/(H3) in its clamp, the output path's notch (N1) and the clamp
+into the limits (:func:`command_step`); then the sample's error goes into the learning's
+memory (L2), which updates at a period's end (L3). A forecast runs the same command steps and
+records nothing.
+"""
+
+from __future__ import annotations
+
+import math
+from enum import StrEnum
+
+import numpy as np
+
+from piezo_control.control.feedforward import feedforward_step
+from piezo_control.control.laws.adaptive import adaptive_command, limited
+from piezo_control.control.laws.pi import pi_command
+from piezo_control.control.layout import ControlGains, ControllerState, finite_state
+from piezo_control.control.learning import (
+    LearningState,
+    learning_ahead,
+    learning_offset,
+    learning_record,
+    learning_start,
+)
+from piezo_control.control.notch import notch_step
+from piezo_control.numerics.bounds import clamp
+from piezo_control.numerics.jit import compiled
+from piezo_control.references.waveforms import ReferencePoint
+
+
+class Mode(StrEnum):
+    """The control law (parameter ``mode``)."""
+
+    PI = "pi"
+    ADAPTIVE = "adaptive"
+
+    @property
+    def index(self) -> int:
+        """Its number in the compiled step (ControlGains.mode)."""
+        return list(Mode).index(self)
+
+
+_ADAPTIVE = Mode.ADAPTIVE.index  # a global: numba compiles it in as a constant
+
+
+@compiled
+def filtered_velocity(velocity: float, previous: float, x1: float, dt: float,
+                      cutoff: float) -> float:
+    """x2 from displacement samples: the backward difference through a first-order low-pass
+    of ``cutoff`` [Hz], one step of dt from ``velocity``."""
+    raw = (x1 - previous) / dt
+    gain = 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
+    return velocity + gain * (raw - velocity)
+
+
+@compiled
+def controller_step(
+    g: ControlGains, s: ControllerState, reference: ReferencePoint, x1: float, dt: float,
+    memory: np.ndarray,
+) -> ControllerState:
+    """One command (the new state's ``command``) from one sample: :func:`command_step` on the
+    learning state of this sample's gains, then the sample's error into the learning's
+    ``memory`` (L2), which updates at a period's end (L3).
+
+    An unusable sample (a non-finite value, dt < 0), or one whose step would leave a non-finite
+    state (an overflow, 0 * inf), holds the last command and changes nothing: one bad value must
+    not poison the filter or the estimates, and a degenerate step must never reach the amplifier.
+    """
+    if not (dt >= 0.0 and math.isfinite(x1) and math.isfinite(dt)
+            and math.isfinite(reference.position) and math.isfinite(reference.velocity)
+            and math.isfinite(reference.acceleration)):
+        return s
+    learning = learning_start(g.learning, s.learning, memory)
+    ok, new = command_step(g, with_learning(s, learning), reference, x1, dt, memory)
+    if not ok:
+        return s
+    return with_learning(new, learning_record(g.learning, learning, memory,
+                                              reference.position - x1, dt,
+                                              not g.voltage_min < new.command < g.voltage_max))
+
+
+@compiled
+def with_learning(s: ControllerState, learning: LearningState) -> ControllerState:
+    return ControllerState(s.started, s.velocity, s.integrator, s.terms, s.estimates, s.command,
+                           s.reference, s.x1, learning, s.plays, s.bristle, s.feedforward,
+                           s.notch)
+
+
+@compiled
+def command_step(
+    g: ControlGains, s: ControllerState, reference: ReferencePoint, x1: float, dt: float,
+    memory: np.ndarray,
+) -> tuple[bool, ControllerState]:
+    """(True, the state after one sample's command), the learning's memory only read; (False,
+    ``s``) if a value of that state would not be finite."""
+    velocity = s.velocity
+    if s.started and dt > 0.0:
+        velocity = filtered_velocity(velocity, s.x1, x1, dt, g.velocity_cutoff)
+    integrator, terms, estimates = s.integrator, s.terms, s.estimates
+    law_reference = ReferencePoint(
+        reference.position + learning_offset(g.learning, s.learning, memory), reference.velocity,
+        reference.acceleration)
+    plays, bristle, feedforward = feedforward_step(g.feedforward, s.plays, s.bristle, reference,
+                                                   velocity * dt if s.started else 0.0, dt)
+    # the law saturates (and stops integrating) where the law's share plus u_ff reach a limit
+    low, high = g.voltage_min - feedforward, g.voltage_max - feedforward
+    if g.mode == _ADAPTIVE:
+        u, terms, estimates = adaptive_command(estimates, law_reference, x1, velocity,
+                                               limited(g.adaptive, low, high), dt)
+    else:
+        u, integrator = pi_command(integrator, law_reference.position - x1, g.pi.kp, g.pi.ki,
+                                   dt, low, high)
+    # the output path: what acts on the law's command before the limits goes here
+    u, notch = notch_step(g.notch, s.notch, u + feedforward)
+    new = ControllerState(True, velocity, integrator, terms, estimates,
+                          clamp(u, g.voltage_min, g.voltage_max), reference, x1, s.learning,
+                          plays, bristle, feedforward, notch)
+    if not (math.isfinite(u) and finite_state(new)):
+        return False, s
+    return True, new
+
+
+@compiled
+def forecast_commands(g: ControlGains, s: ControllerState, memory: np.ndarray,
+                      references: np.ndarray, dt: float, out: np.ndarray) -> None:
+    """Eq. (P1): into ``out[j]`` the command of the sample j + 1 after the one that left ``s``,
+    on ``references[j]`` (xm, xm', xm'') and a displacement on that reference; the memory is
+    only read. A step that would not be finite holds the command before it."""
+    for j in range(references.shape[0]):
+        point = ReferencePoint(references[j, 0], references[j, 1], references[j, 2])
+        ok, new = command_step(g, s, point, point.position, dt, memory)
+        if ok:
+            s = with_learning(new, learning_ahead(g.learning, new.learning, dt))
+        out[j] = s.command
+
+
+@compiled
+def state_values(g: ControlGains, s: ControllerState) -> tuple[float, ...]:
+    """The fields of controller_state, in STATE_FIELDS order."""
+    est, terms, reference = s.estimates, s.terms, s.reference
+    return (reference.position, reference.velocity, reference.acceleration, s.x1, s.velocity,
+            reference.position - s.x1, s.command, s.integrator, terms.z1, terms.z2, est.ke,
+            est.theta0, est.theta1, est.theta2, est.theta3, 1.0 if g.mode == _ADAPTIVE else 0.0)
+
+

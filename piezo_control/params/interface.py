@@ -1,0 +1,58 @@
+"""The interface contract (SPEC section 6): the joint, the topics, their types and depths.
+
+Nodes, bags, sessions and analysis take these names from here; a hardware driver that keeps
+them replaces the simulated plant.
+"""
+
+from __future__ import annotations
+
+JOINT = "stage"  # the default joint name of displacement, reference and controller_state
+
+DISPLACEMENT = "displacement"  # sensor_msgs/JointState: position [m], stamp = sampling instant
+REFERENCE = "reference"  # trajectory_msgs/JointTrajectory: one point, xm, xm', xm''
+VOLTAGE_COMMAND = "voltage_command"  # std_msgs/Float64: the command u [V]
+CONTROLLER_STATE = "controller_state"  # sensor_msgs/JointState: STATE_FIELDS by name
+# trajectory_msgs/JointTrajectory, real time only: stamp = the sample a command answered, a point
+# per later sample: effort = its predicted command [V], time_from_start = its time after the
+# stamp (eq. (P1), control/forecast.py). Not recorded by default.
+VOLTAGE_COMMAND_FORECAST = "voltage_command_forecast"
+CLOCK = "/clock"  # rosgraph_msgs/Clock, published by a lockstep plant
+DIAGNOSTICS = "/diagnostics"  # diagnostic_msgs/DiagnosticArray, one status per node
+
+# The loop's topics (relative names) and their types: what a recorder takes by default.
+TOPIC_TYPES = {
+    DISPLACEMENT: "sensor_msgs/msg/JointState",
+    REFERENCE: "trajectory_msgs/msg/JointTrajectory",
+    VOLTAGE_COMMAND: "std_msgs/msg/Float64",
+    CONTROLLER_STATE: "sensor_msgs/msg/JointState",
+}
+LOOP_TOPICS = tuple(TOPIC_TYPES)
+PER_SAMPLE_TOPICS = (DISPLACEMENT, VOLTAGE_COMMAND, CONTROLLER_STATE)  # one message a sample
+
+# controller_state's name[] (position[i] is the value of name[i]).
+STATE_FIELDS = (
+    "reference",
+    "reference_velocity",
+    "reference_acceleration",
+    "displacement",
+    "velocity",
+    "error",
+    "command",
+    "integrator",
+    "z1",
+    "z2",
+    "ke_hat",
+    "theta0_hat",
+    "theta1_hat",
+    "theta2_hat",
+    "theta3_hat",
+    "adaptive",
+)
+
+# History depth of the 1 kHz publishers: the slack a slow subscriber (a recorder, a plotter)
+# has before reliable delivery overwrites what it has not acknowledged. Lockstep: 1 s of
+# samples. Real time: 100 ms, as Fast DDS walks a writer's whole history on each
+# acknowledgement and a deeper one delays publishing (docs/performance.md).
+STREAM_DEPTH = 1000
+REALTIME_STREAM_DEPTH = 100
+INPUT_DEPTH = 10  # subscriptions of the real-time inputs

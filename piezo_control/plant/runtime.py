@@ -1,0 +1,125 @@
+"""The plant node's decisions, without ROS: the simulated stage, its command input and watchdog,
+and the load schedule. The node converts messages, runs the loop and calls this.
+
+One tick (:meth:`PlantRuntime.tick`) at t_k = k T: from k = 1 the stage first advances over
+[t_k-1, t_k] under the command held (:class:`~piezo_control.safety.CommandInput`: the
+latest finite command, 0 V once none came for ``command_timeout``); then the load steps due at
+t_k apply for [t_k, t_k+1), as the offline loop applies them; the tick gives the sensor reading.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from piezo_control.plant.config import PlantConfig
+from piezo_control.plant.load_schedule import begun
+from piezo_control.plant.stage import Stage
+from piezo_control.safety.command_input import CommandInput, Contents
+from piezo_control.safety.diagnostics import Log, Report
+
+
+class PlantRuntime:
+    """The stage, its input and its load schedule for one plant node (see the module docstring).
+
+    ``config`` is the plant's configuration; live changes (:meth:`configure`) apply the
+    ``load_force`` at once, and ``seed`` and ``load_schedule`` at the next :meth:`restart`.
+    Times ``now`` are seconds of the monotonic clock the command watchdog runs on. ``log``
+    receives what the node should log: the watchdog's trips and the commands' return.
+    """
+
+    def __init__(self, config: PlantConfig, log: Log | None = None) -> None:
+        self.config = config
+        self.log: Log = (lambda level, message: None) if log is None else log
+        self.period = config.period  # [s] rate is read-only
+        self.model = config.model()
+        self.input = CommandInput(config.command_timeout, config.joint, config.period)
+        self.restart()
+
+    @classmethod
+    def of(cls, values: Mapping[str, Any] | None = None, log: Log | None = None) -> PlantRuntime:
+        """A runtime of parameter values over the defaults (as at launch)."""
+        return cls(PlantConfig.of(values), log)
+
+    def sampling(self) -> str:
+        """What the node says as sampling starts."""
+        config = self.config
+        return (f"sampling {config.preset} at {config.rate:g} Hz ({config.clock_mode.value});"
+                f" no voltage_command for {config.command_timeout:g} s and the stage gets 0 V")
+
+    def configure(self, changes: Mapping[str, Any]) -> None:
+        """One parameter set, all or nothing: ValueError says why it is refused."""
+        self.config = self.config.with_changes(changes)
+        if "load_force" in changes:
+            self.stage.load_force = self.config.load_force
+
+    def restart(self) -> None:
+        """The stage at rest at 0 V with a fresh noise sequence, the load schedule from its
+        start, counters cleared: the state a new run starts from."""
+        self.stage = Stage(self.model, seed=self.config.seed)
+        self.stage.load_force = self.config.load_force
+        self.load_steps = self.config.load_steps
+        self.next_load = 0  # index of the first load step not applied yet
+        self.applied = 0.0  # [V] the command the stage held over the latest step
+        self.input.reset()
+
+    @property
+    def fresh(self) -> bool:
+        """A command came since the last tick."""
+        return self.input.fresh
+
+    @property
+    def ready_to_step(self) -> bool:
+        """Nothing to wait for at a deadline: the latest sample's command came, or none has
+        come for longer than the watchdog's timeout (the stage gets 0 V; no controller is
+        answering)."""
+        return self.input.answered or self.input.watchdog.expired
+
+    def on_command(self, value: float, now: float) -> None:
+        expired = self.input.watchdog.expired
+        self.input.receive(value, now)
+        if expired and not self.input.watchdog.expired:
+            self.log(logging.INFO, "voltage_command back: the stage follows it again")
+
+    def malformed_command(self) -> None:
+        """Bytes no Float64 parser reads: dropped, like a NaN."""
+        self.input.malformed()
+
+    def on_forecast(self, stamp_ns: int, contents: Callable[[], Contents]) -> None:
+        """A voltage_command_forecast (eq. (P1)) of the sample stamped ``stamp_ns``; refused
+        (counted) if no sample of that stamp was published yet: kept as the newest, a stamp
+        from the future would shut out every forecast after it."""
+        if stamp_ns > self.input.sample_ns:
+            self.input.forecast.refuse()
+            return
+        self.input.forecast.receive(stamp_ns, contents)
+
+    def malformed_forecast(self) -> None:
+        """Bytes whose header no parser reads: counted with the forecasts refused."""
+        self.input.forecast.refuse()
+
+    def tick(self, k: int, now: float, stamp_ns: int) -> float:
+        """Sample k, stamped ``stamp_ns``: advance the stage to t_k under the held command (from
+        k = 1), apply the load due at t_k; the sensor reading [m]."""
+        if k > 0:
+            trips = self.input.watchdog.trips
+            self.applied = self.input.take(now)
+            reading = self.stage.step_and_measure(self.applied, self.period)
+            if self.input.watchdog.trips > trips:
+                self.log(logging.WARNING, f"no voltage_command for over"
+                         f" {self.input.timeout:g} s: the stage gets 0 V")
+        else:
+            reading = self.stage.measure()
+        # The loads due at t_k act from t_k on: on the next step (the reading does not see
+        # the load force).
+        t = k * self.period
+        while self.next_load < len(self.load_steps) and begun(self.load_steps[self.next_load][0],
+                                                               t):
+            self.stage.load_force = self.load_steps[self.next_load][1]
+            self.next_load += 1
+        self.input.sampled(stamp_ns)
+        return reading
+
+    def report(self) -> Report:
+        return self.input.report()

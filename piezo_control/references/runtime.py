@@ -1,0 +1,120 @@
+"""The reference generator node's decisions, without ROS: the waveform of its configuration
+and which references go out at each tick (real time) or /clock (sim time).
+
+The waveform's time is the sample time t_k = k T (T = 1 / rate) from node start, never
+restarted in real time, less a shift: a live change of a sine's, square's or triangle's
+frequency moves the shift so that the phase at the latest sample stays (xm does not jump; a
+change of amplitude or offset moves it, as asked). A new lockstep episode starts from shift 0,
+as the offline core does.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from piezo_control.references.config import ReferenceConfig
+from piezo_control.references.waveforms import ReferencePoint
+from piezo_control.safety.diagnostics import Log
+
+AHEAD = 1000  # [samples] computed at once under sim time, where /clock asks for a few at a time
+PHASED = ("sine", "square", "triangle")  # waveforms whose phase a change of frequency keeps
+Stamped = tuple[int, float, float, float]  # stamp [ns], xm [m], xm' [m/s], xm'' [m/s^2]
+
+
+class ReferenceRuntime:
+    """``point(k)`` is reference k; ``due(k)`` says which ones go out at sample k (``wake`` at a
+    wake-up of the real-time loop, every publish_period): those up to
+    ``lookahead`` samples ahead of it not sent yet (the controller needs the references around
+    each sample before it), ``on_clock`` the same for a /clock tick (the plant ticks /clock only
+    every few samples). ``log`` receives the waveform at start and at each change."""
+
+    def __init__(self, config: ReferenceConfig, lookahead: int = 0,
+                 log: Log | None = None) -> None:
+        self.config = config
+        self.log: Log = (lambda level, message: None) if log is None else log
+        self.log(logging.INFO, self.describe())
+        self.period = config.period  # [s] rate is read-only
+        self.lookahead = lookahead
+        self.published_k = -1  # the last sample whose reference is out
+        self.clock_k = -1  # the sample of the last /clock
+        self._ahead: list[Stamped] = []  # samples _ahead_k, _ahead_k + 1, ...
+        self._ahead_k = 0
+        self.shift = 0.0  # [s] the waveform's time is k T - shift
+        self.latest_k = 0  # the latest sample evaluated
+        # Load both ways' compiled code now: the first reference must not wait for it.
+        self.point(0)
+        config.wave.samples(0, 1, self.period)
+
+    def configure(self, changes: Mapping[str, Any]) -> None:
+        """One parameter set, all or nothing: ValueError says why it is refused (a combination
+        no waveform takes too, e.g. edge_time against half the period)."""
+        wave = self.config.wave
+        self.config = self.config.with_changes(changes)
+        new = self.config.wave
+        if new != wave:
+            if wave.kind in PHASED and new.kind in PHASED and new.frequency != wave.frequency:
+                t = self.latest_k * self.period
+                phase = (wave.frequency * (t - self.shift)) % 1.0
+                self.shift = t - phase / new.frequency
+            self._ahead = []  # computed with the old waveform
+            self.log(logging.INFO, self.describe())
+
+    def describe(self) -> str:
+        """The waveform and the rate, for the log."""
+        c = self.config
+        return (f"reference: {c.waveform}, amplitude {c.amplitude:g} m, offset {c.offset:g} m,"
+                f" {c.frequency:g} Hz, published at {c.rate:g} Hz")
+
+    def point(self, k: int) -> tuple[ReferencePoint, int]:
+        """(xm, xm', xm'') of sample k, and its instant t_k [ns] (time_from_start)."""
+        t = k * self.period
+        self.latest_k = k
+        return self.config.wave.evaluate(t - self.shift), round(t * 1e9)
+
+    def points(self, ks: range) -> list[Stamped]:
+        """(stamp [ns], xm, xm', xm'') of each sample of ``ks`` (consecutive) on sim time: the
+        numbers ``stamp_ns`` and ``point`` give, computed AHEAD samples at a time, the points in
+        one compiled call."""
+        offset = ks.start - self._ahead_k
+        if offset < 0 or offset + len(ks) > len(self._ahead):
+            self._ahead_k, offset = ks.start, 0
+            stop = ks.start + max(len(ks), AHEAD)
+            # stamp_ns's round(k * period * 1e9): the same products, rounded half to even
+            stamps = np.rint(np.arange(ks.start, stop) * self.period * 1e9).astype(np.int64)
+            self._ahead = [(stamp, *point) for stamp, point in zip(
+                stamps.tolist(), self.config.wave.samples(ks.start, stop, self.period,
+                                                          self.shift))]
+        self.latest_k = ks.stop - 1
+        return self._ahead[offset:offset + len(ks)]
+
+    def stamp_ns(self, k: int) -> int:
+        """Sample k's stamp on sim time."""
+        return round(k * self.period * 1e9)
+
+    def on_clock(self, clock_ns: int) -> range:
+        """The samples whose references a /clock of ``clock_ns`` asks for. A tick again (the
+        plant still waits for sample 0: the first answer may have gone out before the
+        controller's subscription matched) or back (a new episode) answers from it again."""
+        now_k = round(clock_ns * 1e-9 / self.period)
+        if now_k <= self.clock_k:
+            self.published_k = now_k - 1
+            if now_k == 0 and self.shift != 0.0:  # a new episode: the waveform from t = 0
+                self.shift, self._ahead = 0.0, []
+        self.clock_k = now_k
+        return self.due(now_k)
+
+    def wake(self, tick: int) -> tuple[int, range]:
+        """Wake-up ``tick`` of the real-time loop, one every publish_period: the sample at its
+        deadline and the references that go out then."""
+        k = tick * self.config.publish_samples
+        return k, self.due(k)
+
+    def due(self, k: int) -> range:
+        """The samples whose references go out at sample k."""
+        answer = range(max(self.published_k + 1, k), k + self.lookahead + 1)
+        self.published_k = k + self.lookahead
+        return answer
