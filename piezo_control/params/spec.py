@@ -14,7 +14,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any, TypeVar
@@ -88,10 +88,6 @@ class ParamSpec:
             if self.high is not None and value > self.high:
                 raise ValueError(f"{self.name} must be <= {self.high:g} {self.unit}, got {value:g}")
         return value
-
-
-def spec_table(specs: Iterable[ParamSpec]) -> dict[str, ParamSpec]:
-    return {spec.name: spec for spec in specs}
 
 
 def validated(

@@ -96,7 +96,7 @@ class ControllerNode(PiezoNode):
         client = self.create_client(GetParameters, f"{self.generator}/get_parameters")
         names = list(REFERENCE_PARAMS)
 
-        def answered(future) -> None:  # noqa: ANN001 (an rclpy Future)
+        def answered(future) -> None:  # future: an rclpy Future
             if future.result() is not None:
                 values = map(parameter_value_to_python, future.result().values)
                 self.runtime.on_generator_parameters(dict(zip(names, values)))
