@@ -4,7 +4,7 @@ per sample.
 LuGre (eq. (1)-(5)) is integrated by :func:`piezo_control.plant.models.lugre.frozen_step` (backward
 Euler, L-stable) with Richardson extrapolation over each sub-step: ``2 * (two half steps) - (one
 full step)``. That makes it second order at 3 implicit steps per sub-step, so a few sub-steps per
-1 ms period match a stiff reference solver (test/test_core_model.py) where plain backward Euler
+1 ms period match a stiff reference solver (test/test_core_lugre.py) where plain backward Euler
 needs many. The Bouc-Wen and Prandtl-Ishlinskii operators change only on the held voltage's
 jumps, exactly, and their mode and the creep are solved exactly over the period
 (piezo_control.plant.models.mechanics, piezo_control.plant.models.creep).
