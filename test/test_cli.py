@@ -17,7 +17,8 @@ ROOT = Path(__file__).resolve().parent.parent
 # Issue 12: one module per verb, each listed by `piezo --help`.
 ISSUE_VERBS = {"run", "param", "record", "bag", "analyze", "reproduce", "identify", "bench",
                "demo"}
-NOT_VERBS = {"main", "verb", "__main__"}  # the entry point and what the verbs share
+# the entry point and what the verbs share
+NOT_VERBS = {"main", "verb", "__main__", "controller_state"}
 
 # A child that refuses ROS and the packages a pip install may lack, then runs `piezo --help`
 # and prints which of the heavy packages were imported.

@@ -22,7 +22,8 @@ from typing import TYPE_CHECKING
 from piezo_control.cli.verb import parse
 
 if TYPE_CHECKING:
-    import numpy as np
+    from piezo_control.cli.controller_state import ControllerStateLog
+    from piezo_control.ros.client import RosClient
 
 DESCRIPTION = ("the closed loop over DDS: PI, adaptive, + feedforward, + learning on a sine and"
                " a square")
@@ -47,32 +48,8 @@ SETTLE_LEARNING = 12  # periods: the learning converges (issue 13 measures after
 WARMUP = 2.0  # [s] of closed loop before the first case: discovery and first calls slow it
 
 
-class StateRecorder:
-    """Collects (stamp, error, command) from controller_state into arrays."""
-
-    def __init__(self, client, topic: str) -> None:
-        from sensor_msgs.msg import JointState
-
-        self.rows: list[tuple[float, float, float]] = []
-        self._index: dict[str, int] = {}
-        client.node.create_subscription(JointState, topic, self._receive, 1000)
-
-    def _receive(self, msg) -> None:
-        if not self._index:
-            self._index = {name: i for i, name in enumerate(msg.name)}
-        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        self.rows.append(
-            (stamp, msg.position[self._index["error"]], msg.position[self._index["command"]])
-        )
-
-    def take(self) -> np.ndarray:
-        import numpy as np
-
-        rows, self.rows = self.rows, []
-        return np.array(rows).reshape(-1, 3)
-
-
-def run_case(client, recorder: StateRecorder, case: DemoCase, periods: int) -> dict[str, float]:
+def run_case(client: RosClient, log: ControllerStateLog, case: DemoCase,
+             periods: int) -> dict[str, float]:
     from piezo_control.analysis.metrics import max_abs, rms
 
     client.set_or_raise(
@@ -91,9 +68,10 @@ def run_case(client, recorder: StateRecorder, case: DemoCase, periods: int) -> d
     period = 1.0 / case.frequency
     learning = controller["learning"] != "none"
     client.spin_for((SETTLE_LEARNING if learning else 1) * period)  # the switch's transient
-    recorder.take()
+    log.clear()
     client.spin_for(periods * period)
-    stamps, error, command = recorder.take().T
+    record = log.take()
+    stamps, error, command = record["stamp"], record["error"], record["command"]
     span = (stamps[-1] - stamps[0]) if stamps.size > 1 else float("nan")
     return {
         "rms_error": rms(error),
@@ -142,6 +120,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(__name__, argv)
+    from piezo_control.cli.controller_state import ControllerStateLog
     from piezo_control.params.files import config_file
     from piezo_control.ros.client import RosClient
     from piezo_control.ros.processes import running
@@ -157,9 +136,9 @@ def main(argv: list[str] | None = None) -> int:
     with running(nodes, env=env, log_dir=log_dir) as processes:
         client = RosClient("piezo_demo")
         try:
-            recorder = StateRecorder(client, "/controller_state")
+            log = ControllerStateLog(client, ("error", "command"))
             started = time.monotonic()
-            if not client.spin_until(lambda: len(recorder.rows) > 100, 30.0):
+            if not client.spin_until(lambda: len(log.messages) > 100, 30.0):
                 dead = [p.args[4] for p in processes if p.poll() is not None]
                 print(
                     f"no controller_state after 30 s (exited: {dead}); see {log_dir}",
@@ -172,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
             for number, case in enumerate(CASES, 1):
                 print(f"[{number}/{len(CASES)}] {case.controller} {case.waveform} ...",
                       flush=True)
-                results.append((case, run_case(client, recorder, case, args.periods)))
+                results.append((case, run_case(client, log, case, args.periods)))
         finally:
             client.close()
     print()

@@ -18,17 +18,23 @@ import os
 import tempfile
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from piezo_control.analysis.frequency_response import closed_loop_response
+from piezo_control.analysis.metrics import max_abs, rms
 from piezo_control.analysis.simulation import Scenario, simulate
-from piezo_control.bags import cdr
 from piezo_control.cli.bench.common import PERIOD, finish
+from piezo_control.cli.controller_state import ControllerStateLog
 from piezo_control.experiments.beyond import PI_NOTCH, REFERENCES, TARGETS, layer_parameters
 from piezo_control.params.files import config_file, config_parameters
+from piezo_control.params.interface import DIAGNOSTICS
 from piezo_control.plant.presets import PX300
 from piezo_control.references.waveforms import Waveform
+
+if TYPE_CHECKING:
+    from piezo_control.ros.client import RosClient
 
 WINDOW = 3.0  # [s] of whole periods for each figure (at most --duration, for short runs)
 # [s] from switching the learning off to its figure, and from the change of frequency to its
@@ -46,49 +52,37 @@ BANDWIDTH_CASES = ("pi", PI_NOTCH, NO_LEARNING)  # layers of piezo_control.exper
 class StateLog:
     """reference, displacement and error of every controller_state received, with stamps, and
     the plant's stale and forecast steps from its /diagnostics (reported once a second, so
-    counted over the window give or take a second). The messages are kept raw and read at
-    ``take``, so that the subscriber takes little CPU from the loop it measures (on two cores
-    it competes with the three nodes)."""
+    counted over the window give or take a second)."""
 
     FIELDS = ("reference", "displacement", "error")
     COUNTS = {"stale": "stale_steps", "forecast_steps": "forecast_steps"}
 
-    def __init__(self, client) -> None:
+    def __init__(self, client: RosClient) -> None:
         from diagnostic_msgs.msg import DiagnosticArray
-        from sensor_msgs.msg import JointState
 
-        self.rows: list[bytes] = []
+        self.states = ControllerStateLog(client, self.FIELDS)
         self.counts: dict[str, int] = {}
         self.counts_at_clear: dict[str, int] = {}
-        client.node.create_subscription(JointState, "/controller_state",
-                                        lambda data: self.rows.append(data), 1000, raw=True)
-        client.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics,
-                                        10)
+        client.node.create_subscription(DiagnosticArray, DIAGNOSTICS, self._on_diagnostics, 10)
 
-    def _on_diagnostics(self, message) -> None:  # noqa: ANN001 (a DiagnosticArray)
+    def _on_diagnostics(self, message) -> None:  # message: a DiagnosticArray
         for status in message.status:
             if status.name == "/plant":
                 values = {item.key: item.value for item in status.values}
                 self.counts = {key: int(values[key]) for key in self.COUNTS if key in values}
 
     def clear(self) -> None:
-        self.rows = []
+        self.states.clear()
         self.counts_at_clear = dict(self.counts)
 
     def take(self) -> dict[str, np.ndarray]:
         """The samples since the last take or clear: stamp [s] and FIELDS [m]; and the plant's
         steps counted since (COUNTS' names), if it reported."""
-        raw, self.rows = self.rows, []
-        states = [cdr.parse_joint_state(data) for data in raw]
-        index = [states[0][1].index(name) for name in self.FIELDS] if states else []
-        rows = [(stamp_ns * 1e-9, *(positions[i] for i in index))
-                for stamp_ns, _, positions in states]
-        columns = np.array(rows).reshape(-1, 1 + len(self.FIELDS)).T
         counted = {name: np.array(self.counts[key] - self.counts_at_clear[key])
                    for key, name in self.COUNTS.items()
                    if key in self.counts and key in self.counts_at_clear}
         self.counts_at_clear = dict(self.counts)
-        return {**dict(zip(("stamp", *self.FIELDS), columns)), **counted}
+        return {**self.states.take(), **counted}
 
 
 def wave_parameters(wave: Waveform) -> dict[str, object]:
@@ -97,7 +91,7 @@ def wave_parameters(wave: Waveform) -> dict[str, object]:
             "frequency_end": wave.frequency_end or 100.0}
 
 
-def measured(log: StateLog, client, seconds: float) -> dict[str, np.ndarray]:
+def measured(log: StateLog, client: RosClient, seconds: float) -> dict[str, np.ndarray]:
     log.clear()
     client.spin_for(seconds)
     return log.take()
@@ -106,8 +100,7 @@ def measured(log: StateLog, client, seconds: float) -> dict[str, np.ndarray]:
 def figures(record: dict[str, np.ndarray]) -> dict[str, float]:
     error, stamps = record["error"], record["stamp"]
     expected = 1 + round((stamps[-1] - stamps[0]) / PERIOD) if stamps.size else 0
-    return {"rms_nm": float(np.sqrt(np.mean(error**2))) * 1e9,
-            "max_nm": float(np.max(np.abs(error))) * 1e9,
+    return {"rms_nm": rms(error) * 1e9, "max_nm": max_abs(error) * 1e9,
             "received_%": 100.0 * stamps.size / max(expected, 1),
             **{name: int(record[name]) for name in StateLog.COUNTS.values() if name in record}}
 
@@ -121,8 +114,7 @@ def offline_rms(controller: dict, wave: Waveform, duration: float, seconds: floa
     """RMS error [m] over the last ``seconds`` of an offline run from rest (the node's run
     comes from the case before it)."""
     run = simulate(Scenario(PX300, controller, wave, duration))
-    tail = (run.reference - run.displacement)[-round(seconds / PERIOD):]
-    return float(np.sqrt(np.mean(tail**2)))
+    return rms((run.reference - run.displacement)[-round(seconds / PERIOD):])
 
 
 COMPOSITIONS = {  # how the three nodes run (`--nodes`): the executables started
@@ -168,7 +160,7 @@ def measure(nodes: str, executables: tuple[str, ...], learning: float,
         client = RosClient("piezo_bench_tracking")
         try:
             log = StateLog(client)
-            if not client.spin_until(lambda: len(log.rows) > 100, 30.0):
+            if not client.spin_until(lambda: len(log.states.messages) > 100, 30.0):
                 print(f"no controller_state after 30 s; see {log_dir}")
                 return None
             client.spin_for(2.0)
@@ -191,7 +183,7 @@ def measure(nodes: str, executables: tuple[str, ...], learning: float,
     return rows
 
 
-def frequency_change(client, log: StateLog, learning: float) -> dict[str, object]:
+def frequency_change(client: RosClient, log: StateLog, learning: float) -> dict[str, object]:
     """The +/-50 um sine learned at 1 Hz, then 2 Hz: the error FREQUENCY_CHANGE_DELAY after."""
     sine = REFERENCES["sine +/-50 um 1 Hz"]
     print("frequency change 1 -> 2 Hz ...", flush=True)
@@ -207,10 +199,11 @@ def frequency_change(client, log: StateLog, learning: float) -> dict[str, object
     after = measured(log, client, window(learning))
     return {"reference": f"sine +/-50 um, 1 -> 2 Hz, {delay:g} s after", "controller": BEST,
             "target_nm": 1000.0, **figures(after),
-            "max_since_change_nm": 1e9 * float(np.max(np.abs(during["error"])))}
+            "max_since_change_nm": 1e9 * max_abs(during["error"])}
 
 
-def bandwidths(client, log: StateLog, demo: dict, seconds: float) -> list[dict[str, object]]:
+def bandwidths(client: RosClient, log: StateLog, demo: dict,
+               seconds: float) -> list[dict[str, object]]:
     """The closed loop's response to a SWEEP of ``seconds``, learning off, for PI (the demo's
     gains, and three times them behind a notch) and the adaptive law with the feedforward."""
     sweep = Waveform(*SWEEP[:-1], seconds)
