@@ -33,7 +33,13 @@ STALE_CACHE = 30 * 86400.0  # [s] without a new entry: another version's cache i
 
 def cache_dir() -> Path:
     """Where this version of the core keeps its compiled code: one directory per hash of the
-    sources of the rooms that hold compiled code (the compiled code lives only there)."""
+    sources of the rooms that hold compiled code (the compiled code lives only there).
+
+    Returns
+    -------
+    pathlib.Path
+        ``$XDG_CACHE_HOME/piezo_control/numba-<hash>`` (``~/.cache`` without XDG_CACHE_HOME).
+    """
     digest = hashlib.sha256()
     package = Path(__file__).resolve().parent.parent
     sources = [source for room in COMPILED_ROOMS for source in package.glob(f"{room}/**/*.py")]
@@ -46,7 +52,15 @@ def cache_dir() -> Path:
 
 def prune(current: Path, unused_for: float = STALE_CACHE) -> None:
     """Remove the cache directories of other versions of the core that got no new entry for
-    ``unused_for`` seconds (one that is still in use only compiles again, once)."""
+    ``unused_for`` seconds (one that is still in use only compiles again, once).
+
+    Parameters
+    ----------
+    current : pathlib.Path
+        This version's directory (:func:`cache_dir`), kept whatever its age.
+    unused_for : float, optional
+        Age [s] of a directory's last change past which it goes; 30 days by default.
+    """
     for other in current.parent.glob("numba-*"):
         if other != current and time.time() - other.stat().st_mtime > unused_for:
             shutil.rmtree(other, ignore_errors=True)
@@ -62,6 +76,7 @@ if "NUMBA_CACHE_DIR" not in os.environ:
     except OSError:  # no writable home: numba's own places (beside the sources, or none)
         pass
 
+#: The decorator of every equation: numba's nopython compilation, cached on disk.
 compiled = numba.njit(cache=True)
 
 #: The same for a kernel that runs long on arrays: it releases the GIL, so that threads run

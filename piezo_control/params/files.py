@@ -11,7 +11,23 @@ PACKAGE = "piezo_control"
 
 
 def config_file(name: str) -> Path:
-    """A file of config/, from the source tree or from an installed share/piezo_control/."""
+    """A file of config/, from the source tree or from an installed share/piezo_control/.
+
+    Parameters
+    ----------
+    name : str
+        The file's name in config/, e.g. ``"px300_demo.yaml"``.
+
+    Returns
+    -------
+    pathlib.Path
+        The first that exists of the source tree's, ``sys.prefix``'s and the ament index's.
+
+    Raises
+    ------
+    FileNotFoundError
+        None of them has it; the message lists where it looked.
+    """
     candidates = [Path(__file__).resolve().parents[2] / "config" / name,
                   Path(sys.prefix) / "share" / PACKAGE / "config" / name]
     try:
@@ -27,14 +43,38 @@ def config_file(name: str) -> Path:
 
 
 def config_parameters(name: str, node: str) -> dict[str, Any]:
-    """The parameters config file ``name`` gives node ``node`` (its ``/**/NODE`` section)."""
+    """The parameters config file ``name`` gives node ``node`` (its ``/**/NODE`` section).
+
+    Parameters
+    ----------
+    name : str
+        The file's name in config/ (:func:`config_file`).
+    node : str
+        The node's name, e.g. ``"controller"``.
+
+    Returns
+    -------
+    dict of str to value
+        The section's ``ros__parameters``, by parameter name, in the file's units (SI).
+    """
     import yaml
 
     return dict(yaml.safe_load(config_file(name).read_text())[f"/**/{node}"]["ros__parameters"])
 
 
 def params_files(argv: list[str]) -> list[str]:
-    """The files named by ``--params-file`` in the --ros-args sections of ``argv``."""
+    """The files named by ``--params-file`` in the --ros-args sections of ``argv``.
+
+    Parameters
+    ----------
+    argv : list of str
+        A command line, e.g. ``sys.argv``.
+
+    Returns
+    -------
+    list of str
+        The paths, in the order given.
+    """
     files, in_ros_args = [], False
     for k, token in enumerate(argv):
         if token == "--ros-args":
@@ -49,7 +89,18 @@ def params_files(argv: list[str]) -> list[str]:
 def check_params_file(path: str) -> None:
     """Raise ValueError, naming ``path`` and what is wrong, unless it is a file of YAML whose
     every value sits under some node's ``ros__parameters`` (what rcl would refuse, said before
-    rcl refuses it in a traceback). An empty file is accepted, as rcl accepts it."""
+    rcl refuses it in a traceback). An empty file is accepted, as rcl accepts it.
+
+    Parameters
+    ----------
+    path : str
+        The parameters file.
+
+    Raises
+    ------
+    ValueError
+        It cannot be read, is not YAML, or holds a value outside any ``ros__parameters``.
+    """
     import yaml
 
     try:

@@ -1,4 +1,4 @@
-"""The interface contract (SPEC section 6): the joint, the topics, their types and depths.
+"""The interface contract: the joint, the topics, their types and depths.
 
 Nodes, bags, sessions and analysis take these names from here; a hardware driver that keeps
 them replaces the simulated plant.

@@ -28,6 +28,27 @@ _SPEC, _ENUM, _SECTION = "spec", "enum", "section"  # what a field's metadata ho
 
 @dataclass(frozen=True)
 class ParamSpec:
+    """One tunable number (or string, bool, list) of a node: what ``ros2 param describe`` shows
+    and what a set is validated against.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name (a Config field's name; "" until :func:`table` names it).
+    default : float, int, str, bool or list
+        Its default value, whose type is the parameter's (:attr:`kind`); SI units.
+    unit : str
+        Its unit, e.g. ``"m"``, ``"V"``, ``"Hz"``; "" for none.
+    description : str
+        What it does, for ``ros2 param describe`` and docs/interface.md.
+    low, high : float or None, optional
+        The inclusive range of a number, in ``unit``; None: unbounded on that side.
+    choices : tuple of str or None, optional
+        The values a string takes; None: any.
+    read_only : bool, optional
+        Fixed when the node starts: a set while it runs is refused.
+    """
+
     name: str
     default: Value
     unit: str
@@ -39,10 +60,17 @@ class ParamSpec:
 
     @property
     def kind(self) -> type:
+        """The parameter's type: the default's (float, int, str, bool or list)."""
         return type(self.default)
 
     def describe(self) -> str:
-        """Description with unit and range, as shown by ``ros2 param describe``."""
+        """Description with unit and range, as shown by ``ros2 param describe``.
+
+        Returns
+        -------
+        str
+            ``description [unit]; one of ...; range [low, high]``, each part where it applies.
+        """
         text = self.description
         if self.unit:
             text += f" [{self.unit}]"
@@ -55,7 +83,13 @@ class ParamSpec:
         return text
 
     def allowed(self) -> str:
-        """What the parameter takes, for an error message: its type, choices or range, unit."""
+        """What the parameter takes, for an error message: its type, choices or range, unit.
+
+        Returns
+        -------
+        str
+            E.g. ``"a float in [0, 1e+12] V/m"`` or ``"one of pi, adaptive"``.
+        """
         if self.choices:
             return f"one of {', '.join(self.choices)}"
         text = f"a {self.kind.__name__}"
@@ -66,7 +100,24 @@ class ParamSpec:
         return f"{text} {self.unit}".rstrip()
 
     def validate(self, value: Any) -> Value:
-        """The value as stored, or ValueError saying why it is refused."""
+        """The value as stored, or ValueError saying why it is refused.
+
+        Parameters
+        ----------
+        value : object
+            The value asked for; an int is taken for a float and a whole float for an int.
+
+        Returns
+        -------
+        float, int, str, bool or list
+            ``value`` as the parameter's type.
+
+        Raises
+        ------
+        ValueError
+            Another type, a choice not offered, a non-finite number or one out of range; the
+            message names the parameter.
+        """
         kind = self.kind
         if kind is float and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
@@ -93,7 +144,28 @@ class ParamSpec:
 def validated(
     table: Mapping[str, ParamSpec], changes: Mapping[str, Any], allow_read_only: bool = False
 ) -> dict[str, Value]:
-    """Validate a whole set of changes; one bad value refuses them all (atomic set)."""
+    """Validate a whole set of changes; one bad value refuses them all (atomic set).
+
+    Parameters
+    ----------
+    table : mapping of str to ParamSpec
+        The node's parameters (:func:`table`).
+    changes : mapping of str to value
+        The values asked for, by parameter name.
+    allow_read_only : bool, optional
+        Take read-only parameters too (at launch); by default they are refused.
+
+    Returns
+    -------
+    dict of str to value
+        The changes as stored (:meth:`ParamSpec.validate`).
+
+    Raises
+    ------
+    ValueError
+        An unknown parameter, a read-only one not allowed, or a value refused; it names the
+        parameter.
+    """
     clean: dict[str, Value] = {}
     for name, value in changes.items():
         spec = table.get(name)
@@ -106,6 +178,18 @@ def validated(
 
 
 def defaults(table: Mapping[str, ParamSpec]) -> dict[str, Value]:
+    """Every parameter's default.
+
+    Parameters
+    ----------
+    table : mapping of str to ParamSpec
+        The node's parameters (:func:`table`).
+
+    Returns
+    -------
+    dict of str to value
+        The defaults by parameter name.
+    """
     return {name: spec.default for name, spec in table.items()}
 
 
@@ -113,7 +197,20 @@ def parameter(default: Any, unit: str, description: str, low: float | None = Non
               high: float | None = None, *, choices: tuple[str, ...] | None = None,
               read_only: bool = False) -> Any:
     """A field of a Config that is a parameter of the same name. An Enum default makes the field
-    that enum, its members' values the choices; a list default is copied for each Config."""
+    that enum, its members' values the choices; a list default is copied for each Config.
+
+    Parameters
+    ----------
+    default : float, int, str, bool, list or Enum
+        The default value (SI units).
+    unit, description, low, high, choices, read_only
+        As :class:`ParamSpec`'s.
+
+    Returns
+    -------
+    dataclasses.Field
+        The field, its :class:`ParamSpec` in its metadata.
+    """
     metadata: dict[str, Any] = {}
     if isinstance(default, Enum):
         metadata[_ENUM] = type(default)
@@ -127,7 +224,18 @@ def parameter(default: Any, unit: str, description: str, low: float | None = Non
 
 
 def section(config: type[Config]) -> Any:
-    """A field of a Config that is another Config (its parameters join the table in place)."""
+    """A field of a Config that is another Config (its parameters join the table in place).
+
+    Parameters
+    ----------
+    config : type of Config
+        The section's configuration; its defaults are the field's default.
+
+    Returns
+    -------
+    dataclasses.Field
+        The field.
+    """
     return field(default_factory=config, metadata={_SECTION: config})
 
 
@@ -142,17 +250,55 @@ class Config:
     @classmethod
     def of(cls: type[C], values: Mapping[str, Any] | None = None) -> C:
         """The configuration of ``values`` over the defaults, validated; read-only parameters
-        may be given (as at launch)."""
+        may be given (as at launch).
+
+        Parameters
+        ----------
+        values : mapping of str to value, optional
+            Parameter values by name; None or absent ones: the defaults.
+
+        Returns
+        -------
+        Config
+            An instance of the class it is called on.
+
+        Raises
+        ------
+        ValueError
+            A value refused (:func:`validated`) or a combination refused by the class.
+        """
         specs = table(cls)
         return _build(cls, {**defaults(specs), **validated(specs, values or {}, True)})
 
     def with_changes(self: C, changes: Mapping[str, Any]) -> C:
         """This configuration after one set request: validated, read-only parameters refused,
-        the other values kept. ValueError (naming the parameter) refuses the whole set."""
+        the other values kept. ValueError (naming the parameter) refuses the whole set.
+
+        Parameters
+        ----------
+        changes : mapping of str to value
+            The values asked for, by parameter name.
+
+        Returns
+        -------
+        Config
+            A new configuration of the same class (this one if nothing changed).
+
+        Raises
+        ------
+        ValueError
+            A value or a combination refused, or a read-only parameter given.
+        """
         return _replaced(self, validated(table(type(self)), changes))
 
     def values(self) -> dict[str, Value]:
-        """Every parameter by name, as ROS holds it (a choice as its string)."""
+        """Every parameter by name, as ROS holds it (a choice as its string).
+
+        Returns
+        -------
+        dict of str to value
+            Its sections' parameters included, in field order.
+        """
         out: dict[str, Value] = {}
         for item in _parameter_fields(type(self)):
             value = getattr(self, item.name)
@@ -170,7 +316,23 @@ def _parameter_fields(cls: type) -> tuple[dataclasses.Field[Any], ...]:
 
 @functools.cache
 def table(cls: type[Config]) -> dict[str, ParamSpec]:
-    """The ParamSpec table of a Config: its parameters and its sections', in field order."""
+    """The ParamSpec table of a Config: its parameters and its sections', in field order.
+
+    Parameters
+    ----------
+    cls : type of Config
+        The configuration.
+
+    Returns
+    -------
+    dict of str to ParamSpec
+        Each parameter's spec by name.
+
+    Raises
+    ------
+    TypeError
+        Two fields (of the class or its sections) declare the same parameter.
+    """
     specs: dict[str, ParamSpec] = {}
     for item in _parameter_fields(cls):
         part = (table(item.metadata[_SECTION]) if _SECTION in item.metadata
