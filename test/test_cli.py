@@ -1,9 +1,11 @@
 """`piezo`: its help is generated from the verb modules and lists every verb; each verb's help
-works; the help needs neither ROS nor the numeric stack."""
+works; `piezo bench` lists its benchmarks and each has a help of its own options; the help
+needs neither ROS nor the numeric stack."""
 
 from __future__ import annotations
 
 import pkgutil
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -11,17 +13,18 @@ from pathlib import Path
 import pytest
 
 import piezo_control.cli
+from piezo_control.cli import bench
 from piezo_control.cli import main as cli
 
 ROOT = Path(__file__).resolve().parent.parent
-# Issue 12: one module per verb, each listed by `piezo --help`.
-ISSUE_VERBS = {"run", "param", "record", "bag", "analyze", "reproduce", "identify", "bench",
+# The command line's verbs, none of which may go: one module each, listed by `piezo --help`.
+REQUIRED_VERBS = {"run", "param", "record", "bag", "analyze", "reproduce", "identify", "bench",
                "demo"}
 # the entry point and what the verbs share
 NOT_VERBS = {"main", "verb", "__main__", "controller_state"}
 
-# A child that refuses ROS and the packages a pip install may lack, then runs `piezo --help`
-# and prints which of the heavy packages were imported.
+# A child that refuses ROS and the packages a pip install may lack, then runs `piezo ARGS`
+# (a help) and prints which of the heavy packages were imported.
 REFUSING = """
 import sys
 
@@ -37,7 +40,7 @@ class Refuse:
 sys.meta_path.insert(0, Refuse())
 from piezo_control.cli.main import main
 try:
-    main(["--help"])
+    main(sys.argv[1:])
 except SystemExit as done:
     code = done.code
 heavy = sorted({m.split(".")[0] for m in sys.modules} & {"numpy", "numba", "yaml", *REFUSED})
@@ -45,10 +48,10 @@ print("HEAVY", heavy, "CODE", code)
 """
 
 
-def test_every_verb_module_is_registered_and_the_issues_verbs_are_there():
+def test_every_verb_module_is_registered_and_the_required_verbs_are_there():
     modules = {m.name for m in pkgutil.iter_modules(piezo_control.cli.__path__)} - NOT_VERBS
     assert set(cli.VERBS) == modules
-    assert ISSUE_VERBS <= modules
+    assert REQUIRED_VERBS <= modules
     for name in cli.VERBS:
         module = cli.verb_module(name)
         assert callable(module.add_arguments) and callable(module.main)
@@ -56,8 +59,8 @@ def test_every_verb_module_is_registered_and_the_issues_verbs_are_there():
 
 
 def test_help_lists_every_verb_with_its_description_without_ros_or_numpy():
-    done = subprocess.run([sys.executable, "-c", REFUSING], capture_output=True, text=True,
-                          cwd=ROOT, timeout=120)
+    done = subprocess.run([sys.executable, "-c", REFUSING, "--help"], capture_output=True,
+                          text=True, cwd=ROOT, timeout=120)
     assert done.returncode == 0, done.stderr
     out = done.stdout
     for name in cli.VERBS:
@@ -81,6 +84,49 @@ def test_an_unknown_verb_is_refused_with_the_verbs(capsys):
     assert done.value.code == 2
     error = capsys.readouterr().err
     assert "invalid choice: 'frobnicate'" in error and all(name in error for name in cli.VERBS)
+
+
+# Each benchmark's options (--json besides): its help shows these and no other benchmark's.
+BENCHMARK_OPTIONS = {
+    "host": {"--duration"}, "loop": {"--duration", "--case"},
+    "storm": {"--duration", "--case"}, "join": {"--duration", "--case"},
+    "plant": {"--periods"}, "offline": {"--duration", "--batch", "--batch-duration"},
+    "lockstep": {"--duration", "--case"}, "control": {"--duration", "--stage", "--layer"},
+    "tracking": {"--duration", "--nodes"},
+}
+
+
+def test_bench_help_lists_every_benchmark_with_its_description(capsys):
+    with pytest.raises(SystemExit) as done:
+        cli.main(["bench", "--help"])
+    assert done.value.code == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert set(bench.BENCHMARKS) == set(BENCHMARK_OPTIONS)
+    for name, benchmark in bench.BENCHMARKS.items():
+        assert benchmark.description and "\n" not in benchmark.description
+        line = next((line for line in lines if line.split()[:1] == [name]), None)
+        assert line is not None, f"{name} missing from piezo bench --help"
+        assert line.split(None, 1)[1] == benchmark.description
+
+
+@pytest.mark.parametrize("name", BENCHMARK_OPTIONS)
+def test_each_benchmark_help_shows_its_own_options_only(name, capsys):
+    with pytest.raises(SystemExit) as done:
+        cli.main(["bench", name, "--help"])
+    assert done.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f"usage: piezo bench {name} ")
+    shown = set(re.findall(r"--[a-z][a-z-]*", out))
+    assert shown == {"--help", "--json", *BENCHMARK_OPTIONS[name]}
+
+
+@pytest.mark.parametrize("argv", [["bench", "--help"], ["bench", "loop", "--help"]])
+def test_bench_help_needs_neither_ros_nor_numpy(argv):
+    done = subprocess.run([sys.executable, "-c", REFUSING, *argv], capture_output=True,
+                          text=True, cwd=ROOT, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "usage: piezo bench" in done.stdout
+    assert done.stdout.rstrip().endswith("HEAVY [] CODE 0"), done.stdout[-300:]
 
 
 def test_the_console_script_and_python_m_give_the_same_help():

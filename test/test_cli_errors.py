@@ -137,3 +137,9 @@ def test_reproduce_into_a_directory_that_cannot_be_made(tmp_path: Path) -> None:
     out = tmp_path / "file" / "reproduction"
     line = one_error_line(piezo("reproduce", "--offline", "--out", str(out)))
     assert line == f"error: {out}: cannot make this directory: Not a directory"
+
+
+def test_an_unknown_benchmark_is_one_line_naming_the_benchmarks() -> None:
+    line = one_error_line(piezo("bench", "frobnicate", "--duration", "1"))
+    assert line == ("error: piezo bench: no benchmark 'frobnicate'; the benchmarks: host, loop,"
+                    " storm, join, plant, offline, lockstep, control, tracking")
