@@ -194,7 +194,7 @@ def test_stage_matches_radau_on_fig2_scenario():
     assert y0[:3] == (0.0, 0.0, 0.0)
     x_ref = radau_reference(PAPER.model, y0, volts)
     peak = np.max(np.abs(x_ref))
-    assert 0.3 < peak < 0.7  # the free mass slides ~0.5 m (SPEC section 2)
+    assert 0.3 < peak < 0.7  # the free mass slides ~0.5 m: the printed model has no spring
     assert np.max(np.abs(x_stage - x_ref)) <= 1e-3 * peak
 
 

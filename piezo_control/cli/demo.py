@@ -44,7 +44,8 @@ LAYERS = {  # each row's layer of piezo_control.experiments.beyond, set live
 }
 CASES = tuple(DemoCase(layer, *reference) for reference in (
     ("sine", 50e-6, 0.0, 1.0), ("square", 25e-6, 25e-6, 1.0)) for layer in LAYERS)
-SETTLE_LEARNING = 12  # periods: the learning converges (issue 13 measures after 12 s)
+# periods: the learning converges (the tracking table of experiments.beyond measures after 12 s)
+SETTLE_LEARNING = 12
 WARMUP = 2.0  # [s] of closed loop before the first case: discovery and first calls slow it
 
 

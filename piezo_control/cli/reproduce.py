@@ -1,4 +1,4 @@
-"""`piezo reproduce --out DIR`: every experiment of the paper (SPEC section 5), recorded as bags,
+"""`piezo reproduce --out DIR`: every experiment of the paper (Figs. 2, 5, 7-10), recorded as bags,
 analysed, and reported as DIR/report.md and DIR/summary.json.
 
 Steps: (1) record an open-loop excitation of the px300 stage and identify eq. (10) from it

@@ -1,5 +1,9 @@
-"""The paper's experiments (SPEC section 5): cases, the offline pipeline and the report.
+"""The paper's experiments (Figs. 2, 5, 7-10): the cases, the offline pipeline
+(:mod:`.reproduction`), the report (:mod:`.report`) and, beyond the paper, the controller
+layers' tracking table (:mod:`.beyond`).
 
-ROS-free, above core and bags: it records and analyses runs as bags. ros/reproduction.py runs
-the same cases through the nodes; cli/reproduce.py is the verb.
+ROS-free, above the analysis and the bags: it records and analyses runs as bags.
+ros/reproduction.py runs the same cases through the nodes; cli/reproduce.py is the verb.
 """
+
+__all__ = ["beyond", "report", "reproduction"]

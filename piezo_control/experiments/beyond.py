@@ -1,4 +1,4 @@
-"""Beyond the paper: the tracking table of issue 13 (docs/control.md), from the offline core.
+"""Beyond the paper: the tracking table of docs/control.md, from the offline core.
 
 RMS error of each controller layer (PI with the hysteresis feedforward, adaptive with the LuGre
 friction feedforward, each with the learning) on each reference, over the last second of a
@@ -10,8 +10,7 @@ its report.
 
 from __future__ import annotations
 
-import numpy as np
-
+from piezo_control.analysis.metrics import rms, window
 from piezo_control.analysis.simulation import Scenario, simulate
 from piezo_control.params.files import config_parameters
 from piezo_control.plant.presets import PERTURBATIONS, PRESETS, get_preset
@@ -24,7 +23,8 @@ REFERENCES = {
     "square 0-50 um 1 Hz": Waveform("square", 25e-6, 25e-6, 1.0, 0.01),
     "triangle +/-50 um 10 Hz": Waveform("triangle", 50e-6, 0.0, 10.0, 0.01),
 }
-TARGETS = (50e-9, 50e-9, 250e-9, 250e-9)  # [m], issue 13's, in REFERENCES' order
+# [m] the RMS error the best layer is to stay within, in REFERENCES' order
+TARGETS = (50e-9, 50e-9, 250e-9, 250e-9)
 _OFF = {"feedforward": "none", "learning": "none"}
 # PI's layers as tuned for its slower loop: the demo's learning filter, Q and gain are set to
 # the adaptive loop's resonance (config/px300_demo.yaml), which PI's loop does not have, and
@@ -46,15 +46,26 @@ LAYERS = {  # over the demo's controller parameters
 # PI with three times its gains behind a notch at the mode (config/px300_pi_notch.yaml).
 PI_NOTCH = "pi, gains x3 behind a notch"
 # The adaptive law with the gains of the first offline sweep, before the velocity filter was
-# raised for the learning and k2 moved (config/px300_demo.yaml says why): issue 13's "today".
+# raised for the learning and k2 moved (config/px300_demo.yaml says why): the table's baseline.
 SWEEP_GAINS = "adaptive, k2 100, velocity_cutoff 100 Hz"
 _SWEEP = {"k2": 100.0, "velocity_cutoff": 100.0}
 SKIPPED = ("paper",)  # the paper's own stage: other units and gains than the px300 family
 
 
 def stages(names: list[str] | None = None) -> list[tuple[str, str]]:
-    """(preset, perturbation) pairs: the named ones ('px300' or 'px300:mass+20'), or every
-    preset but SKIPPED and px300 with each quantity +/-20 %."""
+    """The stages of the table.
+
+    Parameters
+    ----------
+    names : list of str, optional
+        Stages as 'PRESET' or 'PRESET:PERTURBATION' ('px300', 'px300:mass+20'). Without them:
+        every preset but SKIPPED, and px300 with each quantity of PERTURBATIONS +/-20 %.
+
+    Returns
+    -------
+    list of (str, str)
+        (preset, perturbation) pairs; the perturbation is "" for none.
+    """
     if names:
         return [(name.partition(":")[0], name.partition(":")[2]) for name in names]
     return ([(name, "") for name in PRESETS if name not in SKIPPED]
@@ -62,10 +73,22 @@ def stages(names: list[str] | None = None) -> list[tuple[str, str]]:
 
 
 def layer_parameters(layer: str) -> dict[str, object]:
-    """A layer's controller parameters over the demo's: LAYERS' (PI_NOTCH: px300_pi_notch.yaml;
-    SWEEP_GAINS: the adaptive law alone with the earlier gains), and the demo's own values of
-    what other layers change, so that layers set one after the other on a running controller
-    each give their row."""
+    """A layer's controller parameters over the demo's (config/px300_demo.yaml).
+
+    Besides the layer's own values, the demo's values of what the other layers change: layers
+    set one after the other on a running controller each give their row.
+
+    Parameters
+    ----------
+    layer : str
+        A key of LAYERS, PI_NOTCH (config/px300_pi_notch.yaml's gains and notch) or SWEEP_GAINS
+        (the adaptive law alone with the earlier gains).
+
+    Returns
+    -------
+    dict of str to object
+        Controller parameter names and values, to set over the demo's.
+    """
     demo = config_parameters("px300_demo.yaml", "controller")
     notched = config_parameters("px300_pi_notch.yaml", "controller")
     changed = {name for values in (*LAYERS.values(), _SWEEP, notched) for name in values}
@@ -79,15 +102,49 @@ def layer_parameters(layer: str) -> dict[str, object]:
 
 def rms_error(preset: str, perturbation: str, controller: dict, waveform: Waveform,
               duration: float = DURATION) -> float:
-    """RMS of reference - measured displacement [m] over the last second of the run."""
+    """The tracking error of one offline run from rest.
+
+    Parameters
+    ----------
+    preset, perturbation : str
+        The stage (piezo_control.plant.presets.get_preset); perturbation "" for none.
+    controller : dict
+        The controller's parameters.
+    waveform : Waveform
+        The reference.
+    duration : float
+        Simulated time [s].
+
+    Returns
+    -------
+    float
+        RMS of reference - measured displacement [m] over the run's last second.
+    """
     run = simulate(Scenario(get_preset(preset, perturbation), controller, waveform, duration))
-    tail = run.time >= duration - 1.0 - 1e-9
-    return float(np.sqrt(np.mean((run.reference[tail] - run.displacement[tail]) ** 2)))
+    tail = window(run.time, duration - 1.0 - 1e-9)
+    return rms(run.reference[tail] - run.displacement[tail])
 
 
 def table(stage_names: list[str] | None = None, layers: list[str] | None = None,
           duration: float = DURATION) -> list[dict[str, object]]:
-    """A row per stage and layer: its RMS error [nm] on each reference."""
+    """The tracking table: each layer on each stage, offline, over the demo's configuration.
+
+    Parameters
+    ----------
+    stage_names : list of str, optional
+        The stages, as :func:`stages` takes them (default all).
+    layers : list of str, optional
+        The layers, as :func:`layer_parameters` takes them (default every layer of LAYERS,
+        PI_NOTCH and SWEEP_GAINS).
+    duration : float
+        Simulated time of each run [s]; the error is taken over its last second.
+
+    Returns
+    -------
+    list of dict
+        A row per stage and layer: "stage", "controller" (the layer) and "REFERENCE [nm]", the
+        RMS error on each reference of REFERENCES to 0.1 nm.
+    """
     demo = config_parameters("px300_demo.yaml", "controller")
     rows: list[dict[str, object]] = []
     for preset, perturbation in stages(stage_names):
@@ -103,7 +160,18 @@ def table(stage_names: list[str] | None = None, layers: list[str] | None = None,
 
 
 def markdown(rows: list[dict[str, object]]) -> list[str]:
-    """The rows of one stage as a markdown table, the targets first."""
+    """Rows of :func:`table` as a markdown table, the targets first.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The rows of one stage.
+
+    Returns
+    -------
+    list of str
+        The table's lines.
+    """
     head = ["| controller | " + " | ".join(REFERENCES) + " |", "|---" * 5 + "|",
             "| target | " + " | ".join(f"<= {t * 1e9:.0f}" for t in TARGETS) + " |"]
     return head + [f"| {row['controller']} | "

@@ -42,6 +42,19 @@ def _ratio(pi: float, adaptive: float) -> str:
 
 
 def comparison_table(pairs: list[tuple[Outcome, Outcome]]) -> str:
+    """PI against adaptive, a row per case.
+
+    Parameters
+    ----------
+    pairs : list of (Outcome, Outcome)
+        (PI, adaptive) twins of one configuration, both analysed.
+
+    Returns
+    -------
+    str
+        A markdown table: each twin's RMS and maximum error [um], their ratio, and the adaptive
+        RMS error as a share of the amplitude.
+    """
     lines = ["| case | figs | PI RMS [um] | adaptive RMS [um] | PI / adaptive | PI max [um] "
              "| adaptive max [um] | adaptive RMS / amplitude |", "|" + "---|" * 8]
     for pi, ad in pairs:
@@ -56,7 +69,20 @@ def comparison_table(pairs: list[tuple[Outcome, Outcome]]) -> str:
 
 
 def targets(pairs: list[tuple[Outcome, Outcome]]) -> list[str]:
-    """Issue 3's targets, each with its figure and whether it is met."""
+    """The reproduction's targets (docs/reproduction.md), each with its figure and whether it
+    is met.
+
+    Parameters
+    ----------
+    pairs : list of (Outcome, Outcome)
+        (PI, adaptive) twins of one configuration, both analysed.
+
+    Returns
+    -------
+    list of str
+        A markdown list item per target a twin has: the sine's RMS share, each square's ratio
+        of PI to adaptive, the load step's recovery.
+    """
     lines = []
     for pi, ad in pairs:
         w, a, p = ad.case.waveform, ad.analysed.metrics, pi.analysed.metrics
@@ -81,8 +107,25 @@ def targets(pairs: list[tuple[Outcome, Outcome]]) -> list[str]:
 
 
 def write_report(outcomes: list[Outcome], out: Path, mode: str, started: float) -> Path:
-    """DIR/report.md and its figures; ``started``: time.monotonic() at the command's start, for
-    the run time the report states (figures included)."""
+    """DIR/report.md and its figures (DIR/figures/).
+
+    Parameters
+    ----------
+    outcomes : list of Outcome
+        Every case, in case order (:func:`piezo_control.experiments.reproduction.reproduce`).
+    out : Path
+        DIR, holding identification.json.
+    mode : str
+        How the cases ran ("offline", or the node runner's description), for the report.
+    started : float
+        time.monotonic() at the command's start, for the run time the report states (figures
+        included).
+
+    Returns
+    -------
+    Path
+        The report's path.
+    """
     figures = out / "figures"
     figures.mkdir(exist_ok=True)
     identified = json.loads((out / "identification.json").read_text())
@@ -123,7 +166,7 @@ def write_report(outcomes: list[Outcome], out: Path, mode: str, started: float) 
         lines += ["", "All metrics:", "",
                   markdown_table([o.analysed for o in analysed
                                   if o.case.configuration == configuration])]
-    lines += ["", "## Beyond the paper: the controller's layers (issue 13)", "",
+    lines += ["", "## Beyond the paper: the controller's layers", "",
               "RMS error [nm] on px300 over the last second of 13 s (12 s of learning), the"
               " offline core with config/px300_demo.yaml; docs/control.md has every stage"
               " model (`piezo bench control`).", "", *markdown(table(["px300"]))]

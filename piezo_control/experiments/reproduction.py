@@ -1,4 +1,4 @@
-"""The reproduction of the paper's experiments (SPEC section 5), without ROS: the cases, their
+"""The reproduction of the paper's experiments (Figs. 2, 5, 7-10), without ROS: the cases, their
 scenarios, the controller parameters of each configuration, the run of every case (its
 ``record`` step given: offline here, through the nodes in piezo_control.ros.reproduction), the
 analysis of each bag and the summary (`piezo reproduce` writes it as summary.json).
@@ -91,12 +91,37 @@ class Case:
 
 
 def square(span: float, frequency: float) -> Waveform:
-    """The paper's square 0..span: amplitude and offset span/2."""
+    """The paper's square 0..span.
+
+    Parameters
+    ----------
+    span : float
+        Its high level [m] (the low one is 0).
+    frequency : float
+        [Hz].
+
+    Returns
+    -------
+    Waveform
+        A square of amplitude and offset span / 2.
+    """
     return Waveform("square", span / 2, span / 2, frequency)
 
 
 def cases(configurations: tuple[str, ...] = CONFIGURATIONS) -> list[Case]:
-    """Every case: the open loops once, the closed loops once per configuration."""
+    """Every case: the open loops once, the closed loops once per configuration.
+
+    Parameters
+    ----------
+    configurations : tuple of str
+        Some of CONFIGURATIONS (default all).
+
+    Returns
+    -------
+    list of Case
+        Figs. 2 and 5 open loop, then for each configuration Figs. 7-10's cases, PI and
+        adaptive.
+    """
     out = [Case("2", "open_loop", "-", "paper", Waveform("sine", 5.0, 0.0, 1.0), periods=2),
            Case("5", "open_loop", "-", "px300", Waveform("sine", 7.5, 0.0, 1.0), periods=2)]
     for config in configurations:
@@ -117,7 +142,21 @@ def cases(configurations: tuple[str, ...] = CONFIGURATIONS) -> list[Case]:
 
 
 def controller_parameters(case: Case, identified: Identification) -> dict[str, object]:
-    """The controller parameters of ``case`` under its configuration."""
+    """The controller parameters of a case under its configuration.
+
+    Parameters
+    ----------
+    case : Case
+        A closed-loop case.
+    identified : Identification
+        Eq. (10)'s estimates: the adaptive law's initial ones ("tuned"; "printed": KE only).
+
+    Returns
+    -------
+    dict of str to object
+        config/px300_reproduction.yaml's controller parameters under the configuration's
+        changes (PRINTED, INTERPRETED), with the case's mode.
+    """
     cfg = config_parameters("px300_reproduction.yaml", "controller")
     cfg.update(identified.parameters())
     if case.configuration == "printed":
@@ -129,6 +168,21 @@ def controller_parameters(case: Case, identified: Identification) -> dict[str, o
 
 
 def scenario(case: Case, identified: Identification | None) -> Scenario:
+    """The offline loop of a case.
+
+    Parameters
+    ----------
+    case : Case
+        Any case.
+    identified : Identification or None
+        Eq. (10)'s estimates, for a closed loop (:func:`controller_parameters`); None for an
+        open loop.
+
+    Returns
+    -------
+    Scenario
+        The case's stage, controller (None: open loop), reference, duration and load steps.
+    """
     preset: Preset = get_preset(case.preset)
     controller = None if case.controller == "open_loop" else controller_parameters(case, identified)
     return Scenario(preset, controller, case.waveform, case.duration,
@@ -136,8 +190,19 @@ def scenario(case: Case, identified: Identification | None) -> Scenario:
 
 
 def identification_run(duration: float = 6.0) -> Run:
-    """The identification program's dynamics section (core.excitation) on the px300 stage:
-    eq. (10) is what the paper's controller needs."""
+    """The identification program's dynamics section (references.excitation) on the px300
+    stage, open loop: eq. (10) is what the paper's controller needs.
+
+    Parameters
+    ----------
+    duration : float
+        [s] of the program.
+
+    Returns
+    -------
+    Run
+        The open-loop run, sampled at 1 ms.
+    """
     t = np.arange(round(duration / 1e-3)) * 1e-3
     return open_loop_run(get_preset("px300"), dynamics_command(t, duration=duration))
 
@@ -155,7 +220,21 @@ class Outcome:
 
 
 def load_recovery(case: Case, run: Run) -> dict[str, float]:
-    """Fig. 10: time until the error is back within 2 % of the span after the load step."""
+    """Fig. 10: time until the error is back within 2 % of the span after the load step.
+
+    Parameters
+    ----------
+    case : Case
+        The case run.
+    run : Run
+        Its run.
+
+    Returns
+    -------
+    dict of str to float
+        "load_recovery_time" [s] (NaN: not within the level) and "load_peak_error" [m] over
+        the level the load comes on in; empty without a load step.
+    """
     if not case.load_steps:
         return {}
     start = case.load_steps[-1][0]
@@ -180,19 +259,54 @@ class Failed:
 
 
 def run_offline(case: Case, scene: Scenario, bag: Path) -> None:
-    """The job's scenario simulated in the core and written to its bag."""
+    """A job's scenario simulated in the core and written to its bag.
+
+    Parameters
+    ----------
+    case : Case
+        The job's case (a job is unpacked whole; the scenario holds what is simulated).
+    scene : Scenario
+        What to simulate.
+    bag : Path
+        Where to write the run.
+    """
     write_run(simulate(scene), bag)
 
 
 def record_offline(jobs: list[Job]) -> Iterator[Job]:
-    """Every job in the core, in order; each yielded once its bag is written."""
+    """Every job in the core, in order: the ``record`` step of :func:`reproduce` offline.
+
+    Parameters
+    ----------
+    jobs : list of Job
+        (case, scenario, bag) triples.
+
+    Yields
+    ------
+    Job
+        Each job, once its bag is written.
+    """
     for job in jobs:
         run_offline(*job)
         yield job
 
 
 def analyse_case(case: Case, bag: Path) -> Outcome:
-    """A recorded case's metrics, from its bag (in a worker process, beside the next run)."""
+    """A recorded case's metrics, from its bag (in a worker process, beside the next run).
+
+    Parameters
+    ----------
+    case : Case
+        The case.
+    bag : Path
+        Its bag.
+
+    Returns
+    -------
+    Outcome
+        The case, its bag, its analysis (after the first reference period; closed loops with
+        the +/-7.5 V limits) and Fig. 10's load figures.
+    """
     run = read_run(bag)
     limits = None if case.controller == "open_loop" else (-7.5, 7.5)
     analysed = analyse(case.name, run, 1.0 / case.waveform.frequency, limits)
@@ -202,11 +316,29 @@ def analyse_case(case: Case, bag: Path) -> Outcome:
 def reproduce(out: Path, record: Callable[[list[Job]], Iterator[Job | Failed]],
               configurations: tuple[str, ...], figures: tuple[str, ...] | None = None,
               progress: Callable[[int, int, str], None] | None = None) -> list[Outcome]:
-    """Identify, record every case of ``configurations`` (``figures``: only theirs) with
-    ``record``, analyse each bag as it comes, and return the outcomes in case order; under
-    ``out``: bags/, identified.yaml, identification.json. ``progress(done, total, case name)``
-    after each recorded case. A job ``record`` yields as Failed is an Outcome with its
-    failure: the other cases go on."""
+    """Identify, record every case with ``record``, and analyse each bag as it comes.
+
+    A job ``record`` yields as Failed is an Outcome with its failure: the other cases go on.
+
+    Parameters
+    ----------
+    out : Path
+        Where to write bags/ (emptied first), identified.yaml and identification.json.
+    record : callable
+        Records the jobs it is given, yielding each job once its bag is written, or a Failed
+        (:func:`record_offline`, or the node runner's).
+    configurations : tuple of str
+        Some of CONFIGURATIONS.
+    figures : tuple of str, optional
+        Only these figures' cases (default all).
+    progress : callable, optional
+        ``progress(done, total, case name)`` after each recorded case.
+
+    Returns
+    -------
+    list of Outcome
+        The outcomes, in case order.
+    """
     bags = out / "bags"
     if bags.exists():
         shutil.rmtree(bags)
@@ -236,7 +368,21 @@ def reproduce(out: Path, record: Callable[[list[Job]], Iterator[Job | Failed]],
 
 
 def summary(outcomes: list[Outcome], out: Path) -> list[dict[str, object]]:
-    """summary.json's entries: each case, its bag (relative to ``out``) and its metrics."""
+    """summary.json's entries.
+
+    Parameters
+    ----------
+    outcomes : list of Outcome
+        What :func:`reproduce` returned.
+    out : Path
+        The directory the bags' paths are given relative to.
+
+    Returns
+    -------
+    list of dict
+        Per case: its figure, controller, configuration, preset, reference, load, bag, its
+        metrics, and "failed" with the reason if it could not be recorded.
+    """
     entries = []
     for o in outcomes:
         w = o.case.waveform

@@ -1,6 +1,6 @@
-"""`piezo bench control`: the tracking table of issue 13 (docs/control.md), offline: RMS error
-of each controller layer on each reference, for every stage model of piezo_control.plant.presets and
-the px300's perturbations, one configuration (config/px300_demo.yaml) for all of them
+"""`piezo bench control`: the tracking table of docs/control.md, offline: RMS error of each
+controller layer on each reference, for every stage model of piezo_control.plant.presets and the
+px300's perturbations, one configuration (config/px300_demo.yaml) for all of them
 (piezo_control.experiments.beyond)."""
 
 from __future__ import annotations

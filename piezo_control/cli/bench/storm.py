@@ -1,5 +1,5 @@
-"""`piezo bench storm`: the loop during issue 5's parameter storm, atomic sets of the
-controller's gains at STORM_RATE a second from a process that only sends them."""
+"""`piezo bench storm`: the loop during a parameter storm, atomic sets of the controller's gains
+at STORM_RATE a second from a process that only sends them (docs/safety.md)."""
 
 from __future__ import annotations
 
@@ -21,12 +21,12 @@ from piezo_control.cli.bench.common import Case, chosen, finish, package_realtim
 from piezo_control.cli.bench.loop import measure_loop
 from piezo_control.ros.client import RosClient, to_parameter_value
 
-STORM_RATE = 200.0  # [1/s] atomic parameter sets (issue 5's storm)
+STORM_RATE = 200.0  # [1/s] atomic parameter sets: the storm the loop must ride out
 STORM_FACTORS = (0.5, 0.75, 1.0, 1.25)  # the storm's kp values, times the running kp
 
 
 class ParameterStorm:
-    """Issue 5's parameter storm on a running /controller: atomic sets of (kp, ki = R kp), kp
+    """A parameter storm on a running /controller: atomic sets of (kp, ki = R kp), kp
     cycling through STORM_FACTORS of its value (R: the current ki / kp, so every set is one
     pair of a known ratio and a torn one shows). For `piezo bench storm` and test_ros_faults."""
 

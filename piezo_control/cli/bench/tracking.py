@@ -1,4 +1,5 @@
-"""`piezo bench tracking`: issue 13's tracking table in real time, beside the offline core.
+"""`piezo bench tracking`: the tracking table of docs/control.md in real time, beside the
+offline core.
 
 The three nodes run at normal priority with config/px300_demo.yaml (the best controller:
 adaptive + feedforward + learning), in three processes and then composed in one process
