@@ -23,7 +23,18 @@ from piezo_control.plant.stage import Stage
 
 
 def full_range(preset: Preset) -> tuple[float, float]:
-    """(mid, half) of the actuator's voltage range [V] (the command range without a chain)."""
+    """(mid, half) of the actuator's voltage range [V] (the command range without a chain).
+
+    Parameters
+    ----------
+    preset : Preset
+        The stage.
+
+    Returns
+    -------
+    mid, half : float
+        The range's centre and half width [V].
+    """
     amplifier = preset.chain.amplifier
     if amplifier is None:
         return 0.0, max(abs(preset.command_min), abs(preset.command_max))
@@ -32,7 +43,24 @@ def full_range(preset: Preset) -> tuple[float, float]:
 
 def hysteresis_loop(preset: Preset, frequency: float = 1.0, cycles: int = 2,
                     period: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
-    """(u [V], x [m]) over the last of ``cycles`` full-range sine cycles, chain off."""
+    """(u [V], x [m]) over the last of ``cycles`` full-range sine cycles, chain off.
+
+    Parameters
+    ----------
+    preset : Preset
+        The stage, driven without its signal chain from rest at mid-range.
+    frequency : float, optional
+        Of the sine [Hz]; 1 Hz by default.
+    cycles : int, optional
+        Cycles run; the last is returned.
+    period : float, optional
+        Sample period [s]; 1 ms by default.
+
+    Returns
+    -------
+    u, x : numpy.ndarray
+        The actuator voltage [V] and the displacement [m] at each sample of the last cycle.
+    """
     mid, half = full_range(preset)
     stage = Stage(preset.without_chain())
     stage.reset(mid)
@@ -46,7 +74,20 @@ def hysteresis_loop(preset: Preset, frequency: float = 1.0, cycles: int = 2,
 
 
 def loop_width(preset: Preset, frequency: float = 1.0) -> float:
-    """The loop's widest gap between its branches at equal u over the displacement's span."""
+    """The loop's widest gap between its branches at equal u over the displacement's span.
+
+    Parameters
+    ----------
+    preset : Preset
+        The stage (:func:`hysteresis_loop`).
+    frequency : float, optional
+        Of the sine [Hz]; 1 Hz by default.
+
+    Returns
+    -------
+    float
+        The width as a fraction of the displacement's span (0.113: 11.3 %).
+    """
     u, x = hysteresis_loop(preset, frequency)
     rising = np.gradient(u) > 0.0
     mid, half = full_range(preset)
@@ -60,7 +101,24 @@ def loop_width(preset: Preset, frequency: float = 1.0) -> float:
 
 def first_mode(preset: Preset, step: float = 0.5, period: float = 1e-4,
                duration: float = 0.1) -> tuple[float, float]:
-    """(damped frequency [Hz], damping ratio) of the ring-down after a ``step`` [V] at mid."""
+    """(damped frequency [Hz], damping ratio) of the ring-down after a ``step`` [V] at mid.
+
+    Parameters
+    ----------
+    preset : Preset
+        The stage, without its signal chain, from rest at mid-range.
+    step : float, optional
+        The voltage step [V]; 0.5 V by default.
+    period : float, optional
+        Sample period [s]; 0.1 ms by default.
+    duration : float, optional
+        The ring-down recorded [s].
+
+    Returns
+    -------
+    frequency, damping_ratio : float
+        The damped natural frequency [Hz] and the damping ratio.
+    """
     mid, _ = full_range(preset)
     stage = Stage(preset.without_chain())
     stage.reset(mid)

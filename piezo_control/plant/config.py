@@ -14,17 +14,36 @@ from piezo_control.plant.presets import PRESETS, Preset, get_preset, perturbatio
 
 
 class ClockMode(StrEnum):
+    """How the plant samples: ``clock_mode``."""
+
     REALTIME = "realtime"  # sample on the wall clock
     LOCKSTEP = "lockstep"  # publish /clock, step on each command (piezo_control.ros.lockstep)
 
 
 class LockstepStart(StrEnum):
+    """When a lockstep episode starts: ``lockstep_start``."""
+
     ON_PEERS = "on_peers"  # one episode once the peers are matched
     ON_REQUEST = "on_request"  # one per ~/run_episode call
 
 
 @dataclass(frozen=True)
 class PlantConfig(Config):
+    """The plant node's configuration: one field a parameter (its unit, range and description
+    in :data:`PLANT_PARAMS`, listed in docs/interface.md); built by :meth:`Config.of`.
+
+    Attributes
+    ----------
+    load_steps : list of (float, float)
+        ``load_schedule`` parsed: (time [s], force [N]) steps, time ordered.
+
+    Raises
+    ------
+    ValueError
+        A malformed load schedule or perturbation, or a ``command_grace`` of half the period
+        or more.
+    """
+
     preset: str = parameter("px300", "", "stage model (piezo_control.plant.presets)",
                             choices=tuple(sorted(PRESETS)), read_only=True)
     perturbation: str = parameter(
@@ -96,6 +115,7 @@ class PlantConfig(Config):
 
     @property
     def period(self) -> float:
+        """The sample period 1 / rate [s]."""
         return 1.0 / self.rate
 
     @property
@@ -104,7 +124,13 @@ class PlantConfig(Config):
         return round(self.lockstep_duration * self.rate)
 
     def model(self) -> Preset:
-        """The stage model: the preset, without its signal chain or with sensor noise."""
+        """The stage model: the preset, without its signal chain or with sensor noise.
+
+        Returns
+        -------
+        Preset
+            ``preset`` with ``perturbation``, ``signal_chain`` and ``sensor_noise`` applied.
+        """
         preset = get_preset(self.preset, self.perturbation)
         if not self.signal_chain:
             preset = preset.without_chain()

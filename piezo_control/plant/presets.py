@@ -75,7 +75,28 @@ from piezo_control.plant.signal_chain import Amplifier, Converter, Sensor, Signa
 
 @dataclass(frozen=True)
 class Preset:
-    """A plant configuration: the physics, the signal chain and how finely to integrate it."""
+    """A plant configuration: the physics, the signal chain and how finely to integrate it.
+
+    Parameters
+    ----------
+    name : str
+        The preset's name (a key of PRESETS, with its perturbations).
+    model : LuGreParams, BoucWen or PrandtlIshlinskii
+        The stage model (piezo_control.plant.models.family).
+    chain : SignalChain
+        D/A, amplifier, sensor and A/D.
+    substeps : int
+        Extrapolated sub-steps per 1 ms period (LuGre; 1 for the exact models).
+    command_min, command_max : float
+        The command range the controller may use [V].
+    description : str
+        One line for people.
+
+    Attributes
+    ----------
+    model_constants : numpy.ndarray
+        The model as the compiled entry reads it (family.model_constants).
+    """
 
     name: str
     model: StageModel
@@ -94,7 +115,22 @@ class Preset:
         return replace(self, chain=SignalChain())
 
     def with_sensor_noise(self, noise_std: float) -> Preset:
-        """The same stage with white sensor noise of ``noise_std`` volts."""
+        """The same stage with white sensor noise of ``noise_std`` volts.
+
+        Parameters
+        ----------
+        noise_std : float
+            The noise's standard deviation at the sensor's output [V].
+
+        Returns
+        -------
+        Preset
+
+        Raises
+        ------
+        ValueError
+            The preset has no sensor.
+        """
         if self.chain.sensor is None:
             raise ValueError(f"preset {self.name!r} has no sensor to add noise to")
         return replace(
@@ -186,7 +222,20 @@ PX300_PI = replace(
 
 
 def with_creep(preset: Preset, creep: Creep = PX300_CREEP) -> Preset:
-    """The preset with ``creep``, K_E divided by its settled gain (the static gain kept)."""
+    """The preset with ``creep``, K_E divided by its settled gain (the static gain kept).
+
+    Parameters
+    ----------
+    preset : Preset
+        Any of the family's.
+    creep : Creep, optional
+        PX300's three elements by default.
+
+    Returns
+    -------
+    Preset
+        Named ``<name>_creep``.
+    """
     model, gain = preset.model, 1.0 / creep.settled_gain
     if isinstance(model, LuGreParams):
         model = model.with_changes(creep=creep, force_per_volt=model.force_per_volt * gain)
@@ -202,7 +251,27 @@ MODE_FIELDS = {"mass": "mass", "gain": "force_per_volt", "stiffness": "stiffness
 
 
 def perturbed(preset: Preset, quantity: str, percent: float) -> Preset:
-    """The preset with ``quantity`` (one of PERTURBATIONS) scaled by 1 + percent / 100."""
+    """The preset with ``quantity`` (one of PERTURBATIONS) scaled by 1 + percent / 100.
+
+    Parameters
+    ----------
+    preset : Preset
+        The stage.
+    quantity : str
+        ``mass``, ``gain``, ``hysteresis`` or ``stiffness`` (see the module docstring).
+    percent : float
+        The change [%], > -100.
+
+    Returns
+    -------
+    Preset
+        Named ``<name>+<quantity><percent>``.
+
+    Raises
+    ------
+    ValueError
+        An unknown quantity, or a percent that leaves it <= 0.
+    """
     if quantity not in PERTURBATIONS:
         raise ValueError(f"unknown perturbation {quantity!r}; known: {', '.join(PERTURBATIONS)}")
     factor, model = 1.0 + percent / 100.0, preset.model
@@ -234,7 +303,23 @@ PERTURBATION = re.compile(r"(?P<quantity>[a-z]+)(?P<percent>[+-][0-9]+(\.[0-9]*)
 
 def perturbations(text: str) -> tuple[tuple[str, float], ...]:
     """The (quantity, percent) pairs of a perturbation such as ``'mass+20 gain-20'``; '' none.
-    ValueError says what is wrong with a malformed one."""
+    ValueError says what is wrong with a malformed one.
+
+    Parameters
+    ----------
+    text : str
+        ``<quantity><+|-><percent>`` words, space-separated.
+
+    Returns
+    -------
+    tuple of (str, float)
+        (quantity, percent [%]) of each word, in order.
+
+    Raises
+    ------
+    ValueError
+        A malformed word, an unknown quantity, one quantity twice, or a percent <= -100.
+    """
     pairs: dict[str, float] = {}
     for word in text.split():
         match = PERTURBATION.fullmatch(word)
@@ -254,7 +339,24 @@ def perturbations(text: str) -> tuple[tuple[str, float], ...]:
 
 
 def get_preset(name: str, perturbation: str = "") -> Preset:
-    """The base preset ``name`` of PRESETS with ``perturbation`` applied (see the module)."""
+    """The base preset ``name`` of PRESETS with ``perturbation`` applied (see the module).
+
+    Parameters
+    ----------
+    name : str
+        A key of PRESETS, e.g. ``"px300"``.
+    perturbation : str, optional
+        As :func:`perturbations` reads it; '' (none) by default.
+
+    Returns
+    -------
+    Preset
+
+    Raises
+    ------
+    ValueError
+        An unknown preset or a malformed perturbation.
+    """
     try:
         preset = PRESETS[name]
     except KeyError:

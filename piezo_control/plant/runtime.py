@@ -27,6 +27,13 @@ class PlantRuntime:
     ``load_force`` at once, and ``seed`` and ``load_schedule`` at the next :meth:`restart`.
     Times ``now`` are seconds of the monotonic clock the command watchdog runs on. ``log``
     receives what the node should log: the watchdog's trips and the commands' return.
+
+    Parameters
+    ----------
+    config : PlantConfig
+        The plant's configuration.
+    log : callable (level, message) or None, optional
+        Where the node's log lines go; None: nowhere.
     """
 
     def __init__(self, config: PlantConfig, log: Log | None = None) -> None:
@@ -39,7 +46,24 @@ class PlantRuntime:
 
     @classmethod
     def of(cls, values: Mapping[str, Any] | None = None, log: Log | None = None) -> PlantRuntime:
-        """A runtime of parameter values over the defaults (as at launch)."""
+        """A runtime of parameter values over the defaults (as at launch).
+
+        Parameters
+        ----------
+        values : mapping of str to value, optional
+            Plant parameters by name (SI units).
+        log : callable (level, message) or None, optional
+            As the constructor's.
+
+        Returns
+        -------
+        PlantRuntime
+
+        Raises
+        ------
+        ValueError
+            A value refused (PlantConfig.of).
+        """
         return cls(PlantConfig.of(values), log)
 
     def sampling(self) -> str:
@@ -49,7 +73,18 @@ class PlantRuntime:
                 f" no voltage_command for {config.command_timeout:g} s and the stage gets 0 V")
 
     def configure(self, changes: Mapping[str, Any]) -> None:
-        """One parameter set, all or nothing: ValueError says why it is refused."""
+        """One parameter set, all or nothing: ValueError says why it is refused.
+
+        Parameters
+        ----------
+        changes : mapping of str to value
+            The plant parameters asked for, by name.
+
+        Raises
+        ------
+        ValueError
+            A value refused, or a read-only parameter given.
+        """
         self.config = self.config.with_changes(changes)
         if "load_force" in changes:
             self.stage.load_force = self.config.load_force
@@ -77,6 +112,15 @@ class PlantRuntime:
         return self.input.answered or self.input.watchdog.expired
 
     def on_command(self, value: float, now: float) -> None:
+        """A voltage_command arrived.
+
+        Parameters
+        ----------
+        value : float
+            The command [V]; a non-finite one is dropped (counted).
+        now : float
+            Its arrival on the monotonic clock [s].
+        """
         expired = self.input.watchdog.expired
         self.input.receive(value, now)
         if expired and not self.input.watchdog.expired:
@@ -89,7 +133,15 @@ class PlantRuntime:
     def on_forecast(self, stamp_ns: int, contents: Callable[[], Contents]) -> None:
         """A voltage_command_forecast (eq. (P1)) of the sample stamped ``stamp_ns``; refused
         (counted) if no sample of that stamp was published yet: kept as the newest, a stamp
-        from the future would shut out every forecast after it."""
+        from the future would shut out every forecast after it.
+
+        Parameters
+        ----------
+        stamp_ns : int
+            The stamp of the sample the forecast follows [ns].
+        contents : callable () -> Contents
+            Reads the forecast's joint names, offsets [ns] and commands [V] when one is needed.
+        """
         if stamp_ns > self.input.sample_ns:
             self.input.forecast.refuse()
             return
@@ -101,7 +153,22 @@ class PlantRuntime:
 
     def tick(self, k: int, now: float, stamp_ns: int) -> float:
         """Sample k, stamped ``stamp_ns``: advance the stage to t_k under the held command (from
-        k = 1), apply the load due at t_k; the sensor reading [m]."""
+        k = 1), apply the load due at t_k; the sensor reading [m].
+
+        Parameters
+        ----------
+        k : int
+            The sample's index from the run's start.
+        now : float
+            The monotonic clock [s] (the command watchdog's).
+        stamp_ns : int
+            The sample's stamp [ns].
+
+        Returns
+        -------
+        float
+            The displacement as the sensor reads it at t_k [m], from the sensor's zero.
+        """
         if k > 0:
             trips = self.input.watchdog.trips
             self.applied = self.input.take(now)
@@ -122,4 +189,5 @@ class PlantRuntime:
         return reading
 
     def report(self) -> Report:
+        """The plant's diagnostics: its command input's (CommandInput.report)."""
         return self.input.report()

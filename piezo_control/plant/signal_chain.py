@@ -17,20 +17,65 @@ from piezo_control.numerics.jit import compiled
 
 @compiled
 def quantise(volts: float, low: float, high: float, lsb: float) -> float:
-    """An ideal uniform converter: clamp to [low, high] and round to the nearest code."""
+    """An ideal uniform converter: clamp to [low, high] and round to the nearest code.
+
+    Parameters
+    ----------
+    volts : float
+        The input [V].
+    low, high : float
+        The range [V].
+    lsb : float
+        The quantisation step [V].
+
+    Returns
+    -------
+    float
+        The nearest code's voltage [V].
+    """
     code = math.floor((clamp(volts, low, high) - low) / lsb + 0.5)
     return low + code * lsb
 
 
 @compiled
 def amplify(volts: float, gain: float, offset: float, low: float, high: float) -> float:
-    """A voltage amplifier: gain * volts + offset, clamped to the actuator's [low, high]."""
+    """A voltage amplifier: gain * volts + offset, clamped to the actuator's [low, high].
+
+    Parameters
+    ----------
+    volts : float
+        The input [V].
+    gain : float
+        [V/V].
+    offset : float
+        [V].
+    low, high : float
+        The actuator's range [V].
+
+    Returns
+    -------
+    float
+        The output [V].
+    """
     return clamp(gain * volts + offset, low, high)
 
 
 @dataclass(frozen=True)
 class Converter:
-    """An ideal uniform converter of ``bits`` bits over [low, high] volts (D/A or A/D)."""
+    """An ideal uniform converter of ``bits`` bits over [low, high] volts (D/A or A/D).
+
+    Parameters
+    ----------
+    bits : int
+        Its resolution.
+    low, high : float
+        Its range [V].
+
+    Attributes
+    ----------
+    lsb : float
+        The quantisation step (high - low) / (2^bits - 1) [V].
+    """
 
     bits: int
     low: float  # [V]
@@ -41,13 +86,24 @@ class Converter:
         object.__setattr__(self, "lsb", (self.high - self.low) / (2**self.bits - 1))  # frozen
 
     def convert(self, volts: float) -> float:
-        """Clamp to the range and round to the nearest code."""
+        """Clamp to the range and round to the nearest code (:func:`quantise`): volts [V] in,
+        the code's voltage [V] out."""
         return quantise(volts, self.low, self.high, self.lsb)
 
 
 @dataclass(frozen=True)
 class Amplifier:
-    """Voltage amplifier: out = gain * in + offset, clamped to the actuator's [low, high] volts."""
+    """Voltage amplifier: out = gain * in + offset, clamped to the actuator's [low, high] volts.
+
+    Parameters
+    ----------
+    gain : float
+        [V/V].
+    offset : float
+        [V].
+    low, high : float
+        The actuator's range [V].
+    """
 
     gain: float  # [V/V]
     offset: float  # [V]
@@ -55,12 +111,23 @@ class Amplifier:
     high: float  # [V]
 
     def amplify(self, volts: float) -> float:
+        """The output [V] for ``volts`` [V] in (:func:`amplify`)."""
         return amplify(volts, self.gain, self.offset, self.low, self.high)
 
 
 @dataclass(frozen=True)
 class Sensor:
-    """Displacement sensor: out = gain (x - zero) [V], plus white noise of ``noise_std`` volts."""
+    """Displacement sensor: out = gain (x - zero) [V], plus white noise of ``noise_std`` volts.
+
+    Parameters
+    ----------
+    gain : float
+        [V/m].
+    zero : float
+        The absolute displacement read as 0 [m].
+    noise_std : float, optional
+        The white noise's standard deviation [V]; 0 by default.
+    """
 
     gain: float  # [V/m]
     zero: float  # absolute displacement read as 0 [m]
@@ -69,7 +136,19 @@ class Sensor:
 
 class ChainConstants(NamedTuple):
     """The chain as the compiled functions read it; a part that is off has ``*_on`` False
-    (and its values are not read)."""
+    (and its values are not read).
+
+    Parameters
+    ----------
+    dac_on, amplifier_on, sensor_on, adc_on : bool
+        Whether each part is there.
+    dac_low, dac_high, dac_lsb, adc_low, adc_high, adc_lsb : float
+        The converters' ranges and steps [V] (:class:`Converter`).
+    amplifier_gain, amplifier_offset, amplifier_low, amplifier_high : float
+        :class:`Amplifier`'s: [V/V], [V], [V], [V].
+    sensor_gain, sensor_zero, noise_std : float
+        :class:`Sensor`'s: [V/m], [m], [V].
+    """
 
     dac_on: bool
     dac_low: float  # [V]
@@ -92,7 +171,20 @@ class ChainConstants(NamedTuple):
 
 @compiled
 def actuator_voltage(chain: ChainConstants, command: float) -> float:
-    """Voltage at the piezo [V] for a command [V] (D/A output when the D/A is on)."""
+    """Voltage at the piezo [V] for a command [V] (D/A output when the D/A is on).
+
+    Parameters
+    ----------
+    chain : ChainConstants
+        The chain.
+    command : float
+        The controller's command [V].
+
+    Returns
+    -------
+    float
+        The actuator voltage u [V].
+    """
     volts = command
     if chain.dac_on:
         volts = quantise(volts, chain.dac_low, chain.dac_high, chain.dac_lsb)
@@ -104,7 +196,22 @@ def actuator_voltage(chain: ChainConstants, command: float) -> float:
 
 @compiled
 def sensor_volts(chain: ChainConstants, x: float, noise: float) -> float:
-    """Sensor output [V] at absolute displacement x [m]; ``noise`` is a unit normal draw."""
+    """Sensor output [V] at absolute displacement x [m]; ``noise`` is a unit normal draw.
+
+    Parameters
+    ----------
+    chain : ChainConstants
+        The chain.
+    x : float
+        The absolute displacement [m].
+    noise : float
+        A unit normal draw (scaled by noise_std).
+
+    Returns
+    -------
+    float
+        The sensor's output [V]; x itself [m] without a sensor.
+    """
     if not chain.sensor_on:
         return x
     return chain.sensor_gain * (x - chain.sensor_zero) + chain.noise_std * noise
@@ -112,7 +219,22 @@ def sensor_volts(chain: ChainConstants, x: float, noise: float) -> float:
 
 @compiled
 def measurement(chain: ChainConstants, x: float, noise: float) -> float:
-    """Displacement as the controller reads it [m], from the sensor's zero."""
+    """Displacement as the controller reads it [m], from the sensor's zero.
+
+    Parameters
+    ----------
+    chain : ChainConstants
+        The chain.
+    x : float
+        The absolute displacement [m].
+    noise : float
+        A unit normal draw (scaled by noise_std).
+
+    Returns
+    -------
+    float
+        The A/D's reading in metres [m].
+    """
     volts = sensor_volts(chain, x, noise)
     if chain.adc_on:
         volts = quantise(volts, chain.adc_low, chain.adc_high, chain.adc_lsb)
@@ -121,7 +243,22 @@ def measurement(chain: ChainConstants, x: float, noise: float) -> float:
 
 @dataclass(frozen=True)
 class SignalChain:
-    """D/A -> amplifier -> stage -> sensor -> A/D; the controller reads metres, commands volts."""
+    """D/A -> amplifier -> stage -> sensor -> A/D; the controller reads metres, commands volts.
+
+    Parameters
+    ----------
+    dac, adc : Converter or None, optional
+        The D/A and the A/D; None (the default) switches one off.
+    amplifier : Amplifier or None, optional
+        None (the default): the command is the actuator voltage.
+    sensor : Sensor or None, optional
+        None (the default): the reading is the displacement itself [m].
+
+    Attributes
+    ----------
+    constants : ChainConstants
+        The chain as the compiled functions read it.
+    """
 
     dac: Converter | None = None
     amplifier: Amplifier | None = None
@@ -158,8 +295,10 @@ class SignalChain:
 
     @property
     def sensor_zero(self) -> float:
+        """The absolute displacement read as 0 [m] (0 without a sensor)."""
         return 0.0 if self.sensor is None else self.sensor.zero
 
     @property
     def noisy(self) -> bool:
+        """Whether the sensor adds noise."""
         return self.sensor is not None and self.sensor.noise_std > 0.0

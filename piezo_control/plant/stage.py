@@ -80,7 +80,28 @@ def advance(
     p: LuGreConstants, state: LuGreState, volts: float, load: float, period: float,
     substeps: int,
 ) -> LuGreState:
-    """Advance (x, v, z) over one sample period with the actuator voltage held (zero-order hold)."""
+    """Advance (x, v, z) over one sample period with the actuator voltage held (zero-order hold).
+
+    Parameters
+    ----------
+    p : LuGreConstants
+        The LuGre parameters.
+    state : tuple of 3 float
+        (x [m], v [m/s], z [m]) at the period's start.
+    volts : float
+        The actuator voltage held [V].
+    load : float
+        The external load F_L [N].
+    period : float
+        The sample period [s].
+    substeps : int
+        Extrapolated sub-steps over it (:func:`extrapolated_step`).
+
+    Returns
+    -------
+    x, v, z : float
+        At the period's end: [m], [m/s], [m].
+    """
     dt = period / substeps
     full, half = step_constants(p, dt), step_constants(p, 0.5 * dt)
     force = applied_force(p, volts, load)  # held over the period
@@ -133,6 +154,28 @@ def plant_step(
 
     ``model`` is piezo_control.plant.models.family.model_constants of any kind, ``state`` its state
     tuple.
+
+    Parameters
+    ----------
+    model : numpy.ndarray
+        The model's constants vector (family.model_constants).
+    chain : ChainConstants
+        The signal chain.
+    state : tuple of float
+        The family's state tuple at the period's start (STATE_SIZE floats).
+    command : float
+        The controller's command [V], held over the period.
+    load : float
+        The external load F_L [N].
+    period : float
+        The sample period [s].
+    substeps : int
+        LuGre's extrapolated sub-steps per period (the other kinds are exact).
+
+    Returns
+    -------
+    tuple of float
+        The state at the period's end.
     """
     u = actuator_voltage(chain, command)
     z = state[Z]
@@ -162,7 +205,22 @@ def plant_step(
 @compiled
 def rest_state(model: np.ndarray, chain: ChainConstants, command: float) -> State:
     """The static equilibrium of ``command`` [V] with no load: at rest, the hysteresis relaxed
-    (bristles and h at 0, the plays at u), the creep settled."""
+    (bristles and h at 0, the plays at u), the creep settled.
+
+    Parameters
+    ----------
+    model : numpy.ndarray
+        The model's constants vector (family.model_constants).
+    chain : ChainConstants
+        The signal chain.
+    command : float
+        The command held [V].
+
+    Returns
+    -------
+    tuple of float
+        The family's state tuple.
+    """
     u = actuator_voltage(chain, command)
     plays = (u, u, u, u, u, u, u, u, u)
     drive = effective_voltage(model, u, 0.0, plays)
@@ -206,12 +264,38 @@ def stage_step_measured(model: np.ndarray, chain: tuple[bool | float, ...], stat
 
 def noise_source(seed: int | None) -> Callable[[], float]:
     """The sensor noise's unit normal draws for ``seed``: one sequence for the plant node and
-    the offline loop alike."""
+    the offline loop alike.
+
+    Parameters
+    ----------
+    seed : int or None
+        The sequence's seed; None: from the OS.
+
+    Returns
+    -------
+    callable () -> float
+        Each call the next draw.
+    """
     return partial(random.Random(seed).gauss, 0.0, 1.0)
 
 
 class Stage:
-    """One simulated axis: command volts in, measured displacement [m] out, one period at a time."""
+    """One simulated axis: command volts in, measured displacement [m] out, one period at a time.
+
+    Parameters
+    ----------
+    preset : Preset
+        The stage model, its signal chain and its sub-steps.
+    seed : int or None, optional
+        Of the sensor noise (:func:`noise_source`); 0 by default.
+
+    Attributes
+    ----------
+    state : tuple of float
+        The family's state tuple (x [m] first, absolute).
+    load_force : float
+        The external load F_L [N] over the next steps.
+    """
 
     def __init__(self, preset: Preset, seed: int | None = 0) -> None:
         self.params = preset.model
@@ -229,22 +313,55 @@ class Stage:
                             self.substeps, 0.0)
 
     def reset(self, command: float = 0.0) -> None:
-        """Rest at the static equilibrium of ``command`` [V], no load, bristles relaxed."""
+        """Rest at the static equilibrium of ``command`` [V], no load, bristles relaxed.
+
+        Parameters
+        ----------
+        command : float, optional
+            The command held [V]; 0 V by default.
+        """
         self.load_force = 0.0
         self.state = rest_state(self._model, self.chain.constants, command)
 
     def step(self, command: float, period: float) -> None:
-        """Hold ``command`` [V] for ``period`` [s]."""
+        """Hold ``command`` [V] for ``period`` [s].
+
+        Parameters
+        ----------
+        command : float
+            The controller's command [V].
+        period : float
+            How long it is held [s].
+        """
         self.state = stage_step(self._model, self._chain, self.state, float(command),
                                 float(self.load_force), float(period), self.substeps)
 
     def measure(self) -> float:
-        """The sensor reading now [m], from the sensor's zero (mid-travel on px300)."""
+        """The sensor reading now [m], from the sensor's zero (mid-travel on px300).
+
+        Returns
+        -------
+        float
+            The displacement as the A/D reads it [m], with a noise draw if the sensor is noisy.
+        """
         noise = self._gauss() if self._noisy else 0.0
         return stage_measurement(self._chain, self.state[0], noise)
 
     def step_and_measure(self, command: float, period: float) -> float:
-        """:meth:`step`, then :meth:`measure`, in one compiled call (a sample of the plant)."""
+        """:meth:`step`, then :meth:`measure`, in one compiled call (a sample of the plant).
+
+        Parameters
+        ----------
+        command : float
+            The controller's command [V].
+        period : float
+            How long it is held [s].
+
+        Returns
+        -------
+        float
+            The sensor reading after the step [m].
+        """
         noise = self._gauss() if self._noisy else 0.0
         self.state, reading = stage_step_measured(
             self._model, self._chain, self.state, float(command), float(self.load_force),

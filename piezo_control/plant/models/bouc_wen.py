@@ -36,7 +36,24 @@ from piezo_control.plant.models.mechanics import Mechanics
 
 @dataclass(frozen=True)
 class BoucWen:
-    """(BW1)-(BW2): alpha [V/V], beta and gamma [1/V], the mode, optionally creep."""
+    """(BW1)-(BW2): alpha [V/V], beta and gamma [1/V], the mode, optionally creep.
+
+    Parameters
+    ----------
+    alpha : float
+        The hysteresis' gain on du/dt [V/V], >= 0.
+    beta, gamma : float
+        Its shape [1/V]: beta > |gamma| (a bounded loop).
+    mechanics : Mechanics
+        The mode (M1) that e = u - h drives.
+    creep : Creep or None, optional
+        (C1) on e; None: no creep.
+
+    Raises
+    ------
+    ValueError
+        alpha < 0 or beta <= |gamma|.
+    """
 
     alpha: float
     beta: float  # [1/V]
@@ -55,7 +72,24 @@ class BoucWen:
 @compiled
 def hysteresis_after(alpha: float, beta: float, gamma: float, h: float, u0: float,
                      u1: float) -> float:
-    """h [V] after the actuator voltage went from u0 to u1 [V], (BW4)."""
+    """h [V] after the actuator voltage went from u0 to u1 [V], (BW4).
+
+    Parameters
+    ----------
+    alpha : float
+        [V/V] of (BW2).
+    beta, gamma : float
+        [1/V] of (BW2), beta > |gamma|.
+    h : float
+        The hysteretic voltage before the change [V].
+    u0, u1 : float
+        The actuator voltage before and after [V].
+
+    Returns
+    -------
+    float
+        h after the change [V], exact for a change in one direction.
+    """
     travel = u1 - u0
     if travel == 0.0:
         return h

@@ -34,7 +34,20 @@ CREEP_ELEMENTS = 3
 
 @dataclass(frozen=True)
 class Creep:
-    """The (C1) series: the gain g_i [V/V] and time constant tau_i [s] of each element."""
+    """The (C1) series: the gain g_i [V/V] and time constant tau_i [s] of each element.
+
+    Parameters
+    ----------
+    gains : tuple of 3 float
+        g_1..g_3 [V/V], >= 0.
+    time_constants : tuple of 3 float
+        tau_1..tau_3 [s], > 0.
+
+    Raises
+    ------
+    ValueError
+        Not three elements, a negative gain or a time constant <= 0.
+    """
 
     gains: tuple[float, float, float]
     time_constants: tuple[float, float, float]  # [s]
@@ -53,13 +66,33 @@ class Creep:
         return 1.0 + sum(self.gains)
 
 
+#: No creep: every gain 0 (a model without creep reaches the compiled code so).
 NO_CREEP = Creep((0.0, 0.0, 0.0), (1.0, 1.0, 1.0))
 
 
 @compiled
 def creep_element(gain: float, time_constant: float, c: float, drive: float,
                   period: float) -> tuple[float, float]:
-    """(c_i after the period, the mean of c_i over it) for ``drive`` e [V] held, (C3)-(C4)."""
+    """(c_i after the period, the mean of c_i over it) for ``drive`` e [V] held, (C3)-(C4).
+
+    Parameters
+    ----------
+    gain : float
+        g_i [V/V].
+    time_constant : float
+        tau_i [s].
+    c : float
+        c_i at the period's start [V].
+    drive : float
+        The effective voltage e held over the period [V].
+    period : float
+        T [s].
+
+    Returns
+    -------
+    c_end, c_mean : float
+        c_i(T) of (C3) and its mean over the period of (C4) [V].
+    """
     target = gain * drive
     decay = -math.expm1(-period / time_constant)  # 1 - exp(-T / tau), exact for small T / tau
     offset = c - target

@@ -3,9 +3,9 @@
 Each model is a frozen dataclass of its own module, with its equations and sources:
 
 - ``LUGRE``: LuGre friction in the mechanics, the paper's eq. (1)-(7)
-(piezo_control.plant.models.lugre);
+  (piezo_control.plant.models.lugre);
 - ``BOUC_WEN``: Bouc-Wen hysteresis on the voltage, then one mode
-(piezo_control.plant.models.bouc_wen);
+  (piezo_control.plant.models.bouc_wen);
 - ``PRANDTL_ISHLINSKII``: play operators on the voltage, then one mode
   (piezo_control.plant.models.prandtl_ishlinskii);
 
@@ -49,7 +49,18 @@ STATE_SIZE = PLAY_STATE + PLAYS
 
 
 def model_constants(model: StageModel) -> np.ndarray:
-    """The model as the compiled entry reads it (read-only)."""
+    """The model as the compiled entry reads it (read-only).
+
+    Parameters
+    ----------
+    model : LuGreParams, BoucWen or PrandtlIshlinskii
+        The stage model (SI units).
+
+    Returns
+    -------
+    numpy.ndarray
+        The float64 vector of ``SIZE`` laid out above, not writeable.
+    """
     vector = np.zeros(SIZE)
     if isinstance(model, LuGreParams):
         vector[KIND] = LUGRE

@@ -20,7 +20,23 @@ from piezo_control.plant.models.creep import Creep
 
 
 class LuGreConstants(NamedTuple):
-    """The parameters as the compiled equations read them (SI units, see LuGreParams)."""
+    """The parameters as the compiled equations read them (SI units, see LuGreParams).
+
+    Parameters
+    ----------
+    sigma0, sigma1, sigma2, coulomb_force, stiction_force, stribeck_velocity : float
+        As :class:`LuGreParams`'s.
+    mass, force_per_volt, stiffness : float
+        As :class:`LuGreParams`'s.
+    damping_velocity : float
+        vd [m/s]; 0: sigma1 constant.
+    sliding_h : float
+        fc / sigma0 [m], eq. (3).
+    stiction_excess_h : float
+        (fs - fc) / sigma0 [m].
+    stribeck_exponent : float
+        -1 / vs^2 [s^2/m^2].
+    """
 
     sigma0: float
     sigma1: float
@@ -41,7 +57,17 @@ class LuGreConstants(NamedTuple):
 def constants_of_row(row: np.ndarray) -> LuGreConstants:
     """LuGreConstants from its fields in order, as one row of an array (the plants of a batch
     are one array: numba takes it at once, where a list of tuples costs a compilation of the
-    list's machinery in every process)."""
+    list's machinery in every process).
+
+    Parameters
+    ----------
+    row : numpy.ndarray
+        The 13 fields of LuGreConstants in order (SI units).
+
+    Returns
+    -------
+    LuGreConstants
+    """
     return LuGreConstants(row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[7],
                           row[8], row[9], row[10], row[11], row[12])
 
@@ -55,6 +81,41 @@ class LuGreParams:
     velocity dependent, sigma1 exp(-(v/vd)^2), which keeps the model passive; ``None``
     keeps sigma1 constant as in the paper. ``creep`` adds piezo_control.plant.models.creep's (C1) to
     the actuator voltage.
+
+    Parameters
+    ----------
+    sigma0 : float
+        Bristle stiffness [N/m], > 0.
+    sigma1 : float
+        Bristle damping [N s/m], >= 0.
+    sigma2 : float
+        Viscous friction [N s/m], >= 0.
+    coulomb_force : float
+        fc [N], > 0.
+    stiction_force : float
+        fs [N], > 0.
+    stribeck_velocity : float
+        vs [m/s], > 0.
+    mass : float
+        m [kg], > 0.
+    force_per_volt : float
+        K_E [N/V].
+    stiffness : float, optional
+        k [N/m], >= 0; 0 by default.
+    damping_velocity : float or None, optional
+        vd [m/s], > 0; None by default.
+    creep : Creep or None, optional
+        None by default.
+
+    Attributes
+    ----------
+    constants : LuGreConstants
+        The parameters with eq. (3)'s derived constants, as the compiled equations read them.
+
+    Raises
+    ------
+    ValueError
+        A parameter out of its range.
     """
 
     sigma0: float  # bristle stiffness [N/m]
@@ -90,18 +151,45 @@ class LuGreParams:
             -1.0 / (vs * vs)))
 
     def with_changes(self, **changes: float | Creep | None) -> LuGreParams:
+        """These parameters with ``changes`` (fields by name, SI units), validated again."""
         return replace(self, **changes)
 
 
 @compiled
 def stribeck_h(p: LuGreConstants, v: float) -> float:
-    """h(v) [m] from the Stribeck curve, eq. (3): sigma0 h(v) = fc + (fs - fc) exp(-(v/vs)^2)."""
+    """h(v) [m] from the Stribeck curve, eq. (3): sigma0 h(v) = fc + (fs - fc) exp(-(v/vs)^2).
+
+    Parameters
+    ----------
+    p : LuGreConstants
+        The parameters.
+    v : float
+        Velocity [m/s].
+
+    Returns
+    -------
+    float
+        h(v) [m].
+    """
     return p.sliding_h + p.stiction_excess_h * math.exp(p.stribeck_exponent * (v * v))
 
 
 @compiled
 def bristle_damping(p: LuGreConstants, v: float) -> float:
-    """sigma1, or sigma1 exp(-(v/vd)^2) when the velocity-dependent damping is on [N s/m]."""
+    """sigma1, or sigma1 exp(-(v/vd)^2) when the velocity-dependent damping is on [N s/m].
+
+    Parameters
+    ----------
+    p : LuGreConstants
+        The parameters.
+    v : float
+        Velocity [m/s].
+
+    Returns
+    -------
+    float
+        The bristle damping [N s/m].
+    """
     if p.damping_velocity == 0.0:
         return p.sigma1
     r = v / p.damping_velocity
@@ -110,19 +198,64 @@ def bristle_damping(p: LuGreConstants, v: float) -> float:
 
 @compiled
 def bristle_rate(p: LuGreConstants, v: float, z: float) -> float:
-    """dz/dt = v - |v| z / h(v), eq. (1)."""
+    """dz/dt = v - |v| z / h(v), eq. (1).
+
+    Parameters
+    ----------
+    p : LuGreConstants
+        The parameters.
+    v : float
+        Velocity [m/s].
+    z : float
+        Bristle deflection [m].
+
+    Returns
+    -------
+    float
+        dz/dt [m/s].
+    """
     return v - abs(v) * z / stribeck_h(p, v)
 
 
 @compiled
 def friction_force(p: LuGreConstants, v: float, z: float) -> float:
-    """F_H = sigma0 z + sigma1 dz/dt + sigma2 v, eq. (2) (equal to eq. (4))."""
+    """F_H = sigma0 z + sigma1 dz/dt + sigma2 v, eq. (2) (equal to eq. (4)).
+
+    Parameters
+    ----------
+    p : LuGreConstants
+        The parameters.
+    v : float
+        Velocity [m/s].
+    z : float
+        Bristle deflection [m].
+
+    Returns
+    -------
+    float
+        The friction force F_H [N].
+    """
     return p.sigma0 * z + bristle_damping(p, v) * bristle_rate(p, v, z) + p.sigma2 * v
 
 
 @compiled
 def applied_force(p: LuGreConstants, volts: float, load: float) -> float:
-    """K_E u - F_L [N]: the actuator's force less the load, eq. (5)."""
+    """K_E u - F_L [N]: the actuator's force less the load, eq. (5).
+
+    Parameters
+    ----------
+    p : LuGreConstants
+        The parameters.
+    volts : float
+        The actuator voltage u [V].
+    load : float
+        The external load F_L [N].
+
+    Returns
+    -------
+    float
+        [N].
+    """
     return p.force_per_volt * volts - load
 
 
@@ -130,13 +263,42 @@ def applied_force(p: LuGreConstants, volts: float, load: float) -> float:
 def derivatives(
     p: LuGreConstants, x: float, v: float, z: float, volts: float, load: float
 ) -> tuple[float, float, float]:
-    """(dx/dt, dv/dt, dz/dt) of eq. (5)-(7) with the spring: m v' = K_E u - F_H - k x - F_L."""
+    """(dx/dt, dv/dt, dz/dt) of eq. (5)-(7) with the spring: m v' = K_E u - F_H - k x - F_L.
+
+    Parameters
+    ----------
+    p : LuGreConstants
+        The parameters.
+    x, v, z : float
+        Displacement [m], velocity [m/s], bristle deflection [m].
+    volts : float
+        The actuator voltage u [V].
+    load : float
+        The external load F_L [N].
+
+    Returns
+    -------
+    dx, dv, dz : float
+        dx/dt [m/s], dv/dt [m/s^2], dz/dt [m/s].
+    """
     accel = (applied_force(p, volts, load) - friction_force(p, v, z) - p.stiffness * x) / p.mass
     return v, accel, bristle_rate(p, v, z)
 
 
 class StepConstants(NamedTuple):
-    """What a backward-Euler step of length dt needs of the parameters, whatever its state."""
+    """What a backward-Euler step of length dt needs of the parameters, whatever its state.
+
+    Parameters
+    ----------
+    dt : float
+        The step [s].
+    mass_rate : float
+        m / dt [kg/s].
+    resistance : float
+        m / dt + k dt + sigma2 [N s/m].
+    bristle_dt : float
+        sigma0 dt [N s/m].
+    """
 
     dt: float  # [s]
     mass_rate: float  # m / dt [kg/s]
@@ -146,6 +308,7 @@ class StepConstants(NamedTuple):
 
 @compiled
 def step_constants(p: LuGreConstants, dt: float) -> StepConstants:
+    """The :class:`StepConstants` of a step of dt [s] of the parameters ``p``."""
     mass_rate = p.mass / dt
     return StepConstants(dt, mass_rate, mass_rate + p.stiffness * dt + p.sigma2, p.sigma0 * dt)
 
@@ -156,7 +319,22 @@ def frozen_terms(
 ) -> tuple[float, float, float, float]:
     """What a backward-Euler step from (x, v, z) freezes, whatever its length: a = |v|/h(v),
     sigma1(v), the explicit force K_E u - F_L - k x (``force`` is :func:`applied_force`) and
-    the bristle's (sigma0 - sigma1 a) z."""
+    the bristle's (sigma0 - sigma1 a) z.
+
+    Parameters
+    ----------
+    p : LuGreConstants
+        The parameters.
+    x, v, z : float
+        Displacement [m], velocity [m/s], bristle deflection [m] at the step's start.
+    force : float
+        K_E u - F_L [N].
+
+    Returns
+    -------
+    a, damping, drive, pull : float
+        |v|/h(v) [1/s], sigma1(v) [N s/m], K_E u - F_L - k x [N], (sigma0 - sigma1 a) z [N].
+    """
     a = abs(v) / stribeck_h(p, v)
     damping = bristle_damping(p, v)
     return a, damping, force - p.stiffness * x, (p.sigma0 - damping * a) * z
@@ -179,6 +357,20 @@ def frozen_step(
     stiff presliding ring never make it blow up, whatever dt. ``frozen`` is
     :func:`frozen_terms` of the start state (steps of several lengths from one state share
     them), ``constants`` the :func:`step_constants` of dt.
+
+    Parameters
+    ----------
+    constants : StepConstants
+        Of dt.
+    x, v, z : float
+        Displacement [m], velocity [m/s], bristle deflection [m] at the start.
+    frozen : tuple of 4 float
+        :func:`frozen_terms` of (x, v, z).
+
+    Returns
+    -------
+    x, v, z : float
+        After dt: [m], [m/s], [m].
     """
     dt, mass_rate, resistance, bristle_dt = constants
     a, damping, drive, pull = frozen
@@ -192,6 +384,25 @@ def frozen_step(
 def implicit_step(
     p: LuGreConstants, x: float, v: float, z: float, volts: float, load: float, dt: float
 ) -> tuple[float, float, float]:
-    """:func:`frozen_step` of dt from (x, v, z) under actuator ``volts`` and ``load`` [N]."""
+    """:func:`frozen_step` of dt from (x, v, z) under actuator ``volts`` and ``load`` [N].
+
+    Parameters
+    ----------
+    p : LuGreConstants
+        The parameters.
+    x, v, z : float
+        Displacement [m], velocity [m/s], bristle deflection [m] at the start.
+    volts : float
+        The actuator voltage u [V].
+    load : float
+        The external load F_L [N].
+    dt : float
+        The step [s].
+
+    Returns
+    -------
+    x, v, z : float
+        After dt: [m], [m/s], [m].
+    """
     frozen = frozen_terms(p, x, v, z, applied_force(p, volts, load))
     return frozen_step(step_constants(p, dt), x, v, z, frozen)

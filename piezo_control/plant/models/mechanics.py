@@ -25,7 +25,24 @@ from piezo_control.numerics.jit import compiled
 
 @dataclass(frozen=True)
 class Mechanics:
-    """(M1)'s constants, SI units. Lightly damped: c < 2 sqrt(k m) when m > 0."""
+    """(M1)'s constants, SI units. Lightly damped: c < 2 sqrt(k m) when m > 0.
+
+    Parameters
+    ----------
+    mass : float
+        m [kg], >= 0; 0: quasi-static (no resonance).
+    force_per_volt : float
+        K_E [N/V], finite.
+    stiffness : float
+        k [N/m], > 0.
+    damping : float
+        c [N s/m], >= 0.
+
+    Raises
+    ------
+    ValueError
+        A value out of its range, or an overdamped mode.
+    """
 
     mass: float  # m [kg]; 0: quasi-static (no resonance)
     force_per_volt: float  # K_E [N/V]
@@ -56,7 +73,24 @@ class Mechanics:
 @compiled
 def mode_step(mass: float, stiffness: float, damping: float, x: float, v: float, force: float,
               dt: float) -> tuple[float, float]:
-    """(x, v) after dt under ``force`` [N] held, the exact solution (M2) of (M1)."""
+    """(x, v) after dt under ``force`` [N] held, the exact solution (M2) of (M1).
+
+    Parameters
+    ----------
+    mass, stiffness, damping : float
+        m [kg], k [N/m] and c [N s/m] of :class:`Mechanics`.
+    x, v : float
+        Displacement [m] and velocity [m/s] at the start.
+    force : float
+        K_E e - F_L held over dt [N].
+    dt : float
+        The step [s].
+
+    Returns
+    -------
+    x, v : float
+        Displacement [m] and velocity [m/s] after dt.
+    """
     equilibrium = force / stiffness
     if mass == 0.0:
         return equilibrium, 0.0

@@ -29,7 +29,26 @@ PLAYS = 9
 @dataclass(frozen=True)
 class PrandtlIshlinskii:
     """(PI1)-(PI2): the linear weight w_0, the plays' weights w_1..w_9 [V/V] and thresholds
-    r_1..r_9 [V], the mode, optionally creep."""
+    r_1..r_9 [V], the mode, optionally creep.
+
+    Parameters
+    ----------
+    linear_weight : float
+        w_0 [V/V], > 0.
+    weights : tuple of 9 float
+        w_1..w_9 [V/V], >= 0.
+    thresholds : tuple of 9 float
+        r_1..r_9 [V], > 0 and increasing.
+    mechanics : Mechanics
+        The mode (M1) that e drives.
+    creep : Creep or None, optional
+        (C1) on e; None: no creep.
+
+    Raises
+    ------
+    ValueError
+        Not nine plays, a weight out of range or thresholds not increasing.
+    """
 
     linear_weight: float
     weights: tuple[float, ...]
@@ -54,5 +73,20 @@ class PrandtlIshlinskii:
 
 @compiled
 def play(threshold: float, u: float, previous: float) -> float:
-    """The play operator (PI2): the previous output, dragged to within ``threshold`` of u."""
+    """The play operator (PI2): the previous output, dragged to within ``threshold`` of u.
+
+    Parameters
+    ----------
+    threshold : float
+        r_i [V].
+    u : float
+        The actuator voltage [V].
+    previous : float
+        p_i^-, the play's previous output [V].
+
+    Returns
+    -------
+    float
+        p_i [V].
+    """
     return max(u - threshold, min(u + threshold, previous))
