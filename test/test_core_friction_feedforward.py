@@ -98,7 +98,8 @@ def test_the_controller_refuses_lugre_without_its_parameters_or_under_pi():
 def test_after_a_step_it_knows_what_the_hysteresis_inverse_does_not():
     """Learning off: on the square the inverse Prandtl-Ishlinskii model makes the law worse (the
     stage rings after each edge and settles off the branch it assumes); the friction of the
-    measured motion makes it better, and meets issue 13's "at most half" (750 nm)."""
+    measured motion makes it better, and meets its target: at most half the error of the first
+    offline sweep's gains (750 nm, experiments.beyond.SWEEP_GAINS)."""
     alone, hysteresis, lugre = (
         simulate(Scenario(PX300, {**DEMO, "learning": "none", "feedforward": feedforward},
                           SQUARE, 5.0)) for feedforward in ("none", "hysteresis", "lugre"))

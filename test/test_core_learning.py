@@ -82,7 +82,7 @@ def test_the_best_controller_learns_the_square_below_its_target_the_filter_helpi
     learned = period_errors(best, square, 13)
     unfiltered = period_errors({**best, "learning_filter_frequency": 0.0}, square, 13)
     alone = period_errors({**best, "learning": "none"}, square, 13)
-    assert learned[-1] < 250e-9 < alone[-1]  # issue 13's target for the square
+    assert learned[-1] < 250e-9 < alone[-1]  # the square's target (experiments.beyond.TARGETS)
     assert learned[-1] < 0.25 * alone[-1]  # measured 72 against 512 nm
     # the learning filter's share: 64-72 against 78-154 nm over the last four periods
     assert learned[-4:].mean() < 0.75 * unfiltered[-4:].mean()

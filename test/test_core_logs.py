@@ -116,7 +116,7 @@ def test_the_reference_generator_says_its_waveform_at_start_and_each_change():
 
 
 def test_a_plant_whose_commands_come_late_is_warn():
-    """52 % stale steps over a report period (the issue's loaded machine): WARN, though no
+    """52 % stale steps over a report period (as on a loaded machine): WARN, though no
     watchdog tripped; the next period with every command fresh is OK again."""
     cmd = CommandInput(timeout=0.1, joint="stage", period=DT)
     for k in range(1000):

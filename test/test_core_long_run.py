@@ -1,8 +1,8 @@
 """Long run on the offline core: the px300 stage with sensor noise and a 10 N load switched on
 and off every minute, tracked by the adaptive law with the demo gains (regressor: desired).
 
-The suite runs 4 simulated minutes (40-80 s here); PIEZO_LONG_RUN_MINUTES=30 runs the
-issue's 30 (about 5 min). The reference (-60 +/- 40 um, 1 Hz) is reachable with and without the
+The suite runs 4 simulated minutes (40-80 s here); PIEZO_LONG_RUN_MINUTES=30 runs the full
+30 minutes (about 5 min). The reference (-60 +/- 40 um, 1 Hz) is reachable with and without the
 load inside the +/-7.5 V command range (10 N is 125 um of the stage's spring).
 """
 

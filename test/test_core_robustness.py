@@ -1,4 +1,4 @@
-"""Issue 13: one configuration, never unstable, on every stage model with each quantity +/-20 %.
+"""One configuration for every stage: never unstable on any stage model, each quantity +/-20 %.
 
 A constant 10 um reference held for 2 s (after 1 s to settle, the displacement stays within
 5 um peak to peak) by the best controller (config/px300_demo.yaml) and by PI behind a notch
