@@ -19,6 +19,21 @@ from piezo_control.references.waveforms import (
 
 @dataclass(frozen=True)
 class ReferenceConfig(Config):
+    """The reference generator's configuration: one field a parameter (its unit, range and
+    description in :data:`REFERENCE_PARAMS`, listed in docs/interface.md); built by
+    :meth:`Config.of`.
+
+    Attributes
+    ----------
+    wave : Waveform
+        The waveform of these parameters (a band's parameters only for a band's shape).
+
+    Raises
+    ------
+    ValueError
+        A combination no waveform takes, e.g. an edge_time of half the period or more.
+    """
+
     joint: str = parameter(interface.JOINT, "", "the joint reference names", read_only=True)
     waveform: str = parameter("sine", "", "reference shape", choices=WAVEFORMS)
     # By default a reference that moves: 10 um at 1 Hz, well inside any preset's stroke.
@@ -63,10 +78,12 @@ class ReferenceConfig(Config):
 
     @property
     def period(self) -> float:
+        """The reference period 1 / rate [s]."""
         return 1.0 / self.rate
 
     @property
     def preview_samples(self) -> int:
+        """``preview`` in whole references."""
         return round(self.preview * self.rate)
 
     @property
@@ -77,6 +94,9 @@ class ReferenceConfig(Config):
 
 @dataclass(frozen=True)
 class ExcitationConfig(Config):
+    """The excitation node's configuration: one field a parameter (its unit, range and
+    description in :data:`EXCITATION_PARAMS`, listed in docs/interface.md)."""
+
     joint: str = parameter(interface.JOINT, "", "the joint whose displacement samples it answers",
                            read_only=True)
     rate: float = parameter(1000.0, "Hz", "the plant's sample rate: the program has a command a"
@@ -91,6 +111,7 @@ class ExcitationConfig(Config):
 
     @property
     def period(self) -> float:
+        """The sample period 1 / rate [s]."""
         return 1.0 / self.rate
 REFERENCE_PARAMS = table(ReferenceConfig)
 EXCITATION_PARAMS = table(ExcitationConfig)

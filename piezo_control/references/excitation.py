@@ -34,7 +34,22 @@ DEFAULT_AMPLITUDE = 7.0  # [V], the largest command of the program: px300's D/A 
 def dynamics_command(t: np.ndarray, amplitude: float = DEFAULT_AMPLITUDE,
                      duration: float = 6.0) -> np.ndarray:
     """[V] at times ``t`` [s]: a 1 Hz triangle of 5/7 ``amplitude`` (20 ms corners) plus a 1/14
-    ``amplitude`` linear chirp from 5 to 150 Hz over ``duration``."""
+    ``amplitude`` linear chirp from 5 to 150 Hz over ``duration``.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Times from the section's start [s].
+    amplitude : float, optional
+        The program's largest command [V]; DEFAULT_AMPLITUDE by default.
+    duration : float, optional
+        Of the chirp [s]; 6 s by default.
+
+    Returns
+    -------
+    numpy.ndarray
+        The command at each time [V].
+    """
     triangle = Waveform("triangle", amplitude * 5.0 / 7.0, 0.0, 1.0, edge_time=0.02)
     f0, f1 = 5.0, 150.0
     chirp = amplitude / 14.0 * np.sin(2 * np.pi * (f0 * t + (f1 - f0) * t**2 / (2 * duration)))
@@ -42,18 +57,56 @@ def dynamics_command(t: np.ndarray, amplitude: float = DEFAULT_AMPLITUDE,
 
 
 def friction_command(t: np.ndarray, amplitude: float = DEFAULT_AMPLITUDE) -> np.ndarray:
-    """[V]: 1 Hz sines of ``amplitude`` for 3 s, then of 3/7 ``amplitude`` for 3 s."""
+    """[V]: 1 Hz sines of ``amplitude`` for 3 s, then of 3/7 ``amplitude`` for 3 s.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Times from the section's start [s].
+    amplitude : float, optional
+        The program's largest command [V]; DEFAULT_AMPLITUDE by default.
+
+    Returns
+    -------
+    numpy.ndarray
+        The command at each time [V].
+    """
     return np.where(t < 3.0, amplitude, amplitude * 3.0 / 7.0) * np.sin(2 * math.pi * t)
 
 
 def resonance_command(t: np.ndarray, amplitude: float = DEFAULT_AMPLITUDE) -> np.ndarray:
-    """[V]: a log sweep of 1/35 ``amplitude`` from 20 to 400 Hz over 10 s, faded in and out."""
+    """[V]: a log sweep of 1/35 ``amplitude`` from 20 to 400 Hz over 10 s, faded in and out.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Times from the section's start [s].
+    amplitude : float, optional
+        The program's largest command [V]; DEFAULT_AMPLITUDE by default.
+
+    Returns
+    -------
+    numpy.ndarray
+        The command at each time [V].
+    """
     sweep = Waveform("sweep", amplitude / 35.0, 0.0, 20.0, 0.05, 400.0, 10.0)
     return np.array([sweep.evaluate(tk).position for tk in t])
 
 
 @dataclass(frozen=True)
 class Section:
+    """One section of an identification program.
+
+    Parameters
+    ----------
+    name : str
+        ``friction``, ``dynamics`` or ``resonance``.
+    duration : float
+        Its length [s], the rest after it not counted.
+    command : callable (t, amplitude) -> numpy.ndarray
+        The command [V] at times t [s] from its start for the program's amplitude [V].
+    """
+
     name: str
     duration: float  # [s], the rest after it not counted
     command: Callable[[np.ndarray, float], np.ndarray]  # (t from its start [s], amplitude) -> V
@@ -65,13 +118,39 @@ IDENTIFICATION = (Section("friction", 6.0, friction_command),
 
 
 def program_duration(program: tuple[Section, ...] = IDENTIFICATION) -> float:
-    """[s] from the first command to the end of the last rest."""
+    """[s] from the first command to the end of the last rest.
+
+    Parameters
+    ----------
+    program : tuple of Section, optional
+        IDENTIFICATION by default.
+
+    Returns
+    -------
+    float
+        The program's duration [s], REST after each section included.
+    """
     return sum(section.duration + REST for section in program)
 
 
 def program_commands(period: float, amplitude: float = DEFAULT_AMPLITUDE,
                      program: tuple[Section, ...] = IDENTIFICATION) -> np.ndarray:
-    """The command [V] of each sample k (held over [k T, (k+1) T)), rests included."""
+    """The command [V] of each sample k (held over [k T, (k+1) T)), rests included.
+
+    Parameters
+    ----------
+    period : float
+        The sample period T [s].
+    amplitude : float, optional
+        The program's largest command [V]; DEFAULT_AMPLITUDE by default.
+    program : tuple of Section, optional
+        IDENTIFICATION by default.
+
+    Returns
+    -------
+    numpy.ndarray
+        The command of each sample [V].
+    """
     parts = []
     for section in program:
         t = np.arange(round(section.duration / period)) * period
@@ -85,7 +164,17 @@ class ExcitationRuntime:
     (``ready``; before, 0 V); samples are then placed by their stamps from that one's, so a
     lost sample shifts nothing, and one whose stamp is not past the latest is answered with
     the latest command (counted as late). A sample of another joint is counted and not
-    answered. ``done`` once every command of the program is out."""
+    answered. ``done`` once every command of the program is out.
+
+    Parameters
+    ----------
+    period : float
+        The plant's sample period [s].
+    amplitude : float
+        The program's largest command [V].
+    joint : str
+        The joint whose displacement samples it answers.
+    """
 
     def __init__(self, period: float, amplitude: float, joint: str) -> None:
         self.period = period
@@ -103,15 +192,32 @@ class ExcitationRuntime:
 
     @property
     def done(self) -> bool:
+        """Every command of the program is out."""
         return self.latest >= self.commands.size - 1
 
     def describe(self) -> str:
+        """The program, its duration and its largest command, for the log."""
         return (f"excitation: the identification program (friction, dynamics, resonance),"
                 f" {self.duration:g} s at {1.0 / self.period:g} Hz, largest command"
                 f" {self.amplitude:g} V; it ends after its last sample")
 
     def on_displacement(self, stamp_ns: int, names: Sequence[str], ready: bool) -> float | None:
-        """The command answering this sample, or None (another joint's)."""
+        """The command answering this sample, or None (another joint's).
+
+        Parameters
+        ----------
+        stamp_ns : int
+            The sample's stamp [ns].
+        names : sequence of str
+            Its joint names.
+        ready : bool
+            The program's listeners are there: it may start.
+
+        Returns
+        -------
+        float or None
+            The command [V]; 0 V before the program starts.
+        """
         if self.joint not in names:
             self.counts["other_joint"] += 1
             return None
@@ -127,9 +233,17 @@ class ExcitationRuntime:
         return float(self.commands[self.latest])
 
     def malformed(self) -> None:
+        """A displacement message no parser reads: counted."""
         self.counts["malformed"] += 1
 
     def report(self) -> Report:
+        """The node's diagnostics: WARN before the program starts and while samples drop.
+
+        Returns
+        -------
+        Report
+            The level, where the program is, and the counts.
+        """
         values = {name: str(count) for name, count in self.counts.items()}
         dropped = self.counts["malformed"] + self.counts["other_joint"]
         if self.first_ns is None:

@@ -30,7 +30,17 @@ class ReferenceRuntime:
     wake-up of the real-time loop, every publish_period): those up to
     ``lookahead`` samples ahead of it not sent yet (the controller needs the references around
     each sample before it), ``on_clock`` the same for a /clock tick (the plant ticks /clock only
-    every few samples). ``log`` receives the waveform at start and at each change."""
+    every few samples). ``log`` receives the waveform at start and at each change.
+
+    Parameters
+    ----------
+    config : ReferenceConfig
+        The generator's configuration.
+    lookahead : int, optional
+        References sent ahead of the sample they are due at [samples]; 0 by default.
+    log : callable (level, message) or None, optional
+        Where the node's log lines go; None: nowhere.
+    """
 
     def __init__(self, config: ReferenceConfig, lookahead: int = 0,
                  log: Log | None = None) -> None:
@@ -51,7 +61,18 @@ class ReferenceRuntime:
 
     def configure(self, changes: Mapping[str, Any]) -> None:
         """One parameter set, all or nothing: ValueError says why it is refused (a combination
-        no waveform takes too, e.g. edge_time against half the period)."""
+        no waveform takes too, e.g. edge_time against half the period).
+
+        Parameters
+        ----------
+        changes : mapping of str to value
+            The generator's parameters asked for, by name.
+
+        Raises
+        ------
+        ValueError
+            A value or combination refused, or a read-only parameter given.
+        """
         wave = self.config.wave
         self.config = self.config.with_changes(changes)
         new = self.config.wave
@@ -70,7 +91,20 @@ class ReferenceRuntime:
                 f" {c.frequency:g} Hz, published at {c.rate:g} Hz")
 
     def point(self, k: int) -> tuple[ReferencePoint, int]:
-        """(xm, xm', xm'') of sample k, and its instant t_k [ns] (time_from_start)."""
+        """(xm, xm', xm'') of sample k, and its instant t_k [ns] (time_from_start).
+
+        Parameters
+        ----------
+        k : int
+            The sample's index.
+
+        Returns
+        -------
+        point : ReferencePoint
+            xm [m], xm' [m/s], xm'' [m/s^2] at t_k.
+        instant : int
+            t_k = k T [ns].
+        """
         t = k * self.period
         self.latest_k = k
         return self.config.wave.evaluate(t - self.shift), round(t * 1e9)
@@ -78,7 +112,18 @@ class ReferenceRuntime:
     def points(self, ks: range) -> list[Stamped]:
         """(stamp [ns], xm, xm', xm'') of each sample of ``ks`` (consecutive) on sim time: the
         numbers ``stamp_ns`` and ``point`` give, computed AHEAD samples at a time, the points in
-        one compiled call."""
+        one compiled call.
+
+        Parameters
+        ----------
+        ks : range
+            Consecutive sample indices.
+
+        Returns
+        -------
+        list of (int, float, float, float)
+            (stamp [ns], xm [m], xm' [m/s], xm'' [m/s^2]) of each.
+        """
         offset = ks.start - self._ahead_k
         if offset < 0 or offset + len(ks) > len(self._ahead):
             self._ahead_k, offset = ks.start, 0
@@ -92,13 +137,24 @@ class ReferenceRuntime:
         return self._ahead[offset:offset + len(ks)]
 
     def stamp_ns(self, k: int) -> int:
-        """Sample k's stamp on sim time."""
+        """Sample k's stamp on sim time: round(k T) [ns]."""
         return round(k * self.period * 1e9)
 
     def on_clock(self, clock_ns: int) -> range:
         """The samples whose references a /clock of ``clock_ns`` asks for. A tick again (the
         plant still waits for sample 0: the first answer may have gone out before the
-        controller's subscription matched) or back (a new episode) answers from it again."""
+        controller's subscription matched) or back (a new episode) answers from it again.
+
+        Parameters
+        ----------
+        clock_ns : int
+            The /clock's time [ns].
+
+        Returns
+        -------
+        range
+            The samples whose references go out now.
+        """
         now_k = round(clock_ns * 1e-9 / self.period)
         if now_k <= self.clock_k:
             self.published_k = now_k - 1
@@ -109,12 +165,36 @@ class ReferenceRuntime:
 
     def wake(self, tick: int) -> tuple[int, range]:
         """Wake-up ``tick`` of the real-time loop, one every publish_period: the sample at its
-        deadline and the references that go out then."""
+        deadline and the references that go out then.
+
+        Parameters
+        ----------
+        tick : int
+            The wake-up's index.
+
+        Returns
+        -------
+        k : int
+            The sample at its deadline.
+        due : range
+            The samples whose references go out then.
+        """
         k = tick * self.config.publish_samples
         return k, self.due(k)
 
     def due(self, k: int) -> range:
-        """The samples whose references go out at sample k."""
+        """The samples whose references go out at sample k.
+
+        Parameters
+        ----------
+        k : int
+            The current sample.
+
+        Returns
+        -------
+        range
+            Those up to ``lookahead`` ahead of k not sent yet.
+        """
         answer = range(max(self.published_k + 1, k), k + self.lookahead + 1)
         self.published_k = k + self.lookahead
         return answer

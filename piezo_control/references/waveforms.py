@@ -50,21 +50,54 @@ RANDOM_MODULUS, RANDOM_MULTIPLIER = 2147483647, 16807  # Park & Miller's minimal
 
 
 class ReferencePoint(NamedTuple):
-    """xm [m], xm' [m/s], xm'' [m/s^2] at one instant (a tuple: the compiled laws take it)."""
+    """xm [m], xm' [m/s], xm'' [m/s^2] at one instant (a tuple: the compiled laws take it).
+
+    Parameters
+    ----------
+    position : float
+        xm [m].
+    velocity : float
+        xm' [m/s].
+    acceleration : float
+        xm'' [m/s^2].
+    """
 
     position: float
     velocity: float
     acceleration: float
 
     def extrapolated(self, dt: float) -> ReferencePoint:
-        """The point dt seconds later (:func:`extrapolated`)."""
+        """The point dt seconds later (:func:`extrapolated`).
+
+        Parameters
+        ----------
+        dt : float
+            How far ahead [s].
+
+        Returns
+        -------
+        ReferencePoint
+        """
         return extrapolated(self, dt)
 
 
 @compiled
 def extrapolated(point: ReferencePoint, dt: float) -> ReferencePoint:
     """The point dt seconds later by its second-order Taylor expansion (a reference that
-    arrives at a lower rate than the samples, or between them, is advanced to the sample)."""
+    arrives at a lower rate than the samples, or between them, is advanced to the sample).
+
+    Parameters
+    ----------
+    point : ReferencePoint
+        xm [m], xm' [m/s], xm'' [m/s^2].
+    dt : float
+        How far ahead [s] (negative: back).
+
+    Returns
+    -------
+    ReferencePoint
+        The point at dt, its acceleration held.
+    """
     return ReferencePoint(
         point.position + dt * (point.velocity + 0.5 * dt * point.acceleration),
         point.velocity + dt * point.acceleration,
@@ -76,7 +109,22 @@ def interpolated(a: ReferencePoint, b: ReferencePoint, h: float, t: float) -> Re
     """The point t seconds after ``a`` on the quintic that meets ``a`` and ``b`` (h seconds
     later) in position, velocity and acceleration: exact on a square edge's smoothstep. Not
     compiled: the controller calls it from Python once a sample, where a compiled call's
-    dispatch costs more than the arithmetic."""
+    dispatch costs more than the arithmetic.
+
+    Parameters
+    ----------
+    a, b : ReferencePoint
+        The points at both ends: xm [m], xm' [m/s], xm'' [m/s^2].
+    h : float
+        b's time after a's [s], > 0.
+    t : float
+        The time after a's [s].
+
+    Returns
+    -------
+    ReferencePoint
+        The quintic's point at t.
+    """
     gap = b.position - (a.position + h * (a.velocity + 0.5 * h * a.acceleration))
     slope = h * (b.velocity - (a.velocity + h * a.acceleration))
     bend = h * h * (b.acceleration - a.acceleration)
@@ -92,7 +140,18 @@ def interpolated(a: ReferencePoint, b: ReferencePoint, h: float, t: float) -> Re
 
 @compiled
 def smoothstep(s: float) -> tuple[float, float, float]:
-    """Quintic smoothstep E(s) and its first two derivatives, clamped outside [0, 1]."""
+    """Quintic smoothstep E(s) and its first two derivatives, clamped outside [0, 1].
+
+    Parameters
+    ----------
+    s : float
+        The fraction of the edge travelled.
+
+    Returns
+    -------
+    e, de, dde : float
+        E(s), dE/ds and d2E/ds2.
+    """
     if s <= 0.0:
         return 0.0, 0.0, 0.0
     if s >= 1.0:
@@ -109,7 +168,24 @@ def approached(origin: float, target: ReferencePoint, t: float,
                duration: float) -> ReferencePoint:
     """``target`` reached from rest at ``origin`` [m] over ``duration`` [s], t seconds in:
     origin + E(t / duration) (target - origin), with its derivatives (E the quintic smoothstep,
-    so position, velocity and acceleration join both ends without a step)."""
+    so position, velocity and acceleration join both ends without a step).
+
+    Parameters
+    ----------
+    origin : float
+        The position at rest at t = 0 [m].
+    target : ReferencePoint
+        The point reached: xm [m], xm' [m/s], xm'' [m/s^2].
+    t : float
+        The time since the start [s].
+    duration : float
+        Of the approach [s], > 0.
+
+    Returns
+    -------
+    ReferencePoint
+        The point at t.
+    """
     e, de, dde = smoothstep(t / duration)
     gap = target.position - origin
     return ReferencePoint(
@@ -122,13 +198,44 @@ def approached(origin: float, target: ReferencePoint, t: float,
 
 @compiled
 def smoothstep_integral(s: float) -> float:
-    """Integral of E from 0 to s, for s in [0, 1]: s^6 - 3 s^5 + 2.5 s^4."""
+    """Integral of E from 0 to s, for s in [0, 1]: s^6 - 3 s^5 + 2.5 s^4.
+
+    Parameters
+    ----------
+    s : float
+        In [0, 1].
+
+    Returns
+    -------
+    float
+        The integral.
+    """
     # a float exponent: the C library's pow, as CPython's float ** int (numba would multiply)
     return s**4.0 * (2.5 - 3.0 * s + s * s)
 
 
 class WaveShape(NamedTuple):
-    """A waveform as the compiled functions read it (see :class:`Waveform`)."""
+    """A waveform as the compiled functions read it (see :class:`Waveform`).
+
+    Parameters
+    ----------
+    kind : int
+        Index into WAVEFORMS.
+    amplitude, offset : float
+        [m].
+    frequency : float
+        [Hz].
+    edge_time : float
+        [s].
+    frequency_end : float
+        f1 of sweep, multisine, noise [Hz].
+    sweep_time : float
+        [s].
+    seed : int
+        The phases of noise.
+    scale : float
+        1 / max|S| of a multisine or noise (W2).
+    """
 
     kind: int  # index into WAVEFORMS
     amplitude: float  # [m]
@@ -265,7 +372,20 @@ def harmonics_peak(f0: float, f1: float, seed: int) -> float:
 
 @compiled
 def reference_point(w: WaveShape, t: float) -> tuple[float, float, float]:
-    """(xm [m], xm' [m/s], xm'' [m/s^2]) at time t [s]: ``offset + amplitude * shape(t)``."""
+    """(xm [m], xm' [m/s], xm'' [m/s^2]) at time t [s]: ``offset + amplitude * shape(t)``.
+
+    Parameters
+    ----------
+    w : WaveShape
+        The waveform.
+    t : float
+        The time from its start [s].
+
+    Returns
+    -------
+    position, velocity, acceleration : float
+        xm [m], xm' [m/s], xm'' [m/s^2].
+    """
     if w.kind == SINE:
         shape, rate, curvature = sine(w.frequency, t)
     elif w.kind == SQUARE:
@@ -302,7 +422,38 @@ def reference_points(w: WaveShape, start: int, stop: int, period: float,
 
 @dataclass(frozen=True)
 class Waveform:
-    """A periodic reference; ``evaluate(t)`` gives the point at time t [s] from the start."""
+    """A periodic reference; ``evaluate(t)`` gives the point at time t [s] from the start.
+
+    Parameters
+    ----------
+    kind : str
+        One of WAVEFORMS.
+    amplitude : float
+        Half the peak-to-peak excursion [m].
+    offset : float
+        The excursion's centre [m].
+    frequency : float
+        Repetition frequency [Hz]; f0 of a band's shapes (> 0 where it is read).
+    edge_time : float, optional
+        Of a smoothed edge or corner, of a fade [s]; DEFAULT_EDGE_TIME by default.
+    frequency_end : float, optional
+        f1 of sweep, multisine, noise [Hz].
+    sweep_time : float, optional
+        One sweep from f0 to f1 [s].
+    seed : int, optional
+        The phases of noise, >= 0.
+
+    Attributes
+    ----------
+    shape : WaveShape
+        The waveform as the compiled functions read it.
+
+    Raises
+    ------
+    ValueError
+        An unknown kind, a value not finite, or a combination the shape does not take
+        (e.g. an edge_time of half the period or more).
+    """
 
     kind: str
     amplitude: float  # [m]
@@ -356,9 +507,25 @@ class Waveform:
             raise ValueError(f"seed must be >= 0, got {self.seed}")
 
     def evaluate(self, t: float) -> ReferencePoint:
+        """The point at time t [s] from the start: xm [m], xm' [m/s], xm'' [m/s^2]."""
         return ReferencePoint(*reference_point(self.shape, t))
 
     def samples(self, start: int, stop: int, period: float,
                 shift: float = 0.0) -> list[list[float]]:
-        """[xm, xm', xm''] of samples start .. stop-1 at t_k = k period - shift, in one call."""
+        """[xm, xm', xm''] of samples start .. stop-1 at t_k = k period - shift, in one call.
+
+        Parameters
+        ----------
+        start, stop : int
+            The samples' range.
+        period : float
+            The sample period [s].
+        shift : float, optional
+            Subtracted from each sample time [s]; 0 by default.
+
+        Returns
+        -------
+        list of [float, float, float]
+            xm [m], xm' [m/s], xm'' [m/s^2] of each sample.
+        """
         return reference_points(self.shape, start, stop, period, shift).tolist()

@@ -32,6 +32,15 @@ class CommandInput:
     and stay a sample behind for as long as the answers stay late). A stale step takes the
     command the controller's forecast (eq. (P1), ``forecast``) predicted for that sample, if it
     has one; ``forecasted`` counts those steps.
+
+    Parameters
+    ----------
+    timeout : float
+        No command for this long [s] and the stage gets 0 V (the watchdog's timeout).
+    joint : str
+        The joint whose forecasts are taken.
+    period : float
+        The plant's sample period [s].
     """
 
     def __init__(self, timeout: float, joint: str, period: float) -> None:
@@ -63,6 +72,15 @@ class CommandInput:
         self.sample_ns = stamp_ns
 
     def receive(self, value: float, now: float) -> None:
+        """A command arrived: it answers the oldest sample owed, and is held if finite.
+
+        Parameters
+        ----------
+        value : float
+            The command [V]; NaN or inf is dropped (counted).
+        now : float
+            Its arrival on the monotonic clock [s].
+        """
         self.unanswered = max(self.unanswered - 1, 0)  # a NaN answers its sample too
         if not math.isfinite(value):  # never drive the stage with NaN/inf
             self.dropped += 1
@@ -75,7 +93,19 @@ class CommandInput:
         self.dropped += 1
 
     def take(self, now: float) -> float:
-        """The command to hold over the next step."""
+        """The command to hold over the next step.
+
+        Parameters
+        ----------
+        now : float
+            The monotonic clock [s] (the watchdog's).
+
+        Returns
+        -------
+        float
+            The latest finite command, the forecast's for a late one, or 0 V once the
+            watchdog expired [V].
+        """
         self.steps += 1
         owed = self.unanswered > 0
         if owed or not self.fresh:
@@ -97,7 +127,13 @@ class CommandInput:
 
     def report(self) -> Report:
         """The health since start, WARN too if the last report period had over STALE_WARN
-        stale steps or a watchdog trip (each call starts a new period)."""
+        stale steps or a watchdog trip (each call starts a new period).
+
+        Returns
+        -------
+        Report
+            The level, a message, and the counts and shares by name.
+        """
         share = self.stale / self.steps if self.steps else 0.0
         recent = self.since_report.take(steps=self.steps, stale=self.stale,
                                         trips=self.watchdog.trips)
@@ -125,7 +161,16 @@ Contents = tuple[Sequence[str], Sequence[int], Sequence[float]]
 class ForecastInput:
     """The plant's side of eq. (P1): the newest forecast, and the command it predicts for a
     sample. ``dropped`` counts the forecasts refused: malformed, for another joint, a non-finite
-    command, or not one rising positive time a command."""
+    command, or not one rising positive time a command.
+
+    Parameters
+    ----------
+    joint : str
+        The joint whose forecasts are taken.
+    period : float
+        The plant's sample period [s]: a forecast's command stands for a sample within half of
+        it.
+    """
 
     def __init__(self, joint: str, period: float) -> None:
         self.joint = joint
@@ -138,19 +183,40 @@ class ForecastInput:
         self.dropped += 1
 
     def reset(self) -> None:
+        """No forecast kept (the count of those refused stays)."""
         self.stamp_ns: int | None = None  # of the sample whose command the forecast follows
         self._contents: Callable[[], Contents] | None = None
         self._read: Contents | None = None
 
     def receive(self, stamp_ns: int, contents: Callable[[], Contents]) -> None:
         """A forecast of the sample stamped ``stamp_ns``: kept if it is the newest;
-        ``contents()`` reads it (ValueError if it is malformed)."""
+        ``contents()`` reads it (ValueError if it is malformed).
+
+        Parameters
+        ----------
+        stamp_ns : int
+            The stamp of the sample the forecast follows [ns].
+        contents : callable () -> Contents
+            Reads the joint names, each command's time after the stamp [ns] and the commands
+            [V], only when a late command needs them.
+        """
         if self.stamp_ns is None or stamp_ns > self.stamp_ns:
             self.stamp_ns, self._contents, self._read = stamp_ns, contents, None
 
     def command_for(self, stamp_ns: int) -> float | None:
         """The predicted command of the sample stamped ``stamp_ns``, if the newest forecast has
-        one (within half a period of its time)."""
+        one (within half a period of its time).
+
+        Parameters
+        ----------
+        stamp_ns : int
+            The sample's stamp [ns].
+
+        Returns
+        -------
+        float or None
+            The command [V]; None without a usable forecast for that sample.
+        """
         if self.stamp_ns is None or stamp_ns <= self.stamp_ns or not self._usable():
             return None
         assert self._read is not None

@@ -14,7 +14,17 @@ Log = Callable[[int, str], None]  # (logging level, message): what a node should
 
 @dataclass(frozen=True)
 class Report:
-    """One DiagnosticStatus: level (OK/WARN/ERROR), a message, named values."""
+    """One DiagnosticStatus: level (OK/WARN/ERROR), a message, named values.
+
+    Parameters
+    ----------
+    level : int
+        OK, WARN or ERROR.
+    message : str
+        For people.
+    values : dict of str to str
+        The status' key-value pairs.
+    """
 
     level: int
     message: str
@@ -29,13 +39,38 @@ class SinceReport:
         self.last: dict[str, int] = {}
 
     def take(self, **counts: int) -> dict[str, int]:
+        """Each count's increase since the last call.
+
+        Parameters
+        ----------
+        **counts : int
+            The counts now, by name.
+
+        Returns
+        -------
+        dict of str to int
+            Their increase since the last call (since 0 at the first).
+        """
         increase = {name: n - self.last.get(name, 0) for name, n in counts.items()}
         self.last = counts
         return increase
 
 
 def rate_report(report: Report, problems: Sequence[str]) -> Report:
-    """``report``, made WARN by the loop's ``problems`` (rate not held) if it was OK."""
+    """``report``, made WARN by the loop's ``problems`` (rate not held) if it was OK.
+
+    Parameters
+    ----------
+    report : Report
+        The node's report otherwise.
+    problems : sequence of str
+        What says the rate is not held; empty: none.
+
+    Returns
+    -------
+    Report
+        ``report``, or a WARN naming the problems if it was OK and there are some.
+    """
     if report.level != OK or not problems:
         return report
     return replace(report, level=WARN, message="not holding the rate: " + "; ".join(problems))

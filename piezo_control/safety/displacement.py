@@ -46,6 +46,15 @@ class DropLog:
         self.starved_said = False
 
     def dropped(self, reason: str, detail: str = "") -> None:
+        """A sample dropped.
+
+        Parameters
+        ----------
+        reason : str
+            One of DROP_REASONS.
+        detail : str, optional
+            What to say of it; '' (the default) says DROP_HINTS' likely cause.
+        """
         if reason not in self.counts:
             self.new.add(reason)
         self.counts[reason] += 1
@@ -54,7 +63,13 @@ class DropLog:
         self.streak = 0
 
     def used(self) -> str | None:
-        """A sample used; the message once the drops said are over."""
+        """A sample used; the message once the drops said are over.
+
+        Returns
+        -------
+        str or None
+            After HEALTHY_SAMPLES used in a row following drops, what to log; else None.
+        """
         self.since_used = 0
         self.streak += 1
         if self.streak < HEALTHY_SAMPLES or not self.counts:
@@ -64,7 +79,13 @@ class DropLog:
         return f"displacement used again, {HEALTHY_SAMPLES} samples in a row, after drops ({said})"
 
     def news(self) -> str | None:
-        """The reasons dropped since the last call and not said yet, with counts and causes."""
+        """The reasons dropped since the last call and not said yet, with counts and causes.
+
+        Returns
+        -------
+        str or None
+            What to log; None if nothing new was dropped.
+        """
         if not self.new:
             return None
         said = "; ".join(f"{reason} ({self.details[reason]}), {self.counts[reason]} so far"
@@ -74,7 +95,18 @@ class DropLog:
 
     def stopped(self, message: str) -> str | None:
         """The watchdog's ``message`` as it trips: always for a stream that went silent; for one
-        starved by drops, once, saying so."""
+        starved by drops, once, saying so.
+
+        Parameters
+        ----------
+        message : str
+            The watchdog's message.
+
+        Returns
+        -------
+        str or None
+            What to log; None for a repeated trip of a starved stream.
+        """
         if not self.since_used:
             return message
         if self.starved_said:
@@ -84,7 +116,22 @@ class DropLog:
 
 
 def joint_value(names: Sequence[str], values: Sequence[float], joint: str) -> float | str:
-    """The joint's value, or the reason (WRONG_JOINT, EMPTY, NON_FINITE) it cannot be used."""
+    """The joint's value, or the reason (WRONG_JOINT, EMPTY, NON_FINITE) it cannot be used.
+
+    Parameters
+    ----------
+    names : sequence of str
+        A JointState's name[].
+    values : sequence of float
+        Its position[] [m] (or any per-joint values).
+    joint : str
+        The joint wanted.
+
+    Returns
+    -------
+    float or str
+        The value, or the reason.
+    """
     if joint not in names:
         return WRONG_JOINT
     index = names.index(joint)
@@ -96,7 +143,15 @@ def joint_value(names: Sequence[str], values: Sequence[float], joint: str) -> fl
 
 class DisplacementChecks:
     """The checks of each displacement sample: the joint's value is there and finite, the
-    stamps strictly increase. ``accept`` gives (x1, dt), or the reason it drops the sample."""
+    stamps strictly increase. ``accept`` gives (x1, dt), or the reason it drops the sample.
+
+    Parameters
+    ----------
+    joint : str
+        The joint controlled.
+    period : float
+        The nominal sample period [s].
+    """
 
     def __init__(self, joint: str, period: float) -> None:
         self.joint = joint
@@ -109,7 +164,24 @@ class DisplacementChecks:
         stamps' difference, or the nominal period for the first sample and after a gap of over
         MAX_GAP_PERIODS periods. ``restart``: after an outage any stamp starts the stream
         again, as a restarted plant may restart its clock (simulated time) and its samples
-        must not all look out of order."""
+        must not all look out of order.
+
+        Parameters
+        ----------
+        names : sequence of str
+            The sample's name[].
+        positions : sequence of float
+            Its position[] [m].
+        stamp_ns : int
+            Its stamp [ns].
+        restart : bool
+            The stream restarts (after an outage).
+
+        Returns
+        -------
+        (float, float) or str
+            (x1 [m], dt [s]), or the reason it is dropped.
+        """
         x1 = joint_value(names, positions, self.joint)
         if isinstance(x1, str):
             return x1

@@ -14,6 +14,11 @@ class Watchdog:
 
     Not armed before the first input (``waiting``): a node that never got any has nothing to
     lose. ``trips`` counts the outages.
+
+    Parameters
+    ----------
+    timeout : float
+        The longest silence that is not an outage [s].
     """
 
     def __init__(self, timeout: float) -> None:
@@ -24,16 +29,39 @@ class Watchdog:
 
     @property
     def waiting(self) -> bool:
+        """No input yet: not armed."""
         return self.last is None
 
     def feed(self, now: float) -> bool:
-        """An input arrived at ``now``; True if it ends an outage."""
+        """An input arrived at ``now``; True if it ends an outage.
+
+        Parameters
+        ----------
+        now : float
+            The monotonic clock [s].
+
+        Returns
+        -------
+        bool
+            It ends an outage.
+        """
         resumed = self.expired
         self.last, self.expired = now, False
         return resumed
 
     def check(self, now: float) -> bool:
-        """True once per outage: when the input has just been silent for longer than timeout."""
+        """True once per outage: when the input has just been silent for longer than timeout.
+
+        Parameters
+        ----------
+        now : float
+            The monotonic clock [s].
+
+        Returns
+        -------
+        bool
+            An outage starts now (``trips`` counts it).
+        """
         if self.expired or self.last is None or now - self.last <= self.timeout:
             return False
         self.expired = True
@@ -44,7 +72,25 @@ class Watchdog:
 def watched_report(watchdog: Watchdog, stream: str, held: float, values: dict[str, str],
                    running: str) -> Report:
     """WARN before the first input and while holding ``held`` volts, else OK with ``running``;
-    the values gain the watchdog's (``<stream>_timeouts``, ``<stream>_timeout``, holding)."""
+    the values gain the watchdog's (``<stream>_timeouts``, ``<stream>_timeout``, holding).
+
+    Parameters
+    ----------
+    watchdog : Watchdog
+        The stream's.
+    stream : str
+        The stream's name, e.g. ``"command"``.
+    held : float
+        What the node holds while the stream is out [V].
+    values : dict of str to str
+        The report's other values.
+    running : str
+        The message when all is well.
+
+    Returns
+    -------
+    Report
+    """
     values = {**values, f"{stream}_timeouts": str(watchdog.trips),
               f"{stream}_timeout": f"{watchdog.timeout:g}", "holding": str(watchdog.expired)}
     if watchdog.waiting:
