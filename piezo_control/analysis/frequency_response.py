@@ -35,6 +35,18 @@ HALF_POWER = 1.0 / math.sqrt(2.0)
 
 @dataclass(frozen=True)
 class FrequencyResponse:
+    """An H1 estimate (F1) at the excited bins.
+
+    Parameters
+    ----------
+    frequency : numpy.ndarray
+        The bins [Hz].
+    response : numpy.ndarray of complex
+        Output over input at each, in their units' ratio (m/m, V/V, m/V).
+    coherence : numpy.ndarray
+        gamma^2 of (F1) at each, 0..1.
+    """
+
     frequency: np.ndarray  # [Hz], the excited bins
     response: np.ndarray  # complex, output over input
     coherence: np.ndarray  # gamma^2 of (F1), 0..1
@@ -43,7 +55,28 @@ class FrequencyResponse:
 def estimate(a: np.ndarray, b: np.ndarray, period: float,
              resolution: float = 1.0) -> FrequencyResponse:
     """H1 of (F1) from input ``a`` to output ``b``, sampled every ``period`` [s], with bins of
-    ``resolution`` [Hz] (segments of 1 / resolution seconds)."""
+    ``resolution`` [Hz] (segments of 1 / resolution seconds).
+
+    Parameters
+    ----------
+    a, b : numpy.ndarray
+        Input and output, one value a sample, equally long.
+    period : float
+        The sample period [s].
+    resolution : float, optional
+        The bins' width [Hz]; 1 Hz by default.
+
+    Returns
+    -------
+    FrequencyResponse
+        At the bins the input excites (within EXCITED of its peak power), 0 Hz left out.
+
+    Raises
+    ------
+    ValueError
+        Signals of other shapes, too short for the resolution, not finite, or a constant
+        input.
+    """
     from scipy.signal import csd, welch
 
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
@@ -69,11 +102,30 @@ def estimate(a: np.ndarray, b: np.ndarray, period: float,
 
 
 def decibels(response: np.ndarray) -> np.ndarray:
+    """20 log10 |response| [dB]."""
     return 20.0 * np.log10(np.maximum(np.abs(response), 1e-300))
 
 
 @dataclass(frozen=True)
 class ClosedLoopResponse:
+    """What a closed-loop record says of its loop.
+
+    Parameters
+    ----------
+    complementary : FrequencyResponse
+        T = Y / R.
+    sensitivity : FrequencyResponse
+        S = E / R, E = R - Y.
+    bandwidth : float
+        -3 dB of |T| [Hz]; NaN when |T| stays above it in the band.
+    peak_sensitivity : float
+        max |S| [dB].
+    peak_frequency : float
+        Where it is [Hz].
+    peak_coherence : float
+        gamma^2 there: low for an oscillation the reference does not drive.
+    """
+
     complementary: FrequencyResponse  # T = Y / R
     sensitivity: FrequencyResponse  # S = E / R, E = R - Y
     bandwidth: float  # [Hz], -3 dB of |T|; nan when |T| stays above it in the band
@@ -82,6 +134,8 @@ class ClosedLoopResponse:
     peak_coherence: float  # gamma^2 there: low for an oscillation the reference does not drive
 
     def as_dict(self) -> dict[str, float | None]:
+        """The figures for metrics.json: bandwidth, peak sensitivity and where, the coherence
+        there, the band's ends; [Hz] and [dB], None for NaN."""
         def number(value: float) -> float | None:
             return None if math.isnan(value) else float(value)
         f = self.complementary.frequency
@@ -94,7 +148,21 @@ class ClosedLoopResponse:
 
 def closed_loop_response(reference: np.ndarray, displacement: np.ndarray, period: float,
                          resolution: float = 1.0) -> ClosedLoopResponse:
-    """T, S, the -3 dB bandwidth and the peak sensitivity of a closed-loop record."""
+    """T, S, the -3 dB bandwidth and the peak sensitivity of a closed-loop record.
+
+    Parameters
+    ----------
+    reference, displacement : numpy.ndarray
+        xm and x1 at each sample [m].
+    period : float
+        The sample period [s].
+    resolution : float, optional
+        The bins' width [Hz]; 1 Hz by default.
+
+    Returns
+    -------
+    ClosedLoopResponse
+    """
     t = estimate(reference, displacement, period, resolution)
     s = estimate(reference, reference - displacement, period, resolution)
     peak = int(np.argmax(np.abs(s.response)))
@@ -104,7 +172,18 @@ def closed_loop_response(reference: np.ndarray, displacement: np.ndarray, period
 
 def bandwidth(t: FrequencyResponse) -> float:
     """The lowest frequency [Hz] where |T| crosses below -3 dB, interpolated in dB over log f;
-    nan if it never does in the band (or is below it already in the first bin)."""
+    nan if it never does in the band (or is below it already in the first bin).
+
+    Parameters
+    ----------
+    t : FrequencyResponse
+        T = Y / R.
+
+    Returns
+    -------
+    float
+        [Hz].
+    """
     below = np.flatnonzero(np.abs(t.response) < HALF_POWER)
     if below.size == 0 or below[0] == 0:
         return math.nan
@@ -116,6 +195,20 @@ def bandwidth(t: FrequencyResponse) -> float:
 
 @dataclass(frozen=True)
 class Resonance:
+    """The stage's first mode, (F2) fitted to an open-loop sweep.
+
+    Parameters
+    ----------
+    frequency : float
+        The undamped natural frequency f_n [Hz].
+    damping : float
+        zeta.
+    gain : float
+        K, output over input at DC (from command to displacement: [m/V]).
+    fit_rms_db : float
+        The fit's RMS log-magnitude error [dB].
+    """
+
     frequency: float  # [Hz], the undamped natural frequency f_n of (F2)
     damping: float  # zeta of (F2)
     gain: float  # K of (F2) [output / input at DC]
@@ -123,13 +216,43 @@ class Resonance:
 
     def notch_parameters(self, quality: float) -> dict[str, float]:
         """The controller's notch eq. (N1) on this mode, ``quality`` its centre over its
-        -3 dB width (notch itself is switched on by a non-zero notch_frequency)."""
+        -3 dB width (notch itself is switched on by a non-zero notch_frequency).
+
+        Parameters
+        ----------
+        quality : float
+            The notch's centre over its -3 dB width.
+
+        Returns
+        -------
+        dict of str to float
+            ``notch_frequency`` [Hz] and ``notch_quality``.
+        """
         return {"notch_frequency": self.frequency, "notch_quality": quality}
 
 
 def mode_magnitude(f: np.ndarray, gain: float, fn: float, zeta: float,
                    period: float) -> np.ndarray:
-    """(F2): one damped mode's magnitude behind the zero-order hold."""
+    """(F2): one damped mode's magnitude behind the zero-order hold.
+
+    Parameters
+    ----------
+    f : numpy.ndarray
+        Frequencies [Hz].
+    gain : float
+        K, at DC.
+    fn : float
+        f_n [Hz].
+    zeta : float
+        The damping ratio.
+    period : float
+        The hold's period T [s].
+
+    Returns
+    -------
+    numpy.ndarray
+        |H(f)| in the unit of ``gain``.
+    """
     w, wn = 2.0 * math.pi * f, 2.0 * math.pi * fn
     return gain * wn**2 / np.abs(wn**2 - w**2 + 2j * zeta * wn * w) * np.abs(np.sinc(f * period))
 
@@ -137,7 +260,28 @@ def mode_magnitude(f: np.ndarray, gain: float, fn: float, zeta: float,
 def identify_resonance(command: np.ndarray, displacement: np.ndarray, period: float,
                        resolution: float = 1.0) -> Resonance:
     """The stage's first mode from an open-loop record (a sweep through it): (F2) fitted to the
-    H1 estimate from command to displacement around its magnitude peak."""
+    H1 estimate from command to displacement around its magnitude peak.
+
+    Parameters
+    ----------
+    command : numpy.ndarray
+        u at each sample [V].
+    displacement : numpy.ndarray
+        x1 at each sample [m].
+    period : float
+        The sample period [s].
+    resolution : float, optional
+        The bins' width [Hz]; 1 Hz by default.
+
+    Returns
+    -------
+    Resonance
+
+    Raises
+    ------
+    ValueError
+        The magnitude peaks at the excited band's edge, or too few bins around the peak.
+    """
     from scipy.optimize import least_squares
 
     g = estimate(command, displacement, period, resolution)
@@ -168,7 +312,20 @@ def identify_resonance(command: np.ndarray, displacement: np.ndarray, period: fl
 
 def bode_figure(rows: Sequence[tuple[str, ClosedLoopResponse]], path: Path) -> Path:
     """|T| and |S| [dB] and the phase of T over log f, one line per run; each run's bandwidth
-    and peak sensitivity marked."""
+    and peak sensitivity marked.
+
+    Parameters
+    ----------
+    rows : sequence of (str, ClosedLoopResponse)
+        Each run's label and response.
+    path : pathlib.Path
+        The PNG written.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(7.0, 6.5))
@@ -203,6 +360,18 @@ def bode_figure(rows: Sequence[tuple[str, ClosedLoopResponse]], path: Path) -> P
 
 
 def markdown_table(rows: Sequence[tuple[str, ClosedLoopResponse]]) -> str:
+    """A Markdown table of the runs' band, bandwidth and peak sensitivity, one row each.
+
+    Parameters
+    ----------
+    rows : sequence of (str, ClosedLoopResponse)
+        Each run's label and response.
+
+    Returns
+    -------
+    str
+        The table's lines.
+    """
     lines = ["| run | band [Hz] | -3 dB bandwidth [Hz] | peak sensitivity [dB] | at [Hz] "
              "| coherence there |", "|---|---|---|---|---|---|"]
     for label, loop in rows:

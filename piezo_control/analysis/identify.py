@@ -34,6 +34,28 @@ DEFAULT_WINDOW = 7  # samples: passes the chirp up to 150 Hz, smooths the A/D st
 
 @dataclass(frozen=True)
 class Identification:
+    """Eq. (10) fitted to a record.
+
+    Parameters
+    ----------
+    ke : float
+        KE [m/(s^2 V)].
+    theta0 : float
+        [m/s^2].
+    theta1 : float
+        [1/s^2].
+    theta2 : float
+        [1/s].
+    theta3 : float
+        [m/s^2].
+    fit_rms : float
+        Of the displacement fit [m].
+    simulation_rms : float
+        Of a free run of eq. (10) against the record [m].
+    samples : int
+        In the record.
+    """
+
     ke: float  # [m/(s^2 V)]
     theta0: float  # [m/s^2]
     theta1: float  # [1/s^2]
@@ -44,7 +66,13 @@ class Identification:
     samples: int
 
     def parameters(self) -> dict[str, float]:
-        """The controller's initial-estimate parameters."""
+        """The controller's initial-estimate parameters.
+
+        Returns
+        -------
+        dict of str to float
+            ``ke_initial`` .. ``theta3_initial``, SI units.
+        """
         return {"ke_initial": self.ke, "theta0_initial": self.theta0,
                 "theta1_initial": self.theta1, "theta2_initial": self.theta2,
                 "theta3_initial": self.theta3}
@@ -54,7 +82,24 @@ def record_signals(time: np.ndarray, x1: np.ndarray, u: np.ndarray,
                    window: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """x2 and x2' of a record from a Savitzky-Golay filter (local cubic over ``window``
     samples), and the command as the stage answers it around each sample: u_k is held over
-    [t_k, t_k+1), so around t_k the mean of u_k-1 and u_k."""
+    [t_k, t_k+1), so around t_k the mean of u_k-1 and u_k.
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        The sample times [s].
+    x1 : numpy.ndarray
+        The displacement at each [m].
+    u : numpy.ndarray
+        The command at each, held over the period after it [V].
+    window : int
+        The filter's length [samples], odd.
+
+    Returns
+    -------
+    x2, accel, u_mid : numpy.ndarray
+        x2 [m/s], x2' [m/s^2] and the command around each sample [V].
+    """
     from scipy.signal import savgol_filter
 
     dt = float(np.median(np.diff(time)))
@@ -65,7 +110,25 @@ def record_signals(time: np.ndarray, x1: np.ndarray, u: np.ndarray,
 
 def fit(time: np.ndarray, x1: np.ndarray, u: np.ndarray, window: int = DEFAULT_WINDOW,
         sgn_width: float = 1e-3) -> Identification:
-    """Fit eq. (10); ``sgn_width`` [m/s] smooths sgn(x2) as the controller does."""
+    """Fit eq. (10); ``sgn_width`` [m/s] smooths sgn(x2) as the controller does.
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        The sample times [s].
+    x1 : numpy.ndarray
+        The displacement at each [m].
+    u : numpy.ndarray
+        The command at each, held over the period after it [V].
+    window : int, optional
+        The Savitzky-Golay filter's length [samples], odd; DEFAULT_WINDOW by default.
+    sgn_width : float, optional
+        [m/s]; 0: sgn itself.
+
+    Returns
+    -------
+    Identification
+    """
     x2, accel, u_mid = record_signals(time, x1, u, window)
     sgn = np.clip(x2 / sgn_width, -1.0, 1.0) if sgn_width > 0 else np.sign(x2)
     design = np.column_stack([u_mid, -sgn, -x2, -np.ones_like(x1), -accel])
@@ -101,7 +164,19 @@ def _free_run_rms(time: np.ndarray, x1: np.ndarray, u: np.ndarray, coef: np.ndar
 
 @dataclass(frozen=True)
 class HysteresisFit:
-    """The inverse Prandtl-Ishlinskii feedforward of eq. (H1) fitted to a record."""
+    """The inverse Prandtl-Ishlinskii feedforward of eq. (H1) fitted to a record.
+
+    Parameters
+    ----------
+    radius : float
+        r [m]: play operator i has radius i r.
+    bias : float
+        [V].
+    weights : tuple of float
+        [V/m], one per play.
+    fit_rms : float
+        Of the command [V].
+    """
 
     radius: float  # [m], r: play operator i has radius i r
     bias: float  # [V]
@@ -109,13 +184,33 @@ class HysteresisFit:
     fit_rms: float  # [V], of the command
 
     def parameters(self) -> dict[str, float]:
-        """The controller's feedforward parameters (feedforward itself left as it is)."""
+        """The controller's feedforward parameters (feedforward itself left as it is).
+
+        Returns
+        -------
+        dict of str to float
+            ``feedforward_radius``, ``feedforward_bias`` and ``feedforward_weight_<i>``, SI
+            units.
+        """
         return {"feedforward_radius": self.radius, "feedforward_bias": self.bias,
                 **{f"feedforward_weight_{i}": w for i, w in enumerate(self.weights)}}
 
 
 def play_outputs(x: np.ndarray, radius: float) -> np.ndarray:
-    """(samples, PLAYS): P_{i r}[x] of eq. (H2) for i = 0..PLAYS-1, each starting at 0."""
+    """(samples, PLAYS): P_{i r}[x] of eq. (H2) for i = 0..PLAYS-1, each starting at 0.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The displacement at each sample [m].
+    radius : float
+        r [m].
+
+    Returns
+    -------
+    numpy.ndarray
+        Each play's output at each sample [m].
+    """
     from piezo_control.control.feedforward import PLAYS
 
     radii = radius * np.arange(PLAYS)
@@ -131,7 +226,28 @@ def fit_hysteresis(x1: np.ndarray, u: np.ndarray, radius: float, skip: int = 0) 
     """Least squares of eq. (H1): u on the play operators of the displacement x1 [m], the first
     ``skip`` samples (the plays' start from 0) left out. ValueError if the inverse it gives is
     not monotone (a cumulative sum of the weights <= 0: the record does not excite the
-    hysteresis loop, or its radius does not fit it)."""
+    hysteresis loop, or its radius does not fit it).
+
+    Parameters
+    ----------
+    x1 : numpy.ndarray
+        The displacement at each sample [m].
+    u : numpy.ndarray
+        The command at each [V].
+    radius : float
+        r [m] of the plays.
+    skip : int, optional
+        Samples left out at the start; 0 by default.
+
+    Returns
+    -------
+    HysteresisFit
+
+    Raises
+    ------
+    ValueError
+        The inverse is not monotone.
+    """
     design = np.column_stack([play_outputs(x1, radius), np.ones_like(x1)])[skip:]
     coef, *_ = np.linalg.lstsq(design, u[skip:], rcond=None)
     weights = coef[:-1]
@@ -144,7 +260,23 @@ def fit_hysteresis(x1: np.ndarray, u: np.ndarray, radius: float, skip: int = 0) 
 
 @dataclass(frozen=True)
 class LuGreFit:
-    """The LuGre friction feedforward of eq. (H3)-(H4) fitted to a record, in volts of command."""
+    """The LuGre friction feedforward of eq. (H3)-(H4) fitted to a record, in volts of command.
+
+    Parameters
+    ----------
+    bristle_stiffness : float
+        s0 [V/m].
+    bristle_damping : float
+        s1 [V s/m].
+    coulomb : float
+        fc [V].
+    stiction : float
+        fs [V].
+    stribeck_velocity : float
+        vs [m/s].
+    fit_rms : float
+        Of the command [V].
+    """
 
     bristle_stiffness: float  # s0 [V/m]
     bristle_damping: float  # s1 [V s/m]
@@ -154,6 +286,7 @@ class LuGreFit:
     fit_rms: float  # [V], of the command
 
     def parameters(self) -> dict[str, float]:
+        """The controller's feedforward parameters: ``feedforward_<field>``, SI units."""
         return {f"feedforward_{name}": getattr(self, name) for name in (
             "bristle_stiffness", "bristle_damping", "coulomb", "stiction", "stribeck_velocity")}
 
@@ -170,7 +303,30 @@ def fit_lugre(time: np.ndarray, x1: np.ndarray, u: np.ndarray, window: int = DEF
     best by Nelder-Mead; x2 and x2' from a Savitzky-Golay filter as in fit(). The record must
     sweep the velocity from 0 to the fastest the stage will move, both ways (slow sines of
     several amplitudes): a constant speed (a triangle) fits only g at that speed. ValueError
-    if no shape gives a friction that opposes the motion."""
+    if no shape gives a friction that opposes the motion.
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        The sample times [s].
+    x1 : numpy.ndarray
+        The displacement at each [m].
+    u : numpy.ndarray
+        The command at each, held over the period after it [V].
+    window : int, optional
+        The Savitzky-Golay filter's length [samples], odd; DEFAULT_WINDOW by default.
+    skip : int, optional
+        Samples left out at the start; 0 by default.
+
+    Returns
+    -------
+    LuGreFit
+
+    Raises
+    ------
+    ValueError
+        No shape of z gives a friction that opposes the motion.
+    """
     from scipy.optimize import minimize
 
     from piezo_control.control.feedforward import FeedforwardGains, bristle_trajectory
@@ -215,19 +371,46 @@ FEEDFORWARD_SKIP = 1.0  # [s] of a section left out of the feedforward fits: pla
 
 @dataclass(frozen=True)
 class RecordSection:
+    """A stretch of a record between its rests.
+
+    Parameters
+    ----------
+    start : int
+        Its first sample.
+    stop : int
+        Past its last.
+    slow : bool
+        Its command has next to nothing above 1 / FAST_BAND.
+    """
+
     start: int  # its first sample
     stop: int  # past its last
     slow: bool  # its command has next to nothing above 1 / FAST_BAND
 
     def of(self, *signals: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Each signal's samples of this section."""
         return tuple(signal[self.start:self.stop] for signal in signals)
 
 
 def record_sections(time: np.ndarray, u: np.ndarray) -> list[RecordSection]:
     """The stretches of a record between its rests (the command held for RESTING s or more),
-    each slow or fast: the sections of an identification program (core.excitation). Fast is
-    by the share of the variance a moving mean over FAST_BAND leaves, not by the largest step:
-    through the nodes a late command shows as a step of a few samples' worth."""
+    each slow or fast: the sections of an identification program
+    (piezo_control.references.excitation). Fast is by the share of the variance a moving mean
+    over FAST_BAND leaves, not by the largest step: through the nodes a late command shows as a
+    step of a few samples' worth.
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        The sample times [s].
+    u : numpy.ndarray
+        The command at each [V].
+
+    Returns
+    -------
+    list of RecordSection
+        In order; the whole record as one fast section if it has none.
+    """
     dt = float(np.median(np.diff(time)))
     held = np.concatenate([[False], np.diff(u) == 0.0, [False]])  # u_k == u_k-1
     edges = np.flatnonzero(np.diff(held.astype(np.int8)))
@@ -251,7 +434,23 @@ class RecordFit:
     one; a record of one section (no rests) is fitted whole. ``refused``: why a feedforward
     could not be fitted. ``held_share``: of the feedforward section's steps, those that held
     the command of the step before (through the nodes, a command that came late; in bursts
-    they bias the friction fit, see docs/control.md)."""
+    they bias the friction fit, see docs/control.md).
+
+    Parameters
+    ----------
+    dynamics : Identification
+        Eq. (10).
+    hysteresis : HysteresisFit or None
+        Eq. (H1); None if refused.
+    lugre : LuGreFit or None
+        Eq. (H3)-(H4); None if refused.
+    sections : dict of str to RecordSection
+        The ``dynamics``, ``feedforward`` and ``resonance`` sections.
+    refused : dict of str to str
+        ``hysteresis`` or ``lugre``: why it could not be fitted.
+    held_share : float
+        In [0, 1].
+    """
 
     dynamics: Identification
     hysteresis: HysteresisFit | None
@@ -264,7 +463,25 @@ class RecordFit:
 def fit_record(time: np.ndarray, x1: np.ndarray, u: np.ndarray, radius: float,
                window: int = DEFAULT_WINDOW) -> RecordFit:
     """Every fit of `piezo identify` on the sections of the record that suit it (RecordFit);
-    ``radius`` [m] of eq. (H1)'s plays."""
+    ``radius`` [m] of eq. (H1)'s plays.
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        The sample times [s].
+    x1 : numpy.ndarray
+        The displacement at each [m].
+    u : numpy.ndarray
+        The command at each, held over the period after it [V].
+    radius : float
+        r [m] of eq. (H1)'s plays.
+    window : int, optional
+        The Savitzky-Golay filter's length [samples], odd; DEFAULT_WINDOW by default.
+
+    Returns
+    -------
+    RecordFit
+    """
     found = record_sections(time, u)
     whole = RecordSection(0, u.size, False)
     fast = [section for section in found if not section.slow] or [whole]
@@ -295,7 +512,23 @@ def write_parameter_file(result: Identification, path: Path, node: str = "/**/co
                          notch: dict[str, float] | None = None) -> None:
     """A ROS parameter file that seeds the adaptive controller's initial estimates, with
     ``hysteresis`` its feedforward's weights and with ``notch`` its output path's notch (from
-    the identified resonance, Resonance.notch_parameters)."""
+    the identified resonance, Resonance.notch_parameters).
+
+    Parameters
+    ----------
+    result : Identification
+        Eq. (10)'s fit: the initial estimates.
+    path : pathlib.Path
+        The YAML file written.
+    node : str, optional
+        The file's node section; ``/**/controller`` by default.
+    hysteresis : HysteresisFit or None, optional
+        Its feedforward parameters too.
+    lugre : LuGreFit or None, optional
+        Its feedforward parameters too.
+    notch : dict of str to float or None, optional
+        ``notch_frequency`` [Hz] and ``notch_quality`` too.
+    """
     import yaml
 
     header = (f"# Initial estimates of eq. (10) identified by `piezo identify` from an open-loop\n"

@@ -12,7 +12,21 @@ SETTLING_BAND = 0.02  # settling within 2 % of the edge's span
 
 
 def window(time: np.ndarray, start: float, end: float | None = None) -> np.ndarray:
-    """Boolean mask of the samples with start <= t (< end)."""
+    """Boolean mask of the samples with start <= t (< end).
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        The sample times [s].
+    start : float
+        The window's start [s].
+    end : float or None, optional
+        Its end [s], excluded; None: to the last sample.
+
+    Returns
+    -------
+    numpy.ndarray of bool
+    """
     mask = time >= start
     if end is not None:
         mask &= time < end
@@ -20,16 +34,52 @@ def window(time: np.ndarray, start: float, end: float | None = None) -> np.ndarr
 
 
 def rms(values: np.ndarray) -> float:
-    """Root mean square; NaN for an empty window."""
+    """Root mean square; NaN for an empty window.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        Any unit.
+
+    Returns
+    -------
+    float
+        In the unit of ``values``.
+    """
     return float(np.sqrt(np.mean(np.square(values)))) if values.size else float("nan")
 
 
 def max_abs(values: np.ndarray) -> float:
+    """Largest magnitude; NaN for an empty window.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        Any unit.
+
+    Returns
+    -------
+    float
+        In the unit of ``values``.
+    """
     return float(np.max(np.abs(values))) if values.size else float("nan")
 
 
 def integral_abs(time: np.ndarray, values: np.ndarray) -> float:
-    """Integral of |values| dt by the rectangle rule over the sample periods [unit * s]."""
+    """Integral of |values| dt by the rectangle rule over the sample periods [unit * s].
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        The sample times [s].
+    values : numpy.ndarray
+        One per sample, any unit.
+
+    Returns
+    -------
+    float
+        [unit s]; NaN for fewer than two samples.
+    """
     if values.size < 2:
         return float("nan")
     return float(np.sum(np.abs(values[:-1]) * np.diff(time)))
@@ -37,7 +87,21 @@ def integral_abs(time: np.ndarray, values: np.ndarray) -> float:
 
 @dataclass(frozen=True)
 class Edge:
-    """Response to one square edge, from the instant the reference crosses mid-level."""
+    """Response to one square edge, from the instant the reference crosses mid-level.
+
+    Parameters
+    ----------
+    time : float
+        The crossing [s].
+    span : float
+        The signed level change [m].
+    overshoot : float
+        Beyond the new level, in the edge's direction, as a fraction of |span|.
+    settling_time : float
+        Until the response stays within 2 % of |span| [s]; NaN if never.
+    steady_state_error : float
+        The mean error over the last 10 % before the next edge [m].
+    """
 
     time: float  # [s]
     span: float  # signed level change [m]
@@ -47,7 +111,20 @@ class Edge:
 
 
 def square_edges(time: np.ndarray, reference: np.ndarray, displacement: np.ndarray) -> list[Edge]:
-    """Edges of a two-level reference, found where it crosses the middle of its levels."""
+    """Edges of a two-level reference, found where it crosses the middle of its levels.
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        The sample times [s].
+    reference, displacement : numpy.ndarray
+        xm and x1 at each sample [m].
+
+    Returns
+    -------
+    list of Edge
+        One per edge with two samples or more before the next.
+    """
     low, high = float(np.min(reference)), float(np.max(reference))
     if high - low <= 0.0:
         return []
@@ -83,7 +160,29 @@ def square_edges(time: np.ndarray, reference: np.ndarray, displacement: np.ndarr
 
 @dataclass(frozen=True)
 class Metrics:
-    """The tracking and effort figures of one run over [window_start, window_end)."""
+    """The tracking and effort figures of one run over [window_start, window_end).
+
+    Parameters
+    ----------
+    window_start, window_end : float
+        The first and last sample time of the window [s].
+    rms_error, max_error : float
+        Of the error reference - displacement [m].
+    iae : float
+        Integral of |error| [m s].
+    rms_command, peak_command : float
+        Of the command [V].
+    saturated_time : float
+        Time at a voltage limit [s]; NaN without limits.
+    edges : int
+        Square edges in the window.
+    overshoot : float
+        The largest edge overshoot, a fraction of the span (NaN without edges).
+    settling_time : float
+        The longest 2 % settling time [s] (NaN without edges or if unsettled).
+    steady_state_error : float
+        The largest |steady-state error| of an edge [m].
+    """
 
     window_start: float  # [s]
     window_end: float  # [s]
@@ -99,6 +198,7 @@ class Metrics:
     steady_state_error: float  # largest |steady-state error| of an edge [m]
 
     def as_dict(self) -> dict[str, float]:
+        """The figures by field name (SI units)."""
         return asdict(self)
 
 
@@ -106,7 +206,28 @@ def tracking_metrics(
     time: np.ndarray, reference: np.ndarray, displacement: np.ndarray, command: np.ndarray,
     start: float, end: float | None = None, voltage_limits: tuple[float, float] | None = None,
 ) -> Metrics:
-    """All metrics over the window; ``voltage_limits`` (low, high) [V] for the saturated time."""
+    """All metrics over the window; ``voltage_limits`` (low, high) [V] for the saturated time.
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        The sample times [s].
+    reference, displacement : numpy.ndarray
+        xm and x1 at each sample [m].
+    command : numpy.ndarray
+        u at each sample [V].
+    start : float
+        The window's start [s].
+    end : float or None, optional
+        Its end [s], excluded; None: to the last sample.
+    voltage_limits : (float, float) or None, optional
+        The command's limits [V]; None: no saturated time (NaN).
+
+    Returns
+    -------
+    Metrics
+        The edge figures only for a square-like reference (most samples at two levels).
+    """
     mask = window(time, start, end)
     t, ref, x, u = time[mask], reference[mask], displacement[mask], command[mask]
     error = ref - x
@@ -144,7 +265,24 @@ def _two_level(reference: np.ndarray) -> bool:
 
 def recovery_time(time: np.ndarray, error: np.ndarray, start: float, end: float,
                   band: float) -> float:
-    """Seconds from ``start`` until |error| stays within ``band`` up to ``end``; NaN if never."""
+    """Seconds from ``start`` until |error| stays within ``band`` up to ``end``; NaN if never.
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        The sample times [s].
+    error : numpy.ndarray
+        One per sample [m].
+    start, end : float
+        The window [s].
+    band : float
+        The band [m].
+
+    Returns
+    -------
+    float
+        [s]; 0 if it never leaves the band, NaN if it is still outside at ``end``.
+    """
     mask = window(time, start, end)
     t, e = time[mask], np.abs(error[mask])
     if t.size == 0:

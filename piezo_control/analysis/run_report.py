@@ -23,6 +23,21 @@ MICRO = 1e6
 
 @dataclass(frozen=True)
 class Analysed:
+    """One run and its metrics, as the table and the figures take it.
+
+    Parameters
+    ----------
+    label : str
+        The run's name in the table and the figure.
+    run : Run
+        Its per-sample signals.
+    metrics : Metrics or None
+        After ``skip``; None for an open-loop run (no reference).
+    late_share : float, optional
+        Of the steps after ``skip``, the share whose held command is not the one sent
+        (:func:`late_share`); NaN where the bag does not say.
+    """
+
     label: str
     run: Run
     metrics: Metrics | None  # None for an open-loop run (no reference)
@@ -33,6 +48,24 @@ class Analysed:
 
 def analyse(label: str, run: Run, skip: float,
             voltage_limits: tuple[float, float] | None = None) -> Analysed:
+    """The run's metrics after ``skip`` seconds.
+
+    Parameters
+    ----------
+    label : str
+        The run's name.
+    run : Run
+        Its signals.
+    skip : float
+        Time left out at the start [s].
+    voltage_limits : (float, float) or None, optional
+        The command's limits [V], for the saturated time.
+
+    Returns
+    -------
+    Analysed
+        Without metrics for an open-loop run.
+    """
     if np.all(np.isnan(run.reference)):
         return Analysed(label, run, None)
     metrics = tracking_metrics(run.time, run.reference, run.displacement, run.command, skip,
@@ -41,7 +74,20 @@ def analyse(label: str, run: Run, skip: float,
 
 
 def late_share(run: Run, skip: float) -> float:
-    """The share of the steps after ``skip`` s whose held command is not the one sent."""
+    """The share of the steps after ``skip`` s whose held command is not the one sent.
+
+    Parameters
+    ----------
+    run : Run
+        Its ``held`` is compared with its ``command``.
+    skip : float
+        Time left out at the start [s].
+
+    Returns
+    -------
+    float
+        In [0, 1]; NaN where the run does not say what was held.
+    """
     if run.held is None:
         return math.nan
     known = window(run.time, skip) & np.isfinite(run.held)
@@ -51,6 +97,18 @@ def late_share(run: Run, skip: float) -> float:
 
 
 def markdown_table(rows: Sequence[Analysed]) -> str:
+    """A Markdown table of the runs' metrics, one row each, in um, ms, V and %.
+
+    Parameters
+    ----------
+    rows : sequence of Analysed
+        The runs.
+
+    Returns
+    -------
+    str
+        The table's lines.
+    """
     head = ("| run | window [s] | RMS error [um] | max error [um] | IAE [um s] | overshoot [%] "
             "| settling 2 % [ms] | steady-state [um] | RMS cmd [V] | peak cmd [V] "
             "| saturated [s] | late commands [%] |")
@@ -88,7 +146,22 @@ TICKS = 5  # at most, per axis: each tick costs drawing time
 def figure(rows: Sequence[Analysed], path: Path, title: str = "") -> Path:
     """Response over reference, error and control effort per run (one column each), or the
     displacement-versus-voltage loop for an open-loop run. Plotted signals are reduced to the
-    pixel resolution (see envelope); the metrics are always taken from every sample."""
+    pixel resolution (see envelope); the metrics are always taken from every sample.
+
+    Parameters
+    ----------
+    rows : sequence of Analysed
+        The runs, the closed loops' columns first.
+    path : pathlib.Path
+        The PNG written.
+    title : str, optional
+        Above the columns; '' for none.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     from matplotlib.figure import Figure
 
     closed = [r for r in rows if r.metrics is not None]
@@ -152,7 +225,20 @@ def _fixed_margins(fig: Figure, columns: int, titled: bool, row_gap: float) -> N
 def envelope(x: np.ndarray, y: np.ndarray, buckets: int) -> tuple[np.ndarray, np.ndarray]:
     """(x, y) reduced to the first, smallest and largest sample of each of ``buckets`` runs of
     consecutive samples, in sample order: drawn at most ``buckets`` pixels wide, the line covers
-    the pixels all samples would. Short signals are returned as they are."""
+    the pixels all samples would. Short signals are returned as they are.
+
+    Parameters
+    ----------
+    x, y : numpy.ndarray
+        The signal's abscissae and values.
+    buckets : int
+        The width it is drawn at [pixels].
+
+    Returns
+    -------
+    x, y : numpy.ndarray
+        The samples kept, in order.
+    """
     per_bucket = y.size // buckets
     if per_bucket < 4:
         return x, y
