@@ -35,6 +35,9 @@ class Executor:
             self.events.remove(event)
             event[1]()
 
+    def between_samples(self) -> None:
+        """No parameter requests to answer."""
+
 
 class Stop:
     def __init__(self) -> None:

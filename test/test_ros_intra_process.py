@@ -9,7 +9,6 @@ test_ros_lockstep.py: its composed session is this in-process composition with i
 from __future__ import annotations
 
 import random
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -77,29 +76,28 @@ class FakeNode:
 
 
 @pytest.fixture
-def hub() -> Iterator[intra_process.Hub]:
+def hub() -> intra_process.Hub:
     FakeNode.graph.clear()
-    yield intra_process.enable(["displacement", "voltage_command"])
-    intra_process.disable()
+    return intra_process.Hub(["displacement", "voltage_command"])
 
 
 def test_in_process_readers_get_the_bytes_in_order_and_dds_only_what_outside_hears(hub):
     plant, controller = FakeNode(), FakeNode()
     seen: list[tuple[str, bytes]] = []
-    displacement = intra_process.create_publisher(plant, object, "displacement", 10)
-    command = intra_process.create_publisher(controller, object, "voltage_command", 10)
+    displacement = hub.create_publisher(plant, object, "displacement", 10)
+    command = hub.create_publisher(controller, object, "voltage_command", 10)
 
     def on_sample(data: bytes, values: object = None) -> None:  # answers within the publication,
         seen.append(("controller", data))  # as the controller does
         command.publish(b"u" + data)
 
-    intra_process.create_subscription(controller, object, "displacement", on_sample, 10)
-    intra_process.create_subscription(plant, object, "voltage_command",
-                                      lambda data, values=None: seen.append(("plant", data)), 10)
-    recorded = intra_process.create_subscription(
+    hub.create_subscription(controller, object, "displacement", on_sample, 10)
+    hub.create_subscription(plant, object, "voltage_command",
+                            lambda data, values=None: seen.append(("plant", data)), 10)
+    recorded = hub.create_subscription(
         FakeNode(), object, "/ns/displacement",
         lambda data, values=None: seen.append(("recorder", data)), 10, passive=True)
-    other = intra_process.create_subscription(plant, object, "reference", print, 10)
+    other = hub.create_subscription(plant, object, "reference", print, 10)
     assert plant.subscribed == ["reference"] and controller.subscribed == []  # no DDS readers
     assert other == "reference"  # not composed: rclpy's own subscription
     displacement.publish(b"x0")
@@ -123,7 +121,7 @@ def test_readers_get_the_values_packed_and_bytes_only_where_needed(hub):
     """publish_values: the values to every reader, the bytes packed only for a reader that
     needs them (a passive one: the recorder) or a subscriber outside, once per publication."""
     plant, controller = FakeNode(), FakeNode()
-    displacement = intra_process.create_publisher(plant, object, "displacement", 10)
+    displacement = hub.create_publisher(plant, object, "displacement", 10)
     seen: list[tuple[str, object, object]] = []
     packed: list[int] = []
 
@@ -131,12 +129,12 @@ def test_readers_get_the_values_packed_and_bytes_only_where_needed(hub):
         packed.append(k)
         return b"x%d" % k
 
-    intra_process.create_subscription(
+    hub.create_subscription(
         controller, object, "displacement",
         lambda data, values=None: seen.append(("controller", data, values)), 10)
     displacement.publish_values((0, ["stage"], (1.5,)), lambda: pack(0))
     assert seen == [("controller", None, (0, ["stage"], (1.5,)))] and packed == []
-    intra_process.create_subscription(
+    hub.create_subscription(
         FakeNode(), object, "/ns/displacement",
         lambda data, values=None: seen.append(("recorder", data, values)), 10, passive=True)
     displacement.publish_values((1, ["stage"], (2.5,)), lambda: pack(1))
@@ -149,15 +147,14 @@ def test_readers_get_the_values_packed_and_bytes_only_where_needed(hub):
 
 
 def test_without_a_composition_nodes_get_rclpy_endpoints():
-    node = FakeNode()
-    publisher = intra_process.create_publisher(node, object, "displacement", 10)
+    node, hub = FakeNode(), intra_process.Hub()
+    publisher = hub.create_publisher(node, object, "displacement", 10)
     publisher.publish(b"x0")
     publisher.publish_values((1, ["stage"], (2.5,)), lambda: b"x1")
     # every message goes to the rclpy publisher, values or not
     assert node.publishers["displacement"].sent == [b"x0", b"x1"]
     assert publisher.publisher is node.publishers["displacement"]
-    assert intra_process.create_subscription(node, object, "displacement", print, 10) \
-        == "displacement"
+    assert hub.create_subscription(node, object, "displacement", print, 10) == "displacement"
 
 
 def start_loop(ros_args: list[str], log: Path):

@@ -62,7 +62,8 @@ def test_use_sim_time_is_read_only_saying_why(controller):
 def test_own_dump_loads_but_for_the_read_only_ones(controller):
     """Every parameter set one by one to its own value (`ros2 param load` of a `param dump`):
     all succeed except the read-only ones, refused as read-only; kp changed along the way."""
-    names = [name for name in controller._parameters if not name.startswith("qos_overrides")]
+    names = [name for name in controller.list_parameters([], 0).names
+             if not name.startswith("qos_overrides")]
     values = {name: controller.get_parameter(name).value for name in names}
     values["kp"] = 123.0
     for name, value in values.items():
@@ -79,11 +80,14 @@ def test_a_set_request_waits_for_the_loop_between_samples(controller):
     only when a loop says it is between samples, and is then applied in the node."""
     from rcl_interfaces.msg import Parameter
     from rcl_interfaces.srv import SetParametersAtomically
+    from rclpy.executors import SingleThreadedExecutor
 
     from piezo_control.ros.client import RosClient, to_parameter_value
-    from piezo_control.ros.parameter_requests import between_samples
+    from piezo_control.ros.parameter_requests import ServingExecutor
 
     client = RosClient("test_parameter_requests")
+    serving = ServingExecutor(SingleThreadedExecutor())  # never spun: its loop serves
+    serving.add_node(controller)
     try:
         service = client.node.create_client(SetParametersAtomically,
                                             "/controller/set_parameters_atomically")
@@ -94,7 +98,7 @@ def test_a_set_request_waits_for_the_loop_between_samples(controller):
         assert not future.done()
         assert controller.runtime.config.pi.kp != 321.0
         for _ in range(500):
-            between_samples()
+            serving.between_samples()
             if client.spin_until(future.done, 0.01):
                 break
         assert future.result().result.successful
@@ -102,6 +106,7 @@ def test_a_set_request_waits_for_the_loop_between_samples(controller):
         assert controller.get_parameter("kp").value == 321.0
     finally:
         client.close()
+        serving.shutdown()
 
 
 def _param(name: str, value: object) -> object:

@@ -25,7 +25,8 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from piezo_control.params.files import check_params_file, params_files
-from piezo_control.ros.parameter_requests import ParameterRequests, ServingExecutor, between_samples
+from piezo_control.ros.intra_process import Hub
+from piezo_control.ros.parameter_requests import ParameterRequests, ServingExecutor
 from piezo_control.ros.realtime import (
     at_realtime_priority,
     hold_cpus_awake,
@@ -135,7 +136,7 @@ class DeadlineLoop:
                         else self.grace)
                 answered = self._wait_for_ready(executor, max(deadline, now) + wait)
             self.tick(k, clock_origin_ns + round((deadline - t0) * 1e9))
-            between_samples()
+            executor.between_samples()
             k += 1
 
 
@@ -151,12 +152,16 @@ class PiezoNode(Node):
     parameter services are answered between samples (:mod:`.parameter_requests`)."""
 
     loop: DeadlineLoop | None = None
+    serving: ServingExecutor | None = None  # the executor answering its parameter requests
 
-    def __init__(self, name: str, **options: Any) -> None:
+    def __init__(self, name: str, hub: Hub | None = None, **options: Any) -> None:
         super().__init__(name, start_parameter_services=False, **options)
+        self.hub = hub if hub is not None else Hub()
         self.parameter_requests = ParameterRequests(self)
 
     def destroy_node(self) -> None:
+        if self.serving is not None:
+            self.serving.stop_serving(self)
         self.parameter_requests.destroy()
         super().destroy_node()
 

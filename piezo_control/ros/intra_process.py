@@ -1,12 +1,13 @@
 """In-process hand-over of the per-sample topics between nodes that share a process, as rclcpp's
 intra-process communication does.
 
-Nodes create their per-sample publishers and subscriptions with ``create_publisher`` and
-``create_subscription`` from here. Outside a composition (no ``enable()``) every message goes
-to DDS. In a composition (nodes/loop.py) a publication of a composed topic first calls every
-subscription of the process on that topic directly, in the order published, and then goes to
-DDS only if a subscriber outside the process listens: the in-process subscriptions hold no DDS
-reader, so a topic nobody outside hears costs no DDS publish. A node publishing with
+Nodes create their per-sample publishers and subscriptions with the ``create_publisher`` and
+``create_subscription`` of their :class:`Hub`. A node outside a composition has a hub of no
+topics: every message goes to DDS. In a composition (nodes/loop.py) every node is given the
+composition's hub, and a publication of a composed topic first calls every subscription of the
+hub on that topic directly, in the order published, and then goes to DDS only if a subscriber
+outside the process listens: the in-process subscriptions hold no DDS reader, so a topic nobody
+outside hears costs no DDS publish. A node publishing with
 ``publish_values(values, pack, *args)`` hands the readers the values ``pack(*args)`` packs
 (those the topic's parser reads from the bytes, to the bit), so no reader of the process parses
 what a node of the process packed, and the bytes are packed only for the readers needing them (a
@@ -49,33 +50,6 @@ class Subscribed(Protocol):
     """What the nodes use of a subscription: rclpy's Subscription or an InProcessSubscription."""
 
     def get_publisher_count(self) -> int: ...
-
-
-class Hub:
-    """The composed topics of one process and their in-process readers, by resolved name."""
-
-    def __init__(self, topics: Iterable[str]) -> None:
-        self.topics = frozenset(topics)  # names as the nodes give them (relative or absolute)
-        self.readers: dict[str, list[Reader]] = {}
-        self.byte_readers: dict[str, list[Reader]] = {}  # per topic: the readers needing bytes
-        self._passive: dict[str, int] = {}  # per topic: how many of its first readers are passive
-
-    def composed(self, node: Node, topic: str) -> str | None:
-        """The resolved name of ``topic`` if it is handed over in the process, else None."""
-        resolved = node.resolve_topic_name(topic)
-        wanted = {node.resolve_topic_name(name) for name in self.topics}
-        return resolved if resolved in wanted else None
-
-    def add_reader(self, topic: str, reader: Reader, passive: bool = False,
-                   needs_bytes: bool = False) -> None:
-        readers = self.readers.setdefault(topic, [])
-        if passive:
-            readers.insert(self._passive.get(topic, 0), reader)
-            self._passive[topic] = self._passive.get(topic, 0) + 1
-        else:
-            readers.append(reader)
-        if needs_bytes:
-            self.byte_readers.setdefault(topic, []).append(reader)
 
 
 class DdsPublisher:
@@ -148,49 +122,129 @@ class InProcessSubscription:
         return self.node.count_publishers(self.topic_name)
 
 
-_hub: Hub | None = None
+class Hub:
+    """The composed topics of one composition and their in-process readers, by resolved name.
 
+    Parameters
+    ----------
+    topics : iterable of str, optional
+        The topics handed over in memory, as the nodes name them (relative or absolute); none
+        by default: every endpoint is DDS's.
+    """
 
-def enable(topics: Iterable[str]) -> Hub:
-    """Hand ``topics`` over in the process for the publishers and subscriptions made from now."""
-    global _hub
-    _hub = Hub(topics)
-    return _hub
+    def __init__(self, topics: Iterable[str] = ()) -> None:
+        self.topics = frozenset(topics)
+        self.readers: dict[str, list[Reader]] = {}
+        self.byte_readers: dict[str, list[Reader]] = {}  # per topic: the readers needing bytes
+        self._passive: dict[str, int] = {}  # per topic: how many of its first readers are passive
 
+    def composed(self, node: Node, topic: str) -> str | None:
+        """The resolved name of ``topic`` if it is handed over in memory.
 
-def disable() -> None:
-    global _hub
-    _hub = None
+        Parameters
+        ----------
+        node : Node
+            The node whose namespace resolves the names.
+        topic : str
+            The topic as the node names it.
 
+        Returns
+        -------
+        str or None
+            Its resolved name, None if the hub does not hand it over.
+        """
+        resolved = node.resolve_topic_name(topic)
+        wanted = {node.resolve_topic_name(name) for name in self.topics}
+        return resolved if resolved in wanted else None
 
-def create_publisher(node: Node, msg_type: type, topic: str,
-                     qos: QoSProfile | int) -> Publishing:
-    resolved = _hub.composed(node, topic) if _hub is not None else None
-    if resolved is None:
-        return DdsPublisher(node.create_publisher(msg_type, topic, qos))
-    assert _hub is not None
-    return InProcessPublisher(node, msg_type, topic, qos, _hub.readers.setdefault(resolved, []),
-                              _hub.byte_readers.setdefault(resolved, []))
+    def create_publisher(self, node: Node, msg_type: type, topic: str,
+                         qos: QoSProfile | int) -> Publishing:
+        """A per-sample publisher of ``node``.
 
+        Parameters
+        ----------
+        node : Node
+            The publishing node.
+        msg_type : type
+            The message class.
+        topic : str
+            The topic as the node names it.
+        qos : QoSProfile or int
+            Its QoS, or a depth.
 
-def create_subscription(node: Node, msg_type: type, topic: str, callback: Reader,
-                        qos: QoSProfile | int, *, passive: bool = False) -> Subscribed:
-    """A raw subscription: ``callback(data, values)`` as a Reader; from DDS ``callback(data)``,
-    so ``values`` must default to None. ``passive``: the callback only reads, it publishes
-    nothing (a recorder); it then sees each message before the others, and always its bytes."""
-    resolved = _hub.composed(node, topic) if _hub is not None else None
-    if resolved is None:
-        return node.create_subscription(msg_type, topic, callback, qos, raw=True)
-    assert _hub is not None
-    _hub.add_reader(resolved, callback, passive, needs_bytes=passive)
-    return InProcessSubscription(node, resolved)
+        Returns
+        -------
+        Publishing
+            An InProcessPublisher on a composed topic, else a DdsPublisher.
+        """
+        resolved = self.composed(node, topic)
+        if resolved is None:
+            return DdsPublisher(node.create_publisher(msg_type, topic, qos))
+        return InProcessPublisher(node, msg_type, topic, qos, self.readers.setdefault(resolved, []),
+                                  self.byte_readers.setdefault(resolved, []))
 
+    def create_subscription(self, node: Node, msg_type: type, topic: str, callback: Reader,
+                            qos: QoSProfile | int, *, passive: bool = False) -> Subscribed:
+        """A raw per-sample subscription of ``node``.
 
-def add_reader(node: Node, topic: str, reader: Reader) -> None:
-    """A passive reader of a composed topic's values with no subscription object (the nodes'
-    clocks): called before the other readers, given the values only."""
-    assert _hub is not None
-    resolved = _hub.composed(node, topic)
-    if resolved is None:
-        raise ValueError(f"{topic} is not handed over in this process")
-    _hub.add_reader(resolved, reader, passive=True)
+        Parameters
+        ----------
+        node : Node
+            The subscribing node.
+        msg_type : type
+            The message class.
+        topic : str
+            The topic as the node names it.
+        callback : Reader
+            ``callback(data, values)``; from DDS ``callback(data)``, so ``values`` must default
+            to None.
+        qos : QoSProfile or int
+            Its QoS, or a depth.
+        passive : bool, optional
+            The callback only reads, it publishes nothing (a recorder): it then sees each
+            message before the others, and always its bytes.
+
+        Returns
+        -------
+        Subscribed
+            An InProcessSubscription on a composed topic, else rclpy's raw Subscription.
+        """
+        resolved = self.composed(node, topic)
+        if resolved is None:
+            return node.create_subscription(msg_type, topic, callback, qos, raw=True)
+        self._add_reader(resolved, callback, passive, needs_bytes=passive)
+        return InProcessSubscription(node, resolved)
+
+    def add_reader(self, node: Node, topic: str, reader: Reader) -> None:
+        """A passive reader of a composed topic's values with no subscription object (the
+        nodes' clocks): called before the other readers, given the values only.
+
+        Parameters
+        ----------
+        node : Node
+            The node whose namespace resolves ``topic``.
+        topic : str
+            A composed topic.
+        reader : Reader
+            ``reader(data, values)``; ``data`` may be None.
+
+        Raises
+        ------
+        ValueError
+            The hub does not hand ``topic`` over.
+        """
+        resolved = self.composed(node, topic)
+        if resolved is None:
+            raise ValueError(f"{topic} is not handed over in this process")
+        self._add_reader(resolved, reader, passive=True)
+
+    def _add_reader(self, topic: str, reader: Reader, passive: bool = False,
+                    needs_bytes: bool = False) -> None:
+        readers = self.readers.setdefault(topic, [])
+        if passive:
+            readers.insert(self._passive.get(topic, 0), reader)
+            self._passive[topic] = self._passive.get(topic, 0) + 1
+        else:
+            readers.append(reader)
+        if needs_bytes:
+            self.byte_readers.setdefault(topic, []).append(reader)

@@ -37,15 +37,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 
 from piezo_control.params.interface import CLOCK, STREAM_DEPTH
-from piezo_control.ros import intra_process
-from piezo_control.ros.executor import StopFlag
-from piezo_control.ros.parameter_requests import ServingExecutor, between_samples
+from piezo_control.ros.executor import PiezoNode, StopFlag
+from piezo_control.ros.parameter_requests import ServingExecutor
 
 SETTLE = 1.0  # [s] after the plant's links match: the readers must match the writers too
 POLL = 0.01  # [s] spin timeout while waiting for peers
@@ -112,7 +110,7 @@ class LockstepLoop:
     ``request(samples)``, until stopped (the caller resets what the episode starts from).
     """
 
-    def __init__(self, node: Node, rate: float, tick: Callable[[int, int], None],
+    def __init__(self, node: PiezoNode, rate: float, tick: Callable[[int, int], None],
                  answered: Callable[[], bool], peers_ready: Callable[[], bool],
                  timeout: float, samples: int = 0, on_request: bool = False) -> None:
         self.node = node
@@ -126,7 +124,7 @@ class LockstepLoop:
         self.running = False
         self.episodes = 0
         self.timeouts = 0
-        self.clock_publisher = intra_process.create_publisher(node, Clock, CLOCK, STREAM_DEPTH)
+        self.clock_publisher = node.hub.create_publisher(node, Clock, CLOCK, STREAM_DEPTH)
         self.episode_publisher = node.create_publisher(DiagnosticStatus, "~/lockstep_episode",
                                                        LATCHED)
         self.clock = Clock()
@@ -187,7 +185,7 @@ class LockstepLoop:
     @staticmethod
     def _serve(executor: ServingExecutor) -> None:
         end = time.perf_counter() + SERVE_BUDGET
-        between_samples()
+        executor.between_samples()
         for _ in range(SERVE_LIMIT):
             executor.spin_once(timeout_sec=0.0)
             if time.perf_counter() > end:

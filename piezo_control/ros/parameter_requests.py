@@ -4,17 +4,21 @@ rclpy's handling of one set request takes a few hundred microseconds of the proc
 thread. Served by the executor as it comes, it lands at any phase of the 1 kHz loop: one just
 before a displacement sample delays that sample's command past the plant's wait. So no executor
 spins the services: each node's six live on a hidden node of their own, and the loop takes their
-requests itself when a sample's work is done (:func:`between_samples`: after the controller's
-command in real time, after a deadline loop's tick, in a lockstep turn), or, when no loop says
-so, after the executor's next callback (:class:`ServingExecutor`).
+requests itself when a sample's work is done (:meth:`ServingExecutor.between_samples`: after the
+controller's command in real time, after a deadline loop's tick, in a lockstep turn), or, when
+no loop says so, after the executor's next callback (:meth:`ServingExecutor.spin_once`).
 A thread of their own does not help: the GIL makes the loop wait for it (docs/performance.md).
+
+The requests are the executor's: the nodes added to one ServingExecutor (all those of a
+process, composed or not) are looked at together, at most once a sample however many of them
+call it.
 """
 
 
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rcl_interfaces.srv import (
     DescribeParameters,
@@ -27,7 +31,11 @@ from rcl_interfaces.srv import (
 from rclpy.executors import Executor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.parameter_service import ParameterService
+
+from piezo_control.ros.rclpy_adapter import HostedParameterServices, request_taker
+
+if TYPE_CHECKING:
+    from piezo_control.ros.executor import PiezoNode
 
 SETS = (SetParameters, SetParametersAtomically)
 PARAMETER_SERVICES = (*SETS, DescribeParameters, GetParameters, GetParameterTypes, ListParameters)
@@ -40,89 +48,126 @@ SETS_ACTIVE = 1.0  # [s] after a set, the sets are looked for at every sample th
 # only now and then in lockstep's fast samples
 SAMPLE_SERVE_PERIOD = 5e-4
 
-_hosts: list[ParameterRequests] = []
-# time.monotonic() of the last look at every service, at the sets, of the last set taken and of
-# the last between_samples
-_last = {"all": 0.0, "sets": 0.0, "set_taken": -SETS_ACTIVE, "between": 0.0}
-
-
-class _HostedOn:
-    """A node as rclpy's ParameterService sees it: its parameters, with the services created on
-    ``host`` under the node's full name."""
-
-    def __init__(self, node: Node, host: Node) -> None:
-        self._node = node
-        self.create_service = host.create_service
-
-    def get_name(self) -> str:
-        return self._node.get_fully_qualified_name()
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._node, name)
-
 
 class ParameterRequests:
-    """The standard parameter services of ``node`` (made with start_parameter_services False),
-    on a hidden node that no executor spins: requests wait until :func:`between_samples` or
-    :func:`now_and_then` takes them."""
+    """The standard parameter services of a node, on a hidden node that no executor spins.
+
+    Parameters
+    ----------
+    node : Node
+        The node whose parameters they serve, made with ``start_parameter_services=False``.
+    """
 
     def __init__(self, node: Node) -> None:
         self.host = Node(f"_{node.get_name()}_parameter_services", namespace=node.get_namespace(),
                          context=node.context, start_parameter_services=False,
                          enable_rosout=False, use_global_arguments=False, parameter_overrides=[
                              Parameter("start_type_description_service", value=False)])
-        self._hosted = _HostedOn(node, self.host)  # rclpy's service keeps a weak reference
-        self._service = ParameterService(self._hosted)
-        self.sets = [s for s in self.host.services if s.srv_type in SETS]
-        self.services = [s for s in self.host.services if s.srv_type in PARAMETER_SERVICES]
-        _hosts.append(self)
+        self._hosted = HostedParameterServices(node, self.host)
+        services = [s for s in self.host.services if s.srv_type in PARAMETER_SERVICES]
+        self._all = [(request_taker(s), s) for s in services]
+        self._sets = [(take, s) for take, s in self._all if s.srv_type in SETS]
+
+    def answer(self, sets_only: bool) -> bool:
+        """Answer the request pending at each service, if one is.
+
+        Parameters
+        ----------
+        sets_only : bool
+            Look at the two set services only.
+
+        Returns
+        -------
+        bool
+            Whether a set request was among those answered.
+        """
+        set_taken = False
+        for take, service in self._sets if sets_only else self._all:
+            request, header = take()
+            if request is not None:
+                set_taken = set_taken or service.srv_type in SETS
+                service.send_response(service.callback(request, service.srv_type.Response()),
+                                      header)
+        return set_taken
 
     def destroy(self) -> None:
-        _hosts.remove(self)
+        """Destroy the hidden node and its services."""
         self.host.destroy_node()
 
 
-def _serve(sets_only: bool) -> None:
-    now = time.monotonic()
-    _last["sets"] = now
-    if not sets_only:
-        _last["all"] = now
-    for host in _hosts:
-        for service in host.sets if sets_only else host.services:
-            request, header = service.handle.service_take_request(service.srv_type.Request)
-            if request is not None:
-                if service.srv_type in SETS:
-                    _last["set_taken"] = now
-                service.send_response(service.callback(request, service.srv_type.Response()),
-                                      header)
-
-
-def between_samples() -> None:
-    """A sample's work is done and the next is most of a period away: the requests due are
-    answered now."""
-    now = _last["between"] = time.monotonic()
-    if now - _last["all"] >= SERVE_PERIOD:
-        _serve(sets_only=False)
-    elif (now - _last["set_taken"] < SETS_ACTIVE
-          and now - _last["sets"] >= SAMPLE_SERVE_PERIOD):
-        _serve(sets_only=True)
-
-
-def now_and_then() -> None:
-    """Every request answered, if no loop has done so between samples for two SERVE_PERIODs."""
-    if time.monotonic() - max(_last["all"], _last["between"]) >= 2.0 * SERVE_PERIOD:
-        _serve(sets_only=False)
-
-
 class ServingExecutor:
-    """The process's executor, answering parameter requests now and then after a spin."""
+    """An rclpy executor that also answers the parameter requests of the nodes added to it.
+
+    Parameters
+    ----------
+    executor : Executor
+        The executor that spins the nodes (main's EventsExecutor).
+    """
 
     def __init__(self, executor: Executor) -> None:
         self.executor = executor
+        self.requests: list[ParameterRequests] = []
+        # time.monotonic() of the last look at every service, at the sets, of the last set taken
+        # and of the last between_samples
+        self._looked_all = 0.0
+        self._looked_sets = 0.0
+        self._set_taken = -SETS_ACTIVE
+        self._between = 0.0
+
+    def add_node(self, node: PiezoNode) -> None:
+        """Spin ``node`` and answer its parameter requests (``node.serving`` is this from now).
+
+        Parameters
+        ----------
+        node : PiezoNode
+            The node, with its ParameterRequests.
+        """
+        self.executor.add_node(node)
+        self.requests.append(node.parameter_requests)
+        node.serving = self
+
+    def stop_serving(self, node: PiezoNode) -> None:
+        """Answer ``node``'s parameter requests no longer (it is being destroyed).
+
+        Parameters
+        ----------
+        node : PiezoNode
+            A node added before.
+        """
+        self.requests.remove(node.parameter_requests)
+        node.serving = None
 
     def spin_once(self, timeout_sec: float | None = None) -> None:
-        self.executor.spin_once(timeout_sec=timeout_sec)
-        now_and_then()
+        """The executor's ``spin_once``, then every request answered if no loop has done so
+        between samples for two SERVE_PERIODs.
 
-    def __getattr__(self, name: str) -> Any:
+        Parameters
+        ----------
+        timeout_sec : float, optional
+            [s] the longest wait for a callback; None: until one comes.
+        """
+        self.executor.spin_once(timeout_sec=timeout_sec)
+        if time.monotonic() - max(self._looked_all, self._between) >= 2.0 * SERVE_PERIOD:
+            self._answer(sets_only=False)
+
+    def between_samples(self) -> None:
+        """A sample's work is done and the next is most of a period away: the requests due are
+        answered now."""
+        now = self._between = time.monotonic()
+        if now - self._looked_all >= SERVE_PERIOD:
+            self._answer(sets_only=False)
+        elif (now - self._set_taken < SETS_ACTIVE
+              and now - self._looked_sets >= SAMPLE_SERVE_PERIOD):
+            self._answer(sets_only=True)
+
+    def _answer(self, sets_only: bool) -> None:
+        now = time.monotonic()
+        self._looked_sets = now
+        if not sets_only:
+            self._looked_all = now
+        for requests in self.requests:
+            if requests.answer(sets_only):
+                self._set_taken = now
+
+    def __getattr__(self, name: str) -> Any:  # shutdown, ...: the executor's
         return getattr(self.executor, name)

@@ -7,7 +7,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, TypeVar
-from weakref import WeakKeyDictionary
 
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -20,23 +19,42 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from piezo_control.params.spec import Config, ParamSpec, table
+from piezo_control.ros.rclpy_adapter import launch_values
 
 _INT64_MAX = 2**63 - 1
 
-# rclpy's own use_sim_time can be set at run time, but the nodes choose their loop (deadlines or
-# /clock) and their watchdogs' clock once, at start: it is read-only, saying why.
-SIM_TIME_DESCRIPTOR = ParameterDescriptor(
-    description="use the /clock topic as the node's time; read-only: the node chooses its loop"
-    " and its watchdogs' clock at start (set it at launch)", read_only=True,
-    type=ParameterType.PARAMETER_BOOL)
-
 C = TypeVar("C", bound=Config)
 
-_OWNED: WeakKeyDictionary[Node, set[str]] = WeakKeyDictionary()  # the names each node's Config has
+
+def sim_time_descriptor() -> ParameterDescriptor:
+    """The descriptor of rclpy's own ``use_sim_time`` on the package's nodes: read-only, saying
+    why (it can be set at run time, but the nodes choose their loop, deadlines or /clock, and
+    their watchdogs' clock once, at start). A new one each call: rclpy keeps and amends it.
+
+    Returns
+    -------
+    ParameterDescriptor
+        A boolean, read-only, with its reason.
+    """
+    return ParameterDescriptor(
+        description="use the /clock topic as the node's time; read-only: the node chooses its"
+        " loop and its watchdogs' clock at start (set it at launch)", read_only=True,
+        type=ParameterType.PARAMETER_BOOL)
 
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
-    """ROS descriptor of a ParamSpec: description with unit and range, numeric range, read-only."""
+    """The ROS descriptor of a ParamSpec.
+
+    Parameters
+    ----------
+    spec : ParamSpec
+        The parameter.
+
+    Returns
+    -------
+    ParameterDescriptor
+        Its description with unit and range, its numeric range, whether it is read-only.
+    """
     desc = ParameterDescriptor(
         name=spec.name, description=spec.describe(), read_only=spec.read_only
     )
@@ -56,39 +74,80 @@ def descriptor(spec: ParamSpec) -> ParameterDescriptor:
 
 
 def declare_parameters(node: Node, config: type[C]) -> C:
-    """Declare the parameters of a Config on ``node`` and return the launch configuration
-    (launch values, -p or --params-file, may set read-only parameters); ValueError naming a
-    bad one."""
+    """Declare the parameters of a Config on ``node``; launch values (``-p``,
+    ``--params-file``) may set read-only ones.
+
+    Parameters
+    ----------
+    node : Node
+        The node.
+    config : type of Config
+        Its configuration.
+
+    Returns
+    -------
+    Config
+        The launch configuration.
+
+    Raises
+    ------
+    ValueError
+        A bad launch value, or combination of them: one line naming it.
+    """
     specs = table(config)
     check_launch_values(node, specs)
     for spec in specs.values():
         node.declare_parameter(spec.name, spec.default, descriptor(spec))
-    node.set_descriptor("use_sim_time", SIM_TIME_DESCRIPTOR)
-    _OWNED[node] = set(specs)
+    node.set_descriptor("use_sim_time", sim_time_descriptor())
     return config.of({name: node.get_parameter(name).value for name in specs})
 
 
 def check_launch_values(node: Node, specs: Mapping[str, ParamSpec]) -> None:
-    """ValueError of one line naming the first bad launch value, its value and what the
-    parameter takes; checked before declaring, where rclpy would refuse it with a traceback."""
-    # rclpy keeps the -p and --params-file values of the node here until each is declared
-    overrides: Mapping[str, Parameter] = node._parameter_overrides
+    """Check the launch values of ``specs`` before they are declared, where rclpy would refuse
+    a bad one with a traceback.
+
+    Parameters
+    ----------
+    node : Node
+        The node, its parameters not declared yet.
+    specs : mapping of str to ParamSpec
+        The parameters to check, by name.
+
+    Raises
+    ------
+    ValueError
+        One line naming the first bad launch value, its value and what the parameter takes.
+    """
+    values = launch_values(node)
     for name, spec in specs.items():
-        if name in overrides:
-            value = overrides[name].value
+        if name in values:
             try:
-                spec.validate(value)
+                spec.validate(values[name])
             except ValueError as error:
-                raise ValueError(f"bad launch value {name}:={value!r}: {error}"
+                raise ValueError(f"bad launch value {name}:={values[name]!r}: {error}"
                                  f" (takes {spec.allowed()})") from None
 
 
-def accept_parameter_sets(node: Node, configure: Callable[[dict[str, Any]], None]) -> None:
-    """From now on each set request goes to ``configure`` (the runtime's: it validates in the
-    core), which takes all of its changes (an atomic set) or raises ValueError having changed
-    nothing; the request is then refused with that reason and ROS keeps the values it had.
-    Parameters the Config does not own (rclpy's) pass: rclpy has checked them already."""
-    owned = _OWNED[node]
+def accept_parameter_sets(node: Node, config: type[Config],
+                          configure: Callable[[dict[str, Any]], None]) -> None:
+    """From now on each set request of ``config``'s parameters goes to ``configure``.
+
+    ``configure`` (the runtime's: it validates in the core) takes all of its changes (an atomic
+    set) or raises ValueError having changed nothing; the request is then refused with that
+    reason and ROS keeps the values it had. Parameters ``config`` does not have (rclpy's) pass:
+    rclpy has checked them already. Call it after :func:`declare_parameters`: rclpy also runs
+    these callbacks for declarations.
+
+    Parameters
+    ----------
+    node : Node
+        The node, its parameters declared.
+    config : type of Config
+        The configuration they were declared from.
+    configure : callable
+        ``configure(changes)``, the changes by parameter name.
+    """
+    owned = frozenset(table(config))
 
     def on_set(parameters: Sequence[Parameter]) -> SetParametersResult:
         try:
@@ -97,5 +156,4 @@ def accept_parameter_sets(node: Node, configure: Callable[[dict[str, Any]], None
             return SetParametersResult(successful=False, reason=str(error))
         return SetParametersResult(successful=True)
 
-    # After declaring: rclpy also runs these callbacks for declarations.
     node.add_on_set_parameters_callback(on_set)

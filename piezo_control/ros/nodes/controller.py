@@ -44,12 +44,11 @@ from piezo_control.params.interface import (
     VOLTAGE_COMMAND_FORECAST,
 )
 from piezo_control.references.config import REFERENCE_PARAMS
-from piezo_control.ros import intra_process
 from piezo_control.ros.diagnostics import DiagnosticsPublisher
 from piezo_control.ros.executor import PiezoNode
 from piezo_control.ros.executor import main as run_nodes
+from piezo_control.ros.intra_process import Hub
 from piezo_control.ros.messages import read_raw, stream_depth
-from piezo_control.ros.parameter_requests import between_samples
 from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters
 
 WATCHDOG_CHECK = 0.01  # [s] the hold comes at most this late after displacement_timeout
@@ -57,17 +56,15 @@ GENERATOR_POLL = 0.5  # [s] between looks for the reference generator's paramete
 
 
 class ControllerNode(PiezoNode):
-    def __init__(self) -> None:
-        super().__init__("controller")
+    def __init__(self, hub: Hub | None = None) -> None:
+        super().__init__("controller", hub)
         config = declare_parameters(self, ControllerConfig)
         sim_time = bool(self.get_parameter("use_sim_time").value)
         depth = stream_depth(self)
-        self.command_publisher = intra_process.create_publisher(self, Float64, VOLTAGE_COMMAND,
-                                                                depth)
-        self.state_publisher = intra_process.create_publisher(self, JointState, CONTROLLER_STATE,
-                                                              depth)
+        self.command_publisher = self.hub.create_publisher(self, Float64, VOLTAGE_COMMAND, depth)
+        self.state_publisher = self.hub.create_publisher(self, JointState, CONTROLLER_STATE, depth)
         self.state_writer = cdr.JointStateWriter(STATE_FIELDS, frame_id=config.joint)
-        self.forecast_publisher = intra_process.create_publisher(
+        self.forecast_publisher = self.hub.create_publisher(
             self, JointTrajectory, VOLTAGE_COMMAND_FORECAST, INPUT_DEPTH)
         self.forecast_writers: dict[int, cdr.CommandForecastWriter] = {}  # by length
         self.joints = [config.joint]
@@ -76,13 +73,13 @@ class ControllerNode(PiezoNode):
             listening=lambda: self.command_publisher.get_subscription_count() > 0,
             log=self.log_event)
         # Set requests run in the executor thread, so a set is applied between two samples.
-        accept_parameter_sets(self, self.runtime.configure)
+        accept_parameter_sets(self, ControllerConfig, self.runtime.configure)
         # Taken raw and parsed by the CDR codec: rclpy's conversions cost more than the law.
-        intra_process.create_subscription(self, JointState, DISPLACEMENT, self._on_displacement,
-                                          INPUT_DEPTH)
+        self.hub.create_subscription(self, JointState, DISPLACEMENT, self._on_displacement,
+                                     INPUT_DEPTH)
         # Under sim time the references of the next REFERENCE_LOOKAHEAD samples come at once.
-        intra_process.create_subscription(self, JointTrajectory, REFERENCE, self._on_reference,
-                                          STREAM_DEPTH if sim_time else INPUT_DEPTH)
+        self.hub.create_subscription(self, JointTrajectory, REFERENCE, self._on_reference,
+                                     STREAM_DEPTH if sim_time else INPUT_DEPTH)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_timer(WATCHDOG_CHECK, self._check_watchdog)
         self.diagnostics = DiagnosticsPublisher(self, self.runtime.report, config.joint)
@@ -148,7 +145,7 @@ class ControllerNode(PiezoNode):
                                                    writer.pack, stamp_ns, offsets, commands)
         self.state_publisher.publish_values(None, self.state_writer.pack, stamp_ns, state)
         if not self.runtime.sim_time:  # in lockstep the plant's turn serves them
-            between_samples()
+            self.serving.between_samples()
 
     def _publish_command(self, command: float) -> None:
         command = float(command)

@@ -29,10 +29,10 @@ from piezo_control.bags import cdr
 from piezo_control.params.interface import DISPLACEMENT, INPUT_DEPTH, VOLTAGE_COMMAND
 from piezo_control.references.config import ExcitationConfig
 from piezo_control.references.excitation import ExcitationRuntime
-from piezo_control.ros import intra_process
 from piezo_control.ros.diagnostics import DiagnosticsPublisher
 from piezo_control.ros.executor import IDLE_TIMEOUT, PiezoNode, StopFlag
 from piezo_control.ros.executor import main as run_nodes
+from piezo_control.ros.intra_process import Hub
 from piezo_control.ros.messages import read_raw, stream_depth
 from piezo_control.ros.parameter_requests import ServingExecutor
 from piezo_control.ros.parameters import declare_parameters
@@ -43,15 +43,15 @@ PLANT_GONE = 1.0  # [s] without a sample after the program, under sim time: the 
 
 
 class ExcitationNode(PiezoNode):
-    def __init__(self) -> None:
-        super().__init__("excitation")
+    def __init__(self, hub: Hub | None = None) -> None:
+        super().__init__("excitation", hub)
         config = declare_parameters(self, ExcitationConfig)
         self.runtime = ExcitationRuntime(config.period, config.amplitude, config.joint)
         self.subscribers = config.subscribers
-        self.publisher = intra_process.create_publisher(self, Float64, VOLTAGE_COMMAND,
-                                                        stream_depth(self))
-        intra_process.create_subscription(self, JointState, DISPLACEMENT, self._on_displacement,
-                                          INPUT_DEPTH)
+        self.publisher = self.hub.create_publisher(self, Float64, VOLTAGE_COMMAND,
+                                                   stream_depth(self))
+        self.hub.create_subscription(self, JointState, DISPLACEMENT, self._on_displacement,
+                                     INPUT_DEPTH)
         self.diagnostics = DiagnosticsPublisher(self, self.runtime.report, config.joint)
         self.waiting = None
         self.sim_time = bool(self.get_parameter("use_sim_time").value)

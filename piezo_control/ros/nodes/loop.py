@@ -21,6 +21,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from functools import partial
 
 from rclpy.clock import ClockType
 from rclpy.parameter import Parameter
@@ -29,9 +30,9 @@ from rclpy.time import Time
 from piezo_control.bags import cdr
 from piezo_control.params import interface
 from piezo_control.params.spec import Config, parameter
-from piezo_control.ros import intra_process
 from piezo_control.ros.executor import DeadlineLoop, PiezoNode
 from piezo_control.ros.executor import main as run_nodes
+from piezo_control.ros.intra_process import Hub
 from piezo_control.ros.nodes.controller import ControllerNode
 from piezo_control.ros.nodes.plant import PlantNode
 from piezo_control.ros.nodes.recorder import RecorderNode
@@ -53,8 +54,8 @@ class LoopNode(PiezoNode):
     """The composition's own node, as rclcpp's component container: it holds ``record``, which
     the composed nodes do not declare (a ``-p`` value goes to every node of the process)."""
 
-    def __init__(self) -> None:
-        super().__init__("loop")
+    def __init__(self, hub: Hub | None = None) -> None:
+        super().__init__("loop", hub)
         self.config = declare_parameters(self, LoopConfig)
 
 
@@ -88,7 +89,7 @@ class SimClock:
     sources' DDS subscriptions: one in-process reader sets every node's clock, and ``seconds``
     reads the last time without a call into rclpy (the controller's watchdog clock)."""
 
-    def __init__(self, nodes: list[PiezoNode]) -> None:
+    def __init__(self, nodes: list[PiezoNode], hub: Hub) -> None:
         self.ns = 0  # an unset ROS time override reads 0 too
         self.clocks = []
         for node in nodes:
@@ -99,7 +100,7 @@ class SimClock:
                     node.destroy_subscription(subscription)
             self.clocks.append(node.get_clock())
         if self.clocks:
-            intra_process.add_reader(nodes[0], interface.CLOCK, self.set)
+            hub.add_reader(nodes[0], interface.CLOCK, self.set)
 
     def set(self, data: bytes | None, ns: int | None = None) -> None:
         self.ns = cdr.parse_clock(data) if ns is None else ns
@@ -112,7 +113,7 @@ class SimClock:
 
 
 @contextmanager
-def compose(nodes: list[PiezoNode], wall_clock: bool = True) -> Iterator[None]:
+def compose(nodes: list[PiezoNode], hub: Hub, wall_clock: bool = True) -> Iterator[None]:
     """Join the made nodes (plant, controller, reference generator, loop) into one loop, add the
     recorder if ``record`` is set; ``wall_clock=False``: ValueError unless in lockstep."""
     plant, controller, reference_generator, container = nodes
@@ -125,7 +126,7 @@ def compose(nodes: list[PiezoNode], wall_clock: bool = True) -> Iterator[None]:
     if on_time and len(on_time) < 3:
         raise ValueError(f"only {', '.join(on_time)} would run on the wall clock: in lockstep the"
                          " plant needs clock_mode lockstep and the others use_sim_time true")
-    sim_clock = SimClock(nodes)
+    sim_clock = SimClock(nodes, hub)
     if controller.runtime.sim_time:
         controller.runtime.clock = sim_clock.seconds
     if isinstance(plant.loop, DeadlineLoop) and reference_generator.loop is not None:
@@ -133,8 +134,8 @@ def compose(nodes: list[PiezoNode], wall_clock: bool = True) -> Iterator[None]:
     record = container.config.record
     recorder = None
     if record:  # wall-clock timers, as the recorder's own process has them
-        recorder = RecorderNode(parameter_overrides=[Parameter("output", value=record),
-                                                     Parameter("use_sim_time", value=False)])
+        recorder = RecorderNode(hub, parameter_overrides=[Parameter("output", value=record),
+                                                          Parameter("use_sim_time", value=False)])
         nodes.append(recorder)
     try:
         yield
@@ -144,14 +145,11 @@ def compose(nodes: list[PiezoNode], wall_clock: bool = True) -> Iterator[None]:
 
 
 def main(args: list[str] | None = None, wall_clock: bool = True) -> int:
-    intra_process.enable(COMPOSED_TOPICS)
-    try:
-        # The plant first: its loop drives the executor the other nodes answer on.
-        return run_nodes((PlantNode, ControllerNode, ReferenceGeneratorNode, LoopNode), args,
-                         executable="loop",
-                         compose=lambda nodes: compose(nodes, wall_clock))
-    finally:
-        intra_process.disable()
+    hub = Hub(COMPOSED_TOPICS)
+    # The plant first: its loop drives the executor the other nodes answer on.
+    return run_nodes([partial(node, hub) for node in (PlantNode, ControllerNode,
+                                                      ReferenceGeneratorNode, LoopNode)],
+                     args, executable="loop", compose=lambda nodes: compose(nodes, hub, wall_clock))
 
 
 def lockstep_main(args: list[str] | None = None) -> int:

@@ -37,10 +37,10 @@ from piezo_control.params.interface import (
 )
 from piezo_control.plant.config import ClockMode, LockstepStart, PlantConfig
 from piezo_control.plant.runtime import PlantRuntime
-from piezo_control.ros import intra_process
 from piezo_control.ros.diagnostics import DiagnosticsPublisher
 from piezo_control.ros.executor import DeadlineLoop, PiezoNode, StopFlag
 from piezo_control.ros.executor import main as run_nodes
+from piezo_control.ros.intra_process import Hub
 from piezo_control.ros.lockstep import LockstepLoop
 from piezo_control.ros.messages import read_raw, stream_depth
 from piezo_control.ros.parameter_requests import ServingExecutor
@@ -52,17 +52,17 @@ CONTROLLER_POLL = 0.01  # [s] while the plant waits for a controller
 
 
 class PlantNode(PiezoNode):
-    def __init__(self) -> None:
-        super().__init__("plant")
+    def __init__(self, hub: Hub | None = None) -> None:
+        super().__init__("plant", hub)
         config = declare_parameters(self, PlantConfig)
         self.runtime = PlantRuntime(config, self.log_event)
-        accept_parameter_sets(self, self.runtime.configure)
-        self.publisher = intra_process.create_publisher(self, JointState, DISPLACEMENT,
-                                                        stream_depth(self))
+        accept_parameter_sets(self, PlantConfig, self.runtime.configure)
+        self.publisher = self.hub.create_publisher(self, JointState, DISPLACEMENT,
+                                                   stream_depth(self))
         self.joints = [config.joint]
         self.displacement_writer = cdr.JointStateWriter(self.joints, frame_id=config.joint,
                                                         efforts=1)
-        self.command_subscription = intra_process.create_subscription(
+        self.command_subscription = self.hub.create_subscription(
             self, Float64, VOLTAGE_COMMAND, self._on_command, INPUT_DEPTH)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.diagnostics = DiagnosticsPublisher(self, self._report, config.joint)
@@ -77,8 +77,8 @@ class PlantNode(PiezoNode):
             self.loop = DeadlineLoop(self, config.rate, self._tick,
                                      ready=lambda: self.runtime.ready_to_step,
                                      grace=config.command_grace)
-            intra_process.create_subscription(self, JointTrajectory, VOLTAGE_COMMAND_FORECAST,
-                                              self._on_forecast, INPUT_DEPTH)
+            self.hub.create_subscription(self, JointTrajectory, VOLTAGE_COMMAND_FORECAST,
+                                         self._on_forecast, INPUT_DEPTH)
         self.probe = TimingProbe(config.timing_output) if config.timing_output else None
         if self.probe is not None:
             self.loop.tick = self.probe.wrap(self.loop.tick)

@@ -39,9 +39,9 @@ require(*BAGS, for_="the recorder")
 
 from piezo_control.bags.config import RecorderConfig  # noqa: E402
 from piezo_control.bags.writer import BagWriter, format_qos  # noqa: E402
-from piezo_control.ros import intra_process  # noqa: E402
 from piezo_control.ros.executor import PiezoNode, StopFlag  # noqa: E402
 from piezo_control.ros.executor import main as run_nodes  # noqa: E402
+from piezo_control.ros.intra_process import Hub  # noqa: E402
 from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters  # noqa: E402
 
 DISCOVERY_PERIOD = 0.5  # [s] how often the graph is checked for topics not yet recorded
@@ -85,10 +85,10 @@ def subscription_qos(publishers: Sequence[TopicEndpointInfo], depth: int) -> QoS
 
 
 class RecorderNode(PiezoNode):
-    def __init__(self, **node_options: Any) -> None:
-        super().__init__("recorder", **node_options)
+    def __init__(self, hub: Hub | None = None, **node_options: Any) -> None:
+        super().__init__("recorder", hub, **node_options)
         self.config = declare_parameters(self, RecorderConfig)
-        accept_parameter_sets(self, self._apply)
+        accept_parameter_sets(self, RecorderConfig, self._apply)
         self.wanted = [self.resolve_topic_name(name) for name in self.config.topics]
         self.depth = self.config.qos_depth
         # topic -> BagWriter.add_topic's arguments, for the next bag when output changes
@@ -148,9 +148,8 @@ class RecorderNode(PiezoNode):
                                     format_qos([qos_dict(p.qos_profile) for p in publishers]),
                                     str(publishers[0].topic_type_hash))
             self.writer.add_topic(topic, *self.recorded[topic])
-            intra_process.create_subscription(self, cls, topic, partial(self._on_message, topic),
-                                              subscription_qos(publishers, self.depth),
-                                              passive=True)
+            self.hub.create_subscription(self, cls, topic, partial(self._on_message, topic),
+                                         subscription_qos(publishers, self.depth), passive=True)
             self.get_logger().info(f"recording {topic} ({msgtype})")
 
     def _on_message(self, topic: str, data: bytes, values: object = None) -> None:

@@ -23,28 +23,28 @@ from piezo_control.bags import cdr
 from piezo_control.params.interface import CLOCK, REFERENCE, STREAM_DEPTH
 from piezo_control.references.config import ReferenceConfig
 from piezo_control.references.runtime import ReferenceRuntime
-from piezo_control.ros import intra_process
 from piezo_control.ros.executor import DeadlineLoop, PiezoNode
 from piezo_control.ros.executor import main as run_nodes
+from piezo_control.ros.intra_process import Hub
 from piezo_control.ros.lockstep import REFERENCE_LOOKAHEAD
 from piezo_control.ros.messages import read_raw, stream_depth
 from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters
 
 
 class ReferenceGeneratorNode(PiezoNode):
-    def __init__(self) -> None:
-        super().__init__("reference_generator")
+    def __init__(self, hub: Hub | None = None) -> None:
+        super().__init__("reference_generator", hub)
         config = declare_parameters(self, ReferenceConfig)
         sim_time = self.get_parameter("use_sim_time").value
         lookahead = REFERENCE_LOOKAHEAD if sim_time else config.preview_samples
         self.runtime = ReferenceRuntime(config, lookahead, self.log_event)
-        accept_parameter_sets(self, self.runtime.configure)
-        self.publisher = intra_process.create_publisher(self, JointTrajectory, REFERENCE,
-                                                        stream_depth(self))
+        accept_parameter_sets(self, ReferenceConfig, self.runtime.configure)
+        self.publisher = self.hub.create_publisher(self, JointTrajectory, REFERENCE,
+                                                   stream_depth(self))
         self.joints = [config.joint]
         self.reference_writer = cdr.TrajectoryPointWriter(self.joints)
         if sim_time:
-            intra_process.create_subscription(self, Clock, CLOCK, self._on_clock, STREAM_DEPTH)
+            self.hub.create_subscription(self, Clock, CLOCK, self._on_clock, STREAM_DEPTH)
             return
         # Each point carries xm, xm' and xm'' of its nominal instant, so wake-up jitter does no
         # harm here: the coarse wait leaves the CPU to the plant and the controller.

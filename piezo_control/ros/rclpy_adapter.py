@@ -1,0 +1,124 @@
+"""What the package needs of rclpy beyond its public API, all of it here (rclpy 7.1, Jazzy).
+
+Each function says why the public API does not do; ``test/test_ros_rclpy_adapter.py`` checks
+each against the installed rclpy and fails naming what changed. At run time a missing attribute
+is a RuntimeError naming it, at node start, never a failure in the loop.
+
+- :func:`launch_values`: a node's launch values before its parameters are declared. rclpy keeps
+  them in ``Node._parameter_overrides`` and has no getter; the only public way to them is to
+  declare, and a bad value then fails inside rclpy with an exception that carries no value, only
+  text, where the node must say in one line which value is bad and what the parameter takes.
+- :func:`request_taker`: a service's pending request taken without an executor, as rclpy's own
+  executors take it (``Service.handle.service_take_request``). The public way, an executor of
+  their own for the parameter services, costs about ten times as much per look (an empty
+  ``spin_once(0)``: 84 us EventsExecutor, 120 us SingleThreadedExecutor; one take of each of the
+  six services: 10 us; AMD EPYC, nproc 2, ``pytest -s test/test_ros_rclpy_adapter.py -k cost``)
+  and cannot look at the set services alone.
+- :class:`HostedParameterServices`: rclpy's ParameterService of a node, its services created on
+  another node under the node's names. ParameterService takes the node it serves as the node to
+  create its services on; its use of that node (``get_name`` and ``create_service`` once, the
+  node's public parameter methods through a weak reference) is not documented.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from functools import partial
+from typing import Any
+
+import rclpy
+from rclpy.node import Node
+from rclpy.parameter_service import ParameterService
+from rclpy.service import Service
+
+Taker = Callable[[], tuple[Any, Any]]
+
+
+def _missing(what: str, needed_for: str) -> RuntimeError:
+    return RuntimeError(f"this rclpy ({rclpy.__file__}) has no {what}: piezo_control.ros."
+                        f"rclpy_adapter needs another way to {needed_for}")
+
+
+def launch_values(node: Node) -> dict[str, Any]:
+    """The launch values of ``node``'s parameters, declared or not.
+
+    Parameters
+    ----------
+    node : Node
+        The node, as rclpy made it.
+
+    Returns
+    -------
+    dict of str to value
+        Each parameter's value from ``-p``, ``--params-file`` or the node's
+        ``parameter_overrides``, by name: what a declaration of that name takes.
+
+    Raises
+    ------
+    RuntimeError
+        rclpy keeps them no longer where this reads them.
+    """
+    overrides = getattr(node, "_parameter_overrides", None)
+    if not isinstance(overrides, Mapping):
+        raise _missing("Node._parameter_overrides", "read a node's launch values")
+    return {name: parameter.value for name, parameter in overrides.items()}
+
+
+def request_taker(service: Service) -> Taker:
+    """A call that takes one pending request of ``service``, with no executor.
+
+    Parameters
+    ----------
+    service : Service
+        A service that no executor spins.
+
+    Returns
+    -------
+    callable
+        ``take()``: ``(request, header)`` of the oldest pending request, ``(None, None)`` if none
+        is pending. The caller answers with ``service.send_response(response, header)``.
+
+    Raises
+    ------
+    RuntimeError
+        rclpy's service handle takes requests no longer this way.
+    """
+    take = getattr(service.handle, "service_take_request", None)
+    if take is None:
+        raise _missing("Service.handle.service_take_request", "take a service's request")
+    return partial(take, service.srv_type.Request)
+
+
+class _HostedOn:
+    """A node as ParameterService sees it: its parameters, with the services created on
+    ``host`` under the node's full name."""
+
+    def __init__(self, node: Node, host: Node) -> None:
+        self._node = node
+        self.create_service = host.create_service
+
+    def get_name(self) -> str:
+        return self._node.get_fully_qualified_name()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._node, name)
+
+
+class HostedParameterServices:
+    """rclpy's six standard parameter services of ``node``, created on ``host``.
+
+    They carry ``node``'s names (``/ns/node/get_parameters``, ...) and act on ``node``'s
+    parameters, as those of a node made with ``start_parameter_services=True`` do; ``host``
+    holds them, so an executor that spins ``node`` does not answer them.
+
+    Parameters
+    ----------
+    node : Node
+        The node whose parameters they serve (made with ``start_parameter_services=False``).
+    host : Node
+        The node they are created on.
+    """
+
+    def __init__(self, node: Node, host: Node) -> None:
+        self._stand_in = _HostedOn(node, host)  # ParameterService keeps a weak reference
+        self._service = ParameterService(self._stand_in)
