@@ -15,7 +15,15 @@ Job = Callable[[], object]
 
 def replace_text(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` atomically: a kill during the write leaves the file before,
-    never half of it."""
+    never half of it.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file replaced (``<name>.tmp`` beside it is written first).
+    text : str
+        Its new content.
+    """
     temporary = path.with_name(path.name + ".tmp")
     temporary.write_text(text)
     os.replace(temporary, path)
@@ -25,7 +33,13 @@ class BackgroundFile:
     """A binary stream for McapFile: ``write`` queues the bytes (``tell`` counts them) and a
     worker thread writes them in order; ``replace`` queues an atomic rewrite of a side file
     after them. The bytes given must not change afterwards. A failure of the worker is raised
-    by the next call; ``close`` waits for what is queued, then closes the file."""
+    by the next call; ``close`` waits for what is queued, then closes the file.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file written (created or truncated).
+    """
 
     def __init__(self, path: Path) -> None:
         self._file = open(path, "wb")  # closed by close()
@@ -37,11 +51,13 @@ class BackgroundFile:
         self._worker.start()
 
     def write(self, data: bytes | bytearray) -> int:
+        """Queue ``data`` (not to be changed afterwards); its length in bytes."""
         self._submit(partial(self._file.write, data))
         self._position += len(data)
         return len(data)
 
     def tell(self) -> int:
+        """The bytes written so far, queued ones included."""
         return self._position
 
     def flush(self) -> None:
@@ -49,7 +65,15 @@ class BackgroundFile:
         self._submit(self._file.flush)
 
     def replace(self, path: Path, text: str) -> None:
-        """After the writes before it, replace ``path`` by ``text`` (replace_text)."""
+        """After the writes before it, replace ``path`` by ``text`` (replace_text).
+
+        Parameters
+        ----------
+        path : pathlib.Path
+            The side file, e.g. metadata.yaml.
+        text : str
+            Its new content.
+        """
         self._submit(partial(replace_text, path, text))
 
     def wait(self) -> None:
@@ -61,6 +85,7 @@ class BackgroundFile:
         self._raise_failure()
 
     def close(self) -> None:
+        """Wait for what is queued, close the file, raise the worker's failure if any."""
         if self._worker.is_alive():
             self._jobs.put(None)
             self._worker.join()

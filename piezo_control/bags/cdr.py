@@ -58,23 +58,71 @@ class CdrError(ValueError):
 
 
 def padding(position: int, size: int) -> int:
-    """The bytes before a field of alignment ``size`` at ``position`` of a message."""
+    """The bytes before a field of alignment ``size`` at ``position`` of a message.
+
+    Parameters
+    ----------
+    position : int
+        The field's would-be offset in the message [bytes], encapsulation included.
+    size : int
+        Its alignment [bytes].
+
+    Returns
+    -------
+    int
+        The padding [bytes].
+    """
     return -(position - ORIGIN) % size
 
 
 def time_ns(sec: Any, nanosec: Any) -> Any:
-    """A Time's (or Duration's) fields as ns; numbers or numpy arrays."""
+    """A Time's (or Duration's) fields as ns; numbers or numpy arrays.
+
+    Parameters
+    ----------
+    sec : int or numpy.ndarray
+        [s].
+    nanosec : int or numpy.ndarray
+        [ns].
+
+    Returns
+    -------
+    int or numpy.ndarray
+        [ns].
+    """
     return sec * NS_PER_S + nanosec
 
 
 def time_fields(ns: Any) -> tuple[Any, Any]:
-    """ns as a Time's (sec, nanosec); numbers or numpy arrays."""
+    """ns as a Time's (sec, nanosec); numbers or numpy arrays.
+
+    Parameters
+    ----------
+    ns : int or numpy.ndarray
+        [ns].
+
+    Returns
+    -------
+    sec, nanosec : int or numpy.ndarray
+        [s] and [ns], nanosec in [0, 1e9).
+    """
     return divmod(ns, NS_PER_S)
 
 
 class Cursor:
     """A read position in one message, moved by the rules above; CdrError where the bytes break
-    them."""
+    them.
+
+    Parameters
+    ----------
+    data : bytes
+        The serialized message, its encapsulation first.
+
+    Raises
+    ------
+    CdrError
+        An encapsulation other than plain CDR, either byte order.
+    """
 
     __slots__ = ("_count", "_time", "data", "order", "pos")
 
@@ -87,7 +135,23 @@ class Cursor:
 
     def take(self, size: int, align: int) -> int:
         """Step over ``size`` bytes aligned to ``align`` (no padding before none, as before the
-        data of an empty sequence); where they start."""
+        data of an empty sequence); where they start.
+
+        Parameters
+        ----------
+        size, align : int
+            [bytes].
+
+        Returns
+        -------
+        int
+            Their offset in the message.
+
+        Raises
+        ------
+        CdrError
+            The message ends inside them.
+        """
         if size:
             self.pos += padding(self.pos, align)
         start = self.pos
@@ -97,29 +161,31 @@ class Cursor:
         return start
 
     def array(self, fmt: str, n: int) -> int:
-        """Step over n primitives of struct format ``fmt``; where they start."""
+        """Step over n primitives of struct format ``fmt``; where they start (an offset)."""
         size = SIZES[fmt]
         return self.take(n * size, size)
 
     def read(self, fmt: str, n: int = 1) -> tuple:
-        """The next n primitives of struct format ``fmt``."""
+        """The next n primitives of struct format ``fmt`` (a value of PRIMITIVES), as a tuple."""
         return struct.unpack_from(f"{self.order}{n}{fmt}", self.data, self.array(fmt, n))
 
     def count(self) -> int:
+        """A sequence's element count or a string's length (with its NUL)."""
         return self._count.unpack_from(self.data, self.take(self._count.size, self._count.size))[0]
 
     def sequence(self, fmt: str) -> tuple:
-        """A sequence of primitives of format ``fmt``."""
+        """A sequence of primitives of format ``fmt``, as a tuple."""
         return self.read(fmt, self.count())
 
     def string_span(self) -> tuple[int, int]:
-        """Step over a string; where its bytes (with the NUL) start and end."""
+        """Step over a string; where its bytes (with the NUL) start and end (offsets)."""
         length = self.count()
         if length == 0:  # not even the NUL
             raise CdrError(f"string of length 0 at byte {self.pos}")
         return self.take(length, 1), self.pos
 
     def string(self) -> str:
+        """A string; CdrError if it is not UTF-8 or has no NUL."""
         start, end = self.string_span()
         try:
             return bytes(self.data[start:end - 1]).decode()
@@ -127,6 +193,7 @@ class Cursor:
             raise CdrError(f"string at byte {start} is not UTF-8: {error}") from None
 
     def strings(self) -> list[str]:
+        """A sequence of strings."""
         return [self.string() for _ in range(self.count())]
 
     def time(self) -> int:
@@ -135,23 +202,91 @@ class Cursor:
 
 
 def parse_float64(data: bytes) -> float:
-    """std_msgs/Float64: its data."""
+    """std_msgs/Float64: its data.
+
+    Parameters
+    ----------
+    data : bytes
+        The serialized message, its encapsulation first.
+
+    Returns
+    -------
+    float
+        Its data (a command [V] on voltage_command).
+
+    Raises
+    ------
+    CdrError
+        The bytes are no plain-CDR message of this type.
+    """
     return Cursor(data).read(PRIMITIVES["float64"])[0]
 
 
 def parse_stamp(data: bytes) -> int:
-    """A message that starts with a std_msgs/Header: its stamp in ns."""
+    """A message that starts with a std_msgs/Header: its stamp in ns.
+
+    Parameters
+    ----------
+    data : bytes
+        The serialized message, its encapsulation first.
+
+    Returns
+    -------
+    int
+        [ns].
+
+    Raises
+    ------
+    CdrError
+        The bytes are no plain-CDR message of this type.
+    """
     return Cursor(data).time()
 
 
 def parse_clock(data: bytes) -> int:
-    """rosgraph_msgs/Clock: its time in ns."""
+    """rosgraph_msgs/Clock: its time in ns.
+
+    Parameters
+    ----------
+    data : bytes
+        The serialized message, its encapsulation first.
+
+    Returns
+    -------
+    int
+        [ns].
+
+    Raises
+    ------
+    CdrError
+        The bytes are no plain-CDR message of this type.
+    """
     return Cursor(data).time()
 
 
 def parse_joint_state(data: bytes) -> tuple[int, list[str], tuple[float, ...]]:
     """sensor_msgs/JointState: (header stamp in ns, name, position); velocity and effort are
-    left unread."""
+    left unread.
+
+    Parameters
+    ----------
+    data : bytes
+        The serialized message, its encapsulation first.
+
+    Returns
+    -------
+    stamp : int
+        [ns].
+    name : list of str
+        The joints.
+    position : tuple of float
+        Their positions ([m] for the loop's joints).
+
+    Raises
+    ------
+    CdrError
+        The bytes are no plain-CDR message of this type.
+    """
     cursor = Cursor(data)
     stamp = cursor.time()
     cursor.string_span()  # frame_id
@@ -160,7 +295,27 @@ def parse_joint_state(data: bytes) -> tuple[int, list[str], tuple[float, ...]]:
 
 def parse_trajectory_point(data: bytes) -> tuple[int, list[str], tuple[tuple[float, ...], ...]]:
     """trajectory_msgs/JointTrajectory: (header stamp in ns, joint_names, (positions, velocities,
-    accelerations) of its first point); () when it has no point."""
+    accelerations) of its first point); () when it has no point.
+
+    Parameters
+    ----------
+    data : bytes
+        The serialized message, its encapsulation first.
+
+    Returns
+    -------
+    stamp : int
+        [ns].
+    joint_names : list of str
+        The joints.
+    point : tuple of 3 tuples of float, or ()
+        Positions [m], velocities [m/s] and accelerations [m/s^2] of the first point.
+
+    Raises
+    ------
+    CdrError
+        The bytes are no plain-CDR message of this type.
+    """
     cursor = Cursor(data)
     stamp = cursor.time()
     cursor.string_span()  # frame_id
@@ -173,7 +328,29 @@ def parse_trajectory_point(data: bytes) -> tuple[int, list[str], tuple[tuple[flo
 
 def parse_command_forecast(data: bytes) -> tuple[int, list[str], list[int], list[float]]:
     """trajectory_msgs/JointTrajectory as a command forecast (eq. (P1)): (header stamp in ns,
-    joint_names, each point's time_from_start in ns, each point's first effort [V])."""
+    joint_names, each point's time_from_start in ns, each point's first effort [V]).
+
+    Parameters
+    ----------
+    data : bytes
+        The serialized message, its encapsulation first.
+
+    Returns
+    -------
+    stamp : int
+        [ns].
+    joint_names : list of str
+        The joints.
+    offsets : list of int
+        Each point's time_from_start [ns].
+    commands : list of float
+        Each point's first effort [V].
+
+    Raises
+    ------
+    CdrError
+        The bytes are no plain-CDR message of this type, or a point has no effort.
+    """
     cursor = Cursor(data)
     stamp = cursor.time()
     cursor.string_span()  # frame_id
@@ -192,6 +369,7 @@ def parse_command_forecast(data: bytes) -> tuple[int, list[str], list[int], list
 
 
 def pack_float64(value: float) -> bytes:
+    """std_msgs/Float64 of ``value`` (a command [V]), little-endian plain CDR."""
     return _FLOAT64.pack(ENCAPSULATION, value)
 
 
@@ -247,7 +425,17 @@ class _Template:
 
 class JointStateWriter:
     """sensor_msgs/JointState of fixed ``names`` and frame_id, one position per name, no
-    velocity, ``efforts`` effort values (0: none): ``pack(stamp_ns, positions, efforts)``."""
+    velocity, ``efforts`` effort values (0: none): ``pack(stamp_ns, positions, efforts)``.
+
+    Parameters
+    ----------
+    names : sequence of str
+        The joints, one position each.
+    frame_id : str, optional
+        The header's; '' by default.
+    efforts : int, optional
+        Effort values a message; 0 (none) by default.
+    """
 
     def __init__(self, names: Sequence[str], frame_id: str = "", efforts: int = 0) -> None:
         template = _Template()
@@ -264,6 +452,7 @@ class JointStateWriter:
 
     def pack(self, stamp_ns: int, positions: Sequence[float],
              efforts: Sequence[float] = ()) -> bytes:
+        """One message: the stamp [ns], a position a joint [m], ``efforts`` efforts [V]."""
         head, names, *between, tail = self._fixed
         return self._struct.pack(head, *time_fields(stamp_ns), names, *positions, *between,
                                  *efforts, tail)
@@ -271,7 +460,15 @@ class JointStateWriter:
 
 class TrajectoryPointWriter:
     """trajectory_msgs/JointTrajectory of fixed ``names`` with one point of positions,
-    velocities and accelerations (no effort): ``pack(stamp_ns, p, v, a, time_from_start_ns)``."""
+    velocities and accelerations (no effort): ``pack(stamp_ns, p, v, a, time_from_start_ns)``.
+
+    Parameters
+    ----------
+    names : sequence of str
+        The joints.
+    frame_id : str, optional
+        The header's; '' by default.
+    """
 
     def __init__(self, names: Sequence[str], frame_id: str = "") -> None:
         template = _Template()
@@ -287,6 +484,8 @@ class TrajectoryPointWriter:
 
     def pack(self, stamp_ns: int, positions: Sequence[float], velocities: Sequence[float],
              accelerations: Sequence[float], time_from_start_ns: int) -> bytes:
+        """One message: the stamp [ns], a joint's xm [m], xm' [m/s], xm'' [m/s^2] each, and
+        the point's time_from_start [ns]."""
         head, names, between, before, effort, tail = self._fixed
         return self._struct.pack(head, *time_fields(stamp_ns), names, *positions, between,
                                  *velocities, before, *accelerations, effort,
@@ -296,7 +495,15 @@ class TrajectoryPointWriter:
 class CommandForecastWriter:
     """trajectory_msgs/JointTrajectory of fixed ``names`` (one joint) with ``count`` points, each
     only an effort (the predicted command [V]) and its time_from_start:
-    ``pack(stamp_ns, offsets_ns, commands)`` (eq. (P1))."""
+    ``pack(stamp_ns, offsets_ns, commands)`` (eq. (P1)).
+
+    Parameters
+    ----------
+    names : sequence of str
+        The joint.
+    count : int
+        The points a message.
+    """
 
     def __init__(self, names: Sequence[str], count: int) -> None:
         template = _Template()
@@ -312,6 +519,7 @@ class CommandForecastWriter:
         self._struct, self._fixed = template.packer()
 
     def pack(self, stamp_ns: int, offsets_ns: Sequence[int], commands: Sequence[float]) -> bytes:
+        """One message: the stamp [ns], each point's time after it [ns] and command [V]."""
         head, *between, tail = self._fixed  # before each effort and each time_from_start
         values: list[Any] = [head, *time_fields(stamp_ns)]
         for j, (offset, command) in enumerate(zip(offsets_ns, commands)):

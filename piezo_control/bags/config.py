@@ -11,6 +11,9 @@ from piezo_control.params.spec import Config, parameter, table
 
 @dataclass(frozen=True)
 class RecorderConfig(Config):
+    """The recorder node's configuration: one field a parameter (its unit, range and
+    description in :data:`RECORDER_PARAMS`, listed in docs/interface.md)."""
+
     output: str = parameter(
         "", "", "bag directory; empty: recording_<YYYY_MM_DD-HH_MM_SS>; a new value closes the"
         " current bag and records on in the new one")

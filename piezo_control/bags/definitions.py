@@ -40,7 +40,18 @@ _BUILTIN_DEFINITIONS = {
 
 
 def full_name(msgtype: str) -> str:
-    """'pkg/Name' or 'pkg/msg/Name' -> 'pkg/msg/Name'."""
+    """'pkg/Name' or 'pkg/msg/Name' -> 'pkg/msg/Name'.
+
+    Parameters
+    ----------
+    msgtype : str
+        A message type, either form.
+
+    Returns
+    -------
+    str
+        The ``pkg/msg/Name`` form.
+    """
     parts = msgtype.split("/")
     return f"{parts[0]}/msg/{parts[1]}" if len(parts) == 2 else msgtype
 
@@ -74,7 +85,23 @@ def _definition_text(msgtype: str) -> str:
 
 def message_definition(msgtype: str) -> str:
     """The complete ``ros2msg`` text of a type: its .msg, then each dependency once, depth first,
-    each after a line of 80 '=' and 'MSG: pkg/Name', in the order rosbag2 writes them."""
+    each after a line of 80 '=' and 'MSG: pkg/Name', in the order rosbag2 writes them.
+
+    Parameters
+    ----------
+    msgtype : str
+        'pkg/Name' or 'pkg/msg/Name'.
+
+    Returns
+    -------
+    str
+        The definition a bag's schema holds.
+
+    Raises
+    ------
+    LookupError
+        No .msg file of the type or of a dependency, installed or among the copies here.
+    """
     seen: set[str] = set()
 
     def append(name: str) -> str:

@@ -24,7 +24,19 @@ _FINAL_PADDING = 3  # the most bytes a message may carry after its last field (r
 class CdrLayout:
     """Where the numbers of a little-endian CDR message lie, and the bytes that put them there:
     the encapsulation, every sequence count and every string. Messages of its type with its size
-    and its structural bytes have their numbers at its offsets."""
+    and its structural bytes have their numbers at its offsets.
+
+    Parameters
+    ----------
+    size : int
+        The messages' length [bytes].
+    numbers : dict of FieldPath to (int, numpy.dtype, int)
+        Each numeric field's offset [bytes], type and count.
+    structure : numpy.ndarray
+        The indices of the structural bytes.
+    structure_bytes : numpy.ndarray
+        Their values in the message the layout was taken from.
+    """
 
     size: int
     numbers: dict[FieldPath, tuple[int, np.dtype, int]]  # path -> offset, dtype, count
@@ -32,18 +44,53 @@ class CdrLayout:
     structure_bytes: np.ndarray  # their values in the message the layout was taken from
 
     def column(self, rows: np.ndarray, path: FieldPath) -> np.ndarray:
-        """The field of every row, as an (n, count) array of the field's type in native order."""
+        """The field of every row, as an (n, count) array of the field's type in native order.
+
+        Parameters
+        ----------
+        rows : numpy.ndarray
+            (n, size) uint8: n messages of this layout.
+        path : FieldPath
+            The field, e.g. ``("position",)``.
+
+        Returns
+        -------
+        numpy.ndarray
+        """
         offset, dtype, count = self.numbers[path]
         raw = np.ascontiguousarray(rows[:, offset:offset + count * dtype.itemsize])
         return raw.view(dtype).astype(dtype.newbyteorder("="))
 
     def time(self, rows: np.ndarray, path: FieldPath) -> np.ndarray:
-        """The Time (or Duration) at ``path`` of every row, as int64 ns."""
+        """The Time (or Duration) at ``path`` of every row, as int64 ns.
+
+        Parameters
+        ----------
+        rows : numpy.ndarray
+            (n, size) uint8: n messages of this layout.
+        path : FieldPath
+            The Time, e.g. ``("header", "stamp")``.
+
+        Returns
+        -------
+        numpy.ndarray of int64
+            [ns].
+        """
         sec, nanosec = (self.column(rows, (*path, name))[:, 0] for name, _ in cdr.TIME_FIELDS)
         return cdr.time_ns(sec.astype(np.int64), nanosec)
 
     def fill(self, rows: np.ndarray, path: FieldPath, values: Any) -> None:
-        """Write values (n numbers, or n rows of count) into the field of every row."""
+        """Write values (n numbers, or n rows of count) into the field of every row.
+
+        Parameters
+        ----------
+        rows : numpy.ndarray
+            (n, size) uint8, written in place.
+        path : FieldPath
+            The field.
+        values : array_like
+            n numbers, or (n, count), in the field's units.
+        """
         offset, dtype, count = self.numbers[path]
         data = np.ascontiguousarray(values, dtype=dtype).reshape(len(rows), count)
         rows[:, offset:offset + count * dtype.itemsize] = data.view(np.uint8)
@@ -54,14 +101,41 @@ class CdrLayout:
 
 
 def time_values(path: FieldPath, ns: np.ndarray) -> dict[FieldPath, np.ndarray]:
-    """The fields of the Time (or Duration) at ``path`` holding ``ns``, for ``CdrLayout.fill``."""
+    """The fields of the Time (or Duration) at ``path`` holding ``ns``, for ``CdrLayout.fill``.
+
+    Parameters
+    ----------
+    path : FieldPath
+        The Time, e.g. ``("header", "stamp")``.
+    ns : numpy.ndarray
+        The times [ns].
+
+    Returns
+    -------
+    dict of FieldPath to numpy.ndarray
+        Its sec [s] and nanosec [ns] fields.
+    """
     return {(*path, name): values for (name, _), values in zip(cdr.TIME_FIELDS,
                                                                 cdr.time_fields(ns))}
 
 
 def cdr_layout(fielddefs: Mapping[str, Any], msgtype: str, data: bytes) -> CdrLayout | None:
     """The layout of one message of msgtype (fielddefs as rosbags' Typestore.fielddefs), or None
-    if it is no little-endian CDR rosbags would read whole, or has a part without one layout."""
+    if it is no little-endian CDR rosbags would read whole, or has a part without one layout.
+
+    Parameters
+    ----------
+    fielddefs : mapping
+        rosbags' Typestore.fielddefs.
+    msgtype : str
+        'pkg/msg/Name'.
+    data : bytes
+        One serialized message.
+
+    Returns
+    -------
+    CdrLayout or None
+    """
     if data[:len(cdr.LITTLE_ENDIAN)] != cdr.LITTLE_ENDIAN:
         return None
     walker = _LayoutWalker(fielddefs, data)
@@ -125,7 +199,21 @@ class _LayoutWalker(cdr.Cursor):
 def fixed_layout(fielddefs: Mapping[str, Any], msgtype: str,
                  messages: Sequence[bytes]) -> tuple[CdrLayout, np.ndarray] | None:
     """The layout all messages share and them as an (n, size) uint8 array, or None if any
-    differs from the first in size or structure."""
+    differs from the first in size or structure.
+
+    Parameters
+    ----------
+    fielddefs : mapping
+        rosbags' Typestore.fielddefs.
+    msgtype : str
+        'pkg/msg/Name'.
+    messages : sequence of bytes
+        Serialized messages of that type, at least one.
+
+    Returns
+    -------
+    (CdrLayout, numpy.ndarray) or None
+    """
     layout = cdr_layout(fielddefs, msgtype, messages[0])
     if layout is None or any(len(data) != layout.size for data in messages):
         return None

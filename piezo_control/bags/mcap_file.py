@@ -54,7 +54,17 @@ def _record(record: McapRecord) -> bytes:
 
 class McapFile:
     """``add_message`` into the open chunk; ``flush`` writes it with its message indexes to
-    ``stream``; ``finish`` writes the summary and the footer (it does not close ``stream``)."""
+    ``stream``; ``finish`` writes the summary and the footer (it does not close ``stream``).
+
+    Parameters
+    ----------
+    stream : binary file
+        Where the file goes (a BackgroundFile); the header is written at once.
+    profile : str
+        The header's profile, ``"ros2"`` for a rosbag2 bag.
+    library : str
+        The header's writer name.
+    """
 
     def __init__(self, stream: BinaryIO, profile: str, library: str) -> None:
         self.stream = stream
@@ -71,6 +81,7 @@ class McapFile:
         stream.write(MCAP0_MAGIC + _record(Header(profile, library)))
 
     def register_schema(self, name: str, encoding: str, data: bytes) -> int:
+        """A schema (a message type's definition) into the open chunk; its id."""
         schema = Schema(id=len(self.schemas) + 1, name=name, encoding=encoding, data=data)
         self.schemas.append(schema)
         self.chunk += _record(schema)
@@ -78,6 +89,7 @@ class McapFile:
 
     def register_channel(self, topic: str, message_encoding: str, schema_id: int,
                          metadata: Mapping[str, str]) -> int:
+        """A channel (a topic) into the open chunk; its id."""
         channel = Channel(id=len(self.channels) + 1, topic=topic,
                           message_encoding=message_encoding, schema_id=schema_id,
                           metadata=dict(metadata))
@@ -89,6 +101,21 @@ class McapFile:
 
     def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int,
                     sequence: int) -> None:
+        """One message into the open chunk; times [ns].
+
+        Parameters
+        ----------
+        channel_id : int
+            Its topic's (:meth:`register_channel`).
+        log_time : int
+            [ns].
+        data : bytes
+            The serialized message.
+        publish_time : int
+            [ns].
+        sequence : int
+            Its number on the channel.
+        """
         chunk = self.chunk
         self.indexes[channel_id] += (log_time, len(chunk))
         chunk += _MESSAGE.pack(_MESSAGE_OPCODE, _MESSAGE_FIELDS + len(data), channel_id,
@@ -127,6 +154,7 @@ class McapFile:
         self.chunk = bytearray()  # the stream may still hold the last one
 
     def add_metadata(self, name: str, metadata: Mapping[str, str]) -> None:
+        """A Metadata record of ``name`` (string keys and values), indexed in the summary."""
         record = _record(Metadata(name=name, metadata=dict(metadata)))
         self.metadata_indexes.append(MetadataIndex(offset=self.stream.tell(),
                                                    length=len(record), name=name))

@@ -36,7 +36,33 @@ _REFERENCE_COLUMNS = (("position", "positions"), ("velocity", "velocities"),
 def read_bag(path: str | os.PathLike[str],
              topics: Iterable[str] | None = None) -> Iterator[tuple[str, str, int, bytes]]:
     """(topic, msgtype, log_time_ns, CDR bytes) in log-time order, from a bag directory (MCAP or
-    sqlite3 storage, ours or ``ros2 bag record``'s) or a single .mcap/.db3 file."""
+    sqlite3 storage, ours or ``ros2 bag record``'s) or a single .mcap/.db3 file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A bag directory, or a single .mcap/.db3 file.
+    topics : iterable of str or None, optional
+        The topics wanted (absolute names); None: all.
+
+    Yields
+    ------
+    topic : str
+        Its absolute name.
+    msgtype : str
+        'pkg/msg/Name'.
+    log_time_ns : int
+        [ns].
+    data : bytes
+        The serialized message.
+
+    Raises
+    ------
+    FileNotFoundError
+        No such path, or a directory without metadata.yaml.
+    ValueError
+        rosbags cannot read it.
+    """
     from rosbags.rosbag2 import Reader, ReaderError
 
     path = Path(path)
@@ -89,6 +115,21 @@ def load_run(path: str | os.PathLike[str], namespace: str = "/",
     log_time, value; controller_state: log_time, stamp and one column per field name.
     Positions are ``joint``'s (the first joint's if it has none). Decoded with rosbags' Jazzy
     types, without rclpy.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A bag directory, or a single .mcap/.db3 file.
+    namespace : str, optional
+        The loop's namespace; ``/`` by default.
+    joint : str, optional
+        The joint read; JOINT by default.
+
+    Returns
+    -------
+    dict of str to dict of str to numpy.ndarray
+        By topic (relative name), then by column; {} for a topic not in the bag. Positions
+        [m], velocities [m/s], accelerations [m/s^2], commands and efforts [V].
     """
     from rosbags.typesys import Stores, get_typestore
 
@@ -106,7 +147,28 @@ def load_run(path: str | os.PathLike[str], namespace: str = "/",
 def decode_topic(typestore: Any, name: str, msgtype: str, log_times: Sequence[int],
                  messages: Sequence[bytes], joint: str = JOINT) -> dict[str, np.ndarray]:
     """One topic's columns (see load_run): all messages at once when they share one layout,
-    else one by one (e.g. a recording in which the joint names change)."""
+    else one by one (e.g. a recording in which the joint names change).
+
+    Parameters
+    ----------
+    typestore : rosbags Typestore
+        Jazzy's.
+    name : str
+        The topic's relative name, one of LOOP_TOPICS.
+    msgtype : str
+        'pkg/msg/Name'.
+    log_times : sequence of int
+        Each message's log time [ns].
+    messages : sequence of bytes
+        The serialized messages.
+    joint : str, optional
+        The joint read; JOINT by default.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        The columns (see load_run).
+    """
     fixed = fixed_layout(typestore.fielddefs, msgtype, messages)
     if fixed is None:
         return decode_each(typestore, name, msgtype, log_times, messages, joint)
@@ -136,7 +198,7 @@ def decode_topic(typestore: Any, name: str, msgtype: str, log_times: Sequence[in
 def decode_each(typestore: Any, name: str, msgtype: str, log_times: Sequence[int],
                 messages: Sequence[bytes], joint: str = JOINT) -> dict[str, np.ndarray]:
     """decode_topic by deserializing every message with rosbags: any layout, and the reference
-    the vectorised path is tested against."""
+    the vectorised path is tested against. Takes and gives what decode_topic does."""
     columns: dict[str, list] = {"log_time": list(log_times)}
 
     def add(**values: Any) -> None:

@@ -18,7 +18,17 @@ _MCAP_MAGIC = b"\x89MCAP0\r\n"  # an MCAP file's first and last bytes
 
 
 def is_complete(file: Path) -> bool:
-    """Whether an MCAP file ends with its footer's magic (i.e. was closed)."""
+    """Whether an MCAP file ends with its footer's magic (i.e. was closed).
+
+    Parameters
+    ----------
+    file : pathlib.Path
+        The .mcap file.
+
+    Returns
+    -------
+    bool
+    """
     with open(file, "rb") as stream:
         stream.seek(0, os.SEEK_END)
         if stream.tell() < 2 * len(_MCAP_MAGIC):
@@ -28,7 +38,18 @@ def is_complete(file: Path) -> bool:
 
 
 def unfinished_mcap(path: Path) -> Path | None:
-    """The MCAP file of a bag directory (or the file itself) if it lacks its footer."""
+    """The MCAP file of a bag directory (or the file itself) if it lacks its footer.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        A bag directory or a file.
+
+    Returns
+    -------
+    pathlib.Path or None
+        The one .mcap file without its footer; None otherwise.
+    """
     files = sorted(path.glob("*.mcap")) if path.is_dir() else [path]
     if len(files) == 1 and files[0].suffix == ".mcap" and not is_complete(files[0]):
         return files[0]
@@ -36,7 +57,18 @@ def unfinished_mcap(path: Path) -> Path | None:
 
 
 def intact_records(file: Path) -> Iterator[Schema | Channel | Message]:
-    """Schemas, channels and messages of an MCAP file, up to where a killed writer stopped."""
+    """Schemas, channels and messages of an MCAP file, up to where a killed writer stopped.
+
+    Parameters
+    ----------
+    file : pathlib.Path
+        The .mcap file.
+
+    Yields
+    ------
+    Schema, Channel or Message
+        mcap's records, in file order.
+    """
     with open(file, "rb") as stream:
         try:
             for record in StreamReader(stream, skip_magic=False).records:
@@ -48,7 +80,23 @@ def intact_records(file: Path) -> Iterator[Schema | Channel | Message]:
 
 def repair(path: str | os.PathLike[str]) -> dict[str, int]:
     """Rebuild a bag left by a killed writer: a complete MCAP file holding the intact messages,
-    and metadata.yaml counting them. Returns the message count per topic."""
+    and metadata.yaml counting them. Returns the message count per topic.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The bag directory.
+
+    Returns
+    -------
+    dict of str to int
+        Messages kept, by topic.
+
+    Raises
+    ------
+    FileNotFoundError
+        The directory does not hold exactly one .mcap file.
+    """
     bag = Path(path)
     files = sorted(bag.glob("*.mcap"))
     if len(files) != 1:

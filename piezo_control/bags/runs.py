@@ -30,7 +30,25 @@ def write_run(run: Run, path: str | os.PathLike[str], namespace: str = "/",
     """Write ``run`` as a bag of ``joint``; times are the run's sample instants from 0 (sim time).
 
     Every message of a topic has one layout (one joint, the same field names), so each topic is
-    serialized once by rosbags and its numbers are then filled in for all samples at once."""
+    serialized once by rosbags and its numbers are then filled in for all samples at once.
+
+    Parameters
+    ----------
+    run : Run
+        Its signals (SI units); open loop without a state: displacement and voltage_command
+        only.
+    path : str or os.PathLike
+        The bag directory, new or empty.
+    namespace : str, optional
+        The topics' namespace; ``/`` by default.
+    joint : str, optional
+        The joint's name; JOINT by default.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     from rosbags.typesys import Stores, get_typestore
 
     store = get_typestore(Stores.ROS2_JAZZY)
@@ -105,7 +123,27 @@ def read_run(path: str | os.PathLike[str], namespace: str = "/", joint: str = JO
     from ``joint``'s displacement with the command held over the step after each sample (open
     loop): from the next sample's effort where the plant gives it (the last sample's then NaN),
     else the command logged before the next sample. Time starts at 0. A closed loop's ``held``
-    is that effort too, beside the command the controller sent."""
+    is that effort too, beside the command the controller sent.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A bag directory, or a single .mcap/.db3 file.
+    namespace : str, optional
+        The loop's namespace; ``/`` by default.
+    joint : str, optional
+        The joint read; JOINT by default.
+
+    Returns
+    -------
+    Run
+        Its load_force NaN (a bag does not hold it).
+
+    Raises
+    ------
+    ValueError
+        Neither controller_state nor displacement and voltage_command under the namespace.
+    """
     tables = load_run(path, namespace, joint)
     state, samples = tables[CONTROLLER_STATE], tables[DISPLACEMENT]
     commands = tables[VOLTAGE_COMMAND]

@@ -56,7 +56,17 @@ def _template(text: str, count: int) -> list[str] | None:
 
 
 def format_qos(profiles: Sequence[Mapping[str, Any]]) -> str:
-    """offered_qos_profiles as rosbag2 stores it: a YAML list inside a string ('' if none)."""
+    """offered_qos_profiles as rosbag2 stores it: a YAML list inside a string ('' if none).
+
+    Parameters
+    ----------
+    profiles : sequence of mapping
+        The publishers' QoS profiles, as rosbag2's YAML names their fields.
+
+    Returns
+    -------
+    str
+    """
     return _yaml_text(list(map(dict, profiles))) if profiles else ""
 
 
@@ -76,6 +86,22 @@ class BagWriter:
     A chunk is flushed to the file when it holds ``chunk_size`` bytes or is ``flush_period``
     seconds old (checked in ``write`` and ``poll``), and ``metadata.yaml`` is rewritten after
     each flush, so a killed writer leaves a bag that is readable up to the last flush.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The bag directory: created, or empty.
+    chunk_size : int, optional
+        A chunk's size that flushes it [bytes]; 1 MiB by default.
+    flush_period : float, optional
+        A chunk's age that flushes it [s]; 0.5 s by default.
+    file_name : str or None, optional
+        The .mcap file's name; None: ``<directory name>_0.mcap``.
+
+    Raises
+    ------
+    FileExistsError
+        ``path`` exists and is not empty.
     """
 
     def __init__(self, path: str | os.PathLike[str], *, chunk_size: int = 1024 * 1024,
@@ -104,11 +130,29 @@ class BagWriter:
 
     @property
     def counts(self) -> dict[str, int]:
+        """Messages written, by topic."""
         return {name: topic.count for name, topic in self._topics.items()}
 
     def add_topic(self, name: str, msgtype: str, offered_qos_profiles: str = "",
                   type_hash: str = "") -> None:
-        """Register a topic (absolute name, 'pkg/msg/Name'); can be called between writes."""
+        """Register a topic (absolute name, 'pkg/msg/Name'); can be called between writes.
+
+        Parameters
+        ----------
+        name : str
+            The topic's absolute name.
+        msgtype : str
+            'pkg/Name' or 'pkg/msg/Name'.
+        offered_qos_profiles : str, optional
+            As :func:`format_qos` gives it; '' by default.
+        type_hash : str, optional
+            The type's RIHS01 hash; '' by default.
+
+        Raises
+        ------
+        ValueError
+            The topic is registered with another type.
+        """
         msgtype = full_name(msgtype)
         if name in self._topics:
             if self._topics[name].msgtype != msgtype:
@@ -124,6 +168,19 @@ class BagWriter:
 
     def write(self, topic: str, data: bytes, log_time_ns: int,
               publish_time_ns: int | None = None) -> None:
+        """One serialized message of a registered topic; may flush the chunk.
+
+        Parameters
+        ----------
+        topic : str
+            Its absolute name.
+        data : bytes
+            The CDR message.
+        log_time_ns : int
+            [ns].
+        publish_time_ns : int or None, optional
+            [ns]; None: the log time.
+        """
         entry = self._topics[topic]
         self._mcap.add_message(entry.channel_id, log_time_ns, data,
                                log_time_ns if publish_time_ns is None else publish_time_ns,
