@@ -121,7 +121,7 @@ class Cursor:
     Raises
     ------
     CdrError
-        An encapsulation other than plain CDR, either byte order.
+        The bytes do not start with a plain-CDR encapsulation (of either byte order).
     """
 
     __slots__ = ("_count", "_time", "data", "order", "pos")
