@@ -7,33 +7,37 @@ from __future__ import annotations
 import math
 import random
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pytest
 
-from piezo_control.control.controller import (
-    CONTROLLER_PARAMS,
-    STATE_SIZE,
-    Controller,
-    ControllerConfig,
-    ControllerState,
-    Mode,
-    control_gains,
-    gains_array,
-    gains_of,
-    state_of,
-    store,
-)
+from piezo_control.control.config import CONTROLLER_PARAMS, ControllerConfig, Mode
+from piezo_control.control.controller import Controller
+from piezo_control.control.laws import LAWS, LawGains, LawSetting, LawStates
 from piezo_control.control.laws.adaptive import (
     AdaptiveConfig,
+    AdaptiveState,
     AdaptiveTerms,
     Estimates,
     Regressor,
     adaptive_command,
     smoothed_sign,
 )
-from piezo_control.control.laws.pi import PIConfig, pi_command
+from piezo_control.control.laws.pi import PIConfig, PIState, pi_command
+from piezo_control.control.layout import (
+    GAINS_SIZE,
+    STATE_SIZE,
+    ControlGains,
+    ControllerState,
+    control_gains,
+    pack_gains,
+    store_state,
+    unpack_gains,
+    unpack_state,
+)
 from piezo_control.control.learning import LearningState
+from piezo_control.control.packing import layout, replacing
 from piezo_control.control.step import filtered_velocity
 from piezo_control.params.spec import Config, ParamSpec, section, table, validated
 from piezo_control.references.waveforms import ReferencePoint
@@ -123,7 +127,7 @@ class Law:
 
 def cfg(voltage_min=-10.0, voltage_max=10.0, **changes):
     """The adaptive law's gains: the defaults with ``changes``, saturating at the limits."""
-    return AdaptiveConfig.of(changes).gains(voltage_min, voltage_max)
+    return AdaptiveConfig.of(changes).gains(LawSetting(voltage_min, voltage_max))
 
 
 REF = ReferencePoint(1e-5, 2e-4, -3e-3)
@@ -304,8 +308,8 @@ def test_configure_unknown_name_and_cross_checks():
         ctl.configure({"kp": 5.0, "ke_min": 2.0})  # ke_initial = 1 no longer in [ke_min, ke_max]
     assert ctl.config == before
     ctl.configure({"kp": 5, "ki": 7.5})  # int accepted for a float
-    assert ctl.config.pi.kp == 5.0 and isinstance(ctl.config.pi.kp, float)
-    assert ctl.config.pi.ki == 7.5
+    assert ctl.config.laws.pi.kp == 5.0 and isinstance(ctl.config.laws.pi.kp, float)
+    assert ctl.config.laws.pi.ki == 7.5
 
 
 def test_construction_allows_read_only_and_checks_limits():
@@ -351,8 +355,8 @@ def test_the_controller_table_is_the_common_parameters_with_each_laws_in_place()
 def test_the_configuration_is_typed_and_gives_back_its_values():
     config = ControllerConfig.of({"mode": "adaptive", "regressor": "desired", "kp": 3, "ki": 0,
                                   "voltage_max": 7.5})
-    assert config.mode is Mode.ADAPTIVE and config.adaptive.regressor is Regressor.DESIRED
-    assert config.pi == PIConfig(kp=3.0, ki=0.0) and isinstance(config.pi.kp, float)
+    assert config.mode is Mode.ADAPTIVE and config.laws.adaptive.regressor is Regressor.DESIRED
+    assert config.laws.pi == PIConfig(kp=3.0, ki=0.0) and isinstance(config.laws.pi.kp, float)
     values = config.values()
     assert list(values) == list(CONTROLLER_PARAMS)
     assert values["mode"] == "adaptive" and type(values["mode"]) is str
@@ -366,11 +370,11 @@ def test_the_compiled_gains_are_derived_from_the_configuration():
                                   "theta_bound": 2.0, "theta1_initial": 5.0,
                                   "voltage_min": -7.5})
     gains = control_gains(config)
-    assert gains.mode == Mode.ADAPTIVE.index and gains.pi == (2.0, 3.0)
-    assert (gains.voltage_min, gains.adaptive.voltage_min) == (-7.5, -7.5)
-    assert gains.adaptive.betas == (0.0, 4.0, 0.0, 0.0)
-    assert gains.adaptive.limits == (2.0, 10.0, 2.0, 2.0)  # theta_bound * max(1, |initial|)
-    assert config.adaptive.limit(1) == 10.0
+    assert gains.mode == Mode.ADAPTIVE.index and gains.laws.pi == (2.0, 3.0)
+    assert (gains.voltage_min, gains.laws.adaptive.voltage_min) == (-7.5, -7.5)
+    assert gains.laws.adaptive.betas == (0.0, 4.0, 0.0, 0.0)
+    assert gains.laws.adaptive.limits == (2.0, 10.0, 2.0, 2.0)  # theta_bound * max(1, |initial|)
+    assert config.laws.adaptive.limit(1) == 10.0
 
 
 def test_the_array_layouts_across_the_numba_boundary_round_trip():
@@ -390,21 +394,78 @@ def test_the_array_layouts_across_the_numba_boundary_round_trip():
                 "feedforward_stribeck_velocity": 0.904,
                 "notch_frequency": 170.0, "notch_quality": 3.0}
     config = ControllerConfig.of(distinct)
-    assert gains_of(gains_array(config)) == control_gains(config)
-    assert gains_of(gains_array(config, 0.25, 77.0)) == control_gains(config, 0.25, 77.0)
+    def round_trip(gains):
+        return unpack_gains(pack_gains(gains))
+
+    assert round_trip(control_gains(config)) == control_gains(config)
+    assert round_trip(control_gains(config, 0.25, 77.0)) == control_gains(config, 0.25, 77.0)
     lugre = ControllerConfig.of({**distinct, "feedforward": "lugre"})
-    assert gains_of(gains_array(lugre)) == control_gains(lugre)
-    assert control_gains(config).adaptive.friction_term
-    assert not control_gains(lugre).adaptive.friction_term  # the feedforward carries it
-    state = ControllerState(True, 1.0, 2.0, AdaptiveTerms(3.0, 4.0, (5.0, 6.0, 7.0, 8.0)),
-                            Estimates(9.0, 10.0, 11.0, 12.0, 13.0), 14.0,
+    assert round_trip(control_gains(lugre)) == control_gains(lugre)
+    assert control_gains(config).laws.adaptive.friction_term
+    assert not control_gains(lugre).laws.adaptive.friction_term  # the feedforward carries it
+    laws = LawStates(PIState(2.0), AdaptiveState(AdaptiveTerms(3.0, 4.0, (5.0, 6.0, 7.0, 8.0)),
+                                                 Estimates(9.0, 10.0, 11.0, 12.0, 13.0)))
+    state = ControllerState(True, 1.0, laws, 14.0,
                             ReferencePoint(15.0, 16.0, 17.0), 18.0,
                             LearningState(19.0, 20.0, 21.0, 22.0, 23.0),
                             tuple(float(i) for i in range(24, 32)), 32.0, 33.0, (34.0, 35.0))
     stored = np.zeros(STATE_SIZE)
-    store(state, stored)
-    assert state_of(stored) == state
+    store_state(state, stored)
+    assert unpack_state(stored) == state
     assert stored.tolist() == [1.0, *range(1, STATE_SIZE)]
+
+
+class Inner(NamedTuple):
+    flag: bool
+    count: int
+    pair: tuple[float, float]
+
+
+class Outer(NamedTuple):
+    x: float
+    inner: Inner
+    rows: tuple[Inner, Inner]
+    last: float
+
+
+class OuterAndOneMore(NamedTuple):  # Outer with a field added: the layout grows by it
+    x: float
+    inner: Inner
+    added: float
+    rows: tuple[Inner, Inner]
+    last: float
+
+
+def test_a_layout_is_written_from_the_fields_and_round_trips():
+    value = Outer(1.5, Inner(True, 7, (2.5, -3.5)),
+                  (Inner(False, -2, (4.0, 5.0)), Inner(True, 0, (6.0, math.inf))), 8.0)
+    outer = layout(Outer)
+    assert outer.size == 1 + 4 + 2 * 4 + 1
+    packed = outer.pack(value)
+    assert packed.tolist() == [1.5, 1.0, 7.0, 2.5, -3.5, 0.0, -2.0, 4.0, 5.0, 1.0, 0.0, 6.0,
+                               math.inf, 8.0]
+    stored = np.zeros(outer.size)
+    outer.store(value, stored)
+    assert stored.tolist() == packed.tolist()
+    assert outer.unpack(packed) == value
+    assert type(outer.unpack(packed).rows[1].count) is int
+    assert not outer.finite(value) and outer.finite(value._replace(rows=value.rows[:1] * 2))
+    grown = layout(OuterAndOneMore)
+    more = OuterAndOneMore(value.x, value.inner, 9.0, value.rows, value.last)
+    assert grown.size == outer.size + 1
+    assert grown.unpack(grown.pack(more)) == more
+    assert grown.pack(more).tolist() == [*packed[:5], 9.0, *packed[5:]]
+    assert replacing(Outer, "last", "x")(value, 10.0, 11.0) == value._replace(x=11.0, last=10.0)
+    with pytest.raises(TypeError, match="fixed-length"):
+        layout(NamedTuple("Open", [("values", tuple[float, ...])]))
+
+
+def test_the_laws_gains_and_states_are_laid_out_in_the_registry_order():
+    assert ControlGains._fields[4] == ControllerState._fields[2] == "laws"
+    assert LawGains._fields == LawStates._fields == tuple(law.name for law in LAWS)
+    assert [law.name for law in LAWS] == [mode.value for mode in Mode]
+    assert LawStates(*(section.initial_state() for section in ControllerConfig().law_sections))
+    assert GAINS_SIZE == len(pack_gains(control_gains(ControllerConfig())))
 
 
 def test_a_set_is_validated_once(monkeypatch):
@@ -415,7 +476,7 @@ def test_a_set_is_validated_once(monkeypatch):
                         lambda spec, value: checked.append(spec.name) or validate(spec, value))
     ctl.configure({"kp": 5.0, "mode": "adaptive"})
     assert sorted(checked) == ["kp", "mode"]
-    assert ctl.config.mode is Mode.ADAPTIVE and ctl.config.pi.kp == 5.0
+    assert ctl.config.mode is Mode.ADAPTIVE and ctl.config.laws.pi.kp == 5.0
 
 
 def test_read_only_parameters_are_set_at_launch_only():
@@ -436,7 +497,7 @@ def test_a_set_rebuilds_what_it_changes_and_equals_a_configuration_of_all_values
     old = ControllerConfig.of({"mode": "pi", "kp": 2.0})
     new = old.with_changes(changes)
     assert new == ControllerConfig.of({**old.values(), **changes})
-    assert new.adaptive is old.adaptive or "k1" in changes  # a section nothing in is kept
+    assert new.laws.adaptive is old.laws.adaptive or "k1" in changes  # a section nothing in is kept
     with pytest.raises(ValueError, match="Nyquist"):  # the checks across sections still run
         old.with_changes({**changes, "notch_frequency": 600.0})
 

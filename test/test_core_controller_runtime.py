@@ -327,7 +327,7 @@ def test_a_refused_set_changes_nothing_and_says_why():
         h.rt.configure({"voltage_max": 5.0})
     assert h.rt.config is before
     h.rt.configure({"ki": 5.0})
-    assert h.rt.config.pi.ki == 5.0 and h.rt.config.pi.kp == PI["kp"]
+    assert h.rt.config.laws.pi.ki == 5.0 and h.rt.config.laws.pi.kp == PI["kp"]
 
 
 def test_reset_starts_a_new_run():

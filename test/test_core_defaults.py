@@ -8,7 +8,7 @@ import logging
 import numpy as np
 
 from piezo_control.analysis.simulation import Scenario, simulate
-from piezo_control.control.controller import ControllerConfig
+from piezo_control.control.config import ControllerConfig
 from piezo_control.control.runtime import ControllerRuntime
 from piezo_control.plant.config import PlantConfig
 from piezo_control.references.config import ReferenceConfig

@@ -10,7 +10,8 @@ import pytest
 
 from piezo_control.analysis.identify import fit_lugre
 from piezo_control.analysis.simulation import Scenario, simulate
-from piezo_control.control.controller import Controller, ControllerConfig
+from piezo_control.control.config import ControllerConfig
+from piezo_control.control.controller import Controller
 from piezo_control.control.feedforward import bristle_step, bristle_trajectory
 from piezo_control.params.files import config_parameters
 from piezo_control.plant.models.family import X, Z

@@ -11,7 +11,8 @@ import yaml
 
 from piezo_control.analysis.identify import fit_hysteresis, play_outputs
 from piezo_control.analysis.simulation import Scenario, simulate
-from piezo_control.control.controller import Controller, ControllerConfig
+from piezo_control.control.config import ControllerConfig
+from piezo_control.control.controller import Controller
 from piezo_control.control.feedforward import PLAYS
 from piezo_control.control.learning import (
     LearningConfig,
@@ -93,12 +94,13 @@ def test_the_adaptation_slows_only_while_a_period_is_learned():
     betas = ADAPTIVE["beta_0"], ADAPTIVE["beta_3"]
     learning = Controller({**slow, "learning": "repetitive"})
     learning.follow_reference(SINE)
-    assert learning.gains.adaptive.betas[0::3] == pytest.approx((0.2 * betas[0], 0.2 * betas[1]))
+    assert learning.gains.laws.adaptive.betas[0::3] == pytest.approx((0.2 * betas[0],
+                                                                    0.2 * betas[1]))
     learning.follow_reference(Waveform("step", 10e-6, 0.0, 1.0))  # nothing to learn
-    assert learning.gains.adaptive.betas[0::3] == betas
+    assert learning.gains.laws.adaptive.betas[0::3] == betas
     off = Controller(slow)
     off.follow_reference(SINE)
-    assert off.gains.adaptive.betas[0::3] == betas
+    assert off.gains.laws.adaptive.betas[0::3] == betas
 
 
 def test_a_negative_learning_filter_frequency_is_refused():
@@ -139,13 +141,13 @@ def test_the_memory_resets_on_a_change_of_period_or_shape():
                     Waveform("triangle", 20e-6, 0.0, 2.0)):
         controller.follow_reference(changed)
         closed_loop(controller, stage, changed, 3000, 1)
-        assert not controller.memory[0].any() and controller.loop.learning.collected == 1.0
-        assert controller.loop.learning.samples == 500.0
+        assert not controller.memory[0].any() and controller.carried_state.learning.collected == 1.0
+        assert controller.carried_state.learning.samples == 500.0
         closed_loop(controller, stage, changed, 3001, 1200)
         assert controller.memory[0].any()  # learning again
     controller.configure({"learning_period": 0.25})  # a fixed period overrides the reference's
     closed_loop(controller, stage, SINE, 4201, 1)
-    assert controller.loop.learning.samples == 250.0 and not controller.memory[0].any()
+    assert controller.carried_state.learning.samples == 250.0 and not controller.memory[0].any()
 
 
 def test_learning_switches_on_and_off_without_a_bump():
@@ -157,7 +159,8 @@ def test_learning_switches_on_and_off_without_a_bump():
         nonlocal start
         for _ in range(samples):
             commands.extend(closed_loop(controller, stage, SINE, start, 1))
-            offsets.append(learning_offset(gains, controller.loop.learning, controller.memory))
+            offsets.append(learning_offset(gains, controller.carried_state.learning,
+                                           controller.memory))
             start += 1
 
     run(1000)
@@ -193,14 +196,14 @@ def test_the_feedforward_sits_inside_the_law_clamp():
                              "feedforward_weight_0": 1e6})
     for _ in range(200):  # xm = 10 um: u_ff = 10 V, beyond the 7.5 V limit
         assert controller.step((10e-6, 0.0, 0.0), 9e-6, DT) == 7.5
-    integrator = controller.loop.integrator
+    integrator = controller.carried_state.laws.pi.integrator
     assert controller.step((10e-6, 0.0, 0.0), 9e-6, DT) == 7.5
-    assert controller.loop.integrator == integrator
+    assert controller.carried_state.laws.pi.integrator == integrator
 
 
 def test_switching_the_feedforward_and_the_notch_keeps_the_output():
     controller, stage = learned_controller()
-    last = controller.loop.command
+    last = controller.carried_state.command
     controller.configure({"feedforward": "hysteresis", "feedforward_weight_0": 2e5,
                           "feedforward_weight_1": -5e4})
     controller.configure({"notch_frequency": 170.0})
@@ -266,9 +269,9 @@ def test_a_gap_in_the_samples_keeps_the_learning_in_phase():
     runtime.on_reference(0, [JOINT], ((0.0,), (0.0,), (0.0,)))
     for k in range(300):
         runtime.on_displacement(k * 1_000_000, [JOINT], [0.0])
-    assert runtime.law.loop.learning.phase == pytest.approx(0.3, abs=2e-3)
+    assert runtime.law.carried_state.learning.phase == pytest.approx(0.3, abs=2e-3)
     runtime.on_displacement(500_000_000, [JOINT], [0.0])  # 200 ms of samples lost
-    learning = runtime.law.loop.learning
+    learning = runtime.law.carried_state.learning
     assert learning.phase == pytest.approx(0.501, abs=2e-3) and learning.collected == 1.0
 
 

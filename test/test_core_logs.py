@@ -171,7 +171,7 @@ def test_a_controller_of_another_joint_says_so_once_with_both_names_and_holds():
 
 
 def test_joint_is_a_read_only_parameter_of_each_loop_node():
-    from piezo_control.control.controller import CONTROLLER_PARAMS
+    from piezo_control.control.config import CONTROLLER_PARAMS
     from piezo_control.plant.config import PLANT_PARAMS
     from piezo_control.references.config import REFERENCE_PARAMS
 

@@ -15,7 +15,7 @@ import pytest
 from ros_helpers import demo_params
 
 from piezo_control.analysis.simulation import Run, Scenario, simulate
-from piezo_control.control.controller import CONTROLLER_PARAMS, ControllerConfig
+from piezo_control.control.config import CONTROLLER_PARAMS, ControllerConfig
 from piezo_control.params.spec import defaults
 from piezo_control.plant.presets import PX300
 from piezo_control.references.waveforms import Waveform

@@ -9,7 +9,8 @@ import math
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from piezo_control.control.controller import CONTROLLER_PARAMS, Controller
+from piezo_control.control.config import CONTROLLER_PARAMS
+from piezo_control.control.controller import Controller
 from piezo_control.params.spec import Value
 from piezo_control.references.waveforms import ReferencePoint
 

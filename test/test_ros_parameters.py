@@ -72,7 +72,7 @@ def test_own_dump_loads_but_for_the_read_only_ones(controller):
             assert not result.successful and "read-only" in result.reason, name
         else:
             assert result.successful, (name, result.reason)
-    assert controller.runtime.config.pi.kp == 123.0
+    assert controller.runtime.config.laws.pi.kp == 123.0
 
 
 def test_a_set_request_waits_for_the_loop_between_samples(controller):
@@ -96,13 +96,13 @@ def test_a_set_request_waits_for_the_loop_between_samples(controller):
             parameters=[Parameter(name="kp", value=to_parameter_value(321.0))]))
         client.spin_for(0.3)
         assert not future.done()
-        assert controller.runtime.config.pi.kp != 321.0
+        assert controller.runtime.config.laws.pi.kp != 321.0
         for _ in range(500):
             serving.between_samples()
             if client.spin_until(future.done, 0.01):
                 break
         assert future.result().result.successful
-        assert controller.runtime.config.pi.kp == 321.0
+        assert controller.runtime.config.laws.pi.kp == 321.0
         assert controller.get_parameter("kp").value == 321.0
     finally:
         client.close()

@@ -18,7 +18,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from piezo_control.control.controller import ControlGains, Controller, ControllerState
+from piezo_control.control.controller import Controller
+from piezo_control.control.layout import ControlGains, ControllerState
 from piezo_control.control.step import controller_step, state_values
 from piezo_control.numerics.jit import compiled, compiled_nogil
 from piezo_control.params.interface import STATE_FIELDS
@@ -77,7 +78,7 @@ def sensor_noise(scenario: Scenario) -> np.ndarray:
 @compiled
 def closed_loop(
     model: np.ndarray, chain: ChainConstants, substeps: int, gains: ControlGains,
-    loop: ControllerState, closed: bool, shape: WaveShape, loads: np.ndarray,
+    carried: ControllerState, closed: bool, shape: WaveShape, loads: np.ndarray,
     noise: np.ndarray, period: float, out: np.ndarray, memory: np.ndarray,
 ) -> None:
     """Run out.shape[1] samples from rest into ``out`` (COLUMNS x samples): at each, the sensor
@@ -89,10 +90,10 @@ def closed_loop(
         measured = measurement(chain, state[0], noise[k])
         reference = ReferencePoint(*reference_point(shape, k * period))
         if closed:
-            loop = controller_step(gains, loop, reference, measured, period, memory)
-            u = loop.command
+            carried = controller_step(gains, carried, reference, measured, period, memory)
+            u = carried.command
             out[0, k] = reference.position
-            values = state_values(gains, loop)
+            values = state_values(gains, carried)
             for j in range(len(values)):
                 out[3 + j, k] = values[j]
         else:
@@ -115,8 +116,8 @@ def simulate(scenario: Scenario) -> Run:
     out = np.zeros((COLUMNS, n))  # a row a signal: the Run's arrays without a copy
     closed = scenario.controller is not None
     closed_loop(preset.model_constants, preset.chain.constants, preset.substeps,
-                controller.gains, controller.loop, closed, scenario.waveform.shape, loads,
-                sensor_noise(scenario), period, out, controller.memory)
+                controller.gains, controller.carried_state, closed, scenario.waveform.shape,
+                loads, sensor_noise(scenario), period, out, controller.memory)
     state = dict(zip(STATE_FIELDS, out[3:])) if closed else {}
     return Run(time=time, reference=out[0], displacement=out[1], command=out[2],
                load_force=loads, state=state)
@@ -140,7 +141,7 @@ def open_loop_run(preset: Preset, commands: np.ndarray, period: float = 1e-3) ->
 @compiled_nogil
 def closed_loops(
     params: np.ndarray, chain: ChainConstants, substeps: int, gains: ControlGains,
-    loop: ControllerState, shape: WaveShape, loads: np.ndarray, noise: np.ndarray,
+    carried: ControllerState, shape: WaveShape, loads: np.ndarray, noise: np.ndarray,
     period: float, out: np.ndarray, memory: np.ndarray, start: int, stop: int,
 ) -> None:
     """:func:`closed_loop` for the plants ``params[start:stop]`` (rows of
@@ -148,7 +149,7 @@ def closed_loops(
     ``out[i]`` its own, and the learning's memory ``memory[i]`` (one shared when it is off: then
     only cleared)."""
     for i in range(start, stop):
-        closed_loop(params[i], chain, substeps, gains, loop, True, shape,
+        closed_loop(params[i], chain, substeps, gains, carried, True, shape,
                     loads[i], noise[i], period, out[i], memory[i % memory.shape[0]])
 
 
@@ -183,8 +184,8 @@ def simulate_batch(scenarios: Sequence[Scenario]) -> Run:
 
     def run(start: int, stop: int) -> None:
         closed_loops(params, preset.chain.constants, preset.substeps, controller.gains,
-                     controller.loop, first.waveform.shape, loads, noise, period, out, memory,
-                     start, stop)
+                     controller.carried_state, first.waveform.shape, loads, noise, period, out,
+                     memory, start, stop)
 
     # one share of the loops a core: the kernel releases the GIL
     bounds = np.linspace(0, len(scenarios), min(os.cpu_count() or 1, len(scenarios)) + 1)

@@ -94,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
             return fail(f"--resonance: {error}")
     notch = mode.notch_parameters(args.notch_quality) if mode else None
     if notch:
-        from piezo_control.control.controller import CONTROLLER_PARAMS
+        from piezo_control.control.config import CONTROLLER_PARAMS
         from piezo_control.params.spec import validated
 
         try:  # the controller's own ranges: a file it would refuse is not written

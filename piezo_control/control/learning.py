@@ -42,7 +42,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from piezo_control.control.laws.adaptive import AdaptiveGains
 from piezo_control.numerics.bounds import clamp
 from piezo_control.numerics.jit import compiled
 from piezo_control.params.spec import Config, parameter
@@ -158,14 +157,11 @@ def learning_gains(config: LearningConfig, dt: float, reference_period: float,
                                            config.learning_filter_damping, dt))
 
 
-def adaptation_while_learning(law: AdaptiveGains, kappa: float,
-                              learning: LearningGains) -> AdaptiveGains:
-    """Eq. (L5): the adaptation rates times kappa while a period is learned, so that the
-    estimates, driven by z2 against the shaped reference, do not chase the correction."""
-    if not (learning.on and learning.samples):
-        return law
-    return law._replace(beta_k=kappa * law.beta_k, betas=(
-        kappa * law.betas[0], kappa * law.betas[1], kappa * law.betas[2], kappa * law.betas[3]))
+def adaptation_factor(config: LearningConfig, learning: LearningGains) -> float:
+    """kappa of eq. (L5) while a period is learned, else 1: the factor on the adaptive law's
+    rates, so that its estimates, driven by z2 against the shaped reference, do not chase the
+    correction (:class:`~piezo_control.control.laws.law.LawSetting`)."""
+    return config.learning_adaptation if learning.on and learning.samples else 1.0
 
 
 @compiled

@@ -18,7 +18,7 @@ One sample's path (:meth:`ControllerRuntime.on_displacement`):
 6. the law's step: (stamp, command, controller_state values) for the node to publish.
 
 What the law computes, and the output path after it to the clamp into the limits, is the
-compiled step's (:func:`piezo_control.control.controller.controller_step`); this decides which
+compiled step's (:func:`piezo_control.control.step.controller_step`); this decides which
 samples and references reach it, and what is output when none can. The reference generator's
 parameters (:meth:`ControllerRuntime.on_generator_parameters`) tell the learning the period
 and shape of the reference. Every drop passes through
@@ -34,7 +34,8 @@ from typing import Any
 
 import numpy as np
 
-from piezo_control.control.controller import Controller, ControllerConfig, Mode
+from piezo_control.control.config import ControllerConfig
+from piezo_control.control.controller import Controller
 from piezo_control.control.reference_buffer import (
     MAX_EXTRAPOLATION,
     Point,
@@ -146,7 +147,7 @@ class ControllerRuntime:
         """Log once when the configuration leaves the law unable to act, and once when it can
         again."""
         config = self.law.config
-        reason = config.pi.cannot_act() if config.mode is Mode.PI else None
+        reason = config.law.cannot_act()
         if reason == self.cannot_act:
             return
         if reason is not None:

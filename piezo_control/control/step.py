@@ -12,16 +12,19 @@ records nothing.
 from __future__ import annotations
 
 import math
-from enum import StrEnum
 
 import numpy as np
 
+from piezo_control.control.config import Mode
 from piezo_control.control.feedforward import feedforward_step
-from piezo_control.control.laws.adaptive import adaptive_command, limited
-from piezo_control.control.laws.pi import pi_command
-from piezo_control.control.layout import ControlGains, ControllerState, finite_state
+from piezo_control.control.laws.registry import law_command
+from piezo_control.control.layout import (
+    ControlGains,
+    ControllerState,
+    finite_state,
+    with_learning,
+)
 from piezo_control.control.learning import (
-    LearningState,
     learning_ahead,
     learning_offset,
     learning_record,
@@ -31,19 +34,6 @@ from piezo_control.control.notch import notch_step
 from piezo_control.numerics.bounds import clamp
 from piezo_control.numerics.jit import compiled
 from piezo_control.references.waveforms import ReferencePoint
-
-
-class Mode(StrEnum):
-    """The control law (parameter ``mode``)."""
-
-    PI = "pi"
-    ADAPTIVE = "adaptive"
-
-    @property
-    def index(self) -> int:
-        """Its number in the compiled step (ControlGains.mode)."""
-        return list(Mode).index(self)
-
 
 _ADAPTIVE = Mode.ADAPTIVE.index  # a global: numba compiles it in as a constant
 
@@ -85,13 +75,6 @@ def controller_step(
 
 
 @compiled
-def with_learning(s: ControllerState, learning: LearningState) -> ControllerState:
-    return ControllerState(s.started, s.velocity, s.integrator, s.terms, s.estimates, s.command,
-                           s.reference, s.x1, learning, s.plays, s.bristle, s.feedforward,
-                           s.notch)
-
-
-@compiled
 def command_step(
     g: ControlGains, s: ControllerState, reference: ReferencePoint, x1: float, dt: float,
     memory: np.ndarray,
@@ -101,7 +84,6 @@ def command_step(
     velocity = s.velocity
     if s.started and dt > 0.0:
         velocity = filtered_velocity(velocity, s.x1, x1, dt, g.velocity_cutoff)
-    integrator, terms, estimates = s.integrator, s.terms, s.estimates
     law_reference = ReferencePoint(
         reference.position + learning_offset(g.learning, s.learning, memory), reference.velocity,
         reference.acceleration)
@@ -109,17 +91,11 @@ def command_step(
                                                    velocity * dt if s.started else 0.0, dt)
     # the law saturates (and stops integrating) where the law's share plus u_ff reach a limit
     low, high = g.voltage_min - feedforward, g.voltage_max - feedforward
-    if g.mode == _ADAPTIVE:
-        u, terms, estimates = adaptive_command(estimates, law_reference, x1, velocity,
-                                               limited(g.adaptive, low, high), dt)
-    else:
-        u, integrator = pi_command(integrator, law_reference.position - x1, g.pi.kp, g.pi.ki,
-                                   dt, low, high)
+    u, laws = law_command(g.mode, g.laws, s.laws, law_reference, x1, velocity, low, high, dt)
     # the output path: what acts on the law's command before the limits goes here
     u, notch = notch_step(g.notch, s.notch, u + feedforward)
-    new = ControllerState(True, velocity, integrator, terms, estimates,
-                          clamp(u, g.voltage_min, g.voltage_max), reference, x1, s.learning,
-                          plays, bristle, feedforward, notch)
+    new = ControllerState(True, velocity, laws, clamp(u, g.voltage_min, g.voltage_max),
+                          reference, x1, s.learning, plays, bristle, feedforward, notch)
     if not (math.isfinite(u) and finite_state(new)):
         return False, s
     return True, new
@@ -141,10 +117,13 @@ def forecast_commands(g: ControlGains, s: ControllerState, memory: np.ndarray,
 
 @compiled
 def state_values(g: ControlGains, s: ControllerState) -> tuple[float, ...]:
-    """The fields of controller_state, in STATE_FIELDS order."""
-    est, terms, reference = s.estimates, s.terms, s.reference
+    """The fields of controller_state, in STATE_FIELDS order: the PI law's integrator and the
+    adaptive law's terms and estimates among them (the message's layout names those laws)."""
+    adaptive, reference = s.laws.adaptive, s.reference
+    est, terms = adaptive.estimates, adaptive.terms
     return (reference.position, reference.velocity, reference.acceleration, s.x1, s.velocity,
-            reference.position - s.x1, s.command, s.integrator, terms.z1, terms.z2, est.ke,
-            est.theta0, est.theta1, est.theta2, est.theta3, 1.0 if g.mode == _ADAPTIVE else 0.0)
+            reference.position - s.x1, s.command, s.laws.pi.integrator, terms.z1, terms.z2,
+            est.ke, est.theta0, est.theta1, est.theta2, est.theta3,
+            1.0 if g.mode == _ADAPTIVE else 0.0)
 
 

@@ -30,7 +30,7 @@ from piezo_control.analysis.metrics import recovery_time
 from piezo_control.analysis.run_report import Analysed, analyse
 from piezo_control.analysis.simulation import Run, Scenario, open_loop_run, simulate
 from piezo_control.bags.runs import read_run, write_run
-from piezo_control.control.controller import CONTROLLER_PARAMS
+from piezo_control.control.config import CONTROLLER_PARAMS
 from piezo_control.params.files import config_parameters
 from piezo_control.plant.presets import PX300_AMPLIFIER_GAIN, PX300_SENSOR_GAIN, Preset, get_preset
 from piezo_control.references.excitation import dynamics_command

@@ -5,7 +5,7 @@
 from __future__ import annotations
 
 from piezo_control.bags.config import RECORDER_PARAMS
-from piezo_control.control.controller import CONTROLLER_PARAMS
+from piezo_control.control.config import CONTROLLER_PARAMS
 from piezo_control.params.spec import ParamSpec
 from piezo_control.plant.config import PLANT_PARAMS
 from piezo_control.references.config import EXCITATION_PARAMS, REFERENCE_PARAMS

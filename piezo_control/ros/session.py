@@ -29,7 +29,7 @@ from std_srvs.srv import Trigger
 
 from piezo_control.analysis.simulation import Run, Scenario
 from piezo_control.bags.runs import read_run
-from piezo_control.control.controller import CONTROLLER_PARAMS
+from piezo_control.control.config import CONTROLLER_PARAMS
 from piezo_control.params import interface
 from piezo_control.params.spec import ParamSpec
 from piezo_control.plant.config import PlantConfig

@@ -8,9 +8,11 @@ from dataclasses import dataclass
 from enum import StrEnum
 from typing import NamedTuple
 
+from piezo_control.control.laws.law import Law, LawConfig, LawSetting
+from piezo_control.control.packing import replacing
 from piezo_control.numerics.bounds import clamp
 from piezo_control.numerics.jit import compiled
-from piezo_control.params.spec import BIG, Config, parameter
+from piezo_control.params.spec import BIG, parameter
 from piezo_control.references.waveforms import ReferencePoint
 
 Four = tuple[float, float, float, float]
@@ -24,7 +26,9 @@ class Regressor(StrEnum):
 
 
 @dataclass(frozen=True)
-class AdaptiveConfig(Config):
+class AdaptiveConfig(LawConfig):
+    """The adaptive law's parameters: eq. (15)-(17) and what a discrete law adds."""
+
     k1: float = parameter(11.0, "1/s", "adaptive law error gain k1, eq. (12), (15)", 1e-6, 1e6)
     k2: float = parameter(110.0, "1/s", "adaptive law error gain k2, eq. (15)", 1e-6, 1e6)
     beta_k: float = parameter(0.0, "1/(s^2 V^2)", "adaptation rate of KE_hat, eq. (16)", 0.0,
@@ -81,17 +85,40 @@ class AdaptiveConfig(Config):
         return self.theta_bound * max(1.0, abs(self.initials[i]))
 
     def initial_estimates(self) -> Estimates:
+        """KE_hat and theta_hat_0..3 as configured."""
         return Estimates(self.ke_initial, *self.initials)
 
-    def gains(self, voltage_min: float, voltage_max: float,
-              friction_term: bool = True) -> AdaptiveGains:
-        """What the compiled law reads, with the output limits it saturates at; without
-        ``friction_term`` phi_0 is 0 (a feedforward carries the friction)."""
+    def initial_state(self) -> AdaptiveState:
+        """No terms yet, the estimates as configured."""
+        return AdaptiveState(AdaptiveTerms(), self.initial_estimates())
+
+    @property
+    def feedforward_spring(self) -> float:
+        """The spring term eq. (15) feeds forward, theta1_initial / ke_initial [V/m]."""
+        return self.theta1_initial / self.ke_initial
+
+    def gains(self, setting: LawSetting) -> AdaptiveGains:
+        """What the compiled law reads, made once per accepted set.
+
+        Parameters
+        ----------
+        setting : LawSetting
+            The output limits [V] the law saturates at; whether a feedforward carries the
+            friction (then phi_0 is 0); kappa of eq. (L5), the factor on beta_k and beta_0..3.
+
+        Returns
+        -------
+        AdaptiveGains
+        """
+        kappa = setting.adaptation
         return AdaptiveGains(
-            self.k1, self.k2, self.sgn_width, self.regressor is Regressor.DESIRED, voltage_min,
-            voltage_max, self.dead_zone, self.beta_k, self.ke_min, self.ke_max,
-            (self.beta_0, self.beta_1, self.beta_2, self.beta_3), self.leakage, self.initials,
-            (self.limit(0), self.limit(1), self.limit(2), self.limit(3)), friction_term)
+            self.k1, self.k2, self.sgn_width, self.regressor is Regressor.DESIRED,
+            setting.voltage_min, setting.voltage_max, self.dead_zone, kappa * self.beta_k,
+            self.ke_min, self.ke_max, (kappa * self.beta_0, kappa * self.beta_1,
+                                       kappa * self.beta_2, kappa * self.beta_3),
+            self.leakage, self.initials,
+            (self.limit(0), self.limit(1), self.limit(2), self.limit(3)),
+            not setting.friction_fed_forward)
 
 
 class AdaptiveGains(NamedTuple):
@@ -130,6 +157,13 @@ class AdaptiveTerms(NamedTuple):
     z1: float = 0.0
     z2: float = 0.0
     regressor: Four = (0.0, 0.0, 0.0, 0.0)
+
+
+class AdaptiveState(NamedTuple):
+    """What the adaptive law carries from sample to sample."""
+
+    terms: AdaptiveTerms
+    estimates: Estimates
 
 
 @compiled
@@ -236,12 +270,8 @@ def project(est: Estimates, gains: AdaptiveGains) -> Estimates:
                      clamp(est.theta2, -limit[2], limit[2]), clamp(est.theta3, -limit[3], limit[3]))
 
 
-@compiled
-def limited(g: AdaptiveGains, low: float, high: float) -> AdaptiveGains:
-    """The adaptive gains with the law's own output limits [V] replaced."""
-    return AdaptiveGains(g.k1, g.k2, g.sgn_width, g.desired_regressor, low, high, g.dead_zone,
-                         g.beta_k, g.ke_min, g.ke_max, g.betas, g.leakage, g.initials, g.limits,
-                         g.friction_term)
+#: ``limited(g, low, high)``: the adaptive gains with the law's own output limits [V] replaced.
+limited = replacing(AdaptiveGains, "voltage_min", "voltage_max")
 
 
 def adaptive_align(
@@ -257,3 +287,28 @@ def adaptive_align(
     without_constant, terms, _ = adaptive_command(est, reference, x1, x2, probe, 0.0)
     limit = gains.limits[3]
     return terms, est._replace(theta3=clamp((command - without_constant) * est.ke, -limit, limit))
+
+
+@compiled
+def adaptive_law(g: AdaptiveGains, s: AdaptiveState, reference: ReferencePoint, x1: float,
+                 x2: float, low: float, high: float, dt: float) -> tuple[float, AdaptiveState]:
+    """:func:`adaptive_command` in the form of :attr:`Law.command`, saturating at [low, high]."""
+    u, terms, estimates = adaptive_command(s.estimates, reference, x1, x2, limited(g, low, high),
+                                           dt)
+    return u, AdaptiveState(terms, estimates)
+
+
+def adaptive_law_align(g: AdaptiveGains, s: AdaptiveState, command: float,
+                       reference: ReferencePoint, x1: float, x2: float,
+                       dt: float) -> AdaptiveState:
+    """:func:`adaptive_align` in the form of :attr:`Law.align` (dt unread)."""
+    return AdaptiveState(*adaptive_align(s.estimates, command, reference, x1, x2, g))
+
+
+def adaptive_conform(g: AdaptiveGains, s: AdaptiveState) -> AdaptiveState:
+    """The estimates projected into the bounds of new gains (:func:`project`)."""
+    return s._replace(estimates=project(s.estimates, g))
+
+
+ADAPTIVE = Law("adaptive", "the adaptive law eq. (15)-(17)", AdaptiveConfig, AdaptiveGains,
+               AdaptiveState, adaptive_law, adaptive_law_align, adaptive_conform)

@@ -31,7 +31,7 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from piezo_control.bags import cdr
-from piezo_control.control.controller import ControllerConfig
+from piezo_control.control.config import ControllerConfig
 from piezo_control.control.runtime import ControllerRuntime, Output
 from piezo_control.params.interface import (
     CONTROLLER_STATE,
