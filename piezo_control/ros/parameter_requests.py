@@ -18,7 +18,7 @@ call it.
 from __future__ import annotations
 
 import time
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from rcl_interfaces.srv import (
     DescribeParameters,
@@ -98,6 +98,9 @@ class ParameterRequests:
 class ServingExecutor:
     """An rclpy executor that also answers the parameter requests of the nodes added to it.
 
+    No ``__getattr__`` forwarding to the executor: on a class that has one, every attribute
+    read takes CPython's slow path, and :meth:`between_samples` runs at every sample.
+
     Parameters
     ----------
     executor : Executor
@@ -107,12 +110,13 @@ class ServingExecutor:
     def __init__(self, executor: Executor) -> None:
         self.executor = executor
         self.requests: list[ParameterRequests] = []
-        # time.monotonic() of the last look at every service, at the sets, of the last set taken
-        # and of the last between_samples
-        self._looked_all = 0.0
-        self._looked_sets = 0.0
-        self._set_taken = -SETS_ACTIVE
+        # time.monotonic() of the last between_samples, and when to look at every service next,
+        # at the sets next, and until when (a second after a set) they are looked for at every
+        # sample: deadlines, so a sample's check is a comparison or two
         self._between = 0.0
+        self._next_look = 0.0
+        self._next_sets_look = 0.0
+        self._sets_active_until = 0.0
 
     def add_node(self, node: PiezoNode) -> None:
         """Spin ``node`` and answer its parameter requests (``node.serving`` is this from now).
@@ -147,27 +151,27 @@ class ServingExecutor:
             [s] the longest wait for a callback; None: until one comes.
         """
         self.executor.spin_once(timeout_sec=timeout_sec)
-        if time.monotonic() - max(self._looked_all, self._between) >= 2.0 * SERVE_PERIOD:
+        if time.monotonic() >= max(self._next_look, self._between + SERVE_PERIOD) + SERVE_PERIOD:
             self._answer(sets_only=False)
 
     def between_samples(self) -> None:
         """A sample's work is done and the next is most of a period away: the requests due are
         answered now."""
         now = self._between = time.monotonic()
-        if now - self._looked_all >= SERVE_PERIOD:
+        if now >= self._next_look:
             self._answer(sets_only=False)
-        elif (now - self._set_taken < SETS_ACTIVE
-              and now - self._looked_sets >= SAMPLE_SERVE_PERIOD):
+        elif self._next_sets_look <= now < self._sets_active_until:
             self._answer(sets_only=True)
 
     def _answer(self, sets_only: bool) -> None:
         now = time.monotonic()
-        self._looked_sets = now
+        self._next_sets_look = now + SAMPLE_SERVE_PERIOD
         if not sets_only:
-            self._looked_all = now
+            self._next_look = now + SERVE_PERIOD
         for requests in self.requests:
             if requests.answer(sets_only):
-                self._set_taken = now
+                self._sets_active_until = now + SETS_ACTIVE
 
-    def __getattr__(self, name: str) -> Any:  # shutdown, ...: the executor's
-        return getattr(self.executor, name)
+    def shutdown(self) -> None:
+        """Shut the executor down."""
+        self.executor.shutdown()

@@ -8,12 +8,14 @@ import os
 import struct
 import sys
 from collections.abc import Callable
+from types import MappingProxyType
 
 from rclpy.node import Node
 
 # SCHED_FIFO priority by executable on the loop's critical path (sample -> command -> step);
 # the plant's deadline comes first. docs/performance.md has what each choice measured.
-REALTIME_PRIORITY = {"plant": 50, "controller": 49, "reference_generator": 40, "loop": 50}
+REALTIME_PRIORITY = MappingProxyType(
+    {"plant": 50, "controller": 49, "reference_generator": 40, "loop": 50})
 # The nodes whose wake-ups make the sample -> command -> step path keep the CPUs awake.
 WAKEFUL_NODES = ("plant", "controller", "excitation", "loop")
 CPU_LATENCY_REQUEST = "/dev/cpu_dma_latency"  # PM QoS, include/linux/pm_qos.h
