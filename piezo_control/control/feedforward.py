@@ -70,6 +70,8 @@ def _weight(i: int) -> float:
 
 @dataclass(frozen=True)
 class FeedforwardConfig(Config):
+    """The feedforward's parameters: its kind, eq. (H1)-(H2)'s and (H3)-(H4)'s."""
+
     feedforward: Feedforward = parameter(
         Feedforward.NONE, "", "feedforward added to the law's command: none, hysteresis (an"
         " inverse Prandtl-Ishlinskii model, eq. (H1)-(H2)) or lugre (the LuGre friction of the"
@@ -118,7 +120,17 @@ class FeedforwardConfig(Config):
         return tuple(getattr(self, f"feedforward_weight_{i}") for i in range(PLAYS))  # type: ignore[return-value]
 
     def gains(self, spring: float) -> FeedforwardGains:
-        """``spring`` [V/m]: what the law feeds forward of xm itself, taken off w_0."""
+        """The gains the compiled feedforward reads.
+
+        Parameters
+        ----------
+        spring : float
+            What the law feeds forward of xm itself [V/m], taken off w_0 of eq. (H1).
+
+        Returns
+        -------
+        FeedforwardGains
+        """
         weights = self.weights
         friction = (self.feedforward_bristle_stiffness, self.feedforward_bristle_damping,
                     self.feedforward_coulomb, self.feedforward_stiction,
@@ -129,6 +141,8 @@ class FeedforwardConfig(Config):
 
 
 class FeedforwardGains(NamedTuple):
+    """What the compiled feedforward reads of :class:`FeedforwardConfig`."""
+
     kind: int  # Feedforward.index
     radius: float  # [m]
     lead: float  # [s]
@@ -139,13 +153,14 @@ class FeedforwardGains(NamedTuple):
 
 @compiled
 def play(previous: float, x: float, radius: float) -> float:
-    """The play operator of eq. (H2)."""
+    """The play operator of eq. (H2): its output [m] at x [m] after ``previous`` [m], of
+    ``radius`` [m]."""
     return min(max(previous, x - radius), x + radius)
 
 
 @compiled
 def plays_of(p: Plays, x: float, r: float) -> Plays:
-    """Every play operator of eq. (H1) one sample on, at x."""
+    """Every play operator of eq. (H1) one sample on, at x [m], radius i r [m]."""
     return (x, play(p[1], x, r), play(p[2], x, 2.0 * r), play(p[3], x, 3.0 * r),
             play(p[4], x, 4.0 * r), play(p[5], x, 5.0 * r), play(p[6], x, 6.0 * r),
             play(p[7], x, 7.0 * r))
@@ -153,15 +168,33 @@ def plays_of(p: Plays, x: float, r: float) -> Plays:
 
 @compiled
 def sliding_friction(g: FeedforwardGains, v: float) -> float:
-    """g(v) of eq. (H4) [V]."""
+    """g(v) of eq. (H4) [V] at velocity v [m/s]."""
     fc, fs, vs = g.friction[2], g.friction[3], g.friction[4]
     return fc + (fs - fc) * math.exp(-(v / vs) ** 2)
 
 
 @compiled
 def bristle_step(g: FeedforwardGains, z: float, dx: float, dt: float) -> tuple[float, float]:
-    """z of eq. (H4) after a move of dx [m] over dt [s], and its mean rate over it [m/s]; z
-    stays as it is without the parameters."""
+    """One sample of eq. (H4); z stays as it is without the parameters.
+
+    Parameters
+    ----------
+    g : FeedforwardGains
+        The gains.
+    z : float
+        The bristle deflection before [m].
+    dx : float
+        The move over the sample [m].
+    dt : float
+        The sample's duration [s].
+
+    Returns
+    -------
+    z : float
+        The deflection after [m].
+    rate : float
+        Its mean rate over the sample [m/s].
+    """
     s0 = g.friction[0]
     if not (s0 > 0.0 and dt > 0.0) or dx == 0.0:
         return z, 0.0
@@ -182,8 +215,8 @@ def bristle_rate(g: FeedforwardGains, z: float, v: float) -> float:
 
 @compiled
 def feedforward_command(g: FeedforwardGains, p: Plays, z: float, z_rate: float) -> float:
-    """u_ff of eq. (H1) from the play operators' outputs, or of eq. (H3) from the bristle
-    deflection z [m] and its rate [m/s]; 0 when off."""
+    """u_ff [V] of eq. (H1) from the play operators' outputs ``p`` [m], or of eq. (H3) from
+    the bristle deflection z [m] and its rate [m/s]; 0 when off."""
     w = g.weights
     if g.kind == _LUGRE:
         return g.friction[0] * z + g.friction[1] * z_rate
@@ -196,8 +229,32 @@ def feedforward_command(g: FeedforwardGains, p: Plays, z: float, z_rate: float) 
 @compiled
 def feedforward_step(g: FeedforwardGains, plays: Plays, z: float, reference: ReferencePoint,
                      dx: float, dt: float) -> tuple[Plays, float, float]:
-    """One sample: the plays (H2) at the reference ``lead`` ahead, z (H4) after the measured
-    move dx [m] over dt [s], and u_ff [V]."""
+    """One sample of the feedforward.
+
+    Parameters
+    ----------
+    g : FeedforwardGains
+        The gains.
+    plays : Plays
+        The play operators' outputs before [m].
+    z : float
+        The bristle deflection before [m].
+    reference : ReferencePoint
+        xm [m], xm' [m/s], xm'' [m/s^2]; the plays (H2) take it ``lead`` ahead.
+    dx : float
+        The measured move over the sample [m].
+    dt : float
+        The sample's duration [s].
+
+    Returns
+    -------
+    plays : Plays
+        After the sample [m].
+    z : float
+        After the sample (H4) [m].
+    u_ff : float
+        Eq. (H1) or (H3) [V].
+    """
     plays = plays_of(plays, extrapolated(reference, g.lead).position, g.radius)
     z, rate = bristle_step(g, z, dx, dt)
     return plays, z, feedforward_command(g, plays, z, rate)
@@ -212,7 +269,24 @@ def feedforward_at(g: FeedforwardGains, plays: Plays, z: float, velocity: float)
 @compiled
 def bristle_trajectory(g: FeedforwardGains, velocity: np.ndarray,
                        dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """z and z' of eq. (H4) along a record of the velocity [m/s], from z = 0."""
+    """Eq. (H4) along a record, from z = 0.
+
+    Parameters
+    ----------
+    g : FeedforwardGains
+        The gains.
+    velocity : np.ndarray
+        The velocity at each sample [m/s].
+    dt : float
+        The sample period [s].
+
+    Returns
+    -------
+    z : np.ndarray
+        The bristle deflection [m].
+    rate : np.ndarray
+        Its rate [m/s].
+    """
     z, rate = np.zeros(velocity.size), np.zeros(velocity.size)
     for k in range(1, velocity.size):
         z[k], rate[k] = bristle_step(g, z[k - 1], velocity[k] * dt, dt)

@@ -32,6 +32,8 @@ from piezo_control.params.spec import Config, parameter
 
 @dataclass(frozen=True)
 class ForecastConfig(Config):
+    """The forecast's parameters: how far ahead [s], how often [s]."""
+
     forecast_horizon: float = parameter(
         0.03, "s", "realtime: how far ahead a forecast (voltage_command_forecast, eq. (P1))"
         " predicts the commands; the plant steps on them while a command is late. 0: none",
@@ -47,5 +49,5 @@ class ForecastConfig(Config):
                              " before the next forecast needs the last one to reach it")
 
     def samples(self, period: float) -> int:
-        """N of eq. (P1): the forecast's commands."""
+        """N of eq. (P1): the forecast's commands at sample period ``period`` [s]."""
         return round(self.forecast_horizon / period)

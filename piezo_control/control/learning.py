@@ -62,6 +62,8 @@ class Learning(StrEnum):
 
 @dataclass(frozen=True)
 class LearningConfig(Config):
+    """The learning's parameters, eq. (L1)-(L5)."""
+
     learning: Learning = parameter(
         Learning.NONE, "", "learning of a periodic reference's error, eq. (L1)-(L4): none, or"
         " repetitive (a plug-in repetitive controller); switched without a bump")
@@ -111,7 +113,8 @@ class LearningState(NamedTuple):
 
 
 def butterworth(cutoff: float, dt: float) -> Biquad:
-    """2nd-order Butterworth low-pass by the prewarped bilinear transform."""
+    """2nd-order Butterworth low-pass at ``cutoff`` [Hz] by the prewarped bilinear transform,
+    sample period dt [s]: b0, b1, b2, a1, a2."""
     w = math.tan(math.pi * cutoff * dt)
     k = 1.0 + math.sqrt(2.0) * w + w * w
     b0 = w * w / k
@@ -120,7 +123,8 @@ def butterworth(cutoff: float, dt: float) -> Biquad:
 
 def inverse_mode_taps(frequency: float, damping: float, dt: float) -> Taps:
     """The taps of eq. (L4): 1 + 2 zeta s / w + s^2 / w^2 with s by central differences,
-    the inverse of a mode at ``frequency`` [Hz]; 0 Hz gives the identity."""
+    the inverse of a mode at ``frequency`` [Hz] of ``damping`` zeta, sample period dt [s];
+    0 Hz gives the identity."""
     if frequency <= 0.0:
         return 0.0, 1.0, 0.0
     wt = 2.0 * math.pi * frequency * dt
@@ -132,8 +136,20 @@ PERIODIC = ("sine", "square", "triangle", "multisine", "noise")  # repeat every 
 
 
 def reference_key(waveform: Waveform | None) -> tuple[float, float]:
-    """(period [s], shape key) of a reference generator's waveform: period 0 for one that does
-    not repeat; the key changes with any of the waveform's parameters."""
+    """What the learning knows of a reference generator's waveform.
+
+    Parameters
+    ----------
+    waveform : Waveform or None
+        The generator's waveform; None: unknown.
+
+    Returns
+    -------
+    period : float
+        Its period [s]; 0 for one that does not repeat.
+    key : float
+        Its shape's key: it changes with any of the waveform's parameters.
+    """
     if waveform is None:
         return 0.0, 0.0
     periodic = waveform.kind in PERIODIC and waveform.frequency > 0.0
@@ -143,8 +159,24 @@ def reference_key(waveform: Waveform | None) -> tuple[float, float]:
 
 def learning_gains(config: LearningConfig, dt: float, reference_period: float,
                    key: float) -> LearningGains:
-    """The gains for a reference of ``reference_period`` [s] (0: not periodic) and shape
-    ``key``; a fixed ``learning_period`` overrides the reference's."""
+    """The gains the compiled learning reads.
+
+    Parameters
+    ----------
+    config : LearningConfig
+        The parameters; a fixed ``learning_period`` overrides the reference's.
+    dt : float
+        The sample period [s].
+    reference_period : float
+        The reference's period [s]; 0: not periodic.
+    key : float
+        The reference's shape key (:func:`reference_key`).
+
+    Returns
+    -------
+    LearningGains
+        ``samples`` 0 when there is no period of 2..MEMORY_SAMPLES samples to learn.
+    """
     period = config.learning_period or reference_period
     samples = math.ceil(period / dt - 1e-9) if period > 0.0 else 0
     if samples < 2 or samples > MEMORY_SAMPLES:
@@ -211,7 +243,7 @@ def learning_start(g: LearningGains, s: LearningState, memory: np.ndarray) -> Le
 
 @compiled
 def learning_offset(g: LearningGains, s: LearningState, memory: np.ndarray) -> float:
-    """w c[n] of (L1)."""
+    """w c[n] of (L1) [m]: the offset on the law's reference position."""
     if g.samples == 0 or s.weight == 0.0:
         return 0.0
     return s.weight * memory[0, learning_index(g, s)]
@@ -223,7 +255,28 @@ def learning_record(g: LearningGains, s: LearningState, memory: np.ndarray, erro
     """Store e[n] (L2), advance the phase by dt, ramp w, and at the period's end update c (L3).
     A ``saturated`` output restarts the collection: an error the loop could not act on (a
     transient at the limits, a burst of late commands) is not learned and replayed each period;
-    the next update waits for a whole period of errors since."""
+    the next update waits for a whole period of errors since.
+
+    Parameters
+    ----------
+    g : LearningGains
+        The gains.
+    s : LearningState
+        The state before the sample.
+    memory : np.ndarray
+        MEMORY_ROWS x MEMORY_SAMPLES; e[n] and, at a period's end, c updated in place.
+    error : float
+        e = xm - x1 of the sample [m].
+    dt : float
+        The time since the last sample [s].
+    saturated : bool
+        The sample's command was at a limit.
+
+    Returns
+    -------
+    LearningState
+        The state after the sample.
+    """
     if g.samples == 0:
         return s
     n = g.samples

@@ -19,6 +19,8 @@ from piezo_control.params.spec import Config, parameter
 
 @dataclass(frozen=True)
 class NotchConfig(Config):
+    """The notch's parameters: its centre [Hz] and its quality."""
+
     notch_frequency: float = parameter(
         0.0, "Hz", "centre of the output path's notch, eq. (N1) (the stage's resonance, from"
         " piezo identify of a sweep); 0: no notch", 0.0, 1e5)
@@ -26,7 +28,18 @@ class NotchConfig(Config):
                                      " width", 0.1, 100.0)
 
     def coefficients(self, dt: float) -> Biquad:
-        """Eq. (N1) normalised to a0 = 1; the identity when off."""
+        """Eq. (N1) normalised to a0 = 1; the identity when off.
+
+        Parameters
+        ----------
+        dt : float
+            The sample period [s].
+
+        Returns
+        -------
+        Biquad
+            b0, b1, b2, a1, a2.
+        """
         if self.notch_frequency == 0.0:
             return 1.0, 0.0, 0.0, 0.0, 0.0
         w0 = 2.0 * math.pi * self.notch_frequency * dt
@@ -37,13 +50,30 @@ class NotchConfig(Config):
 
 @compiled
 def notch_steady(c: Biquad, u: float) -> tuple[float, float]:
-    """The biquad's state (direct form II transposed) at rest at a constant input u."""
+    """The biquad's state (direct form II transposed) at rest at a constant input u [V]."""
     return u * (1.0 - c[0]), u * (c[2] - c[4])
 
 
 @compiled
 def notch_step(c: Biquad, state: tuple[float, float],
                u: float) -> tuple[float, tuple[float, float]]:
-    """(output, new state) of eq. (N1) for input u (the identity when off)."""
+    """One sample of eq. (N1) (the identity when off).
+
+    Parameters
+    ----------
+    c : Biquad
+        b0, b1, b2, a1, a2.
+    state : tuple of float
+        The direct form II transposed state before [V].
+    u : float
+        The input [V].
+
+    Returns
+    -------
+    y : float
+        The output [V].
+    state : tuple of float
+        The state after [V].
+    """
     y = c[0] * u + state[0]
     return y, (c[1] * u - c[3] * y + state[1], c[2] * u - c[4] * y)

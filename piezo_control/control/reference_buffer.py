@@ -48,14 +48,15 @@ class ReferenceBuffer:
         return self._newest_ns >= stamp_ns
 
     def take(self, stamp_ns: int) -> tuple[Point, float]:
-        """(the latest reference at or before ``stamp_ns``, the seconds from it to the stamp)."""
+        """(the latest reference at or before ``stamp_ns`` [ns], the time from it to the stamp
+        [s]); the older ones forgotten."""
         self._forget_before(stamp_ns)
         stamp, point = self._items[0]
         return point, max(stamp_ns - stamp, 0) * 1e-9
 
     def at(self, stamp_ns: int) -> Point | None:
-        """The reference at ``stamp_ns``: its own, or interpolated between the two around it;
-        None unless references on both sides are in."""
+        """The reference (xm [m], xm' [m/s], xm'' [m/s^2]) at ``stamp_ns`` [ns]: its own, or
+        interpolated between the two around it; None unless references on both sides are in."""
         self._forget_before(stamp_ns)
         if not self._items or self._items[0][0] > stamp_ns:
             return None
@@ -69,8 +70,9 @@ class ReferenceBuffer:
                                   (after_ns - before_ns) * 1e-9, (stamp_ns - before_ns) * 1e-9))
 
     def ahead(self, stamp_ns: int, period_ns: int, out: np.ndarray) -> bool:
-        """Into ``out[j]`` the reference at stamp_ns + (j + 1) period_ns (:func:`points_ahead`),
-        forgetting none; False (``out`` untouched) with no reference at or before stamp_ns."""
+        """Into ``out[j]`` the reference at stamp_ns + (j + 1) period_ns [ns]
+        (:func:`points_ahead`), forgetting none; False (``out`` untouched) with no reference at
+        or before stamp_ns."""
         if not self._items or self._items[0][0] > stamp_ns:
             return False
         stamps = np.fromiter((stamp for stamp, _ in self._items), np.int64, len(self._items))
@@ -86,9 +88,23 @@ class ReferenceBuffer:
 
 def joint_reference(names: Sequence[str], point: Sequence[Sequence[float]],
                     joint: str) -> Point | None:
-    """The joint's (xm, xm', xm'') of a trajectory point's (positions, velocities,
-    accelerations), or () for no point; None without a finite position for the joint. A
-    velocity or acceleration left empty (positions only) is 0."""
+    """The joint's reference in a trajectory point.
+
+    Parameters
+    ----------
+    names : Sequence[str]
+        The trajectory's joint names.
+    point : Sequence[Sequence[float]]
+        Its first point's (positions [m], velocities [m/s], accelerations [m/s^2]), or ()
+        for no point; a velocity or acceleration left empty (positions only) is 0.
+    joint : str
+        The joint controlled.
+
+    Returns
+    -------
+    Point or None
+        xm [m], xm' [m/s], xm'' [m/s^2]; None without a finite reference for the joint.
+    """
     if not point:
         return None
     if len(names) == 1 and names[0] == joint:  # what the reference generator sends

@@ -71,12 +71,25 @@ def _ignore(level: int, message: str) -> None:
 class ControllerRuntime:
     """Everything the controller node decides (see the module docstring).
 
-    ``sim_time``: the node runs on sim time (lockstep). ``clock``: seconds of the clock the
-    displacement watchdog runs on (the node's clock under sim time, where a paused plant stops
-    time; the monotonic clock otherwise). ``listening``: whether voltage_command has a
-    subscriber, asked only until it has. ``log`` receives what the node should log, once per
-    event. The configuration's ``joint`` is the joint whose displacement and reference are
-    taken.
+    Parameters
+    ----------
+    config : ControllerConfig
+        The configuration; its ``joint`` is the joint whose displacement and reference are
+        taken.
+    sim_time : bool
+        The node runs on sim time (lockstep).
+    clock : Callable[[], float]
+        The time [s] of the clock the displacement watchdog runs on (the node's clock under
+        sim time, where a paused plant stops time; the monotonic clock otherwise).
+    listening : Callable[[], bool]
+        Whether voltage_command has a subscriber, asked only until it has.
+    log : Callable[[int, str], None], optional
+        Receives (logging level, message) of what the node should log, once per event.
+
+    Attributes
+    ----------
+    law : Controller
+        The controller the samples step.
     """
 
     def __init__(self, config: ControllerConfig, *, sim_time: bool,
@@ -207,7 +220,23 @@ class ControllerRuntime:
 
     def on_displacement(self, stamp_ns: int, names: Sequence[str],
                         positions: Sequence[float]) -> Output | None:
-        """A displacement message's (stamp, names, positions): what to publish, or None."""
+        """A displacement message.
+
+        Parameters
+        ----------
+        stamp_ns : int
+            Its stamp [ns].
+        names : Sequence[str]
+            Its joint names.
+        positions : Sequence[float]
+            Its positions [m].
+
+        Returns
+        -------
+        Output or None
+            What to publish: (stamp [ns], command [V], controller_state values); None for a
+            sample dropped, or waiting for its reference under sim time.
+        """
         if self.sim_time and not self.references.ready(stamp_ns):
             self.pending = (stamp_ns, names, positions)  # its reference is on the way
             return None

@@ -41,8 +41,24 @@ _ADAPTIVE = Mode.ADAPTIVE.index  # a global: numba compiles it in as a constant
 @compiled
 def filtered_velocity(velocity: float, previous: float, x1: float, dt: float,
                       cutoff: float) -> float:
-    """x2 from displacement samples: the backward difference through a first-order low-pass
-    of ``cutoff`` [Hz], one step of dt from ``velocity``."""
+    """x2 from displacement samples: the backward difference through a first-order low-pass.
+
+    Parameters
+    ----------
+    velocity : float
+        The estimate before the sample [m/s].
+    previous, x1 : float
+        The last displacement sample and this one [m].
+    dt : float
+        The time between them [s], above 0.
+    cutoff : float
+        The low-pass corner [Hz].
+
+    Returns
+    -------
+    float
+        The estimate after the sample [m/s].
+    """
     raw = (x1 - previous) / dt
     gain = 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
     return velocity + gain * (raw - velocity)
@@ -60,6 +76,26 @@ def controller_step(
     An unusable sample (a non-finite value, dt < 0), or one whose step would leave a non-finite
     state (an overflow, 0 * inf), holds the last command and changes nothing: one bad value must
     not poison the filter or the estimates, and a degenerate step must never reach the amplifier.
+
+    Parameters
+    ----------
+    g : ControlGains
+        The gains.
+    s : ControllerState
+        The state after the last sample.
+    reference : ReferencePoint
+        xm [m], xm' [m/s], xm'' [m/s^2] at the sample.
+    x1 : float
+        The displacement sample [m].
+    dt : float
+        The time since the last sample [s].
+    memory : np.ndarray
+        The learning's memory, MEMORY_ROWS x MEMORY_SAMPLES; updated.
+
+    Returns
+    -------
+    ControllerState
+        The state after the sample; its ``command`` [V] is the output.
     """
     if not (dt >= 0.0 and math.isfinite(x1) and math.isfinite(dt)
             and math.isfinite(reference.position) and math.isfinite(reference.velocity)
@@ -79,8 +115,18 @@ def command_step(
     g: ControlGains, s: ControllerState, reference: ReferencePoint, x1: float, dt: float,
     memory: np.ndarray,
 ) -> tuple[bool, ControllerState]:
-    """(True, the state after one sample's command), the learning's memory only read; (False,
-    ``s``) if a value of that state would not be finite."""
+    """One sample's command: the velocity estimate, the learning's offset (L1), the feedforward
+    (H1)/(H3), the law of ``g.mode`` inside the limits less u_ff, the notch (N1), the clamp.
+
+    Parameters are those of :func:`controller_step`; the memory is only read.
+
+    Returns
+    -------
+    ok : bool
+        False if a value of the new state would not be finite.
+    state : ControllerState
+        The state after the sample, or ``s`` when not ok.
+    """
     velocity = s.velocity
     if s.started and dt > 0.0:
         velocity = filtered_velocity(velocity, s.x1, x1, dt, g.velocity_cutoff)
@@ -105,8 +151,24 @@ def command_step(
 def forecast_commands(g: ControlGains, s: ControllerState, memory: np.ndarray,
                       references: np.ndarray, dt: float, out: np.ndarray) -> None:
     """Eq. (P1): into ``out[j]`` the command of the sample j + 1 after the one that left ``s``,
-    on ``references[j]`` (xm, xm', xm'') and a displacement on that reference; the memory is
-    only read. A step that would not be finite holds the command before it."""
+    on ``references[j]`` and a displacement on that reference. A step that would not be finite
+    holds the command before it.
+
+    Parameters
+    ----------
+    g : ControlGains
+        The gains.
+    s : ControllerState
+        The state after the last sample.
+    memory : np.ndarray
+        The learning's memory; only read.
+    references : np.ndarray
+        N x 3: xm [m], xm' [m/s], xm'' [m/s^2] of each sample ahead.
+    dt : float
+        The sample period [s].
+    out : np.ndarray
+        N: the commands [V].
+    """
     for j in range(references.shape[0]):
         point = ReferencePoint(references[j, 0], references[j, 1], references[j, 2])
         ok, new = command_step(g, s, point, point.position, dt, memory)
@@ -118,7 +180,22 @@ def forecast_commands(g: ControlGains, s: ControllerState, memory: np.ndarray,
 @compiled
 def state_values(g: ControlGains, s: ControllerState) -> tuple[float, ...]:
     """The fields of controller_state, in STATE_FIELDS order: the PI law's integrator and the
-    adaptive law's terms and estimates among them (the message's layout names those laws)."""
+    adaptive law's terms and estimates among them (the message's layout names those laws).
+
+    Parameters
+    ----------
+    g : ControlGains
+        The gains (for the ``adaptive`` flag).
+    s : ControllerState
+        The state.
+
+    Returns
+    -------
+    tuple of float
+        xm [m], xm' [m/s], xm'' [m/s^2], x1 [m], x2 [m/s], e [m], u [V], integrator [V],
+        z1 [m], z2 [m/s], KE_hat [m/(s^2 V)], theta0_hat [m/s^2], theta1_hat [1/s^2],
+        theta2_hat [1/s], theta3_hat [m/s^2], adaptive (1.0 or 0.0).
+    """
     adaptive, reference = s.laws.adaptive, s.reference
     est, terms = adaptive.estimates, adaptive.terms
     return (reference.position, reference.velocity, reference.acceleration, s.x1, s.velocity,

@@ -192,8 +192,7 @@ def adaptive_command(
     est: Estimates, reference: ReferencePoint, x1: float, x2: float, gains: AdaptiveGains,
     dt: float,
 ) -> tuple[float, AdaptiveTerms, Estimates]:
-    """Adaptive displacement control, control law eq. (15), adaptation eq. (16)-(17):
-    (u, its terms, the estimates after the step).
+    """Adaptive displacement control, control law eq. (15), adaptation eq. (16)-(17).
 
     With z1 = x1 - xm (11) and z2 = x2 + k1 z1 - xm' (12), regressor
     phi = (sgn x2, x1, x2, 1):
@@ -208,6 +207,30 @@ def adaptive_command(
     projection of each theta_hat onto |theta_i| <= theta_bound * max(1, |theta_i_initial|),
     and a leakage towards the initial estimates (sigma-modification, Ioannou and Kokotovic).
     Adaptation pauses while the output is saturated: eq. (16) assumes the computed u is applied.
+
+    Parameters
+    ----------
+    est : Estimates
+        KE_hat [m/(s^2 V)] and theta_hat_0..3 before the step.
+    reference : ReferencePoint
+        xm [m], xm' [m/s], xm'' [m/s^2].
+    x1 : float
+        The displacement [m].
+    x2 : float
+        Its velocity estimate [m/s].
+    gains : AdaptiveGains
+        The gains, with the output limits [V] the law saturates at.
+    dt : float
+        The sample period [s] the adaptation integrates over.
+
+    Returns
+    -------
+    u : float
+        The command [V], within the gains' limits.
+    terms : AdaptiveTerms
+        z1 [m], z2 [m/s] and phi of the step.
+    estimates : Estimates
+        After the step.
     """
     k1 = gains.k1
     z1 = x1 - reference.position  # (11)
@@ -280,7 +303,28 @@ def adaptive_align(
 ) -> tuple[AdaptiveTerms, Estimates]:
     """Bumpless transfer: theta3_hat (the lumped constant term) absorbs the difference between
     ``command`` and the law's output, as far as its projection bound allows (an estimate never
-    leaves its bound). Returns the terms of that output and the seeded estimates."""
+    leaves its bound).
+
+    Parameters
+    ----------
+    est : Estimates
+        The estimates as they are.
+    command : float
+        The output to continue from [V].
+    reference : ReferencePoint
+        xm [m], xm' [m/s], xm'' [m/s^2].
+    x1, x2 : float
+        The displacement [m] and its velocity estimate [m/s].
+    gains : AdaptiveGains
+        The gains.
+
+    Returns
+    -------
+    terms : AdaptiveTerms
+        Those of the seeded output.
+    estimates : Estimates
+        The seeded estimates.
+    """
     est = est._replace(theta3=0.0)
     probe = gains._replace(beta_k=0.0, betas=(0.0, 0.0, 0.0, 0.0), leakage=0.0,
                            voltage_min=-math.inf, voltage_max=math.inf)
