@@ -33,7 +33,26 @@ from piezo_control.references.waveforms import ReferencePoint, Waveform, WaveSha
 
 @dataclass(frozen=True)
 class Scenario:
-    """One closed-loop run: plant preset, controller parameters, reference and load schedule."""
+    """One closed-loop run: plant preset, controller parameters, reference and load schedule.
+
+    Parameters
+    ----------
+    preset : Preset
+        The plant.
+    controller : mapping of str to value, or None
+        The controller's parameters (SI units) over its defaults; None: open loop, the
+        waveform is the command [V].
+    waveform : Waveform
+        The reference xm [m] (the command [V] open loop).
+    duration : float
+        [s].
+    period : float, optional
+        The sample period T [s]; 1 ms by default.
+    load_steps : sequence of (float, float), optional
+        (time [s], load force F_L [N]) from then on; none by default.
+    seed : int, optional
+        Of the sensor noise; 0 by default.
+    """
 
     preset: Preset
     controller: Mapping[str, Value] | None  # None: open loop, the waveform is the command [V]
@@ -45,12 +64,32 @@ class Scenario:
 
     @property
     def samples(self) -> int:
+        """The samples of the run: duration / period, rounded."""
         return int(round(self.duration / self.period))
 
 
 @dataclass
 class Run:
-    """Per-sample signals of a run; ``state`` holds controller_state's named fields."""
+    """Per-sample signals of a run; ``state`` holds controller_state's named fields.
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        t_k [s], from 0.
+    reference : numpy.ndarray
+        xm [m]; NaN open loop.
+    displacement : numpy.ndarray
+        Measured, from the sensor's zero [m].
+    command : numpy.ndarray
+        u [V].
+    load_force : numpy.ndarray
+        F_L [N]; NaN where a bag does not say.
+    state : dict of str to numpy.ndarray, optional
+        controller_state's fields by name (STATE_FIELDS, SI units); {} open loop.
+    held : numpy.ndarray or None, optional
+        The command the plant held over the step after each sample [V] (a bag whose plant
+        gives its effort); None: unknown.
+    """
 
     time: np.ndarray
     reference: np.ndarray
@@ -105,7 +144,18 @@ def closed_loop(
 
 
 def simulate(scenario: Scenario) -> Run:
-    """Run the scenario; open loop (no controller) holds the waveform's value as the command."""
+    """Run the scenario; open loop (no controller) holds the waveform's value as the command.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run.
+
+    Returns
+    -------
+    Run
+        One value a sample of ``scenario.samples``.
+    """
     # open loop: the default controller's gains and state go in unread (the kernel's
     # arguments need their types all the same)
     controller = Controller(scenario.controller)
@@ -125,7 +175,23 @@ def simulate(scenario: Scenario) -> Run:
 
 def open_loop_run(preset: Preset, commands: np.ndarray, period: float = 1e-3) -> Run:
     """The stage under a command [V] per sample, each held over [t_k, t_k+1), from rest: the
-    record an open-loop excitation gives (what the plant node does under the excitation node)."""
+    record an open-loop excitation gives (what the plant node does under the excitation node).
+
+    Parameters
+    ----------
+    preset : Preset
+        The plant.
+    commands : numpy.ndarray
+        u_k [V].
+    period : float, optional
+        T [s]; 1 ms by default.
+
+    Returns
+    -------
+    Run
+        Without a reference (NaN) or controller state; each displacement measured at t_k,
+        before u_k is applied.
+    """
     from piezo_control.plant.stage import Stage
 
     stage = Stage(preset)
@@ -160,6 +226,22 @@ def simulate_batch(scenarios: Sequence[Scenario]) -> Run:
     stiffness, ...), their load steps and their seeds; all else must be equal. Returns a Run
     whose columns are (samples, N) arrays (``time`` stays (samples,)): column i equals
     ``simulate(scenarios[i])``, sensor noise included.
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario
+        Closed loops, at least one.
+
+    Returns
+    -------
+    Run
+        Its signals and state fields (samples, N).
+
+    Raises
+    ------
+    ValueError
+        An open-loop scenario, or scenarios that differ in more than preset.model,
+        load_steps and seed.
     """
     first = scenarios[0]
     if first.controller is None:
