@@ -23,7 +23,7 @@ from types import ModuleType
 
 import numba
 
-import piezo_control.numerics.jit  # noqa: F401  (sets numba's cache directory first)
+import piezo_control.numerics.jit  # noqa: F401  (it sets numba.config.CACHE_DIR, read below)
 
 PREFIX = "piezo_control_generated_"  # of the generated modules' names, which are no package's
 

@@ -8,20 +8,32 @@ configuration (:mod:`.config`) as :class:`~.layout.ControlGains`, the state as
 layouts, for the controller runtime (:mod:`.runtime`); the offline loop
 (:mod:`piezo_control.analysis.simulation`) runs the same step on the same values.
 
-To add a law: a module in :mod:`piezo_control.control.laws` that declares its parameters (a
-:class:`~.laws.law.LawConfig` section with ``gains`` and ``initial_state``), its gains and
-state (NamedTuples), its compiled ``command`` and its bumpless ``align`` (and ``conform``, if
-its parameters bound its state), gathered in a :class:`~.laws.law.Law`; then that Law in
-:data:`~.laws.registry.LAWS`. From the registry follow its choice of ``mode``, its section of
-:class:`~.config.ControllerConfig` (``config.laws.<name>``: its parameters join the table), its
-gains and state in ``ControlGains.laws`` and ``ControllerState.laws`` with their array layouts,
-its branch in the step, its mode switch, reset and resume here. Only controller_state, a
-message of fixed fields, names laws (the PI integrator, the adaptive terms and estimates:
-:func:`~.step.state_values`).
+To add a law, two edits:
 
-To add a gain: a field in its NamedTuple (its law's or layer's gains, or ControlGains) and its
-value where the configuration makes it (that Config's ``gains``, or :func:`~.layout.control_gains`);
-the layouts follow from the fields (:mod:`.packing`).
+1. ``control/laws/<name>.py``: its parameters, a frozen dataclass of :class:`~.laws.law.LawConfig`
+   (``parameter(default, unit, description, low, high)`` fields, names no other section uses)
+   with ``gains(setting)`` and ``initial_state()``, and ``feedforward_spring`` or
+   ``cannot_act()`` if they apply; the NamedTuples of its gains and of its state (fields float,
+   int, bool, fixed-length tuples, NamedTuples); its compiled ``command(gains, state,
+   reference, x1, x2, low, high, dt) -> (u, state)``; its bumpless ``align(gains, state,
+   command, reference, x1, x2, dt) -> state``, and ``conform(gains, state) -> state`` if its
+   parameters bound its state; all gathered in ``Law(name, summary, Config, Gains, State,
+   command, align[, conform])`` (:class:`~.laws.law.Law`; ``laws/pi.py`` is the smallest).
+2. That Law at the end of :data:`~.laws.registry.LAWS` (``control/laws/registry.py``).
+
+From the registry follow its choice of ``mode`` (``Mode.<NAME>``, its summary in the
+description), its section ``config.laws.<name>`` (its parameters join the table; then
+``tools/param_tables.py --write``), its gains in ``ControlGains.laws`` and its state in
+``ControllerState.laws`` with their array layouts, its branch in the step's dispatch, and its
+reset, mode switch, resume and parameter changes here. Only controller_state, a message of
+fixed fields, names laws (the PI integrator, the adaptive terms and estimates:
+:func:`~.step.state_values`); a check across sections goes in ``ControllerConfig``.
+
+To add a gain: one field in its NamedTuple (its law's or layer's gains, or
+:class:`~.layout.ControlGains`) and its value where the configuration makes it (that section's
+``gains``, or :func:`~.layout.control_gains`); the array layouts and their sizes follow from
+the fields (:mod:`.packing`). A field of the state likewise, plus its value where the step
+makes it and its start in :meth:`Controller.reset`.
 
 Around the law, each a section of the configuration and a module of its equations: learning of
 a periodic reference's error (:mod:`.learning`, eq. (L1)-(L5): it shapes the law's reference

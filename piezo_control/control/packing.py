@@ -12,6 +12,7 @@ the size (:mod:`.codegen` makes them a cached module). :func:`replacing` writes 
 
 from __future__ import annotations
 
+import math
 import typing
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -54,8 +55,7 @@ class Names:
     """The globals a generated module calls: one alias per class."""
 
     def __init__(self) -> None:
-        self.values: dict[str, object] = {"compiled": compiled, "math": __import__("math"),
-                                          "np": np}
+        self.values: dict[str, object] = {"compiled": compiled, "math": math, "np": np}
 
     def alias(self, cls: type) -> str:
         name = cls.__name__
