@@ -20,6 +20,19 @@ PERIOD = 1.0  # [s]
 
 
 class DiagnosticsPublisher:
+    """A node's report on ``/diagnostics`` every PERIOD, while someone subscribes.
+
+    Parameters
+    ----------
+    node : Node
+        The node: its full name names the status, its clock stamps it.
+    report : callable
+        ``report()``: the node's safety.Report, asked every PERIOD (a new report period, heard
+        or not).
+    hardware_id : str
+        The status's hardware id (the node's joint).
+    """
+
     def __init__(self, node: Node, report: Callable[[], Report], hardware_id: str) -> None:
         self.node = node
         self.report = report
@@ -28,6 +41,7 @@ class DiagnosticsPublisher:
         self.timer = node.create_timer(PERIOD, self.publish)
 
     def publish(self) -> None:
+        """Ask for the report and publish it, if a subscriber would receive it."""
         report = self.report()  # a new report period, heard or not
         if self.publisher.get_subscription_count() == 0:
             return  # nobody would receive it: building and sending it is a status's cost

@@ -48,8 +48,12 @@ MAX_LAG = 50
 
 class StopFlag:
     """Set by SIGINT or SIGTERM, or by a shutdown of rclpy's context; the loops check it
-    between two waits. The context is looked at every CONTEXT_CHECK s only: rclpy.ok() costs
-    more than a flag, and a lockstep period checks it about ten times."""
+    between two waits (``bool(stop)``). The context is looked at every CONTEXT_CHECK s only:
+    rclpy.ok() costs more than a flag, and a lockstep period checks it about ten times.
+
+    It installs the process's SIGINT and SIGTERM handlers: signals are the process's, so
+    :func:`main` makes one, and the process ends with it.
+    """
 
     CONTEXT_CHECK = 0.01  # [s]
 
@@ -71,23 +75,37 @@ class StopFlag:
 
 class DeadlineLoop:
     """Calls ``tick(k, stamp_ns)`` at t_k = t0 + k / rate on the monotonic clock, spinning
-    between.
+    between, and answers the parameter requests due after each tick.
 
     Deadlines are absolute, so the rate does not drift with the work done per tick.
-    ``stamp_ns`` is the node clock's time at the deadline in ns (not at the late wake-up), i.e.
-    the sampling instant.
     If the loop falls more than ``max_lag`` periods behind (a suspended process) it skips the
     missed ticks instead of bursting through them; ``skipped`` counts them.
-    ``precise=False`` drops the short waits before each deadline: less CPU, wake-ups up to the
-    scheduler's latency late (enough for a node whose output carries its own time).
-    ``ready`` and ``grace``: at a deadline where ``ready()`` is false the loop serves callbacks
-    until it is true, for up to ``grace`` seconds past the deadline, or past its wake-up if it
-    woke later, then ticks (the stamp stays the deadline's). More than a period behind, while
-    each tick had its input, it waits up to a period: the producer, held off with it, answers
-    from a backlog.
+    At a deadline where ``ready()`` is false the loop serves callbacks until it is true, for up
+    to ``grace`` seconds past the deadline, or past its wake-up if it woke later, then ticks
+    (the stamp stays the deadline's). More than a period behind, while each tick had its input,
+    it waits up to a period: the producer, held off with it, answers from a backlog.
     A thread at SCHED_FIFO (PIEZO_REALTIME=1) sleeps through the last FINE_WINDOW instead
     (clock_nanosleep, woken on time at its priority): short waits in a row would poll, taking a
     CPU from every normal process; a callback that comes meanwhile is served after the tick.
+
+    Parameters
+    ----------
+    node : Node
+        The node whose clock stamps the ticks.
+    rate : float
+        [Hz] the tick rate.
+    tick : callable
+        ``tick(k, stamp_ns)``; ``stamp_ns`` [ns] is the node clock's time at the deadline (not
+        at the late wake-up), i.e. the sampling instant.
+    max_lag : int, optional
+        [periods] how far behind the loop catches up tick by tick.
+    precise : bool, optional
+        False drops the short waits before each deadline: less CPU, wake-ups up to the
+        scheduler's latency late (enough for a node whose output carries its own time).
+    ready : callable, optional
+        ``ready()``: whether the next tick's input is in; None: never waited for.
+    grace : float, optional
+        [s] how long a tick waits for ``ready()``.
     """
 
     def __init__(
@@ -104,6 +122,15 @@ class DeadlineLoop:
         self.grace = grace
 
     def run(self, executor: ServingExecutor, stop: StopFlag) -> None:
+        """Tick until ``stop``.
+
+        Parameters
+        ----------
+        executor : ServingExecutor
+            Spun between the ticks; it answers the parameter requests after each.
+        stop : StopFlag
+            Checked between two waits.
+        """
         clock_origin_ns = self.node.get_clock().now().nanoseconds
         sleep_fine = at_realtime_priority()
         t0 = time.monotonic()
@@ -148,8 +175,22 @@ class DeadlineLoop:
 
 
 class PiezoNode(Node):
-    """A node that owns its loop: its DeadlineLoop if it set one, else it serves callbacks. Its
-    parameter services are answered between samples (:mod:`.parameter_requests`)."""
+    """A node that owns its loop: its DeadlineLoop if it set one, else it serves callbacks.
+
+    Its parameter services are answered between samples by the ServingExecutor it is added to
+    (:mod:`.parameter_requests`), its per-sample topics made by its hub
+    (:mod:`.intra_process`).
+
+    Parameters
+    ----------
+    name : str
+        The node's name.
+    hub : Hub, optional
+        The composition's hub; None: a hub of its own that composes nothing (every topic over
+        DDS).
+    **options
+        rclpy Node's other arguments (``parameter_overrides``, ...).
+    """
 
     loop: DeadlineLoop | None = None
     serving: ServingExecutor | None = None  # the executor answering its parameter requests
@@ -160,13 +201,22 @@ class PiezoNode(Node):
         self.parameter_requests = ParameterRequests(self)
 
     def destroy_node(self) -> None:
+        """Destroy the node and its parameter services, no longer answered by its executor."""
         if self.serving is not None:
             self.serving.stop_serving(self)
         self.parameter_requests.destroy()
         super().destroy_node()
 
     def log_event(self, level: int, message: str) -> None:
-        """A runtime's event (core.safety.Log) in the node's log."""
+        """A runtime's event (safety.Log) in the node's log.
+
+        Parameters
+        ----------
+        level : int
+            A logging level: WARNING and above are warnings, the rest info.
+        message : str
+            The event.
+        """
         # a call site per severity: rclpy refuses one whose severity changes between calls
         if level >= logging.WARNING:
             self.get_logger().warning(message)
@@ -174,6 +224,15 @@ class PiezoNode(Node):
             self.get_logger().info(message)
 
     def run(self, executor: ServingExecutor, stop: StopFlag) -> None:
+        """Run the node's loop, or serve callbacks, until ``stop``.
+
+        Parameters
+        ----------
+        executor : ServingExecutor
+            The executor of the process's nodes.
+        stop : StopFlag
+            Checked between two waits.
+        """
         if self.loop is not None:
             self.loop.run(executor, stop)
             return
@@ -185,12 +244,36 @@ def main(node_classes: Sequence[Callable[[], PiezoNode]], args: list[str] | None
          executable: str | None = None,
          compose: Callable[[list[PiezoNode]], AbstractContextManager[object]] | None = None,
          ) -> int:
-    """Init, run the nodes on one EventsExecutor until SIGINT/SIGTERM, shut down cleanly. The
-    first node's ``run`` drives the executor; several share a process only on sim time (in real
-    time each keeps its own loop and priority), unless ``compose`` joins them: it is given the
-    nodes once made, may add nodes to the list, and its context spans the run (nodes/loop.py).
-    ``executable``: for the real-time settings, by default the first node's module
-    (piezo_control.ros.nodes.<executable>)."""
+    """Init, run the nodes on one EventsExecutor until SIGINT/SIGTERM, shut down cleanly.
+
+    The first node's ``run`` drives the executor; several share a process only on sim time (in
+    real time each keeps its own loop and priority), unless ``compose`` joins them.
+
+    What this sets is the process's, for as long as it runs, so a process runs one ``main``:
+    rclpy's default context, the signal handlers (:class:`StopFlag`), the Fast DDS transport's
+    environment, the timer slack, SCHED_FIFO (released in lockstep), the CPU affinity and the
+    request that keeps idle CPUs polling (:mod:`.realtime`, closed at the end). The package's
+    own state is the nodes', the executor's and the composition's.
+
+    Parameters
+    ----------
+    node_classes : sequence of callable
+        Each makes a node (a class, or a class given its hub).
+    args : list of str, optional
+        The command line with the ROS arguments; None: ``sys.argv``.
+    executable : str, optional
+        The executable, for the real-time settings; None: the first node's module
+        (piezo_control.ros.nodes.<executable>).
+    compose : callable, optional
+        ``compose(nodes)``: given the nodes once made, it may add nodes to the list, and its
+        context spans the run (nodes/loop.py).
+
+    Returns
+    -------
+    int
+        The exit status: 0, or 2 after a bad launch value or parameter file (one line on
+        stderr).
+    """
     try:  # a missing or malformed --params-file: one line, not rcl's traceback
         for path in params_files(sys.argv if args is None else args):
             check_params_file(path)

@@ -53,15 +53,33 @@ class Subscribed(Protocol):
 
 
 class DdsPublisher:
-    """A node's publisher outside a composition: every message goes to DDS."""
+    """A node's publisher of a topic not handed over in memory: every message goes to DDS.
+
+    Parameters
+    ----------
+    publisher : Publisher
+        rclpy's publisher; its other attributes are this one's.
+    """
 
     def __init__(self, publisher: Any) -> None:
         self.publisher = publisher
 
     def publish(self, msg: Any) -> None:
+        """Publish a message, or its CDR bytes."""
         self.publisher.publish(msg)
 
     def publish_values(self, values: Any, pack: Callable[..., bytes], *args: Any) -> None:
+        """Publish ``pack(*args)``'s bytes (``values``, their parsed form, has no reader here).
+
+        Parameters
+        ----------
+        values : object
+            The values the topic's parser reads from the bytes.
+        pack : callable
+            ``pack(*args)``: the message's CDR bytes.
+        *args
+            ``pack``'s arguments.
+        """
         self.publisher.publish(pack(*args))
 
     def __getattr__(self, name: str) -> Any:  # get_subscription_count, topic_name, ...
@@ -73,7 +91,23 @@ class InProcessPublisher:
 
     It counts the subscribers outside the process from the publisher's matched events, so one
     is served from the sample DDS matches it (a lockstep run passes hundreds of samples in the
-    time a polled count would be trusted)."""
+    time a polled count would be trusted).
+
+    Parameters
+    ----------
+    node : Node
+        The publishing node.
+    msg_type : type
+        The message class.
+    topic : str
+        The topic as the node names it.
+    qos : QoSProfile or int
+        Its QoS, or a depth.
+    readers : list of Reader
+        The hub's readers of the topic, in the order they are called (added later: served too).
+    byte_readers : list of Reader
+        Those of them that need the bytes.
+    """
 
     def __init__(self, node: Node, msg_type: type, topic: str, qos: QoSProfile | int,
                  readers: list[Reader], byte_readers: list[Reader]) -> None:
@@ -87,6 +121,8 @@ class InProcessPublisher:
         self._outside = info.current_count
 
     def publish(self, msg: Any) -> None:
+        """A message, or its CDR bytes, to every reader of the hub, and to DDS if a subscriber
+        outside listens."""
         data = msg if isinstance(msg, bytes) else serialize_message(msg)
         for reader in self.readers:
             reader(data, None)
@@ -94,8 +130,18 @@ class InProcessPublisher:
             self.publisher.publish(data)
 
     def publish_values(self, values: Any, pack: Callable[..., bytes], *args: Any) -> None:
-        """``values`` as the topic's parser reads them from ``pack(*args)``'s bytes, which are
-        made only if a reader of the process or a subscriber outside needs them."""
+        """``values`` to every reader of the hub, and ``pack(*args)``'s bytes, made only if a
+        reader of the process or a subscriber outside needs them.
+
+        Parameters
+        ----------
+        values : object
+            The values the topic's parser reads from the bytes, to the bit.
+        pack : callable
+            ``pack(*args)``: the message's CDR bytes.
+        *args
+            ``pack``'s arguments.
+        """
         outside = self._outside > 0
         data = pack(*args) if outside or self.byte_readers else None
         for reader in self.readers:
@@ -104,6 +150,7 @@ class InProcessPublisher:
             self.publisher.publish(data)
 
     def get_subscription_count(self) -> int:
+        """The subscriptions of the topic, in the process and outside."""
         return len(self.readers) + self.publisher.get_subscription_count()
 
     def __getattr__(self, name: str) -> Any:  # topic_name, qos_profile, ...: the DDS publisher's
@@ -111,14 +158,23 @@ class InProcessPublisher:
 
 
 class InProcessSubscription:
-    """A subscription served by the process's publishers of its topic, without a DDS reader."""
+    """A subscription served by the hub's publishers of its topic, without a DDS reader.
+
+    Parameters
+    ----------
+    node : Node
+        The subscribing node.
+    topic : str
+        The topic's resolved name.
+    """
 
     def __init__(self, node: Node, topic: str) -> None:
         self.node = node
         self.topic_name = topic
 
     def get_publisher_count(self) -> int:
-        # The in-process publishers are DDS publishers too: the graph counts them.
+        """The publishers of the topic: the in-process ones are DDS publishers too, so the
+        graph counts them."""
         return self.node.count_publishers(self.topic_name)
 
 

@@ -76,17 +76,41 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 @dataclass(frozen=True)
 class EpisodeSummary:
     """How one lockstep episode went: what a session (piezo_control.ros.session) checks before
-    it trusts a run."""
+    it trusts a run.
 
-    episode: int  # 1, 2, ... per plant process
+    Parameters
+    ----------
+    episode : int
+        1, 2, ... per plant process.
+    samples : int
+        The samples stepped.
+    timeouts : int
+        The steps taken with the held command, its answer late.
+    wall_time : float
+        [s] of wall clock from sim time 0 to the last command.
+    """
+
+    episode: int
     samples: int
     timeouts: int
-    wall_time: float  # [s] from sim time 0 to the last command
+    wall_time: float
 
     def __str__(self) -> str:
         return f"lockstep: {self.samples} samples, {self.timeouts} timeouts, {self.wall_time:.3f} s"
 
     def to_status(self, name: str) -> DiagnosticStatus:
+        """The summary as the plant publishes it on ``~/lockstep_episode``.
+
+        Parameters
+        ----------
+        name : str
+            The status's name (the plant's full name).
+
+        Returns
+        -------
+        DiagnosticStatus
+            WARN if a step timed out, else OK; the fields as key-value pairs.
+        """
         values = {"episode": self.episode, "samples": self.samples, "timeouts": self.timeouts,
                   "wall_time": self.wall_time}
         return DiagnosticStatus(
@@ -95,6 +119,18 @@ class EpisodeSummary:
 
     @classmethod
     def from_status(cls, status: DiagnosticStatus) -> EpisodeSummary:
+        """The summary of a status made by :meth:`to_status`.
+
+        Parameters
+        ----------
+        status : DiagnosticStatus
+            The status received.
+
+        Returns
+        -------
+        EpisodeSummary
+            Its fields.
+        """
         values = {kv.key: kv.value for kv in status.values}
         return cls(int(values["episode"]), int(values["samples"]), int(values["timeouts"]),
                    float(values["wall_time"]))
@@ -104,10 +140,28 @@ class LockstepLoop:
     """Calls ``tick(k, stamp)`` with stamp t_k = k T on sim time, each once ``answered()``.
 
     The same contract as DeadlineLoop (piezo_control.ros.executor), so the plant's tick serves
-    both clocks.
-    ``on_request=False``: one episode of ``samples`` once the peers are matched, then ``run``
-    returns (``samples`` = 0: until stopped). ``on_request=True``: an episode per
-    ``request(samples)``, until stopped (the caller resets what the episode starts from).
+    both clocks. ``on_request=False``: one episode of ``samples`` once the peers are matched,
+    then ``run`` returns. ``on_request=True``: an episode per ``request(samples)``, until
+    stopped (the caller resets what the episode starts from).
+
+    Parameters
+    ----------
+    node : PiezoNode
+        The plant node: it publishes /clock through its hub and ``~/lockstep_episode``.
+    rate : float
+        [Hz] the sample rate on sim time.
+    tick : callable
+        ``tick(k, stamp_ns)``: publish sample k, stamped ``stamp_ns`` [ns].
+    answered : callable
+        ``answered()``: whether the command of the last sample has come.
+    peers_ready : callable
+        ``peers_ready()``: whether the plant's own links are matched.
+    timeout : float
+        [s] how long a step waits for its command before it takes the held one.
+    samples : int, optional
+        The samples of the one episode (``on_request=False``); 0: until stopped.
+    on_request : bool, optional
+        An episode per :meth:`request` instead of one at start.
     """
 
     def __init__(self, node: PiezoNode, rate: float, tick: Callable[[int, int], None],
@@ -134,12 +188,33 @@ class LockstepLoop:
         return serialize_message(self.clock)
 
     def request(self, samples: int) -> None:
-        """Start an episode of ``samples`` (> 0) from sim time 0; RuntimeError if one runs."""
+        """Start an episode of ``samples`` from sim time 0.
+
+        Parameters
+        ----------
+        samples : int
+            Its length (> 0).
+
+        Raises
+        ------
+        RuntimeError
+            An episode runs, or was asked for and has not started.
+        """
         if self.running or self.requested is not None:
             raise RuntimeError("an episode is already running")
         self.requested = samples
 
     def run(self, executor: ServingExecutor, stop: StopFlag) -> None:
+        """Wait for the peers, then run the episodes, until ``stop`` (or after the one).
+
+        Parameters
+        ----------
+        executor : ServingExecutor
+            Spun while a step waits, and in a turn every SERVE_EVERY when the answers come
+            within the tick; it answers the parameter requests in each turn.
+        stop : StopFlag
+            Checked between two waits.
+        """
         if not self._wait_for_peers(executor, stop):
             return
         while not stop:

@@ -17,9 +17,30 @@ Parsed = TypeVar("Parsed")
 
 
 def read_raw(data: bytes, parse: Callable[[bytes], Parsed], msg_type: type) -> Parsed:
-    """A message taken raw, read by its piezo_control.bags.cdr parser. One in another encapsulation
-    than plain CDR (another DDS vendor's) is re-encoded by rclpy first. cdr.CdrError if neither
-    reads it: the caller counts it as malformed."""
+    """A message taken raw, read by its piezo_control.bags.cdr parser.
+
+    One in another encapsulation than plain CDR (another DDS vendor's) is re-encoded by rclpy
+    first.
+
+    Parameters
+    ----------
+    data : bytes
+        The serialized message.
+    parse : callable
+        Its cdr parser.
+    msg_type : type
+        Its message class, for rclpy's re-encoding.
+
+    Returns
+    -------
+    object
+        What ``parse`` reads.
+
+    Raises
+    ------
+    cdr.CdrError
+        Neither reads it: the caller counts it as malformed.
+    """
     try:
         return parse(data)
     except cdr.CdrError:
@@ -31,5 +52,16 @@ def read_raw(data: bytes, parse: Callable[[bytes], Parsed], msg_type: type) -> P
 
 
 def stream_depth(node: Node) -> int:
-    """The history of the node's 1 kHz publishers (see STREAM_DEPTH)."""
+    """The history of the node's 1 kHz publishers (see STREAM_DEPTH).
+
+    Parameters
+    ----------
+    node : Node
+        The node, its parameters declared.
+
+    Returns
+    -------
+    int
+        REALTIME_STREAM_DEPTH on the wall clock, STREAM_DEPTH in lockstep.
+    """
     return REALTIME_STREAM_DEPTH if on_deadlines(node) else STREAM_DEPTH

@@ -36,8 +36,19 @@ def reduce_timer_slack() -> None:
 def set_realtime_priority(executable: str) -> int | None:
     """SCHED_FIFO at REALTIME_PRIORITY[executable] for this thread and the threads it starts
     later: call before rclpy.init, so DDS's receive threads, which hand each sample and command
-    to the executor, inherit it. Returns the priority set, None if none applies or it is
-    refused. (Not SCHED_RESET_ON_FORK: it resets new threads too.)"""
+    to the executor, inherit it. (Not SCHED_RESET_ON_FORK: it resets new threads too.)
+
+    Parameters
+    ----------
+    executable : str
+        The process's executable.
+
+    Returns
+    -------
+    int or None
+        The priority set; None if none applies (PIEZO_REALTIME unset, an executable off the
+        path) or it is refused (said on stderr).
+    """
     priority = REALTIME_PRIORITY.get(executable)
     if priority is None or os.environ.get("PIEZO_REALTIME", "0") != "1" \
             or not hasattr(os, "SCHED_FIFO"):
@@ -59,7 +70,18 @@ def hold_cpus_awake(executable: str) -> tuple[int | None, str]:
     a virtual one, takes tens of microseconds to wake for the next sample or command. The poll
     is what a CPU does when no thread wants it, so it takes no time from any process; its cost
     is power, and a hypervisor sees the vCPUs busy. Writing the request needs root or a udev
-    rule (docs/performance.md)."""
+    rule (docs/performance.md).
+
+    Parameters
+    ----------
+    executable : str
+        The process's executable.
+
+    Returns
+    -------
+    tuple of (int or None, str)
+        The request's file descriptor (None: no request held) and the line to log.
+    """
     if (executable not in WAKEFUL_NODES or os.environ.get("PIEZO_IDLE_POLL", "1") == "0"
             or not sys.platform.startswith("linux")):
         return None, ""
@@ -82,8 +104,23 @@ def share_loop_cpu(executable: str) -> str:
     On a virtual machine whose host stops a vCPU for milliseconds, a controller woken onto the
     stopped vCPU misses every sample until it runs again, while the plant steps on; on one CPU
     the host stops both, and the plant catches up. A wake-up between them is then local too, no
-    interrupt to another CPU (docs/performance.md). Raises ValueError for a CPU this process may
-    not use."""
+    interrupt to another CPU (docs/performance.md).
+
+    Parameters
+    ----------
+    executable : str
+        The process's executable.
+
+    Returns
+    -------
+    str
+        The line to log ("" if nothing was set).
+
+    Raises
+    ------
+    ValueError
+        PIEZO_LOOP_CPU names a CPU this process may not use, or is not a CPU.
+    """
     setting = os.environ.get("PIEZO_LOOP_CPU", "").strip().lower()
     if executable not in PATH_NODES or setting in ("", "off") \
             or not hasattr(os, "sched_setaffinity"):
@@ -100,7 +137,18 @@ def share_loop_cpu(executable: str) -> str:
 
 def on_deadlines(node: Node) -> bool:
     """Whether the node runs on the wall clock: in lockstep (sim time) nothing is late, so a
-    real-time priority would only take the CPU from everything else for the whole run."""
+    real-time priority would only take the CPU from everything else for the whole run.
+
+    Parameters
+    ----------
+    node : Node
+        The node, its parameters declared.
+
+    Returns
+    -------
+    bool
+        False under sim time or with a clock_mode other than realtime.
+    """
     if node.get_parameter("use_sim_time").value:
         return False
     return not (node.has_parameter("clock_mode")
@@ -118,7 +166,13 @@ def release_realtime_priority() -> None:
 
 
 def every_thread(apply: Callable[[int], object]) -> None:
-    """``apply(tid)`` for each thread of this process; one that has ended meanwhile is passed."""
+    """``apply(tid)`` for each thread of this process; one that has ended meanwhile is passed.
+
+    Parameters
+    ----------
+    apply : callable
+        ``apply(tid)``; an OSError from it is taken for a thread that has ended.
+    """
     for tid in os.listdir("/proc/self/task"):
         try:
             apply(int(tid))

@@ -28,6 +28,15 @@ class NodeRunner:
     session that does not start, a service that does not answer, a recorder that missed
     samples) runs once more in a new session, which warms its links up again; if that fails
     too, it is yielded as Failed and the other cases go on.
+
+    Parameters
+    ----------
+    lockstep : bool
+        Lockstep sessions; False: real time.
+    log_dir : Path
+        Where the sessions and runs write their logs.
+    lanes : int, optional
+        Lockstep sessions side by side (one in real time).
     """
 
     def __init__(self, lockstep: bool, log_dir: Path, lanes: int = 2) -> None:
@@ -39,7 +48,18 @@ class NodeRunner:
         self.repeated: list[str] = []  # cases run again after a broken run, with the reason
 
     def record(self, jobs: list[Job]) -> Iterator[Job | Failed]:
-        """Each job once its bag is written (or as Failed), in the order they finish."""
+        """Run the jobs: open loops offline, closed loops through the nodes.
+
+        Parameters
+        ----------
+        jobs : list of Job
+            (case, scenario, bag directory) of each.
+
+        Yields
+        ------
+        Job or Failed
+            Each job once its bag is written, or as Failed, in the order they finish.
+        """
         closed = []
         for job in jobs:
             if job[0].controller == "open_loop":
@@ -112,6 +132,7 @@ class NodeRunner:
         return session.start()
 
     def describe(self) -> str:
+        """How the cases ran: clock, lanes, sessions and broken runs with their reasons."""
         if not self.lockstep:
             return "nodes, realtime"
         return (f"nodes, lockstep, {self.lanes} lane(s), {len(self.sessions)} session(s) of"
@@ -119,5 +140,6 @@ class NodeRunner:
                 + "".join(f"; {reason}" for reason in self.repeated))
 
     def close(self) -> None:
+        """Stop every session's nodes."""
         for session in self.sessions:
             session.close()

@@ -39,6 +39,18 @@ RECORDER_GRACE = 0.5  # [s] for the recorder to take the last messages before it
 
 
 def realtime_parameters(scenario: Scenario) -> dict[str, dict[str, Any]]:
+    """The launch parameters of a real-time run of ``scenario``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run.
+
+    Returns
+    -------
+    dict of str to dict
+        Each node's parameters by node name (plant, controller, reference_generator).
+    """
     return {
         "plant": plant_parameters(scenario),
         "controller": controller_parameters(scenario),
@@ -48,9 +60,30 @@ def realtime_parameters(scenario: Scenario) -> dict[str, dict[str, Any]]:
 
 def run_nodes(scenario: Scenario, bag_dir: Path | None = None, lockstep: bool = True,
               log_dir: Path | None = None) -> Run:
-    """Run ``scenario`` through the nodes, record ``bag_dir`` (default: under ``log_dir``), and
-    return its Run (``load_force`` from the scenario's schedule). Lockstep raises RuntimeError
-    if the plant reports a timeout or the bag lacks samples: such a run is not the scenario."""
+    """Run ``scenario`` through the nodes, recorded as a bag, and read it back.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run.
+    bag_dir : Path, optional
+        The bag; None: ``bag`` under ``log_dir``.
+    lockstep : bool, optional
+        In lockstep (equal to the offline run); False: on the wall clock, as deployed.
+    log_dir : Path, optional
+        The nodes' logs; None: a new temporary directory.
+
+    Returns
+    -------
+    Run
+        The recorded run, ``load_force`` from the scenario's schedule.
+
+    Raises
+    ------
+    RuntimeError
+        The nodes did not come up; in lockstep also a timeout or samples missing from the
+        bag: such a run is not the scenario.
+    """
     log_dir = Path(log_dir or tempfile.mkdtemp(prefix="piezo_run_"))
     log_dir.mkdir(parents=True, exist_ok=True)
     bag_dir = Path(bag_dir or log_dir / "bag")

@@ -55,7 +55,23 @@ PER_SAMPLE_TOPICS = tuple(f"/{topic}" for topic in interface.PER_SAMPLE_TOPICS)
 
 
 def plant_parameters(scenario: Scenario) -> dict[str, Any]:
-    """The plant parameters that rebuild ``scenario``'s plant; ValueError if none do."""
+    """The plant parameters that rebuild ``scenario``'s plant.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run.
+
+    Returns
+    -------
+    dict of str to value
+        The plant's parameters by name, with rate and those of :func:`plant_run_parameters`.
+
+    Raises
+    ------
+    ValueError
+        The scenario's preset is changed in ways no plant parameter expresses.
+    """
     preset = scenario.preset
     sensor = preset.chain.sensor
     values: dict[str, Any] = {"preset": preset.name, "signal_chain": sensor is not None,
@@ -67,20 +83,59 @@ def plant_parameters(scenario: Scenario) -> dict[str, Any]:
 
 
 def plant_run_parameters(scenario: Scenario) -> dict[str, Any]:
-    """What may change between two runs of one plant process."""
+    """What may change between two runs of one plant process.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run.
+
+    Returns
+    -------
+    dict of str to value
+        seed, load_schedule and lockstep_duration.
+    """
     return {"seed": scenario.seed,
             "load_schedule": format_load_schedule(scenario.load_steps),
             "lockstep_duration": scenario.duration}
 
 
 def reference_parameters(scenario: Scenario) -> dict[str, Any]:
+    """The reference generator's waveform parameters of ``scenario``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run.
+
+    Returns
+    -------
+    dict of str to value
+        waveform, amplitude, offset, frequency and edge_time.
+    """
     wave = scenario.waveform
     return {"waveform": wave.kind, "amplitude": wave.amplitude, "offset": wave.offset,
             "frequency": wave.frequency, "edge_time": wave.edge_time}
 
 
 def controller_parameters(scenario: Scenario) -> dict[str, Any]:
-    """Every controller parameter of ``scenario``: its own values over the defaults, typed."""
+    """Every controller parameter of ``scenario``: its own values over the defaults, typed.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run.
+
+    Returns
+    -------
+    dict of str to value
+        Each controller parameter by name, as its declared type.
+
+    Raises
+    ------
+    ValueError
+        The scenario has no controller (an open loop).
+    """
     if scenario.controller is None:
         raise ValueError("nodes run closed loops: the scenario needs a controller")
     values = {name: spec.default for name, spec in CONTROLLER_PARAMS.items()}
@@ -89,12 +144,36 @@ def controller_parameters(scenario: Scenario) -> dict[str, Any]:
 
 
 def typed(spec: ParamSpec, value: Any) -> Any:
-    """``value`` as the parameter's declared type (a service refuses 100 for a double)."""
+    """``value`` as the parameter's declared type (a service refuses 100 for a double).
+
+    Parameters
+    ----------
+    spec : ParamSpec
+        The parameter.
+    value : object
+        A value of it.
+
+    Returns
+    -------
+    object
+        A float for an int given to a float parameter, else ``value``.
+    """
     return float(value) if spec.kind is float and isinstance(value, int) else value
 
 
 def node_parameters(scenario: Scenario) -> dict[str, dict[str, Any]]:
-    """The launch parameters of a lockstep session whose first run is ``scenario``."""
+    """The launch parameters of a lockstep session whose first run is ``scenario``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run.
+
+    Returns
+    -------
+    dict of str to dict
+        Each node's parameters by node name.
+    """
     sim_time = {"use_sim_time": True}
     return {
         "plant": {**plant_parameters(scenario), "clock_mode": "lockstep",
@@ -107,7 +186,18 @@ def node_parameters(scenario: Scenario) -> dict[str, dict[str, Any]]:
 
 
 def parse_counts(text: str) -> dict[str, int]:
-    """The recorder's ``~/message_counts`` answer: 'TOPIC: COUNT' lines."""
+    """The recorder's ``~/message_counts`` answer.
+
+    Parameters
+    ----------
+    text : str
+        'TOPIC: COUNT' lines.
+
+    Returns
+    -------
+    dict of str to int
+        Each topic's count.
+    """
     return {topic: int(count) for topic, count in
             (line.rsplit(": ", 1) for line in text.splitlines() if line)}
 
@@ -118,8 +208,19 @@ class LockstepSession:
 
     Every scenario of a session shares what the nodes fix at start: the plant's preset and
     rate, the controller's read-only parameters (voltage limits, period); ``run`` raises
-    ValueError for one that does not. ``composed``: the plant, the controller, the reference
-    generator and the recorder in one process (lockstep_loop), else in four.
+    ValueError for one that does not.
+
+    Parameters
+    ----------
+    first : Scenario
+        The first run: its parameters are the nodes' launch parameters.
+    log_dir : Path, optional
+        The nodes' logs and parameter file; None: a new temporary directory.
+    domain_id : int, optional
+        The nodes' ROS domain; None: this process's ROS_DOMAIN_ID.
+    composed : bool, optional
+        The plant, the controller, the reference generator and the recorder in one process
+        (lockstep_loop); False: in four.
     """
 
     def __init__(self, first: Scenario, log_dir: Path | None = None,
@@ -140,7 +241,18 @@ class LockstepSession:
         return self.start()
 
     def start(self) -> LockstepSession:
-        """Start the session's processes and warm the links up; ``close()`` stops them."""
+        """Start the session's processes and warm the links up; ``close()`` stops them.
+
+        Returns
+        -------
+        LockstepSession
+            This session, started.
+
+        Raises
+        ------
+        RuntimeError
+            The nodes did not come up, or the recorder missed samples in every warm-up.
+        """
         params_file = write_params_file(self.log_dir / "session_parameters.yaml", self.launch)
         shutil.rmtree(self.bag, ignore_errors=True)
         env = dict(os.environ)
@@ -168,6 +280,7 @@ class LockstepSession:
         self.close()
 
     def close(self) -> None:
+        """Stop the processes (the plant first) and the client."""
         for process in reversed(self.processes):  # the plant first, the recorder last
             stop(process)
         self.processes.clear()
@@ -261,7 +374,18 @@ class LockstepSession:
         self._record_to(self._idle_bag())
 
     def fixed_differences(self, scenario: Scenario) -> list[str]:
-        """The parameters fixed at start in which ``scenario`` differs from the session."""
+        """The parameters fixed at start in which ``scenario`` differs from the session.
+
+        Parameters
+        ----------
+        scenario : Scenario
+            A run.
+
+        Returns
+        -------
+        list of str
+            Their names, sorted; empty: the session can run it.
+        """
         controller = controller_parameters(scenario)
         plant = plant_parameters(scenario)
         return sorted([name for name, value in controller.items()
@@ -270,19 +394,52 @@ class LockstepSession:
                          if plant[name] != self.launch["plant"][name]])
 
     def accepts(self, scenario: Scenario) -> bool:
+        """Whether the session can run ``scenario`` (no :meth:`fixed_differences`)."""
         return not self.fixed_differences(scenario)
 
     def run(self, scenario: Scenario, bag_dir: Path) -> Run:
-        """``record`` it, then its Run from the bag (``load_force`` from the scenario)."""
+        """:meth:`record` ``scenario``, then read its Run from the bag.
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The run.
+        bag_dir : Path
+            Its bag.
+
+        Returns
+        -------
+        Run
+            The recorded run, ``load_force`` from the scenario's schedule.
+        """
         self.record(scenario, bag_dir)
         run = read_run(bag_dir)
         run.load_force = load_at(scenario.load_steps, run.time) + 0.0 * run.time
         return run
 
     def record(self, scenario: Scenario, bag_dir: Path) -> EpisodeSummary:
-        """Run ``scenario`` and record it in ``bag_dir``. RuntimeError if the run is not the
-        scenario: a lockstep timeout (later commands paired with the wrong samples) or
-        samples missing from the bag."""
+        """Run ``scenario`` and record it in ``bag_dir``.
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The run.
+        bag_dir : Path
+            Its bag.
+
+        Returns
+        -------
+        EpisodeSummary
+            The plant's summary of the episode.
+
+        Raises
+        ------
+        ValueError
+            A parameter fixed at start differs from the session's.
+        RuntimeError
+            The run is not the scenario: a lockstep timeout (later commands paired with the
+            wrong samples) or samples missing from the bag.
+        """
         assert self.client is not None
         fixed = self.fixed_differences(scenario)
         if fixed:

@@ -19,6 +19,14 @@ import numpy as np
 
 
 class TimingProbe:
+    """The plant's tick and command-arrival times, written to an .npz at exit.
+
+    Parameters
+    ----------
+    path : str
+        The .npz file (``ticks`` and ``arrivals`` [s], monotonic clock).
+    """
+
     def __init__(self, path: str) -> None:
         self.path = path
         self.ticks = array("d")
@@ -26,13 +34,27 @@ class TimingProbe:
         atexit.register(self.save)
 
     def wrap(self, tick: Callable[[int, int], None]) -> Callable[[int, int], None]:
+        """``tick`` that first records its time.
+
+        Parameters
+        ----------
+        tick : callable
+            The loop's ``tick(k, stamp_ns)``.
+
+        Returns
+        -------
+        callable
+            The same call, timed.
+        """
         def timed(k: int, stamp_ns: int) -> None:
             self.ticks.append(time.monotonic())
             tick(k, stamp_ns)
         return timed
 
     def arrived(self, now: float) -> None:
+        """A command arrived at ``now`` [s, monotonic]."""
         self.arrivals.append(now)
 
     def save(self) -> None:
+        """Write the times recorded so far."""
         np.savez(self.path, ticks=np.frombuffer(self.ticks), arrivals=np.frombuffer(self.arrivals))

@@ -56,6 +56,14 @@ GENERATOR_POLL = 0.5  # [s] between looks for the reference generator's paramete
 
 
 class ControllerNode(PiezoNode):
+    """The controller: a command per displacement sample (the module's docstring).
+
+    Parameters
+    ----------
+    hub : Hub, optional
+        The composition's hub (nodes/loop.py); None: every topic over DDS.
+    """
+
     def __init__(self, hub: Hub | None = None) -> None:
         super().__init__("controller", hub)
         config = declare_parameters(self, ControllerConfig)
@@ -165,8 +173,24 @@ class ControllerNode(PiezoNode):
 
 def parsed(data: bytes | None, parse: Callable[[bytes], tuple], msg_type: type,
            malformed: Callable[[], None]) -> tuple | None:
-    """The message's values, or None after counting it with ``malformed`` (bytes no parser
-    reads)."""
+    """The message's values, or None after counting it as malformed.
+
+    Parameters
+    ----------
+    data : bytes or None
+        The serialized message.
+    parse : callable
+        Its cdr parser.
+    msg_type : type
+        Its message class.
+    malformed : callable
+        Called for bytes no parser reads.
+
+    Returns
+    -------
+    tuple or None
+        What ``parse`` reads; None for a malformed message.
+    """
     try:
         return read_raw(data, parse, msg_type)
     except cdr.CdrError:
@@ -175,6 +199,18 @@ def parsed(data: bytes | None, parse: Callable[[bytes], tuple], msg_type: type,
 
 
 def main(args: list[str] | None = None) -> int:
+    """Run the controller until SIGINT or SIGTERM.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        The command line with the ROS arguments; None: ``sys.argv``.
+
+    Returns
+    -------
+    int
+        The exit status (2: a bad launch value, said in one line).
+    """
     return run_nodes((ControllerNode,), args)
 
 

@@ -43,6 +43,14 @@ PLANT_GONE = 1.0  # [s] without a sample after the program, under sim time: the 
 
 
 class ExcitationNode(PiezoNode):
+    """The identification program's command per displacement sample (the module's docstring).
+
+    Parameters
+    ----------
+    hub : Hub, optional
+        The composition's hub (nodes/loop.py); None: every topic over DDS.
+    """
+
     def __init__(self, hub: Hub | None = None) -> None:
         super().__init__("excitation", hub)
         config = declare_parameters(self, ExcitationConfig)
@@ -72,6 +80,8 @@ class ExcitationNode(PiezoNode):
                 " those)")
 
     def run(self, executor: ServingExecutor, stop: StopFlag) -> None:
+        """Answer samples until the program's last command is out (under sim time: until the
+        plant's episode ends), or ``stop``."""
         # Under sim time it answers 0 V after the program until the lockstep plant's episode
         # ends (a plant left without a command would wait lockstep_timeout for each sample),
         # and it ends with the episode.
@@ -120,6 +130,18 @@ class ExcitationNode(PiezoNode):
 
 
 def main(args: list[str] | None = None) -> int:
+    """Run the excitation until its program ends, or until SIGINT or SIGTERM.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        The command line with the ROS arguments; None: ``sys.argv``.
+
+    Returns
+    -------
+    int
+        The exit status (2: a bad launch value, said in one line).
+    """
     return run_nodes((ExcitationNode,), args)
 
 

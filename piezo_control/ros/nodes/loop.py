@@ -46,13 +46,21 @@ COMPOSED_TOPICS = (*interface.LOOP_TOPICS, interface.VOLTAGE_COMMAND_FORECAST, i
 
 @dataclass(frozen=True)
 class LoopConfig(Config):
+    """The parameters of the composition's own node."""
+
     record: str = parameter("", "", "bag directory the process records the loop's topics to (its"
                             " node /recorder); empty: nothing recorded", read_only=True)
 
 
 class LoopNode(PiezoNode):
     """The composition's own node, as rclcpp's component container: it holds ``record``, which
-    the composed nodes do not declare (a ``-p`` value goes to every node of the process)."""
+    the composed nodes do not declare (a ``-p`` value goes to every node of the process).
+
+    Parameters
+    ----------
+    hub : Hub, optional
+        The composition's hub.
+    """
 
     def __init__(self, hub: Hub | None = None) -> None:
         super().__init__("loop", hub)
@@ -62,7 +70,15 @@ class LoopNode(PiezoNode):
 class FollowerTicks:
     """A tick of the plant's DeadlineLoop that first runs the reference generator's ticks due by
     the sample's instant (at equal rates one, stamped as the sample): one thread drives both
-    loops, and each reference is in before the sample it belongs to."""
+    loops, and each reference is in before the sample it belongs to.
+
+    Parameters
+    ----------
+    follower : DeadlineLoop
+        The reference generator's loop, never run itself: its ticks and ``skipped``.
+    lead : callable
+        The plant's ``tick(k, stamp_ns)``.
+    """
 
     def __init__(self, follower: DeadlineLoop, lead: Callable[[int, int], None]) -> None:
         self.follower = follower
@@ -87,7 +103,15 @@ class FollowerTicks:
 class SimClock:
     """The plant's /clock for the nodes of the process on sim time, instead of their time
     sources' DDS subscriptions: one in-process reader sets every node's clock, and ``seconds``
-    reads the last time without a call into rclpy (the controller's watchdog clock)."""
+    reads the last time without a call into rclpy (the controller's watchdog clock).
+
+    Parameters
+    ----------
+    nodes : list of PiezoNode
+        The composed nodes; the /clock subscriptions of those on sim time are removed.
+    hub : Hub
+        The composition's hub, which hands /clock over.
+    """
 
     def __init__(self, nodes: list[PiezoNode], hub: Hub) -> None:
         self.ns = 0  # an unset ROS time override reads 0 too
@@ -103,19 +127,48 @@ class SimClock:
             hub.add_reader(nodes[0], interface.CLOCK, self.set)
 
     def set(self, data: bytes | None, ns: int | None = None) -> None:
+        """Set every node's clock to a /clock.
+
+        Parameters
+        ----------
+        data : bytes or None
+            Its CDR bytes.
+        ns : int, optional
+            [ns] its time, from a publisher of the process; None: read from ``data``.
+        """
         self.ns = cdr.parse_clock(data) if ns is None else ns
         time = Time(nanoseconds=self.ns, clock_type=ClockType.ROS_TIME)
         for clock in self.clocks:
             clock.set_ros_time_override(time)
 
     def seconds(self) -> float:
+        """[s] the last /clock."""
         return self.ns * 1e-9  # as the node's clock: get_clock().now().nanoseconds * 1e-9
 
 
 @contextmanager
 def compose(nodes: list[PiezoNode], hub: Hub, wall_clock: bool = True) -> Iterator[None]:
-    """Join the made nodes (plant, controller, reference generator, loop) into one loop, add the
-    recorder if ``record`` is set; ``wall_clock=False``: ValueError unless in lockstep."""
+    """Join the made nodes into one loop, and add the recorder if ``record`` is set.
+
+    Parameters
+    ----------
+    nodes : list of PiezoNode
+        Plant, controller, reference generator and loop, as made; the recorder is appended.
+    hub : Hub
+        The composition's hub, which the nodes were made with.
+    wall_clock : bool, optional
+        False: only in lockstep.
+
+    Yields
+    ------
+    None
+        While the composition runs; the recorder's bag is closed after.
+
+    Raises
+    ------
+    ValueError
+        Some nodes on the wall clock and others not, or any with ``wall_clock`` False.
+    """
     plant, controller, reference_generator, container = nodes
     on_time = [node.get_name() for node in (plant, controller, reference_generator)
                if on_deadlines(node)]
@@ -145,6 +198,20 @@ def compose(nodes: list[PiezoNode], hub: Hub, wall_clock: bool = True) -> Iterat
 
 
 def main(args: list[str] | None = None, wall_clock: bool = True) -> int:
+    """Run the composition until SIGINT or SIGTERM.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        The command line with the ROS arguments; None: ``sys.argv``.
+    wall_clock : bool, optional
+        False: refuse to run on the wall clock (lockstep_loop).
+
+    Returns
+    -------
+    int
+        The exit status (2: a bad launch value or combination, said in one line).
+    """
     hub = Hub(COMPOSED_TOPICS)
     # The plant first: its loop drives the executor the other nodes answer on.
     return run_nodes([partial(node, hub) for node in (PlantNode, ControllerNode,
@@ -153,7 +220,18 @@ def main(args: list[str] | None = None, wall_clock: bool = True) -> int:
 
 
 def lockstep_main(args: list[str] | None = None) -> int:
-    """lockstep_loop: the same composition, refusing to run on the wall clock."""
+    """lockstep_loop: the same composition, refusing to run on the wall clock.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        The command line with the ROS arguments; None: ``sys.argv``.
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     return main(args, wall_clock=False)
 
 

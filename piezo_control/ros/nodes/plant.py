@@ -52,6 +52,15 @@ CONTROLLER_POLL = 0.01  # [s] while the plant waits for a controller
 
 
 class PlantNode(PiezoNode):
+    """The simulated stage at a fixed rate, on the wall clock or in lockstep (the module's
+    docstring).
+
+    Parameters
+    ----------
+    hub : Hub, optional
+        The composition's hub (nodes/loop.py); None: every topic over DDS.
+    """
+
     def __init__(self, hub: Hub | None = None) -> None:
         super().__init__("plant", hub)
         config = declare_parameters(self, PlantConfig)
@@ -84,6 +93,8 @@ class PlantNode(PiezoNode):
             self.loop.tick = self.probe.wrap(self.loop.tick)
 
     def run(self, executor: ServingExecutor, stop: StopFlag) -> None:
+        """Wait for the first command if ``wait_for_controller`` (on the wall clock), then run
+        the loop until ``stop``."""
         if isinstance(self.loop, DeadlineLoop) and self.runtime.config.wait_for_controller:
             self.get_logger().info("waiting for the first voltage_command")
             while not stop and not self.runtime.fresh:
@@ -162,6 +173,19 @@ class PlantNode(PiezoNode):
 
 
 def main(args: list[str] | None = None) -> int:
+    """Run the plant until SIGINT or SIGTERM (in lockstep with a lockstep_duration and
+    lockstep_start on_peers: until its episode ends).
+
+    Parameters
+    ----------
+    args : list of str, optional
+        The command line with the ROS arguments; None: ``sys.argv``.
+
+    Returns
+    -------
+    int
+        The exit status (2: a bad launch value, said in one line).
+    """
     return run_nodes((PlantNode,), args)
 
 

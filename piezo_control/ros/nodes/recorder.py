@@ -22,7 +22,6 @@ from collections.abc import Sequence
 from functools import partial
 from typing import Any
 
-from rclpy.executors import Executor
 from rclpy.qos import (
     DurabilityPolicy,
     HistoryPolicy,
@@ -42,6 +41,7 @@ from piezo_control.bags.writer import BagWriter, format_qos  # noqa: E402
 from piezo_control.ros.executor import PiezoNode, StopFlag  # noqa: E402
 from piezo_control.ros.executor import main as run_nodes  # noqa: E402
 from piezo_control.ros.intra_process import Hub  # noqa: E402
+from piezo_control.ros.parameter_requests import ServingExecutor  # noqa: E402
 from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters  # noqa: E402
 
 DISCOVERY_PERIOD = 0.5  # [s] how often the graph is checked for topics not yet recorded
@@ -49,7 +49,23 @@ POLL_PERIOD = 0.1  # [s] how often an idle chunk is checked for its age (see Bag
 
 
 def message_class(msgtype: str) -> type:
-    """The Python class of 'pkg/msg/Name' (needed for its type support, even when raw)."""
+    """The Python class of a message type (needed for its type support, even when raw).
+
+    Parameters
+    ----------
+    msgtype : str
+        'pkg/msg/Name'.
+
+    Returns
+    -------
+    type
+        The class.
+
+    Raises
+    ------
+    ImportError, AttributeError, ValueError
+        No such type is installed, or the name is not of that form.
+    """
     package, namespace, name = msgtype.split("/")
     return getattr(importlib.import_module(f"{package}.{namespace}"), name)
 
@@ -59,7 +75,18 @@ def _duration(nanoseconds: int) -> dict[str, int]:
 
 
 def qos_dict(qos: QoSProfile) -> dict[str, Any]:
-    """A QoS profile in the form of rosbag2's metadata version 9."""
+    """A QoS profile in the form of rosbag2's metadata version 9.
+
+    Parameters
+    ----------
+    qos : QoSProfile
+        A publisher's profile.
+
+    Returns
+    -------
+    dict of str to object
+        Its policies by rosbag2's names.
+    """
     return {
         "history": qos.history.name.lower(),
         "depth": qos.depth,
@@ -74,7 +101,21 @@ def qos_dict(qos: QoSProfile) -> dict[str, Any]:
 
 
 def subscription_qos(publishers: Sequence[TopicEndpointInfo], depth: int) -> QoSProfile:
-    """Reliable and transient local only if all publishers are, so every publisher matches."""
+    """The recorder's QoS for a topic: reliable and transient local only if all publishers
+    are, so every publisher matches.
+
+    Parameters
+    ----------
+    publishers : sequence of TopicEndpointInfo
+        The topic's publishers.
+    depth : int
+        The history depth.
+
+    Returns
+    -------
+    QoSProfile
+        Keep-last of ``depth``.
+    """
     offered = [info.qos_profile for info in publishers]
     reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
     latched = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
@@ -85,6 +126,17 @@ def subscription_qos(publishers: Sequence[TopicEndpointInfo], depth: int) -> QoS
 
 
 class RecorderNode(PiezoNode):
+    """Records its ``topics`` to a rosbag2 bag (the module's docstring).
+
+    Parameters
+    ----------
+    hub : Hub, optional
+        The composition's hub (nodes/loop.py): its topics are recorded from the process's
+        publishers; None: every topic over DDS.
+    **node_options
+        rclpy Node's other arguments (``parameter_overrides``).
+    """
+
     def __init__(self, hub: Hub | None = None, **node_options: Any) -> None:
         super().__init__("recorder", hub, **node_options)
         self.config = declare_parameters(self, RecorderConfig)
@@ -158,7 +210,8 @@ class RecorderNode(PiezoNode):
         # build fails on callbacks that take the message info.
         self.writer.write(topic, data, time.time_ns())
 
-    def run(self, executor: Executor, stop: StopFlag) -> None:
+    def run(self, executor: ServingExecutor, stop: StopFlag) -> None:
+        """Record until ``stop``, then close the bag."""
         try:
             super().run(executor, stop)
         finally:
@@ -181,6 +234,18 @@ class RecorderNode(PiezoNode):
 
 
 def main(args: list[str] | None = None) -> int:
+    """Run the recorder until SIGINT or SIGTERM, then close its bag.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        The command line with the ROS arguments; None: ``sys.argv``.
+
+    Returns
+    -------
+    int
+        The exit status (2: a bad launch value, said in one line).
+    """
     return run_nodes((RecorderNode,), args)
 
 

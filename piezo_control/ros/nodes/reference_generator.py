@@ -32,6 +32,15 @@ from piezo_control.ros.parameters import accept_parameter_sets, declare_paramete
 
 
 class ReferenceGeneratorNode(PiezoNode):
+    """The reference xm, xm', xm'' at a fixed rate, or per /clock under sim time (the module's
+    docstring).
+
+    Parameters
+    ----------
+    hub : Hub, optional
+        The composition's hub (nodes/loop.py); None: every topic over DDS.
+    """
+
     def __init__(self, hub: Hub | None = None) -> None:
         super().__init__("reference_generator", hub)
         config = declare_parameters(self, ReferenceConfig)
@@ -78,6 +87,18 @@ class ReferenceGeneratorNode(PiezoNode):
 
 
 def main(args: list[str] | None = None) -> int:
+    """Run the reference generator until SIGINT or SIGTERM.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        The command line with the ROS arguments; None: ``sys.argv``.
+
+    Returns
+    -------
+    int
+        The exit status (2: a bad launch value, said in one line).
+    """
     return run_nodes((ReferenceGeneratorNode,), args)
 
 
