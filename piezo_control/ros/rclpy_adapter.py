@@ -1,8 +1,8 @@
 """What the package needs of rclpy beyond its public API, all of it here (rclpy 7.1, Jazzy).
 
-Each function says why the public API does not do; ``test/test_ros_rclpy_adapter.py`` checks
-each against the installed rclpy and fails naming what changed. At run time a missing attribute
-is a RuntimeError naming it, at node start, never a failure in the loop.
+Below, for each, why the public API does not do. ``test/test_ros_rclpy_adapter.py`` checks each
+against the installed rclpy and fails naming what changed; at run time a missing attribute is a
+RuntimeError naming it, at node start, never a failure in the loop.
 
 - :func:`launch_values`: a node's launch values before its parameters are declared. rclpy keeps
   them in ``Node._parameter_overrides`` and has no getter; the only public way to them is to
@@ -10,10 +10,11 @@ is a RuntimeError naming it, at node start, never a failure in the loop.
   text, where the node must say in one line which value is bad and what the parameter takes.
 - :func:`request_taker`: a service's pending request taken without an executor, as rclpy's own
   executors take it (``Service.handle.service_take_request``). The public way, an executor of
-  their own for the parameter services, costs about ten times as much per look (an empty
-  ``spin_once(0)``: 84 us EventsExecutor, 120 us SingleThreadedExecutor; one take of each of the
-  six services: 10 us; AMD EPYC, nproc 2, ``pytest -s test/test_ros_rclpy_adapter.py -k cost``)
-  and cannot look at the set services alone.
+  their own for the parameter services, costs eight times as much per look or more, and cannot
+  look at the set services alone: the fastest empty ``spin_once(0)`` of an EventsExecutor took
+  40-80 us, a SingleThreadedExecutor's more, against 5 us for a take at each of the six
+  services (AMD EPYC, nproc 2; ``pytest -s test/test_ros_rclpy_adapter.py -k cost`` prints
+  both figures).
 - :class:`HostedParameterServices`: rclpy's ParameterService of a node, its services created on
   another node under the node's names. ParameterService takes the node it serves as the node to
   create its services on; its use of that node (``get_name`` and ``create_service`` once, the
