@@ -7,10 +7,10 @@ control of teleoperated systems with time-varying delays", CDC 1998; Quevedo and
 
     (P1)  u^_k+j = step(s^_k+j-1, r_k+j, x1 = xm_k+j),  j = 1..N,  s^_k = s_k
 
-Each predicted command is the law's own step (controller_step.forecast_commands) from the state
+Each predicted command is the law's own step (:func:`.step.forecast_commands`) from the state
 the one before it left, on the reference of that sample and a displacement on that reference:
 the commands of a stage that tracks. Nothing is learned from it. The references come from the
-generator's preview (:meth:`.references.ReferenceBuffer.ahead`); past the newest the last is
+generator's preview (:meth:`.reference_buffer.ReferenceBuffer.ahead`); past the newest the last is
 advanced by at most MAX_EXTRAPOLATION and then held, as the controller does with a late one.
 (Not the latest error kept: a loop that does not track its reference, PI behind the notch on a
 fast sweep, would amplify the error it imagines.)

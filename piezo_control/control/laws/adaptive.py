@@ -138,7 +138,7 @@ class AdaptiveGains(NamedTuple):
     leakage: float  # [1/s]
     initials: Four  # theta_i_initial
     limits: Four  # the projection bounds, AdaptiveConfig.limit
-    friction_term: bool  # phi_0 = sgn; False: 0, the friction fed forward (hysteresis.py)
+    friction_term: bool  # phi_0 = sgn; False: 0, the friction fed forward (control/feedforward.py)
 
 
 class Estimates(NamedTuple):

@@ -8,8 +8,8 @@ stamp = the sample's); in real time, after a command every ``forecast_period``,
 next samples, eq. (P1)), while someone subscribes. Malformed input is dropped and counted, never
 acted on.
 
-The node converts messages and calls its ControllerRuntime (piezo_control.core.
-controller_runtime), which makes every decision. The displacement watchdog runs on the node's
+The node converts messages and calls its ControllerRuntime (piezo_control.
+control.runtime), which makes every decision. The displacement watchdog runs on the node's
 clock under sim time (a lockstep plant that pauses between episodes stops time, nothing is
 late), on the monotonic clock otherwise. ``~/reset`` (std_srvs/Trigger) clears the integrator,
 the estimates and the references: a new run. The reference generator of the node's namespace

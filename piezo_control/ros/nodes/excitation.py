@@ -2,8 +2,8 @@
 
 Answers each ``displacement`` sample (sensor_msgs/JointState) with the identification
 program's command for it on ``voltage_command`` (std_msgs/Float64), as the controller answers
-with its law: slow sines, a chirp, a small sweep, 0 V between them (piezo_control.core.
-excitation). The program starts once ``voltage_command`` has ``subscribers`` subscriptions
+with its law: slow sines, a chirp, a small sweep, 0 V between them (piezo_control.
+references.excitation). The program starts once ``voltage_command`` has ``subscribers`` subscriptions
 (the plant's and a recorder's), so the record has all of it; until then the node holds 0 V,
 repeated every WAITING_REPEAT s until a sample comes (which starts a plant that waits for a
 controller). It exits once the program's last command is out. Under sim time (a lockstep

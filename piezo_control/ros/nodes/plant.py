@@ -8,8 +8,8 @@ subscribes ``voltage_command`` (std_msgs/Float64) and, in real time,
 controller predicted for it. Service ``~/reset`` (std_srvs/Trigger). With no command for
 ``command_timeout`` the stage gets 0 V: a dead controller must not leave its last voltage on.
 Stale steps (no fresh command), dropped commands and timeouts are reported on /diagnostics.
-The node converts messages and runs the loop; its PlantRuntime (piezo_control.core.
-plant_runtime) holds the stage, the command input and the load schedule.
+The node converts messages and runs the loop; its PlantRuntime (piezo_control.
+plant.runtime) holds the stage, the command input and the load schedule.
 
 ``clock_mode: lockstep`` runs on sim time instead (see piezo_control.ros.lockstep): the plant
 publishes ``/clock``, stamps t_k = k / rate from 0 and steps once the command of the previous

@@ -10,8 +10,8 @@ With ``use_sim_time: true`` (lockstep, see piezo_control.ros.lockstep) it has no
 each ``/clock`` t_k is answered with the references up to t_k+REFERENCE_LOOKAHEAD not sent yet,
 stamped with their instants and evaluated there, the waveform's time being sim time (as in the
 offline core). A /clock that repeats or goes back starts the answers again from there (a new
-lockstep episode). The node converts messages; its ReferenceRuntime (piezo_control.core.
-reference_runtime) holds the waveform and decides which references to send.
+lockstep episode). The node converts messages; its ReferenceRuntime (piezo_control.
+references.runtime) holds the waveform and decides which references to send.
 """
 
 from __future__ import annotations
