@@ -1,0 +1,98 @@
+"""Every fit of `piezo identify` on the section of an identification record made for it: eq. (10)
+on the first fast one, the feedforwards on the longest slow one; the last fast one is the
+resonance's (piezo_control.analysis.frequency_response.identify_resonance).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from piezo_control.analysis.identify.dynamics import Identification, fit
+from piezo_control.analysis.identify.friction import LuGreFit, fit_lugre
+from piezo_control.analysis.identify.hysteresis import HysteresisFit, fit_hysteresis
+from piezo_control.analysis.identify.sections import RecordSection, record_sections
+from piezo_control.analysis.identify.signals import DEFAULT_WINDOW
+
+FEEDFORWARD_SKIP = 1.0  # [s] of a section left out of the feedforward fits: plays, z from 0
+
+
+@dataclass(frozen=True)
+class RecordFit:
+    """What `piezo identify` fits to a record, and on which of its sections: eq. (10) on the
+    first fast one, the feedforwards on the longest slow one, the resonance on the last fast
+    one; a record of one section (no rests) is fitted whole. ``refused``: why a feedforward
+    could not be fitted. ``held_share``: of the feedforward section's steps, those that held
+    the command of the step before (through the nodes, a command that came late; in bursts
+    they bias the friction fit, see docs/control.md).
+
+    Parameters
+    ----------
+    dynamics : Identification
+        Eq. (10).
+    hysteresis : HysteresisFit or None
+        Eq. (H1); None if refused.
+    lugre : LuGreFit or None
+        Eq. (H3)-(H4); None if refused.
+    sections : dict of str to RecordSection
+        The ``dynamics``, ``feedforward`` and ``resonance`` sections.
+    refused : dict of str to str
+        ``hysteresis`` or ``lugre``: why it could not be fitted.
+    held_share : float
+        In [0, 1].
+    """
+
+    dynamics: Identification
+    hysteresis: HysteresisFit | None
+    lugre: LuGreFit | None
+    sections: dict[str, RecordSection]  # dynamics, feedforward, resonance
+    refused: dict[str, str]  # hysteresis, lugre -> why
+    held_share: float
+
+
+def fit_record(time: np.ndarray, x1: np.ndarray, u: np.ndarray, radius: float,
+               window: int = DEFAULT_WINDOW) -> RecordFit:
+    """Every fit of `piezo identify` on the sections of the record that suit it (RecordFit);
+    ``radius`` [m] of eq. (H1)'s plays.
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        The sample times [s].
+    x1 : numpy.ndarray
+        The displacement at each [m].
+    u : numpy.ndarray
+        The command at each, held over the period after it [V].
+    radius : float
+        r [m] of eq. (H1)'s plays.
+    window : int, optional
+        The Savitzky-Golay filter's length [samples], odd; DEFAULT_WINDOW by default.
+
+    Returns
+    -------
+    RecordFit
+    """
+    found = record_sections(time, u)
+    whole = RecordSection(0, u.size, False)
+    fast = [section for section in found if not section.slow] or [whole]
+    slow = [section for section in found if section.slow]
+    chosen = {"dynamics": fast[0], "resonance": fast[-1],
+              "feedforward": max(slow, key=lambda s: s.stop - s.start) if slow else whole}
+    if len(found) == 1:
+        chosen = dict.fromkeys(chosen, whole)
+    dynamics = fit(*chosen["dynamics"].of(time, x1, u), window)
+    t, x, command = chosen["feedforward"].of(time, x1, u)
+    skip = int(t.searchsorted(t[0] + FEEDFORWARD_SKIP))
+    hysteresis = lugre = None
+    refused = {}
+    try:
+        hysteresis = fit_hysteresis(x, command, radius, skip=skip)
+    except ValueError as error:
+        refused["hysteresis"] = str(error)
+    try:
+        lugre = fit_lugre(t, x, command, window, skip=skip)
+    except ValueError as error:
+        refused["lugre"] = str(error)
+    held = float(np.mean(np.diff(command) == 0.0))
+    return RecordFit(dynamics, hysteresis, lugre, chosen, refused, held)
