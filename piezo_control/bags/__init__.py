@@ -7,18 +7,17 @@ and the thread that writes it; writer: ``BagWriter`` and metadata.yaml; reader: 
 messages, and the loop's topics as numpy columns; repair: bags left by a killed writer; runs: an
 offline ``Run`` as a bag and back; config: the recorder node's parameters.
 
-The names of ``__all__`` are imported on first use (PEP 562): the nodes import :mod:`.cdr`
-through this package, and it must not load mcap, yaml, rosbags or the offline loop for them.
+The names of ``__all__`` are imported on first use (PEP 562, :mod:`piezo_control.lazy_exports`):
+the nodes import :mod:`.cdr` through this package, and it must not load mcap, yaml, rosbags or
+the offline loop for them.
 ``repair`` names the module here; its function is ``bags.repair.repair``.
 """
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from piezo_control.lazy_exports import lazy_exports
 
-# Each module's public names.
-_EXPORTS = {
+__all__, __getattr__, __dir__ = lazy_exports(__name__, {
     "background_file": ("BackgroundFile", "replace_text"),
     "cdr": ("COUNT", "CdrError", "CommandForecastWriter", "Cursor", "JointStateWriter",
             "LITTLE_ENDIAN", "NS_PER_S", "PRIMITIVES", "SIZES", "TIME_FIELDS",
@@ -33,21 +32,4 @@ _EXPORTS = {
     "repair": ("intact_records", "is_complete", "unfinished_mcap"),
     "runs": ("read_run", "write_run"),
     "writer": ("BagWriter", "METADATA_FILE", "format_qos"),
-}
-_MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
-
-__all__ = sorted(_MODULE_OF)
-
-
-def __getattr__(name: str) -> Any:
-    """A name of ``__all__``, imported from its module on first use."""
-    module = _MODULE_OF.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
-    globals()[name] = value  # the next look-up finds it without this function
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__})
+}, globals())

@@ -17,50 +17,14 @@
 
 State lives in a node, an executor (the parameter requests and when they were last looked at)
 or a composition (its hub); no module holds any. The names of ``__all__`` are imported from
-their modules on first use (PEP 562), so a node loads only what it uses (the recorder needs
-mcap, a session the offline loop); each executable's ``main`` keeps its module's name.
+their modules on first use (PEP 562, :mod:`piezo_control.lazy_exports`), so a node loads only
+what it uses (the recorder needs mcap, a session the offline loop); each executable's ``main``
+keeps its module's name.
 """
 
 from __future__ import annotations
 
-import importlib
-from collections.abc import Callable, Mapping
-from typing import Any
-
-
-def lazy_exports(package: str, exports: Mapping[str, tuple[str, ...]], namespace: dict[str, Any],
-                 ) -> tuple[list[str], Callable[[str], Any], Callable[[], list[str]]]:
-    """``__all__``, ``__getattr__`` and ``__dir__`` of a package whose public names are
-    imported from their modules on first use.
-
-    Parameters
-    ----------
-    package : str
-        The package's ``__name__``.
-    exports : mapping of str to tuple of str
-        Each module's public names, by module name relative to the package.
-    namespace : dict
-        The package's ``globals()``, for ``__dir__``.
-
-    Returns
-    -------
-    tuple
-        ``(__all__, __getattr__, __dir__)`` for the package to bind.
-    """
-    module_of = {name: module for module, names in exports.items() for name in names}
-    names = sorted(module_of)
-
-    def attribute(name: str) -> Any:
-        module = module_of.get(name)
-        if module is None:
-            raise AttributeError(f"module {package!r} has no attribute {name!r}")
-        return getattr(importlib.import_module(f"{package}.{module}"), name)
-
-    def listing() -> list[str]:
-        return sorted({*namespace, *names})
-
-    return names, attribute, listing
-
+from piezo_control.lazy_exports import lazy_exports
 
 __all__, __getattr__, __dir__ = lazy_exports(__name__, {
     "client": ("RosClient", "from_parameter_value", "to_parameter_value"),

@@ -8,7 +8,7 @@ needs mcap, and a node loads only its own module.
 
 from __future__ import annotations
 
-from piezo_control.ros import lazy_exports
+from piezo_control.lazy_exports import lazy_exports
 
 __all__, __getattr__, __dir__ = lazy_exports(__name__, {
     "controller": ("ControllerNode",),
