@@ -1,4 +1,5 @@
-"""LuGre hysteretic friction and the stage's equation of motion, paper eq. (1)-(7).
+"""LuGre hysteretic friction and the stage's equation of motion, paper eq. (1)-(7), and the
+L-stable step that integrates them.
 
 State: displacement x [m], velocity v [m/s], bristle deflection z [m].
 
@@ -47,10 +48,10 @@ class LuGreConstants(NamedTuple):
     mass: float
     force_per_volt: float
     stiffness: float
-    damping_velocity: float  # vd [m/s]; 0: sigma1 constant
-    sliding_h: float  # fc / sigma0 [m], eq. (3)
-    stiction_excess_h: float  # (fs - fc) / sigma0 [m]
-    stribeck_exponent: float  # -1 / vs^2 [s^2/m^2]
+    damping_velocity: float
+    sliding_h: float
+    stiction_excess_h: float
+    stribeck_exponent: float
 
 
 @compiled
@@ -76,12 +77,6 @@ def constants_of_row(row: np.ndarray) -> LuGreConstants:
 class LuGreParams:
     """Physical parameters of the stage, SI units.
 
-    ``stiffness`` is the restoring force k x of the piezo stack (the paper's sigma3 x1 of
-    eq. (9)); 0 gives eq. (5) exactly. ``damping_velocity`` (vd) makes the bristle damping
-    velocity dependent, sigma1 exp(-(v/vd)^2), which keeps the model passive; ``None``
-    keeps sigma1 constant as in the paper. ``creep`` adds piezo_control.plant.models.creep's (C1) to
-    the actuator voltage.
-
     Parameters
     ----------
     sigma0 : float
@@ -101,11 +96,13 @@ class LuGreParams:
     force_per_volt : float
         K_E [N/V].
     stiffness : float, optional
-        k [N/m], >= 0; 0 by default.
+        k [N/m], >= 0: the piezo stack's restoring force k x (the paper's sigma3 x1 of
+        eq. (9)); 0 by default, eq. (5) exactly.
     damping_velocity : float or None, optional
-        vd [m/s], > 0; None by default.
+        vd [m/s], > 0: bristle damping sigma1 exp(-(v/vd)^2), which keeps the model passive;
+        None by default: sigma1 constant, as in the paper.
     creep : Creep or None, optional
-        None by default.
+        (C1) of :mod:`.creep` on the actuator voltage; None by default.
 
     Attributes
     ----------
@@ -118,16 +115,16 @@ class LuGreParams:
         A parameter out of its range.
     """
 
-    sigma0: float  # bristle stiffness [N/m]
-    sigma1: float  # bristle damping [N s/m]
-    sigma2: float  # viscous friction [N s/m]
-    coulomb_force: float  # fc [N]
-    stiction_force: float  # fs [N]
-    stribeck_velocity: float  # vs [m/s]
-    mass: float  # m [kg]
-    force_per_volt: float  # K_E [N/V]
-    stiffness: float = 0.0  # k [N/m]
-    damping_velocity: float | None = None  # vd [m/s]
+    sigma0: float
+    sigma1: float
+    sigma2: float
+    coulomb_force: float
+    stiction_force: float
+    stribeck_velocity: float
+    mass: float
+    force_per_volt: float
+    stiffness: float = 0.0
+    damping_velocity: float | None = None
     creep: Creep | None = None
     constants: LuGreConstants = field(init=False, repr=False, compare=False)
 
@@ -300,10 +297,10 @@ class StepConstants(NamedTuple):
         sigma0 dt [N s/m].
     """
 
-    dt: float  # [s]
-    mass_rate: float  # m / dt [kg/s]
-    resistance: float  # m / dt + k dt + sigma2 [N s/m]
-    bristle_dt: float  # sigma0 dt [N s/m]
+    dt: float
+    mass_rate: float
+    resistance: float
+    bristle_dt: float
 
 
 @compiled
@@ -317,9 +314,7 @@ def step_constants(p: LuGreConstants, dt: float) -> StepConstants:
 def frozen_terms(
     p: LuGreConstants, x: float, v: float, z: float, force: float
 ) -> tuple[float, float, float, float]:
-    """What a backward-Euler step from (x, v, z) freezes, whatever its length: a = |v|/h(v),
-    sigma1(v), the explicit force K_E u - F_L - k x (``force`` is :func:`applied_force`) and
-    the bristle's (sigma0 - sigma1 a) z.
+    """What a backward-Euler step from (x, v, z) freezes, whatever its length.
 
     Parameters
     ----------
@@ -328,7 +323,7 @@ def frozen_terms(
     x, v, z : float
         Displacement [m], velocity [m/s], bristle deflection [m] at the step's start.
     force : float
-        K_E u - F_L [N].
+        K_E u - F_L [N], :func:`applied_force`.
 
     Returns
     -------
@@ -354,9 +349,7 @@ def frozen_step(
              / [m/dt + k dt + (sigma0 dt + sigma1) p + sigma2].
 
     The step is L-stable, so the stiff bristle (time constant h/|v| down to 0.2 ms) and the
-    stiff presliding ring never make it blow up, whatever dt. ``frozen`` is
-    :func:`frozen_terms` of the start state (steps of several lengths from one state share
-    them), ``constants`` the :func:`step_constants` of dt.
+    stiff presliding ring never make it blow up, whatever dt.
 
     Parameters
     ----------
@@ -365,7 +358,7 @@ def frozen_step(
     x, v, z : float
         Displacement [m], velocity [m/s], bristle deflection [m] at the start.
     frozen : tuple of 4 float
-        :func:`frozen_terms` of (x, v, z).
+        :func:`frozen_terms` of (x, v, z), shared by steps of several lengths from it.
 
     Returns
     -------
