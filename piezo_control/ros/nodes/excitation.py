@@ -2,12 +2,12 @@
 
 Answers each ``displacement`` sample (sensor_msgs/JointState) with the identification
 program's command for it on ``voltage_command`` (std_msgs/Float64), as the controller answers
-with its law: slow sines, a chirp, a small sweep, 0 V between them (piezo_control.
-references.excitation). The program starts once ``voltage_command`` has ``subscribers`` subscriptions
-(the plant's and a recorder's), so the record has all of it; until then the node holds 0 V,
-repeated every WAITING_REPEAT s until a sample comes (which starts a plant that waits for a
-controller). It exits once the program's last command is out. Under sim time (a lockstep
-plant) it only answers, and 0 V after the program until the plant's episode ends; give the
+with its law: slow sines, a chirp, a small sweep, 0 V between them
+(piezo_control.references.excitation). The program starts once ``voltage_command`` has
+``subscribers`` subscriptions (the plant's and a recorder's), so the record has all of it; until
+then the node holds 0 V, repeated every WAITING_REPEAT s until a sample comes (which starts a plant
+that waits for a controller). It exits once the program's last command is out. Under sim time (a
+lockstep plant) it only answers, and 0 V after the program until the plant's episode ends; give the
 plant a ``lockstep_duration`` longer than the program (the node says its duration at start).
 Malformed samples and samples of another joint are counted, reported on /diagnostics and not
 answered.
