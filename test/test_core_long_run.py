@@ -46,7 +46,7 @@ def test_long_run_stays_finite_bounded_and_tracks(run: Run) -> None:
     assert np.all(np.isfinite(run.command)) and np.all(np.abs(run.command) <= 7.5)
     for i in range(4):
         values = run.state[f"theta{i}_hat"]
-        limit = ControllerConfig.of(CONFIG).adaptive.limit(i)
+        limit = ControllerConfig.of(CONFIG).laws.adaptive.limit(i)
         assert np.all(np.isfinite(values)) and np.all(np.abs(values) <= limit)
     # The steady figure: the worst minute stays within 1.6 x the first (1.6 um measured, the
     # load steps' transients included); measured 1.5 x over 5 minutes.
