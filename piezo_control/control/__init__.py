@@ -1,8 +1,9 @@
 """The controller: the laws (:mod:`.laws`, registered in :data:`LAWS`), the layers around them
 (learning, feedforward, notch, forecast), the configuration (:mod:`.config`), the compiled step
 (:mod:`.step`) and its gains and state with their array layouts (:mod:`.layout`, written by
-:mod:`.packing`), the controller (:mod:`.controller`) and its runtime (:mod:`.runtime`), the
-reference buffer. It imports nothing of the simulated plant, of matplotlib or of scipy.
+:mod:`piezo_control.numerics.packing`), the controller (:mod:`.controller`) and its runtime
+(:mod:`.runtime`), the reference buffer. It imports nothing of the simulated plant, of matplotlib or
+of scipy.
 """
 
 from piezo_control.control.config import (
@@ -18,7 +19,6 @@ from piezo_control.control.laws import LAWS, Law, LawConfig, LawSetting
 from piezo_control.control.layout import ControlGains, ControllerState, control_gains
 from piezo_control.control.learning import Learning, LearningConfig, LearningGains
 from piezo_control.control.notch import NotchConfig
-from piezo_control.control.packing import Layout, layout, replacing
 from piezo_control.control.reference_buffer import ReferenceBuffer, joint_reference
 from piezo_control.control.runtime import ControllerRuntime
 from piezo_control.control.step import controller_step, forecast_commands, state_values
@@ -27,7 +27,7 @@ __all__ = [
     "CONTROLLER_PARAMS", "LAWS", "ControlGains", "Controller", "ControllerConfig",
     "ControllerRuntime", "ControllerState", "Feedforward", "FeedforwardConfig",
     "FeedforwardGains", "ForecastConfig", "Law", "LawConfig", "LawSetting", "LawsConfig",
-    "Layout", "Learning", "LearningConfig", "LearningGains", "Mode", "NotchConfig",
+    "Learning", "LearningConfig", "LearningGains", "Mode", "NotchConfig",
     "ReferenceBuffer", "control_gains", "controller_step", "forecast_commands",
-    "joint_reference", "layout", "replacing", "state_values",
+    "joint_reference", "state_values",
 ]

@@ -26,8 +26,8 @@ from piezo_control.control.learning import (
     adaptation_factor,
     learning_gains,
 )
-from piezo_control.control.packing import layout, replacing
 from piezo_control.numerics.jit import compiled
+from piezo_control.numerics.packing import layout, replacing
 from piezo_control.references.waveforms import ReferencePoint
 
 

@@ -6,7 +6,7 @@ The compiled step calls the law of the gains' ``mode`` through :func:`Law.comman
     command(gains, state, reference, x1, x2, low, high, dt) -> (u, state)
 
 on the law's own gains and state (NamedTuples: their layouts are written from their fields,
-:mod:`piezo_control.control.packing`). Everything else the controller does with a law (its
+:mod:`piezo_control.numerics.packing`). Everything else the controller does with a law (its
 gains from the configuration, its initial state, the bumpless transfer onto it, its state after
 a change of its parameters) goes through the same entry.
 """

@@ -6,17 +6,17 @@ From the registry come the choices of ``mode`` and its sections of the configura
 (:class:`LawGains` in ``ControlGains.laws``, :class:`LawStates` in ``ControllerState.laws``,
 so in their array layouts) and the compiled dispatch :func:`law_command` the step calls: numba
 calls no function out of a tuple, so the dispatch is written from the registry as source
-(:mod:`piezo_control.control.codegen`), one branch a law.
+(:mod:`piezo_control.numerics.codegen`), one branch a law.
 """
 
 from __future__ import annotations
 
 from typing import NamedTuple
 
-from piezo_control.control.codegen import generated_module
 from piezo_control.control.laws.adaptive import ADAPTIVE
 from piezo_control.control.laws.law import Law
 from piezo_control.control.laws.pi import PI
+from piezo_control.numerics.codegen import generated_module
 from piezo_control.numerics.jit import compiled
 
 #: The laws, each registered once here; a law's place is its ``mode`` index.

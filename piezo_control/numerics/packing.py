@@ -1,9 +1,9 @@
 """A NamedTuple's layout as a float array, written from its field annotations.
 
 numba unboxes an array in one step and a tuple element by element, so the controller keeps its
-gains and its state as float arrays (:mod:`.layout`). A field is a float, an int, a bool, a
-fixed-length tuple of them or another NamedTuple; the array holds the leaves in field order,
-depth first, an int or a bool as a float (a bool as 1.0 or 0.0). From that order
+gains and its state as float arrays (:mod:`piezo_control.control.layout`). A field is a float, an
+int, a bool, a fixed-length tuple of them or another NamedTuple; the array holds the leaves in field
+order, depth first, an int or a bool as a float (a bool as 1.0 or 0.0). From that order
 :func:`layout` writes the compiled unpacking (array to NamedTuple), the compiled storing
 (NamedTuple into an array), the packing in Python, the check that every float is finite, and
 the size (:mod:`.codegen` makes them a cached module). :func:`replacing` writes a compiled
@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from piezo_control.control.codegen import generated_module
+from piezo_control.numerics.codegen import generated_module
 from piezo_control.numerics.jit import compiled
 
 Leaf = tuple[str, type]  # the access path from the value ("value.pi.kp", "value.notch[1]"), kind
@@ -89,7 +89,7 @@ def layout_source(cls: type, stem: str, names: Names) -> str:
     finite = " and ".join(f"math.isfinite({path})" for path in floats) or "True"
     return "\n".join([
         f'"""The layout of {cls.__module__}.{cls.__qualname__}, written by'
-        f' piezo_control.control.packing\nfrom its field annotations: {len(paths)} floats."""',
+        f' piezo_control.numerics.packing\nfrom its field annotations: {len(paths)} floats."""',
         "", "",
         "@compiled",
         f"def unpack_{stem}(packed):",
@@ -186,7 +186,7 @@ def replacing(cls: type, *fields: str) -> Callable[..., Any]:
              for name in cls._fields]  # type: ignore[attr-defined]
     source = "\n".join([
         f'"""{cls.__qualname__} with {", ".join(fields)} replaced, written by'
-        ' piezo_control.control.packing."""', "", "",
+        ' piezo_control.numerics.packing."""', "", "",
         "@compiled",
         f"def replace_{stem}(_value, {', '.join(fields)}):",
         f"    return {names.alias(cls)}({', '.join(items)})", ""])
