@@ -1,7 +1,5 @@
 """LuGre hysteretic friction and the stage's equation of motion, paper eq. (1)-(7), and the
-L-stable step that integrates them.
-
-State: displacement x [m], velocity v [m/s], bristle deflection z [m].
+L-stable step that integrates them. State: displacement x [m], velocity v [m/s], bristle z [m].
 
 The equations are compiled scalar functions (:mod:`piezo_control.numerics.jit`) on
 :class:`LuGreConstants`, the parameters as a tuple of floats with eq. (3)'s derived constants;
