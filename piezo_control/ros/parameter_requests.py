@@ -8,6 +8,8 @@ requests itself when a sample's work is done (:meth:`ServingExecutor.between_sam
 controller's command in real time, after a deadline loop's tick, in a lockstep turn), or, when
 no loop says so, after the executor's next callback (:meth:`ServingExecutor.spin_once`).
 A thread of their own does not help: the GIL makes the loop wait for it (docs/performance.md).
+A set refused for a string given to a float parameter says how to write the float
+(:func:`~piezo_control.ros.parameters.wrong_type_reason`).
 
 The requests are the executor's: the nodes added to one ServingExecutor (all those of a
 process, composed or not) are looked at together, at most once a sample however many of them
@@ -32,6 +34,7 @@ from rclpy.executors import Executor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from piezo_control.ros.parameters import wrong_type_reason
 from piezo_control.ros.rclpy_adapter import HostedParameterServices, request_taker
 
 if TYPE_CHECKING:
@@ -59,6 +62,7 @@ class ParameterRequests:
     """
 
     def __init__(self, node: Node) -> None:
+        self.node = node
         self.host = Node(f"_{node.get_name()}_parameter_services", namespace=node.get_namespace(),
                          context=node.context, start_parameter_services=False,
                          enable_rosout=False, use_global_arguments=False, parameter_overrides=[
@@ -85,10 +89,26 @@ class ParameterRequests:
         for take, service in self._sets if sets_only else self._all:
             request, header = take()
             if request is not None:
-                set_taken = set_taken or service.srv_type in SETS
-                service.send_response(service.callback(request, service.srv_type.Response()),
-                                      header)
+                response = service.callback(request, service.srv_type.Response())
+                if service.srv_type in SETS:
+                    set_taken = True
+                    self._explain(request, response)
+                service.send_response(response, header)
         return set_taken
+
+    def _explain(self, request: SetParameters.Request,
+                 response: SetParameters.Response | SetParametersAtomically.Response) -> None:
+        """A refusal of a string for a float parameter says how to write the float."""
+        if isinstance(response, SetParametersAtomically.Response):  # one result: the first
+            reasons = (wrong_type_reason(self.node, p) for p in request.parameters)
+            pairs = [(response.result, next((r for r in reasons if r is not None), None))]
+        else:
+            pairs = [(result, wrong_type_reason(self.node, p))
+                     for result, p in zip(response.results, request.parameters)]
+        for result, reason in pairs:
+            if (reason is not None and not result.successful
+                    and result.reason.startswith("Wrong parameter type")):
+                result.reason = reason
 
     def destroy(self) -> None:
         """Destroy the hidden node and its services."""

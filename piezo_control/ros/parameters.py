@@ -1,10 +1,17 @@
 """ROS parameters of the core's typed configurations: descriptors from their ParamSpec tables,
-and set requests passed to the core, which validates and applies each set atomically."""
+and set requests passed to the core, which validates and applies each set atomically.
+
+A float parameter is DOUBLE, as ``ros2 param describe`` shows it; a number given for it another
+way is taken as that float before rclpy checks the type: an integer (``ros2 param set
+/controller ki 5``, ``-p ki:=5``), as the core takes it, or a string that is a number (``3e-05``,
+which YAML 1.1 reads as a string, in ``ros2 param set`` and in ``ros2 param load`` of a dump).
+"""
 
 
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, TypeVar
 
@@ -15,6 +22,7 @@ from rcl_interfaces.msg import (
     ParameterType,
     SetParametersResult,
 )
+from rcl_interfaces.msg import Parameter as ParameterMsg
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -95,14 +103,17 @@ def declare_parameters(node: Node, config: type[C]) -> C:
         A bad launch value, or combination of them: one line naming it.
     """
     specs = table(config)
-    check_launch_values(node, specs)
+    values = check_launch_values(node, specs)
     for spec in specs.values():
-        node.declare_parameter(spec.name, spec.default, descriptor(spec))
+        if spec.kind is float and (number := as_float(values.get(spec.name))) is not None:
+            node.declare_parameter(spec.name, number, descriptor(spec), ignore_override=True)
+        else:  # the launch value, if any, or the default
+            node.declare_parameter(spec.name, spec.default, descriptor(spec))
     node.set_descriptor("use_sim_time", sim_time_descriptor())
     return config.of({name: node.get_parameter(name).value for name in specs})
 
 
-def check_launch_values(node: Node, specs: Mapping[str, ParamSpec]) -> None:
+def check_launch_values(node: Node, specs: Mapping[str, ParamSpec]) -> dict[str, Any]:
     """Check the launch values of ``specs`` before they are declared, where rclpy would refuse
     a bad one with a traceback.
 
@@ -113,6 +124,11 @@ def check_launch_values(node: Node, specs: Mapping[str, ParamSpec]) -> None:
     specs : mapping of str to ParamSpec
         The parameters to check, by name.
 
+    Returns
+    -------
+    dict of str to value
+        The node's launch values by name (:func:`~piezo_control.ros.rclpy_adapter.launch_values`).
+
     Raises
     ------
     ValueError
@@ -121,11 +137,13 @@ def check_launch_values(node: Node, specs: Mapping[str, ParamSpec]) -> None:
     values = launch_values(node)
     for name, spec in specs.items():
         if name in values:
+            number = as_float(values[name]) if spec.kind is float else None
             try:
-                spec.validate(values[name])
+                spec.validate(values[name] if number is None else number)
             except ValueError as error:
                 raise ValueError(f"bad launch value {name}:={values[name]!r}: {error}"
                                  f" (takes {spec.allowed()})") from None
+    return values
 
 
 def accept_parameter_sets(node: Node, config: type[Config],
@@ -136,7 +154,8 @@ def accept_parameter_sets(node: Node, config: type[Config],
     set) or raises ValueError having changed nothing; the request is then refused with that
     reason and ROS keeps the values it had. Parameters ``config`` does not have (rclpy's) pass:
     rclpy has checked them already. Call it after :func:`declare_parameters`: rclpy also runs
-    these callbacks for declarations.
+    these callbacks for declarations. A number given another way for a float parameter
+    becomes that float before rclpy checks its type (:func:`as_floats`).
 
     Parameters
     ----------
@@ -147,7 +166,10 @@ def accept_parameter_sets(node: Node, config: type[Config],
     configure : callable
         ``configure(changes)``, the changes by parameter name.
     """
-    owned = frozenset(table(config))
+    specs = table(config)
+    owned = frozenset(specs)
+    floats = frozenset(name for name, spec in specs.items() if spec.kind is float)
+    node.add_pre_set_parameters_callback(lambda parameters: as_floats(parameters, floats))
 
     def on_set(parameters: Sequence[Parameter]) -> SetParametersResult:
         try:
@@ -157,3 +179,75 @@ def accept_parameter_sets(node: Node, config: type[Config],
         return SetParametersResult(successful=True)
 
     node.add_on_set_parameters_callback(on_set)
+
+
+
+# A number as YAML 1.2 and Python write it; YAML 1.1 (ros2 param set, rclpy's parameter file
+# reading) takes one without a decimal point and a signed exponent, as 3e-05, for a string.
+_NUMBER = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?")
+
+
+def as_float(value: object) -> float | None:
+    """A value given for a float parameter as that float, if it is a number another way.
+
+    Parameters
+    ----------
+    value : object
+        The value: an integer (``ki 5``), or a string that is a number (``3e-05``: rclpy's
+        ``ros2 param load`` reads a dumped ``3.0e-05`` back as the string ``3e-05``).
+
+    Returns
+    -------
+    float or None
+        The float; None for a float or any other value (rclpy or the core refuses it).
+    """
+    if isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if isinstance(value, str) and _NUMBER.fullmatch(value.strip()):
+        return float(value)
+    return None
+
+
+def as_floats(parameters: Sequence[Parameter], floats: frozenset[str]) -> list[Parameter]:
+    """The parameters of a set request, a number given another way for a float parameter as
+    that float (:func:`as_float`).
+
+    Parameters
+    ----------
+    parameters : sequence of Parameter
+        The request's parameters.
+    floats : frozenset of str
+        The names of the float (DOUBLE) parameters.
+
+    Returns
+    -------
+    list of Parameter
+        The same parameters, those converted replaced.
+    """
+    return [Parameter(p.name, Parameter.Type.DOUBLE, number)
+            if p.name in floats and (number := as_float(p.value)) is not None else p
+            for p in parameters]
+
+
+def wrong_type_reason(node: Node, parameter: ParameterMsg) -> str | None:
+    """The reason to give for a string set to a float parameter, which rclpy refuses as a wrong
+    type: the parameter, the text, and how to write a float.
+
+    Parameters
+    ----------
+    node : Node
+        The node whose parameter it is.
+    parameter : rcl_interfaces.msg.Parameter
+        One parameter of a set request.
+
+    Returns
+    -------
+    str or None
+        The reason; None for any other parameter or value.
+    """
+    if (parameter.value.type != ParameterType.PARAMETER_STRING
+            or not node.has_parameter(parameter.name)
+            or node.describe_parameter(parameter.name).type != ParameterType.PARAMETER_DOUBLE):
+        return None
+    return (f"{parameter.name} takes a float (DOUBLE), not the string"
+            f" {parameter.value.string_value!r}: write a number, e.g. 3.0e-5 or 5.0")
