@@ -267,3 +267,5 @@ def test_lockstep_loop_serves_parameters_mid_episode(ros_env, ros_client, tmp_pa
         code = stop(process)
         ros_client.node.destroy_subscription(state.subscription)
     assert code == 0, logs(tmp_path)
+    # The generator's reference is taken once at start, not rebuilt as each parameter is declared.
+    assert logs(tmp_path).count("learning memory cleared") == 1, logs(tmp_path)

@@ -30,6 +30,7 @@ from rclpy.time import Time
 from piezo_control.bags import cdr
 from piezo_control.params import interface
 from piezo_control.params.spec import Config, parameter
+from piezo_control.references.config import REFERENCE_PARAMS
 from piezo_control.ros.executor import DeadlineLoop, PiezoNode
 from piezo_control.ros.executor import main as run_nodes
 from piezo_control.ros.intra_process import Hub
@@ -180,6 +181,11 @@ def compose(nodes: list[PiezoNode], hub: Hub, wall_clock: bool = True) -> Iterat
         raise ValueError(f"only {', '.join(on_time)} would run on the wall clock: in lockstep the"
                          " plant needs clock_mode lockstep and the others use_sim_time true")
     sim_clock = SimClock(nodes, hub)
+    # The generator's parameters at once, as its own process's answer to the controller's
+    # get_parameters: its declarations then reach the controller one /parameter_events message
+    # each, and each only repeats a value known (no waveform of defaults and one more reset).
+    controller.runtime.on_generator_parameters(
+        {name: reference_generator.get_parameter(name).value for name in REFERENCE_PARAMS})
     if controller.runtime.sim_time:
         controller.runtime.clock = sim_clock.seconds
     if isinstance(plant.loop, DeadlineLoop) and reference_generator.loop is not None:
