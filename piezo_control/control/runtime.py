@@ -36,12 +36,15 @@ import numpy as np
 
 from piezo_control.control.config import ControllerConfig
 from piezo_control.control.controller import Controller
+from piezo_control.control.loop_health import LoopHealth
 from piezo_control.control.reference_buffer import (
     MAX_EXTRAPOLATION,
     Point,
     ReferenceBuffer,
     joint_reference,
 )
+from piezo_control.params.interface import STATE_FIELDS
+from piezo_control.params.spec import changes_said
 from piezo_control.references.config import REFERENCE_PARAMS, ReferenceConfig
 from piezo_control.references.waveforms import (
     ReferencePoint,
@@ -62,6 +65,7 @@ from piezo_control.safety.watchdog import Watchdog, watched_report
 Sample = tuple[int, Sequence[str], Sequence[float]]  # stamp [ns], name[], position[]
 Output = tuple[int, float, tuple[float, ...]]  # stamp [ns], command [V], controller_state values
 Log = Callable[[int, str], None]  # (logging level, message)
+_ERROR = STATE_FIELDS.index("error")  # xm - x [m]
 
 
 def _ignore(level: int, message: str) -> None:
@@ -90,6 +94,9 @@ class ControllerRuntime:
     ----------
     law : Controller
         The controller the samples step.
+    health : LoopHealth
+        The report period's tracking error and saturation; the node tells it the publishers
+        of its topics (:meth:`LoopHealth.on_publishers`).
     """
 
     def __init__(self, config: ControllerConfig, *, sim_time: bool,
@@ -100,6 +107,7 @@ class ControllerRuntime:
         self.clock = clock
         self.listening = listening
         self.log = log
+        self.health = LoopHealth(config, log)
         self.joint = config.joint  # read-only
         self.period = config.period  # [s] read-only
         # In lockstep the plant's links match first: its commands are heard from the start.
@@ -152,8 +160,12 @@ class ControllerRuntime:
         return self.watchdog.waiting or self.watchdog.expired
 
     def configure(self, changes: Mapping[str, Any]) -> None:
-        """One parameter set, all or nothing: ValueError says why it is refused."""
+        """One parameter set, all or nothing: ValueError says why it is refused. What changed
+        is logged once (INFO)."""
+        before = self.law.config
         self.law.configure(changes)
+        if (said := changes_said(before, self.law.config)) is not None:
+            self.log(logging.INFO, f"set {said}")
         self._say_whether_it_acts()
 
     def _say_whether_it_acts(self) -> None:
@@ -288,7 +300,9 @@ class ControllerRuntime:
         self.stepped_ns = stamp_ns
         self.samples += 1
         command = self.law.step(reference, x1, dt, ahead)
-        return stamp_ns, command, self.law.state_values()
+        state = self.law.state_values()
+        self.health.sample(state[_ERROR], command)
+        return stamp_ns, command, state
 
     def forecast(self, stamp_ns: int) -> tuple[list[int], list[float]] | None:
         """Eq. (P1) after the command the law gave the sample ``stamp_ns``, if one is due
@@ -362,11 +376,14 @@ class ControllerRuntime:
         return None
 
     def report(self) -> Report:
-        """The status, WARN too after a watchdog trip in the last report period (each call
-        starts a new period)."""
+        """The status, WARN too after a watchdog trip in the last report period or while the
+        command is saturated, ERROR while a topic has a second publisher; its values say the
+        law, the layers and the period's RMS tracking error (:meth:`LoopHealth.report`). Each
+        call starts a new period."""
         trips = self.since_report.take(trips=self.watchdog.trips)["trips"]
-        return rate_report(self._status(), [f"{trips} displacement timeouts since the last"
-                                            " report"] if trips else [])
+        status = rate_report(self._status(), [f"{trips} displacement timeouts since the last"
+                                              " report"] if trips else [])
+        return self.health.report(status, self.law.config)
 
     def _status(self) -> Report:
         total = sum(self.dropped.values()) + self.dropped_reference

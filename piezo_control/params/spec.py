@@ -309,6 +309,29 @@ class Config:
         return out
 
 
+def changes_said(old: Config, new: Config) -> str | None:
+    """An accepted set as one line for the log: ``k1: 11.0 -> 12.0, mode: pi -> adaptive``.
+
+    Parameters
+    ----------
+    old, new : Config
+        The configuration before and after the set.
+
+    Returns
+    -------
+    str or None
+        Each parameter whose value changed, ``name: old -> new``, in field order; None if none.
+    """
+    before = old.values()
+    said = [f"{name}: {_said(before[name])} -> {_said(value)}"
+            for name, value in new.values().items() if value != before[name]]
+    return ", ".join(said) or None
+
+
+def _said(value: Value) -> str:
+    return repr(value) if isinstance(value, float) else str(value)
+
+
 @functools.cache  # a parameter set reads them a dozen times
 def _parameter_fields(cls: type) -> tuple[dataclasses.Field[Any], ...]:
     return tuple(item for item in dataclasses.fields(cls) if item.init)

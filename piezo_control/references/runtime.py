@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from piezo_control.params.spec import changes_said
 from piezo_control.references.config import ReferenceConfig
 from piezo_control.references.waveforms import ReferencePoint
 from piezo_control.safety.diagnostics import Log
@@ -73,16 +74,18 @@ class ReferenceRuntime:
         ValueError
             A value or combination refused, or a read-only parameter given.
         """
-        wave = self.config.wave
+        before = self.config
         self.config = self.config.with_changes(changes)
-        new = self.config.wave
+        wave, new = before.wave, self.config.wave
         if new != wave:
             if wave.kind in PHASED and new.kind in PHASED and new.frequency != wave.frequency:
                 t = self.latest_k * self.period
                 phase = (wave.frequency * (t - self.shift)) % 1.0
                 self.shift = t - phase / new.frequency
             self._ahead = []  # computed with the old waveform
-            self.log(logging.INFO, self.describe())
+        if (said := changes_said(before, self.config)) is not None:  # one line a set
+            self.log(logging.INFO, f"{self.describe()} (set {said})" if new != wave
+                     else f"set {said}")
 
     def describe(self) -> str:
         """The waveform and the rate, for the log."""

@@ -15,6 +15,11 @@ late), on the monotonic clock otherwise. ``~/reset`` (std_srvs/Trigger) clears t
 the estimates and the references: a new run. The reference generator of the node's namespace
 is asked for its parameters once it answers, and followed through /parameter_events: the
 learning takes the reference's period and shape from them.
+
+Each accepted parameter set is logged once (INFO: ``set k1: 11.0 -> 12.0``). On /diagnostics,
+once a second: the law and layers, the RMS tracking error and the time at a voltage limit of the
+last second (WARN when saturated), and the publishers of displacement, reference and
+voltage_command (ERROR while any has a second one: two loops on one stage).
 """
 
 from __future__ import annotations
@@ -48,8 +53,9 @@ from piezo_control.ros.diagnostics import DiagnosticsPublisher
 from piezo_control.ros.executor import PiezoNode
 from piezo_control.ros.executor import main as run_nodes
 from piezo_control.ros.intra_process import Hub
-from piezo_control.ros.messages import read_raw, stream_depth
+from piezo_control.ros.messages import read_raw, stream_history
 from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters
+from piezo_control.safety.diagnostics import Report
 
 WATCHDOG_CHECK = 0.01  # [s] the hold comes at most this late after displacement_timeout
 GENERATOR_POLL = 0.5  # [s] between looks for the reference generator's parameter service
@@ -68,9 +74,10 @@ class ControllerNode(PiezoNode):
         super().__init__("controller", hub)
         config = declare_parameters(self, ControllerConfig)
         sim_time = bool(self.get_parameter("use_sim_time").value)
-        depth = stream_depth(self)
-        self.command_publisher = self.hub.create_publisher(self, Float64, VOLTAGE_COMMAND, depth)
-        self.state_publisher = self.hub.create_publisher(self, JointState, CONTROLLER_STATE, depth)
+        history = stream_history(self)
+        self.command_publisher = self.hub.create_publisher(self, Float64, VOLTAGE_COMMAND, history)
+        self.state_publisher = self.hub.create_publisher(self, JointState, CONTROLLER_STATE,
+                                                         history)
         self.state_writer = cdr.JointStateWriter(STATE_FIELDS, frame_id=config.joint)
         self.forecast_publisher = self.hub.create_publisher(
             self, JointTrajectory, VOLTAGE_COMMAND_FORECAST, INPUT_DEPTH)
@@ -90,7 +97,7 @@ class ControllerNode(PiezoNode):
                                      STREAM_DEPTH if sim_time else INPUT_DEPTH)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_timer(WATCHDOG_CHECK, self._check_watchdog)
-        self.diagnostics = DiagnosticsPublisher(self, self.runtime.report, config.joint)
+        self.diagnostics = DiagnosticsPublisher(self, self._report, config.joint)
         self._follow_generator()
 
     def _follow_generator(self) -> None:
@@ -118,6 +125,14 @@ class ControllerNode(PiezoNode):
             self.runtime.on_generator_parameters({
                 p.name: parameter_value_to_python(p.value)
                 for p in (*event.new_parameters, *event.changed_parameters)})
+
+    def _report(self) -> Report:
+        """The runtime's report, the publishers of the node's topics looked at first (once a
+        diagnostics period: a graph query, never per sample)."""
+        self.runtime.health.on_publishers({
+            topic: self.count_publishers(self.resolve_topic_name(topic))
+            for topic in (DISPLACEMENT, REFERENCE, VOLTAGE_COMMAND)})
+        return self.runtime.report()
 
     def _sim_now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
