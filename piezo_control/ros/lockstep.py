@@ -16,7 +16,10 @@ Protocol (plant ``clock_mode: lockstep``, every other node ``use_sim_time: true`
    ``lockstep_timeout`` seconds with the held command: counted in ``timeouts`` and logged;
 4. an episode of N samples ends once the command of sample N-1 is in; the plant prints
    ``lockstep: N samples, M timeouts, W s`` (W: wall time since sim time 0) and publishes the
-   same on ``~/lockstep_episode`` (diagnostic_msgs/DiagnosticStatus, latched).
+   same on ``~/lockstep_episode`` (diagnostic_msgs/DiagnosticStatus, latched);
+5. a plant that exits after its episode first waits until every displacement subscriber has
+   acknowledged every sample (ACK_TIMEOUT at most): a writer that goes away takes with it what
+   a subscriber has not yet read off its socket, the last samples of a busy recorder.
 
 Episodes start either once, when the peers are matched (``lockstep_start: on_peers``; with
 ``lockstep_duration`` set the plant exits after it), or on each ``~/run_episode`` call
@@ -26,6 +29,8 @@ reference generator take a /clock that goes back to 0 as a new run.
 
 Without a timeout every sample gets the command computed from it, whatever the load of the
 machine, so a run equals the offline core's (piezo_control.analysis.simulation) and repeats exactly.
+The per-sample publishers keep all in lockstep (piezo_control.ros.messages.stream_history): a
+recorder on sim time, keeping all too, gets every sample however far behind it falls.
 A command that arrives after its timeout is taken as the next sample's (Float64 carries no
 stamp to tell), so a run with timeouts is neither: piezo_control.ros.session treats it as failed.
 """
@@ -68,6 +73,11 @@ SERVE_EVERY = 1e-2
 SERVE_LIMIT = 50
 SERVE_BUDGET = 5e-4  # [s]
 TIMEOUT_LOG_EVERY = 5.0  # [s] at most one timeout warning per this long (the count is exact)
+# [s] a plant exiting after its episode waits this long at most for its samples' acknowledgement:
+# a recorder that keeps all acknowledges a sample once it holds it, a dead one is dropped by DDS
+# when its lease ends; one that does neither must not hold the plant forever.
+ACK_TIMEOUT = 30.0
+ACK_SLICE = 0.05  # [s] of waiting for acknowledgement between two turns of the executor
 # The last episode's summary waits for a late subscriber, as a latched topic does in ROS 1.
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -156,6 +166,9 @@ class LockstepLoop:
         ``answered()``: whether the command of the last sample has come.
     peers_ready : callable
         ``peers_ready()``: whether the plant's own links are matched.
+    acknowledged : callable
+        ``acknowledged(timeout)``: whether every subscriber has acknowledged every sample,
+        waiting ``timeout`` [s] at most.
     timeout : float
         [s] how long a step waits for its command before it takes the held one.
     samples : int, optional
@@ -166,12 +179,14 @@ class LockstepLoop:
 
     def __init__(self, node: PiezoNode, rate: float, tick: Callable[[int, int], None],
                  answered: Callable[[], bool], peers_ready: Callable[[], bool],
-                 timeout: float, samples: int = 0, on_request: bool = False) -> None:
+                 acknowledged: Callable[[float], bool], timeout: float, samples: int = 0,
+                 on_request: bool = False) -> None:
         self.node = node
         self.period_ns = round(1e9 / rate)
         self.tick = tick
         self.answered = answered
         self.peers_ready = peers_ready
+        self.acknowledged = acknowledged
         self.timeout = timeout
         self.on_request = on_request
         self.requested: int | None = None if on_request else samples
@@ -205,7 +220,8 @@ class LockstepLoop:
         self.requested = samples
 
     def run(self, executor: ServingExecutor, stop: StopFlag) -> None:
-        """Wait for the peers, then run the episodes, until ``stop`` (or after the one).
+        """Wait for the peers, then run the episodes, until ``stop`` (or after the one, and its
+        samples' acknowledgement).
 
         Parameters
         ----------
@@ -224,6 +240,7 @@ class LockstepLoop:
             samples, self.requested = self.requested, None
             self._episode(executor, stop, samples)
             if not self.on_request:
+                self._wait_for_acknowledgement(executor, stop)
                 return
 
     def _episode(self, executor: ServingExecutor, stop: StopFlag, samples: int) -> None:
@@ -296,6 +313,22 @@ class LockstepLoop:
                 repeat = now + CLOCK_REPEAT
             executor.spin_once(timeout_sec=min(deadline, repeat) - now)
         return True
+
+    def _wait_for_acknowledgement(self, executor: ServingExecutor, stop: StopFlag) -> None:
+        # In slices, the executor turning between them: a subscriber of this process that keeps
+        # all acknowledges only what its callbacks have made room for.
+        start = time.monotonic()
+        while not stop:
+            if self.acknowledged(ACK_SLICE):
+                self.node.get_logger().info(f"lockstep: every sample acknowledged by the"
+                                            f" subscribers in {time.monotonic() - start:.3f} s")
+                return
+            if time.monotonic() - start >= ACK_TIMEOUT:
+                self.node.get_logger().warning(
+                    f"lockstep: samples still unacknowledged after {ACK_TIMEOUT} s; a subscriber"
+                    " (a recorder) may miss the last ones")
+                return
+            executor.spin_once(timeout_sec=0.0)
 
     def _timed_out(self, k: int) -> None:
         self.timeouts += 1

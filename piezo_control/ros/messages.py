@@ -1,4 +1,4 @@
-"""Per-sample messages taken raw and read by the CDR codec; publisher depths by clock mode."""
+"""Per-sample messages taken raw and read by the CDR codec; publisher histories by clock mode."""
 
 
 from __future__ import annotations
@@ -7,6 +7,7 @@ from collections.abc import Callable
 from typing import TypeVar
 
 from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile
 from rclpy.serialization import deserialize_message, serialize_message
 
 from piezo_control.bags import cdr
@@ -65,3 +66,24 @@ def stream_depth(node: Node) -> int:
         REALTIME_STREAM_DEPTH on the wall clock, STREAM_DEPTH in lockstep.
     """
     return REALTIME_STREAM_DEPTH if on_deadlines(node) else STREAM_DEPTH
+
+
+def stream_history(node: Node) -> QoSProfile:
+    """The QoS of the node's 1 kHz publishers: reliable, keep-last :func:`stream_depth` on the
+    wall clock; keep-all in lockstep, so a reliable subscriber that keeps all (a recorder on
+    sim time) gets every message, however far behind it is: what it has not acknowledged stays
+    in the history (docs/safety.md, what lockstep guarantees a recorder).
+
+    Parameters
+    ----------
+    node : Node
+        The node, its parameters declared.
+
+    Returns
+    -------
+    QoSProfile
+        Reliable and volatile, as a plain depth gives.
+    """
+    if on_deadlines(node):
+        return QoSProfile(depth=stream_depth(node))
+    return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=stream_depth(node))

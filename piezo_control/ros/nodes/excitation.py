@@ -33,7 +33,7 @@ from piezo_control.ros.diagnostics import DiagnosticsPublisher
 from piezo_control.ros.executor import IDLE_TIMEOUT, PiezoNode, StopFlag
 from piezo_control.ros.executor import main as run_nodes
 from piezo_control.ros.intra_process import Hub
-from piezo_control.ros.messages import read_raw, stream_depth
+from piezo_control.ros.messages import read_raw, stream_history
 from piezo_control.ros.parameter_requests import ServingExecutor
 from piezo_control.ros.parameters import declare_parameters
 
@@ -57,7 +57,7 @@ class ExcitationNode(PiezoNode):
         self.runtime = ExcitationRuntime(config.period, config.amplitude, config.joint)
         self.subscribers = config.subscribers
         self.publisher = self.hub.create_publisher(self, Float64, VOLTAGE_COMMAND,
-                                                   stream_depth(self))
+                                                   stream_history(self))
         self.hub.create_subscription(self, JointState, DISPLACEMENT, self._on_displacement,
                                      INPUT_DEPTH)
         self.diagnostics = DiagnosticsPublisher(self, self.runtime.report, config.joint)

@@ -13,9 +13,11 @@ plant.runtime) holds the stage, the command input and the load schedule.
 
 ``clock_mode: lockstep`` runs on sim time instead (see piezo_control.ros.lockstep): the plant
 publishes ``/clock``, stamps t_k = k / rate from 0 and steps once the command of the previous
-sample has arrived, as fast as the loop allows. With ``lockstep_start: on_request`` it runs one
-episode per ``~/run_episode`` call (std_srvs/Trigger): the stage reset with the current
-``seed`` and ``load_schedule``, ``lockstep_duration`` of sim time from 0.
+sample has arrived, as fast as the loop allows; ``displacement`` then keeps all (a recorder on
+sim time gets every sample), and before the plant exits after its episode each subscriber has
+acknowledged them. With ``lockstep_start: on_request`` it runs one episode per
+``~/run_episode`` call (std_srvs/Trigger): the stage reset with the current ``seed`` and
+``load_schedule``, ``lockstep_duration`` of sim time from 0.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from __future__ import annotations
 import time
 from dataclasses import replace
 
+from rclpy.duration import Duration
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
@@ -42,7 +45,7 @@ from piezo_control.ros.executor import DeadlineLoop, PiezoNode, StopFlag
 from piezo_control.ros.executor import main as run_nodes
 from piezo_control.ros.intra_process import Hub
 from piezo_control.ros.lockstep import LockstepLoop
-from piezo_control.ros.messages import read_raw, stream_depth
+from piezo_control.ros.messages import read_raw, stream_history
 from piezo_control.ros.parameter_requests import ServingExecutor
 from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters
 from piezo_control.ros.timing_probe import TimingProbe
@@ -67,7 +70,7 @@ class PlantNode(PiezoNode):
         self.runtime = PlantRuntime(config, self.log_event)
         accept_parameter_sets(self, PlantConfig, self.runtime.configure)
         self.publisher = self.hub.create_publisher(self, JointState, DISPLACEMENT,
-                                                   stream_depth(self))
+                                                   stream_history(self))
         self.joints = [config.joint]
         self.displacement_writer = cdr.JointStateWriter(self.joints, frame_id=config.joint,
                                                         efforts=1)
@@ -79,6 +82,7 @@ class PlantNode(PiezoNode):
             on_request = config.lockstep_start is LockstepStart.ON_REQUEST
             self.loop = LockstepLoop(
                 self, config.rate, self._tick, lambda: self.runtime.fresh, self._peers_ready,
+                lambda timeout: self.publisher.wait_for_all_acked(Duration(seconds=timeout)),
                 config.lockstep_timeout, config.episode_samples, on_request)
             if on_request:
                 self.create_service(Trigger, "~/run_episode", self._on_run_episode)

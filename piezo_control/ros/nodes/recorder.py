@@ -5,7 +5,11 @@ publisher of it appears, so topics that start later are recorded from then on. M
 taken serialized (raw), never deserialized, and written with the reception time as log (and
 publish) time. The subscription QoS follows the
 publishers as rosbag2 does: reliable / transient local only if every publisher offers it.
-On SIGINT or SIGTERM the bag is closed and the count per topic printed as ``TOPIC: COUNT``.
+On sim time (``use_sim_time: true``, a lockstep run) each subscription keeps all instead of
+``qos_depth``, as the lockstep publishers do: a slow recorder holds the samples back rather than
+lose them (docs/safety.md); its timers stay on the wall clock.
+On SIGINT or SIGTERM the bag is closed and the count per topic printed as ``TOPIC: COUNT``; on
+sim time what the subscriptions still hold is written first (DRAIN_LIMIT at most).
 Setting ``output`` while recording closes the bag the same way and goes on in the new one
 (``ros2 param set /recorder output NEW_DIR``): one recorder serves a series of runs.
 ``~/message_counts`` (std_srvs/Trigger) answers the current bag's counts as ``TOPIC: COUNT``
@@ -22,6 +26,7 @@ from collections.abc import Sequence
 from functools import partial
 from typing import Any
 
+from rclpy.clock import Clock, ClockType
 from rclpy.qos import (
     DurabilityPolicy,
     HistoryPolicy,
@@ -46,6 +51,10 @@ from piezo_control.ros.parameters import accept_parameter_sets, declare_paramete
 
 DISCOVERY_PERIOD = 0.5  # [s] how often the graph is checked for topics not yet recorded
 POLL_PERIOD = 0.1  # [s] how often an idle chunk is checked for its age (see BagWriter.poll)
+# At a stop on sim time the subscriptions' backlog is written until none came for DRAIN_QUIET,
+# DRAIN_LIMIT at most (piezo_control.ros.processes.stop waits 10 s before SIGKILL).
+DRAIN_QUIET = 0.2  # [s]
+DRAIN_LIMIT = 5.0  # [s]
 
 
 def message_class(msgtype: str) -> type:
@@ -100,7 +109,8 @@ def qos_dict(qos: QoSProfile) -> dict[str, Any]:
     }
 
 
-def subscription_qos(publishers: Sequence[TopicEndpointInfo], depth: int) -> QoSProfile:
+def subscription_qos(publishers: Sequence[TopicEndpointInfo], depth: int,
+                     keep_all: bool = False) -> QoSProfile:
     """The recorder's QoS for a topic: reliable and transient local only if all publishers
     are, so every publisher matches.
 
@@ -110,17 +120,21 @@ def subscription_qos(publishers: Sequence[TopicEndpointInfo], depth: int) -> QoS
         The topic's publishers.
     depth : int
         The history depth.
+    keep_all : bool, optional
+        Keep all (lockstep: a reliable publisher that keeps all then holds back what the
+        recorder has not taken), not the last ``depth``. Discovery does not carry a publisher's
+        history, so the caller says.
 
     Returns
     -------
     QoSProfile
-        Keep-last of ``depth``.
+        Keep-last of ``depth``, or keep-all.
     """
     offered = [info.qos_profile for info in publishers]
     reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
     latched = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
     return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        history=HistoryPolicy.KEEP_ALL if keep_all else HistoryPolicy.KEEP_LAST, depth=depth,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
@@ -143,12 +157,16 @@ class RecorderNode(PiezoNode):
         accept_parameter_sets(self, RecorderConfig, self._apply)
         self.wanted = [self.resolve_topic_name(name) for name in self.config.topics]
         self.depth = self.config.qos_depth
+        self.sim_time = bool(self.get_parameter("use_sim_time").value)  # lockstep: keep all
+        self.last_message = time.monotonic()
         # topic -> BagWriter.add_topic's arguments, for the next bag when output changes
         self.recorded: dict[str, tuple[str, str, str]] = {}
         self.writer = self._open(self.config.output)  # run_nodes: message, exit 2
         self.cpu_start = time.process_time()
-        self.create_timer(DISCOVERY_PERIOD, self._discover)
-        self.create_timer(POLL_PERIOD, lambda: self.writer.poll())
+        # On the wall clock also on sim time: /clock starts only once the recorder subscribed.
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(DISCOVERY_PERIOD, self._discover, clock=wall)
+        self.create_timer(POLL_PERIOD, lambda: self.writer.poll(), clock=wall)
         self.create_service(Trigger, "~/message_counts", self._on_message_counts)
         self.get_logger().info(f"recording {', '.join(self.wanted)} to {self.writer.path}")
         self._discover()
@@ -200,8 +218,9 @@ class RecorderNode(PiezoNode):
                                     format_qos([qos_dict(p.qos_profile) for p in publishers]),
                                     str(publishers[0].topic_type_hash))
             self.writer.add_topic(topic, *self.recorded[topic])
-            self.hub.create_subscription(self, cls, topic, partial(self._on_message, topic),
-                                         subscription_qos(publishers, self.depth), passive=True)
+            self.hub.create_subscription(
+                self, cls, topic, partial(self._on_message, topic),
+                subscription_qos(publishers, self.depth, keep_all=self.sim_time), passive=True)
             self.get_logger().info(f"recording {topic} ({msgtype})")
 
     def _on_message(self, topic: str, data: bytes, values: object = None) -> None:
@@ -209,13 +228,24 @@ class RecorderNode(PiezoNode):
         # timestamps (message info) would be better, but the EventsExecutor of this rclpy
         # build fails on callbacks that take the message info.
         self.writer.write(topic, data, time.time_ns())
+        self.last_message = time.monotonic()
 
     def run(self, executor: ServingExecutor, stop: StopFlag) -> None:
-        """Record until ``stop``, then close the bag."""
+        """Record until ``stop``, then close the bag (on sim time, once the backlog is in)."""
         try:
             super().run(executor, stop)
+            if self.sim_time:
+                self._drain(executor)
         finally:
             self.close()
+
+    def _drain(self, executor: ServingExecutor) -> None:
+        """Write what the subscriptions hold: a lockstep episode outruns a recorder short of
+        CPU, and whoever stops it after the episode must not cut off its backlog."""
+        self.last_message = time.monotonic()
+        end = self.last_message + DRAIN_LIMIT
+        while (now := time.monotonic()) < end and now - self.last_message < DRAIN_QUIET:
+            executor.spin_once(timeout_sec=DRAIN_QUIET)
 
     def close(self) -> None:
         """Close the current bag (also when the node runs in a composition: nodes/loop.py)."""

@@ -27,7 +27,7 @@ from piezo_control.ros.executor import DeadlineLoop, PiezoNode
 from piezo_control.ros.executor import main as run_nodes
 from piezo_control.ros.intra_process import Hub
 from piezo_control.ros.lockstep import REFERENCE_LOOKAHEAD
-from piezo_control.ros.messages import read_raw, stream_depth
+from piezo_control.ros.messages import read_raw, stream_history
 from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters
 
 
@@ -49,7 +49,7 @@ class ReferenceGeneratorNode(PiezoNode):
         self.runtime = ReferenceRuntime(config, lookahead, self.log_event)
         accept_parameter_sets(self, ReferenceConfig, self.runtime.configure)
         self.publisher = self.hub.create_publisher(self, JointTrajectory, REFERENCE,
-                                                   stream_depth(self))
+                                                   stream_history(self))
         self.joints = [config.joint]
         self.reference_writer = cdr.TrajectoryPointWriter(self.joints)
         if sim_time:
