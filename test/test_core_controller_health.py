@@ -120,3 +120,21 @@ def test_a_second_publisher_is_an_error_while_it_lasts_and_logged_once():
     assert h.logged[-1] == (logging.INFO, "voltage_command has one publisher again")
     h.rt.health.on_publishers({**one, DISPLACEMENT: 2})
     assert "a second plant" in h.rt.report().message
+
+
+def test_a_reference_beyond_a_nanopositioners_stroke_is_refused():
+    from piezo_control.references.config import REACH
+
+    refs = ReferenceRuntime(ReferenceConfig.of())
+    for changes, reason in (({"amplitude": 1.0}, "amplitude must be <= 0.001 m, got 1"),
+                            ({"offset": 6e-4, "amplitude": -5e-4},
+                             "|offset| + |amplitude| (0.0011 m) must be at most 0.001 m")):
+        try:
+            refs.configure(changes)
+        except ValueError as error:
+            assert str(error).startswith(reason)
+        else:
+            raise AssertionError(f"{changes} accepted")
+    assert refs.config.amplitude == 10e-6
+    refs.configure({"offset": REACH / 2, "amplitude": REACH / 2})  # at the bound: taken
+    assert refs.config.offset + refs.config.amplitude == REACH

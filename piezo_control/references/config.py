@@ -16,6 +16,11 @@ from piezo_control.references.waveforms import (
     Waveform,
 )
 
+# [m] the farthest a reference goes from the sensor's zero, |offset| + |amplitude|: +/-1 mm, more
+# than a piezo nanopositioner's stroke (the presets': 100-240 um), so what it refuses is nonsense
+# for any; one within it that the stage cannot reach saturates the controller, which says so.
+REACH = 1e-3
+
 
 @dataclass(frozen=True)
 class ReferenceConfig(Config):
@@ -31,15 +36,16 @@ class ReferenceConfig(Config):
     Raises
     ------
     ValueError
-        A combination no waveform takes, e.g. an edge_time of half the period or more.
+        A combination no waveform takes, e.g. an edge_time of half the period or more, or
+        an excursion |offset| + |amplitude| beyond REACH.
     """
 
     joint: str = parameter(interface.JOINT, "", "the joint reference names", read_only=True)
     waveform: str = parameter("sine", "", "reference shape", choices=WAVEFORMS)
     # By default a reference that moves: 10 um at 1 Hz, well inside any preset's stroke.
-    amplitude: float = parameter(10e-6, "m", "half the peak-to-peak excursion", -1.0, 1.0)
-    offset: float = parameter(0.0, "m", "centre of the excursion, from the sensor's zero", -1.0,
-                              1.0)
+    amplitude: float = parameter(10e-6, "m", "half the peak-to-peak excursion", -REACH, REACH)
+    offset: float = parameter(0.0, "m", "centre of the excursion, from the sensor's zero",
+                              -REACH, REACH)
     frequency: float = parameter(1.0, "Hz", "repetition frequency", 0.0, 1e4)
     edge_time: float = parameter(DEFAULT_EDGE_TIME, "s", "duration of a smoothed square edge"
                                  " or corner, of a sweep's, multisine's or noise's fade", 0.0,
@@ -68,6 +74,9 @@ class ReferenceConfig(Config):
     wave: Waveform = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        if (reach := abs(self.offset) + abs(self.amplitude)) > REACH:
+            raise ValueError(f"|offset| + |amplitude| ({reach:g} m) must be at most {REACH:g} m:"
+                             " beyond a nanopositioner's stroke")
         # Checks combinations one value cannot, e.g. edge_time against half the period.
         # The band's parameters go only to the shapes that read them, so a sine is one Waveform
         # whatever they are.
