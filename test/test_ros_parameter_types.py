@@ -23,6 +23,8 @@ def served(ros_env: dict[str, str]) -> Iterator[Callable[[str], tuple]]:
 
     from piezo_control.ros.client import RosClient
     from piezo_control.ros.nodes.controller import ControllerNode
+    from piezo_control.ros.nodes.excitation import ExcitationNode
+    from piezo_control.ros.nodes.plant import PlantNode
     from piezo_control.ros.nodes.reference_generator import ReferenceGeneratorNode
     from piezo_control.ros.parameter_requests import ServingExecutor
 
@@ -34,7 +36,7 @@ def served(ros_env: dict[str, str]) -> Iterator[Callable[[str], tuple]]:
     nodes = []
 
     def make(name: str) -> tuple:
-        node = {"controller": ControllerNode,
+        node = {"controller": ControllerNode, "excitation": ExcitationNode, "plant": PlantNode,
                 "reference_generator": ReferenceGeneratorNode}[name]()
         nodes.append(node)
         serving.add_node(node)
@@ -111,7 +113,9 @@ def test_as_float(value, number):
     assert number is None or type(as_float(value)) is float
 
 
-@pytest.mark.parametrize("node_name", ["controller", "reference_generator"])
+# The recorder's output, set to the bag it writes, is refused as not empty: its own matter.
+@pytest.mark.parametrize("node_name", ["controller", "excitation", "plant",
+                                       "reference_generator"])
 def test_dump_then_load_round_trips_every_writable_parameter(served, tmp_path: Path,
                                                              node_name: str):
     """`ros2 param dump` (yaml.dump of the values) then `ros2 param load` (rclpy's
