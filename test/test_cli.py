@@ -152,3 +152,15 @@ def test_param_type_names_follow_rcl_interfaces():
                "double array": "DOUBLE_ARRAY", "string array": "STRING_ARRAY"}
     assert [TYPE_NAMES[getattr(msg.ParameterType, f"PARAMETER_{numbers[name]}")]
             for name in TYPE_NAMES] == list(TYPE_NAMES)
+
+
+def test_reproduce_runs_a_lane_a_cpu_by_default_and_says_so(monkeypatch, capsys):
+    from piezo_control.cli import reproduce
+    from piezo_control.cli.verb import parse
+
+    monkeypatch.setattr("os.sched_getaffinity", lambda pid: {0, 3, 5})
+    assert parse(reproduce.__name__, ["--out", "repro"]).lanes == 3
+    assert parse(reproduce.__name__, ["--out", "repro", "--lanes", "1"]).lanes == 1
+    with pytest.raises(SystemExit):
+        cli.main(["reproduce", "--help"])
+    assert "one a CPU this process may use, 3 here" in " ".join(capsys.readouterr().out.split())

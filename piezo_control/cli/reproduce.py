@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -33,9 +34,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="run the closed loops in the core instead of the nodes")
     parser.add_argument("--realtime", action="store_true",
                         help="nodes in real time rather than in lockstep (slower, not exact)")
-    parser.add_argument("--lanes", type=int, default=2,
+    cpus = len(os.sched_getaffinity(0))
+    parser.add_argument("--lanes", type=int, default=cpus,
                         help="lockstep: sets of nodes running cases side by side, lane i on"
-                             " ROS_DOMAIN_ID + i (default 2)")
+                             f" ROS_DOMAIN_ID + i (default: one a CPU this process may use,"
+                             f" {cpus} here)")
     parser.add_argument("--configurations", nargs="+", choices=CONFIGURATIONS,
                         default=list(CONFIGURATIONS))
     parser.add_argument("--figures", nargs="+", choices=FIGURES,
