@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import time
 
+from rclpy.duration import Duration
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
@@ -33,6 +34,7 @@ from piezo_control.ros.diagnostics import DiagnosticsPublisher
 from piezo_control.ros.executor import IDLE_TIMEOUT, PiezoNode, StopFlag
 from piezo_control.ros.executor import main as run_nodes
 from piezo_control.ros.intra_process import Hub
+from piezo_control.ros.lockstep import ACK_TIMEOUT
 from piezo_control.ros.messages import read_raw, stream_history
 from piezo_control.ros.parameter_requests import ServingExecutor
 from piezo_control.ros.parameters import declare_parameters
@@ -81,7 +83,8 @@ class ExcitationNode(PiezoNode):
 
     def run(self, executor: ServingExecutor, stop: StopFlag) -> None:
         """Answer samples until the program's last command is out (under sim time: until the
-        plant's episode ends), or ``stop``."""
+        plant's episode ends), or ``stop``; under sim time then wait until the subscribers have
+        every command (ACK_TIMEOUT at most)."""
         # Under sim time it answers 0 V after the program until the lockstep plant's episode
         # ends (a plant left without a command would wait lockstep_timeout for each sample),
         # and it ends with the episode.
@@ -95,6 +98,11 @@ class ExcitationNode(PiezoNode):
             self.get_logger().warning(
                 f"the samples stopped at {at:.3f} s of the program's {self.runtime.duration:g} s:"
                 " the record is incomplete (in lockstep: a longer lockstep_duration)")
+        # Its last commands go with its writer unless the subscribers have them (a recorder).
+        if not stop and self.sim_time \
+                and not self.publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT)):
+            self.get_logger().warning(f"commands still unacknowledged after {ACK_TIMEOUT} s; a"
+                                      " subscriber (a recorder) may miss the last ones")
 
     def _on_displacement(self, data: bytes | None, sample: tuple | None = None) -> None:
         if sample is None:
