@@ -17,6 +17,11 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <!-- What launch/piezo_control.launch.py imports. -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <!-- The Python packages of setup.py's install_requires, by their rosdep keys. -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-numba</exec_depend>
@@ -24,9 +29,9 @@
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <!-- mcap (bags): rosdistro has no rosdep key for the Python mcap package (only
-       mcap-ros2-support, another package); install it with `pip install mcap`. The commands
-       that need it say so at once when it is missing (piezo_control/dependencies.py). -->
+  <!-- mcap has no rosdep key of its own: mcap-ros2-support (pip) requires mcap, so rosdep
+       installs mcap through it. -->
+  <exec_depend>mcap-ros2-support</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -1,8 +1,8 @@
 """What a command needs beyond the standard library, checked before it does any work.
 
 setup.py's install_requires and package.xml declare these, but a colcon build installs no
-Python package and mcap has no rosdep key: a command checks its imports first, so that a
-missing one ends it at once with one line saying how to install it, not minutes later.
+Python package: a command checks its imports first, so that a missing one ends it at once with
+one line saying how to install it, not minutes later.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ INSTALL = {
     "numpy": "pip install numpy (rosdep key python3-numpy)",
     "numba": "pip install numba (rosdep key python3-numba)",
     "yaml": "pip install PyYAML (rosdep key python3-yaml)",
-    "mcap": "pip install mcap (no rosdep key)",
+    "mcap": "pip install mcap (rosdep key mcap-ros2-support, which requires it)",
     "rosbags": "pip install rosbags (rosdep key python3-rosbags-pip)",
     "matplotlib": "pip install matplotlib (rosdep key python3-matplotlib)",
     "scipy": "pip install scipy (rosdep key python3-scipy)",
