@@ -37,6 +37,8 @@ setup(
         "console_scripts": [
             "plant = piezo_control.ros.nodes.plant:main",
             "controller = piezo_control.ros.nodes.controller:main",
+            "plant_managed = piezo_control.ros.nodes.plant_managed:main",
+            "controller_managed = piezo_control.ros.nodes.controller_managed:main",
             "reference_generator = piezo_control.ros.nodes.reference_generator:main",
             "recorder = piezo_control.ros.nodes.recorder:main",
             "lockstep_loop = piezo_control.ros.nodes.lockstep_loop:main",

@@ -12,6 +12,8 @@ DESCRIPTION = "run a node (plant, controller, ...), as `ros2 run piezo_control N
 NODES = {
     "plant": "piezo_control.ros.nodes.plant",
     "controller": "piezo_control.ros.nodes.controller",
+    "plant_managed": "piezo_control.ros.nodes.plant_managed",
+    "controller_managed": "piezo_control.ros.nodes.controller_managed",
     "reference_generator": "piezo_control.ros.nodes.reference_generator",
     "recorder": "piezo_control.ros.nodes.recorder",
     "lockstep_loop": "piezo_control.ros.nodes.lockstep_loop",

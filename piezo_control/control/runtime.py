@@ -19,7 +19,10 @@ One sample's path (:meth:`ControllerRuntime.on_displacement`):
 
 What the law computes, and the output path after it to the clamp into the limits, is the
 compiled step's (:func:`piezo_control.control.step.controller_step`); this decides which
-samples and references reach it, and what is output when none can. The reference generator's
+samples and references reach it, and what is output when none can. Inactive (a managed node
+deactivated, :meth:`ControllerRuntime.deactivate`) it outputs the safe one for every sample and
+the law waits, as while no one subscribes; activated, it resumes bumplessly from it. The
+reference generator's
 parameters (:meth:`ControllerRuntime.on_generator_parameters`) tell the learning the period
 and shape of the reference. Every drop passes through
 ``_drop`` and every event for the log through ``log``.
@@ -30,6 +33,7 @@ from __future__ import annotations
 import logging
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -89,6 +93,9 @@ class ControllerRuntime:
         Whether voltage_command has a subscriber, asked only until it has.
     log : Callable[[int, str], None], optional
         Receives (logging level, message) of what the node should log, once per event.
+    active : bool, optional
+        Whether the law runs on the samples (:meth:`activate`); False: the output is the safe
+        one until it is activated (a managed node configured, not yet activated).
 
     Attributes
     ----------
@@ -101,8 +108,9 @@ class ControllerRuntime:
 
     def __init__(self, config: ControllerConfig, *, sim_time: bool,
                  clock: Callable[[], float], listening: Callable[[], bool],
-                 log: Log = _ignore) -> None:
+                 log: Log = _ignore, active: bool = True) -> None:
         self.law = Controller(config)
+        self.active = active
         self.sim_time = sim_time
         self.clock = clock
         self.listening = listening
@@ -158,6 +166,18 @@ class ControllerRuntime:
     def holding(self) -> bool:
         """No displacement yet, or none for longer than the timeout: the output is the safe one."""
         return self.watchdog.waiting or self.watchdog.expired
+
+    def activate(self) -> None:
+        """The law runs on the samples again, resuming bumplessly from the safe output."""
+        self.active = True
+        self.log(logging.INFO, "active: the law runs, resuming from the safe output")
+
+    def deactivate(self) -> None:
+        """A safe stop: the output is the safe one for every sample and every watchdog check,
+        the law and its learning wait; parameter sets still apply."""
+        self.active = False
+        self.resuming = True
+        self.log(logging.INFO, f"inactive: holding {self.safe_output:g} V, the law waits")
 
     def configure(self, changes: Mapping[str, Any]) -> None:
         """One parameter set, all or nothing: ValueError says why it is refused. What changed
@@ -272,6 +292,9 @@ class ControllerRuntime:
         if (healthy := self.drop_log.used()) is not None:
             self.log(logging.INFO, healthy)
         self.resuming = self.watchdog.feed(self.clock()) or self.resuming
+        if not self.active:
+            self.resuming = True
+            return stamp_ns, self.safe_output, self.law.state_values()
         if not self.heard and not self._hear():
             return stamp_ns, self.safe_output, self.law.state_values()
         if self.reference is None:  # a fixed target: the integrator and estimates cannot drift
@@ -364,14 +387,14 @@ class ControllerRuntime:
     def check_watchdog(self) -> float | None:
         """The command to publish now, if any: the safe output once when displacement has just
         stopped; in real time also for as long as none comes (before the first sample too): a
-        plant (re)started into the loop samples only once it hears a command. Under sim time
-        once only, as a stopped clock means nothing is late."""
+        plant (re)started into the loop samples only once it hears a command; and while
+        inactive. Under sim time once only, as a stopped clock means nothing is late."""
         if (news := self.drop_log.news()) is not None:
             self.log(logging.WARNING, news)
         stopped = self.watchdog.check(self.clock())
         if stopped and (message := self.drop_log.stopped(self._status().message)) is not None:
             self.log(logging.WARNING, message)
-        if stopped or (not self.sim_time and self.holding):
+        if stopped or (not self.sim_time and (self.holding or not self.active)):
             return self.safe_output
         return None
 
@@ -381,8 +404,12 @@ class ControllerRuntime:
         law, the layers and the period's RMS tracking error (:meth:`LoopHealth.report`). Each
         call starts a new period."""
         trips = self.since_report.take(trips=self.watchdog.trips)["trips"]
-        status = rate_report(self._status(), [f"{trips} displacement timeouts since the last"
-                                              " report"] if trips else [])
+        status = self._status()
+        if not self.active:
+            status = replace(status, message=f"inactive: holding {self.safe_output:g} V, the law"
+                             f" waits; {status.message}")
+        status = rate_report(status, [f"{trips} displacement timeouts since the last"
+                                      " report"] if trips else [])
         return self.health.report(status, self.law.config)
 
     def _status(self) -> Report:

@@ -5,19 +5,22 @@ One tick (:meth:`PlantRuntime.tick`) at t_k = k T: from k = 1 the stage first ad
 [t_k-1, t_k] under the command held (:class:`~piezo_control.safety.CommandInput`: the
 latest finite command, 0 V once none came for ``command_timeout``); then the load steps due at
 t_k apply for [t_k, t_k+1), as the offline loop applies them; the tick gives the sensor reading.
+Inactive (a managed node deactivated, :meth:`PlantRuntime.deactivate`) the stage advances under
+0 V, commands are ignored and the ticks give nothing to publish.
 """
 
 from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Mapping
+from dataclasses import replace
 from typing import Any
 
 from piezo_control.plant.config import PlantConfig
 from piezo_control.plant.load_schedule import begun
 from piezo_control.plant.stage import Stage
 from piezo_control.safety.command_input import CommandInput, Contents
-from piezo_control.safety.diagnostics import Log, Report
+from piezo_control.safety.diagnostics import OK, Log, Report
 
 
 class PlantRuntime:
@@ -34,10 +37,13 @@ class PlantRuntime:
         The plant's configuration.
     log : callable (level, message) or None, optional
         Where the node's log lines go; None: nowhere.
+    active : bool, optional
+        Whether the stage follows the commands (:meth:`activate`); False: it holds 0 V.
     """
 
-    def __init__(self, config: PlantConfig, log: Log | None = None) -> None:
+    def __init__(self, config: PlantConfig, log: Log | None = None, active: bool = True) -> None:
         self.config = config
+        self.active = active
         self.log: Log = (lambda level, message: None) if log is None else log
         self.period = config.period  # [s] rate is read-only
         self.model = config.model()
@@ -71,6 +77,19 @@ class PlantRuntime:
         config = self.config
         return (f"sampling {config.preset} at {config.rate:g} Hz ({config.clock_mode.value});"
                 f" no voltage_command for {config.command_timeout:g} s and the stage gets 0 V")
+
+    def activate(self) -> None:
+        """The stage follows the commands again, from a command input as at start (0 V until
+        the first command comes)."""
+        self.active = True
+        self.input.reset()
+        self.log(logging.INFO, "active: the stage follows voltage_command")
+
+    def deactivate(self) -> None:
+        """A safe stop: the stage holds 0 V, commands are ignored, no sample is published;
+        parameter sets still apply."""
+        self.active = False
+        self.log(logging.INFO, "inactive: the stage holds 0 V, voltage_command is ignored")
 
     def configure(self, changes: Mapping[str, Any]) -> None:
         """One parameter set, all or nothing: ValueError says why it is refused.
@@ -108,8 +127,8 @@ class PlantRuntime:
     def ready_to_step(self) -> bool:
         """Nothing to wait for at a deadline: the latest sample's command came, or none has
         come for longer than the watchdog's timeout (the stage gets 0 V; no controller is
-        answering)."""
-        return self.input.answered or self.input.watchdog.expired
+        answering), or inactive."""
+        return not self.active or self.input.answered or self.input.watchdog.expired
 
     def on_command(self, value: float, now: float) -> None:
         """A voltage_command arrived.
@@ -121,6 +140,8 @@ class PlantRuntime:
         now : float
             Its arrival on the monotonic clock [s].
         """
+        if not self.active:
+            return
         expired = self.input.watchdog.expired
         self.input.receive(value, now)
         if expired and not self.input.watchdog.expired:
@@ -151,9 +172,9 @@ class PlantRuntime:
         """Bytes whose header no parser reads: counted with the forecasts refused."""
         self.input.forecast.refuse()
 
-    def tick(self, k: int, now: float, stamp_ns: int) -> float:
+    def tick(self, k: int, now: float, stamp_ns: int) -> float | None:
         """Sample k, stamped ``stamp_ns``: advance the stage to t_k under the held command (from
-        k = 1), apply the load due at t_k; the sensor reading [m].
+        k = 1; 0 V while inactive), apply the load due at t_k; the sensor reading [m].
 
         Parameters
         ----------
@@ -166,9 +187,16 @@ class PlantRuntime:
 
         Returns
         -------
-        float
-            The displacement as the sensor reads it at t_k [m], from the sensor's zero.
+        float or None
+            The displacement as the sensor reads it at t_k [m], from the sensor's zero; None
+            while inactive (nothing to publish).
         """
+        if not self.active:
+            self.applied = 0.0
+            if k > 0:
+                self.stage.step_and_measure(0.0, self.period)
+            self._apply_loads(k)
+            return None
         if k > 0:
             trips = self.input.watchdog.trips
             self.applied = self.input.take(now)
@@ -178,6 +206,12 @@ class PlantRuntime:
                          f" {self.input.timeout:g} s: the stage gets 0 V")
         else:
             reading = self.stage.measure()
+        self._apply_loads(k)
+        self.input.sampled(stamp_ns)
+        return reading
+
+    def _apply_loads(self, k: int) -> None:
+        """The load steps due at t_k."""
         # The loads due at t_k act from t_k on: on the next step (the reading does not see
         # the load force).
         t = k * self.period
@@ -185,9 +219,11 @@ class PlantRuntime:
                                                                t):
             self.stage.load_force = self.load_steps[self.next_load][1]
             self.next_load += 1
-        self.input.sampled(stamp_ns)
-        return reading
 
     def report(self) -> Report:
-        """The plant's diagnostics: its command input's (CommandInput.report)."""
-        return self.input.report()
+        """The plant's diagnostics: its command input's (CommandInput.report), its message
+        saying so while inactive."""
+        report = self.input.report()
+        if self.active:
+            return report
+        return replace(report, level=OK, message="inactive: the stage holds 0 V")

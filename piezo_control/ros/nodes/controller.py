@@ -72,7 +72,12 @@ class ControllerNode(PiezoNode):
 
     def __init__(self, hub: Hub | None = None) -> None:
         super().__init__("controller", hub)
-        config = declare_parameters(self, ControllerConfig)
+        self.build(declare_parameters(self, ControllerConfig))
+        # Set requests run in the executor thread, so a set is applied between two samples.
+        accept_parameter_sets(self, ControllerConfig, self.runtime.configure)
+
+    def build(self, config: ControllerConfig, active: bool = True) -> None:
+        """The runtime of ``config`` (the law compiled), the topics, services and timers."""
         sim_time = bool(self.get_parameter("use_sim_time").value)
         history = stream_history(self)
         self.command_publisher = self.hub.create_publisher(self, Float64, VOLTAGE_COMMAND, history)
@@ -86,9 +91,7 @@ class ControllerNode(PiezoNode):
         self.runtime = ControllerRuntime(
             config, sim_time=sim_time, clock=self._sim_now if sim_time else time.monotonic,
             listening=lambda: self.command_publisher.get_subscription_count() > 0,
-            log=self.log_event)
-        # Set requests run in the executor thread, so a set is applied between two samples.
-        accept_parameter_sets(self, ControllerConfig, self.runtime.configure)
+            log=self.log_event, active=active)
         # Taken raw and parsed by the CDR codec: rclpy's conversions cost more than the law.
         self.hub.create_subscription(self, JointState, DISPLACEMENT, self._on_displacement,
                                      INPUT_DEPTH)

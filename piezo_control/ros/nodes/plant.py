@@ -66,9 +66,12 @@ class PlantNode(PiezoNode):
 
     def __init__(self, hub: Hub | None = None) -> None:
         super().__init__("plant", hub)
-        config = declare_parameters(self, PlantConfig)
-        self.runtime = PlantRuntime(config, self.log_event)
+        self.build(declare_parameters(self, PlantConfig))
         accept_parameter_sets(self, PlantConfig, self.runtime.configure)
+
+    def build(self, config: PlantConfig, active: bool = True) -> None:
+        """The runtime of ``config`` (the stage compiled), the topics, services and loop."""
+        self.runtime = PlantRuntime(config, self.log_event, active)
         self.publisher = self.hub.create_publisher(self, JointState, DISPLACEMENT,
                                                    stream_history(self))
         self.joints = [config.joint]
@@ -170,7 +173,9 @@ class PlantNode(PiezoNode):
         return response
 
     def _tick(self, k: int, stamp_ns: int) -> None:
-        positions = (float(self.runtime.tick(k, time.monotonic(), stamp_ns)),)
+        if (reading := self.runtime.tick(k, time.monotonic(), stamp_ns)) is None:
+            return  # inactive
+        positions = (float(reading),)
         self.publisher.publish_values((stamp_ns, self.joints, positions),
                                       self.displacement_writer.pack, stamp_ns, positions,
                                       (float(self.runtime.applied),))

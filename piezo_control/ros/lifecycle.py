@@ -1,0 +1,146 @@
+"""Managed (lifecycle) versions of the loop's nodes, as rclpy's LifecycleNode: the executables
+``plant_managed`` and ``controller_managed``, driven by ``ros2 lifecycle set`` or launch_ros.
+
+- unconfigured: the node, its parameters (launch values checked, sets validated and kept) and
+  its lifecycle services; no topics.
+- configure: the runtime of the parameters' values (compiled), its topics, services, timers
+  and, for the plant, its loop; the node is then inactive.
+- activate: the runtime runs (the controller's law, the plant's stage under the commands).
+- deactivate: a safe stop: the controller outputs its safe output (0 V) for every sample and
+  every watchdog check, the law and its learning wait; the plant's stage holds 0 V, ignores the
+  commands and publishes no sample. Parameter sets still apply; activate resumes bumplessly.
+- cleanup, shutdown: the runtime and what configure made are destroyed (the controller says
+  its safe output first); the parameters keep their values.
+
+What inactive means is the runtimes' (``activate``, ``deactivate``); this only wires the
+transitions. Managed nodes run on the wall clock: lockstep (sim time) is for the unmanaged
+executables, whose episodes start on their own.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from rclpy.lifecycle import LifecycleNodeMixin, LifecycleState, TransitionCallbackReturn
+
+from piezo_control.params.spec import Config
+from piezo_control.ros.executor import IDLE_TIMEOUT, PiezoNode, StopFlag
+from piezo_control.ros.intra_process import Hub
+from piezo_control.ros.parameter_requests import ServingExecutor
+from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters
+from piezo_control.ros.realtime import on_deadlines
+
+SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
+
+
+class Until:
+    """A stop flag for one configured loop: set by the process's stop or once the loop is
+    gone (cleanup)."""
+
+    def __init__(self, stop: StopFlag, running: Callable[[], bool]) -> None:
+        self.stop = stop
+        self.running = running
+
+    def __bool__(self) -> bool:
+        return bool(self.stop) or not self.running()
+
+
+class ManagedNode(LifecycleNodeMixin):
+    """Mixed in before a node class whose ``build(config, active)`` makes its runtime and
+    entities (the module docstring): ``class ManagedPlantNode(ManagedNode, PlantNode)``.
+
+    Parameters
+    ----------
+    hub : Hub, optional
+        As PiezoNode's.
+    """
+
+    NAME: str  # the node's name
+    CONFIG: type[Config]  # its configuration
+    runtime: Any  # the runtime build() makes; None unconfigured
+
+    def __init__(self, hub: Hub | None = None) -> None:
+        PiezoNode.__init__(self, self.NAME, hub)
+        LifecycleNodeMixin.__init__(self)
+        self.runtime = None
+        self.parameters = declare_parameters(self, self.CONFIG)  # the values, unconfigured
+        self.built: dict[str, list[Any]] = {}  # what configure made, by kind, for cleanup
+        accept_parameter_sets(self, self.CONFIG, self._on_parameters)
+
+    def _on_parameters(self, changes: dict[str, Any]) -> None:
+        if self.runtime is not None:
+            self.runtime.configure(changes)
+        else:
+            self.parameters = self.parameters.with_changes(changes)
+
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        if not on_deadlines(self):
+            self.get_logger().error("a managed node runs on the wall clock: lockstep and sim"
+                                    " time are for the unmanaged executables")
+            return FAILURE
+        before = self._entities()
+        self.hub = Hub()  # a fresh one: the old topics are gone
+        self.build(self.parameters, active=False)
+        self.built = {kind: [e for e in entities if e not in before[kind]]
+                      for kind, entities in self._entities().items()}
+        self.get_logger().info("configured: inactive until activated")
+        return SUCCESS
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.runtime.activate()
+        return SUCCESS
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.runtime.deactivate()
+        self.held()
+        return SUCCESS
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._tear_down()
+        return SUCCESS
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        if self.runtime is not None:
+            if self.runtime.active:
+                self.on_deactivate(state)
+            self._tear_down()
+        return SUCCESS
+
+    def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
+        if self.runtime is not None:
+            self.runtime.deactivate()
+            self.held()
+            self._tear_down()
+        return SUCCESS  # back to unconfigured
+
+    def held(self) -> None:
+        """Called once deactivated: say the safe output at once (the controller)."""
+
+    def _tear_down(self) -> None:
+        """Destroy the runtime and the entities configure made; keep the parameters' values."""
+        self.parameters = self.runtime.config
+        self.runtime = None
+        self.loop = None
+        destroy = {"publishers": self.destroy_publisher, "subscriptions": self.destroy_subscription,
+                   "services": self.destroy_service, "clients": self.destroy_client,
+                   "timers": self.destroy_timer}
+        for kind, entities in self.built.items():
+            for entity in entities:
+                destroy[kind](entity)
+        self.built = {}
+
+    def _entities(self) -> dict[str, list[Any]]:
+        return {"publishers": list(self.publishers), "subscriptions": list(self.subscriptions),
+                "services": list(self.services), "clients": list(self.clients),
+                "timers": list(self.timers)}
+
+    def run(self, executor: ServingExecutor, stop: StopFlag) -> None:
+        """Serve callbacks (the transitions among them); while configured with a loop, run it.
+        """
+        while not stop:
+            loop = self.loop
+            if loop is None:
+                executor.spin_once(timeout_sec=IDLE_TIMEOUT)
+            else:
+                loop.run(executor, Until(stop, lambda: self.loop is loop))
