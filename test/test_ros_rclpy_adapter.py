@@ -20,6 +20,7 @@ from std_srvs.srv import Trigger  # noqa: E402
 from piezo_control.ros.rclpy_adapter import (  # noqa: E402
     HostedParameterServices,
     launch_values,
+    refuse_unavailable_transitions,
     request_taker,
 )
 
@@ -44,6 +45,29 @@ def test_launch_values_are_what_a_declaration_takes(ros_client):
 def test_launch_values_name_what_is_missing():
     with pytest.raises(RuntimeError, match=r"Node\._parameter_overrides"):
         launch_values(object())
+
+
+def test_an_unavailable_transition_is_refused_not_raised(ros_client):
+    from lifecycle_msgs.msg import Transition
+    from lifecycle_msgs.srv import ChangeState
+    from rclpy.lifecycle import LifecycleNode
+
+    node = LifecycleNode("adapter_lifecycle", use_global_arguments=False)
+    try:
+        refuse_unavailable_transitions(node)
+        change = node._service_change_state.callback
+        activate = ChangeState.Request(transition=Transition(id=Transition.TRANSITION_ACTIVATE))
+        assert not change(activate, ChangeState.Response()).success  # unconfigured: refused
+        configure = ChangeState.Request(transition=Transition(label="configure"))
+        assert change(configure, ChangeState.Response()).success
+        assert change(activate, ChangeState.Response()).success
+    finally:
+        node.destroy_node()
+
+
+def test_refusing_transitions_names_what_is_missing():
+    with pytest.raises(RuntimeError, match=r"_service_change_state"):
+        refuse_unavailable_transitions(object())
 
 
 def test_a_request_is_taken_and_answered_without_an_executor(ros_client):

@@ -70,6 +70,7 @@ Sample = tuple[int, Sequence[str], Sequence[float]]  # stamp [ns], name[], posit
 Output = tuple[int, float, tuple[float, ...]]  # stamp [ns], command [V], controller_state values
 Log = Callable[[int, str], None]  # (logging level, message)
 _ERROR = STATE_FIELDS.index("error")  # xm - x [m]
+_COMMAND = STATE_FIELDS.index("command")  # [V]
 
 
 def _ignore(level: int, message: str) -> None:
@@ -292,9 +293,11 @@ class ControllerRuntime:
         if (healthy := self.drop_log.used()) is not None:
             self.log(logging.INFO, healthy)
         self.resuming = self.watchdog.feed(self.clock()) or self.resuming
-        if not self.active:
+        if not self.active:  # controller_state says the output, not the law's last command
             self.resuming = True
-            return stamp_ns, self.safe_output, self.law.state_values()
+            state = list(self.law.state_values())
+            state[_COMMAND] = self.safe_output
+            return stamp_ns, self.safe_output, tuple(state)
         if not self.heard and not self._hear():
             return stamp_ns, self.safe_output, self.law.state_values()
         if self.reference is None:  # a fixed target: the integrator and estimates cannot drift

@@ -29,6 +29,7 @@ from piezo_control.ros.executor import IDLE_TIMEOUT, PiezoNode, StopFlag
 from piezo_control.ros.intra_process import Hub
 from piezo_control.ros.parameter_requests import ServingExecutor
 from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters
+from piezo_control.ros.rclpy_adapter import refuse_unavailable_transitions
 from piezo_control.ros.realtime import on_deadlines
 
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
@@ -63,6 +64,7 @@ class ManagedNode(LifecycleNodeMixin):
     def __init__(self, hub: Hub | None = None) -> None:
         PiezoNode.__init__(self, self.NAME, hub)
         LifecycleNodeMixin.__init__(self)
+        refuse_unavailable_transitions(self)  # rclpy's handler would end the process
         self.runtime = None
         self.parameters = declare_parameters(self, self.CONFIG)  # the values, unconfigured
         self.built: dict[str, list[Any]] = {}  # what configure made, by kind, for cleanup

@@ -19,6 +19,11 @@ RuntimeError naming it, at node start, never a failure in the loop.
   another node under the node's names. ParameterService takes the node it serves as the node to
   create its services on; its use of that node (``get_name`` and ``create_service`` once, the
   node's public parameter methods through a weak reference) is not documented.
+- :func:`refuse_unavailable_transitions`: a lifecycle node's ``~/change_state`` answering
+  success false for a transition its current state does not have, as rclcpp's does. rclpy's
+  handler lets rcl's RCLError escape instead, which ends the process (``ros2 lifecycle set
+  /controller activate`` while unconfigured); the service is ``_service_change_state`` and has
+  no public hook.
 """
 
 from __future__ import annotations
@@ -28,6 +33,9 @@ from functools import partial
 from typing import Any
 
 import rclpy
+from lifecycle_msgs.srv import ChangeState
+from rclpy.impl.implementation_singleton import rclpy_implementation
+from rclpy.lifecycle import LifecycleNodeMixin
 from rclpy.node import Node
 from rclpy.parameter_service import ParameterService
 from rclpy.service import Service
@@ -88,6 +96,40 @@ def request_taker(service: Service) -> Taker:
     if take is None:
         raise _missing("Service.handle.service_take_request", "take a service's request")
     return partial(take, service.srv_type.Request)
+
+
+def refuse_unavailable_transitions(node: LifecycleNodeMixin) -> None:
+    """``node``'s ``~/change_state`` answers success false, logging a warning, for a transition
+    its current state does not have.
+
+    Parameters
+    ----------
+    node : LifecycleNodeMixin
+        A lifecycle node with its communication interface.
+
+    Raises
+    ------
+    RuntimeError
+        rclpy keeps the service no longer where this finds it.
+    """
+    service = getattr(node, "_service_change_state", None)
+    error_type = getattr(rclpy_implementation, "RCLError", None)
+    if not isinstance(service, Service) or error_type is None:
+        raise _missing("LifecycleNodeMixin._service_change_state or RCLError",
+                       "refuse an unavailable transition")
+    change = service.callback
+
+    def change_or_refuse(request: ChangeState.Request,
+                         response: ChangeState.Response) -> ChangeState.Response:
+        try:
+            return change(request, response)
+        except error_type as error:
+            label = request.transition.label or str(request.transition.id)
+            node.get_logger().warning(f"transition {label} refused: {error}")
+            response.success = False
+            return response
+
+    service.callback = change_or_refuse
 
 
 class _HostedOn:
