@@ -66,6 +66,7 @@ class ManagedNode(LifecycleNodeMixin):
         LifecycleNodeMixin.__init__(self)
         refuse_unavailable_transitions(self)  # rclpy's handler would end the process
         self.runtime = None
+        self.configuration: object | None = None  # a token per configure; None unconfigured
         self.parameters = declare_parameters(self, self.CONFIG)  # the values, unconfigured
         self.built: dict[str, list[Any]] = {}  # what configure made, by kind, for cleanup
         accept_parameter_sets(self, self.CONFIG, self._on_parameters)
@@ -82,6 +83,7 @@ class ManagedNode(LifecycleNodeMixin):
                                     " time are for the unmanaged executables")
             return FAILURE
         before = self._entities()
+        self.configuration = object()
         self.hub = Hub()  # a fresh one: the old topics are gone
         self.build(self.parameters, active=False)
         self.built = {kind: [e for e in entities if e not in before[kind]]
@@ -122,6 +124,7 @@ class ManagedNode(LifecycleNodeMixin):
     def _tear_down(self) -> None:
         """Destroy the runtime and the entities configure made; keep the parameters' values."""
         self.parameters = self.runtime.config
+        self.configuration = None
         self.runtime = None
         self.loop = None
         destroy = {"publishers": self.destroy_publisher, "subscriptions": self.destroy_subscription,
@@ -131,6 +134,35 @@ class ManagedNode(LifecycleNodeMixin):
             for entity in entities:
                 destroy[kind](entity)
         self.built = {}
+
+    # The callbacks of what configure makes run only in that configuration: the executor may
+    # still deliver an event of an entity cleanup destroyed (EventsExecutor queues them).
+    def create_subscription(self, msg_type: type, topic: str, callback: Callable[[Any], None],
+                            *args: Any, **options: Any) -> Any:
+        return super().create_subscription(msg_type, topic, self._in_configuration(callback),
+                                           *args, **options)
+
+    def create_timer(self, period: float, callback: Callable[[], None], *args: Any,
+                     **options: Any) -> Any:
+        return super().create_timer(period, self._in_configuration(callback), *args, **options)
+
+    def create_service(self, srv_type: type, name: str, callback: Callable[[Any, Any], Any],
+                       **options: Any) -> Any:
+        configuration = self.configuration
+
+        def served(request: Any, response: Any) -> Any:
+            if self.configuration is configuration:
+                return callback(request, response)
+            return response  # unanswered fields: success false
+        return super().create_service(srv_type, name, served, **options)
+
+    def _in_configuration(self, callback: Callable[..., None]) -> Callable[..., None]:
+        configuration = self.configuration
+
+        def called(*args: Any) -> None:
+            if self.configuration is configuration:
+                callback(*args)
+        return called
 
     def _entities(self) -> dict[str, list[Any]]:
         return {"publishers": list(self.publishers), "subscriptions": list(self.subscriptions),
