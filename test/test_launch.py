@@ -50,9 +50,72 @@ def test_params_file_is_one_file_or_a_yaml_list_of_them(value, files):
 
 def test_show_args_says_params_file_takes_a_list_over_each_other():
     descriptions = declared_descriptions()
-    assert set(descriptions) == {"params_file", "namespace", "loop_cpu"}
+    assert set(descriptions) == {"params_file", "namespace", "loop_cpu", "managed", "autostart"}
     assert "YAML list" in descriptions["params_file"]
     assert "each over the ones before it" in descriptions["params_file"]
+
+
+class Recorded:
+    """A launch action or event as the launch file made it: its class's name and arguments."""
+
+    def __init__(self, kind: str, *args: object, **kwargs: object) -> None:
+        self.kind, self.args, self.kwargs = kind, args, kwargs
+
+
+def axis_actions(**arguments: str) -> list[Recorded]:
+    """The launch file's ``axis_nodes`` run on launch arguments, launch's classes recorded."""
+    names = {"is_true", "axis_nodes", "autostarted"}
+    functions = [node for node in SOURCE.body
+                 if isinstance(node, ast.FunctionDef) and node.name in names]
+    constants = [node for node in SOURCE.body if isinstance(node, ast.Assign)]
+
+    class Configuration:
+        def __init__(self, name: str, default: str | None = None) -> None:
+            self.name, self.default = name, default
+
+        def perform(self, context: dict[str, str]) -> str:
+            return context.get(self.name, self.default)
+
+    namespace: dict[str, object] = {
+        "LaunchConfiguration": Configuration, "params_files": params_files,
+        "Transition": type("Transition", (), {"TRANSITION_CONFIGURE": 1,
+                                              "TRANSITION_ACTIVATE": 3}),
+        "matches_action": lambda action: ("matches", action),
+        **{kind: (lambda kind: lambda *a, **k: Recorded(kind, *a, **k))(kind) for kind in (
+            "Node", "LifecycleNode", "EmitEvent", "ChangeState", "RegisterEventHandler",
+            "OnStateTransition")}}
+    exec(compile(ast.Module([*constants, *functions], []), str(LAUNCH_FILE), "exec"), namespace)
+    return namespace["axis_nodes"]({"params_file": "demo.yaml", **arguments})
+
+
+def test_by_default_the_launch_starts_the_unmanaged_nodes():
+    actions = axis_actions()
+    assert [(a.kind, a.kwargs["executable"]) for a in actions] == [
+        ("Node", "plant"), ("Node", "reference_generator"), ("Node", "controller")]
+
+
+def test_managed_nodes_are_configured_then_activated_once_configured_only():
+    actions = axis_actions(managed="true")
+    nodes = [a for a in actions if a.kind in ("Node", "LifecycleNode")]
+    assert [(a.kind, a.kwargs["executable"], a.kwargs["name"]) for a in nodes] == [
+        ("LifecycleNode", "plant_managed", "plant"), ("Node", "reference_generator",
+                                                      "reference_generator"),
+        ("LifecycleNode", "controller_managed", "controller")]
+    for node in (nodes[0], nodes[2]):
+        handler = next(a.args[0] for a in actions if a.kind == "RegisterEventHandler"
+                       and a.args[0].kwargs["target_lifecycle_node"] is node)
+        # activate on configuring -> inactive only: a deactivate (active -> inactive) stays
+        assert (handler.kwargs["start_state"], handler.kwargs["goal_state"]) == (
+            "configuring", "inactive")
+        [activate] = handler.kwargs["entities"]
+        configure = next(a for a in actions if a.kind == "EmitEvent"
+                         and a.kwargs["event"].kwargs["lifecycle_node_matcher"][1] is node)
+        assert activate.kwargs["event"].kwargs["transition_id"] == 3  # activate
+        assert configure.kwargs["event"].kwargs["transition_id"] == 1  # configure
+    assert [a.kind for a in axis_actions(managed="true", autostart="false")] == [
+        "LifecycleNode", "Node", "LifecycleNode"]
+    with pytest.raises(ValueError, match="managed"):
+        axis_actions(managed="yes")
 
 
 @pytest.fixture
