@@ -49,10 +49,11 @@ STATE_FIELDS = (
     "adaptive",
 )
 
-# History depth of the 1 kHz publishers: the slack a slow subscriber (a recorder, a plotter)
-# has before reliable delivery overwrites what it has not acknowledged. Lockstep: 1 s of
-# samples. Real time: 100 ms, as Fast DDS walks a writer's whole history on each
-# acknowledgement and a deeper one delays publishing (docs/performance.md).
+# History depth of the 1 kHz publishers on the wall clock: the slack a slow subscriber (a
+# recorder, a plotter) has before reliable delivery overwrites what it has not acknowledged:
+# 100 ms, as Fast DDS walks a writer's whole history on each acknowledgement and a deeper one
+# delays publishing (docs/performance.md). In lockstep they keep all (ros.messages.stream_history);
+# STREAM_DEPTH is the depth of the other lockstep streams and of a wall-clock recorder.
 STREAM_DEPTH = 1000
 REALTIME_STREAM_DEPTH = 100
 INPUT_DEPTH = 10  # subscriptions of the real-time inputs

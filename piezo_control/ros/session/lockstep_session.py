@@ -103,8 +103,9 @@ class LockstepSession:
             env["ROS_DOMAIN_ID"] = str(self.domain_id)
         try:
             for index, name in enumerate(self.executables):
-                args = (["-p", f"output:={bag}"] if name == "recorder"
-                        else ["--params-file", str(params_file)])
+                # the recorder on sim time keeps every sample of the episode (docs/safety.md)
+                args = (["-p", f"output:={bag}", "-p", "use_sim_time:=true"]
+                        if name == "recorder" else ["--params-file", str(params_file)])
                 if name in COMPOSED:
                     args += ["-p", f"record:={bag}"]
                 self.processes.append(start_node(name, args, env,
