@@ -36,18 +36,22 @@ def test_a_controller_that_cannot_act_says_so_once_and_again_after_a_change():
     runtime = ControllerRuntime.of({"kp": 0.0, "ki": 0.0}, sim_time=False, clock=lambda: 0.0,
                                    listening=lambda: True,
                                    log=lambda level, text: logged.append((level, text)))
-    assert logged == [(logging.WARNING,
+
+    def said() -> list[tuple[int, str]]:  # what it says of acting (each accepted set is logged too)
+        return [(level, text) for level, text in logged if not text.startswith("set ")]
+
+    assert said() == [(logging.WARNING,
                        "the controller cannot act: kp = ki = 0: the PI law outputs 0 V"
                        " (set the gains)")]
     runtime.configure({"velocity_cutoff": 50.0})  # still inert: nothing new to say
-    assert len(logged) == 1
+    assert len(said()) == 1
     runtime.configure({"ki": 1e5})
-    assert logged[-1] == (logging.INFO, "the controller acts again: pi law")
+    assert said()[-1] == (logging.INFO, "the controller acts again: pi law")
     runtime.configure({"ki": 0.0})
-    assert logged[-1][0] == logging.WARNING and len(logged) == 3
+    assert said()[-1][0] == logging.WARNING and len(said()) == 3
     runtime.configure({"mode": "adaptive"})  # the adaptive law acts with its own gains
-    assert logged[-1] == (logging.INFO, "the controller acts again: adaptive law")
-    assert not [text for _, text in logged if "cannot" in text][3:]
+    assert said()[-1] == (logging.INFO, "the controller acts again: adaptive law")
+    assert [text for _, text in said() if "cannot" in text] == [said()[0][1], said()[2][1]]
 
 
 def test_the_default_controller_acts():

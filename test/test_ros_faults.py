@@ -226,6 +226,7 @@ def test_rogue_messages_are_dropped_counted_and_reported(system: System) -> None
         send(forecast, data)
     stamps, state = record(system, 1.5)
     after = {name: counts(diag.fresh(client, f"/{name}")) for name in ("controller", "plant")}
+    doubled = diag.latest["/controller"]  # while this process publishes on its inputs too
     for publisher in (displacement, reference, command, forecast):
         node.destroy_publisher(publisher)
 
@@ -250,6 +251,10 @@ def test_rogue_messages_are_dropped_counted_and_reported(system: System) -> None
     assert np.sum(finite) > 100 and np.all(np.abs(commands[finite]) <= LIMIT)
     # never disturbed: the controller answered to the end, tracking (its rate is the machine's)
     assert stamps[-1] - stamps[0] > 1.2 and np.max(np.abs(state["error"])) < 2e-6
+    # a second publisher of its inputs is an ERROR while it lasts (said by name), then OK again
+    assert ord(doubled.level) == 2 and "2 publishers of displacement" in doubled.message
+    diag.fresh(client, "/controller")
+    diag.fresh(client, "/controller")  # a whole report period after the rogue publishers went
     assert diag.level("/controller") == 0 and diag.count["/controller"] >= 3  # OK, about 1 Hz
 
 

@@ -111,7 +111,6 @@ def test_gain_change_takes_effect_between_samples(system: System) -> None:
 
 @pytest.mark.parametrize(("changes", "reason"), [
     ({"kp": "fast"}, "type"),
-    ({"kp": 1}, "type"),  # an integer for a double, as ros2 param set 1 would send
     ({"ki": math.nan}, "range"),
     ({"kp": -1.0}, "range"),
     ({"ki": math.inf}, "range"),

@@ -249,5 +249,5 @@ def wrong_type_reason(node: Node, parameter: ParameterMsg) -> str | None:
             or not node.has_parameter(parameter.name)
             or node.describe_parameter(parameter.name).type != ParameterType.PARAMETER_DOUBLE):
         return None
-    return (f"{parameter.name} takes a float (DOUBLE), not the string"
+    return (f"wrong type: {parameter.name} takes a float (DOUBLE), not the string"
             f" {parameter.value.string_value!r}: write a number, e.g. 3.0e-5 or 5.0")
