@@ -100,8 +100,8 @@ def test_another_string_for_a_float_says_how_to_write_one(served):
     before = controller.get_parameter("ki").value
     result, = _set(client, call, "controller", {"ki": "fast"})
     assert not result.successful
-    assert result.reason == ("ki takes a float (DOUBLE), not the string 'fast': write a number,"
-                             " e.g. 3.0e-5 or 5.0")
+    assert result.reason == ("wrong type: ki takes a float (DOUBLE), not the string 'fast':"
+                             " write a number, e.g. 3.0e-5 or 5.0")
     assert controller.get_parameter("ki").value == before
 
 
