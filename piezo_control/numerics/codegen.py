@@ -1,14 +1,14 @@
 """Compiled functions written from declarations: their source text becomes a module file in the
 compiled code's cache directory, and that file is imported.
 
-numba's disk cache (``cache=True``) keys a function by its source file and that file's stamp,
-and loads a cached function back by importing its module: a function that was compiled from a
-string would compile again in every process. So the source goes into a real file, rewritten
-only when its text changes (a rewrite restamps it, and numba then compiles once more), and the
+numba's disk cache (``cache=True``) keys a function by its source file (here its module's name
+and a hash of its contents, :mod:`.numba_adapter`), and loads a cached function back by
+importing its module: a function that was compiled from a string would compile again in every
+process. So the source goes into a real file, rewritten only when its text changes, and the
 module is registered under its name, so that tracebacks and numba's messages show its lines.
 The file lives beside the machine code, in the directory named by the hash of the core's
 sources (:func:`piezo_control.numerics.jit.cache_dir`): the declarations it is written from are
-among those sources.
+among those sources, and every copy of them at any path writes the same files there.
 """
 
 from __future__ import annotations

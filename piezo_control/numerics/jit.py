@@ -12,8 +12,11 @@ numba checks a cached function against its own file only (numba 0.68), not again
 of the functions it calls, so an edit of one module could leave its callers in another module
 running the old code. The cache therefore lives in a directory named by a hash of the core's
 sources (``~/.cache/piezo_control/numba-<hash>``): any change of them starts a fresh one, and
-those of other versions go once they are a month old (:func:`prune`). A ``NUMBA_CACHE_DIR``
-of the user's own is left as it is (and then holds that risk).
+those of other versions go once they are a month old (:func:`prune`). Inside it each function
+is filed by its module's dotted name, not by its file's path as numba files it
+(:mod:`.numba_adapter`): copies of the same sources at other paths (a colcon install, a clone)
+share the compiled code. A ``NUMBA_CACHE_DIR`` or ``NUMBA_CACHE_LOCATOR_CLASSES`` of the user's
+own is left as it is (and then holds those risks).
 """
 
 from __future__ import annotations
@@ -25,6 +28,8 @@ import time
 from pathlib import Path
 
 import numba
+
+from piezo_control.numerics import numba_adapter
 
 # The rooms of piezo_control whose modules hold compiled functions (their sources key the cache).
 COMPILED_ROOMS = ("numerics", "plant", "control", "references", "analysis")
@@ -72,6 +77,8 @@ if "NUMBA_CACHE_DIR" not in os.environ:
         _cache = cache_dir()  # hashes every source file: once
         _cache.mkdir(parents=True, exist_ok=True)
         numba.config.CACHE_DIR = str(_cache)
+        if "NUMBA_CACHE_LOCATOR_CLASSES" not in os.environ:
+            numba_adapter.install()
         prune(_cache)
     except OSError:  # no writable home: numba's own places (beside the sources, or none)
         pass
