@@ -5,7 +5,8 @@ a count: no allocation per sample), and the publishers of its topics.
 A command that sits at a voltage limit for SATURATION_TIME of a report period's samples is the
 sign of a reference beyond the stage's range (the controller knows its limits, not the stage's
 gain): WARN. A second publisher of an input (displacement: a second plant; reference: a second
-generator) or of voltage_command (a second controller on the same stage) is an ERROR.
+generator) or of voltage_command (a second controller on the same stage) is an ERROR
+(:class:`~piezo_control.safety.publishers.PublisherWatch`, the plant's too).
 Each is logged once when it starts and once when it ends.
 """
 
@@ -17,16 +18,10 @@ from collections.abc import Mapping
 from dataclasses import replace
 
 from piezo_control.control.config import ControllerConfig
-from piezo_control.params.interface import DISPLACEMENT, REFERENCE, VOLTAGE_COMMAND
-from piezo_control.safety.diagnostics import ERROR, OK, WARN, Log, Report
+from piezo_control.safety.diagnostics import OK, WARN, Log, Report
+from piezo_control.safety.publishers import PublisherWatch
 
 SATURATION_TIME = 0.5  # [s] of a report period's samples at a voltage limit: WARN
-# what a second publisher of each topic is, for the log and the status
-SECOND_PUBLISHER = {
-    DISPLACEMENT: "a second plant drives the controller's input",
-    REFERENCE: "a second reference generator drives the controller's input",
-    VOLTAGE_COMMAND: "a second controller drives the same stage",
-}
 
 
 def layers(config: ControllerConfig) -> dict[str, str]:
@@ -66,7 +61,7 @@ class LoopHealth:
         self.log = log
         self._start_period()
         self.saturated = False  # at the last report
-        self.publishers: dict[str, int] = {}  # by topic, at the last look
+        self.publishers = PublisherWatch(log)
 
     def _start_period(self) -> None:
         self.samples = 0
@@ -81,23 +76,9 @@ class LoopHealth:
             self.at_limit += 1
 
     def on_publishers(self, counts: Mapping[str, int]) -> None:
-        """The publishers of the controller's topics now (a look each report period): more
-        than one of any is logged (WARN) when it appears, and when it is gone (INFO).
-
-        Parameters
-        ----------
-        counts : mapping of str to int
-            The publishers by topic (DISPLACEMENT, REFERENCE, VOLTAGE_COMMAND), the
-            controller's own voltage_command publisher counted.
-        """
-        for topic, count in counts.items():
-            before = self.publishers.get(topic, 1)
-            self.publishers[topic] = count
-            if count > 1 and before <= 1:
-                self.log(logging.WARNING, f"{count} publishers of {topic}: "
-                         f"{SECOND_PUBLISHER[topic]} (ros2 topic info -v {topic})")
-            elif count <= 1 < before:
-                self.log(logging.INFO, f"{topic} has one publisher again")
+        """The publishers of the controller's topics now (:meth:`PublisherWatch.on_publishers`):
+        DISPLACEMENT, REFERENCE and VOLTAGE_COMMAND, its own voltage_command publisher counted."""
+        self.publishers.on_publishers(counts)
 
     def report(self, status: Report, config: ControllerConfig) -> Report:
         """``status`` with the period's values, ERROR while a topic has a second publisher, WARN
@@ -123,17 +104,15 @@ class LoopHealth:
         values = {**status.values, **layers(config),
                   "rms_error": "none" if rms is None else f"{rms:.3e}",
                   "at_voltage_limit": f"{at_limit:.3f}",
-                  **{f"publishers_{topic}": str(n) for topic, n in self.publishers.items()}}
+                  **self.publishers.values()}
         report = replace(status, values=values)
         saturated = at_limit >= SATURATION_TIME
         if saturated != self.saturated:
             self.saturated = saturated
             self.log(*((logging.WARNING, self._saturation(at_limit)) if saturated else
                        (logging.INFO, "the command is off its voltage limits again")))
-        doubled = [f"{n} publishers of {topic}: {SECOND_PUBLISHER[topic]}"
-                   for topic, n in self.publishers.items() if n > 1]
-        if doubled:
-            return replace(report, level=ERROR, message="; ".join(doubled))
+        if (doubled := self.publishers.report(report)) is not None:
+            return doubled
         if saturated and report.level == OK:
             return replace(report, level=WARN, message=self._saturation(at_limit))
         return report

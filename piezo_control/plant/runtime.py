@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Mapping
+from dataclasses import replace
 from typing import Any
 
 from piezo_control.plant.config import PlantConfig
@@ -18,6 +19,7 @@ from piezo_control.plant.load_schedule import begun
 from piezo_control.plant.stage import Stage
 from piezo_control.safety.command_input import CommandInput, Contents
 from piezo_control.safety.diagnostics import Log, Report
+from piezo_control.safety.publishers import PublisherWatch
 
 
 class PlantRuntime:
@@ -26,7 +28,8 @@ class PlantRuntime:
     ``config`` is the plant's configuration; live changes (:meth:`configure`) apply the
     ``load_force`` at once, and ``seed`` and ``load_schedule`` at the next :meth:`restart`.
     Times ``now`` are seconds of the monotonic clock the command watchdog runs on. ``log``
-    receives what the node should log: the watchdog's trips and the commands' return.
+    receives what the node should log: the watchdog's trips and the commands' return, and a
+    second publisher of voltage_command (:attr:`publishers`, which the node tells the counts).
 
     Parameters
     ----------
@@ -42,6 +45,7 @@ class PlantRuntime:
         self.period = config.period  # [s] rate is read-only
         self.model = config.model()
         self.input = CommandInput(config.command_timeout, config.joint, config.period)
+        self.publishers = PublisherWatch(self.log)  # of voltage_command, a look each report
         self.restart()
 
     @classmethod
@@ -189,5 +193,10 @@ class PlantRuntime:
         return reading
 
     def report(self) -> Report:
-        """The plant's diagnostics: its command input's (CommandInput.report)."""
-        return self.input.report()
+        """The plant's diagnostics: its command input's (CommandInput.report), with the count of
+        voltage_command's publishers at the node's last look; ERROR while it is more than one
+        (a second controller drives the stage)."""
+        report = self.input.report()
+        report = replace(report, values={**report.values, **self.publishers.values()})
+        doubled = self.publishers.report(report)
+        return report if doubled is None else doubled

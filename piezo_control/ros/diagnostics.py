@@ -8,7 +8,7 @@ apart. The content comes from a ``safety.Report``. A status nobody subscribes to
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
@@ -17,6 +17,12 @@ from piezo_control.safety.diagnostics import Report
 
 TOPIC = "/diagnostics"
 PERIOD = 1.0  # [s]
+
+
+def publisher_counts(node: Node, topics: Iterable[str]) -> dict[str, int]:
+    """The publishers of each of ``topics`` (names relative to the node's namespace) on the
+    graph: a query for a report, never for a sample (safety.publishers.PublisherWatch)."""
+    return {topic: node.count_publishers(node.resolve_topic_name(topic)) for topic in topics}
 
 
 class DiagnosticsPublisher:

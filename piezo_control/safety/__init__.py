@@ -1,7 +1,8 @@
 """What the nodes do with bad input and dead peers, without ROS: the controller's checks of each
 displacement sample (:mod:`.displacement`), the plant's command input and the forecasts it
-takes from the controller (:mod:`.command_input`), the watchdogs (:mod:`.watchdog`), the diagnostics
-reports (:mod:`.diagnostics`). Nothing of the simulated plant's: the controller imports this.
+takes from the controller (:mod:`.command_input`), the watchdogs (:mod:`.watchdog`), the
+diagnostics reports (:mod:`.diagnostics`), a second publisher of a node's topic
+(:mod:`.publishers`). Nothing of the simulated plant's: the controller imports this.
 """
 
 from piezo_control.safety.command_input import (

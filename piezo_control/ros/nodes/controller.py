@@ -49,7 +49,7 @@ from piezo_control.params.interface import (
     VOLTAGE_COMMAND_FORECAST,
 )
 from piezo_control.references.config import REFERENCE_PARAMS
-from piezo_control.ros.diagnostics import DiagnosticsPublisher
+from piezo_control.ros.diagnostics import DiagnosticsPublisher, publisher_counts
 from piezo_control.ros.executor import PiezoNode
 from piezo_control.ros.executor import main as run_nodes
 from piezo_control.ros.intra_process import Hub
@@ -129,9 +129,8 @@ class ControllerNode(PiezoNode):
     def _report(self) -> Report:
         """The runtime's report, the publishers of the node's topics looked at first (once a
         diagnostics period: a graph query, never per sample)."""
-        self.runtime.health.on_publishers({
-            topic: self.count_publishers(self.resolve_topic_name(topic))
-            for topic in (DISPLACEMENT, REFERENCE, VOLTAGE_COMMAND)})
+        self.runtime.health.on_publishers(
+            publisher_counts(self, (DISPLACEMENT, REFERENCE, VOLTAGE_COMMAND)))
         return self.runtime.report()
 
     def _sim_now(self) -> float:

@@ -7,7 +7,9 @@ subscribes ``voltage_command`` (std_msgs/Float64) and, in real time,
 ``voltage_command_forecast`` (eq. (P1)): a step whose command is late takes the one the
 controller predicted for it. Service ``~/reset`` (std_srvs/Trigger). With no command for
 ``command_timeout`` the stage gets 0 V: a dead controller must not leave its last voltage on.
-Stale steps (no fresh command), dropped commands and timeouts are reported on /diagnostics.
+Stale steps (no fresh command), dropped commands and timeouts are reported on /diagnostics;
+a second publisher of ``voltage_command`` (a second controller started beside the launch) is
+logged once (WARN) and an ERROR there while it lasts (looked at each diagnostics period).
 The node converts messages and runs the loop; its PlantRuntime (piezo_control.
 plant.runtime) holds the stage, the command input and the load schedule.
 
@@ -40,7 +42,7 @@ from piezo_control.params.interface import (
 )
 from piezo_control.plant.config import ClockMode, LockstepStart, PlantConfig
 from piezo_control.plant.runtime import PlantRuntime
-from piezo_control.ros.diagnostics import DiagnosticsPublisher
+from piezo_control.ros.diagnostics import DiagnosticsPublisher, publisher_counts
 from piezo_control.ros.executor import DeadlineLoop, PiezoNode, StopFlag
 from piezo_control.ros.executor import main as run_nodes
 from piezo_control.ros.intra_process import Hub
@@ -108,8 +110,11 @@ class PlantNode(PiezoNode):
         super().run(executor, stop)
 
     def _report(self) -> Report:
-        """The command input's health, and in real time the ticks the loop skipped: it fell more
-        than DeadlineLoop.max_lag periods behind (the process got no CPU for that long)."""
+        """The command input's health, voltage_command's publishers looked at first (once a
+        diagnostics period: a graph query, never per sample), and in real time the ticks the
+        loop skipped: it fell more than DeadlineLoop.max_lag periods behind (the process got no
+        CPU for that long)."""
+        self.runtime.publishers.on_publishers(publisher_counts(self, (VOLTAGE_COMMAND,)))
         report = self.runtime.report()
         if not isinstance(self.loop, DeadlineLoop):
             return report
