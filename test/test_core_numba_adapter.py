@@ -110,9 +110,10 @@ def test_numba_takes_locator_classes_by_dotted_path_and_its_own_by_name() -> Non
         "numba reads its locator classes otherwise now: check numba_adapter.install")
 
 
-def test_every_compiled_function_of_the_package_is_filed_by_its_module() -> None:
-    if numba.config.DISABLE_JIT or "NUMBA_CACHE_DIR" in os.environ:
-        return  # plain Python, or the user's own cache: numba's locators
+def test_numba_files_a_compiled_function_of_the_package_by_its_module() -> None:
+    if numba.config.DISABLE_JIT or {"NUMBA_CACHE_DIR", "NUMBA_CACHE_LOCATOR_CLASSES"} & set(
+            os.environ):
+        pytest.skip("plain Python, or the user's own cache: numba's locators")
     from piezo_control.numerics.bounds import clamp
     locator = clamp._cache._impl.locator
     assert isinstance(locator, SourcesKeyedLocator)
