@@ -28,7 +28,7 @@ setup(
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces"],
         "test": ["pytest", "hypothesis", "ruff"],
     },
-    zip_safe=False,  # numba caches its compiled code beside the sources
+    zip_safe=False,  # numba's cache locator reads each source file (numerics/numba_adapter.py)
     maintainer="piezo_control maintainers",
     maintainer_email="piezo_control@example.com",
     description="Simulation and adaptive displacement control of a piezo nanopositioning stage",
