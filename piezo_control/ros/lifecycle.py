@@ -60,13 +60,14 @@ class ManagedNode(LifecycleNodeMixin):
     NAME: str  # the node's name
     CONFIG: type[Config]  # its configuration
     runtime: Any  # the runtime build() makes; None unconfigured
+    configuration: object | None = None  # a token per configure; None unconfigured
+    building = False  # within build(): what is made now is the configuration's
 
     def __init__(self, hub: Hub | None = None) -> None:
         PiezoNode.__init__(self, self.NAME, hub)
         LifecycleNodeMixin.__init__(self)
         refuse_unavailable_transitions(self)  # rclpy's handler would end the process
         self.runtime = None
-        self.configuration: object | None = None  # a token per configure; None unconfigured
         self.parameters = declare_parameters(self, self.CONFIG)  # the values, unconfigured
         self.built: dict[str, list[Any]] = {}  # what configure made, by kind, for cleanup
         accept_parameter_sets(self, self.CONFIG, self._on_parameters)
@@ -85,9 +86,13 @@ class ManagedNode(LifecycleNodeMixin):
         before = self._entities()
         self.configuration = object()
         self.hub = Hub()  # a fresh one: the old topics are gone
-        self.build(self.parameters, active=False)
-        self.built = {kind: [e for e in entities if e not in before[kind]]
-                      for kind, entities in self._entities().items()}
+        self.building = True
+        try:
+            self.build(self.parameters, active=False)
+        finally:  # a build that raised is torn down by on_error
+            self.building = False
+            self.built = {kind: [e for e in entities if e not in before[kind]]
+                          for kind, entities in self._entities().items()}
         self.get_logger().info("configured: inactive until activated")
         return SUCCESS
 
@@ -112,10 +117,9 @@ class ManagedNode(LifecycleNodeMixin):
         return SUCCESS
 
     def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
-        if self.runtime is not None:
-            self.runtime.deactivate()
-            self.held()
-            self._tear_down()
+        if self.runtime is not None and self.runtime.active:
+            self.on_deactivate(state)
+        self._tear_down()
         return SUCCESS  # back to unconfigured
 
     def held(self) -> None:
@@ -123,7 +127,8 @@ class ManagedNode(LifecycleNodeMixin):
 
     def _tear_down(self) -> None:
         """Destroy the runtime and the entities configure made; keep the parameters' values."""
-        self.parameters = self.runtime.config
+        if self.runtime is not None:
+            self.parameters = self.runtime.config
         self.configuration = None
         self.runtime = None
         self.loop = None
@@ -154,9 +159,12 @@ class ManagedNode(LifecycleNodeMixin):
             if self.configuration is configuration:
                 return callback(request, response)
             return response  # unanswered fields: success false
-        return super().create_service(srv_type, name, served, **options)
+        return super().create_service(srv_type, name, served if self.building else callback,
+                                      **options)
 
     def _in_configuration(self, callback: Callable[..., None]) -> Callable[..., None]:
+        if not self.building:  # rclpy's own (the /clock subscription), the node's for life
+            return callback
         configuration = self.configuration
 
         def called(*args: Any) -> None:
