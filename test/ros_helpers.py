@@ -56,6 +56,12 @@ def after_plant_stalls(stamps: np.ndarray, window: float = 0.1) -> np.ndarray:
     return np.any((stamps[:, None] >= resumed) & (stamps[:, None] < resumed + window), axis=1)
 
 
+# Bounds on a Fig. 9 case's RMS error as a share of its amplitude, per controller (0 V would
+# give 0.71): about 2 x the worst offline case, `reproduce(dir, record_offline, ("tuned",),
+# figures=("9",))`, whose shares are 0.45-1.9 % (adaptive) and 3.6-11.0 % (PI).
+FIG9_RMS_SHARE = {"adaptive": 0.04, "pi": 0.22}
+
+
 # The controller as plain PI over config/px300_demo.yaml (which starts the best controller):
 # for tests that read PI's integrator or time PI's response.
 PI_LOOP = ("-p", "mode:=pi", "-p", "feedforward:=none", "-p", "learning:=none")

@@ -25,7 +25,7 @@ def run(capsys, tmp_path, *argv: str) -> dict:
     return data
 
 
-def test_bench_plant_and_offline(capsys, tmp_path):
+def test_bench_plant_and_offline_run_and_print_their_tables(capsys, tmp_path):
     plant = run(capsys, tmp_path, "plant", "--periods", "200")
     assert {row["preset"] for row in plant["rows"]} == {"paper", "px300"}
     offline = run(capsys, tmp_path, "offline", "--duration", "0.2", "--batch", "20",
@@ -33,7 +33,7 @@ def test_bench_plant_and_offline(capsys, tmp_path):
     assert all(row["samples_per_s"] > 0 for row in offline["rows"])
 
 
-def test_bench_host(ros_env, capfd, tmp_path, monkeypatch):
+def test_bench_host_runs_and_prints_its_table(ros_env, capfd, tmp_path, monkeypatch):
     # capfd: the EventsExecutor's faulthandler needs stderr's file descriptor
     monkeypatch.setattr(host, "WAKE_UPS", 50)
     rows = {row["case"]: row for row in run(capfd, tmp_path, "host", "--duration", "0.4")["rows"]}
@@ -91,7 +91,7 @@ LOOP_CASES = {
 
 
 @pytest.mark.slow
-def test_bench_loop_storm_and_lockstep(ros_env, tmp_path):
+def test_bench_loop_storm_join_and_lockstep_run_and_print_their_tables(ros_env, tmp_path):
     # In child processes: rclpy needs real file descriptors, which pytest's capture replaces.
     rows = {}
     for name, duration in (("loop", "1"), ("storm", "0.5"), ("join", "5"), ("lockstep", "0.5")):
@@ -138,7 +138,7 @@ def test_bench_case_that_matches_nothing_names_the_cases():
 
 
 @pytest.mark.slow
-def test_bench_tracking_composed(ros_env, tmp_path):
+def test_bench_tracking_composed_runs_and_prints_its_table(ros_env, tmp_path):
     # 1 s of learning a case: the table's rows, each beside its offline figure.
     out = tmp_path / "tracking.json"
     done = subprocess.run([sys.executable, "-m", "piezo_control.cli", "bench", "tracking",

@@ -55,5 +55,10 @@ def test_long_run_stays_finite_bounded_and_tracks(run: Run) -> None:
 
 @pytest.mark.slow
 def test_long_run_friction_estimate_does_not_drift(run: Run) -> None:
+    # The demo's LuGre feedforward carries the friction (phi_0 = 0, eq. (17)): only the leakage
+    # acts on theta0_hat, towards the value it starts at. Measured: every sample exactly
+    # theta0_initial (8.149), so no margin: any drift at all fails.
+    values = run.state["theta0_hat"]
+    assert np.all(values == CONFIG["theta0_initial"])
     ends = per_minute(run, "theta0_hat")[:, -1]
-    assert np.ptp(ends[1:]) < 0.5 * abs(ends[0])
+    assert np.ptp(ends) == 0.0

@@ -6,6 +6,7 @@ import time
 import numpy as np
 import pytest
 import yaml
+from ros_helpers import FIG9_RMS_SHARE
 
 from piezo_control.analysis.identify import Identification
 from piezo_control.analysis.metrics import tracking_metrics
@@ -81,7 +82,8 @@ def test_reproduce_offline_writes_summary_report_and_bags(tmp_path):
     for entry in entries:
         assert keys <= set(entry)
         assert (tmp_path / entry["bag"] / "metadata.yaml").is_file()
-        assert entry["metrics"]["rms_error"] < entry["amplitude"]
+        assert entry["metrics"]["rms_error"] < (
+            FIG9_RMS_SHARE[entry["controller"]] * entry["amplitude"])
     pi = {(e["amplitude"], e["frequency"]): e for e in entries if e["controller"] == "pi"}
     for e in entries:
         if e["controller"] == "adaptive":  # the paper's claim, on every sine
@@ -93,7 +95,6 @@ def test_reproduce_offline_writes_summary_report_and_bags(tmp_path):
 
 def test_reproduce_through_the_nodes_gives_the_offline_metrics(ros_env, tmp_path):
     """One Fig. 9 case through `piezo reproduce`'s node runner (lockstep) and offline."""
-    pytest.importorskip("rclpy")
     from piezo_control.ros.reproduction import NodeRunner
 
     case = Case("9", "adaptive", "tuned", "px300", Waveform("sine", 50e-6, 0.0, 2.0), periods=2)
@@ -118,7 +119,6 @@ def test_reproduce_through_the_nodes_gives_the_offline_metrics(ros_env, tmp_path
 
 def test_two_lanes_run_their_cases_apart_and_exactly(ros_env, tmp_path):
     """Two lockstep lanes side by side (ROS domains d and d + 1): each bag is its own case's."""
-    pytest.importorskip("rclpy")
     from piezo_control.ros.reproduction import NodeRunner
 
     identified = Identification(ke=11.7, theta0=0.8, theta1=7.5e5, theta2=190.0, theta3=0.3,

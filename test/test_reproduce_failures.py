@@ -11,14 +11,13 @@ from collections import Counter
 from pathlib import Path
 
 import pytest
+from ros_helpers import FIG9_RMS_SHARE
 
 from piezo_control.analysis.simulation import Scenario, simulate
 from piezo_control.bags.runs import write_run
 from piezo_control.experiments.report import write_report
 from piezo_control.experiments.reproduction import reproduce, summary
-
-pytest.importorskip("rclpy")
-from piezo_control.ros import reproduction as node_reproduction  # noqa: E402
+from piezo_control.ros import reproduction as node_reproduction
 
 ALWAYS_BROKEN = "fig9_pi_tuned_sine_m10to10um_1Hz"
 BROKEN_ONCE = "fig9_adaptive_tuned_sine_m50to50um_1Hz"
@@ -73,7 +72,8 @@ def test_a_case_broken_twice_is_reported_failed_and_the_rest_is_kept(
     assert not (tmp_path / failed["bag"]).exists()
     for name, entry in entries.items():  # the broken-once case included, from its second run
         assert "failed" not in entry, name
-        assert entry["metrics"]["rms_error"] < entry["amplitude"], name
+        assert entry["metrics"]["rms_error"] < (
+            FIG9_RMS_SHARE[entry["controller"]] * entry["amplitude"]), name
     # each failure ended its session: the retry and the cases after it ran in new ones
     assert len(StandInSession.started) == 3
     report = (tmp_path / "report.md").read_text()

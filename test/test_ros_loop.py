@@ -30,9 +30,10 @@ from ros_helpers import (
 
 CONTROLLER = "/controller"
 SETTLE = 1.0  # [s] discarded at the start of a tracking window
-# Offline (piezo_control.analysis.simulation, same gains) the RMS errors are about 3.6 um (PI) and
-# 1.6 um (adaptive); the bounds leave room for the late commands of a loaded machine.
-RMS_BOUND = {"pi": 7.5e-6, "adaptive": 7.5e-6}  # [m]
+# Offline (analysis.simulation: the demo plant and reference, these gains and modes, 5 s, the
+# controller's error from 1 s on) the RMS errors are 3.57 um (PI) and 1.39 um (adaptive); the
+# bounds, about 2 x those, leave room for the late commands of a loaded machine.
+RMS_BOUND = {"pi": 7.5e-6, "adaptive": 3.0e-6}  # [m]
 
 
 @dataclass
@@ -287,9 +288,35 @@ def test_nodes_share_no_memory_port_with_other_processes(system: System) -> None
 
 
 def test_reset_services(system: System) -> None:
-    # Last: it restarts the stage under the running loop.
-    assert "reset" in system.client.trigger("/controller/reset")
-    assert "rest" in system.client.trigger("/plant/reset")
-    stamps, state = record(system, 2.0)
+    # Last: it restarts the stage under the running loop. What the resets put back: the
+    # estimates the adaptive test moved (PI leaves them where they are) and the plant's count
+    # of steps since its start.
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    plant_steps: list[int] = []  # "steps" of each /plant status on /diagnostics, in order
+
+    def on_diagnostics(msg: DiagnosticArray) -> None:
+        plant_steps.extend(int({v.key: v.value for v in status.values}["steps"])
+                           for status in msg.status if status.name == "/plant")
+
+    diagnostics = system.client.node.create_subscription(DiagnosticArray, "/diagnostics",
+                                                         on_diagnostics, 10)
+    controller = demo_params()["controller"]
+    initial = {f"{name}_hat": float(controller[f"{name}_initial"])
+               for name in ("ke", "theta0", "theta1", "theta2", "theta3")}
+    try:
+        assert system.client.spin_until(lambda: bool(plant_steps), 10.0)
+        _, before = record(system, 0.5)
+        assert any(np.any(before[name] != value) for name, value in initial.items())
+        assert plant_steps[-1] > 5000  # the loop has run for more than 5 s
+        assert "reset" in system.client.trigger("/controller/reset")
+        assert "rest" in system.client.trigger("/plant/reset")
+        stamps, state = record(system, 2.0)
+    finally:
+        system.client.node.destroy_subscription(diagnostics)
+    last = stamps >= stamps[-1] - 1.0  # rows sent before the reset may still come first
+    for name, value in initial.items():
+        assert np.all(state[name][last] == value), name
+    assert plant_steps[-1] < 3000  # steps counted from the reset: at most 2 s at 1 kHz
     assert stamps.size > 1000 and np.all(np.isfinite(state["command"]))
     assert settled_rms(stamps, state) < RMS_BOUND["pi"]
