@@ -26,7 +26,7 @@ setup(
     install_requires=["numpy", "numba", "PyYAML", "mcap", "rosbags", "matplotlib", "scipy"],
     extras_require={
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces"],
-        "test": ["pytest", "hypothesis", "ruff"],
+        "test": ["pytest", "hypothesis", "ruff", "colcon-common-extensions"],
     },
     zip_safe=False,  # numba's cache locator reads each source file (numerics/numba_adapter.py)
     maintainer="piezo_control maintainers",

@@ -1,15 +1,13 @@
 #!/usr/bin/env bash
 # Build the package with colcon as a ROS workspace would, and check the installed executables.
-# Uses its own venv with colcon (reused between runs: COLCON_VENV), so it needs no ROS install.
+# colcon is the test set-up's (setup.py's `test` extra, which scripts/setup_venv.sh installs):
+# COLCON, else the one on PATH. It needs no ROS install.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-venv="${COLCON_VENV:-${TMPDIR:-/tmp}/piezo_colcon_venv}"
-python="${PYTHON:-python3}"
-if [ ! -x "$venv/bin/colcon" ]; then
-  "$python" -m venv "$venv"
-  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
-    colcon-common-extensions setuptools >"$venv.pip.log" 2>&1 || {
-    cat "$venv.pip.log"; rm -rf "$venv"; echo "installing colcon failed" >&2; exit 1; }
+colcon="${COLCON:-$(command -v colcon || true)}"
+if [ -z "$colcon" ]; then
+  echo "colcon not found: install the test extra (scripts/setup_venv.sh, or pip install -e '.[test]')" >&2
+  exit 1
 fi
 ws="$(mktemp -d "${TMPDIR:-/tmp}/piezo_ws.XXXXXX")"
 trap 'rm -rf "$ws"' EXIT
@@ -17,7 +15,7 @@ mkdir -p "$ws/src"
 # A copy, not a symlink: colcon must see only the files a checkout has (no .venv, no build/).
 tar -C "$root" --exclude=.git --exclude=.venv --exclude=build --exclude=install --exclude=log \
   --exclude=__pycache__ -cf - . | (mkdir -p "$ws/src/piezo_control" && tar -C "$ws/src/piezo_control" -xf -)
-(cd "$ws" && PATH="$venv/bin:$PATH" colcon build --event-handlers console_direct- >"$ws/build.log" 2>&1) || {
+(cd "$ws" && "$colcon" build --event-handlers console_direct- >"$ws/build.log" 2>&1) || {
   cat "$ws/build.log"; echo "colcon build failed" >&2; exit 1; }
 status=0
 for file in lib/piezo_control/plant lib/piezo_control/controller \
