@@ -7,17 +7,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
 
-pytest.importorskip("rosbags")
-
-from rosbags.rosbag2 import StoragePlugin, Writer  # noqa: E402
-from rosbags.typesys import Stores, get_typestore  # noqa: E402
-
-from piezo_control.analysis.simulation import Scenario, simulate  # noqa: E402
-from piezo_control.bags.reader import read_bag  # noqa: E402
-from piezo_control.bags.runs import read_run, write_run  # noqa: E402
-from piezo_control.plant.presets import PX300  # noqa: E402
-from piezo_control.references.waveforms import Waveform  # noqa: E402
+from piezo_control.analysis.simulation import Scenario, simulate
+from piezo_control.bags.reader import read_bag
+from piezo_control.bags.runs import read_run, write_run
+from piezo_control.plant.presets import PX300
+from piezo_control.references.waveforms import Waveform
 
 SCENARIO = Scenario(PX300, dict(mode="adaptive", voltage_min=-7.5, voltage_max=7.5,
                                 regressor="desired", k1=300.0, k2=100.0, beta_3=1e5),

@@ -143,7 +143,8 @@ def test_the_console_script_and_python_m_give_the_same_help():
 
 
 def test_param_type_names_follow_rcl_interfaces():
-    msg = pytest.importorskip("rcl_interfaces.msg")
+    from rcl_interfaces import msg
+
     from piezo_control.cli.param import TYPE_NAMES
 
     numbers = {"not set": "NOT_SET", "boolean": "BOOL", "integer": "INTEGER",

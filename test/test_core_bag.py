@@ -6,26 +6,23 @@ import shutil
 import numpy as np
 import pytest
 import yaml
+from rosbags.typesys import Stores, get_typestore
 
-pytest.importorskip("rosbags")
-
-from rosbags.typesys import Stores, get_typestore  # noqa: E402
-
-from piezo_control.analysis.simulation import Scenario, simulate  # noqa: E402
-from piezo_control.bags import reader  # noqa: E402
-from piezo_control.bags.layout import cdr_layout, fixed_layout  # noqa: E402
-from piezo_control.bags.repair import is_complete  # noqa: E402
-from piezo_control.bags.runs import write_run  # noqa: E402
-from piezo_control.bags.writer import (  # noqa: E402
+from piezo_control.analysis.simulation import Scenario, simulate
+from piezo_control.bags import reader
+from piezo_control.bags.layout import cdr_layout, fixed_layout
+from piezo_control.bags.repair import is_complete
+from piezo_control.bags.runs import write_run
+from piezo_control.bags.writer import (
     METADATA_FILE,
     BagWriter,
     _yaml_text,
     format_qos,
 )
-from piezo_control.cli.main import main as piezo  # noqa: E402
-from piezo_control.params.interface import TOPIC_TYPES  # noqa: E402
-from piezo_control.plant.presets import PX300  # noqa: E402
-from piezo_control.references.waveforms import Waveform  # noqa: E402
+from piezo_control.cli.main import main as piezo
+from piezo_control.params.interface import TOPIC_TYPES
+from piezo_control.plant.presets import PX300
+from piezo_control.references.waveforms import Waveform
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
 PI = {"mode": "pi", "kp": 12501.0, "ki": 4.167e6, "voltage_min": -7.5, "voltage_max": 7.5}

@@ -9,21 +9,19 @@ from typing import Any
 
 import numpy as np
 import pytest
+from builtin_interfaces.msg import Duration, Time
 from hypothesis import given
 from hypothesis import strategies as st
+from rclpy.serialization import serialize_message as serialize
+from rosbags.typesys import Stores, get_typestore
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from piezo_control.bags import cdr
 
-rclpy_serialization = pytest.importorskip("rclpy.serialization")
-from builtin_interfaces.msg import Duration, Time  # noqa: E402
-from rosbags.typesys import Stores, get_typestore  # noqa: E402
-from rosgraph_msgs.msg import Clock  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
-from std_msgs.msg import Float64  # noqa: E402
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # noqa: E402
-
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
-serialize = rclpy_serialization.serialize_message
 
 numbers = st.floats(allow_nan=False, width=64)
 # ROS strings: UTF-8 and NUL-terminated

@@ -17,19 +17,15 @@ from pathlib import Path
 
 import pytest
 import yaml
+from mcap.reader import make_reader
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-pytest.importorskip("rclpy")
-pytest.importorskip("rosbags")
-
-from mcap.reader import make_reader  # noqa: E402
-from rosbags.rosbag2 import Reader  # noqa: E402
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore  # noqa: E402
-
-from piezo_control.bags.reader import load_run  # noqa: E402
-from piezo_control.bags.repair import is_complete  # noqa: E402
-from piezo_control.bags.writer import METADATA_FILE  # noqa: E402
-from piezo_control.params.interface import STREAM_DEPTH  # noqa: E402
-from piezo_control.ros.processes import stop  # noqa: E402
+from piezo_control.bags.reader import load_run
+from piezo_control.bags.repair import is_complete
+from piezo_control.bags.writer import METADATA_FILE
+from piezo_control.params.interface import STREAM_DEPTH
+from piezo_control.ros.processes import stop
 
 ROOT = Path(__file__).resolve().parent.parent
 RATE = 1000.0  # [Hz] per topic

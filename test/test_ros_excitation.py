@@ -8,16 +8,12 @@ import subprocess
 from pathlib import Path
 
 import numpy as np
-import pytest
 
-pytest.importorskip("rclpy")
-pytest.importorskip("rosbags")
-
-from piezo_control.analysis.simulation import open_loop_run  # noqa: E402
-from piezo_control.bags.runs import read_run  # noqa: E402
-from piezo_control.plant.presets import PX300  # noqa: E402
-from piezo_control.references.excitation import program_commands  # noqa: E402
-from piezo_control.ros.processes import node_command, running, write_params_file  # noqa: E402
+from piezo_control.analysis.simulation import open_loop_run
+from piezo_control.bags.runs import read_run
+from piezo_control.plant.presets import PX300
+from piezo_control.references.excitation import program_commands
+from piezo_control.ros.processes import node_command, running, write_params_file
 
 DURATION = 3.0  # [s] of sim time: the friction section's first half
 SAMPLES = round(DURATION * 1000)

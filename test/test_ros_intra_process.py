@@ -14,14 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from ros_helpers import ROOT, TopicLog
 
-pytest.importorskip("rclpy")
-pytest.importorskip("rosbags")
-
-from ros_helpers import ROOT, TopicLog  # noqa: E402
-
-from piezo_control.bags import cdr  # noqa: E402
-from piezo_control.ros import intra_process  # noqa: E402
+from piezo_control.bags import cdr
+from piezo_control.ros import intra_process
 
 DEMO = ["--params-file", str(ROOT / "config" / "px300_demo.yaml")]
 LOCKSTEP = ["-p", "clock_mode:=lockstep", "-p", "use_sim_time:=true"]

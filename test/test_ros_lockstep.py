@@ -11,17 +11,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-pytest.importorskip("rclpy")
-pytest.importorskip("rosbags")
-
-from piezo_control.analysis.metrics import tracking_metrics  # noqa: E402
-from piezo_control.analysis.run_report import late_share  # noqa: E402
-from piezo_control.analysis.simulation import Scenario, simulate  # noqa: E402
-from piezo_control.bags.reader import read_bag  # noqa: E402
-from piezo_control.plant.presets import PX300  # noqa: E402
-from piezo_control.references.waveforms import Waveform  # noqa: E402
-from piezo_control.ros.processes import node_command  # noqa: E402
-from piezo_control.ros.session import LockstepSession  # noqa: E402
+from piezo_control.analysis.metrics import tracking_metrics
+from piezo_control.analysis.run_report import late_share
+from piezo_control.analysis.simulation import Scenario, simulate
+from piezo_control.bags.reader import read_bag
+from piezo_control.plant.presets import PX300
+from piezo_control.references.waveforms import Waveform
+from piezo_control.ros.processes import node_command
+from piezo_control.ros.session import LockstepSession
 
 # The demo's adaptive gains (config/px300_demo.yaml), a square with a load step inside the run.
 NOISY = PX300.with_sensor_noise(0.002)  # [V]: the seed matters, and each run must reset it

@@ -13,17 +13,13 @@ from contextlib import contextmanager
 
 import numpy as np
 import pytest
-
-pytest.importorskip("rclpy")
-pytest.importorskip("rosbags")
-
-from test_ros_excitation import (  # noqa: E402
+from test_ros_excitation import (
     SAMPLES,
     check_identification_record,
     record_identification,
 )
 
-from piezo_control.bags.reader import load_run  # noqa: E402
+from piezo_control.bags.reader import load_run
 
 BUSY_LIFETIME = 600.0  # [s] a busy process ends by itself after this, should the test die
 

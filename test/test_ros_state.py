@@ -7,14 +7,10 @@ import ast
 import time
 from pathlib import Path
 
-import pytest
+from test_ros_intra_process import FakeNode
 
-pytest.importorskip("rclpy")
-
-from test_ros_intra_process import FakeNode  # noqa: E402
-
-from piezo_control.ros import intra_process  # noqa: E402
-from piezo_control.ros.parameter_requests import (  # noqa: E402
+from piezo_control.ros import intra_process
+from piezo_control.ros.parameter_requests import (
     SAMPLE_SERVE_PERIOD,
     ServingExecutor,
 )
