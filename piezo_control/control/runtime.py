@@ -3,29 +3,22 @@ node converts messages and calls this; this owns the law and everything around i
 
 One sample's path (:meth:`ControllerRuntime.on_displacement`):
 
-1. under sim time (lockstep) a sample whose reference has not come yet waits for it
-   (``pending``; :meth:`~ControllerRuntime.on_reference` releases it);
+1. under sim time (lockstep) a sample whose reference has not come yet waits for it;
 2. the checks (:class:`~piezo_control.safety.DisplacementChecks`): a dropped sample is
    counted by reason in ``dropped`` and changes nothing else;
-3. the displacement watchdog is fed; while no one subscribes to the commands yet, the output is
-   the safe one and the law waits (it would wind up against a stage it does not drive);
+3. the displacement watchdog is fed; while no one subscribes to the commands, or while
+   inactive (a managed node deactivated), the output is the safe one and the law waits;
 4. the reference (:class:`ReferenceBuffer`): sim time, the one of the sample's stamp; real
-   time, the two around the sample's instant interpolated to it, or without a later one the
-   latest advanced to it by at most MAX_EXTRAPOLATION; none yet, the stage held where the
-   first sample found it; in real time, for ``start_ramp`` after a start, a resume or that
-   first reference, the law's reference joins it from the stage's position (no step);
-5. after an outage the law resumes bumplessly from the safe output it held;
-6. the law's step: (stamp, command, controller_state values) for the node to publish.
+   time, the two around the sample's instant interpolated to it, or the latest advanced by at
+   most MAX_EXTRAPOLATION; none yet, the stage held where the first sample found it; for
+   ``start_ramp`` after a start or a resume the law's reference joins it from the stage;
+5. after an outage (or on activation) the law resumes bumplessly from the safe output;
+6. the law's step (:func:`piezo_control.control.step.controller_step`, which owns the output
+   path to the clamp): (stamp, command, controller_state values) for the node to publish.
 
-What the law computes, and the output path after it to the clamp into the limits, is the
-compiled step's (:func:`piezo_control.control.step.controller_step`); this decides which
-samples and references reach it, and what is output when none can. Inactive (a managed node
-deactivated, :meth:`ControllerRuntime.deactivate`) it outputs the safe one for every sample and
-the law waits, as while no one subscribes; activated, it resumes bumplessly from it. The
-reference generator's
-parameters (:meth:`ControllerRuntime.on_generator_parameters`) tell the learning the period
-and shape of the reference. Every drop passes through
-``_drop`` and every event for the log through ``log``.
+The reference generator's parameters (:meth:`ControllerRuntime.on_generator_parameters`) tell
+the learning the reference's period and shape. Every drop passes through ``_drop``, every
+event for the log through ``log``.
 """
 
 from __future__ import annotations
@@ -56,7 +49,7 @@ from piezo_control.references.waveforms import (
     approached,
     extrapolated,
 )
-from piezo_control.safety.diagnostics import Report, SinceReport, rate_report
+from piezo_control.safety.diagnostics import Log, Report, SinceReport, rate_report
 from piezo_control.safety.displacement import (
     DROP_REASONS,
     MALFORMED,
@@ -68,7 +61,6 @@ from piezo_control.safety.watchdog import Watchdog, watched_report
 
 Sample = tuple[int, Sequence[str], Sequence[float]]  # stamp [ns], name[], position[]
 Output = tuple[int, float, tuple[float, ...]]  # stamp [ns], command [V], controller_state values
-Log = Callable[[int, str], None]  # (logging level, message)
 _ERROR = STATE_FIELDS.index("error")  # xm - x [m]
 _COMMAND = STATE_FIELDS.index("command")  # [V]
 
