@@ -250,15 +250,25 @@ def test_the_runtime_takes_the_period_from_the_reference_generator():
 
 
 def test_the_layers_table_runs_each_layer_on_each_stage():
-    from piezo_control.experiments.beyond import REFERENCES, markdown, stages, table
+    """A stage of the table is its preset with its perturbation (the batch of a model family
+    gives each run's own figure); test_core_tracking_tables.py holds the figures to the docs."""
+    from piezo_control.experiments import beyond
 
-    rows = table(["px300", "px300_pi:mass+20"], ["pi", "adaptive + learning"], duration=5.0)
+    rows = beyond.table(["px300", "px300_pi:mass+20"], ["pi", "adaptive + learning"], duration=5.0)
     assert [(r["stage"], r["controller"]) for r in rows] == [
         ("px300", "pi"), ("px300", "adaptive + learning"),
         ("px300_pi mass+20", "pi"), ("px300_pi mass+20", "adaptive + learning")]
-    sine = f"{next(iter(REFERENCES))} [nm]"
-    assert rows[1][sine] < 0.2 * rows[0][sine]  # learned after 4 s: measured 0.13
-    assert len(markdown(rows[:2])) == 5 and ("px300", "mass+20") in stages()
+    reference, sine = next(iter(beyond.REFERENCES.items()))
+    column = f"{reference} [nm]"
+    assert rows[1][column] < 0.2 * rows[0][column]  # learned after 4 s: measured 0.13
+    learned = {**DEMO, **beyond.layer_parameters("adaptive + learning")}
+    for stage, perturbation, row in (("px300_pi", "mass+20", rows[3]), ("px300_pi", "", None)):
+        alone = round(beyond.rms_error(stage, perturbation, learned, sine, 5.0) * 1e9, 1)
+        if row is not None:
+            assert row[column] == alone  # the perturbed stage's own run
+        else:
+            assert rows[3][column] != alone  # not the nominal stage's
+    assert len(beyond.markdown(rows[:2])) == 5 and ("px300", "mass+20") in beyond.stages()
 
 
 def test_a_gap_in_the_samples_keeps_the_learning_in_phase():

@@ -1,9 +1,10 @@
-"""One configuration for every stage: never unstable on any stage model, each quantity +/-20 %.
+"""Offline robustness beyond the tracking tables (test_core_tracking_tables.py asserts those,
+every layer on every stage on the four periodic references, learned).
 
-A constant 10 um reference held for 2 s (after 1 s to settle, the displacement stays within
-5 um peak to peak) by the best controller (config/px300_demo.yaml) and by PI behind a notch
-(config/px300_pi_notch.yaml), offline. The demo's PI is not among them: its gains are set for
-px300 without a notch and oscillate on the Bouc-Wen stages (docs/control.md)."""
+Under a constant 10 um reference (nothing to learn: the learning is off) docs/control.md's
+limits say which stages the demo's PI cannot hold, and that PI behind the notch
+(config/px300_pi_notch.yaml) and the best controller (config/px300_demo.yaml) hold on all 48
+perturbed stages; and the best controller rides out a burst of late commands."""
 
 from __future__ import annotations
 
@@ -18,25 +19,42 @@ from piezo_control.plant.presets import PERTURBATIONS, PRESETS, get_preset
 from piezo_control.plant.stage import Stage
 from piezo_control.references.waveforms import Waveform
 
-STAGES = [(base, f"{quantity}{sign}20") for base in PRESETS if base not in SKIPPED
-          for quantity in PERTURBATIONS for sign in "+-"]
+BASES = [base for base in PRESETS if base not in SKIPPED]
+STAGES = [(base, "") for base in BASES] + [(base, f"{quantity}{sign}20") for base in BASES
+                                           for quantity in PERTURBATIONS for sign in "+-"]
 HOLD = Waveform("constant", 0.0, 10e-6, 0.0)
 DT = 1e-3  # [s]
+CHAIN = get_preset("px300").chain
+AD_STEP = CHAIN.adc.lsb / CHAIN.sensor.gain  # [m] the 12-bit A/D's step: 58.6 nm
+# docs/control.md, limits: under a constant 10 um reference the demo's PI is unstable on these
+UNSTABLE_UNDER_PI = {f"{base} {p}".strip() for base in ("px300_bouc_wen", "px300_bouc_wen_creep")
+                     for p in ("mass+20", "gain+20", "hysteresis-20", "stiffness-20")}
+UNSTABLE_UNDER_PI |= {"px300_bouc_wen", "px300_pi gain+20"}
 
 
-@pytest.mark.parametrize("layer", ["adaptive + feedforward + learning", PI_NOTCH, "pi"])
-def test_a_constant_reference_is_held_on_every_perturbed_stage(layer):
+def held_ptp(layer: str) -> dict[str, float]:
+    """Peak-to-peak displacement [m] over 1-2 s of a 10 um hold, by stage."""
     controller = {**config_parameters("px300_demo.yaml", "controller"),
                   **layer_parameters(layer)}
-    oscillating = []
-    for base, perturbation in STAGES:
-        run = simulate(Scenario(get_preset(base, perturbation), controller, HOLD, 2.0))
-        if np.ptp(run.displacement[1000:]) > 5e-6:
-            oscillating.append(f"{base} {perturbation}")
-    if layer == "pi":  # the yardstick: the stages PI's gains cannot hold without the notch
-        assert any(name.startswith("px300_bouc_wen") for name in oscillating)
-    else:
-        assert oscillating == []
+    return {f"{base} {perturbation}".strip():
+            float(np.ptp(simulate(Scenario(get_preset(base, perturbation), controller, HOLD,
+                                           2.0)).displacement[1000:]))
+            for base, perturbation in STAGES}
+
+
+@pytest.mark.parametrize("layer", ["adaptive + feedforward + learning", PI_NOTCH])
+def test_a_constant_reference_is_held_on_every_perturbed_stage(layer):
+    """Held: within 3 A/D steps peak to peak (measured at most 3 steps, on the stiffness -20 %
+    stages; the +/-2.4 um limit cycle of an unstable loop is 80)."""
+    ptp = held_ptp(layer)
+    assert len(ptp) == 6 + 48
+    assert {stage: p for stage, p in ptp.items() if p > 3 * AD_STEP + 1e-12} == {}
+
+
+def test_the_demos_pi_is_unstable_on_the_stages_the_docs_name():
+    """Unstable: over 5 um peak to peak (9.6-240 um measured; every other stage within 1.5)."""
+    ptp = held_ptp("pi")
+    assert {stage for stage, p in ptp.items() if p > 5e-6} == UNSTABLE_UNDER_PI
 
 
 def delayed_loop(controller: dict, seconds: float, late: range) -> tuple[np.ndarray, np.ndarray]:

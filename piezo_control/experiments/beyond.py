@@ -10,10 +10,12 @@ its report.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from piezo_control.analysis.metrics import rms, window
-from piezo_control.analysis.simulation import Scenario, simulate
+from piezo_control.analysis.simulation import Scenario, simulate, simulate_batch
 from piezo_control.params.files import config_parameters
-from piezo_control.plant.presets import PERTURBATIONS, PRESETS, get_preset
+from piezo_control.plant.presets import PERTURBATIONS, PRESETS, Preset, get_preset
 from piezo_control.references.waveforms import Waveform
 
 DURATION = 13.0  # [s]: 12 s of learning, the error taken over the last one
@@ -125,6 +127,44 @@ def rms_error(preset: str, perturbation: str, controller: dict, waveform: Wavefo
     return rms(run.reference[tail] - run.displacement[tail])
 
 
+def rms_errors(presets: list[Preset], controller: dict, waveform: Waveform,
+               duration: float = DURATION) -> list[float]:
+    """:func:`rms_error` of each stage, those integrated alike (one signal chain, sub-steps and
+    command range) as one batch of loops (simulate_batch: a share of them a core, each loop
+    equal to its own run to the bit).
+
+    Parameters
+    ----------
+    presets : list of Preset
+        The stages.
+    controller : dict
+        The controller's parameters.
+    waveform : Waveform
+        The reference.
+    duration : float
+        Simulated time [s].
+
+    Returns
+    -------
+    list of float
+        RMS of reference - measured displacement [m] over each run's last second, in the
+        order of ``presets``.
+    """
+    groups: dict[tuple, list[int]] = {}
+    for i, preset in enumerate(presets):
+        alike = (preset.chain, preset.substeps, preset.command_min, preset.command_max)
+        groups.setdefault(alike, []).append(i)
+    errors = [0.0] * len(presets)
+    for members in groups.values():
+        first = presets[members[0]]  # the batch's stages differ only in their model
+        run = simulate_batch([Scenario(replace(first, model=presets[i].model), controller,
+                                       waveform, duration) for i in members])
+        tail = window(run.time, duration - 1.0 - 1e-9)
+        for column, i in enumerate(members):
+            errors[i] = rms(run.reference[tail, column] - run.displacement[tail, column])
+    return errors
+
+
 def table(stage_names: list[str] | None = None, layers: list[str] | None = None,
           duration: float = DURATION) -> list[dict[str, object]]:
     """The tracking table: each layer on each stage, offline, over the demo's configuration.
@@ -146,17 +186,17 @@ def table(stage_names: list[str] | None = None, layers: list[str] | None = None,
         RMS error on each reference of REFERENCES to 0.1 nm.
     """
     demo = config_parameters("px300_demo.yaml", "controller")
-    rows: list[dict[str, object]] = []
-    for preset, perturbation in stages(stage_names):
-        for layer in layers or [*LAYERS, PI_NOTCH, SWEEP_GAINS]:
-            row: dict[str, object] = {"stage": f"{preset} {perturbation}".strip(),
-                                      "controller": layer}
-            for reference, waveform in REFERENCES.items():
-                error = rms_error(preset, perturbation, {**demo, **layer_parameters(layer)},
-                                  waveform, duration)
-                row[f"{reference} [nm]"] = round(error * 1e9, 1)
-            rows.append(row)
-    return rows
+    controllers = {layer: {**demo, **layer_parameters(layer)}
+                   for layer in layers or [*LAYERS, PI_NOTCH, SWEEP_GAINS]}
+    pairs = stages(stage_names)
+    presets = [get_preset(preset, perturbation) for preset, perturbation in pairs]
+    errors = {(layer, reference): rms_errors(presets, controller, waveform, duration)
+              for layer, controller in controllers.items()
+              for reference, waveform in REFERENCES.items()}
+    return [{"stage": f"{preset} {perturbation}".strip(), "controller": layer,
+             **{f"{reference} [nm]": round(errors[layer, reference][i] * 1e9, 1)
+                for reference in REFERENCES}}
+            for i, (preset, perturbation) in enumerate(pairs) for layer in controllers]
 
 
 def markdown(rows: list[dict[str, object]]) -> list[str]:
