@@ -1,14 +1,13 @@
-"""Long run on the offline core: the px300 stage with sensor noise and a 10 N load switched on
-and off every minute, tracked by the adaptive law with the demo gains (regressor: desired).
+"""Long run on the offline core, the 30 minutes docs/safety.md quotes: the px300 stage with
+sensor noise and a 10 N load switched on and off every minute, tracked by the adaptive law with
+the demo's controller (regressor: desired; the LuGre feedforward and the learning on).
 
-The suite runs 4 simulated minutes (40-80 s here); PIEZO_LONG_RUN_MINUTES=30 runs the full
-30 minutes (about 5 min). The reference (-60 +/- 40 um, 1 Hz) is reachable with and without the
-load inside the +/-7.5 V command range (10 N is 125 um of the stage's spring).
+The reference (-60 +/- 40 um, 1 Hz) is reachable with and without the load inside the +/-7.5 V
+command range (10 N is 125 um of the stage's spring; without the learning the command never
+saturates). One module-scoped run (1.8 million samples, about 10 s) serves every test.
 """
 
 from __future__ import annotations
-
-import os
 
 import numpy as np
 import pytest
@@ -20,10 +19,15 @@ from piezo_control.params.spec import defaults
 from piezo_control.plant.presets import PX300
 from piezo_control.references.waveforms import Waveform
 
-MINUTES = int(os.environ.get("PIEZO_LONG_RUN_MINUTES", "4"))
+MINUTES = 30
 CONFIG = {**defaults(CONTROLLER_PARAMS), **demo_params()["controller"], "mode": "adaptive"}
 WINDOW = 60_000  # samples: one minute, half with the load and half without
-LOADS = [(30.0 + 60.0 * i, 10.0 if i % 2 == 0 else 0.0) for i in range(2 * MINUTES)]
+LOAD = 10.0  # [N]
+LOADS = [(30.0 + 60.0 * i, LOAD if i % 2 == 0 else 0.0) for i in range(2 * MINUTES)]
+LOAD_ESTIMATE = LOAD / PX300.model.mass  # [m/s^2] theta3 = F_L / m (eq. 10): 81.5
+FIXED = ("ke_hat", "theta0_hat", "theta1_hat", "theta2_hat")
+INITIAL = {"ke_hat": "ke_initial", "theta0_hat": "theta0_initial",
+           "theta1_hat": "theta1_initial", "theta2_hat": "theta2_initial"}
 
 
 @pytest.fixture(scope="module")
@@ -37,28 +41,56 @@ def per_minute(run: Run, name: str) -> np.ndarray:
     return run.state[name][: MINUTES * WINDOW].reshape(MINUTES, WINDOW)
 
 
+HALVES = np.arange(2 * MINUTES)
+LOADED = HALVES % 4 % 3 != 0  # half-minutes 1, 2, 5, 6, ...: the load on from 30 s to 90 s, ...
+
+
+def half_minute_ends(run: Run, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """``name`` at the end of each half-minute with the load, and of each without."""
+    ends = run.state[name][WINDOW // 2 - 1:: WINDOW // 2][: 2 * MINUTES]
+    return ends[LOADED], ends[~LOADED]
+
+
 @pytest.mark.slow
 def test_long_run_stays_finite_bounded_and_tracks(run: Run) -> None:
     error = per_minute(run, "error")
     rms = np.sqrt(np.mean(error**2, axis=1))
-    print(f"\n{MINUTES} min: RMS error per minute {np.round(1e6 * rms, 3).tolist()} um;"
-          f" theta0_hat at each minute's end {np.round(per_minute(run, 'theta0_hat')[:, -1], 2)}")
+    print(f"\n{MINUTES} min: RMS error per minute {np.round(1e6 * rms, 3).tolist()} um")
     assert np.all(np.isfinite(run.command)) and np.all(np.abs(run.command) <= 7.5)
     for i in range(4):
         values = run.state[f"theta{i}_hat"]
         limit = ControllerConfig.of(CONFIG).laws.adaptive.limit(i)
         assert np.all(np.isfinite(values)) and np.all(np.abs(values) <= limit)
-    # The steady figure: the worst minute stays within 1.6 x the first (1.6 um measured, the
-    # load steps' transients included); measured 1.5 x over 5 minutes.
-    assert np.max(rms) < 1.6 * rms[0]
+    # No growth: minutes alike (starting without the load, or with it) within the 3 % band of
+    # docs/safety.md's figures (1.66-1.71 um); measured 0.6 % over the 30 minutes.
+    for alike in (rms[0::2], rms[1::2]):
+        assert np.all(np.abs(alike / alike[0] - 1.0) < 0.03)
 
 
 @pytest.mark.slow
-def test_long_run_friction_estimate_does_not_drift(run: Run) -> None:
-    # The demo's LuGre feedforward carries the friction (phi_0 = 0, eq. (17)): only the leakage
-    # acts on theta0_hat, towards the value it starts at. Measured: every sample exactly
-    # theta0_initial (8.149), so no margin: any drift at all fails.
-    values = run.state["theta0_hat"]
-    assert np.all(values == CONFIG["theta0_initial"])
-    ends = per_minute(run, "theta0_hat")[:, -1]
-    assert np.ptp(ends) == 0.0
+def test_long_run_estimates_do_not_drift(run: Run) -> None:
+    """The demo's LuGre feedforward carries the friction (phi_0 = 0, eq. (17)) and the demo
+    adapts neither KE, theta1 nor theta2: those stay at their initial values, every sample
+    exactly (measured; no margin: any drift at all fails). theta3_hat, the load estimate, follows
+    the load: F_L / m with it, 0 without, leakage (0.2 1/s) pulling it back."""
+    for name in FIXED:
+        assert np.all(run.state[name] == CONFIG[INITIAL[name]]), name
+    loaded, unloaded = half_minute_ends(run, "theta3_hat")
+    print(f"\ntheta3_hat at the end of each loaded half-minute {np.round(loaded, 2).tolist()},"
+          f" of each unloaded {np.round(unloaded, 2).tolist()} m/s^2")
+    # measured 78.8-79.2 (3 % under F_L / m) and -1.2 to -0.6
+    assert np.all(np.abs(loaded / LOAD_ESTIMATE - 1.0) < 0.05)
+    assert np.all(np.abs(unloaded) < 0.02 * LOAD_ESTIMATE)
+    # no drift over the 30 minutes: like half-minutes within 1 % of F_L / m (measured 0.7 %)
+    assert np.ptp(loaded) < 0.01 * LOAD_ESTIMATE and np.ptp(unloaded) < 0.01 * LOAD_ESTIMATE
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "a defect: the learning, its memory learned without the load, saturates the command under"
+    " it and a saturated period is not learned, so the error stays at 9.3 um RMS while the load"
+    " lasts (0.71 um with the learning off; docs/safety.md quotes 2.17-2.19 um)"))
+def test_long_run_tracks_under_the_load(run: Run) -> None:
+    error = run.state["error"][: MINUTES * WINDOW].reshape(2 * MINUTES, WINDOW // 2)
+    loaded = np.sqrt(np.mean(error[LOADED, 2000:] ** 2, axis=1))  # 2 s after each step
+    assert np.all(loaded < 2.19e-6)
