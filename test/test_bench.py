@@ -44,7 +44,8 @@ def test_bench_host_runs_and_prints_its_table(ros_env, capfd, tmp_path, monkeypa
     # measured where the kernel takes the request, else the node's reason instead
     polling = rows["sleep 1 ms, timer slack 1 ns, idle CPUs polling"]
     assert ("late_p50_us" in polling) != ("note" in polling)
-    assert polling.get("late_p50_us", 0.0) >= 0.0
+    if "late_p50_us" in polling:
+        assert 0.0 <= polling["late_p50_us"] <= polling["late_p99_us"] <= polling["late_max_us"]
 
 
 def test_host_stalls_count_the_long_periods():
@@ -118,7 +119,9 @@ def test_bench_loop_storm_join_and_lockstep_run_and_print_their_tables(ros_env, 
     # one client joins in 5 s, over the nodes' own transport
     assert [(row["transport"], row["joins"]) for row in rows["join"]] == [
         ("UDP (the nodes' own)", 1)]
-    assert all(row["stalls_over_100ms"] >= 0 for row in rows["join"])
+    # a stall counted where, and only where, two commands came over 100 ms apart
+    assert all((row["stalls_over_100ms"] > 0) == (row["longest_command_gap_ms"] > 100.0)
+               for row in rows["join"])
     # composed and three processes with a recorder, and composed alone: none times out
     assert [row["timeouts"] for row in rows["lockstep"]] == [0] * 3
     assert all(row["overhead_per_run_s"] > 0 for row in rows["lockstep"])
