@@ -17,6 +17,7 @@ from std_srvs.srv import Trigger
 from piezo_control.ros.rclpy_adapter import (
     HostedParameterServices,
     launch_values,
+    log_line,
     refuse_unavailable_transitions,
     request_taker,
 )
@@ -161,3 +162,45 @@ def _fastest(call: Callable[[], object], times: int = 300) -> float:
         call()
         best = min(best, time.perf_counter() - start)
     return best
+
+
+def test_a_log_line_is_written_as_the_logger_writes_it_and_filtered_by_its_level(ros_client,
+                                                                                capfd):
+    from rclpy.impl.logging_severity import LoggingSeverity
+    from rclpy.logging import set_logger_level
+
+    node = Node("adapter_log", **ISOLATED)
+    try:
+        logger = node.get_logger()
+        log_line(logger, LoggingSeverity.INFO, "adapter line one")
+        set_logger_level(logger.name, LoggingSeverity.WARN)
+        log_line(logger, LoggingSeverity.INFO, "adapter line two")
+        log_line(logger, LoggingSeverity.WARN, "adapter line three")
+        text = "".join(capfd.readouterr())
+        assert "[INFO]" in text and "[adapter_log]: adapter line one" in text, (
+            "rclpy's rclpy_logging_rcutils_log no longer writes a node's line as the logger"
+            f" does (got {text!r}): the nodes' log_event uses it")
+        assert "adapter line two" not in text and "[WARN]" in text and "line three" in text, (
+            "rclpy_logging_logger_is_enabled_for no longer follows the logger's level")
+    finally:
+        node.destroy_node()
+
+
+def test_cost_a_log_line_is_cheaper_than_the_loggers_own(ros_client, capfd):
+    """The adapter's reason to write lines itself: the logger's own info() looks for its caller
+    in the source files (fastest of many, so a loaded machine does not decide it). If this
+    fails, the logger may do."""
+    from rclpy.impl.logging_severity import LoggingSeverity
+
+    node = Node("adapter_log_cost", **ISOLATED)
+    try:
+        logger = node.get_logger()
+        own = _fastest(lambda: logger.info("set kp: 1.0 -> 2.0"), 100)
+        line = _fastest(lambda: log_line(logger, LoggingSeverity.INFO, "set kp: 1.0 -> 2.0"), 100)
+        capfd.readouterr()
+        print(f"\na line: logger.info {own * 1e6:.1f} us, log_line {line * 1e6:.1f} us"
+              " (fastest of 100)")
+        assert line < own, (f"log_line {line * 1e6:.1f} us, logger.info {own * 1e6:.1f} us:"
+                            " rclpy_adapter.log_line may no longer be needed")
+    finally:
+        node.destroy_node()

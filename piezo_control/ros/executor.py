@@ -21,12 +21,14 @@ import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
+from rclpy.impl.logging_severity import LoggingSeverity
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from piezo_control.params.files import check_params_file, params_files
 from piezo_control.ros.intra_process import Hub
 from piezo_control.ros.parameter_requests import ParameterRequests, ServingExecutor
+from piezo_control.ros.rclpy_adapter import log_line
 from piezo_control.ros.realtime import (
     at_realtime_priority,
     hold_cpus_awake,
@@ -217,11 +219,10 @@ class PiezoNode(Node):
         message : str
             The event.
         """
-        # a call site per severity: rclpy refuses one whose severity changes between calls
-        if level >= logging.WARNING:
-            self.get_logger().warning(message)
-        else:
-            self.get_logger().info(message)
+        # log_line, not the logger's own methods: they look for their caller in the source
+        # files, a millisecond per line, and each accepted parameter set is a line
+        log_line(self.get_logger(), LoggingSeverity.WARN if level >= logging.WARNING
+                 else LoggingSeverity.INFO, message)
 
     def run(self, executor: ServingExecutor, stop: StopFlag) -> None:
         """Run the node's loop, or serve callbacks, until ``stop``.

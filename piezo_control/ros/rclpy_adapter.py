@@ -19,6 +19,10 @@ RuntimeError naming it, at node start, never a failure in the loop.
   another node under the node's names. ParameterService takes the node it serves as the node to
   create its services on; its use of that node (``get_name`` and ``create_service`` once, the
   node's public parameter methods through a weak reference) is not documented.
+- :func:`log_line`: a line in a node's log (console, /rosout) without rclpy's search for the
+  caller: ``RcutilsLogger.log`` runs ``inspect.getframeinfo`` and ``os.path.realpath`` on two
+  frames or more at each call, 1.4 ms of the 1.8 ms a parameter set took the controller (the
+  set is logged); the caller's frame gives the same name, file and line for microseconds.
 - :func:`refuse_unavailable_transitions`: a lifecycle node's ``~/change_state`` answering
   success false for a transition its current state does not have, as rclcpp's does. rclpy's
   handler lets rcl's RCLError escape instead, which ends the process (``ros2 lifecycle set
@@ -28,6 +32,7 @@ RuntimeError naming it, at node start, never a failure in the loop.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Mapping
 from functools import partial
 from typing import Any
@@ -35,6 +40,8 @@ from typing import Any
 import rclpy
 from lifecycle_msgs.srv import ChangeState
 from rclpy.impl.implementation_singleton import rclpy_implementation
+from rclpy.impl.logging_severity import LoggingSeverity
+from rclpy.impl.rcutils_logger import RcutilsLogger
 from rclpy.lifecycle import LifecycleNodeMixin
 from rclpy.node import Node
 from rclpy.parameter_service import ParameterService
@@ -96,6 +103,34 @@ def request_taker(service: Service) -> Taker:
     if take is None:
         raise _missing("Service.handle.service_take_request", "take a service's request")
     return partial(take, service.srv_type.Request)
+
+
+def log_line(logger: RcutilsLogger, severity: LoggingSeverity, message: str) -> None:
+    """``message`` in ``logger``'s log at ``severity``, if its level lets it through, as
+    ``logger.log`` writes it, named for the caller's function, file and line.
+
+    Parameters
+    ----------
+    logger : RcutilsLogger
+        A node's logger (``node.get_logger()``).
+    severity : LoggingSeverity
+        The message's severity.
+    message : str
+        The line.
+
+    Raises
+    ------
+    RuntimeError
+        rclpy's C extension logs no longer this way.
+    """
+    enabled = getattr(rclpy_implementation, "rclpy_logging_logger_is_enabled_for", None)
+    write = getattr(rclpy_implementation, "rclpy_logging_rcutils_log", None)
+    if enabled is None or write is None:
+        raise _missing("rclpy_logging_rcutils_log", "write a log line")
+    if enabled(logger.name, severity):
+        caller = sys._getframe(1)
+        write(severity, logger.name, message, caller.f_code.co_name, caller.f_code.co_filename,
+              caller.f_lineno)
 
 
 def refuse_unavailable_transitions(node: LifecycleNodeMixin) -> None:

@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 from rcl_interfaces.msg import Parameter
 from rcl_interfaces.srv import SetParametersAtomically
+from rclpy.qos import qos_profile_parameters
+from sensor_msgs.msg import JointState
 
 from piezo_control.cli.bench.common import Case, chosen, finish, package_realtime, priority
 from piezo_control.cli.bench.loop import measure_loop
@@ -35,8 +37,11 @@ class ParameterStorm:
         self.original = client.get_parameters("/controller", ["kp", "ki"])
         self.ratio = float(self.original["ki"]) / float(self.original["kp"])
         self.kps = [float(self.original["kp"]) * f for f in STORM_FACTORS]
+        # its replies kept as the services keep their requests (rclpy's parameter QoS, depth
+        # 1000): the default depth of 10 drops replies a busy client has not taken yet
         self.service = client.node.create_client(SetParametersAtomically,
-                                                 "/controller/set_parameters_atomically")
+                                                 "/controller/set_parameters_atomically",
+                                                 qos_profile=qos_profile_parameters)
         if not client.spin_until(self.service.service_is_ready, 10.0):
             raise RuntimeError("/controller/set_parameters_atomically is not available")
 
@@ -69,23 +74,33 @@ class ParameterStorm:
 
 
 @contextmanager
-def parameter_storm() -> Iterator[Callable[[float], dict[str, Any]]]:
+def parameter_storm(rate: float = STORM_RATE, outside: bool = False
+                    ) -> Iterator[Callable[[float], dict[str, Any]]]:
     """A ParameterStorm's client, joined to the graph for the block; ``run(duration)`` sends
-    STORM_RATE sets a second for ``duration`` seconds. Its figures: sets sent and answered, and
-    the round trip of each answer."""
-    client = RosClient("piezo_bench_storm")
+    ``rate`` sets a second for ``duration`` seconds. Its figures: sets sent and answered, and
+    the round trip of each answer; ``outside``: the client also subscribes /displacement (as
+    ``ros2 topic echo`` would), and the rate it received comes as ``outside_rate_hz``."""
+    client, arrivals = RosClient("piezo_bench_storm"), []
     try:
         storm = ParameterStorm(client)
+        if outside:
+            client.node.create_subscription(JointState, "/displacement",
+                                            lambda data: arrivals.append(time.monotonic()),
+                                            10, raw=True)
 
         def run(duration: float) -> dict[str, Any]:
-            total, round_trips = round(duration * STORM_RATE), []
-            storm.send(total, answered=round_trips.append)
+            total, round_trips = round(duration * rate), []
+            arrivals.clear()
+            start = time.monotonic()
+            storm.send(total, rate, answered=round_trips.append)
+            received = len(arrivals) / (time.monotonic() - start)
             client.spin_until(lambda: len(round_trips) == total, 5.0)
             storm.close()
             rtt = np.array(round_trips) * 1e3
             return {"sets": total, "answered": len(round_trips),
                     "set_rtt_p50_ms": float(np.percentile(rtt, 50)) if rtt.size else math.nan,
-                    "set_rtt_p99_ms": float(np.percentile(rtt, 99)) if rtt.size else math.nan}
+                    "set_rtt_p99_ms": float(np.percentile(rtt, 99)) if rtt.size else math.nan,
+                    **({"outside_rate_hz": received} if outside else {})}
 
         yield run
     finally:
@@ -103,6 +118,11 @@ def run(args: argparse.Namespace) -> int:
          partial(measure_loop, args.duration, executor, 0, log_dir, fifo,
                  activity=parameter_storm))
         for executor, fifo in (("events", realtime), ("single", False))]
+    # What a user attaches beside the storm: ros2 topic echo and a recorder
+    cases.append(("events executor, normal priority, outside subscriber and recorder",
+                  partial(measure_loop, args.duration, "events", 0, log_dir, False,
+                          activity=partial(parameter_storm, outside=True), record=True,
+                          loop_cpu="off")))
     cases.append(("events executor, normal priority, plant and controller on one CPU"
                   " (PIEZO_LOOP_CPU=auto)",
                   partial(measure_loop, args.duration, "events", 0, log_dir, False,

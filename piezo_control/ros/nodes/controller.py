@@ -24,12 +24,14 @@ voltage_command (ERROR while any has a second one: two loops on one stage).
 
 from __future__ import annotations
 
+import struct
 import time
 from collections.abc import Callable
 
 from rcl_interfaces.msg import ParameterEvent
 from rcl_interfaces.srv import GetParameters
 from rclpy.parameter import parameter_value_to_python
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
@@ -59,6 +61,9 @@ from piezo_control.safety.diagnostics import Report
 
 WATCHDOG_CHECK = 0.01  # [s] the hold comes at most this late after displacement_timeout
 GENERATOR_POLL = 0.5  # [s] between looks for the reference generator's parameter service
+# [bytes] where a serialized ParameterEvent's node name begins, its length first: after the
+# encapsulation header (4) and the stamp (8)
+PARAMETER_EVENT_NODE = 12
 
 
 class ControllerNode(PiezoNode):
@@ -106,8 +111,12 @@ class ControllerNode(PiezoNode):
     def _follow_generator(self) -> None:
         """The reference generator's parameters: asked once it answers, then its changes."""
         self.generator = f"{self.get_namespace().rstrip('/')}/reference_generator"
+        # Raw: every node's sets come here (a storm's 200 a second on this node's own), and the
+        # name is read before the rest is converted.
+        name = self.generator.encode()
+        self.generator_field = struct.pack("<I", len(name) + 1) + name + b"\0"  # as CDR has it
         self.create_subscription(ParameterEvent, "/parameter_events", self._on_parameter_event,
-                                 100)
+                                 100, raw=True)
         client = self.create_client(GetParameters, f"{self.generator}/get_parameters")
         names = list(REFERENCE_PARAMS)
 
@@ -123,8 +132,13 @@ class ControllerNode(PiezoNode):
 
         asking = self.create_timer(GENERATOR_POLL, ask)
 
-    def _on_parameter_event(self, event: ParameterEvent) -> None:
-        if event.node == self.generator:
+    def _on_parameter_event(self, data: bytes) -> None:
+        field = self.generator_field
+        if (data[PARAMETER_EVENT_NODE:PARAMETER_EVENT_NODE + len(field)] == field
+                or data[:2] != cdr.LITTLE_ENDIAN):  # (another byte order: converted to see)
+            event = deserialize_message(data, ParameterEvent)
+            if event.node != self.generator:
+                return
             self.runtime.on_generator_parameters({
                 p.name: parameter_value_to_python(p.value)
                 for p in (*event.new_parameters, *event.changed_parameters)})
