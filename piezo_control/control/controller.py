@@ -272,7 +272,9 @@ class Controller:
         """After an outage of the input (a watchdog hold at ``command``): restart the velocity
         estimate at x1, so no difference is taken across the gap, and seed the current law as
         in a mode switch, so its next output for (reference, x1) equals ``command``. Nothing
-        was integrated while no samples came, so nothing is wound up.
+        was integrated while no samples came, so nothing is wound up. The learning keeps its
+        memory, and learns none of the resume's transient: its next update takes a whole period
+        of errors from one period after the start ramp on (:meth:`hold_learning`).
 
         Parameters
         ----------
@@ -291,6 +293,16 @@ class Controller:
         self.carried_state = s._replace(started=True, velocity=0.0, command=float(command),
                                         reference=point, x1=float(x1), plays=plays)
         self._align()
+        self.hold_learning(self.config.start_ramp + self.gains.learning.period)
+
+    def hold_learning(self, seconds: float) -> None:
+        """The errors of the next ``seconds`` [s] of samples are never learned: the learning's
+        next update waits for a whole period of errors after them (the memory's correction
+        still shapes the reference meanwhile)."""
+        g, s = self.gains.learning, self.carried_state
+        if g.samples:
+            self.carried_state = s._replace(learning=s.learning._replace(
+                collected=-seconds / self.config.period))
 
     def skip(self, seconds: float) -> None:
         """Samples missed for ``seconds`` [s] that no step's dt covered (an outage, a long gap):

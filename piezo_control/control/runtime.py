@@ -306,15 +306,15 @@ class ControllerRuntime:
             self._ramp_from(x1)
         if self.ramp_origin is not None:
             reference, ahead = self._ramped(self.ramp_origin, stamp_ns, reference, ahead)
+        if self.stepped_ns is not None:  # a gap dt does not cover: the learning keeps its phase
+            missed = (stamp_ns - self.stepped_ns) * 1e-9 - dt
+            if missed > 0.5 * self.period:
+                self.law.skip(missed)
         if self.resuming:
             if ahead != 0.0:
                 reference, ahead = tuple(extrapolated(ReferencePoint(*reference), ahead)), 0.0
             self.law.resume_from(self.safe_output, reference, x1)
             self.resuming = False
-        if self.stepped_ns is not None:  # a gap dt does not cover: the learning keeps its phase
-            missed = (stamp_ns - self.stepped_ns) * 1e-9 - dt
-            if missed > 0.5 * self.period:
-                self.law.skip(missed)
         self.stepped_ns = stamp_ns
         self.samples += 1
         command = self.law.step(reference, x1, dt, ahead)
