@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import random
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -14,6 +15,22 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line("markers", "slow: takes tens of seconds (still part of the suite)")
+    # every skip and expected failure listed with its reason in the short summary, never silent
+    config.option.reportchars = "".join(
+        dict.fromkeys((config.option.reportchars or "").replace("N", "") + "sxX"))
+
+
+@pytest.fixture(autouse=True)
+def nothing_sent_again() -> Iterator[None]:
+    """A test errs whose service requests needed sending again (RosClient.call's second
+    attempt, piezo_control.ros.client.RESENT): a retry that hid a lost answer hid a bug."""
+    def resent() -> list[str]:
+        client = sys.modules.get("piezo_control.ros.client")
+        return client.RESENT if client is not None else []
+
+    before = len(resent())
+    yield
+    assert resent()[before:] == [], "service requests sent again"
 
 
 @pytest.fixture(scope="session")

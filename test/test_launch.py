@@ -8,6 +8,7 @@ source."""
 from __future__ import annotations
 
 import ast
+import importlib.util
 from pathlib import Path
 
 import pytest
@@ -118,10 +119,17 @@ def test_managed_nodes_are_configured_then_activated_once_configured_only():
         axis_actions(managed="yes")
 
 
+# launch_ros is not on the package registry (PyPI's `launch` is another project): the PyPI venv
+# reads the file's source instead (above); ../shared/tools/ros2cli-venv.sh builds it from source.
+WITHOUT_LAUNCH_ROS = pytest.mark.skipif(
+    importlib.util.find_spec("launch_ros") is None,
+    reason="launch_ros not installed (not on PyPI): the file loaded as `ros2 launch` loads it"
+           " only on a Jazzy install; its source is tested above")
+
+
 @pytest.fixture
 def launch_description(tmp_path, monkeypatch):
     """The launch file loaded as `ros2 launch` does, the package's share in an ament prefix."""
-    pytest.importorskip("launch_ros")
     from launch.launch_description_sources import get_launch_description_from_python_launch_file
 
     marker = tmp_path / "share" / "ament_index" / "resource_index" / "packages" / "piezo_control"
@@ -132,6 +140,7 @@ def launch_description(tmp_path, monkeypatch):
     return get_launch_description_from_python_launch_file(str(LAUNCH_FILE))
 
 
+@WITHOUT_LAUNCH_ROS
 def test_launch_arguments_as_ros2_launch_shows_them(launch_description, tmp_path):
     from launch import LaunchContext
     from launch.utilities import perform_substitutions
@@ -143,6 +152,7 @@ def test_launch_arguments_as_ros2_launch_shows_them(launch_description, tmp_path
     assert default == str(tmp_path / "share" / "piezo_control" / "config" / "px300_demo.yaml")
 
 
+@WITHOUT_LAUNCH_ROS
 def test_each_node_gets_every_params_file_in_order(launch_description, tmp_path):
     from launch import LaunchContext
     from launch.actions import OpaqueFunction
