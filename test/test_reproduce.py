@@ -108,6 +108,7 @@ def test_reproduce_through_the_nodes_gives_the_offline_metrics(ros_env, tmp_path
             (case, scene, tmp_path / "nodes")]
     finally:
         runner.close()
+    assert runner.repeated == []  # nothing was run again
     offline, nodes = read_run(tmp_path / "offline"), read_run(tmp_path / "nodes")
     skip = 1.0 / case.waveform.frequency
     expected = tracking_metrics(offline.time, offline.reference, offline.displacement,

@@ -53,9 +53,12 @@ def session_runs(ros_env, tmp_path_factory):
         with pytest.raises(ValueError, match="voltage_max"):
             session.run(replace(OTHER, controller={**OTHER.controller, "voltage_max": 5.0}),
                         out / "refused")
+        warmups = [session.warmup_episodes]
     separate = out / "separate"
     with LockstepSession(SCENARIO, out / "separate_logs", composed=False) as session:
         runs.append((session.run(SCENARIO, separate), separate))
+        warmups.append(session.warmup_episodes)
+    print(f"\nwarm-up episodes: {warmups} (composed, separate)")
     return runs
 
 

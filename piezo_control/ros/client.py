@@ -15,6 +15,8 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
+RESENT: list[str] = []  # every request a client of this process sent again, with the reason
+
 
 def to_parameter_value(value: Any) -> ParameterValue:
     """A Python value as a ParameterValue of the matching type.
@@ -163,7 +165,8 @@ class RosClient:
 
         A request whose answer does not come is sent again (up to ``attempts`` in all): the
         reply path can match after the request path, and a reply sent before it is lost. Only
-        for requests that may run twice.
+        for requests that may run twice. Each request sent again is noted in RESENT (the test
+        suite fails a test that needed one).
 
         Parameters
         ----------
@@ -191,7 +194,9 @@ class RosClient:
         client = self._client(kind, service)
         if not self.spin_until(client.service_is_ready, timeout):
             raise TimeoutError(f"service {service} is not available")
-        for _ in range(attempts):
+        for attempt in range(attempts):
+            if attempt:
+                RESENT.append(f"{service}: no answer in {timeout:g} s")
             future = client.call_async(request)
             if self.spin_until(future.done, timeout):
                 return future.result()

@@ -73,6 +73,7 @@ class LockstepSession:
         self.controller = dict(self.launch["controller"])
         self.processes: list[Any] = []
         self.nodes = EpisodeClient(self.log_dir)
+        self.warmup_episodes = 0  # the warm-up episodes start() ran, the last one complete
 
     @property
     def summary(self) -> EpisodeSummary | None:
@@ -139,6 +140,7 @@ class LockstepSession:
             shutil.rmtree(bag, ignore_errors=True)
             summary, counts = self.nodes.record(bag, STARTUP_TIMEOUT, recorder_timeout=1.0)
             shutil.rmtree(bag)
+            self.warmup_episodes = attempt + 1
             if set(counts) >= wanted and all(counts[t] == summary.samples
                                              for t in PER_SAMPLE_TOPICS):
                 return
