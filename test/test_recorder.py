@@ -1,5 +1,11 @@
 """The recorder against a 1 kHz publisher of known messages on the four package topics.
 
+Where nothing may be lost the recorder runs as in lockstep (use_sim_time: its subscriptions keep
+all) beside a publisher that keeps all: reliable delivery then holds messages back rather than
+drop them, however loaded the machine, so the counts are exact. What a wall-clock recorder
+(keeping the last STREAM_DEPTH) loses on a loaded machine is measured by `piezo bench loop`
+(its recorder column), not asserted.
+
 Every process runs on a random ROS_DOMAIN_ID limited to localhost, so parallel test runs and
 other machines do not cross-talk. Run as a script (``publish``), this module is that publisher.
 """
@@ -37,18 +43,20 @@ STATE_NAMES = ["reference", "displacement", "error", "command"]
 COUNT_LINE = re.compile(r"^(/\S+): (\d+)$", re.MULTILINE)
 
 
-def publish(duration: float) -> None:
-    """Publish message k = 0, 1, ... at t0 + k / RATE on the four topics; value k everywhere,
-    header stamp = the wall time of publication. Waits for a subscriber on each topic first."""
+def publish(count: int) -> None:
+    """Publish message k = 0, 1, ..., count - 1 at t0 + k / RATE (or as soon after as this
+    process gets to it) on the four topics; value k everywhere, header stamp = the wall time of
+    publication. Waits for a subscriber on each topic first; keeps all it has not delivered."""
     import rclpy
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
     rclpy.init()
     node = rclpy.create_node("test_publisher")
-    qos = QoSProfile(depth=STREAM_DEPTH, reliability=ReliabilityPolicy.RELIABLE)  # as the nodes
+    qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=STREAM_DEPTH,  # as in lockstep
+                     reliability=ReliabilityPolicy.RELIABLE)
     classes = {"sensor_msgs/msg/JointState": JointState,
                "trajectory_msgs/msg/JointTrajectory": JointTrajectory,
                "std_msgs/msg/Float64": Float64}
@@ -62,9 +70,8 @@ def publish(duration: float) -> None:
     time.sleep(0.5)  # the subscriptions' reliable matching completes after the graph shows them
     t0 = time.monotonic()
     print(f"start {time.time_ns()}", flush=True)
-    k = 0
-    while (now := time.monotonic()) < t0 + duration:
-        if now < t0 + k / RATE:
+    for k in range(count):
+        if (now := time.monotonic()) < t0 + k / RATE:
             time.sleep(t0 + k / RATE - now)
         stamp = node.get_clock().now().to_msg()
         value = float(k)
@@ -79,8 +86,7 @@ def publish(duration: float) -> None:
         state = JointState(name=STATE_NAMES, position=[value + i for i in range(4)])
         state.header.stamp = stamp
         publishers["/controller_state"].publish(state)
-        k += 1
-    print(f"published {k}", flush=True)
+    print(f"published {count}", flush=True)
     time.sleep(1.0)  # let reliable delivery finish before the publishers go away
     node.destroy_node()
     rclpy.shutdown()
@@ -95,17 +101,22 @@ def ros_env() -> dict[str, str]:
     return env
 
 
-def start_recorder(output: Path, env: dict[str, str], log: Path) -> subprocess.Popen:
+def start_recorder(output: Path, env: dict[str, str], log: Path,
+                   keep_all: bool = False) -> subprocess.Popen:
+    """The recorder writing ``output``; ``keep_all``: as in lockstep (use_sim_time), its
+    subscriptions keeping every message until it is written."""
+    sim_time = ["-p", "use_sim_time:=true"] if keep_all else []
     with open(log, "w") as stream:
         return subprocess.Popen(
             [sys.executable, "-m", "piezo_control.ros.nodes.recorder", "--ros-args",
-             "-p", f"output:={output}"],
+             "-p", f"output:={output}", *sim_time],
             env=env, stdout=stream, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
 
 
 def start_publisher(duration: float, env: dict[str, str]) -> tuple[subprocess.Popen, int]:
     """The publisher process and the wall time [ns] at which it started publishing."""
-    process = subprocess.Popen([sys.executable, __file__, "publish", str(duration)], env=env,
+    process = subprocess.Popen([sys.executable, __file__, "publish", str(round(duration * RATE))],
+                               env=env,
                                stdout=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
     line = process.stdout.readline()
     assert line.startswith("start "), f"publisher failed: {line!r}"
@@ -152,7 +163,7 @@ def check_contents(run: dict) -> dict[str, int]:
 
 def test_records_everything_at_1khz(tmp_path: Path, ros_env: dict[str, str]) -> None:
     output = tmp_path / "run"
-    recorder = start_recorder(output, ros_env, tmp_path / "recorder.log")
+    recorder = start_recorder(output, ros_env, tmp_path / "recorder.log", keep_all=True)
     try:
         publisher, _ = start_publisher(3.0, ros_env)
         published = finish_publisher(publisher)
@@ -161,7 +172,7 @@ def test_records_everything_at_1khz(tmp_path: Path, ros_env: dict[str, str]) -> 
         assert stop(recorder, timeout=10.0) == 0
     log = (tmp_path / "recorder.log").read_text()
     printed = {topic: int(n) for topic, n in COUNT_LINE.findall(log)}
-    assert published >= 0.95 * 3.0 * RATE
+    assert published == 3.0 * RATE
     assert printed == dict.fromkeys(TYPES, published), log  # nothing lost
 
     metadata = yaml.safe_load((output / METADATA_FILE).read_text())
@@ -233,7 +244,7 @@ def param_set(value: str, env: dict[str, str]) -> subprocess.CompletedProcess:
 def test_a_new_output_closes_the_bag_and_records_on_in_the_next(
         tmp_path: Path, ros_env: dict[str, str]) -> None:
     first, second = tmp_path / "first", tmp_path / "second"
-    recorder = start_recorder(first, ros_env, tmp_path / "recorder.log")
+    recorder = start_recorder(first, ros_env, tmp_path / "recorder.log", keep_all=True)
     try:
         publisher, _ = start_publisher(6.0, ros_env)  # the two CLI calls take 1-3 s each
         time.sleep(1.0)
@@ -245,7 +256,7 @@ def test_a_new_output_closes_the_bag_and_records_on_in_the_next(
         time.sleep(0.5)
     finally:
         assert stop(recorder, timeout=10.0) == 0
-    assert published >= 0.95 * 6.0 * RATE
+    assert published == 6.0 * RATE
     assert is_complete(first / "first_0.mcap")  # closed at the switch, before the stop
     before = check_contents(load_run(first))
     after = load_run(second)
@@ -258,4 +269,4 @@ def test_a_new_output_closes_the_bag_and_records_on_in_the_next(
 
 
 if __name__ == "__main__" and sys.argv[1:2] == ["publish"]:
-    publish(float(sys.argv[2]))
+    publish(int(sys.argv[2]))
