@@ -1,15 +1,38 @@
 """DeadlineLoop's wait for a late input (the plant's command_grace), with a stub node and
-executor: the order of events, the lower bounds of the waits and the budget each wait is given,
-never an upper bound on time (that is the machine's)."""
+executor on a virtual monotonic clock that only waits advance: the order of events, the waits
+and the budget each wait is given are then the loop's alone, whatever else the machine runs."""
 
 from __future__ import annotations
 
-import time
+import pytest
 
+from piezo_control.ros import executor as executor_module
 from piezo_control.ros.executor import DeadlineLoop
 
 PERIOD = 0.01  # [s]
 GRACE = 0.003  # [s]
+
+
+class VirtualTime:
+    """The ``time`` the loop reads: monotonic() stands still but for sleep()."""
+
+    def __init__(self) -> None:
+        self.now = 1000.0  # [s]
+
+    def monotonic(self) -> float:
+        return self.now
+
+    def sleep(self, seconds: float) -> None:
+        self.now += max(seconds, 0.0)
+
+
+time = VirtualTime()
+
+
+@pytest.fixture(autouse=True)
+def virtual_time(monkeypatch: pytest.MonkeyPatch) -> VirtualTime:
+    monkeypatch.setattr(executor_module, "time", time)
+    return time
 
 
 class Clock:
@@ -75,6 +98,8 @@ def test_a_tick_waits_for_its_input_up_to_the_grace_and_keeps_its_stamp():
     assert ticks[1][3] and late[1] >= 0.001  # tick 1 waited for its input
     assert not ticks[2][3] and late[2] >= GRACE  # tick 2 stepped without it after the grace
     assert late[1] < late[2]
+    # on the virtual clock, exactly: the input seen at the stub's next 0.1 ms spin, the grace
+    assert late == pytest.approx([0.0, 0.0011, GRACE, 0.0], abs=1e-9)
 
 
 def test_a_tick_woken_late_takes_the_input_that_came_and_waits_for_each_while_catching_up():
@@ -129,4 +154,5 @@ def test_catching_up_a_tick_waits_up_to_a_period_while_the_inputs_come():
     loop.run(executor, stop)
     assert ticks == [(0, True), (1, True), (2, False), (3, False)]
     assert budgets[1] > 2 * GRACE and budgets[2] > 2 * GRACE  # catching up, inputs came
-    assert budgets[3] <= GRACE  # the last one did not come
+    assert budgets[3] == pytest.approx(GRACE, abs=1e-9)  # the last one did not come
+    assert budgets == pytest.approx({0: GRACE, 1: PERIOD, 2: PERIOD, 3: GRACE}, abs=1e-9)
