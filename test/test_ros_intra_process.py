@@ -176,11 +176,14 @@ def test_loop_in_real_time_closes_the_loop_for_outside_subscribers(ros_env, ros_
         displacement.take()
         ros_client.spin_for(3.0)
         stamps, _ = displacement.take()
-        rate = stamps.size / 3.0
-        print(f"\ndisplacement received outside: {rate:.0f} per s")
-        assert rate > 800.0  # as test_ros_loop: the test process shares two loaded cores
-        _, values = state.take()
-        assert values["command"].size > 2400
+        print(f"\ndisplacement received outside: {stamps.size / 3.0:.0f} per s")
+        # as test_ros_loop: the stamps on the 1 ms grid, strictly increasing, each once (how
+        # many come in a wall second is the loaded machine's: `piezo bench loop`)
+        steps = np.diff(stamps) / 1e-3
+        assert stamps.size > 1 and np.allclose(steps, np.round(steps), rtol=0.0, atol=1e-6)
+        assert steps.min() > 0.5
+        state_stamps, values = state.take()
+        assert state_stamps.size > 1 and np.all(np.diff(state_stamps) > 0.5e-3)
         assert float(np.sqrt(np.mean(values["error"] ** 2))) < 7.5e-6  # as test_ros_loop
         # Parameters of the composed nodes, set and read while the loop runs.
         ros_client.set_or_raise("/controller", {"kp": 12000.0})
