@@ -60,6 +60,16 @@ def stages_and_layers(parser: argparse.ArgumentParser) -> None:
                         " 'adaptive + learning' (repeatable; default all)")
 
 
+def restarts(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--restarts", type=int, default=10,
+                        help="kills and restarts of the controller in a row (default 10)")
+
+
+def minutes(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--minutes", type=int, default=30,
+                        help="minutes of real time (default 30)")
+
+
 def compositions(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--nodes", action="append", choices=("processes", "composed"),
                         help="the three nodes in three processes or composed in one"
@@ -86,6 +96,10 @@ BENCHMARKS = {
                        (duration(10.0, "seconds of the storm per case"), cases)),
     "join": Benchmark("the loop while tools join the graph again and again, beside busy CPUs",
                       (duration(60.0, "wall-clock seconds per case"), cases)),
+    "restart": Benchmark("the controller killed and restarted into a running plant, again and"
+                         " again: the time to track", (restarts,)),
+    "soak": Benchmark("the loop for many minutes under a steady parameter storm: memory and"
+                      " stale share per minute, the bag complete", (minutes,)),
     "plant": Benchmark("CPU per simulated 1 ms period of each LuGre preset's stage",
                        (periods,)),
     "offline": Benchmark("the offline closed loop's speed: one loop, and a batch of loops",

@@ -17,6 +17,7 @@ from typing import Any
 
 from piezo_control.analysis.simulation import Scenario, simulate
 from piezo_control.cli.bench.common import Case, chosen, demo_scenario, environment, finish, timed
+from piezo_control.params.files import config_file
 from piezo_control.ros.processes import node_command, write_params_file
 from piezo_control.ros.session import LockstepSession, node_parameters
 
@@ -67,6 +68,33 @@ def unrecorded_lockstep_row(scene: Scenario) -> dict[str, Any]:
             "timeouts": int(found[2]), "overhead_per_run_s": wall - episode}
 
 
+def user_loop_row(scene: Scenario, record: bool) -> dict[str, Any]:
+    """`piezo run loop` in lockstep as a user runs it: the demo's parameter file, a
+    lockstep_duration of ``scene.duration``, the plant exiting after the episode; ``record``:
+    ``-p record:=DIR``. Its speed in the episode (steady state) and as a whole process, from
+    its start to its exit, with the start (to sim time 0) and the end (after the episode)."""
+    log_dir = Path(tempfile.mkdtemp(prefix="piezo_bench_lockstep_user_"))
+    ros_args = ["--params-file", str(config_file("px300_demo.yaml")), "-p",
+                "clock_mode:=lockstep", "-p", "use_sim_time:=true", "-p",
+                f"lockstep_duration:={scene.duration:g}",
+                *(["-p", f"record:={log_dir / 'bag'}"] if record else [])]
+    started = time.time()
+    result = subprocess.run(node_command("loop", ros_args), capture_output=True, text=True,
+                            stdin=subprocess.DEVNULL, timeout=120 + 100 * scene.duration)
+    wall = time.time() - started
+    found = re.search(r"lockstep: (\d+) samples, (\d+) timeouts, ([0-9.]+) s", result.stdout)
+    begun = re.search(r"\[(\d+\.\d+)\] \[plant\]: lockstep: peers matched",
+                      result.stdout + result.stderr)
+    if result.returncode != 0 or found is None or begun is None:
+        raise RuntimeError(f"loop failed ({result.returncode}): {result.stderr[-2000:]}")
+    episode, start = float(found[3]), float(begun[1]) - started
+    return {"way": f"`piezo run loop`, lockstep_duration{', -p record:=DIR' if record else ''}",
+            "sim_s": scene.duration, "episode_wall_s": episode,
+            "x_real_time": scene.duration / episode, "timeouts": int(found[2]),
+            "process_wall_s": wall, "process_x_real_time": scene.duration / wall,
+            "start_s": start, "end_s": wall - start - episode}
+
+
 def offline_x_real_time(scene: Scenario) -> float:
     """The offline core's speed on the same loop, in wall time as the episodes are (compiled
     first: the first call loads numba's cache)."""
@@ -88,6 +116,10 @@ def run(args: argparse.Namespace) -> int:
         (in_session("three node processes + recorder, one session", "events", False, False),
          ">= 1x"),
         ((UNRECORDED, partial(unrecorded_lockstep_row, scene)), ">= 50x"),
+        (("`piezo run loop` as a user runs it, alone", partial(user_loop_row, scene, False)),
+         ">= 50x"),
+        (("`piezo run loop` as a user runs it, -p record:=DIR",
+          partial(user_loop_row, scene, True)), ">= 20x"),
         (in_session("naive: SingleThreadedExecutor, three processes", "single", False, False),
          "-"),
         (in_session("naive: new processes per run", "events", True), "-")]
