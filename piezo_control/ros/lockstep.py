@@ -50,7 +50,9 @@ from piezo_control.params.interface import CLOCK, STREAM_DEPTH
 from piezo_control.ros.executor import PiezoNode, StopFlag
 from piezo_control.ros.parameter_requests import ServingExecutor
 
-SETTLE = 1.0  # [s] after the plant's links match: the readers must match the writers too
+# [s] after the plant's links match: the readers must match the writers too (none to wait for
+# when every link of the protocol is handed over in the process)
+SETTLE = 1.0
 POLL = 0.01  # [s] spin timeout while waiting for peers
 # [s] while sample 0's command is awaited, /clock is repeated this often: a reference generator
 # whose /clock link matched late (graph counts run ahead of matching) still gets its tick.
@@ -175,12 +177,17 @@ class LockstepLoop:
         The samples of the one episode (``on_request=False``); 0: until stopped.
     on_request : bool, optional
         An episode per :meth:`request` instead of one at start.
+    in_process : callable, optional
+        ``in_process()``: whether every link of the protocol, the plant's and the other nodes'
+        among themselves, is handed over in this process (a composition): then no DDS match is
+        waited for once the plant's links are in; None: never.
     """
 
     def __init__(self, node: PiezoNode, rate: float, tick: Callable[[int, int], None],
                  answered: Callable[[], bool], peers_ready: Callable[[], bool],
                  acknowledged: Callable[[float], bool], timeout: float, samples: int = 0,
-                 on_request: bool = False) -> None:
+                 on_request: bool = False, in_process: Callable[[], bool] | None = None,
+                 ) -> None:
         self.node = node
         self.period_ns = round(1e9 / rate)
         self.tick = tick
@@ -189,6 +196,7 @@ class LockstepLoop:
         self.acknowledged = acknowledged
         self.timeout = timeout
         self.on_request = on_request
+        self.in_process = in_process or (lambda: False)
         self.requested: int | None = None if on_request else samples
         self.running = False
         self.episodes = 0
@@ -290,7 +298,7 @@ class LockstepLoop:
         while not stop and not (self.peers_ready()
                                 and self.clock_publisher.get_subscription_count() > 0):
             executor.spin_once(timeout_sec=POLL)
-        settle_end = time.monotonic() + SETTLE
+        settle_end = time.monotonic() + (0.0 if self.in_process() else SETTLE)
         while not stop and (left := settle_end - time.monotonic()) > 0.0:
             executor.spin_once(timeout_sec=min(left, POLL))
         if not stop:

@@ -35,8 +35,10 @@ from trajectory_msgs.msg import JointTrajectory
 
 from piezo_control.bags import cdr
 from piezo_control.params.interface import (
+    CLOCK,
     DISPLACEMENT,
     INPUT_DEPTH,
+    REFERENCE,
     VOLTAGE_COMMAND,
     VOLTAGE_COMMAND_FORECAST,
 )
@@ -88,7 +90,8 @@ class PlantNode(PiezoNode):
             self.loop = LockstepLoop(
                 self, config.rate, self._tick, lambda: self.runtime.fresh, self._peers_ready,
                 lambda timeout: self.publisher.wait_for_all_acked(Duration(seconds=timeout)),
-                config.lockstep_timeout, config.episode_samples, on_request)
+                config.lockstep_timeout, config.episode_samples, on_request,
+                self._peers_in_process)
             if on_request:
                 self.create_service(Trigger, "~/run_episode", self._on_run_episode)
         else:
@@ -127,6 +130,15 @@ class PlantNode(PiezoNode):
         return (self.publisher.get_subscription_count()
                 >= self.runtime.config.lockstep_subscribers
                 and self.command_subscription.get_publisher_count() > 0)
+
+    def _peers_in_process(self) -> bool:
+        """Whether the lockstep links are all handed over in this process (the loop
+        composition): /clock, the command, the references between the other nodes, and the
+        lockstep_subscribers displacement subscriptions."""
+        composed = [self.hub.composed(self, topic)
+                    for topic in (DISPLACEMENT, CLOCK, VOLTAGE_COMMAND, REFERENCE)]
+        return (all(composed) and len(self.hub.readers.get(composed[0], ()))
+                >= self.runtime.config.lockstep_subscribers)
 
     def _on_command(self, data: bytes | None, command: float | None = None) -> None:
         now = time.monotonic()
