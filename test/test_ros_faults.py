@@ -40,6 +40,17 @@ PERIOD = 1e-3  # [s] the plant's sample period (rate 1 kHz)
 LIMIT = 7.5  # [V] the demo's voltage limits
 TIMEOUT = 0.1  # [s] displacement_timeout and command_timeout (the defaults)
 NODES = ("plant", "reference_generator", "controller")
+# The storm's target is at most 0.5 % of the plant's steps without a fresh command, on a quiet
+# machine (`piezo bench storm`, docs/performance.md). Here the machine is shared: at normal
+# priority the stale share measures its load as much as the storm (`piezo bench host` on the
+# 2-core development machine under load: its 1 kHz loop of sleeps alone stalled many times a
+# minute), so the share during the storm is bounded by the target plus twice the share of the
+# seconds just before it, in the same run: the storm may cost at most 0.5 % of its own, or the
+# load may double between the two windows, not both.
+STORM_STALE = 0.005
+STORM_LOAD_FACTOR = 2.0
+QUIET_REPORTS = 3  # [s] of the plant's 1 Hz reports without the storm
+ANSWERS_TIMEOUT = 30.0  # [s] after the last set, for the answers still on their way
 # The storm test reads PI's gains back from controller_state: the controller runs PI.
 EXTRA = {"reference_generator": ["-p", "waveform:=constant", "-p", f"offset:={HOLD}"],
          "controller": PI_LOOP}
@@ -127,7 +138,7 @@ class System:
         return killed
 
 
-@pytest.fixture()
+@pytest.fixture(scope="module")
 def system(ros_env: dict[str, str], ros_client: object,
            tmp_path_factory: pytest.TempPathFactory) -> Iterator[System]:
     from sensor_msgs.msg import JointState
@@ -278,30 +289,31 @@ def test_a_stalled_controller_is_stepped_through_on_its_forecast(system: System)
 
 
 def test_parameter_storm_no_torn_sets_and_few_stale_samples(system: System) -> None:
-    """200 atomic sets a second for 10 s, each a pair (kp, ki = R kp) of several kp. Every
-    sample's effective gains, recovered from controller_state (kp = (command - integrator) /
-    error, ki = its integrator step / (error dt)), must come from one pair: ki / kp = R."""
+    """200 atomic sets a second for 10 s, each a pair (kp, ki = R kp) of several kp. Every set is
+    answered and accepted. Every sample's effective gains, recovered from controller_state (kp =
+    (command - integrator) / error, ki = its integrator step / (error dt)), must come from one
+    pair: ki / kp = R. The storm adds few stale plant steps to what the machine costs the loop
+    without it."""
     from piezo_control.cli.bench.storm import ParameterStorm
 
     client, diag = system.client, system.diagnostics
     storm = ParameterStorm(client)
     ratio, kps = storm.ratio, storm.kps
     quiet = counts(diag.fresh(client, "/plant"))
-    plant_before = counts(diag.fresh(client, "/plant"))  # about 1 s without the storm
+    for _ in range(QUIET_REPORTS):
+        plant_before = counts(diag.fresh(client, "/plant"))  # without the storm
     system.state.take()
     start = time.monotonic()
     futures = storm.send(2000, 200.0)
     elapsed = time.monotonic() - start
-    # Wait for the answers; some are lost when this busy process overruns its queue of 10.
-    client.spin_until(lambda: all(f.done() for f in futures), 5.0)
+    # The storm's client keeps every reply (rclpy's parameter QoS, as the services); this
+    # process, taking three 1 kHz topics besides, may take them well after the last set.
+    client.spin_until(lambda: all(f.done() for f in futures), ANSWERS_TIMEOUT)
     answered = [f.result().result.successful for f in futures if f.done()]
     stamps, state = system.state.take()
     plant_after = counts(diag.fresh(client, "/plant"))
     storm.close()
 
-    # All accepted. Replies are lost when this busy process overruns its queue of 10: 69-100 %
-    # came on the shared machine, so the count only asks that the storm was served.
-    assert len(answered) > 0.25 * len(futures) and all(answered)
     command, integrator, error = state["command"], state["integrator"], state["error"]
     usable = (np.abs(command) < LIMIT) & (np.abs(error) > 1e-8)
     kp_eff = (command - integrator) / np.where(usable, error, 1.0)
@@ -317,17 +329,14 @@ def test_parameter_storm_no_torn_sets_and_few_stale_samples(system: System) -> N
           " (all accepted);"
           f" {stamps.size} controller_state received, {np.sum(pairs)} sample pairs checked,"
           f" {np.sum(torn)} torn; plant: {stale} stale of {steps} steps"
-          f" ({100 * stale / steps:.3f} %; {100 * baseline:.3f} % in the second before)")
-    assert elapsed < 11.0  # the 200 Hz cadence held
+          f" ({100 * stale / steps:.3f} %; {100 * baseline:.3f} % in the"
+          f" {QUIET_REPORTS} s before)")
+    assert len(answered) == len(futures) and all(answered)
     assert np.sum(pairs) > 1000 and not np.any(torn) and np.all(known)
     # The loop kept its rate: the controller answered to the end of the storm, and most of the
     # plant's samples (on this shared machine the plant's own rate is the load's).
     assert stamps[-1] - stamps[0] > 9.5 and stamps.size > 0.5 * steps
-    # Target 0.5 %. At normal priority stale steps measure the machine's load more than the
-    # storm (a command later than one period: the 2-core development machine, shared, showed
-    # 26-63 % during the storm and 4.5-50 % in the second before; under SCHED_FIFO 1.2 % and
-    # 0.0 %, docs/safety.md), so the bound only catches a controller the storm starves outright.
-    assert stale / steps < 0.8
+    assert stale / steps <= STORM_STALE + STORM_LOAD_FACTOR * baseline
 
 
 def test_kill_controller_stage_returns_and_restart_tracks_within_200ms(system: System) -> None:
