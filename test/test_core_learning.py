@@ -15,6 +15,7 @@ from piezo_control.control.config import ControllerConfig
 from piezo_control.control.controller import Controller
 from piezo_control.control.feedforward import PLAYS
 from piezo_control.control.learning import (
+    SATURATED_FORGETTING,
     LearningConfig,
     LearningState,
     inverse_mode_taps,
@@ -310,3 +311,32 @@ def test_an_error_at_the_output_limits_is_not_learned():
     for _ in range(10):
         state = learning_record(gains, state, memory, 1e-6, DT, False)
     assert memory[0].min() > 0.25e-6
+
+
+def test_a_period_at_the_output_limits_halves_the_memory():
+    """A correction that holds the output at a limit (learned before a load came) must unwind:
+    each period that saturated scales c by SATURATED_FORGETTING, and a clean period learns
+    again."""
+    config = LearningConfig.of({"learning": "repetitive", "learning_cutoff": 400.0})
+    gains = learning_gains(config, DT, 10 * DT, 1.0)
+    memory = np.zeros((4, 10))
+    state = learning_start(gains, LearningState(), memory)
+
+    def one_period(error: float, saturated_sample: int = -1) -> LearningState:
+        """Samples up to and including the next period's end (the phase wraps)."""
+        nonlocal state
+        for k in range(100):
+            before = state.phase
+            state = learning_record(gains, state, memory, error, DT, k == saturated_sample)
+            if state.phase < before:
+                return state
+        raise AssertionError("no period's end")
+
+    for _ in range(3):  # the first period ramps w to 1, the next learn
+        one_period(1e-6)
+    learned = memory[0].copy()
+    assert state.weight == 1.0 and learned.min() > 0.1e-6
+    one_period(0.0, saturated_sample=5)
+    np.testing.assert_array_equal(memory[0], SATURATED_FORGETTING * learned)
+    one_period(0.0)  # a clean period of zero error: learned, c kept (Q passes DC)
+    np.testing.assert_allclose(memory[0], SATURATED_FORGETTING * learned, rtol=0.05)

@@ -86,11 +86,14 @@ def test_long_run_estimates_do_not_drift(run: Run) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "a defect: the learning, its memory learned without the load, saturates the command under"
-    " it and a saturated period is not learned, so the error stays at 9.3 um RMS while the load"
-    " lasts (0.71 um with the learning off; docs/safety.md quotes 2.17-2.19 um)"))
 def test_long_run_tracks_under_the_load(run: Run) -> None:
+    """A period at the output's limits scales the learning's memory down (eq. (L3)'s
+    SATURATED_FORGETTING): the correction learned without the load, which under it drove the
+    command to +7.5 V each period and so was never updated again (9.3 um RMS for the whole
+    load), unwinds in a few periods and the learning goes on under the load."""
     error = run.state["error"][: MINUTES * WINDOW].reshape(2 * MINUTES, WINDOW // 2)
-    loaded = np.sqrt(np.mean(error[LOADED, 2000:] ** 2, axis=1))  # 2 s after each step
-    assert np.all(loaded < 2.19e-6)
+    settled = np.sqrt(np.mean(error[:, 5000:] ** 2, axis=1))  # 5 s after each step
+    print(f"\nRMS error 5 s after each load step, loaded {np.round(1e6 * settled[LOADED], 3)}"
+          f" um, unloaded {np.round(1e6 * settled[~LOADED], 3)} um")
+    # measured 0.27-0.42 um with the load and without (0.71 um with the load, learning off)
+    assert np.all(settled < 0.5e-6)

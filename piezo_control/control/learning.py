@@ -28,7 +28,9 @@ L = 1. While a period is learned the adaptive law adapts kappa times slower:
  The correction acts on the reference, so the law's clamp and anti-windup still hold.
 w in [0, 1] ramps up over a period when learning is switched on and down when off (bumpless
 both ways); a change of the period or of the reference's shape clears the memory. An update
-needs a whole period without the output at its limits: a transient there is not learned.
+needs a whole period without the output at its limits: a transient there is not learned, and a
+period that reached them scales c by SATURATED_FORGETTING, so that a correction holding the
+output at a limit (learned before a load came) unwinds.
 docs/control.md has the design and its figures.
 """
 
@@ -49,6 +51,9 @@ from piezo_control.references.waveforms import Waveform
 
 MEMORY_SAMPLES = 10000  # the longest period the memory holds [samples]
 MEMORY_ROWS = 4  # correction c, error e, and two rows (L3) works in
+# A period with the output at its limits scales c by this: a correction that holds the output
+# there (learned before a load came) unwinds in a few periods instead of locking the learning.
+SATURATED_FORGETTING = 0.5
 Biquad = tuple[float, float, float, float, float]  # b0, b1, b2, a1, a2 (a0 = 1)
 Taps = tuple[float, float, float]  # h_-1, h_0, h_+1 of eq. (L4)
 
@@ -110,6 +115,7 @@ class LearningState(NamedTuple):
     phase: float = 0.0  # in [0, 1) of the period
     collected: float = 0.0  # samples recorded since the memory was cleared or switched on
     weight: float = 0.0  # w of (L1)
+    saturated: float = 0.0  # 1 once a sample of this period was at a limit
 
 
 def butterworth(cutoff: float, dt: float) -> Biquad:
@@ -238,7 +244,7 @@ def learning_start(g: LearningGains, s: LearningState, memory: np.ndarray) -> Le
     if s.samples == g.samples and s.key == g.key:
         return s
     memory[:, :] = 0.0
-    return LearningState(float(g.samples), g.key, 0.0, 0.0, 0.0)
+    return LearningState(float(g.samples), g.key, 0.0, 0.0, 0.0, 0.0)
 
 
 @compiled
@@ -255,7 +261,8 @@ def learning_record(g: LearningGains, s: LearningState, memory: np.ndarray, erro
     """Store e[n] (L2), advance the phase by dt, ramp w, and at the period's end update c (L3).
     A ``saturated`` output restarts the collection: an error the loop could not act on (a
     transient at the limits, a burst of late commands) is not learned and replayed each period;
-    the next update waits for a whole period of errors since.
+    the next update waits for a whole period of errors since, and the end of a period that
+    saturated scales c by SATURATED_FORGETTING instead.
 
     Parameters
     ----------
@@ -282,12 +289,17 @@ def learning_record(g: LearningGains, s: LearningState, memory: np.ndarray, erro
     n = g.samples
     weight = clamp(s.weight + (dt if g.on else -dt) / g.period, 0.0, 1.0)
     collected = s.collected + 1.0 if g.on and not saturated else 0.0
+    at_limit = 1.0 if g.on and (saturated or s.saturated) else 0.0
     if g.on:
         memory[1, learning_index(g, s)] = error
     phase = s.phase + dt / g.period
     if phase >= 1.0:
         phase -= math.floor(phase)
-        if g.on and collected >= n:
+        if at_limit:
+            for i in range(n):
+                memory[0, i] *= SATURATED_FORGETTING
+            at_limit = 0.0
+        elif g.on and collected >= n:
             work = memory[2, :n]
             errors = memory[1, :n]
             for i in range(n):
@@ -296,7 +308,7 @@ def learning_record(g: LearningGains, s: LearningState, memory: np.ndarray, erro
             zero_phase(g.q, work, memory[0, :n], memory[3, :n])
             for i in range(n):
                 memory[0, i] = clamp(memory[0, i], -g.bound, g.bound)
-    return LearningState(s.samples, s.key, phase, collected, weight)
+    return LearningState(s.samples, s.key, phase, collected, weight, at_limit)
 
 
 @compiled
@@ -305,4 +317,5 @@ def learning_ahead(g: LearningGains, s: LearningState, dt: float) -> LearningSta
     if g.samples == 0:
         return s
     phase = s.phase + dt / g.period
-    return LearningState(s.samples, s.key, phase - math.floor(phase), s.collected, s.weight)
+    return LearningState(s.samples, s.key, phase - math.floor(phase), s.collected, s.weight,
+                         s.saturated)
