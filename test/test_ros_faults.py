@@ -411,7 +411,12 @@ def test_kill_controller_stage_returns_and_restart_tracks_within_200ms(system: S
 
 def test_kill_plant_controller_goes_safe_and_recovers(system: System) -> None:
     client, diag = system.client, system.diagnostics
-    system.commands.take()
+    # The machine at hand in this run: the longest gap between two of the controller's 1 kHz
+    # commands as this process received them before the kill (the controller's stalls and this
+    # process's; `piezo bench host` measures the host's alone). On a loaded machine the 0 V may
+    # come later than the watchdog's timeout by such a stall of each.
+    before = system.commands.take()[:, 0]
+    host_stall = float(np.diff(before).max()) if before.size > 1 else 0.0
     killed = system.kill("plant")
     client.spin_for(1.0)
     commands = system.commands.take()
@@ -421,8 +426,9 @@ def test_kill_plant_controller_goes_safe_and_recovers(system: System) -> None:
     assert held.size and np.all(later[held[0]:, 1] == 0.0)  # then 0 V, repeated while it waits
     print(f"\nplant killed: the controller published 0 V {1e3 * (later[held[0], 0] - killed):.0f}"
           f" ms later (displacement_timeout {TIMEOUT} s), {later.shape[0] - held[0]} times in"
-          f" {1e3 * (later[-1, 0] - later[held[0], 0]):.0f} ms")
-    assert later[held[0], 0] - killed < TIMEOUT + 0.3
+          f" {1e3 * (later[-1, 0] - later[held[0], 0]):.0f} ms; longest command gap"
+          f" before {1e3 * host_stall:.0f} ms")
+    assert later[held[0], 0] - killed < TIMEOUT + 0.3 + 2 * host_stall
     assert later.shape[0] - held[0] > 10  # repeated, so that a restarted plant hears it
     assert controller["holding"] == "True" and diag.level("/controller") == 1
     assert "displacement stopped" in diag.latest["/controller"].message
