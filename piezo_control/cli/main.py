@@ -15,7 +15,8 @@ import sys
 from types import ModuleType
 
 DESCRIPTION = "The package's command line, usable without a ROS install (ROS wheels suffice)."
-VERBS = ("run", "param", "record", "bag", "analyze", "identify", "reproduce", "bench", "demo")
+VERBS = ("run", "param", "record", "bag", "analyze", "identify", "tune", "reproduce", "bench",
+         "demo")
 
 
 def verb_module(name: str) -> ModuleType:

@@ -1,0 +1,2 @@
+"""`piezo tune`: a complete controller parameter file for a stage from one identification
+record, designed on the identified model (docs/tuning.md)."""

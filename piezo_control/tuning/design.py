@@ -1,0 +1,340 @@
+"""The design of each layer from the identified stage (piezo_control.tuning.model): the law's
+gains by loop shaping on the identified mode with a command delay, the learning from the
+identified closed loop's own response, the rest from the fits; then a small search over
+offline runs of the identified model (never the true stage).
+
+Rules (chosen on the design stages of piezo_control.plant.random_stages.DESIGN_SEEDS, px300,
+px300_bouc_wen and px300_pi; docs/tuning.md):
+
+1. The law (eq. (15)): of a grid of k1, k2 and velocity_cutoff, those whose loop (tuning.loop)
+   is stable for a command delay of 0-3 samples with the mode's mass, stiffness and gain each
+   +/-20 % (every corner) and has ROBUST_GAIN_MARGIN at its own delay; among them the least
+   peak of T, the law's reference to the position (the most damped loop). None: the smallest
+   gains, behind a notch (N1) at the mode if that makes them robust.
+2. The learning (eq. (L3)-(L4)): f_L and zeta_L invert T's peak, the lead is the whole samples
+   that best align L T, and Q's cutoff is the highest that keeps rho (tuning.loop.convergence)
+   below 1 - CONVERGENCE_MARGIN on every corner.
+3. The search: learning_gain and Q's cutoff scaled, on the few best laws, each scored by its
+   worst ratio of predicted error to target on the identified model (tuning.prediction).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from piezo_control.tuning import loop
+from piezo_control.tuning.model import IdentifiedStage
+from piezo_control.tuning.prediction import STANDARD, targets, tracking, worst_ratio
+
+DELAYS = (0, 1, 2, 3)  # [samples] of command delay the law must hold
+CORNERS = tuple(itertools.product((0.8, 1.2), repeat=3))  # mass, stiffness, gain factors
+ROBUST_GAIN_MARGIN = 6.0  # [dB] at no extra delay, nominal
+CONVERGENCE_MARGIN = 0.1  # rho <= 1 - this on every corner
+K1 = (30.0, 100.0, 300.0)  # [1/s]
+K2 = (5.0, 20.0, 50.0, 100.0)  # [1/s]
+LOAD_RATES = (1.0, 0.3, 0.1)  # x load_rate: the integral action, lowered if it must be
+VELOCITY_CUTOFF = (2.65, 5.0)  # x the mode: px300's 450 Hz at 170 Hz, and faster
+CUTOFFS = np.geomspace(40.0, 450.0, 40)  # [Hz], Q's candidates
+LEARNING_GAINS = (0.3, 0.45, 0.6)
+CUTOFF_SCALES = (0.8, 1.0)
+LAWS_SEARCHED = 2
+# As config/px300_demo.yaml (docs/control.md says why); rates scaled by the mode's wn^2 where
+# the law's integral actions act through the stiffness.
+PX300_WN2 = (2.0 * math.pi * 170.0) ** 2
+LEARNING_ADAPTATION = 0.21  # kappa of (L5)
+LEAKAGE = 0.2  # [1/s]
+
+
+def load_rate(stage: IdentifiedStage) -> float:
+    """beta_3 [1/s^2]: px300's 1e5 x (wn / 2 pi 170 Hz)^2 (its integral action is on the
+    position through the stiffness)."""
+    return 1e5 * stage.wn**2 / PX300_WN2
+
+
+@dataclass(frozen=True)
+class Learning:
+    """The learning's design.
+
+    Parameters
+    ----------
+    lead : int
+        [samples].
+    filter_frequency, filter_damping : float
+        f_L [Hz], zeta_L of (L4).
+    cutoff : float
+        Q's [Hz].
+    gain : float
+        gamma.
+    convergence : dict of int to float
+        max rho at each command delay [samples].
+    """
+
+    lead: int
+    filter_frequency: float
+    filter_damping: float
+    cutoff: float
+    gain: float
+    convergence: dict[int, float]
+
+    def with_gain(self, gain: float, cutoff: float) -> Learning:
+        """The same filter with another gain and cutoff (convergence to be evaluated)."""
+        return Learning(self.lead, self.filter_frequency, self.filter_damping, cutoff, gain, {})
+
+
+@dataclass
+class Design:
+    """A controller for the stage, and why.
+
+    Parameters
+    ----------
+    stage : IdentifiedStage
+        What it was designed on.
+    law : loop.Law
+        The law's linear part.
+    learning : Learning
+        The learning's design.
+    margins : list of loop.Margins
+        At each of DELAYS, nominal.
+    robust : bool
+        Stable at every delay of DELAYS on every corner of CORNERS.
+    predicted : dict of str to float
+        RMS error [m] on each reference of STANDARD, on the identified model.
+    goal : dict of str to float
+        The targets [m] for the stage's noise.
+    searched : int
+        Offline runs of the identified model the search made.
+    parameters : dict of str to object
+        The controller's parameters.
+    reasons : dict of str to str
+        Where each value came from, one line each.
+    """
+
+    stage: IdentifiedStage
+    law: loop.Law
+    learning: Learning
+    margins: list[loop.Margins]
+    robust: bool
+    predicted: dict[str, float]
+    goal: dict[str, float]
+    searched: int
+    parameters: dict[str, object] = field(default_factory=dict)
+    reasons: dict[str, str] = field(default_factory=dict)
+
+
+def nominal_mode(stage: IdentifiedStage) -> loop.Mode:
+    """The identified mode as tuning.loop takes it."""
+    return loop.Mode(stage.frequency, stage.damping, stage.ke, stage.period)
+
+
+def _corner_modes(mode: loop.Mode) -> list[loop.Mode]:
+    return [mode.scaled(*corner) for corner in CORNERS] + [mode]
+
+
+def robust_laws(stage: IdentifiedStage) -> tuple[list[tuple[float, loop.Law]], bool]:
+    """Laws of the grid, best first, as (peak |T|, law); and whether they are robust (rule 1)."""
+    mode = nominal_mode(stage)
+    # the spring the law and the friction feedforward cancel together: theta1_hat x and s0 z,
+    # z = x in presliding (small corrections)
+    theta1 = stage.wn**2
+    beta3 = load_rate(stage)
+    _, z = loop.unit_circle(stage.period, loop.STABILITY_POINTS)
+    plants = [m.response(z) for m in _corner_modes(mode)]
+    delays = {d: z ** (-float(d)) for d in DELAYS}
+    nyquist = 0.5 / stage.period
+
+    def score(law: loop.Law) -> float | None:
+        c = law.controller(z, stage.period)
+        for plant in plants:
+            for shift in delays.values():
+                if not loop.encircles_nothing(1.0 + c * plant * shift):
+                    return None
+        if loop.margins(mode, law, 0).gain < ROBUST_GAIN_MARGIN:
+            return None
+        t = law.forward(z, stage.period) * plants[-1] / (1.0 + c * plants[-1])
+        return float(np.max(np.abs(t)))
+
+    def grid(notch: float) -> list[tuple[float, loop.Law]]:
+        found = []
+        for k1, k2, scale, rate in itertools.product(K1, K2, VELOCITY_CUTOFF, LOAD_RATES):
+            cutoff = min(scale * stage.frequency, nyquist)
+            laws = [loop.Law(k1, k2, stage.ke, theta1, cutoff, notch, 1.0, beta3 * rate * factor,
+                             LEAKAGE) for factor in (1.0, LEARNING_ADAPTATION)]
+            peaks = [score(law) for law in laws]  # learning off, on (L5)
+            if None not in peaks:
+                found.append((peaks[1], laws[1]))
+        return sorted(found, key=lambda item: item[0])
+
+    found = grid(0.0)
+    if found:
+        return found, True
+    notched = grid(min(stage.frequency, 0.95 * nyquist))
+    if notched:
+        return notched, True
+    smallest = loop.Law(K1[0], K2[0], stage.ke, theta1, VELOCITY_CUTOFF[0] * stage.frequency,
+                        0.0, 1.0, beta3 * LOAD_RATES[-1] * LEARNING_ADAPTATION, LEAKAGE)
+    return [(math.inf, smallest)], False
+
+
+def design_learning(stage: IdentifiedStage, law: loop.Law, gain: float = 0.45) -> Learning:
+    """Rule 2: (L4) inverting T's peak, the lead, Q's highest convergent cutoff."""
+    mode = nominal_mode(stage)
+    f, z = loop.unit_circle(stage.period, 800)
+    closed = [loop.tracking(m, law, z, 0) for m in _corner_modes(mode)]
+    nominal = np.abs(closed[-1])
+    peak = int(np.argmax(nominal))
+    f_peak = float(f[peak])
+    zeta_peak = min(max(0.5 / float(nominal[peak]), 0.02), 1.0)
+    q = np.array([loop.q_filter(f, stage.period, cutoff) for cutoff in CUTOFFS])
+    best: tuple[float, Learning] | None = None
+    for lead, f_scale, zeta_scale in itertools.product((0, 1, 2), (0.9, 1.0, 1.1),
+                                                       (1.0, 2.0, 3.0)):
+        f_l, zeta_l = f_peak * f_scale, min(zeta_peak * zeta_scale, 5.0)
+        # rho without Q on the worst corner, then with each cutoff's Q
+        bare = np.max([loop.convergence(f, t, stage.period, gain, lead, 0.0, f_l, zeta_l)
+                       for t in closed], axis=0)
+        rho = np.max(q * bare, axis=1)
+        # the highest cutoff below which every one converges
+        failing = np.flatnonzero(rho > 1.0 - CONVERGENCE_MARGIN)
+        top = (failing[0] if failing.size else CUTOFFS.size) - 1
+        if top >= 0 and (best is None or CUTOFFS[top] > best[0]):
+            best = (float(CUTOFFS[top]), Learning(lead, f_l, zeta_l, float(CUTOFFS[top]), gain,
+                                                  {}))
+    if best is None:
+        return Learning(1, 0.0, 0.0, float(CUTOFFS[0]), gain, {})
+    return best[1]
+
+
+def learning_convergence(stage: IdentifiedStage, law: loop.Law,
+                         learning: Learning) -> dict[int, float]:
+    """max rho of the learning on the nominal mode at each command delay of DELAYS."""
+    mode = nominal_mode(stage)
+    f, z = loop.unit_circle(stage.period, 800)
+    return {d: float(np.max(loop.convergence(
+        f, loop.tracking(mode, law, z, d), stage.period, learning.gain, learning.lead,
+        learning.cutoff, learning.filter_frequency, learning.filter_damping))) for d in DELAYS}
+
+
+def controller_parameters(stage: IdentifiedStage, law: loop.Law,
+                          learning: Learning) -> tuple[dict[str, object], dict[str, str]]:
+    """Every parameter of the controller for the design, with where each came from."""
+    dynamics, lugre, hysteresis = stage.dynamics, stage.lugre, stage.hysteresis
+    ke = stage.ke
+    k = stage.sliding_stiffness
+    damping = 2.0 * stage.damping * stage.wn / ke  # [V s/m] of the mode
+    s1 = min(lugre.bristle_damping if lugre else 0.0, damping)
+    mode = f"the {stage.frequency:.1f} Hz mode ({stage.mode_source})"
+    rate = stage.wn**2 / PX300_WN2
+    values: dict[str, tuple[object, str]] = {
+        "mode": ("adaptive", "eq. (15)-(17), the law the design is for"),
+        "voltage_min": (-7.5, "the amplifier's 0 V (75 V offset, gain 10): the chain assumed"),
+        "voltage_max": (7.5, "the amplifier's 150 V"),
+        "regressor": ("desired", "phi from (xm, xm'): holds the command delay (docs/control.md)"),
+        "k1": (law.k1, "error gain: least peak of T among the laws stable at 0-3 samples of"
+               " delay with mass, stiffness, gain +/-20 %"),
+        "k2": (law.k2, "damping gain: as k1"),
+        "velocity_cutoff": (law.velocity_cutoff, f"velocity low-pass,"
+                            f" x{law.velocity_cutoff / stage.frequency:.2f} {mode}: as k1"),
+        "ke_initial": (ke, f"KE = wn^2 x small-signal gain {stage.gain * 1e6:.3f} um/V, {mode}"),
+        "theta0_initial": ((lugre.coulomb if lugre else 0.0) * ke, "fc x KE, the friction fit"),
+        "theta1_initial": (k * ke, f"sliding stiffness theta1/KE of eq. (10) ({k:.4g} V/m) x KE"),
+        "theta2_initial": (max(damping - s1, 0.0) * ke, "the mode's damping less s1, x KE"),
+        "theta3_initial": (0.0, "no load"),
+        "beta_k": (0.0, "KE_hat fixed"),
+        "beta_0": (1e4 * rate, "px300's friction rate x (wn / 2 pi 170 Hz)^2"),
+        "beta_1": (0.0, "stiffness estimate fixed"),
+        "beta_2": (0.0, "viscous estimate fixed"),
+        "beta_3": (law.beta3 / LEARNING_ADAPTATION, f"the integral action:"
+                   f" x{law.beta3 / LEARNING_ADAPTATION / load_rate(stage):g} px300's load rate x"
+                   " (wn / 2 pi 170 Hz)^2, as k1"),
+        "sgn_width": (max(1e-3, 3.0 * stage.noise / stage.period / math.sqrt(2.0)),
+                      "sgn's boundary layer: 1 mm/s or 3 x the noise's velocity"),
+        "leakage": (LEAKAGE, "estimates relax to the initial values over 5 s (drift)"),
+        "notch_frequency": (law.notch_frequency, "the notch (N1): only where the law needs it"
+                            " to hold 0-3 samples of delay" if law.notch_frequency else
+                            "no notch: the law holds 0-3 samples of delay without one"),
+        "notch_quality": (law.notch_quality, "wide: the mode moves +/-20 %"),
+        "learning": ("repetitive", "eq. (L1)-(L5)"),
+        "learning_period": (0.0, "the reference generator's period"),
+        "learning_gain": (learning.gain, "gamma: searched on the identified model"),
+        "learning_lead": (learning.lead * stage.period, "whole samples aligning L T's phase"),
+        "learning_cutoff": (learning.cutoff, f"Q: highest with rho <= {1 - CONVERGENCE_MARGIN:g}"
+                            " on mass, stiffness, gain +/-20 %"),
+        "learning_bound": (30e-6, "B, a margin on the correction (as the demo)"),
+        "learning_filter_frequency": (learning.filter_frequency, "f_L: T's peak (its inverse)"),
+        "learning_filter_damping": (learning.filter_damping, "zeta_L: 1-3 x T's peak damping"),
+        "learning_adaptation": (LEARNING_ADAPTATION, "kappa of (L5) as the demo (estimates"
+                                " wander at 1), in the loop's analysis"),
+        "forecast_horizon": (0.03, "eq. (P1): covers a 20 ms stall just before a forecast"),
+        "forecast_period": (0.01, "a forecast every 10 ms"),
+    }
+    if lugre is not None:
+        values["feedforward"] = ("lugre", f"eq. (H3)-(H4): the friction fit explains the slow"
+                                 f" sines to {lugre.fit_rms * 1e3:.1f} mV")
+        for name, value in lugre.parameters().items():
+            values[name] = (value, "fit_lugre on the slow sines")
+        values["feedforward_bristle_damping"] = (
+            min(s1, damping), "s1 fitted, at most the mode's damping (slow sines hardly show it)")
+    elif hysteresis is not None:
+        values["feedforward"] = ("hysteresis", "eq. (H1): no friction fit")
+    else:
+        values["feedforward"] = ("none", "no feedforward fits the record")
+    if hysteresis is not None:
+        for name, value in hysteresis.parameters().items():
+            values[name] = (value, "fit_hysteresis on the slow sines (feedforward hysteresis)")
+        values["feedforward_weight_0"] = (hysteresis.weights[0] - k,
+                                          "w_0 fitted, less the law's theta1 / KE")
+        values["feedforward_lead"] = (0.0, "none: the law sees the reference on time")
+    params = {name: value for name, (value, _) in values.items()}
+    return params, {name: why for name, (_, why) in values.items()}
+
+
+def design(stage: IdentifiedStage, progress: Callable[[str], None] = lambda _: None) -> Design:
+    """The controller for ``stage``: rules 1-3 of the module.
+
+    Parameters
+    ----------
+    stage : IdentifiedStage
+        From the identification record.
+    progress : callable (str) -> None, optional
+        Told what is being done, for a person waiting.
+
+    Returns
+    -------
+    Design
+    """
+    progress("the law: loop shaping on the identified mode, 0-3 samples of delay")
+    laws, robust = robust_laws(stage)
+    goal = targets(stage.noise)
+    preset = stage.preset()
+    best: tuple[float, loop.Law, Learning, dict[str, float]] | None = None
+    searched = 0
+    candidates = laws[:LAWS_SEARCHED]
+    for number, (_, law) in enumerate(candidates):
+        base = design_learning(stage, law)
+        progress(f"the learning and its search on the identified model: law {number + 1} of"
+                 f" {len(candidates)}")
+        for gain, scale in itertools.product(LEARNING_GAINS, CUTOFF_SCALES):
+            learning = base.with_gain(gain, base.cutoff * scale)
+            params, _ = controller_parameters(stage, law, learning)
+            errors = tracking(preset, params)
+            searched += len(errors)
+            ratio = worst_ratio(errors, goal)
+            if best is None or ratio < best[0]:
+                best = (ratio, law, learning, errors)
+    assert best is not None
+    _, law, learning, predicted = best
+    learning = Learning(learning.lead, learning.filter_frequency, learning.filter_damping,
+                        learning.cutoff, learning.gain,
+                        learning_convergence(stage, law, learning))
+    params, reasons = controller_parameters(stage, law, learning)
+    mode = nominal_mode(stage)
+    return Design(stage, law, learning, [loop.margins(mode, law, d) for d in DELAYS], robust,
+                  predicted, goal, searched, params, reasons)
+
+
+__all__ = ["DELAYS", "Design", "Learning", "STANDARD", "design"]
