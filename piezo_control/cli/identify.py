@@ -12,7 +12,10 @@ amplitudes, ``--resonance`` a small sweep through the mode. The ``excitation`` n
 each, and the fits take the record apart at its rests: eq. (10) on the first fast section,
 the feedforwards on the longest slow one, the resonance on the last fast one. A record
 without rests (`piezo reproduce`'s triangle and chirp) is fitted whole. Quality is reported as
-the RMS of each fit, and for eq. (10) of a free run with the fitted values.
+the RMS of each fit, and for eq. (10) of a free run with the fitted values. The file holds only
+what the controller takes: a fit above its quality bound, or a value out of its parameter's
+range, is left out, said in one line and in the file (piezo_control.analysis.identify.acceptance);
+``feedforward`` is set to the model that explains the record best where the controller takes it.
 """
 
 from __future__ import annotations
@@ -58,6 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     import numpy as np
 
     from piezo_control.analysis.identify import fit_record, write_parameter_file
+    from piezo_control.analysis.identify.signals import RING_DOWN
     from piezo_control.bags.runs import read_run
 
     try:
@@ -76,39 +80,39 @@ def main(argv: list[str] | None = None) -> int:
     keep = slice(known[0], known[-1] + 1)
     time, displacement, command = run.time[keep], run.displacement[keep], run.command[keep]
     fitted = fit_record(time, displacement, command, args.radius, args.window)
-    for name, why in fitted.refused.items():
-        print(f"piezo identify: no {name} feedforward: {why}", file=sys.stderr)
     if fitted.held_share > HELD_WARN:
         print(f"piezo identify: {fitted.held_share:.1%} of the slow section's steps held the"
-              " command before (late commands): the friction fit is off; record it in lockstep,"
-              " or on a machine that answers in time", file=sys.stderr)
-    mode = None
+              f" command before (late commands): the feedforward fits leave out {RING_DOWN:g} s"
+              f" after each kink of the command, {fitted.steady_share:.0%} of the section kept",
+              file=sys.stderr)
+    left_out = {name: f"not fitted: {why}" for name, why in fitted.refused.items()}
+    mode = notch = None
     if args.resonance:
         from piezo_control.analysis.frequency_response import identify_resonance
+        from piezo_control.analysis.identify.acceptance import resonance_problem
 
         period = float(np.median(np.diff(time)))
         try:
             mode = identify_resonance(*fitted.sections["resonance"].of(command, displacement),
                                       period)
         except ValueError as error:
-            return fail(f"--resonance: {error}")
-    notch = mode.notch_parameters(args.notch_quality) if mode else None
-    if notch:
-        from piezo_control.control.config import CONTROLLER_PARAMS
-        from piezo_control.params.spec import validated
-
-        try:  # the controller's own ranges: a file it would refuse is not written
-            validated(CONTROLLER_PARAMS, notch)
-        except ValueError as error:
-            return fail(f"--resonance: {error}")
-    write_parameter_file(fitted.dynamics, args.output, hysteresis=fitted.hysteresis,
-                         lugre=fitted.lugre, notch=notch)
+            left_out["notch"] = f"no resonance: {error}"
+        if mode and (problem := resonance_problem(mode)):
+            left_out["notch"] = f"resonance at {mode.frequency:.1f} Hz: {problem}"
+        elif mode:
+            notch = mode.notch_parameters(args.notch_quality)
+    written = write_parameter_file(fitted.dynamics, args.output, hysteresis=fitted.hysteresis,
+                                   lugre=fitted.lugre, notch=notch, left_out=left_out)
+    for name, why in written.left_out.items():  # one line each, as in the file
+        print(f"piezo identify: left out {name}: {why}", file=sys.stderr)
+    if written.feedforward and "feedforward" not in written.left_out:
+        print(f"piezo identify: set {written.choice}", file=sys.stderr)
     sections = {name: [round(float(time[s.start]), 3), round(float(time[s.stop - 1]), 3)]
                 for name, s in fitted.sections.items()}
     print(json.dumps({**asdict(fitted.dynamics),
                       "hysteresis": fitted.hysteresis and asdict(fitted.hysteresis),
-                      "lugre": fitted.lugre and asdict(fitted.lugre), "sections_s": sections},
-                     indent=2))
+                      "lugre": fitted.lugre and asdict(fitted.lugre), "sections_s": sections,
+                      "feedforward": written.feedforward}, indent=2))
     if mode:
         print(json.dumps({"resonance": asdict(mode)}, indent=2))
     print(f"wrote {args.output}")

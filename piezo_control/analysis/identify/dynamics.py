@@ -45,6 +45,9 @@ class Identification:
         Of a free run of eq. (10) against the record [m].
     samples : int
         In the record.
+    motion_rms : float
+        Of the displacement about its mean [m]: what the RMS figures compare with; NaN if not
+        given.
     """
 
     ke: float  # [m/(s^2 V)]
@@ -55,6 +58,7 @@ class Identification:
     fit_rms: float  # [m], displacement fit
     simulation_rms: float  # [m], free run of eq. (10) against the record
     samples: int
+    motion_rms: float = math.nan  # [m], of the displacement about its mean
 
     def parameters(self) -> dict[str, float]:
         """The controller's initial-estimate parameters.
@@ -102,7 +106,7 @@ def fit(time: np.ndarray, x1: np.ndarray, u: np.ndarray, window: int = DEFAULT_W
         ke=ke, theta0=th0, theta1=float(theta1), theta2=th2, theta3=th3,
         fit_rms=float(np.sqrt(np.mean((design[keep] @ coef - x1[keep]) ** 2))),
         simulation_rms=_free_run_rms(time, x1, u, values, sgn_width),
-        samples=int(x1.size),
+        samples=int(x1.size), motion_rms=float(np.std(x1)),
     )
 
 
@@ -114,10 +118,12 @@ def _free_run_rms(time: np.ndarray, x1: np.ndarray, u: np.ndarray, coef: np.ndar
     dt = float(np.median(np.diff(time))) / 10
     x, v = float(x1[0]), 0.0
     predicted = np.empty_like(x1)
-    for k, command in enumerate(u):
-        predicted[k] = x
-        for _ in range(10):
-            sgn = max(-1.0, min(1.0, v / sgn_width)) if sgn_width > 0 else math.copysign(1.0, v)
-            v += dt * (ke * command - th0 * sgn - th1 * x - th2 * v - th3)
-            x += dt * v  # with the new v: symplectic Euler, stable for the stiff spring
-    return float(np.sqrt(np.mean((predicted - x1) ** 2)))
+    with np.errstate(over="ignore", invalid="ignore"):  # a run that diverges gives NaN
+        for k, command in enumerate(u):
+            predicted[k] = x
+            for _ in range(10):
+                sgn = (max(-1.0, min(1.0, v / sgn_width)) if sgn_width > 0
+                       else math.copysign(1.0, v))
+                v += dt * (ke * command - th0 * sgn - th1 * x - th2 * v - th3)
+                x += dt * v  # with the new v: symplectic Euler, stable for the stiff spring
+        return float(np.sqrt(np.mean((predicted - x1) ** 2)))

@@ -5,6 +5,7 @@ u = b + sum_i w_i P_{i r}[x1].
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,12 +25,18 @@ class HysteresisFit:
         [V/m], one per play.
     fit_rms : float
         Of the command [V].
+    command_rms : float
+        Of the command fitted [V]; NaN if not given.
+    held_out_rms : float
+        Of the command on samples held out of the fit [V] (fit_record); NaN if none.
     """
 
     radius: float  # [m], r: play operator i has radius i r
     bias: float  # [V]
     weights: tuple[float, ...]  # [V/m]
     fit_rms: float  # [V], of the command
+    command_rms: float = math.nan  # [V], of the command fitted
+    held_out_rms: float = math.nan  # [V], on the samples held out
 
     def parameters(self) -> dict[str, float]:
         """The controller's feedforward parameters (feedforward itself left as it is).
@@ -42,6 +49,10 @@ class HysteresisFit:
         """
         return {"feedforward_radius": self.radius, "feedforward_bias": self.bias,
                 **{f"feedforward_weight_{i}": w for i, w in enumerate(self.weights)}}
+
+    def command(self, x1: np.ndarray) -> np.ndarray:
+        """Eq. (H1) along a record of displacements x1 [m] (the plays from 0): the command [V]."""
+        return play_outputs(x1, self.radius) @ np.array(self.weights) + self.bias
 
 
 def play_outputs(x: np.ndarray, radius: float) -> np.ndarray:
@@ -70,7 +81,8 @@ def play_outputs(x: np.ndarray, radius: float) -> np.ndarray:
     return out
 
 
-def fit_hysteresis(x1: np.ndarray, u: np.ndarray, radius: float, skip: int = 0) -> HysteresisFit:
+def fit_hysteresis(x1: np.ndarray, u: np.ndarray, radius: float, skip: int = 0,
+                   use: np.ndarray | None = None) -> HysteresisFit:
     """Least squares of eq. (H1): u on the play operators of the displacement x1 [m], the first
     ``skip`` samples (the plays' start from 0) left out. ValueError if the inverse it gives is
     not monotone (a cumulative sum of the weights <= 0: the record does not excite the
@@ -86,6 +98,8 @@ def fit_hysteresis(x1: np.ndarray, u: np.ndarray, radius: float, skip: int = 0) 
         r [m] of the plays.
     skip : int, optional
         Samples left out at the start; 0 by default.
+    use : numpy.ndarray of bool, optional
+        Which samples the fit takes (steady_samples, less a part held out); None: all.
 
     Returns
     -------
@@ -96,11 +110,13 @@ def fit_hysteresis(x1: np.ndarray, u: np.ndarray, radius: float, skip: int = 0) 
     ValueError
         The inverse is not monotone.
     """
-    design = np.column_stack([play_outputs(x1, radius), np.ones_like(x1)])[skip:]
-    coef, *_ = np.linalg.lstsq(design, u[skip:], rcond=None)
+    rows = (np.arange(x1.size) >= skip) & (True if use is None else use)
+    design = np.column_stack([play_outputs(x1, radius), np.ones_like(x1)])
+    coef, *_ = np.linalg.lstsq(design[rows], u[rows], rcond=None)
     weights = coef[:-1]
     if not np.all(np.cumsum(weights) > 0.0):
         raise ValueError(f"the fitted inverse is not monotone (weights {weights.round(1)} V/m):"
                          " the record must sweep the hysteresis loop")
     return HysteresisFit(radius, float(coef[-1]), tuple(float(w) for w in weights),
-                         float(np.sqrt(np.mean((design @ coef - u[skip:]) ** 2))))
+                         float(np.sqrt(np.mean((design[rows] @ coef - u[rows]) ** 2))),
+                         float(np.sqrt(np.mean(u[rows] ** 2))))

@@ -1,10 +1,13 @@
-"""The ROS parameter file `piezo identify` writes: the fits as the controller's parameters, each
-with a comment of how well it fits."""
+"""The ROS parameter file `piezo identify` writes: the fits the controller takes as its
+parameters (:mod:`.acceptance`), each with a comment of how well it fits, and a comment for
+each left out saying why."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
+from piezo_control.analysis.identify.acceptance import ParameterSet, parameter_set
 from piezo_control.analysis.identify.dynamics import Identification
 from piezo_control.analysis.identify.friction import LuGreFit
 from piezo_control.analysis.identify.hysteresis import HysteresisFit
@@ -12,10 +15,13 @@ from piezo_control.analysis.identify.hysteresis import HysteresisFit
 
 def write_parameter_file(result: Identification, path: Path, node: str = "/**/controller",
                          hysteresis: HysteresisFit | None = None, lugre: LuGreFit | None = None,
-                         notch: dict[str, float] | None = None) -> None:
+                         notch: dict[str, float] | None = None,
+                         left_out: Mapping[str, str] | None = None) -> ParameterSet:
     """A ROS parameter file that seeds the adaptive controller's initial estimates, with
-    ``hysteresis`` its feedforward's weights and with ``notch`` its output path's notch (from
-    the identified resonance, Resonance.notch_parameters).
+    ``hysteresis`` and ``lugre`` its feedforward's parameters (and ``feedforward`` the one that
+    explains the record best, where the controller takes it) and with ``notch`` its output
+    path's notch (from the identified resonance, Resonance.notch_parameters). Only what the
+    controller takes is written (:func:`.acceptance.parameter_set`).
 
     Parameters
     ----------
@@ -31,24 +37,20 @@ def write_parameter_file(result: Identification, path: Path, node: str = "/**/co
         Its feedforward parameters too.
     notch : dict of str to float or None, optional
         ``notch_frequency`` [Hz] and ``notch_quality`` too.
+    left_out : mapping of str to str or None, optional
+        What was left out before (a fit refused, RecordFit.refused) and why: said in the file.
+
+    Returns
+    -------
+    ParameterSet
+        What was written, what was left out and why.
     """
     import yaml
 
-    header = (f"# Initial estimates of eq. (10) identified by `piezo identify` from an open-loop\n"
-              f"# record: displacement fit RMS {result.fit_rms * 1e6:.3f} um, free-run RMS "
-              f"{result.simulation_rms * 1e6:.3f} um over {result.samples} samples.\n")
-    values = result.parameters()
-    if hysteresis is not None:
-        header += (f"# Feedforward eq. (H1) fitted to the same record: command fit RMS"
-                   f" {hysteresis.fit_rms * 1e3:.1f} mV (set feedforward: hysteresis to use it).\n")
-        values.update(hysteresis.parameters())
-    if lugre is not None:
-        header += (f"# Feedforward eq. (H3)-(H4) fitted to the same record: command fit RMS"
-                   f" {lugre.fit_rms * 1e3:.1f} mV (feedforward: lugre, with mode adaptive).\n")
-        values.update(lugre.parameters())
-    if notch is not None:
-        header += (f"# Notch eq. (N1) on the identified resonance, {notch['notch_frequency']:.1f}"
-                   f" Hz (notch_frequency 0 turns it off).\n")
-        values.update(notch)
-    body = yaml.safe_dump({node: {"ros__parameters": values}}, sort_keys=False)
+    chosen = parameter_set(result, hysteresis, lugre, notch, left_out)
+    header = "# Fitted by `piezo identify` to an open-loop record.\n" + "".join(
+        f"# {line}\n" for line in chosen.comments) + "".join(
+        f"# Left out: {name}: {why}\n" for name, why in chosen.left_out.items())
+    body = yaml.safe_dump({node: {"ros__parameters": chosen.values}}, sort_keys=False)
     path.write_text(header + body)
+    return chosen

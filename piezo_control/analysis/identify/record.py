@@ -5,7 +5,8 @@ resonance's (piezo_control.analysis.frequency_response.identify_resonance).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -13,19 +14,26 @@ from piezo_control.analysis.identify.dynamics import Identification, fit
 from piezo_control.analysis.identify.friction import LuGreFit, fit_lugre
 from piezo_control.analysis.identify.hysteresis import HysteresisFit, fit_hysteresis
 from piezo_control.analysis.identify.sections import RecordSection, record_sections
-from piezo_control.analysis.identify.signals import DEFAULT_WINDOW
+from piezo_control.analysis.identify.signals import (
+    DEFAULT_WINDOW,
+    record_signals,
+    steady_samples,
+)
 
 FEEDFORWARD_SKIP = 1.0  # [s] of a section left out of the feedforward fits: plays, z from 0
+HELD_OUT = 1.0  # [s] at the end of the feedforward section that its fits only compare on
 
 
 @dataclass(frozen=True)
 class RecordFit:
     """What `piezo identify` fits to a record, and on which of its sections: eq. (10) on the
     first fast one, the feedforwards on the longest slow one, the resonance on the last fast
-    one; a record of one section (no rests) is fitted whole. ``refused``: why a feedforward
-    could not be fitted. ``held_share``: of the feedforward section's steps, those that held
-    the command of the step before (through the nodes, a command that came late; in bursts
-    they bias the friction fit, see docs/control.md).
+    one; a record of one section (no rests) is fitted whole. The feedforwards are fitted on
+    that section's steady samples (steady_samples: not while the stage rings after a late
+    command) but for its last HELD_OUT s, where both are compared (their ``held_out_rms``).
+    ``refused``: why a feedforward could not be fitted. ``held_share``: of the feedforward
+    section's steps, those that held the command of the step before (through the nodes, a
+    command that came late). ``steady_share``: of its samples, those the fits could take.
 
     Parameters
     ----------
@@ -41,6 +49,8 @@ class RecordFit:
         ``hysteresis`` or ``lugre``: why it could not be fitted.
     held_share : float
         In [0, 1].
+    steady_share : float
+        In [0, 1].
     """
 
     dynamics: Identification
@@ -49,6 +59,7 @@ class RecordFit:
     sections: dict[str, RecordSection]  # dynamics, feedforward, resonance
     refused: dict[str, str]  # hysteresis, lugre -> why
     held_share: float
+    steady_share: float = 1.0
 
 
 def fit_record(time: np.ndarray, x1: np.ndarray, u: np.ndarray, radius: float,
@@ -84,15 +95,32 @@ def fit_record(time: np.ndarray, x1: np.ndarray, u: np.ndarray, radius: float,
     dynamics = fit(*chosen["dynamics"].of(time, x1, u), window)
     t, x, command = chosen["feedforward"].of(time, x1, u)
     skip = int(t.searchsorted(t[0] + FEEDFORWARD_SKIP))
+    steady = steady_samples(t, command, window)
+    held_out = np.zeros(t.size, dtype=bool)
+    if t[-1] - t[0] >= FEEDFORWARD_SKIP + 3 * HELD_OUT:  # else all of it is fitted
+        held_out[t.searchsorted(t[-1] - HELD_OUT):] = True
+    use, compare = steady & ~held_out, steady & held_out
+    compare[-window:] = False  # the filter's end
     hysteresis = lugre = None
     refused = {}
     try:
-        hysteresis = fit_hysteresis(x, command, radius, skip=skip)
+        hysteresis = fit_hysteresis(x, command, radius, skip=skip, use=use)
+        hysteresis = replace(hysteresis, held_out_rms=_rms(hysteresis.command(x), command,
+                                                           compare))
     except ValueError as error:
         refused["hysteresis"] = str(error)
     try:
-        lugre = fit_lugre(t, x, command, window, skip=skip)
+        lugre = fit_lugre(t, x, command, window, skip=skip, use=use)
+        lugre = replace(lugre, held_out_rms=_rms(lugre.command(t, x, window),
+                                                 record_signals(t, x, command, window)[2],
+                                                 compare))
     except ValueError as error:
         refused["lugre"] = str(error)
     held = float(np.mean(np.diff(command) == 0.0))
-    return RecordFit(dynamics, hysteresis, lugre, chosen, refused, held)
+    return RecordFit(dynamics, hysteresis, lugre, chosen, refused, held,
+                     float(np.mean(steady[skip:])))
+
+
+def _rms(predicted: np.ndarray, target: np.ndarray, where: np.ndarray) -> float:
+    """RMS of predicted - target at ``where`` [V]; NaN if nowhere."""
+    return float(np.sqrt(np.mean((predicted - target)[where] ** 2))) if where.any() else math.nan

@@ -40,3 +40,46 @@ def record_signals(time: np.ndarray, x1: np.ndarray, u: np.ndarray,
     x2 = savgol_filter(x1, window, 3, deriv=1, delta=dt)
     accel = savgol_filter(x1, window, 3, deriv=2, delta=dt)
     return x2, accel, np.concatenate([u[:1], 0.5 * (u[1:] + u[:-1])])
+
+
+IRREGULAR_STEP = 0.25  # |u_k+1 - 2 u_k + u_k-1| above this share of the RMS step: a kink
+RING_DOWN = 0.05  # [s] after a kink of the command that a static fit leaves out
+
+
+def steady_samples(time: np.ndarray, u: np.ndarray, window: int,
+                   ring_down: float = RING_DOWN) -> np.ndarray:
+    """Which samples a fit of the slow motion may take: none within ``ring_down`` after a kink
+    of the command (through the nodes, a late command: the plant held the one before, then the
+    program jumped on), none whose filter window spans a gap in the stamps.
+
+    A kink excites the stage's mode, whose ringing neither the Savitzky-Golay filter's x2' (it
+    passes up to about 150 Hz at 1 kHz) nor a rate-independent model follows: fitted, it biases
+    the friction (a late command lags the motion, so its error has the sign of x2).
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        The sample times [s].
+    u : numpy.ndarray
+        The command at each, held over the period after it [V].
+    window : int
+        The Savitzky-Golay filter's length [samples], odd.
+    ring_down : float, optional
+        [s] left out after each kink; RING_DOWN by default.
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        True where the sample may be fitted.
+    """
+    dt = float(np.median(np.diff(time)))
+    keep = np.ones(u.size, dtype=bool)
+    steps = np.diff(u)
+    kinks = np.flatnonzero(np.abs(np.diff(steps)) > IRREGULAR_STEP * np.sqrt(np.mean(steps**2)))
+    gaps = np.flatnonzero(np.diff(time) > 1.5 * dt)
+    length = max(1, round(ring_down / dt))
+    for k in kinks + 1:
+        keep[k:k + length] = False
+    for k in gaps:
+        keep[max(k - window, 0):k + window + 1] = False
+    return keep
