@@ -93,23 +93,37 @@ def test_reproduce_offline_writes_summary_report_and_bags(tmp_path):
     assert "PI against adaptive" in report and "figures/" in report
 
 
-def test_reproduce_through_the_nodes_gives_the_offline_metrics(ros_env, tmp_path):
-    """One Fig. 9 case through `piezo reproduce`'s node runner (lockstep) and offline."""
+IDENTIFIED = Identification(ke=11.7, theta0=0.8, theta1=7.5e5, theta2=190.0, theta3=0.3,
+                            fit_rms=0.0, simulation_rms=0.0, samples=0)
+NODE_CASES = [Case("9", mode, "tuned", "px300", Waveform("sine", amplitude, 0.0, 2.0), periods=2)
+              for mode, amplitude in (("adaptive", 50e-6), ("pi", 20e-6), ("adaptive", 10e-6))]
+
+
+@pytest.fixture(scope="module")
+def through_the_nodes(ros_env, tmp_path_factory):
+    """NODE_CASES through `piezo reproduce`'s node runner, two lockstep lanes side by side (ROS
+    domains d and d + 1), and the first case offline too: one set of sessions serves both tests
+    below. (jobs, the bags as they finished, the runner, the first case's offline bag)."""
     from piezo_control.ros.reproduction import NodeRunner
 
-    case = Case("9", "adaptive", "tuned", "px300", Waveform("sine", 50e-6, 0.0, 2.0), periods=2)
-    identified = Identification(ke=11.7, theta0=0.8, theta1=7.5e5, theta2=190.0, theta3=0.3,
-                                fit_rms=0.0, simulation_rms=0.0, samples=0)
-    scene = scenario(case, identified)
-    run_offline(case, scene, tmp_path / "offline")
-    runner = NodeRunner(lockstep=True, log_dir=tmp_path / "logs")
+    out = tmp_path_factory.mktemp("reproduce_nodes")
+    jobs = [(case, scenario(case, IDENTIFIED), out / f"bag{i}")
+            for i, case in enumerate(NODE_CASES)]
+    run_offline(jobs[0][0], jobs[0][1], out / "offline")
+    runner = NodeRunner(lockstep=True, log_dir=out / "logs", lanes=2)
     try:
-        assert list(runner.record([(case, scene, tmp_path / "nodes")])) == [
-            (case, scene, tmp_path / "nodes")]
+        finished = list(runner.record(jobs))
     finally:
         runner.close()
-    assert runner.repeated == []  # nothing was run again
-    offline, nodes = read_run(tmp_path / "offline"), read_run(tmp_path / "nodes")
+    return jobs, finished, runner, out / "offline"
+
+
+def test_reproduce_through_the_nodes_gives_the_offline_metrics(through_the_nodes):
+    """A Fig. 9 case through `piezo reproduce`'s node runner (lockstep) and offline."""
+    jobs, finished, runner, offline_bag = through_the_nodes
+    assert jobs[0] in finished and runner.repeated == []  # nothing was run again
+    case, _, bag = jobs[0]
+    offline, nodes = read_run(offline_bag), read_run(bag)
     skip = 1.0 / case.waveform.frequency
     expected = tracking_metrics(offline.time, offline.reference, offline.displacement,
                                 offline.command, skip).as_dict()
@@ -118,21 +132,9 @@ def test_reproduce_through_the_nodes_gives_the_offline_metrics(ros_env, tmp_path
     assert got == pytest.approx(expected, rel=1e-9, nan_ok=True)
 
 
-def test_two_lanes_run_their_cases_apart_and_exactly(ros_env, tmp_path):
+def test_two_lanes_run_their_cases_apart_and_exactly(through_the_nodes):
     """Two lockstep lanes side by side (ROS domains d and d + 1): each bag is its own case's."""
-    from piezo_control.ros.reproduction import NodeRunner
-
-    identified = Identification(ke=11.7, theta0=0.8, theta1=7.5e5, theta2=190.0, theta3=0.3,
-                                fit_rms=0.0, simulation_rms=0.0, samples=0)
-    cases = [Case("9", mode, "tuned", "px300", Waveform("sine", amplitude, 0.0, 2.0), periods=2)
-             for mode, amplitude in (("adaptive", 50e-6), ("pi", 20e-6), ("adaptive", 10e-6))]
-    jobs = [(case, scenario(case, identified), tmp_path / f"bag{i}")
-            for i, case in enumerate(cases)]
-    runner = NodeRunner(lockstep=True, log_dir=tmp_path / "logs", lanes=2)
-    try:
-        finished = list(runner.record(jobs))
-    finally:
-        runner.close()
+    jobs, finished, runner, _ = through_the_nodes
     assert sorted(bag.name for _, _, bag in finished) == ["bag0", "bag1", "bag2"]
     assert len(runner.sessions) == 2 and runner.repeated == []
     for case, scene, bag in jobs:
