@@ -11,21 +11,38 @@ import pytest
 
 from piezo_control.ros.processes import node_command
 
-
-@pytest.mark.parametrize(("executable", "value", "takes"), [
+BAD_LAUNCH_VALUES = [
     ("controller", "kp:=-5.0", "[0, 1e+12] V/m"),
     ("controller", "voltage_max:=.nan", "[-10000, 10000] V"),
     ("controller", "kp:=abc", "a float"),
     ("controller", "mode:=bogus", "one of pi, adaptive"),
     ("controller", "feedforward:=off", "bare on/off/yes/no as a bool: quote it"),
     ("plant", "rate:=0.5", "[1, 100000] Hz"),
-])
-def test_a_bad_launch_value_is_one_line_and_exit_2(ros_env, executable, value, takes):
-    done = subprocess.run(node_command(executable, ["-p", value]), capture_output=True,
-                          text=True, timeout=120, stdin=subprocess.DEVNULL)
-    assert done.returncode == 2, done.stderr
-    lines = done.stderr.splitlines()
-    assert len(lines) == 1, done.stderr
+]
+
+
+@pytest.fixture(scope="module")
+def refused(ros_env) -> dict[tuple[str, str], tuple[int, str]]:
+    """(executable, value) -> (exit code, stderr) of each node of BAD_LAUNCH_VALUES, all started
+    at once (each exits at its parameters: the six share the two cores, not six start-ups in
+    a row), for the module's tests to read."""
+    started = {(executable, value): subprocess.Popen(
+        node_command(executable, ["-p", value]), stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
+        for executable, value, _ in BAD_LAUNCH_VALUES}
+    results = {}
+    for key, process in started.items():
+        _, stderr = process.communicate(timeout=120)
+        results[key] = (process.returncode, stderr)
+    return results
+
+
+@pytest.mark.parametrize(("executable", "value", "takes"), BAD_LAUNCH_VALUES)
+def test_a_bad_launch_value_is_one_line_and_exit_2(refused, executable, value, takes):
+    returncode, stderr = refused[executable, value]
+    assert returncode == 2, stderr
+    lines = stderr.splitlines()
+    assert len(lines) == 1, stderr
     name = value.split(":=")[0]
     assert lines[0].startswith(f"error: bad launch value {name}:=")
     assert takes in lines[0]
