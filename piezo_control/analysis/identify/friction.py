@@ -107,13 +107,27 @@ def _bristles(gains: FeedforwardGains, time: np.ndarray,
     return bristle_trajectory(gains, np.concatenate([[0.0], np.diff(x1) / dt]), dt)
 
 
-def _least_squares(design: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """The coefficients of ``design`` that best give ``target``: the normal equations of the
-    columns scaled to unit norm (a tenth of lstsq's time, the fit's inner loop)."""
-    scale = np.sqrt(np.einsum("ij,ij->j", design, design))
-    scale[scale == 0.0] = 1.0
-    scaled = design / scale
-    return np.linalg.lstsq(scaled.T @ scaled, scaled.T @ target, rcond=None)[0] / scale
+class _LeastSquares:
+    """Least squares of a target on fixed columns and two that change: the normal equations,
+    the fixed columns' part computed once, scaled to unit diagonal (the fit's inner loop, a
+    tenth of lstsq's time on the whole design)."""
+
+    def __init__(self, fixed: np.ndarray, target: np.ndarray) -> None:
+        self.fixed, self.target = fixed, target
+        self.gram, self.moments = fixed.T @ fixed, fixed.T @ target
+        self.power = float(target @ target)
+
+    def solve(self, columns: np.ndarray) -> tuple[float, np.ndarray]:
+        """(RMS of the residual, coefficients: the fixed columns' then ``columns``')."""
+        cross = self.fixed.T @ columns
+        gram = np.block([[self.gram, cross], [cross.T, columns.T @ columns]])
+        moments = np.concatenate([self.moments, columns.T @ self.target])
+        scale = np.sqrt(np.diag(gram))
+        scale[scale == 0.0] = 1.0
+        coef = np.linalg.lstsq(gram / np.outer(scale, scale), moments / scale,
+                               rcond=None)[0] / scale
+        power = self.power - 2.0 * coef @ moments + coef @ gram @ coef
+        return math.sqrt(max(power, 0.0) / self.target.size), coef
 
 
 def fit_lugre(time: np.ndarray, x1: np.ndarray, u: np.ndarray, window: int = DEFAULT_WINDOW,
@@ -158,6 +172,7 @@ def fit_lugre(time: np.ndarray, x1: np.ndarray, u: np.ndarray, window: int = DEF
     inside[max(window, skip):-window] = True  # the filter's ends are extrapolations
     rows = inside & (True if use is None else use)
     u_mid = u_mid[rows]
+    least_squares = _LeastSquares(np.column_stack([np.ones_like(x1), accel, x2, x1])[rows], u_mid)
 
     def solve(shape: np.ndarray) -> tuple[float, np.ndarray]:
         """(RMS [V], coefficients) for shape = (log presliding length, fs / fc, log vs)."""
@@ -167,11 +182,8 @@ def fit_lugre(time: np.ndarray, x1: np.ndarray, u: np.ndarray, window: int = DEF
         # fc = 1: z / length is the friction over fc, so its coefficient is fc itself
         gains = FeedforwardGains(0, 0.0, 0.0, 0.0, (0.0,) * 8, (1.0 / length, 0.0, 1.0, ratio, vs))
         z, rate = _bristles(gains, time, x1)
-        design = np.column_stack([np.ones_like(x1), accel, x2, x1, z / length, rate])[rows]
-        coef = _least_squares(design, u_mid)
-        if coef[4] <= 0.0:
-            return math.inf, coef
-        return float(np.sqrt(np.mean((design @ coef - u_mid) ** 2))), coef
+        rms, coef = least_squares.solve(np.column_stack([z / length, rate])[rows])
+        return (math.inf if coef[4] <= 0.0 else rms), coef
 
     grid = [np.array([math.log(length), ratio, math.log(vs)]) for length in PRESLIDING
             for ratio in STICTION_RATIO for vs in STRIBECK]
