@@ -8,14 +8,19 @@ px300_bouc_wen and px300_pi; docs/tuning.md):
 
 1. The law (eq. (15)): of a grid of k1, k2 and velocity_cutoff, those whose loop (tuning.loop)
    is stable for a command delay of 0-3 samples with the mode's mass, stiffness and gain each
-   +/-20 % (every corner) and has ROBUST_GAIN_MARGIN at its own delay; among them the least
-   peak of T, the law's reference to the position (the most damped loop). None: the smallest
+   +/-20 % (every corner) and has ROBUST_GAIN_MARGIN at its own delay; among them the largest
+   damping gain k1 + k2 (what rings without repeating the learning cannot take out), then the
+   least peak of T, the law's reference to the position. None: the smallest
    gains, behind a notch (N1) at the mode if that makes them robust.
 2. The learning (eq. (L3)-(L4)): f_L and zeta_L invert T's peak, the lead is the whole samples
    that best align L T, and Q's cutoff is the highest that keeps rho (tuning.loop.convergence)
-   below 1 - CONVERGENCE_MARGIN on every corner.
-3. The search: learning_gain and Q's cutoff scaled, on the few best laws, each scored by its
-   worst ratio of predicted error to target on the identified model (tuning.prediction).
+   below 1 - CONVERGENCE_MARGIN on every corner and with half the mode's damping, at most
+   TOP_CUTOFF x the mode.
+3. The search: learning_gain and Q's cutoff scaled, on the few best laws, each scored on the
+   identified model and on it with the mass or the stiffness +/-20 % or half the mode's
+   damping (tuning.prediction) by
+   the geometric mean of its errors over their targets, times the square of the worst ratio
+   where that is above 1 (:func:`design_score`), the worst of the six.
 """
 
 from __future__ import annotations
@@ -23,24 +28,27 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from piezo_control.tuning import loop
 from piezo_control.tuning.model import IdentifiedStage
-from piezo_control.tuning.prediction import STANDARD, targets, tracking, worst_ratio
+from piezo_control.tuning.prediction import STANDARD, targets, tracking_batch, worst_ratio
 
 DELAYS = (0, 1, 2, 3)  # [samples] of command delay the law must hold
 CORNERS = tuple(itertools.product((0.8, 1.2), repeat=3))  # mass, stiffness, gain factors
+# The sweep's damping includes the friction's at its amplitude; smaller motions ring longer.
+LOW_DAMPING = 0.5
 ROBUST_GAIN_MARGIN = 6.0  # [dB] at no extra delay, nominal
 CONVERGENCE_MARGIN = 0.1  # rho <= 1 - this on every corner
-K1 = (30.0, 100.0, 300.0)  # [1/s]
+K1 = (30.0, 60.0, 100.0, 300.0)  # [1/s]
 K2 = (5.0, 20.0, 50.0, 100.0)  # [1/s]
 LOAD_RATES = (1.0, 0.3, 0.1)  # x load_rate: the integral action, lowered if it must be
 VELOCITY_CUTOFF = (2.65, 5.0)  # x the mode: px300's 450 Hz at 170 Hz, and faster
 CUTOFFS = np.geomspace(40.0, 450.0, 40)  # [Hz], Q's candidates
-LEARNING_GAINS = (0.3, 0.45, 0.6)
+LEARNING_GAINS = (0.3, 0.45)
+TOP_CUTOFF = 1.35  # x the mode: Q ends at about it, where L's phase turns (docs/control.md)
 CUTOFF_SCALES = (0.8, 1.0)
 LAWS_SEARCHED = 2
 # As config/px300_demo.yaml (docs/control.md says why); rates scaled by the mode's wn^2 where
@@ -126,13 +134,24 @@ class Design:
     reasons: dict[str, str] = field(default_factory=dict)
 
 
+def design_score(errors: dict[str, float], goal: dict[str, float]) -> float:
+    """Rule 3's score: every reference counts, one over its target the most."""
+    worst = worst_ratio(errors, goal)
+    if not math.isfinite(worst):
+        return math.inf
+    ratios = [errors[name] / goal[name] for name in errors]
+    return math.exp(float(np.mean(np.log(ratios)))) * max(worst, 1.0) ** 2
+
+
 def nominal_mode(stage: IdentifiedStage) -> loop.Mode:
     """The identified mode as tuning.loop takes it."""
     return loop.Mode(stage.frequency, stage.damping, stage.ke, stage.period)
 
 
 def _corner_modes(mode: loop.Mode) -> list[loop.Mode]:
-    return [mode.scaled(*corner) for corner in CORNERS] + [mode]
+    """Every corner of CORNERS, the mode at LOW_DAMPING, then the mode itself (last)."""
+    return ([mode.scaled(*corner) for corner in CORNERS] + [mode.scaled(damping=LOW_DAMPING)]
+            + [mode])
 
 
 def robust_laws(stage: IdentifiedStage) -> tuple[list[tuple[float, loop.Law]], bool]:
@@ -167,7 +186,9 @@ def robust_laws(stage: IdentifiedStage) -> tuple[list[tuple[float, loop.Law]], b
             peaks = [score(law) for law in laws]  # learning off, on (L5)
             if None not in peaks:
                 found.append((peaks[1], laws[1]))
-        return sorted(found, key=lambda item: item[0])
+        # the most damping first (the ringing the learning cannot take out does not repeat),
+        # then the least peak
+        return sorted(found, key=lambda item: (-(item[1].k1 + item[1].k2), item[0]))
 
     found = grid(0.0)
     if found:
@@ -189,7 +210,8 @@ def design_learning(stage: IdentifiedStage, law: loop.Law, gain: float = 0.45) -
     peak = int(np.argmax(nominal))
     f_peak = float(f[peak])
     zeta_peak = min(max(0.5 / float(nominal[peak]), 0.02), 1.0)
-    q = np.array([loop.q_filter(f, stage.period, cutoff) for cutoff in CUTOFFS])
+    cutoffs = CUTOFFS[CUTOFFS <= TOP_CUTOFF * stage.frequency]
+    q = np.array([loop.q_filter(f, stage.period, cutoff) for cutoff in cutoffs])
     best: tuple[float, Learning] | None = None
     for lead, f_scale, zeta_scale in itertools.product((0, 1, 2), (0.9, 1.0, 1.1),
                                                        (1.0, 2.0, 3.0)):
@@ -200,9 +222,9 @@ def design_learning(stage: IdentifiedStage, law: loop.Law, gain: float = 0.45) -
         rho = np.max(q * bare, axis=1)
         # the highest cutoff below which every one converges
         failing = np.flatnonzero(rho > 1.0 - CONVERGENCE_MARGIN)
-        top = (failing[0] if failing.size else CUTOFFS.size) - 1
-        if top >= 0 and (best is None or CUTOFFS[top] > best[0]):
-            best = (float(CUTOFFS[top]), Learning(lead, f_l, zeta_l, float(CUTOFFS[top]), gain,
+        top = (failing[0] if failing.size else cutoffs.size) - 1
+        if top >= 0 and (best is None or cutoffs[top] > best[0]):
+            best = (float(cutoffs[top]), Learning(lead, f_l, zeta_l, float(cutoffs[top]), gain,
                                                   {}))
     if best is None:
         return Learning(1, 0.0, 0.0, float(CUTOFFS[0]), gain, {})
@@ -222,7 +244,7 @@ def learning_convergence(stage: IdentifiedStage, law: loop.Law,
 def controller_parameters(stage: IdentifiedStage, law: loop.Law,
                           learning: Learning) -> tuple[dict[str, object], dict[str, str]]:
     """Every parameter of the controller for the design, with where each came from."""
-    dynamics, lugre, hysteresis = stage.dynamics, stage.lugre, stage.hysteresis
+    lugre, hysteresis = stage.lugre, stage.hysteresis
     ke = stage.ke
     k = stage.sliding_stiffness
     damping = 2.0 * stage.damping * stage.wn / ke  # [V s/m] of the mode
@@ -234,8 +256,8 @@ def controller_parameters(stage: IdentifiedStage, law: loop.Law,
         "voltage_min": (-7.5, "the amplifier's 0 V (75 V offset, gain 10): the chain assumed"),
         "voltage_max": (7.5, "the amplifier's 150 V"),
         "regressor": ("desired", "phi from (xm, xm'): holds the command delay (docs/control.md)"),
-        "k1": (law.k1, "error gain: least peak of T among the laws stable at 0-3 samples of"
-               " delay with mass, stiffness, gain +/-20 %"),
+        "k1": (law.k1, "error gain: the most damping k1 + k2 of the laws stable at 0-3"
+               " samples of delay with mass, stiffness, gain +/-20 %"),
         "k2": (law.k2, "damping gain: as k1"),
         "velocity_cutoff": (law.velocity_cutoff, f"velocity low-pass,"
                             f" x{law.velocity_cutoff / stage.frequency:.2f} {mode}: as k1"),
@@ -310,7 +332,11 @@ def design(stage: IdentifiedStage, progress: Callable[[str], None] = lambda _: N
     progress("the law: loop shaping on the identified mode, 0-3 samples of delay")
     laws, robust = robust_laws(stage)
     goal = targets(stage.noise)
-    preset = stage.preset()
+    nominal = stage.preset()
+    # the identified model and its mode moved (mass, stiffness +/-20 %), one chain for all
+    presets = [nominal] + [replace(nominal, model=stage.preset(**{name: factor}).model)
+                           for name, factor in (("mass", 0.8), ("mass", 1.2), ("stiffness", 0.8),
+                                                ("stiffness", 1.2), ("damping", LOW_DAMPING))]
     best: tuple[float, loop.Law, Learning, dict[str, float]] | None = None
     searched = 0
     candidates = laws[:LAWS_SEARCHED]
@@ -321,11 +347,11 @@ def design(stage: IdentifiedStage, progress: Callable[[str], None] = lambda _: N
         for gain, scale in itertools.product(LEARNING_GAINS, CUTOFF_SCALES):
             learning = base.with_gain(gain, base.cutoff * scale)
             params, _ = controller_parameters(stage, law, learning)
-            errors = tracking(preset, params)
-            searched += len(errors)
-            ratio = worst_ratio(errors, goal)
+            every = tracking_batch(presets, params)
+            searched += len(every) * len(every[0])
+            ratio = max(design_score(errors, goal) for errors in every)
             if best is None or ratio < best[0]:
-                best = (ratio, law, learning, errors)
+                best = (ratio, law, learning, every[0])
     assert best is not None
     _, law, learning, predicted = best
     learning = Learning(learning.lead, learning.filter_frequency, learning.filter_damping,

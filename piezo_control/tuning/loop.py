@@ -49,10 +49,11 @@ class Mode:
     ke: float
     period: float
 
-    def scaled(self, mass: float = 1.0, stiffness: float = 1.0, gain: float = 1.0) -> Mode:
-        """The mode with its mass, stiffness and gain scaled (zeta as c stays)."""
+    def scaled(self, mass: float = 1.0, stiffness: float = 1.0, gain: float = 1.0,
+               damping: float = 1.0) -> Mode:
+        """The mode with its mass, stiffness, gain and damping c scaled."""
         wn2 = (2.0 * math.pi * self.frequency) ** 2 * stiffness / mass
-        c = 2.0 * self.damping * 2.0 * math.pi * self.frequency  # c / m [1/s]
+        c = 2.0 * self.damping * damping * 2.0 * math.pi * self.frequency  # c / m [1/s]
         wn = math.sqrt(wn2)
         return Mode(wn / (2.0 * math.pi), c / mass / (2.0 * wn), self.ke * gain / mass,
                     self.period)

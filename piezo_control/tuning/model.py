@@ -4,7 +4,7 @@ hysteresis fits, the sensor noise, and from them a model the offline core can ru
 The record is the identification program's (piezo_control.references.excitation) through the
 stage: piezo_control.analysis.identify fits eq. (10) and both feedforwards to its sections,
 identify_resonance (eq. (F2)) the mode to its sweep. The sensor noise comes from the rests
-(0 V held): the first differences of the reading there, less the A/D's own steps.
+(0 V held): the spread of the A/D's levels the reading takes there.
 
 The model (:meth:`IdentifiedStage.preset`) is LuGre's (eq. (1)-(5)) in command volts: the mode's
 small-signal stiffness k + s0 and damping from the sweep, the sliding stiffness k from eq. (10)
@@ -107,10 +107,46 @@ def offline_record(preset: Preset, period: float = 1e-3, seed: int = 0) -> Recor
     return Record(np.arange(commands.size) * period, measured, commands)
 
 
+def quantised_noise(readings: np.ndarray, lsb: float) -> float:
+    """The standard deviation [m] of white noise on a constant seen through an A/D of step
+    ``lsb`` [m]: the maximum likelihood of the counts at each level (a normal's mass between
+    the level's edges), which holds where the noise is well below a step as above it.
+
+    Parameters
+    ----------
+    readings : numpy.ndarray
+        Readings of a position held still [m].
+    lsb : float
+        The A/D's step [m].
+
+    Returns
+    -------
+    float
+        [m]; 0 when every reading is on one level.
+    """
+    from scipy.optimize import minimize
+    from scipy.stats import norm
+
+    # the levels' numbers from the lowest (the A/D's grid may sit off 0 by half a step)
+    levels, counts = np.unique(np.round((readings - readings.min()) / lsb), return_counts=True)
+    if levels.size == 1:
+        return 0.0
+
+    def unlikely(p: np.ndarray) -> float:
+        spread = math.exp(p[1])
+        mass = norm.cdf((levels + 0.5 - p[0]) / spread) - norm.cdf((levels - 0.5 - p[0]) / spread)
+        return -float(np.sum(counts * np.log(np.maximum(mass, 1e-300))))
+
+    mean = float(np.average(levels, weights=counts))
+    spread = max(math.sqrt(float(np.average((levels - mean) ** 2, weights=counts))), 0.1)
+    best = minimize(unlikely, [mean, math.log(spread)], method="Nelder-Mead")
+    return math.exp(best.x[1]) * lsb
+
+
 def rest_noise(record: Record, lsb: float) -> float:
     """The sensor noise's standard deviation [m] from the record's rests (0 V held for 0.25 s
-    or more, their first SETTLED s left out): the first differences' spread over sqrt(2), less
-    the A/D's steps of ``lsb`` [m] in quadrature (lsb^2 / 12).
+    or more, their first SETTLED s left out, the position still): :func:`quantised_noise` of
+    each, in quadrature over them.
 
     Parameters
     ----------
@@ -122,7 +158,7 @@ def rest_noise(record: Record, lsb: float) -> float:
     Returns
     -------
     float
-        [m], 0 if no rest is found or the steps explain the spread.
+        [m], 0 if no rest is found.
     """
     from piezo_control.analysis.identify import record_sections
 
@@ -134,9 +170,7 @@ def rest_noise(record: Record, lsb: float) -> float:
              if stop - start > skip + 10]
     if not rests:
         return 0.0
-    steps = np.concatenate([np.diff(rest) for rest in rests])
-    spread = float(np.var(steps)) / 2.0
-    return math.sqrt(max(spread - lsb**2 / 12.0, 0.0))
+    return math.sqrt(float(np.mean([quantised_noise(rest, lsb) ** 2 for rest in rests])))
 
 
 @dataclass(frozen=True)
@@ -203,14 +237,16 @@ class IdentifiedStage:
         wn^2 times the gain (the chirp's fit of KE mixes sliding and presliding)."""
         return self.wn**2 * self.gain
 
-    def preset(self, mass: float = 1.0, stiffness: float = 1.0, gain: float = 1.0) -> Preset:
-        """The identified stage as LuGre's model behind px300's chain, its mass, stiffness and
-        gain scaled by the factors given (the design's robustness checks).
+    def preset(self, mass: float = 1.0, stiffness: float = 1.0, gain: float = 1.0,
+               damping: float = 1.0) -> Preset:
+        """The identified stage as LuGre's model behind px300's chain, its mass, stiffness,
+        gain and damping scaled by the factors given (the design's robustness checks).
 
         Parameters
         ----------
-        mass, stiffness, gain : float, optional
-            Factors on the identified m, k (and s0) and K_E; 1 by default.
+        mass, stiffness, gain, damping : float, optional
+            Factors on the identified m, k (and s0), K_E and the mode's damping; 1 by
+            default.
 
         Returns
         -------
@@ -226,7 +262,7 @@ class IdentifiedStage:
         s0 = self.bristle_stiffness
         k = self.sliding_stiffness
         m = (k + s0) / self.wn**2  # [V s^2/m]
-        total_damping = 2.0 * self.damping * math.sqrt((k + s0) * m)
+        total_damping = 2.0 * self.damping * damping * math.sqrt((k + s0) * m)
         s1 = min(friction.bristle_damping if friction else 0.0, total_damping)
         volts = 1.0 / AMPLIFIER.gain  # the model's force unit: a command volt
         model = LuGreParams(sigma0=s0 * stiffness, sigma1=s1 * stiffness,

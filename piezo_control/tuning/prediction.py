@@ -88,6 +88,67 @@ def tracking(preset: Preset, controller: Mapping[str, object],
     return result
 
 
+def tracking_batch(presets: list[Preset], controller: Mapping[str, object],
+                   references: tuple[str, ...] = tuple(STANDARD),
+                   duration: float = DURATION) -> list[dict[str, float]]:
+    """:func:`tracking` on several stages at once (simulate_batch: they may differ only in
+    their model), one dict a stage."""
+    from piezo_control.analysis.simulation import simulate_batch
+
+    result: list[dict[str, float]] = [{} for _ in presets]
+    for name in references:
+        runs = simulate_batch([Scenario(preset, dict(controller), STANDARD[name], duration)
+                               for preset in presets])
+        error = runs.reference - runs.displacement
+        for i in range(len(presets)):
+            result[i][name] = measured_error(name, runs.time, error[:, i], duration)
+    return result
+
+
 def worst_ratio(errors: Mapping[str, float], goal: Mapping[str, float]) -> float:
     """The largest error over its target (NaN errors count as infinite)."""
     return max((errors[n] / goal[n] if math.isfinite(errors[n]) else math.inf) for n in errors)
+
+
+def delayed_error(preset: Preset, controller: Mapping[str, object], waveform: Waveform,
+                  duration: float, delay: int, period: float = 1e-3) -> np.ndarray:
+    """Reference - measured displacement [m] at each sample of a run whose every command is
+    applied ``delay`` samples late (held from t_k+delay; before the first, 0 V), a driver's
+    delay; controller and stage step by step as the offline core runs them.
+
+    Parameters
+    ----------
+    preset : Preset
+        The stage.
+    controller : mapping
+        The controller's parameters.
+    waveform : Waveform
+        The reference.
+    duration : float
+        [s].
+    delay : int
+        [samples], >= 0.
+    period : float, optional
+        T [s]; 1 ms by default.
+
+    Returns
+    -------
+    numpy.ndarray
+        The error at each sample [m].
+    """
+    from piezo_control.control.controller import Controller
+    from piezo_control.plant.stage import Stage
+
+    law = Controller(dict(controller))
+    law.follow_reference(waveform)
+    stage = Stage(preset)
+    reading = stage.measure()
+    pending = [0.0] * delay
+    samples = round(duration / period)
+    error = np.empty(samples)
+    for k in range(samples):
+        reference = waveform.evaluate(k * period)
+        pending.append(law.step(tuple(reference), reading, period))
+        error[k] = reference.position - reading
+        reading = stage.step_and_measure(pending.pop(0), period)
+    return error

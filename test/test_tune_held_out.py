@@ -1,0 +1,57 @@
+"""The tune on stages no design choice looked at (HELD_OUT_SEEDS of plant/random_stages; the
+rules of piezo_control.tuning were chosen on DESIGN_SEEDS, px300 and its Bouc-Wen and
+Prandtl-Ishlinskii models): each drawn, its identification record made offline, tuned from that
+record alone, then run on the true stage, offline (deterministic)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from piezo_control.plant.presets import perturbed
+from piezo_control.plant.random_stages import HELD_OUT_SEEDS, draw_stage
+from piezo_control.references.waveforms import Waveform
+from piezo_control.tuning.blas import one_blas_thread
+from piezo_control.tuning.design import design
+from piezo_control.tuning.model import offline_record, identify_stage
+from piezo_control.tuning.prediction import STANDARD, delayed_error, targets, tracking
+
+# The worst held-out stage's error over its target, per reference, as the design reaches it
+# (docs/tuning.md gives the figures); the targets themselves where reached.
+REACHED = {name: 1.0 for name in STANDARD}
+SINE = Waveform("sine", 50e-6, 0.0, 1.0)
+
+
+@pytest.fixture(scope="module")
+def tuned():
+    """(true stage, design, its errors on STANDARD) per held-out seed."""
+    result = {}
+    for seed in HELD_OUT_SEEDS:
+        stage = draw_stage(seed)
+        with one_blas_thread():
+            found = design(identify_stage(offline_record(stage, seed=seed)))
+        result[seed] = (stage, found, tracking(stage, found.parameters))
+    return result
+
+
+def test_the_worst_held_out_stage_tracks_as_the_design_reaches(tuned):
+    worst = {name: 0.0 for name in STANDARD}
+    for stage, found, errors in tuned.values():
+        goal = targets(stage.chain.sensor.noise_std / stage.chain.sensor.gain)
+        for name, error in errors.items():
+            worst[name] = max(worst[name], error / goal[name])
+    assert all(worst[name] <= REACHED[name] for name in STANDARD), worst
+
+
+def test_each_tuned_loop_holds_its_stage_perturbed_and_three_samples_late(tuned):
+    """Mass, stiffness and gain each +/-20 % of the true stage, and every command three
+    samples late: the tuned loop stays on the +/-50 um sine (no runaway to the limits)."""
+    for seed, (stage, found, _) in tuned.items():
+        assert found.robust and all(margin.stable for margin in found.margins), seed
+        for quantity in ("mass", "stiffness", "gain"):
+            for percent in (-20.0, 20.0):
+                moved = perturbed(stage, quantity, percent)
+                error = tracking(moved, found.parameters, (next(iter(STANDARD)),), 4.0)
+                assert max(error.values()) < 1e-6, (seed, quantity, percent, error)
+        late = delayed_error(stage, found.parameters, SINE, 4.0, 3)[3000:]
+        assert np.sqrt(np.mean(late**2)) < 5e-6, seed
