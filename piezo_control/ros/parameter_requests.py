@@ -47,6 +47,9 @@ PARAMETER_SERVICES = (*SETS, DescribeParameters, GetParameters, GetParameterType
 # finds nothing costs 3-11 us, so the sets are looked for at every sample only while they come.
 SERVE_PERIOD = 2e-2
 SETS_ACTIVE = 1.0  # [s] after a set, the sets are looked for at every sample this long
+# [s] a look answers requests for this long at most (one at least): a set takes the controller
+# about 0.25 ms, so a look stays well inside the 1 ms period
+ANSWER_BUDGET = 3e-4
 # [s] at most this often: once a 1 kHz sample however many nodes of the process call it, and
 # only now and then in lockstep's fast samples
 SAMPLE_SERVE_PERIOD = 5e-4
@@ -73,7 +76,8 @@ class ParameterRequests:
         self._sets = [(take, s) for take, s in self._all if s.srv_type in SETS]
 
     def answer(self, sets_only: bool) -> bool:
-        """Answer the request pending at each service, if one is.
+        """Answer the requests pending at each service: the oldest, then more while
+        ANSWER_BUDGET lasts (a backlog, after the loop fell behind, drains at several a look).
 
         Parameters
         ----------
@@ -86,14 +90,17 @@ class ParameterRequests:
             Whether a set request was among those answered.
         """
         set_taken = False
+        end = time.perf_counter() + ANSWER_BUDGET
         for take, service in self._sets if sets_only else self._all:
-            request, header = take()
-            if request is not None:
+            while (taken := take())[0] is not None:
+                request, header = taken
                 response = service.callback(request, service.srv_type.Response())
                 if service.srv_type in SETS:
                     set_taken = True
                     self._explain(request, response)
                 service.send_response(response, header)
+                if time.perf_counter() >= end:
+                    break
         return set_taken
 
     def _explain(self, request: SetParameters.Request,

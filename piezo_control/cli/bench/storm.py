@@ -25,6 +25,7 @@ from piezo_control.ros.client import RosClient, to_parameter_value
 
 STORM_RATE = 200.0  # [1/s] atomic parameter sets: the storm the loop must ride out
 STORM_FACTORS = (0.5, 0.75, 1.0, 1.25)  # the storm's kp values, times the running kp
+ANSWERS_TIMEOUT = 30.0  # [s] after the last set, for the answers of a controller behind
 
 
 class ParameterStorm:
@@ -94,7 +95,7 @@ def parameter_storm(rate: float = STORM_RATE, outside: bool = False
             start = time.monotonic()
             storm.send(total, rate, answered=round_trips.append)
             received = len(arrivals) / (time.monotonic() - start)
-            client.spin_until(lambda: len(round_trips) == total, 5.0)
+            client.spin_until(lambda: len(round_trips) == total, ANSWERS_TIMEOUT)
             storm.close()
             rtt = np.array(round_trips) * 1e3
             return {"sets": total, "answered": len(round_trips),
