@@ -38,44 +38,52 @@ def holds_request(pid: int) -> bool:
                if fd.is_symlink())
 
 
-def started_plant(env: dict[str, str], tmp_path: Path, *extra: str) -> tuple[object, str]:
-    """A plant once it logs that it waits (for a controller, or in lockstep for its peers)."""
-    from piezo_control.ros.processes import start_node
-
-    log = tmp_path / "plant.log"
-    plant = start_node("plant", [*PARAMS, *extra], env, log)
-    assert wait_for(lambda: "waiting for" in log.read_text(), START_TIMEOUT), log.read_text()
-    return plant, log.read_text()
+# The plants the tests look at, by case: (environment over the suite's, extra arguments). The
+# lockstep plant has PIEZO_LOOP_CPU=auto, which it ignores as it ignores the idle-CPU request.
+PLANTS = {"real time": ({}, ()), "opted out": ({"PIEZO_IDLE_POLL": "0"}, ()),
+          "loop cpu auto": ({"PIEZO_LOOP_CPU": "auto"}, ()),
+          "lockstep": ({"PIEZO_LOOP_CPU": "auto"}, ("-p", "clock_mode:=lockstep"))}
 
 
-@writable
-def test_a_real_time_plant_keeps_idle_cpus_polling_while_it_runs(
-        ros_env: dict[str, str], tmp_path: Path) -> None:
-    from piezo_control.ros.processes import stop
+@pytest.fixture(scope="module")
+def started_plant(ros_env: dict[str, str], tmp_path_factory: pytest.TempPathFactory):
+    """``started_plant(case)``: the plant of PLANTS[case] and its log once it logs that it waits
+    (for a controller, or in lockstep for its peers); each case's plant is started once for the
+    module (the real-time and lockstep ones serve two tests) and all are stopped after it."""
+    from piezo_control.ros.processes import start_node, stop
 
-    plant, log = started_plant(ros_env, tmp_path)
-    try:
-        assert holds_request(plant.pid)
-        assert struct.unpack("i", REQUEST.read_bytes()[:4]) == (0,)  # the kernel's target [us]
-        assert "idle CPUs poll instead of halting" in log
-    finally:
+    plants: dict[str, tuple[object, str]] = {}
+
+    def started(case: str) -> tuple[object, str]:
+        if case not in plants:
+            env, extra = PLANTS[case]
+            log = tmp_path_factory.mktemp("plant") / "plant.log"
+            plant = start_node("plant", [*PARAMS, *extra], {**ros_env, **env}, log)
+            plants[case] = plant, ""
+            assert wait_for(lambda: "waiting for" in log.read_text(), START_TIMEOUT), (
+                log.read_text())
+            plants[case] = plant, log.read_text()
+        return plants[case]
+
+    yield started
+    for plant, _ in plants.values():
         stop(plant)
 
 
 @writable
-def test_opted_out_or_in_lockstep_a_plant_lets_idle_cpus_halt(
-        ros_env: dict[str, str], tmp_path: Path) -> None:
-    from piezo_control.ros.processes import stop
+def test_a_real_time_plant_keeps_idle_cpus_polling_while_it_runs(started_plant) -> None:
+    plant, log = started_plant("real time")
+    assert holds_request(plant.pid)
+    assert struct.unpack("i", REQUEST.read_bytes()[:4]) == (0,)  # the kernel's target [us]
+    assert "idle CPUs poll instead of halting" in log
 
-    cases = {"opted out": (dict(ros_env, PIEZO_IDLE_POLL="0"), ()),
-             "lockstep": (ros_env, ("-p", "clock_mode:=lockstep"))}
-    for case, (env, extra) in cases.items():
-        plant, log = started_plant(env, tmp_path, *extra)
-        try:
-            assert not holds_request(plant.pid), case
-            assert "idle CPUs" not in log, case
-        finally:
-            stop(plant)
+
+@writable
+def test_opted_out_or_in_lockstep_a_plant_lets_idle_cpus_halt(started_plant) -> None:
+    for case in ("opted out", "lockstep"):
+        plant, log = started_plant(case)
+        assert not holds_request(plant.pid), case
+        assert "idle CPUs" not in log, case
 
 
 def test_a_refused_request_is_said_and_nothing_is_held(
@@ -101,26 +109,18 @@ several_cpus = pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="one 
 
 @several_cpus
 def test_with_loop_cpu_auto_every_thread_of_a_real_time_plant_runs_on_the_last_cpu(
-        ros_env: dict[str, str], tmp_path: Path) -> None:
-    from piezo_control.ros.processes import stop
-
+        started_plant) -> None:
     last = str(max(os.sched_getaffinity(0)))
-    cases = {"auto": (dict(ros_env, PIEZO_LOOP_CPU="auto"), (), {last}),
-             "unset": (ros_env, (), None),
-             "lockstep": (dict(ros_env, PIEZO_LOOP_CPU="auto"), ("-p", "clock_mode:=lockstep"),
-                          None)}
-    for case, (env, extra, expected) in cases.items():
-        plant, log = started_plant(env, tmp_path, *extra)
-        try:
-            threads = cpus_of_threads(plant.pid)
-            if expected is None:
-                assert last not in threads, case  # the default list, e.g. 0-1
-                assert "run on CPU" not in log, case
-            else:
-                assert threads == expected, case  # DDS's threads too, made before the call
-                assert f"this node's threads run on CPU {last} (PIEZO_LOOP_CPU=auto)" in log
-        finally:
-            stop(plant)
+    cases = {"loop cpu auto": {last}, "real time": None, "lockstep": None}  # unset, or lockstep
+    for case, expected in cases.items():
+        plant, log = started_plant(case)
+        threads = cpus_of_threads(plant.pid)
+        if expected is None:
+            assert last not in threads, case  # the default list, e.g. 0-1
+            assert "run on CPU" not in log, case
+        else:
+            assert threads == expected, case  # DDS's threads too, made before the call
+            assert f"this node's threads run on CPU {last} (PIEZO_LOOP_CPU=auto)" in log
 
 
 def test_loop_cpu_is_refused_unless_auto_off_or_a_cpu_of_the_process(
