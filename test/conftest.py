@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
+import logging
 import os
 import random
-import sys
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -20,17 +20,28 @@ def pytest_configure(config: pytest.Config) -> None:
         dict.fromkeys((config.option.reportchars or "").replace("N", "") + "sxX"))
 
 
+class Resent(logging.Handler):
+    """The requests RosClient.call sent again (its module's WARNINGs)."""
+
+    def __init__(self) -> None:
+        super().__init__(logging.WARNING)
+        self.messages: list[str] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.messages.append(record.getMessage())
+
+
 @pytest.fixture(autouse=True)
 def nothing_sent_again() -> Iterator[None]:
     """A test errs whose service requests needed sending again (RosClient.call's second
-    attempt, piezo_control.ros.client.RESENT): a retry that hid a lost answer hid a bug."""
-    def resent() -> list[str]:
-        client = sys.modules.get("piezo_control.ros.client")
-        return client.RESENT if client is not None else []
-
-    before = len(resent())
-    yield
-    assert resent()[before:] == [], "service requests sent again"
+    attempt, logged by piezo_control.ros.client): a retry that hid a lost answer hid a bug."""
+    logger, resent = logging.getLogger("piezo_control.ros.client"), Resent()
+    logger.addHandler(resent)
+    try:
+        yield
+    finally:
+        logger.removeHandler(resent)
+    assert resent.messages == [], "service requests sent again"
 
 
 @pytest.fixture(scope="session")

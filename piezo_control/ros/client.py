@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import time
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -15,7 +16,8 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
-RESENT: list[str] = []  # every request a client of this process sent again, with the reason
+LOG = logging.getLogger(__name__)  # each request sent again: a WARNING (the suite fails on one)
+LOG.addHandler(logging.NullHandler())  # printed only where the caller configures logging
 
 
 def to_parameter_value(value: Any) -> ParameterValue:
@@ -165,8 +167,8 @@ class RosClient:
 
         A request whose answer does not come is sent again (up to ``attempts`` in all): the
         reply path can match after the request path, and a reply sent before it is lost. Only
-        for requests that may run twice. Each request sent again is noted in RESENT (the test
-        suite fails a test that needed one).
+        for requests that may run twice. Each request sent again is logged (a WARNING of this
+        module's logger: the test suite fails a test that needed one).
 
         Parameters
         ----------
@@ -196,7 +198,7 @@ class RosClient:
             raise TimeoutError(f"service {service} is not available")
         for attempt in range(attempts):
             if attempt:
-                RESENT.append(f"{service}: no answer in {timeout:g} s")
+                LOG.warning("%s: no answer in %g s: the request is sent again", service, timeout)
             future = client.call_async(request)
             if self.spin_until(future.done, timeout):
                 return future.result()
