@@ -13,7 +13,7 @@ from piezo_control.plant.random_stages import HELD_OUT_SEEDS, draw_stage
 from piezo_control.references.waveforms import Waveform
 from piezo_control.tuning.blas import one_blas_thread
 from piezo_control.tuning.design import design
-from piezo_control.tuning.model import offline_record, identify_stage
+from piezo_control.tuning.model import identify_stage, offline_record
 from piezo_control.tuning.prediction import STANDARD, delayed_error, targets, tracking
 
 # The worst held-out stage's error over its target, per reference, as the design reaches it

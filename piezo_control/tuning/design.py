@@ -6,17 +6,19 @@ offline runs of the identified model (never the true stage).
 Rules (chosen on the design stages of piezo_control.plant.random_stages.DESIGN_SEEDS, px300,
 px300_bouc_wen and px300_pi; docs/tuning.md):
 
-1. The law (eq. (15)): of a grid of k1, k2 and velocity_cutoff, those whose loop (tuning.loop)
-   is stable for a command delay of 0-3 samples with the mode's mass, stiffness and gain each
-   +/-20 % (every corner) and has ROBUST_GAIN_MARGIN at its own delay; among them the largest
+1. The law (eq. (15)): of a grid of k1, k2, velocity_cutoff and beta_3, those whose linear loop
+   (tuning.loop) is stable with the mode's mass, stiffness and gain each +/-20 % (every
+   corner) and half its damping, with ROBUST_GAIN_MARGIN nominal; among them the largest
    damping gain k1 + k2 (what rings without repeating the learning cannot take out), then the
-   least peak of T, the law's reference to the position. None: the smallest
-   gains, behind a notch (N1) at the mode if that makes them robust.
+   least peak of T, the law's reference to the position. The design's pick must stay on the
+   +/-50 um sine with every command 3 samples late on the identified model (BOUNDED_LATE; the
+   linear loop's margins at 1-3 samples are stated, the friction's damping is not in them).
+   None stable: the same grid behind a notch (N1) at the mode.
 2. The learning (eq. (L3)-(L4)): f_L and zeta_L invert T's peak, the lead is the whole samples
    that best align L T, and Q's cutoff is the highest that keeps rho (tuning.loop.convergence)
    below 1 - CONVERGENCE_MARGIN on every corner and with half the mode's damping, at most
    TOP_CUTOFF x the mode.
-3. The search: learning_gain and Q's cutoff scaled, on the few best laws, each scored on the
+3. The search: learning_gain on the most damping law and the least peaked, each scored on the
    identified model and on it with the mass or the stiffness +/-20 % or half the mode's
    damping (tuning.prediction) by
    the geometric mean of its errors over their targets, times the square of the worst ratio
@@ -32,11 +34,22 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from piezo_control.plant.presets import Preset
 from piezo_control.tuning import loop
 from piezo_control.tuning.model import IdentifiedStage
-from piezo_control.tuning.prediction import STANDARD, targets, tracking_batch, worst_ratio
+from piezo_control.tuning.prediction import (
+    STANDARD,
+    delayed_error,
+    targets,
+    tracking_batch,
+    worst_ratio,
+)
 
-DELAYS = (0, 1, 2, 3)  # [samples] of command delay the law must hold
+DELAYS = (0, 1, 2, 3)  # [samples] of command delay the margins are stated for
+BOUNDED_LATE = 30e-6  # [m] RMS: the loop DELAYS[-1] samples late stays within learning_bound
+GROWTH = 1.2  # and its error grows no more than this from second to second
+LATE_DURATION = 4.0  # [s] of that run
+SINE = STANDARD["sine +/-50 um 1 Hz"]
 CORNERS = tuple(itertools.product((0.8, 1.2), repeat=3))  # mass, stiffness, gain factors
 # The sweep's damping includes the friction's at its amplitude; smaller motions ring longer.
 LOW_DAMPING = 0.5
@@ -49,8 +62,7 @@ VELOCITY_CUTOFF = (2.65, 5.0)  # x the mode: px300's 450 Hz at 170 Hz, and faste
 CUTOFFS = np.geomspace(40.0, 450.0, 40)  # [Hz], Q's candidates
 LEARNING_GAINS = (0.3, 0.45)
 TOP_CUTOFF = 1.35  # x the mode: Q ends at about it, where L's phase turns (docs/control.md)
-CUTOFF_SCALES = (0.8, 1.0)
-LAWS_SEARCHED = 2
+CUTOFF_SCALES = (1.0,)
 # As config/px300_demo.yaml (docs/control.md says why); rates scaled by the mode's wn^2 where
 # the law's integral actions act through the stiffness.
 PX300_WN2 = (2.0 * math.pi * 170.0) ** 2
@@ -109,7 +121,8 @@ class Design:
     margins : list of loop.Margins
         At each of DELAYS, nominal.
     robust : bool
-        Stable at every delay of DELAYS on every corner of CORNERS.
+        Its linear loop stable on every corner of CORNERS and with half the damping, and
+        the identified model's loop bounded with every command DELAYS[-1] samples late.
     predicted : dict of str to float
         RMS error [m] on each reference of STANDARD, on the identified model.
     goal : dict of str to float
@@ -155,7 +168,7 @@ def _corner_modes(mode: loop.Mode) -> list[loop.Mode]:
 
 
 def robust_laws(stage: IdentifiedStage) -> tuple[list[tuple[float, loop.Law]], bool]:
-    """Laws of the grid, best first, as (peak |T|, law); and whether they are robust (rule 1)."""
+    """Laws of the grid, best first, as (peak |T|, law); and whether any is robust (rule 1)."""
     mode = nominal_mode(stage)
     # the spring the law and the friction feedforward cancel together: theta1_hat x and s0 z,
     # z = x in presliding (small corrections)
@@ -163,15 +176,12 @@ def robust_laws(stage: IdentifiedStage) -> tuple[list[tuple[float, loop.Law]], b
     beta3 = load_rate(stage)
     _, z = loop.unit_circle(stage.period, loop.STABILITY_POINTS)
     plants = [m.response(z) for m in _corner_modes(mode)]
-    delays = {d: z ** (-float(d)) for d in DELAYS}
     nyquist = 0.5 / stage.period
 
     def score(law: loop.Law) -> float | None:
         c = law.controller(z, stage.period)
-        for plant in plants:
-            for shift in delays.values():
-                if not loop.encircles_nothing(1.0 + c * plant * shift):
-                    return None
+        if not all(loop.encircles_nothing(1.0 + c * plant) for plant in plants):
+            return None
         if loop.margins(mode, law, 0).gain < ROBUST_GAIN_MARGIN:
             return None
         t = law.forward(z, stage.period) * plants[-1] / (1.0 + c * plants[-1])
@@ -199,6 +209,23 @@ def robust_laws(stage: IdentifiedStage) -> tuple[list[tuple[float, loop.Law]], b
     smallest = loop.Law(K1[0], K2[0], stage.ke, theta1, VELOCITY_CUTOFF[0] * stage.frequency,
                         0.0, 1.0, beta3 * LOAD_RATES[-1] * LEARNING_ADAPTATION, LEAKAGE)
     return [(math.inf, smallest)], False
+
+
+def searched_laws(laws: list[tuple[float, loop.Law]]) -> list[loop.Law]:
+    """Rule 3's laws: the most damping, and the least peak of T if it is another."""
+    chosen = [laws[0][1]]
+    least = min(laws, key=lambda item: item[0])[1]
+    return chosen + ([least] if least not in chosen else [])
+
+
+def bounded_late(preset: Preset, params: dict[str, object], period: float) -> bool:
+    """The loop on ``preset`` with every command DELAYS[-1] samples late stays bounded on the
+    +/-50 um sine: the RMS error of its last second below BOUNDED_LATE (the learning's bound;
+    a runaway ends at the limits, 100 um off) and not above GROWTH x the second's before."""
+    error = delayed_error(preset, params, SINE, LATE_DURATION, DELAYS[-1], period)
+    second = round(1.0 / period)
+    last, before = (float(np.sqrt(np.mean(error[-k * second:][:second] ** 2))) for k in (1, 2))
+    return bool(np.isfinite(last) and last < BOUNDED_LATE and last <= GROWTH * before)
 
 
 def design_learning(stage: IdentifiedStage, law: loop.Law, gain: float = 0.45) -> Learning:
@@ -256,8 +283,8 @@ def controller_parameters(stage: IdentifiedStage, law: loop.Law,
         "voltage_min": (-7.5, "the amplifier's 0 V (75 V offset, gain 10): the chain assumed"),
         "voltage_max": (7.5, "the amplifier's 150 V"),
         "regressor": ("desired", "phi from (xm, xm'): holds the command delay (docs/control.md)"),
-        "k1": (law.k1, "error gain: the most damping k1 + k2 of the laws stable at 0-3"
-               " samples of delay with mass, stiffness, gain +/-20 %"),
+        "k1": (law.k1, "error gain: the most damping k1 + k2 of the laws stable with mass,"
+               " stiffness, gain +/-20 %, bounded 3 samples late"),
         "k2": (law.k2, "damping gain: as k1"),
         "velocity_cutoff": (law.velocity_cutoff, f"velocity low-pass,"
                             f" x{law.velocity_cutoff / stage.frequency:.2f} {mode}: as k1"),
@@ -277,8 +304,8 @@ def controller_parameters(stage: IdentifiedStage, law: loop.Law,
                       "sgn's boundary layer: 1 mm/s or 3 x the noise's velocity"),
         "leakage": (LEAKAGE, "estimates relax to the initial values over 5 s (drift)"),
         "notch_frequency": (law.notch_frequency, "the notch (N1): only where the law needs it"
-                            " to hold 0-3 samples of delay" if law.notch_frequency else
-                            "no notch: the law holds 0-3 samples of delay without one"),
+                            " to be stable" if law.notch_frequency else
+                            "no notch: the law is stable without one"),
         "notch_quality": (law.notch_quality, "wide: the mode moves +/-20 %"),
         "learning": ("repetitive", "eq. (L1)-(L5)"),
         "learning_period": (0.0, "the reference generator's period"),
@@ -337,10 +364,10 @@ def design(stage: IdentifiedStage, progress: Callable[[str], None] = lambda _: N
     presets = [nominal] + [replace(nominal, model=stage.preset(**{name: factor}).model)
                            for name, factor in (("mass", 0.8), ("mass", 1.2), ("stiffness", 0.8),
                                                 ("stiffness", 1.2), ("damping", LOW_DAMPING))]
-    best: tuple[float, loop.Law, Learning, dict[str, float]] | None = None
     searched = 0
-    candidates = laws[:LAWS_SEARCHED]
-    for number, (_, law) in enumerate(candidates):
+    candidates = searched_laws(laws)
+    scored = []
+    for number, law in enumerate(candidates):
         base = design_learning(stage, law)
         progress(f"the learning and its search on the identified model: law {number + 1} of"
                  f" {len(candidates)}")
@@ -349,11 +376,16 @@ def design(stage: IdentifiedStage, progress: Callable[[str], None] = lambda _: N
             params, _ = controller_parameters(stage, law, learning)
             every = tracking_batch(presets, params)
             searched += len(every) * len(every[0])
-            ratio = max(design_score(errors, goal) for errors in every)
-            if best is None or ratio < best[0]:
-                best = (ratio, law, learning, every[0])
-    assert best is not None
-    _, law, learning, predicted = best
+            scored.append((max(design_score(errors, goal) for errors in every), law, learning,
+                           every[0]))
+    progress(f"{DELAYS[-1]} samples of command delay on the identified model")
+    scored.sort(key=lambda item: item[0])
+    best = next((item for item in scored
+                 if bounded_late(nominal, controller_parameters(stage, item[1], item[2])[0],
+                                 stage.period)),
+                None)
+    robust = robust and best is not None
+    _, law, learning, predicted = best or scored[0]
     learning = Learning(learning.lead, learning.filter_frequency, learning.filter_damping,
                         learning.cutoff, learning.gain,
                         learning_convergence(stage, law, learning))

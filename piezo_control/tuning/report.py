@@ -41,8 +41,8 @@ def design_lines(design: Design) -> list[str]:
              f"  law               k1 {law.k1:g} 1/s, k2 {law.k2:g} 1/s, velocity filter"
              f" {law.velocity_cutoff:.0f} Hz, notch "
              + (f"{law.notch_frequency:.0f} Hz" if law.notch_frequency else "none"),
-             f"  robust            {'yes' if design.robust else 'NO'}: stable at 0-3 samples of"
-             " delay with mass, stiffness, gain +/-20 %",
+             f"  robust            {'yes' if design.robust else 'NO'}: linear loop stable with"
+             " mass, stiffness, gain +/-20 % and half the damping; bounded 3 samples late",
              "  delay [samples]   gain margin   phase margin   delay margin   stable"]
     for m in design.margins:
         lines.append(f"  {m.delay:<17} {_number(m.gain, ' dB'):<13} "
