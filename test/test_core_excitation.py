@@ -164,3 +164,25 @@ def test_a_late_command_is_counted_where_the_plant_held_the_one_before():
     held[500:510] = held[499]  # a 10 ms stall: the plant held sample 499's command
     assert late_share(replace(run, held=held), 0.0) == pytest.approx(10 / 1000)
     assert late_share(replace(run, held=held), 0.6) == 0.0
+
+
+def test_late_commands_leave_the_friction_fit_as_in_lockstep():
+    """The friction section as three processes in real time record it: now and then the plant
+    held the command before for 1-4 samples, then the program had jumped on to the sample's
+    own (4.7 % of the steps held). Each late command kicks the stage's mode: z driven by a
+    filtered velocity lost the ringing's path (fc came out 0.25 V on this record), the ringing
+    itself is no slow motion. Fitted on the steady samples with z on the measured moves: px300's
+    friction within 3 %, as in lockstep."""
+    program = COMMANDS[:6500]  # the sines and their rest
+    held, rng, k = program.copy(), np.random.default_rng(0), 50
+    while k < 6000:
+        late = int(rng.integers(1, 5))
+        held[k:k + late] = held[k - 1]
+        k += late + int(rng.integers(20, 80))
+    run = open_loop_run(PX300, held, DT)  # what the plant's efforts say it held, and did
+    fitted = fit_record(run.time, run.displacement, run.command, RADIUS)
+    assert np.mean(np.diff(held[:6000]) == 0.0) == pytest.approx(0.047, abs=0.001)
+    assert 0.5 < fitted.steady_share < 0.9  # the ring-down after each kink left out
+    assert fitted.lugre.coulomb == pytest.approx(LUGRE.coulomb_force / VOLTS, rel=0.03)
+    assert fitted.lugre.stiction == pytest.approx(LUGRE.stiction_force / VOLTS, rel=0.05)
+    assert fitted.lugre.bristle_stiffness == pytest.approx(LUGRE.sigma0 / VOLTS, rel=0.03)

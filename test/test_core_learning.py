@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from piezo_control.analysis.identify import fit_hysteresis, play_outputs
+from piezo_control.analysis.identify import fit_hysteresis
 from piezo_control.analysis.simulation import Scenario, simulate
 from piezo_control.control.config import ControllerConfig
 from piezo_control.control.controller import Controller
@@ -223,16 +223,40 @@ def test_the_notch_passes_dc_and_removes_its_frequency():
     assert NotchConfig().coefficients(DT) == (1.0, 0.0, 0.0, 0.0, 0.0)
 
 
-def test_identification_recovers_known_play_weights():
+def play_by_hand(x: np.ndarray, radius: float) -> list[float]:
+    """Eq. (H2) from its definition, apart from the code under test: each output is
+    max(x - r, min(x + r, the output before)), from 0."""
+    out, previous = [], 0.0
+    for value in x:
+        previous = max(value - radius, min(value + radius, previous))
+        out.append(previous)
+    return out
+
+
+def backlash_of_half_width(x: np.ndarray, radius: float) -> list[float]:
+    """A wrong operator: the play of half the radius."""
+    return play_by_hand(x, radius / 2.0)
+
+
+def test_identification_recovers_play_weights_of_plays_made_by_hand():
     t = np.arange(8000) * DT
     x = np.where(t < 4.0, 40e-6, 15e-6) * np.sin(2 * math.pi * t)
     radius = 4.3e-6
     weights = np.array([1.4e5, -4e4, -1e4, -5e3, -1.2e4, -4e3, 3e3, -8e3])
-    u = 0.01 + play_outputs(x, radius) @ weights
+
+    def command(operator) -> np.ndarray:
+        plays = np.array([operator(x, i * radius) for i in range(PLAYS)]).T
+        return 0.01 + plays @ weights
+
+    u = command(play_by_hand)
     fitted = fit_hysteresis(x, u, radius, skip=1000)
     assert np.allclose(fitted.weights, weights, rtol=1e-6) and fitted.bias == pytest.approx(0.01)
     assert fitted.fit_rms < 1e-9
+    assert np.allclose(fitted.command(x), u, rtol=0, atol=1e-9)
     assert ControllerConfig.of(fitted.parameters()).feedforward.weights == fitted.weights
+    # plays of another operator are not those the fit's operator gives: it cannot recover them
+    wrong = fit_hysteresis(x, command(backlash_of_half_width), radius, skip=1000)
+    assert not np.allclose(wrong.weights, weights, rtol=0.01) and wrong.fit_rms > 1e-3
     with pytest.raises(ValueError, match="not monotone"):
         fit_hysteresis(x, -u, radius, skip=1000)
 

@@ -13,6 +13,7 @@ from piezo_control.analysis.metrics import tracking_metrics
 from piezo_control.analysis.simulation import Scenario, simulate
 from piezo_control.bags.runs import read_run, write_run
 from piezo_control.cli import analyze, identify
+from piezo_control.control.controller import Controller
 from piezo_control.experiments.report import write_report
 from piezo_control.experiments.reproduction import (
     Case,
@@ -70,6 +71,11 @@ def test_identify_recovers_the_static_gain_and_seeds_the_controller(tmp_path):
     # the mass: theta1 between k/m and (k + sigma0)/m (presliding stiffens the stage)
     assert lugre.stiffness / lugre.mass < params["theta1_initial"] < (
         (lugre.stiffness + lugre.sigma0) / lugre.mass)
+    # the file builds the adaptive controller, its estimates seeded with the fitted values
+    controller = Controller({**params, "mode": "adaptive"})
+    estimates = controller.carried_state.laws.adaptive.estimates
+    assert tuple(estimates) == tuple(params[f"{name}_initial"] for name in (
+        "ke", "theta0", "theta1", "theta2", "theta3"))
 
 
 def test_reproduce_offline_writes_summary_report_and_bags(tmp_path):

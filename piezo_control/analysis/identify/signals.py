@@ -43,7 +43,7 @@ def record_signals(time: np.ndarray, x1: np.ndarray, u: np.ndarray,
 
 
 IRREGULAR_STEP = 0.25  # |u_k+1 - 2 u_k + u_k-1| above this share of the RMS step: a kink
-RING_DOWN = 0.05  # [s] after a kink of the command that a static fit leaves out
+RING_DOWN = 0.01  # [s] after a kink of the command left out: a decay time of px300's mode
 
 
 def steady_samples(time: np.ndarray, u: np.ndarray, window: int,
