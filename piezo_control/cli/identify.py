@@ -31,6 +31,7 @@ from piezo_control.dependencies import BAGS, require
 
 DESCRIPTION = "fit the control model eq. (10) to an open-loop bag, as controller parameters"
 HELD_WARN = 0.005  # of the slow section's steps holding the command before: say so
+STEADY_SHARE = 0.5  # of the slow section's samples, fewer steady ones leave the feedforwards out
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -86,6 +87,13 @@ def main(argv: list[str] | None = None) -> int:
               f" after each kink of the command, {fitted.steady_share:.0%} of the section kept",
               file=sys.stderr)
     left_out = {name: f"not fitted: {why}" for name, why in fitted.refused.items()}
+    hysteresis, lugre = fitted.hysteresis, fitted.lugre
+    if fitted.steady_share < STEADY_SHARE:  # late commands all over: the record is not enough
+        for name in ("hysteresis", "lugre"):
+            left_out.setdefault(name, f"fitted on {fitted.steady_share:.0%} of the slow section"
+                                f" only (below {STEADY_SHARE:.0%}): record it in lockstep, or"
+                                " on a machine that answers in time")
+        hysteresis = lugre = None
     mode = notch = None
     if args.resonance:
         from piezo_control.analysis.frequency_response import identify_resonance
@@ -101,8 +109,8 @@ def main(argv: list[str] | None = None) -> int:
             left_out["notch"] = f"resonance at {mode.frequency:.1f} Hz: {problem}"
         elif mode:
             notch = mode.notch_parameters(args.notch_quality)
-    written = write_parameter_file(fitted.dynamics, args.output, hysteresis=fitted.hysteresis,
-                                   lugre=fitted.lugre, notch=notch, left_out=left_out)
+    written = write_parameter_file(fitted.dynamics, args.output, hysteresis=hysteresis,
+                                   lugre=lugre, notch=notch, left_out=left_out)
     for name, why in written.left_out.items():  # one line each, as in the file
         print(f"piezo identify: left out {name}: {why}", file=sys.stderr)
     if written.feedforward and "feedforward" not in written.left_out:
