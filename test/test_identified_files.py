@@ -14,6 +14,12 @@ import pytest
 import yaml
 from ros_helpers import STARTUP_TIMEOUT, demo_params
 
+from piezo_control.analysis.identify import (
+    HysteresisFit,
+    Identification,
+    LuGreFit,
+    write_parameter_file,
+)
 from piezo_control.analysis.metrics import rms
 from piezo_control.analysis.simulation import Scenario, open_loop_run, simulate
 from piezo_control.bags.runs import write_run
@@ -103,6 +109,28 @@ def test_a_value_out_of_its_range_and_a_poor_fit_are_left_out(identified):
     assert "feedforward_stribeck_velocity must be <= 10" in said["lugre"]
     assert "command residual" in said["hysteresis"] and "diverges" in said["eq. (10)"]
     assert not GROUPS["lugre"] & set(got["values"])
+
+
+def test_the_reported_stribeck_velocity_and_a_notch_past_nyquist_are_left_out(tmp_path):
+    """The LuGre fit of a stage of another hysteresis model, as reported: vs 241 m/s at a
+    command residual of 121 mV (3.2 % of the command's RMS), refused at launch; left out now,
+    by its residual, and by vs's range alone at px300's 1.3 mV; the rest written."""
+    dynamics = Identification(ke=11.7, theta0=0.8, theta1=7.5e5, theta2=190.0, theta3=0.3,
+                              fit_rms=0.0, simulation_rms=0.0, samples=0)
+    hysteresis = HysteresisFit(4.3e-6, 0.0, (1e5,) + (0.0,) * 7, 0.014, command_rms=3.8)
+    path = tmp_path / "identified.yaml"
+    for residual, why in ((0.121, "command residual fitted (121 mV)"),
+                          (0.0013, "feedforward_stribeck_velocity must be <= 10")):
+        lugre = LuGreFit(46875.0, 0.0, 0.78, 0.94, 241.03, residual, command_rms=3.8)
+        written = write_parameter_file(dynamics, path, hysteresis=hysteresis, lugre=lugre,
+                                       notch={"notch_frequency": 600.0, "notch_quality": 1.0})
+        assert why in written.left_out["lugre"]
+        assert "Nyquist" in written.left_out["notch"]
+        assert set(written.left_out) == {"lugre", "notch"}
+        values = yaml.safe_load(path.read_text())["/**/controller"]["ros__parameters"]
+        assert not (GROUPS["lugre"] | GROUPS["notch"]) & set(values)
+        assert ControllerConfig.of(values).feedforward.feedforward.value == "hysteresis"
+        assert path.read_text().count("# Left out: ") == 2
 
 
 def test_px300s_file_tracks_in_closed_loop_over_the_demos_controller(identified):

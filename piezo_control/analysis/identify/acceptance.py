@@ -48,7 +48,10 @@ def resonance_problem(mode: Resonance) -> str | None:
 
 def feedforward_problem(fit: HysteresisFit | LuGreFit) -> str | None:
     """Why a feedforward's fit does not explain its record, or None: its command residual, on
-    the samples fitted or those held out, is above COMMAND_SHARE of the command's RMS."""
+    the samples fitted or those held out, is above COMMAND_SHARE of the command's RMS (not
+    looked at where that RMS is not known)."""
+    if math.isnan(fit.command_rms):
+        return None
     bound = COMMAND_SHARE * fit.command_rms
     for what, rms in (("fitted", fit.fit_rms), ("held out", fit.held_out_rms)):
         if not (rms <= bound or (what == "held out" and math.isnan(rms))):
@@ -132,7 +135,8 @@ def parameter_set(result: Identification, hysteresis: HysteresisFit | None = Non
                                 ("lugre", lugre, "(H3)-(H4)")):
         if fit is not None and chosen.add(
                 name, fit.parameters(), f"Feedforward {name} eq. {equation}: command fit RMS"
-                f" {fit.fit_rms * 1e3:.1f} mV, held out {fit.held_out_rms * 1e3:.1f} mV.",
+                f" {fit.fit_rms * 1e3:.1f} mV" + ("." if math.isnan(fit.held_out_rms) else
+                                                  f", held out {fit.held_out_rms * 1e3:.1f} mV."),
                 feedforward_problem(fit)):
             written[name] = fit
     if notch is not None:
@@ -151,7 +155,9 @@ def _choose_feedforward(chosen: ParameterSet,
 
     best = min(written, key=lambda name: residual(written[name]))
     chosen.feedforward = best
-    said = ", ".join(f"{name} {residual(fit) * 1e3:.3g} mV" for name, fit in written.items())
+    said = ", ".join(f"{name} {residual(fit) * 1e3:.3g} mV"
+                     + (" fitted" if math.isnan(fit.held_out_rms) else "")
+                     for name, fit in written.items())
     why = f"explains the record best (command residual held out: {said})"
     chosen.choice = f"feedforward {best} {why}"
     if not chosen.add("feedforward", {"feedforward": best}, chosen.choice + "."):
