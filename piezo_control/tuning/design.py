@@ -67,6 +67,8 @@ CUTOFF_SCALES = (1.0,)
 # the law's integral actions act through the stiffness.
 PX300_WN2 = (2.0 * math.pi * 170.0) ** 2
 LEARNING_ADAPTATION = 0.21  # kappa of (L5)
+PI_AT_MODE = 0.5  # PI's loop gain at the mode (6 dB below the demo's 0.98)
+PI_CORNER = 4.167e6 / 12501.0  # [1/s] the demo's ki / kp
 LEAKAGE = 0.2  # [1/s]
 
 
@@ -282,6 +284,10 @@ def controller_parameters(stage: IdentifiedStage, law: loop.Law,
         "mode": ("adaptive", "eq. (15)-(17), the law the design is for"),
         "voltage_min": (-7.5, "the amplifier's 0 V (75 V offset, gain 10): the chain assumed"),
         "voltage_max": (7.5, "the amplifier's 150 V"),
+        "kp": (PI_AT_MODE * 2.0 * stage.damping * LOW_DAMPING / stage.gain,
+               f"PI (mode pi): loop gain {PI_AT_MODE:g} at the mode, half its damping"),
+        "ki": (PI_AT_MODE * 2.0 * stage.damping * LOW_DAMPING / stage.gain * PI_CORNER
+               * stage.frequency / 170.0, "PI: px300's ki / kp (333 1/s) x the mode / 170 Hz"),
         "regressor": ("desired", "phi from (xm, xm'): holds the command delay (docs/control.md)"),
         "k1": (law.k1, "error gain: the most damping k1 + k2 of the laws stable with mass,"
                " stiffness, gain +/-20 %, bounded 3 samples late"),
