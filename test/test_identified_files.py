@@ -96,7 +96,7 @@ def test_px300_keeps_every_fit_and_names_lugre_best_where_pi_cannot_take_it(iden
 def test_the_other_hysteresis_models_get_the_feedforward_that_fits_them(identified):
     pi = identified["pi"]
     assert pi["values"]["feedforward"] == "hysteresis"  # the better of the two held out
-    assert "set feedforward hysteresis explains the record best" in pi["said"]
+    assert "piezo identify: feedforward hysteresis explains the record best" in pi["said"]
     assert "free run" in dict(LEFT_OUT.findall(pi["said"]))["eq. (10)"]
     assert set(dict(LEFT_OUT.findall(identified["bouc_wen"]["said"]))) == {"feedforward"}
 
@@ -150,6 +150,7 @@ def test_a_controller_node_takes_each_file_by_params_file(identified, ros_env, r
                                                           tmp_path):
     from rcl_interfaces.srv import GetParameters
 
+    from piezo_control.ros.client import from_parameter_value
     from piezo_control.ros.processes import running
 
     nodes = [("controller", ["--params-file", str(identified[stage]["path"]),
@@ -159,11 +160,16 @@ def test_a_controller_node_takes_each_file_by_params_file(identified, ros_env, r
         assert ros_client.spin_until(lambda: all(
             ros_client.service_ready(GetParameters, s) for s in services), STARTUP_TIMEOUT), [
             (p.poll(), log.read_text()) for p, log in zip(processes, sorted(tmp_path.iterdir()))]
+        ros_client.spin_for(2.0)  # the reply paths too (a reply before them is lost)
         for stage in STAGES:
             values = identified[stage]["values"]
             defaults = {name: CONTROLLER_PARAMS[name].default
                         for name in set().union(*GROUPS.values()) - set(values)}
-            got = ros_client.get_parameters(f"/{stage}/controller", [*values, *defaults])
+            names = [*values, *defaults]
+            # four nodes starting on two loaded CPUs: the first answer may take a while
+            response = ros_client.call(GetParameters, f"/{stage}/controller/get_parameters",
+                                       GetParameters.Request(names=names), STARTUP_TIMEOUT, 1)
+            got = dict(zip(names, map(from_parameter_value, response.values)))
             assert got == {**values, **defaults}, stage
         assert all(p.poll() is None for p in processes)
 

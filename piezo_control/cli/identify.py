@@ -114,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, why in written.left_out.items():  # one line each, as in the file
         print(f"piezo identify: left out {name}: {why}", file=sys.stderr)
     if written.feedforward and "feedforward" not in written.left_out:
-        print(f"piezo identify: set {written.choice}", file=sys.stderr)
+        print(f"piezo identify: {written.choice}: set", file=sys.stderr)
     sections = {name: [round(float(time[s.start]), 3), round(float(time[s.stop - 1]), 3)]
                 for name, s in fitted.sections.items()}
     print(json.dumps({**asdict(fitted.dynamics),
