@@ -347,6 +347,12 @@ class Stage:
         noise = self._gauss() if self._noisy else 0.0
         return stage_measurement(self._chain, self.state[0], noise)
 
+    def measure_at(self, displacement: float) -> float:
+        """The sensor's reading [m] were the axis at ``displacement`` [m] from the sensor's zero:
+        another axis's parasitic motion added to its own (piezo_control.plant.coupling)."""
+        noise = self._gauss() if self._noisy else 0.0
+        return stage_measurement(self._chain, displacement + self.chain.sensor_zero, noise)
+
     def step_and_measure(self, command: float, period: float) -> float:
         """:meth:`step`, then :meth:`measure`, in one compiled call (a sample of the plant).
 
