@@ -107,18 +107,24 @@ class MultiAxisStage:
         n = len(self.axes)
         self._matrix = preset.coupling.array
         self._modes = np.zeros((n, n, 2))
-        self._own = np.zeros(n)
-        self._sensed = np.zeros(n)
+        self._own = np.zeros(n)  # from the sensors' zeros, what drives the modes
+        self._absolute, self._sensed = np.zeros(n), np.zeros(n)  # absolute [m]
+        self._zeros = np.array([stage.chain.sensor_zero for stage in self.axes])
         self.reset()
 
     def reset(self) -> None:
         """Every axis at rest at 0 V, the coupled modes settled."""
         for stage in self.axes:
             stage.reset()
-        self._own[:] = [stage.displacement for stage in self.axes]
+        self._read_axes()
         self._modes[:, :, 0] = self._own[np.newaxis, :]
         self._modes[:, :, 1] = 0.0
-        sensed(self._matrix, self._modes, self._own, self._sensed)
+        sensed(self._matrix, self._modes, self._absolute, self._sensed)
+
+    def _read_axes(self) -> None:
+        for i, stage in enumerate(self.axes):
+            self._absolute[i] = stage.state[0]
+            self._own[i] = stage.displacement
 
     def step(self, commands: np.ndarray, period: float) -> None:
         """Hold ``commands[i]`` [V] on axis i for ``period`` [s].
@@ -133,10 +139,10 @@ class MultiAxisStage:
         before = self._own.copy()
         for i, stage in enumerate(self.axes):
             stage.step(float(commands[i]), period)
-            self._own[i] = stage.displacement
+        self._read_axes()
         coupled_modes(self._matrix, self.preset.coupling.mode_frequency,
                       self.preset.coupling.mode_damping, self._modes, before, self._own, period)
-        sensed(self._matrix, self._modes, self._own, self._sensed)
+        sensed(self._matrix, self._modes, self._absolute, self._sensed)
 
     def measure(self) -> np.ndarray:
         """Each axis's sensor reading now [m], from its zero, parasitic motion included."""
@@ -145,10 +151,11 @@ class MultiAxisStage:
 
     @property
     def displacement(self) -> np.ndarray:
-        """What each sensor sees before the signal chain [m] (eq. (C1)), a copy."""
-        return self._sensed.copy()
+        """What each sensor sees before the signal chain [m] (eq. (C1)), from its zero."""
+        return self._sensed - self._zeros
 
     @property
     def own_displacement(self) -> np.ndarray:
-        """Each axis's own displacement x_i [m], without the others' parasitic motion."""
+        """Each axis's own displacement x_i [m] from its sensor's zero, without the others'
+        parasitic motion."""
         return self._own.copy()

@@ -11,7 +11,9 @@ C is the static cross-coupling matrix (unit diagonal; the off-diagonal 1-3 % of 
 stage's parasitic motion) and (C2) the coupled mode every parasitic motion passes through, of
 unit static gain: below f_c the coupling is C, near it the mode amplifies it by about
 1 / (2 zeta). f_c = inf is a static coupling. (C2) is solved exactly over each period with x_j
-the mean of its values at the period's ends (piezo_control.plant.models.mechanics.mode_step).
+the ramp between its values at the period's ends (the free response by
+piezo_control.plant.models.mechanics.mode_step, plus the ramp's particular solution): a sine of
+x_j at f passes sinc^2(f T) of it (0.74 at 300 Hz sampled at 1 kHz).
 """
 
 from __future__ import annotations
@@ -76,16 +78,19 @@ def coupled_modes(matrix: np.ndarray, frequency: float, damping: float, modes: n
             if math.isinf(frequency):
                 modes[i, j, 0], modes[i, j, 1] = after[j], 0.0
                 continue
-            w2 = (2.0 * math.pi * frequency) ** 2
-            drive = 0.5 * (before[j] + after[j])
-            modes[i, j, 0], modes[i, j, 1] = mode_step(
-                1.0, w2, 2.0 * damping * math.sqrt(w2), modes[i, j, 0], modes[i, j, 1],
-                w2 * drive, period)
+            # x_j a ramp over the period: q = q_p + d, q_p = x_j - 2 zeta slope / w, d free
+            w = 2.0 * math.pi * frequency
+            slope = (after[j] - before[j]) / period
+            lag = 2.0 * damping * slope / w
+            d, dv = mode_step(1.0, w * w, 2.0 * damping * w, modes[i, j, 0] - before[j] + lag,
+                              modes[i, j, 1] - slope, 0.0, period)
+            modes[i, j, 0], modes[i, j, 1] = after[j] - lag + d, slope + dv
 
 
 @compiled
 def sensed(matrix: np.ndarray, modes: np.ndarray, own: np.ndarray, out: np.ndarray) -> None:
-    """(C1): into ``out[i]`` what axis i's sensor sees [m], from ``own`` and the modes."""
+    """(C1): into ``out[i]`` the position axis i's sensor sees [m], ``own[i]`` (its own, absolute
+    or from the sensor's zero) plus the modes' parasitic motion."""
     n = matrix.shape[0]
     for i in range(n):
         total = own[i]

@@ -347,11 +347,11 @@ class Stage:
         noise = self._gauss() if self._noisy else 0.0
         return stage_measurement(self._chain, self.state[0], noise)
 
-    def measure_at(self, displacement: float) -> float:
-        """The sensor's reading [m] were the axis at ``displacement`` [m] from the sensor's zero:
-        another axis's parasitic motion added to its own (piezo_control.plant.coupling)."""
+    def measure_at(self, position: float) -> float:
+        """The sensor's reading [m] were the axis at the absolute ``position`` [m] (its own plus
+        another axis's parasitic motion, piezo_control.plant.coupling): :meth:`measure` of it."""
         noise = self._gauss() if self._noisy else 0.0
-        return stage_measurement(self._chain, displacement + self.chain.sensor_zero, noise)
+        return stage_measurement(self._chain, position, noise)
 
     def step_and_measure(self, command: float, period: float) -> float:
         """:meth:`step`, then :meth:`measure`, in one compiled call (a sample of the plant).
