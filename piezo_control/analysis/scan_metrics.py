@@ -104,9 +104,10 @@ def path_error(run: ScanRun) -> float:
 
 
 def line_pixels(run: ScanRun, central: float = CENTRAL) -> int:
-    """The pixels of a line's image: PIXELS, or fewer so that each holds a sample."""
+    """The pixels of a line's image: PIXELS, or fewer so that each holds a sample (a pixel
+    wider than the samples' spacing)."""
     samples = central * 0.5 / run.pattern.rate / (run.time[1] - run.time[0])
-    return int(min(PIXELS, np.floor(samples + 1e-9)))
+    return int(min(PIXELS, np.ceil(samples) - 1))
 
 
 def error_image(run: ScanRun, axis: int, central: float = CENTRAL) -> np.ndarray:
@@ -115,8 +116,8 @@ def error_image(run: ScanRun, axis: int, central: float = CENTRAL) -> np.ndarray
     pixels = line_pixels(run, central)
     mask = imaged(run, central) & ~line_samples(run.pattern, run.time).retrace
     at = line_samples(run.pattern, run.time[mask])
-    column = np.clip(((at.along - 0.5 * (1.0 - central)) / central * pixels).astype(int), 0,
-                     pixels - 1)
+    place = (at.along - 0.5 * (1.0 - central)) / central * pixels
+    column = np.clip(place.astype(int), 0, pixels - 1)
     error = run.reference[axis, mask] - run.displacement[axis, mask]
     total, count = np.zeros((run.pattern.lines, pixels)), np.zeros((run.pattern.lines, pixels))
     np.add.at(total, (at.line, column), error)
