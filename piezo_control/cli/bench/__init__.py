@@ -1,6 +1,7 @@
 """`piezo bench NAME`: the timing figures of docs/performance.md (storm, join: of docs/safety.md;
 host: the machine's own, before any node); control and tracking: the tracking tables of
-docs/control.md (RMS errors, not timings), offline and in real time.
+docs/control.md (RMS errors, not timings), offline and in real time; scan: the scan table of
+docs/scanning.md.
 
 Each prints a table and writes it as JSON (``--json``, default ``bench_<name>.json``), and runs
 the naive way beside the package's: the default SingleThreadedExecutor instead of the
@@ -66,6 +67,15 @@ def compositions(parser: argparse.ArgumentParser) -> None:
                              " (repeatable; default both)")
 
 
+def scan_frames(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--lines", type=int, default=100,
+                        help="lines of a raster's frame (default 100)")
+    parser.add_argument("--frames", type=int, default=12,
+                        help="frames of each run, the last one measured (default 12)")
+    parser.add_argument("--image", type=Path, default=None,
+                        help="a PNG of the 10 Hz raster's last frame (default none)")
+
+
 @dataclass(frozen=True)
 class Benchmark:
     """A benchmark's one-line description and its options (``--json`` besides)."""
@@ -97,6 +107,8 @@ BENCHMARKS = {
                                          " the last one"), stages_and_layers)),
     "tracking": Benchmark("the tracking table in real time over DDS, beside the offline core",
                           (duration(12.0, "seconds of learning per reference"), compositions)),
+    "scan": Benchmark("rasters, a spiral and a Lissajous figure on px300_xy, offline",
+                      (scan_frames,)),
 }
 
 
