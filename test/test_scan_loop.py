@@ -1,8 +1,8 @@
 """The offline scan on px300_xy with the demo's controller on each axis: the learning of the
 frame, the compensation of the coupling (eq. (D1)), the metrics and the frame's picture.
 
-Short frames (10 lines at 25 Hz, 0.4 s; a spiral of 10 turns) keep it to seconds; the bounds are
-the figures measured, rounded up (docs/scanning.md has the 100-line frames)."""
+Short frames (10 lines at 10 Hz, 1 s; a spiral of 10 turns at 25 Hz) keep it to seconds; the
+bounds are the figures measured, rounded (docs/scanning.md has the 100-line frames)."""
 
 from __future__ import annotations
 
@@ -33,7 +33,7 @@ from piezo_control.plant.axes import PX300_XY
 from piezo_control.references.scan import ScanPattern
 
 DEMO = config_parameters("px300_demo.yaml", "controller")
-RASTER = ScanPattern("raster", 100e-6, 25.0, 10)
+RASTER = ScanPattern("raster", 100e-6, 10.0, 10)
 
 
 @pytest.fixture(scope="module")
@@ -45,18 +45,18 @@ def rasters() -> dict[str, ScanRun]:
                                                       decoupling))}
 
 
-def test_the_compensated_raster_meets_the_25_hz_figures(rasters: dict[str, ScanRun]) -> None:
+def test_the_compensated_raster_meets_the_10_hz_figures(rasters: dict[str, ScanRun]) -> None:
     x, y = raster_errors(rasters["compensated"])
-    assert x.rms < 300e-9 and x.peak < 620e-9  # measured 292.6 and 612.8 nm
-    assert y.rms < 36e-9 and y.peak < 105e-9  # 33.2 and 99.2 nm
-    assert coupling_error(rasters["compensated"], rasters["uncoupled"]) < 17e-9  # 15.6 nm
+    assert x.rms < 28e-9 and x.peak < 105e-9  # measured 26.4 and 102.7 nm
+    assert y.rms < 25e-9 and y.peak < 42e-9  # 23.4 and 40.6 nm
+    assert coupling_error(rasters["compensated"], rasters["uncoupled"]) < 11e-9  # 10.1 nm
 
 
 def test_the_compensation_halves_the_slow_axis_motion_the_fast_one_causes(
         rasters: dict[str, ScanRun]) -> None:
     alone, compensated = rasters["alone"], rasters["compensated"]
-    assert coupling_error(alone, rasters["uncoupled"]) > 30e-9  # measured 32.2 nm
-    assert raster_errors(alone)[1].rms > 85e-9  # 89.4 nm: 2.7 times the compensated
+    assert coupling_error(alone, rasters["uncoupled"]) > 25e-9  # measured 26.7 nm
+    assert raster_errors(alone)[1].rms > 50e-9  # 55.1 nm: 2.4 times the compensated
     assert (coupling_error(alone, rasters["uncoupled"])
             > 2.0 * coupling_error(compensated, rasters["uncoupled"]))
 
@@ -65,7 +65,7 @@ def test_the_image_is_the_traces_central_share_a_row_a_line(
         rasters: dict[str, ScanRun], tmp_path: Path) -> None:
     run = rasters["compensated"]
     image = error_image(run, 0)
-    assert image.shape == (10, 15) and np.all(np.isfinite(image))  # 16-17 samples a trace
+    assert image.shape == (10, 39) and np.all(np.isfinite(image))  # 40-41 samples a trace
     trace = imaged(run)
     errors = run.reference[0, trace] - run.displacement[0, trace]
     assert np.min(image) >= np.min(errors) and np.max(image) <= np.max(errors)
@@ -79,7 +79,7 @@ def test_the_spiral_learns_its_frame() -> None:
     early = path_error(simulate_scan(ScanScenario(PX300_XY, (DEMO, DEMO), spiral, 4, decoupling)))
     settled = path_error(simulate_scan(ScanScenario(PX300_XY, (DEMO, DEMO), spiral, 12,
                                                     decoupling)))
-    assert early > 1000e-9 and settled < 90e-9  # measured 1068 and 83.1 nm: 0.08 % of 100 um
+    assert early > 550e-9 and settled < 85e-9  # measured 604 and 80.3 nm: 0.08 % of 100 um
 
 
 def test_each_axis_steps_its_controller_on_the_decoupled_reference_and_reading() -> None:

@@ -40,8 +40,8 @@ def line_samples(pattern: ScanPattern, time: np.ndarray) -> LineSamples:
 
 def last_frame(run: ScanRun) -> np.ndarray:
     """The samples of the run's last whole frame (a boolean mask)."""
-    frame = run.pattern.frame_period
-    start = (np.floor(run.time[-1] / frame + 1e-9) - 1.0) * frame
+    frame, end = run.pattern.frame_period, run.time[-1] + (run.time[1] - run.time[0])
+    start = (np.floor(end / frame + 1e-9) - 1.0) * frame
     return (run.time >= start - 1e-9) & (run.time < start + frame - 1e-9)
 
 
