@@ -52,3 +52,19 @@ def test_a_bad_pattern_is_refused(changes: dict, message: str) -> None:
     values = {"kind": "raster", "size": 100e-6, "rate": 10.0, "lines": 10, **changes}
     with pytest.raises(ValueError, match=message):
         ScanPattern(**values)
+
+
+def test_a_raster_images_the_retrace_too_when_its_slow_axis_ramps() -> None:
+    from piezo_control.analysis.scan_metrics import imaged, line_samples
+    from piezo_control.analysis.scan_simulation import ScanRun
+
+    lines, rate = 4, 10.0
+    time = np.arange(2 * 400) * 1e-3  # two frames of 4 lines at 10 Hz
+    runs = {retrace: ScanRun(time, *(np.zeros((2, time.size)),) * 4,
+                             ScanPattern("raster", 100e-6, rate, lines, retrace=retrace),
+                             ("x", "y")) for retrace in (False, True)}
+    traces, both = imaged(runs[False]), imaged(runs[True])
+    assert traces.sum() == 4 * 40  # the last frame's traces, 40 of 50 samples each
+    at = line_samples(runs[True].pattern, time)
+    assert both.sum() == 7 * 40 and not np.any(both & at.retrace & (at.line == lines - 1))
+    assert np.all(time[both] >= 0.4)  # the last frame only

@@ -33,7 +33,7 @@ class LineSamples:
 
 def line_samples(pattern: ScanPattern, time: np.ndarray) -> LineSamples:
     """The line, direction and place along it of each sample at ``time`` [s] of a raster."""
-    lines = time * pattern.rate
+    lines = time * pattern.rate + 1e-9  # a sample on a border (to rounding) falls after it
     half = (lines % 1.0) * 2.0
     return LineSamples((np.floor(lines).astype(int) % pattern.lines), half >= 1.0, half % 1.0)
 
@@ -46,10 +46,11 @@ def last_frame(run: ScanRun) -> np.ndarray:
 
 
 def imaged(run: ScanRun, central: float = CENTRAL) -> np.ndarray:
-    """The last frame's samples a raster images: the central share of each trace (and of each
-    retrace when the pattern images it, but the last, the slow axis's flyback)."""
+    """The last frame's samples a raster images: the central share of each trace, [(1 -
+    central) / 2, (1 + central) / 2) of it (and of each retrace when the pattern images it, but
+    the last, the slow axis's flyback)."""
     at = line_samples(run.pattern, run.time)
-    middle = np.abs(at.along - 0.5) <= 0.5 * central
+    middle = (at.along >= 0.5 * (1.0 - central)) & (at.along < 0.5 * (1.0 + central))
     direction = ~at.retrace
     if run.pattern.retrace:
         direction = ~at.retrace | (at.line < run.pattern.lines - 1)
