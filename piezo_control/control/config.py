@@ -106,6 +106,13 @@ class ControllerConfig(Config):
                                    read_only=True)
     joint: str = parameter(JOINT, "", "the joint whose displacement and reference are taken, and"
                            " controller_state's frame_id", read_only=True)
+    joints: list[str] = parameter(
+        [JOINT], "", "several: a stage of these joints, each its own law and layers (these"
+        " parameters), commanded together on voltage_commands (std_msgs/Float64MultiArray), no"
+        " controller_state; one: joint alone, as before", read_only=True)
+    coupling: list[float] = parameter(
+        [1.0], "", "several joints: the stage's static coupling C_hat, row-major (n x n), whose"
+        " inverse decouples the references and readings, eq. (D1); [1.0]: none", read_only=True)
 
     def __post_init__(self) -> None:
         if not self.voltage_min < self.voltage_max:
@@ -117,6 +124,10 @@ class ControllerConfig(Config):
         if self.mode is Mode.PI and self.feedforward.carries_friction:
             raise ValueError("feedforward lugre needs mode adaptive (PI leaves the loop its"
                              " friction closes undamped); with mode pi use none or hysteresis")
+        n = len(self.joints)
+        if n > 1 and len(self.coupling) not in (1, n * n):
+            raise ValueError(f"coupling must have {n * n} entries (row-major, {n} joints) or be"
+                             f" [1.0], got {len(self.coupling)}")
         for name, frequency in (("learning_cutoff", self.learning.learning_cutoff),
                                 ("notch_frequency", self.notch.notch_frequency)):
             if frequency >= 0.5 / self.period:

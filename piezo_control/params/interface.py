@@ -11,6 +11,9 @@ JOINT = "stage"  # the default joint name of displacement, reference and control
 DISPLACEMENT = "displacement"  # sensor_msgs/JointState: position [m], stamp = sampling instant
 REFERENCE = "reference"  # trajectory_msgs/JointTrajectory: one point, xm, xm', xm''
 VOLTAGE_COMMAND = "voltage_command"  # std_msgs/Float64: the command u [V]
+# std_msgs/Float64MultiArray, a stage of several joints (the nodes' ``joints``): data[i] the
+# command [V] of joints[i], no layout (ros2_control's forward_command_controller convention)
+VOLTAGE_COMMANDS = "voltage_commands"
 CONTROLLER_STATE = "controller_state"  # sensor_msgs/JointState: STATE_FIELDS by name
 # trajectory_msgs/JointTrajectory, real time only: stamp = the sample a command answered, a point
 # per later sample: effort = its predicted command [V], time_from_start = its time after the

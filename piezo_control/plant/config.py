@@ -4,11 +4,12 @@ perturbation, rate, clock mode, load schedule, command input).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 
 from piezo_control.params import interface
 from piezo_control.params.spec import Config, parameter, table
+from piezo_control.plant.axes import MULTI_AXIS_PRESETS, MultiAxisPreset, is_multi_axis
 from piezo_control.plant.load_schedule import parse_load_schedule
 from piezo_control.plant.presets import PRESETS, Preset, get_preset, perturbations
 
@@ -44,13 +45,19 @@ class PlantConfig(Config):
         or more.
     """
 
-    preset: str = parameter("px300", "", "stage model (piezo_control.plant.presets)",
-                            choices=tuple(sorted(PRESETS)), read_only=True)
+    preset: str = parameter("px300", "", "stage model (piezo_control.plant.presets; of several"
+                            " axes: piezo_control.plant.axes, its axes named by joints)",
+                            choices=(*sorted(PRESETS), *sorted(MULTI_AXIS_PRESETS)),
+                            read_only=True)
     perturbation: str = parameter(
         "", "", "the preset's quantities scaled, '<quantity><+|-><percent>' space-separated, e.g."
         " 'mass+20 gain-20'; quantities mass, gain, hysteresis, stiffness; empty: none",
         read_only=True)
     joint: str = parameter(interface.JOINT, "", "the joint displacement names", read_only=True)
+    joints: list = parameter(
+        ["x", "y"], "", "a preset of several axes: their joint names in order, one displacement"
+        " of all, one voltage_commands entry each (std_msgs/Float64MultiArray); else unread",
+        read_only=True)
     rate: float = parameter(1000.0, "Hz", "sample rate of the simulation and of displacement",
                             1.0, 1e5, read_only=True)
     load_force: float = parameter(0.0, "N", "external load F_L of eq. (5)", -50.0, 50.0)
@@ -109,9 +116,38 @@ class PlantConfig(Config):
         # the dataclass is frozen; a malformed schedule or perturbation is refused here
         object.__setattr__(self, "load_steps", parse_load_schedule(self.load_schedule))
         perturbations(self.perturbation)
+        if is_multi_axis(self.preset):
+            self._check_axes()
         if not self.command_grace < 0.5 / self.rate:
             raise ValueError(f"command_grace must be below half the period ({0.5 / self.rate:g}"
                              f" s), got {self.command_grace:g}")
+
+    def _check_axes(self) -> None:
+        """A preset of several axes runs on the wall clock, one joint name an axis, unloaded and
+        unperturbed: ValueError says what else was asked."""
+        axes = len(MULTI_AXIS_PRESETS[self.preset].axes)
+        if len(self.joints) != axes or len(set(self.joints)) != axes or not all(self.joints):
+            raise ValueError(f"preset {self.preset} needs {axes} distinct joint names, got"
+                             f" joints {list(self.joints)}")
+        if self.clock_mode is not ClockMode.REALTIME:
+            raise ValueError(f"preset {self.preset} runs with clock_mode realtime only")
+        if self.perturbation or self.load_force or self.load_schedule:
+            raise ValueError(f"preset {self.preset} takes no perturbation, load_force or"
+                             " load_schedule")
+
+    @property
+    def multi_axis(self) -> bool:
+        """Whether ``preset`` is a stage of several axes (piezo_control.plant.axes)."""
+        return is_multi_axis(self.preset)
+
+    def axes_model(self) -> MultiAxisPreset:
+        """The stage of several axes: ``preset``, each axis without its signal chain or with
+        sensor noise as ``signal_chain`` and ``sensor_noise`` say."""
+        preset = MULTI_AXIS_PRESETS[self.preset]
+        axes = tuple(axis if self.signal_chain else axis.without_chain() for axis in preset.axes)
+        if self.sensor_noise > 0.0:
+            axes = tuple(axis.with_sensor_noise(self.sensor_noise) for axis in axes)
+        return replace(preset, axes=axes)
 
     @property
     def period(self) -> float:

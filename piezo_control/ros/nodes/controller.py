@@ -16,6 +16,12 @@ the estimates and the references: a new run. The reference generator of the node
 is asked for its parameters once it answers, and followed through /parameter_events: the
 learning takes the reference's period and shape from them.
 
+With several ``joints`` (a stage of several axes, on the wall clock) it runs one law a joint,
+each on its joint of ``displacement`` and ``reference`` decoupled by eq. (D1) (``coupling``),
+and publishes their commands together on ``voltage_commands`` (std_msgs/Float64MultiArray),
+no controller_state or forecast; its runtime is a MultiJointRuntime
+(piezo_control.control.joints_runtime), the learning's period is ``learning_period``'s.
+
 Each accepted parameter set is logged once (INFO: ``set k1: 11.0 -> 12.0``). On /diagnostics,
 once a second: the law and layers, the RMS tracking error and the time at a voltage limit of the
 last second (WARN when saturated), and the publishers of displacement, reference and
@@ -31,12 +37,13 @@ from rcl_interfaces.msg import ParameterEvent
 from rcl_interfaces.srv import GetParameters
 from rclpy.parameter import parameter_value_to_python
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64
+from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from piezo_control.bags import cdr
 from piezo_control.control.config import ControllerConfig
+from piezo_control.control.joints_runtime import MultiJointRuntime
 from piezo_control.control.runtime import ControllerRuntime, Output
 from piezo_control.params.interface import (
     CONTROLLER_STATE,
@@ -47,6 +54,7 @@ from piezo_control.params.interface import (
     STREAM_DEPTH,
     VOLTAGE_COMMAND,
     VOLTAGE_COMMAND_FORECAST,
+    VOLTAGE_COMMANDS,
 )
 from piezo_control.references.config import REFERENCE_PARAMS
 from piezo_control.ros.diagnostics import DiagnosticsPublisher, publisher_counts
@@ -79,6 +87,9 @@ class ControllerNode(PiezoNode):
     def build(self, config: ControllerConfig, active: bool = True) -> None:
         """The runtime of ``config`` (the law compiled), the topics, services and timers."""
         sim_time = bool(self.get_parameter("use_sim_time").value)
+        if len(config.joints) > 1:
+            self._build_joints(config, sim_time, active)
+            return
         history = stream_history(self)
         self.command_publisher = self.hub.create_publisher(self, Float64, VOLTAGE_COMMAND, history)
         self.state_publisher = self.hub.create_publisher(self, JointState, CONTROLLER_STATE,
@@ -102,6 +113,48 @@ class ControllerNode(PiezoNode):
         self.create_timer(WATCHDOG_CHECK, self._check_watchdog)
         self.diagnostics = DiagnosticsPublisher(self, self._report, config.joint)
         self._follow_generator()
+
+    def _build_joints(self, config: ControllerConfig, sim_time: bool, active: bool) -> None:
+        """Several joints: a MultiJointRuntime, voltage_commands (the module's docstring)."""
+        if sim_time:
+            raise ValueError("a controller of several joints runs on the wall clock only")
+        self.joints = list(config.joints)
+        self.command_publisher = self.create_publisher(Float64MultiArray, VOLTAGE_COMMANDS,
+                                                       stream_history(self))
+        self.runtime = MultiJointRuntime(
+            config, clock=time.monotonic, log=self.log_event, active=active,
+            listening=lambda: self.command_publisher.get_subscription_count() > 0)
+        self.hub.create_subscription(self, JointState, DISPLACEMENT, self._on_joints_displacement,
+                                     INPUT_DEPTH)
+        self.hub.create_subscription(self, JointTrajectory, REFERENCE, self._on_joints_reference,
+                                     INPUT_DEPTH)
+        self.create_service(Trigger, "~/reset", self._on_reset)
+        self.create_timer(WATCHDOG_CHECK, self._check_joints_watchdog)
+        self.diagnostics = DiagnosticsPublisher(self, self._joints_report, config.joint)
+
+    def _on_joints_displacement(self, data: bytes | None, sample: tuple | None = None) -> None:
+        if sample is None:
+            sample = parsed(data, cdr.parse_joint_state, JointState,
+                            self.runtime.malformed_displacement)
+        if sample is not None and (commands := self.runtime.on_displacement(*sample)) is not None:
+            self.command_publisher.publish(Float64MultiArray(data=list(commands)))
+            self.serving.between_samples()
+
+    def _on_joints_reference(self, data: bytes | None, reference: tuple | None = None) -> None:
+        if reference is None:
+            reference = parsed(data, cdr.parse_trajectory_point, JointTrajectory,
+                               self.runtime.malformed_reference)
+        if reference is not None:
+            self.runtime.on_reference(*reference)
+
+    def _check_joints_watchdog(self) -> None:
+        if (commands := self.runtime.check_watchdog()) is not None:
+            self.command_publisher.publish(Float64MultiArray(data=list(commands)))
+
+    def _joints_report(self) -> Report:
+        self.runtime.on_publishers(
+            publisher_counts(self, (DISPLACEMENT, REFERENCE, VOLTAGE_COMMANDS)))
+        return self.runtime.report()
 
     def _follow_generator(self) -> None:
         """The reference generator's parameters: asked once it answers, then its changes."""

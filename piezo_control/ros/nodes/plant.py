@@ -20,6 +20,11 @@ sim time gets every sample), and before the plant exits after its episode each s
 acknowledged them. With ``lockstep_start: on_request`` it runs one episode per
 ``~/run_episode`` call (std_srvs/Trigger): the stage reset with the current ``seed`` and
 ``load_schedule``, ``lockstep_duration`` of sim time from 0.
+
+A ``preset`` of several axes (piezo_control.plant.axes) runs on the wall clock: ``displacement``
+names all of ``joints``, a position and an effort each, and the commands come together on
+``voltage_commands`` (std_msgs/Float64MultiArray, one entry a joint); its runtime is a
+MultiAxisPlantRuntime (piezo_control.plant.axes_runtime).
 """
 
 from __future__ import annotations
@@ -29,7 +34,7 @@ from dataclasses import replace
 
 from rclpy.duration import Duration
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64
+from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
@@ -39,7 +44,9 @@ from piezo_control.params.interface import (
     INPUT_DEPTH,
     VOLTAGE_COMMAND,
     VOLTAGE_COMMAND_FORECAST,
+    VOLTAGE_COMMANDS,
 )
+from piezo_control.plant.axes_runtime import MultiAxisPlantRuntime
 from piezo_control.plant.config import ClockMode, LockstepStart, PlantConfig
 from piezo_control.plant.runtime import PlantRuntime
 from piezo_control.ros.diagnostics import DiagnosticsPublisher, publisher_counts
@@ -73,14 +80,20 @@ class PlantNode(PiezoNode):
 
     def build(self, config: PlantConfig, active: bool = True) -> None:
         """The runtime of ``config`` (the stage compiled), the topics, services and loop."""
-        self.runtime = PlantRuntime(config, self.log_event, active)
+        axes = config.multi_axis
+        self.runtime = (MultiAxisPlantRuntime if axes else PlantRuntime)(config, self.log_event,
+                                                                         active)
         self.publisher = self.hub.create_publisher(self, JointState, DISPLACEMENT,
                                                    stream_history(self))
-        self.joints = [config.joint]
+        self.joints = list(config.joints) if axes else [config.joint]
         self.displacement_writer = cdr.JointStateWriter(self.joints, frame_id=config.joint,
-                                                        efforts=1)
-        self.command_subscription = self.hub.create_subscription(
-            self, Float64, VOLTAGE_COMMAND, self._on_command, INPUT_DEPTH)
+                                                        efforts=len(self.joints))
+        self.command_topic = VOLTAGE_COMMANDS if axes else VOLTAGE_COMMAND
+        self.command_subscription = (
+            self.create_subscription(Float64MultiArray, VOLTAGE_COMMANDS, self._on_commands,
+                                     INPUT_DEPTH) if axes else
+            self.hub.create_subscription(self, Float64, VOLTAGE_COMMAND, self._on_command,
+                                         INPUT_DEPTH))
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.diagnostics = DiagnosticsPublisher(self, self._report, config.joint)
         if config.clock_mode is ClockMode.LOCKSTEP:
@@ -92,11 +105,12 @@ class PlantNode(PiezoNode):
             if on_request:
                 self.create_service(Trigger, "~/run_episode", self._on_run_episode)
         else:
-            self.loop = DeadlineLoop(self, config.rate, self._tick,
+            self.loop = DeadlineLoop(self, config.rate, self._tick_axes if axes else self._tick,
                                      ready=lambda: self.runtime.ready_to_step,
                                      grace=config.command_grace)
-            self.hub.create_subscription(self, JointTrajectory, VOLTAGE_COMMAND_FORECAST,
-                                         self._on_forecast, INPUT_DEPTH)
+            if not axes:
+                self.hub.create_subscription(self, JointTrajectory, VOLTAGE_COMMAND_FORECAST,
+                                             self._on_forecast, INPUT_DEPTH)
         self.probe = TimingProbe(config.timing_output) if config.timing_output else None
         if self.probe is not None:
             self.loop.tick = self.probe.wrap(self.loop.tick)
@@ -117,7 +131,7 @@ class PlantNode(PiezoNode):
         diagnostics period: a graph query, never per sample), and in real time the ticks the
         loop skipped: it fell more than DeadlineLoop.max_lag periods behind (the process got no
         CPU for that long)."""
-        self.runtime.publishers.on_publishers(publisher_counts(self, (VOLTAGE_COMMAND,)))
+        self.runtime.publishers.on_publishers(publisher_counts(self, (self.command_topic,)))
         report = self.runtime.report()
         if not isinstance(self.loop, DeadlineLoop):
             return report
@@ -135,6 +149,12 @@ class PlantNode(PiezoNode):
                 read_raw(data, cdr.parse_float64, Float64) if command is None else command, now)
         except cdr.CdrError:
             self.runtime.malformed_command()
+        if self.probe is not None:
+            self.probe.arrived(now)
+
+    def _on_commands(self, message: Float64MultiArray) -> None:
+        now = time.monotonic()
+        self.runtime.on_commands(message.data, now)
         if self.probe is not None:
             self.probe.arrived(now)
 
@@ -184,6 +204,14 @@ class PlantNode(PiezoNode):
         self.publisher.publish_values((stamp_ns, self.joints, positions),
                                       self.displacement_writer.pack, stamp_ns, positions,
                                       (float(self.runtime.applied),))
+
+
+    def _tick_axes(self, k: int, stamp_ns: int) -> None:
+        if (positions := self.runtime.tick(k, time.monotonic(), stamp_ns)) is None:
+            return  # inactive
+        self.publisher.publish_values((stamp_ns, self.joints, positions),
+                                      self.displacement_writer.pack, stamp_ns, positions,
+                                      self.runtime.applied)
 
 
 def main(args: list[str] | None = None) -> int:

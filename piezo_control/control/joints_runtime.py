@@ -1,0 +1,137 @@
+"""The controller node's decisions for a stage of several joints (its ``joints``), without ROS:
+one :class:`~.runtime.ControllerRuntime` a joint, each of the same configuration on its own
+joint, behind the decoupling of eq. (D1) (:mod:`.axes`).
+
+A displacement message naming every joint gives each runtime the decoupled readings D m, a
+reference point naming every joint the decoupled references D r (xm, xm', xm'' alike); each
+runtime then decides as it does alone (its checks, watchdog, start ramp, learning), and the
+sample's commands go out together, a joint whose runtime dropped the sample holding its last.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from piezo_control.control.config import ControllerConfig
+from piezo_control.control.runtime import ControllerRuntime
+from piezo_control.safety.diagnostics import Log, Report
+
+
+def decoupling(config: ControllerConfig) -> np.ndarray:
+    """D = C_hat^-1 of ``coupling`` (eq. (D1)); the identity for [1.0]. ValueError for a
+    singular C_hat."""
+    n = len(config.joints)
+    if len(config.coupling) == 1:
+        return np.eye(n)
+    matrix = np.asarray(config.coupling, dtype=float).reshape(n, n)
+    if not np.all(np.isfinite(matrix)) or abs(np.linalg.det(matrix)) < 1e-6:
+        raise ValueError(f"coupling {list(config.coupling)} is no invertible matrix")
+    return np.linalg.inv(matrix)
+
+
+class MultiJointRuntime:
+    """One ControllerRuntime a joint behind D (see the module docstring).
+
+    Parameters
+    ----------
+    config : ControllerConfig
+        With several ``joints``.
+    clock, listening, log, active
+        As :class:`ControllerRuntime` takes them (real time only: no sim time).
+    """
+
+    def __init__(self, config: ControllerConfig, *, clock: Callable[[], float],
+                 listening: Callable[[], bool], log: Log, active: bool = True) -> None:
+        self.joints = tuple(config.joints)
+        self.decoupling = decoupling(config)
+        self.runtimes = [ControllerRuntime(replace(config, joint=joint), sim_time=False,
+                                           clock=clock, listening=listening, log=log,
+                                           active=active) for joint in self.joints]
+        self.commands = [runtime.safe_output for runtime in self.runtimes]
+
+    def _decoupled(self, names: Sequence[str], values: Sequence[float]) -> list[float]:
+        """D applied to ``values`` ordered as ``names``, when they name every joint."""
+        if not set(self.joints) <= set(names) or len(values) != len(names):
+            return list(values)
+        index = [list(names).index(joint) for joint in self.joints]
+        own = self.decoupling @ np.array([values[i] for i in index], dtype=float)
+        out = list(values)
+        for j, i in enumerate(index):
+            out[i] = float(own[j])
+        return out
+
+    def on_displacement(self, stamp_ns: int, names: Sequence[str],
+                        positions: Sequence[float]) -> tuple[float, ...] | None:
+        """A displacement message: the commands [V] to publish, a joint's last where its
+        runtime dropped the sample; None when every one did."""
+        readings = self._decoupled(names, positions)
+        outputs = [runtime.on_displacement(stamp_ns, names, readings)
+                   for runtime in self.runtimes]
+        if all(output is None for output in outputs):
+            return None
+        for i, output in enumerate(outputs):
+            if output is not None:
+                self.commands[i] = output[1]
+        return tuple(self.commands)
+
+    def on_reference(self, stamp_ns: int, names: Sequence[str],
+                     point: Sequence[Sequence[float]]) -> None:
+        """A reference message: each runtime its joint's decoupled point."""
+        if point:
+            point = tuple(self._decoupled(names, row) if row else row for row in point)
+        for runtime in self.runtimes:
+            runtime.on_reference(stamp_ns, names, point)
+
+    def malformed_displacement(self) -> None:
+        for runtime in self.runtimes:
+            runtime.malformed_displacement()
+
+    def malformed_reference(self) -> None:
+        for runtime in self.runtimes:
+            runtime.malformed_reference()
+
+    def check_watchdog(self) -> tuple[float, ...] | None:
+        """The commands to publish now, if any runtime's watchdog says so (its safe output)."""
+        holds = [runtime.check_watchdog() for runtime in self.runtimes]
+        if all(hold is None for hold in holds):
+            return None
+        for i, hold in enumerate(holds):
+            if hold is not None:
+                self.commands[i] = hold
+        return tuple(self.commands)
+
+    def configure(self, changes: Mapping[str, Any]) -> None:
+        """One parameter set on every joint, all or nothing (the same configuration checks)."""
+        for runtime in self.runtimes:
+            runtime.law.config.with_changes(changes)  # refused before any applies
+        for runtime in self.runtimes:
+            runtime.configure(changes)
+
+    def reset(self) -> None:
+        for runtime in self.runtimes:
+            runtime.reset()
+
+    def activate(self) -> None:
+        for runtime in self.runtimes:
+            runtime.activate()
+
+    def deactivate(self) -> None:
+        for runtime in self.runtimes:
+            runtime.deactivate()
+
+    def report(self) -> Report:
+        """The worst of the joints' reports, its message named, every joint's values by it."""
+        reports = [runtime.report() for runtime in self.runtimes]
+        worst = max(range(len(reports)), key=lambda i: reports[i].level)
+        values = {f"{joint}.{key}": value for joint, report in zip(self.joints, reports)
+                  for key, value in report.values.items()}
+        return Report(reports[worst].level, f"{self.joints[worst]}: {reports[worst].message}",
+                      values)
+
+    def on_publishers(self, counts: Mapping[str, int]) -> None:
+        for runtime in self.runtimes:
+            runtime.health.on_publishers(counts)

@@ -1,0 +1,71 @@
+"""The runtimes of the nodes' XY loop, without ROS: the plant of several axes and the
+controller of several joints behind eq. (D1)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from piezo_control.control.config import ControllerConfig
+from piezo_control.control.joints_runtime import MultiJointRuntime
+from piezo_control.control.runtime import ControllerRuntime
+from piezo_control.params.files import config_parameters
+from piezo_control.plant.axes import PX300_XY, MultiAxisStage
+from piezo_control.plant.axes_runtime import MultiAxisPlantRuntime
+from piezo_control.plant.config import PlantConfig
+
+DEMO = config_parameters("px300_demo.yaml", "controller")
+COUPLING = [1.0, 0.01, 0.02, 1.0]
+
+
+def test_the_plant_of_several_axes_steps_the_coupled_stage_on_each_axis_command() -> None:
+    runtime = MultiAxisPlantRuntime(PlantConfig.of({"preset": "px300_xy"}))
+    stage = MultiAxisStage(PX300_XY)
+    assert runtime.tick(0, 0.0, 0) == tuple(stage.measure())
+    for k in range(1, 50):
+        runtime.on_commands([1.0, -2.0], 1e-3 * k)
+        assert runtime.ready_to_step
+        readings = runtime.tick(k, 1e-3 * k, k * 1_000_000)
+        stage.step(np.array([1.0, -2.0]), 1e-3)
+        assert readings == tuple(stage.measure()) and runtime.applied == (1.0, -2.0)
+    runtime.on_commands([1.0], 0.05)  # one entry for two axes: dropped on both
+    assert runtime.report().values["x.dropped_commands"] == "1"
+    runtime.tick(50, 0.2, 50_000_000)  # no command for 0.15 s: 0 V on each axis
+    assert runtime.applied == (0.0, 0.0)
+
+
+@pytest.mark.parametrize(("values", "message"), [
+    ({"joints": ["x"]}, "needs 2 distinct joint names"),
+    ({"clock_mode": "lockstep"}, "realtime only"),
+    ({"perturbation": "mass+10"}, "takes no perturbation")])
+def test_a_plant_of_several_axes_refuses_what_it_cannot_run(values: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        PlantConfig.of({"preset": "px300_xy", **values})
+
+
+def test_each_joint_steps_on_the_decoupled_reading_and_reference() -> None:
+    config = ControllerConfig.of({**DEMO, "learning": "none", "joints": ["x", "y"],
+                                  "coupling": COUPLING})
+    options = {"clock": time.monotonic, "listening": lambda: True}
+    both = MultiJointRuntime(config, log=lambda level, message: None, **options)
+    alone = [ControllerRuntime(ControllerConfig.of({**DEMO, "learning": "none", "joint": joint}),
+                               sim_time=False, **options) for joint in ("x", "y")]
+    d = np.linalg.inv(np.reshape(COUPLING, (2, 2)))
+    point = ((10e-6, -20e-6), (1e-3, 0.0), (0.0, 0.0))
+    both.on_reference(0, ["y", "x"], tuple(row[::-1] for row in point))  # in either order
+    own = tuple(tuple(d @ np.array(row)) for row in point)
+    for runtime in alone:
+        runtime.on_reference(0, ["x", "y"], own)
+    for k, readings in enumerate(((1e-6, 2e-6), (3e-6, -1e-6), (4e-6, -2e-6))):
+        commands = both.on_displacement(k * 1_000_000, ["x", "y"], readings)
+        decoupled = tuple(d @ np.array(readings))
+        expected = tuple(runtime.on_displacement(k * 1_000_000, ["x", "y"], decoupled)[1]
+                         for runtime in alone)
+        assert commands == expected
+
+
+def test_a_coupling_must_fit_the_joints() -> None:
+    with pytest.raises(ValueError, match="coupling must have 4 entries"):
+        ControllerConfig.of({"joints": ["x", "y"], "coupling": [1.0, 0.02]})
