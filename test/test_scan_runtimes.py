@@ -69,3 +69,23 @@ def test_each_joint_steps_on_the_decoupled_reading_and_reference() -> None:
 def test_a_coupling_must_fit_the_joints() -> None:
     with pytest.raises(ValueError, match="coupling must have 4 entries"):
         ControllerConfig.of({"joints": ["x", "y"], "coupling": [1.0, 0.02]})
+
+
+def test_the_generator_switches_to_a_scan_live_its_frame_from_then() -> None:
+    from piezo_control.references.config import ReferenceConfig
+    from piezo_control.references.runtime import ReferenceRuntime
+    from piezo_control.references.scan import ScanPattern
+
+    runtime = ReferenceRuntime(ReferenceConfig.of({}))
+    runtime.point(250)  # the sine up to sample 250
+    runtime.configure({"waveform": "raster", "amplitude": 50e-6, "frequency": 10.0, "lines": 10})
+    pattern = ScanPattern("raster", 100e-6, 10.0, 10)
+    for k in (250, 300, 1234):
+        (x, y), (vx, vy), (ax, ay) = runtime.scan_point(k)[0]
+        expected = pattern.points(np.array([(k - 250) * 1e-3]))[:, :, 0]
+        np.testing.assert_allclose((x, vx, ax, y, vy, ay), (*expected[0], *expected[1]),
+                                   rtol=1e-9, atol=1e-12)  # k T - 250 T, rounded
+    runtime.configure({"waveform": "sine"})
+    assert runtime.config.scan is None and runtime.point(1300)[0].position != 0.0
+    with pytest.raises(ValueError, match="real time only"):
+        ReferenceRuntime(ReferenceConfig.of({}), scans=False).configure({"waveform": "spiral"})

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from piezo_control.params import interface
 from piezo_control.params.spec import Config, parameter, table
 from piezo_control.references import excitation
+from piezo_control.references.scan import SCANS, ScanPattern
 from piezo_control.references.waveforms import (
     BAND_WAVEFORMS,
     DEFAULT_EDGE_TIME,
@@ -30,8 +31,12 @@ class ReferenceConfig(Config):
 
     Attributes
     ----------
-    wave : Waveform
-        The waveform of these parameters (a band's parameters only for a band's shape).
+    wave : Waveform or None
+        The waveform of these parameters (a band's parameters only for a band's shape); None
+        for a scan.
+    scan : ScanPattern or None
+        A scan's pattern (``waveform`` one of SCANS: both ``joints``, ``amplitude`` half the
+        span, ``offset`` the centre of each, ``frequency`` the line rate); None otherwise.
 
     Raises
     ------
@@ -41,7 +46,9 @@ class ReferenceConfig(Config):
     """
 
     joint: str = parameter(interface.JOINT, "", "the joint reference names", read_only=True)
-    waveform: str = parameter("sine", "", "reference shape", choices=WAVEFORMS)
+    waveform: str = parameter("sine", "", "reference shape; raster, spiral, lissajous: a scan of"
+                              " joints (piezo_control.references.scan), real time only",
+                              choices=(*WAVEFORMS, *SCANS))
     # By default a reference that moves: 10 um at 1 Hz, well inside any preset's stroke.
     amplitude: float = parameter(10e-6, "m", "half the peak-to-peak excursion", -REACH, REACH)
     offset: float = parameter(0.0, "m", "centre of the excursion, from the sensor's zero",
@@ -71,7 +78,17 @@ class ReferenceConfig(Config):
         0.0, "s", "real time: the generator wakes about this often (in whole references of"
         " 1/rate, at least one, at most preview's) and publishes every reference due by then,"
         " each one point at its own instant; 0: at each reference", 0.0, 1.0, read_only=True)
-    wave: Waveform = field(init=False, repr=False, compare=False)
+    joints: list[str] = parameter(
+        ["x", "y"], "", "a scan's joints, fast then slow (one reference point names both)",
+        read_only=True)
+    lines: int = parameter(100, "", "a scan's lines (raster), turns (spiral) or fast periods"
+                           " (lissajous) a frame of lines / frequency seconds", 2, 100000)
+    turnaround: float = parameter(0.2, "", "a raster's smoothed share of each half line", 0.01,
+                                  0.5)
+    retrace: bool = parameter(False, "", "a raster images its retraces too (the slow axis"
+                              " ramps); false: it steps during each retrace")
+    wave: Waveform | None = field(init=False, repr=False, compare=False)
+    scan: ScanPattern | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if (reach := abs(self.offset) + abs(self.amplitude)) > REACH:
@@ -80,10 +97,19 @@ class ReferenceConfig(Config):
         # Checks combinations one value cannot, e.g. edge_time against half the period.
         # The band's parameters go only to the shapes that read them, so a sine is one Waveform
         # whatever they are.
+        if self.waveform in SCANS:
+            if len(self.joints) != 2 or len(set(self.joints)) != 2 or not all(self.joints):
+                raise ValueError(f"a scan needs 2 distinct joints, got {list(self.joints)}")
+            object.__setattr__(self, "wave", None)
+            object.__setattr__(self, "scan", ScanPattern(
+                self.waveform, 2.0 * abs(self.amplitude), self.frequency, self.lines,
+                self.turnaround, self.retrace, (self.offset, self.offset)))
+            return
         band = ((self.frequency_end, self.sweep_time, self.seed)
                 if self.waveform in BAND_WAVEFORMS else ())
         object.__setattr__(self, "wave", Waveform(self.waveform, self.amplitude, self.offset,
                                                   self.frequency, self.edge_time, *band))
+        object.__setattr__(self, "scan", None)
 
     @property
     def period(self) -> float:

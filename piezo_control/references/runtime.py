@@ -5,7 +5,9 @@ The waveform's time is the sample time t_k = k T (T = 1 / rate) from node start,
 restarted in real time, less a shift: a live change of a sine's, square's or triangle's
 frequency moves the shift so that the phase at the latest sample stays (xm does not jump; a
 change of amplitude or offset moves it, as asked). A new lockstep episode starts from shift 0,
-as the offline core does.
+as the offline core does. A scan (piezo_control.references.scan, real time only) names both its
+joints in each point (:meth:`ReferenceRuntime.scan_point`); its frame starts at the sample it
+was set at.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import numpy as np
 
 from piezo_control.params.spec import changes_said
 from piezo_control.references.config import ReferenceConfig
+from piezo_control.references.scan import ScanPattern, scan_point
 from piezo_control.references.waveforms import ReferencePoint
 from piezo_control.safety.diagnostics import Log
 
@@ -41,10 +44,14 @@ class ReferenceRuntime:
         References sent ahead of the sample they are due at [samples]; 0 by default.
     log : callable (level, message) or None, optional
         Where the node's log lines go; None: nowhere.
+    scans : bool, optional
+        Whether a scan may be set (real time); False: ValueError for one (sim time).
     """
 
     def __init__(self, config: ReferenceConfig, lookahead: int = 0,
-                 log: Log | None = None) -> None:
+                 log: Log | None = None, scans: bool = True) -> None:
+        self.scans = scans
+        self._check_scan(config)
         self.config = config
         self.log: Log = (lambda level, message: None) if log is None else log
         self.log(logging.INFO, self.describe())
@@ -56,9 +63,10 @@ class ReferenceRuntime:
         self._ahead_k = 0
         self.shift = 0.0  # [s] the waveform's time is k T - shift
         self.latest_k = 0  # the latest sample evaluated
-        # Load both ways' compiled code now: the first reference must not wait for it.
-        self.point(0)
-        config.wave.samples(0, 1, self.period)
+        self.scan_start = 0.0  # [s] a scan's time is k T - scan_start
+        # Load every way's compiled code now: the first reference must not wait for it.
+        ReferenceConfig.of({}).wave.samples(0, 1, self.period)
+        ScanPattern("raster", 1e-6, 1.0, 2).points(np.zeros(1))
 
     def configure(self, changes: Mapping[str, Any]) -> None:
         """One parameter set, all or nothing: ValueError says why it is refused (a combination
@@ -75,21 +83,34 @@ class ReferenceRuntime:
             A value or combination refused, or a read-only parameter given.
         """
         before = self.config
-        self.config = self.config.with_changes(changes)
+        config = self.config.with_changes(changes)
+        self._check_scan(config)
+        self.config = config
+        if config.scan is not None and config.scan != before.scan:
+            self.scan_start = self.latest_k * self.period
         wave, new = before.wave, self.config.wave
-        if new != wave:
+        if new != wave and wave is not None and new is not None:
             if wave.kind in PHASED and new.kind in PHASED and new.frequency != wave.frequency:
                 t = self.latest_k * self.period
                 phase = (wave.frequency * (t - self.shift)) % 1.0
                 self.shift = t - phase / new.frequency
             self._ahead = []  # computed with the old waveform
         if (said := changes_said(before, self.config)) is not None:  # one line a set
-            self.log(logging.INFO, f"{self.describe()} (set {said})" if new != wave
+            changed = new != wave or config.scan != before.scan
+            self.log(logging.INFO, f"{self.describe()} (set {said})" if changed
                      else f"set {said}")
+
+    def _check_scan(self, config: ReferenceConfig) -> None:
+        if config.scan is not None and not self.scans:
+            raise ValueError(f"waveform {config.waveform} is a scan: real time only")
 
     def describe(self) -> str:
         """The waveform and the rate, for the log."""
         c = self.config
+        if c.scan is not None:
+            return (f"reference: {c.waveform} scan of {', '.join(c.joints)}, {c.scan.size:g} m,"
+                    f" centre {c.offset:g} m, {c.lines} lines at {c.frequency:g} Hz (frame"
+                    f" {c.scan.frame_period:g} s), published at {c.rate:g} Hz")
         return (f"reference: {c.waveform}, amplitude {c.amplitude:g} m, offset {c.offset:g} m,"
                 f" {c.frequency:g} Hz, published at {c.rate:g} Hz")
 
@@ -111,6 +132,26 @@ class ReferenceRuntime:
         t = k * self.period
         self.latest_k = k
         return self.config.wave.evaluate(t - self.shift), round(t * 1e9)
+
+    def scan_point(self, k: int) -> tuple[tuple[tuple[float, float], ...], int]:
+        """The scan's ((x, y), (x', y'), (x'', y'')) of sample k, and its instant t_k [ns].
+
+        Parameters
+        ----------
+        k : int
+            The sample's index.
+
+        Returns
+        -------
+        point : tuple of 3 pairs of float
+            Both joints' xm [m], xm' [m/s], xm'' [m/s^2] at t_k.
+        instant : int
+            t_k = k T [ns].
+        """
+        t = k * self.period
+        self.latest_k = k
+        x, vx, ax, y, vy, ay = scan_point(self.config.scan.shape, t - self.scan_start)
+        return ((x, y), (vx, vy), (ax, ay)), round(t * 1e9)
 
     def points(self, ks: range) -> list[Stamped]:
         """(stamp [ns], xm, xm', xm'') of each sample of ``ks`` (consecutive) on sim time: the

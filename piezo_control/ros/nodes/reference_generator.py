@@ -12,6 +12,9 @@ stamped with their instants and evaluated there, the waveform's time being sim t
 offline core). A /clock that repeats or goes back starts the answers again from there (a new
 lockstep episode). The node converts messages; its ReferenceRuntime (piezo_control.
 references.runtime) holds the waveform and decides which references to send.
+
+A scan (``waveform`` raster, spiral or lissajous; real time only) sends one point a reference
+naming both ``joints``, switched live to and from the other waveforms like them.
 """
 
 from __future__ import annotations
@@ -46,12 +49,14 @@ class ReferenceGeneratorNode(PiezoNode):
         config = declare_parameters(self, ReferenceConfig)
         sim_time = self.get_parameter("use_sim_time").value
         lookahead = REFERENCE_LOOKAHEAD if sim_time else config.preview_samples
-        self.runtime = ReferenceRuntime(config, lookahead, self.log_event)
+        self.runtime = ReferenceRuntime(config, lookahead, self.log_event, scans=not sim_time)
         accept_parameter_sets(self, ReferenceConfig, self.runtime.configure)
         self.publisher = self.hub.create_publisher(self, JointTrajectory, REFERENCE,
                                                    stream_history(self))
         self.joints = [config.joint]
         self.reference_writer = cdr.TrajectoryPointWriter(self.joints)
+        self.scan_joints = list(config.joints)
+        self.scan_writer = cdr.TrajectoryPointWriter(self.scan_joints)
         if sim_time:
             self.hub.create_subscription(self, Clock, CLOCK, self._on_clock, STREAM_DEPTH)
             return
@@ -73,6 +78,13 @@ class ReferenceGeneratorNode(PiezoNode):
 
     def _tick(self, tick: int, stamp_ns: int) -> None:
         k, due = self.runtime.wake(tick)
+        if self.runtime.config.scan is not None:
+            for ahead_k in due:
+                values, t_ns = self.runtime.scan_point(ahead_k)
+                stamp = stamp_ns + round((ahead_k - k) * self.runtime.period * 1e9)
+                self.publisher.publish_values((stamp, self.scan_joints, values),
+                                              self.scan_writer.pack, stamp, *values, t_ns)
+            return
         for ahead_k in due:
             point, t_ns = self.runtime.point(ahead_k)
             self._publish(stamp_ns + round((ahead_k - k) * self.runtime.period * 1e9), *point,
