@@ -7,6 +7,12 @@ each row says its window. Several bags go side by side in one table and one figu
 ``--frequency-response``: for runs whose reference is a sweep, multisine or noise, the
 closed-loop T = Y/R and S = E/R (piezo_control.analysis.frequency_response, eq. (F1)) as a Bode plot
 (bode.png), with each run's -3 dB bandwidth and peak sensitivity in metrics.md and metrics.json.
+
+``--scan KIND`` (with ``--scan-rate`` and ``--scan-lines``, the generator's ``frequency`` and
+``lines``): bags of an XY loop (piezo_control.bags.scan_runs), their last whole frame's scan
+metrics (piezo_control.analysis.scan_metrics: a raster's error of each axis on the central 80 %
+of each line, a path's 2-D error) in scan.md and scan.json, and each frame's picture, its error
+as an image beside the path (scan_<bag>.png).
 """
 
 from __future__ import annotations
@@ -37,12 +43,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         " reference: bode.png, -3 dB bandwidth and peak sensitivity")
     parser.add_argument("--resolution", type=float, default=1.0,
                         help="--frequency-response: width of a frequency bin [Hz] (default 1)")
+    parser.add_argument("--scan", choices=("raster", "spiral", "lissajous"), default=None,
+                        help="bags of an XY scan of this kind: its metrics and frame images")
+    parser.add_argument("--scan-rate", type=float, default=10.0,
+                        help="--scan: the line (turn, x) rate [Hz] (default 10)")
+    parser.add_argument("--scan-lines", type=int, default=100,
+                        help="--scan: lines (turns, x periods) a frame (default 100)")
+    parser.add_argument("--joints", nargs=2, default=("x", "y"), metavar=("FAST", "SLOW"),
+                        help="--scan: the joints, fast then slow (default x y)")
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(__name__, argv)
     require(*BAGS, "matplotlib", *(["scipy"] if args.frequency_response else []),
             for_="piezo analyze")
+    if args.scan is not None:
+        return scans(args)
     from piezo_control.analysis.run_report import analyse, figure, markdown_table
     from piezo_control.bags.runs import read_run
 
@@ -70,6 +86,41 @@ def main(argv: list[str] | None = None) -> int:
     png = figure(rows, args.out / "figure.png")
     print(table)
     print(f"wrote {', '.join(map(str, written))} and {png}")
+    return 0
+
+
+def scans(args: argparse.Namespace) -> int:
+    """``--scan``: each bag's last frame's metrics into scan.md and scan.json, its picture."""
+    from piezo_control.analysis.scan_figure import scan_figure
+    from piezo_control.analysis.scan_metrics import path_error, raster_errors
+    from piezo_control.bags.scan_runs import read_scan_run
+
+    try:
+        runs = [read_scan_run(bag, args.scan, args.scan_rate, args.scan_lines, args.namespace,
+                              args.joints) for bag in args.bags]
+    except (OSError, ValueError) as error:
+        return fail(str(error))
+    if (problem := output_directory(args.out)) is not None:
+        return fail(problem)
+    nano, metrics = 1e9, {}
+    for bag, run in zip(args.bags, runs):
+        if args.scan == "raster":
+            errors = {f"{e.joint}_{name}_nm": getattr(e, name) * nano
+                      for e in raster_errors(run) for name in ("rms", "peak")}
+        else:
+            error = path_error(run)
+            errors = {"path_rms_nm": error * nano, "path_percent": 100.0 * error / run.pattern.size}
+        metrics[bag.name] = errors
+        scan_figure(run, args.out / f"scan_{bag.name}.png", f"{bag.name}: {args.scan}")
+    keys = list(next(iter(metrics.values())))
+    lines = [f"| bag | {' | '.join(keys)} |", f"|---|{'---|' * len(keys)}"]
+    lines += [f"| {name} | {' | '.join(f'{row[k]:.4g}' for k in keys)} |"
+              for name, row in metrics.items()]
+    table = "\n".join(lines)
+    (args.out / "scan.md").write_text(table + "\n")
+    (args.out / "scan.json").write_text(json.dumps(metrics, indent=2))
+    print(table)
+    print(f"wrote {args.out / 'scan.md'}, {args.out / 'scan.json'} and a scan_<bag>.png a bag")
     return 0
 
 
