@@ -5,7 +5,7 @@ joints (commands together on voltage_commands)."""
 from __future__ import annotations
 
 import numpy as np
-from ros_helpers import ROOT, STARTUP_TIMEOUT, TopicLog, stop_all
+from ros_helpers import PI_LOOP, ROOT, STARTUP_TIMEOUT, TopicLog, stop_all
 
 AMPLITUDE = 20e-6  # [m] half the span: a 40 x 40 um raster, a 40 um spiral
 XY = ("-p", "joints:=['x', 'y']")  # quoted: YAML reads a bare y as true
@@ -22,7 +22,7 @@ def test_an_xy_loop_follows_a_raster_then_a_spiral_switched_live(
     scan = [arg for name, value in SCAN.items() for arg in ("-p", f"{name}:={value!r}")]
     nodes = {"plant": [*params, "-p", "preset:=px300_xy", *XY],
              "reference_generator": [*params, *XY, *scan],
-             "controller": [*params, *XY, "-p", "learning:=none",
+             "controller": [*params, *XY, *PI_LOOP,
                             "-p", "coupling:=[1.0, 0.00987, 0.02007, 1.0]"]}
     processes = [start_node(name, args, ros_env, tmp_path / f"{name}.log")
                  for name, args in nodes.items()]
@@ -47,14 +47,13 @@ def test_an_xy_loop_follows_a_raster_then_a_spiral_switched_live(
         print(f"\nraster: x {1e6 * x.min():.1f}..{1e6 * x.max():.1f} um, y {1e6 * y.min():.1f}.."
               f"{1e6 * y.max():.1f} um; spiral: radius up to"
               f" {1e6 * np.hypot(spiral['x'], spiral['y']).max():.1f} um")
-        # Loose, for a loaded 2-core machine: offline the loop stays within 0.2 um of these
-        # scans, through the nodes under a load average of 14 (late commands, stale steps) it
-        # overshot the 20 um corners by up to 9 um. What this test is about: each joint
-        # follows its own axis of each scan.
-        assert 1.8 * AMPLITUDE < np.ptp(x) < 3.0 * AMPLITUDE  # each line's trace and retrace
-        assert 1.5 * AMPLITUDE < np.ptp(y) < 3.0 * AMPLITUDE  # the lines stepped over a frame
+        # PI, which tolerates commands that arrive samples late (as test_ros_two_axes), and
+        # loose bounds, for a loaded 2-core machine (its stalls stop the stage where it is):
+        # each joint follows its own axis of each scan.
+        assert 1.8 * AMPLITUDE < np.ptp(x) < 2.5 * AMPLITUDE  # each line's trace and retrace
+        assert 1.5 * AMPLITUDE < np.ptp(y) < 2.5 * AMPLITUDE  # the lines stepped over a frame
         radius = np.hypot(spiral["x"], spiral["y"])
-        assert 0.8 * AMPLITUDE < radius.max() < 1.6 * AMPLITUDE  # the diameter is 2 AMPLITUDE
+        assert 0.6 * AMPLITUDE < radius.max() < 1.5 * AMPLITUDE  # the diameter is 2 AMPLITUDE
         assert radius.min() < 0.5 * AMPLITUDE  # back to the centre
     finally:
         ros_client.node.destroy_subscription(command_log)
