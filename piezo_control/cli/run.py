@@ -4,7 +4,10 @@
 from __future__ import annotations
 
 import argparse
+import atexit
 import importlib
+import os
+import sys
 
 from piezo_control.cli.verb import parse
 
@@ -30,4 +33,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(argv: list[str] | None = None) -> int:
     args = parse(__name__, argv)
     node = importlib.import_module(NODES[args.name])
-    return node.main([args.name, *args.args])
+    code = node.main([args.name, *args.args])
+    if code == 0:
+        exit_now()
+    return code
+
+
+def exit_now() -> None:
+    """End the process at once after a clean end of its nodes (their bags closed, their
+    entities gone from the graph, rclpy shut down): the exit handlers run and the output is
+    flushed, but not the interpreter's teardown of numba's compiled code and the modules, which
+    took 1.5-3 s of the process's end (AMD EPYC, nproc 2)."""
+    atexit._run_exitfuncs()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
