@@ -61,8 +61,9 @@ def test_long_run_stays_finite_bounded_and_tracks(run: Run) -> None:
         values = run.state[f"theta{i}_hat"]
         limit = ControllerConfig.of(CONFIG).laws.adaptive.limit(i)
         assert np.all(np.isfinite(values)) and np.all(np.abs(values) <= limit)
-    # No growth: minutes alike (starting without the load, or with it) within the 3 % band of
-    # docs/safety.md's figures (1.66-1.71 um); measured 0.6 % over the 30 minutes.
+    # No growth: minutes alike (the load on over their second half, or their first) within 3 %
+    # of the first of their kind; measured 3.66-3.69 and 4.05-4.07 um over the 30 minutes, the
+    # load steps' transients included.
     for alike in (rms[0::2], rms[1::2]):
         assert np.all(np.abs(alike / alike[0] - 1.0) < 0.03)
 
