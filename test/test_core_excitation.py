@@ -57,6 +57,11 @@ def test_the_sections_are_found_again_slow_fast_fast(record):
     for k in range(100, COMMANDS.size, 37):
         late[k] = late[k - 1]
     assert [s.slow for s in record_sections(record.time, late)] == [True, False, False]
+    # The plant stalled 50 ms every 150: each time its stage stepped once while the program
+    # went on, a jump of the command (what two real-time records beside tests showed).
+    stalled = COMMANDS[np.arange(COMMANDS.size) % 150 < 100]
+    assert [s.slow for s in record_sections(record.time[:stalled.size], stalled)] == [
+        True, False, False]
     # A record without rests is one section, fitted whole.
     assert len(record_sections(record.time[:6000], COMMANDS[:6000])) == 1
 

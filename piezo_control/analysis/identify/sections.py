@@ -10,7 +10,8 @@ import numpy as np
 
 RESTING = 0.25  # [s]: a command held this long separates two sections of a record
 FAST_BAND = 0.025  # [s]: what a moving mean over this leaves of the command is its fast part
-FAST_SHARE = 1e-3  # a section is fast if its fast part has more of its variance than this
+FAST_SHARE = 5e-3  # a section is fast if its fast part has more of its variance than this:
+# the chirp's 1.3e-2, the sines' 1e-5 offline, 3e-3 through the nodes when the plant stalls
 
 
 @dataclass(frozen=True)
