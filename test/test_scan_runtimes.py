@@ -89,3 +89,22 @@ def test_the_generator_switches_to_a_scan_live_its_frame_from_then() -> None:
     assert runtime.config.scan is None and runtime.point(1300)[0].position != 0.0
     with pytest.raises(ValueError, match="real time only"):
         ReferenceRuntime(ReferenceConfig.of({}), scans=False).configure({"waveform": "spiral"})
+
+
+def test_learning_period_0_takes_the_generators_scan_frame_and_a_new_scan_clears_it() -> None:
+    from piezo_control.references.config import ReferenceConfig
+
+    config = ControllerConfig.of({**DEMO, "learning_period": 0.0, "joints": ["x", "y"],
+                                  "coupling": COUPLING})
+    both = MultiJointRuntime(config, clock=time.monotonic, listening=lambda: True,
+                             log=lambda level, message: None)
+    generator = ReferenceConfig.of({}).values()
+    both.on_generator_parameters(generator)  # the default sine at 1 Hz
+    assert [runtime.law.gains.learning.period for runtime in both.runtimes] == [1.0, 1.0]
+    both.on_generator_parameters({"waveform": "raster", "frequency": 25.0, "lines": 10})
+    raster = [runtime.law.gains.learning for runtime in both.runtimes]
+    assert [(g.period, g.samples) for g in raster] == [(0.4, 400), (0.4, 400)]
+    both.on_generator_parameters({"waveform": "spiral"})  # the same frame, another shape
+    spiral = [runtime.law.gains.learning for runtime in both.runtimes]
+    assert [g.period for g in spiral] == [0.4, 0.4]
+    assert all(s.key != r.key for s, r in zip(spiral, raster))

@@ -11,6 +11,9 @@ reference and measurement
 and what is left of the coupling (the coupled mode's dynamics, an error of C_hat) is a
 disturbance of each axis, periodic in the frame of a scan: each axis's learning (eq. (L1)-(L5))
 learns it with the rest. D = I controls each axis on its own.
+
+:func:`decoupled` is (D1), the one implementation: the offline :class:`MultiAxisController`
+and the node's runtime of several joints (:mod:`.joints_runtime`) both apply it.
 """
 
 from __future__ import annotations
@@ -21,6 +24,53 @@ from typing import Any
 import numpy as np
 
 from piezo_control.control.controller import Controller
+
+
+def decoupling_matrix(coupling: Sequence[float] | np.ndarray | None, n: int) -> np.ndarray:
+    """D = C_hat^-1 of eq. (D1) for ``n`` axes.
+
+    Parameters
+    ----------
+    coupling : sequence of float, numpy.ndarray or None
+        C_hat, n x n or its n*n values row-major; [1.0] or None: no coupling (D = I).
+    n : int
+        The axes.
+
+    Returns
+    -------
+    numpy.ndarray
+        D, n x n.
+
+    Raises
+    ------
+    ValueError
+        C_hat not n x n, not finite or singular.
+    """
+    if coupling is None or np.size(coupling) == 1:
+        return np.eye(n)
+    matrix = np.asarray(coupling, dtype=float)
+    if matrix.size != n * n or not np.all(np.isfinite(matrix)) or abs(
+            np.linalg.det(matrix.reshape(n, n))) < 1e-6:
+        raise ValueError(f"coupling {matrix.ravel().tolist()} is no invertible {n} x {n} matrix")
+    return np.linalg.inv(matrix.reshape(n, n))
+
+
+def decoupled(decoupling: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Eq. (D1): the axes' own values D v of the sensors' (or the references') v.
+
+    Parameters
+    ----------
+    decoupling : numpy.ndarray
+        D, n x n.
+    values : numpy.ndarray
+        A row an axis: n readings [m], or n x 3 references (xm, xm', xm'' alike).
+
+    Returns
+    -------
+    numpy.ndarray
+        D values, of the shape of ``values``.
+    """
+    return decoupling @ values
 
 
 class MultiAxisController:
@@ -60,8 +110,8 @@ class MultiAxisController:
         numpy.ndarray
             The n commands [V].
         """
-        d = self.decoupling
-        own_references, own = d @ references, d @ measured
+        own_references = decoupled(self.decoupling, references)
+        own = decoupled(self.decoupling, measured)
         return np.array([axis.step(tuple(own_references[i]), float(own[i]), dt)
                          for i, axis in enumerate(self.axes)])
 

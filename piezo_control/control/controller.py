@@ -74,6 +74,7 @@ from piezo_control.control.notch import notch_steady
 from piezo_control.control.step import controller_step, forecast_commands, state_values
 from piezo_control.numerics.jit import compiled
 from piezo_control.params.interface import STATE_FIELDS
+from piezo_control.references.scan import ScanPattern
 from piezo_control.references.waveforms import ReferencePoint, Waveform, extrapolated
 
 # The Controller's entry points into the compiled step, on the arrays of :mod:`.layout`.
@@ -240,14 +241,14 @@ class Controller:
             s = self.carried_state
             self.carried_state = s._replace(notch=notch_steady(self.gains.notch, s.command))
 
-    def follow_reference(self, waveform: Waveform | None) -> None:
+    def follow_reference(self, waveform: Waveform | ScanPattern | None) -> None:
         """The reference generator's waveform, for the learning's period when learning_period
         is 0; a change of it clears the memory at the next step.
 
         Parameters
         ----------
-        waveform : Waveform or None
-            The generator's waveform; None: unknown.
+        waveform : Waveform, ScanPattern or None
+            The generator's waveform, or its scan (the period its frame); None: unknown.
         """
         self._reference = reference_key(waveform)
         self._packed_gains = pack_gains(self.gains)

@@ -1,11 +1,12 @@
 """The controller node's decisions for a stage of several joints (its ``joints``), without ROS:
 one :class:`~.runtime.ControllerRuntime` a joint, each of the same configuration on its own
-joint, behind the decoupling of eq. (D1) (:mod:`.axes`).
+joint, behind the decoupling of eq. (D1) (:func:`.axes.decoupled`, as the offline loop).
 
 A displacement message naming every joint gives each runtime the decoupled readings D m, a
 reference point naming every joint the decoupled references D r (xm, xm', xm'' alike); each
-runtime then decides as it does alone (its checks, watchdog, start ramp, learning), and the
-sample's commands go out together, a joint whose runtime dropped the sample holding its last.
+runtime then decides as it does alone (its checks, watchdog, start ramp, learning: its period
+the generator's frame with ``learning_period`` 0), and the sample's commands go out together,
+a joint whose runtime dropped the sample holding its last.
 """
 
 from __future__ import annotations
@@ -16,21 +17,10 @@ from typing import Any
 
 import numpy as np
 
+from piezo_control.control.axes import decoupled, decoupling_matrix
 from piezo_control.control.config import ControllerConfig
 from piezo_control.control.runtime import ControllerRuntime
 from piezo_control.safety.diagnostics import Log, Report
-
-
-def decoupling(config: ControllerConfig) -> np.ndarray:
-    """D = C_hat^-1 of ``coupling`` (eq. (D1)); the identity for [1.0]. ValueError for a
-    singular C_hat."""
-    n = len(config.joints)
-    if len(config.coupling) == 1:
-        return np.eye(n)
-    matrix = np.asarray(config.coupling, dtype=float).reshape(n, n)
-    if not np.all(np.isfinite(matrix)) or abs(np.linalg.det(matrix)) < 1e-6:
-        raise ValueError(f"coupling {list(config.coupling)} is no invertible matrix")
-    return np.linalg.inv(matrix)
 
 
 class MultiJointRuntime:
@@ -47,30 +37,36 @@ class MultiJointRuntime:
     def __init__(self, config: ControllerConfig, *, clock: Callable[[], float],
                  listening: Callable[[], bool], log: Log, active: bool = True) -> None:
         self.joints = tuple(config.joints)
-        self.decoupling = decoupling(config)
+        self.decoupling = decoupling_matrix(config.coupling, len(self.joints))
         self.runtimes = [ControllerRuntime(replace(config, joint=joint), sim_time=False,
                                            clock=clock, listening=listening, log=log,
                                            active=active) for joint in self.joints]
         self.commands = [runtime.safe_output for runtime in self.runtimes]
+        self.states: list[tuple[float, ...] | None] = [None] * len(self.joints)
 
-    def _decoupled(self, names: Sequence[str], values: Sequence[float]) -> list[float]:
-        """D applied to ``values`` ordered as ``names``, when they name every joint."""
-        if not set(self.joints) <= set(names) or len(values) != len(names):
-            return list(values)
+    def _decoupled(self, names: Sequence[str],
+                   rows: Sequence[Sequence[float]]) -> tuple[list[float], ...]:
+        """Eq. (D1) on ``rows`` (each a value a name, ordered as ``names``) when every row
+        names every joint; else the rows as they are (each runtime's checks say why)."""
+        if not set(self.joints) <= set(names) or any(len(row) != len(names) for row in rows):
+            return tuple(list(row) for row in rows)
         index = [list(names).index(joint) for joint in self.joints]
-        own = self.decoupling @ np.array([values[i] for i in index], dtype=float)
-        out = list(values)
+        own = decoupled(self.decoupling, np.array([[row[i] for row in rows] for i in index],
+                                                  dtype=float))
+        out = tuple(list(row) for row in rows)
         for j, i in enumerate(index):
-            out[i] = float(own[j])
+            for r, row in enumerate(out):
+                row[i] = float(own[j, r])
         return out
 
     def on_displacement(self, stamp_ns: int, names: Sequence[str],
                         positions: Sequence[float]) -> tuple[float, ...] | None:
         """A displacement message: the commands [V] to publish, a joint's last where its
         runtime dropped the sample; None when every one did."""
-        readings = self._decoupled(names, positions)
+        (readings,) = self._decoupled(names, (positions,))
         outputs = [runtime.on_displacement(stamp_ns, names, readings)
                    for runtime in self.runtimes]
+        self.states = [None if output is None else output[2] for output in outputs]
         if all(output is None for output in outputs):
             return None
         for i, output in enumerate(outputs):
@@ -81,10 +77,16 @@ class MultiJointRuntime:
     def on_reference(self, stamp_ns: int, names: Sequence[str],
                      point: Sequence[Sequence[float]]) -> None:
         """A reference message: each runtime its joint's decoupled point."""
-        if point:
-            point = tuple(self._decoupled(names, row) if row else row for row in point)
+        if point:  # an empty velocity or acceleration is 0 (joint_reference)
+            point = self._decoupled(names, tuple(row or (0.0,) * len(names) for row in point))
         for runtime in self.runtimes:
             runtime.on_reference(stamp_ns, names, point)
+
+    def on_generator_parameters(self, values: Mapping[str, Any]) -> None:
+        """The reference generator's parameters: each joint's learning takes its period from
+        them (a scan's frame, :meth:`ControllerRuntime.on_generator_parameters`)."""
+        for runtime in self.runtimes:
+            runtime.on_generator_parameters(values)
 
     def malformed_displacement(self) -> None:
         for runtime in self.runtimes:

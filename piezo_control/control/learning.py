@@ -47,6 +47,7 @@ import numpy as np
 from piezo_control.numerics.bounds import clamp
 from piezo_control.numerics.jit import compiled
 from piezo_control.params.spec import Config, parameter
+from piezo_control.references.scan import ScanPattern
 from piezo_control.references.waveforms import Waveform
 
 MEMORY_SAMPLES = 10000  # the longest period the memory holds [samples]
@@ -74,7 +75,7 @@ class LearningConfig(Config):
         " repetitive (a plug-in repetitive controller); switched without a bump")
     learning_period: float = parameter(
         0.0, "s", "period the memory holds; 0: 1/frequency of the reference generator's"
-        " periodic waveform (none for step, constant, sweep)", 0.0, 10.0)
+        " periodic waveform (none for step, constant, sweep), a scan's frame", 0.0, 10.0)
     learning_gain: float = parameter(1.0, "", "gamma of eq. (L3)", 0.0, 2.0)
     learning_lead: float = parameter(0.001, "s", "phase lead of eq. (L3) for the stage's delay",
                                      0.0, 0.1)
@@ -141,26 +142,29 @@ def inverse_mode_taps(frequency: float, damping: float, dt: float) -> Taps:
 PERIODIC = ("sine", "square", "triangle", "multisine", "noise")  # repeat every 1/frequency
 
 
-def reference_key(waveform: Waveform | None) -> tuple[float, float]:
-    """What the learning knows of a reference generator's waveform.
+def reference_key(waveform: Waveform | ScanPattern | None) -> tuple[float, float]:
+    """What the learning knows of a reference generator's waveform or scan.
 
     Parameters
     ----------
-    waveform : Waveform or None
-        The generator's waveform; None: unknown.
+    waveform : Waveform, ScanPattern or None
+        The generator's waveform, or its scan (whose frame repeats); None: unknown.
 
     Returns
     -------
     period : float
-        Its period [s]; 0 for one that does not repeat.
+        Its period [s], a scan's frame; 0 for one that does not repeat.
     key : float
         Its shape's key: it changes with any of the waveform's parameters.
     """
     if waveform is None:
         return 0.0, 0.0
-    periodic = waveform.kind in PERIODIC and waveform.frequency > 0.0
-    return (1.0 / waveform.frequency if periodic else 0.0), float(zlib.crc32(
-        repr(waveform).encode()))
+    if isinstance(waveform, ScanPattern):
+        period = waveform.frame_period
+    else:
+        periodic = waveform.kind in PERIODIC and waveform.frequency > 0.0
+        period = 1.0 / waveform.frequency if periodic else 0.0
+    return period, float(zlib.crc32(repr(waveform).encode()))
 
 
 def learning_gains(config: LearningConfig, dt: float, reference_period: float,

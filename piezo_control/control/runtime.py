@@ -43,6 +43,7 @@ from piezo_control.control.reference_buffer import (
 from piezo_control.params.interface import STATE_FIELDS
 from piezo_control.params.spec import changes_said
 from piezo_control.references.config import REFERENCE_PARAMS, ReferenceConfig
+from piezo_control.references.scan import ScanPattern
 from piezo_control.references.waveforms import (
     ReferencePoint,
     Waveform,
@@ -114,7 +115,8 @@ class ControllerRuntime:
         # In lockstep the plant's links match first: its commands are heard from the start.
         self.heard = sim_time
         self.generator: dict[str, Any] = {}  # the reference generator's parameters known
-        self.waveform: Waveform | None = None  # the generator's, if its parameters are known
+        # the generator's waveform or scan, if its parameters are known
+        self.waveform: Waveform | ScanPattern | None = None
         self._start()
         self.cannot_act: str | None = None  # why the law outputs 0 V whatever the error
         self._say_whether_it_acts()
@@ -196,17 +198,23 @@ class ControllerRuntime:
 
     def on_generator_parameters(self, values: Mapping[str, Any]) -> None:
         """Parameters of the reference generator (all at start, then each change): the
-        waveform the learning takes its period and shape from (``learning_period`` 0)."""
+        waveform, or the scan, the learning takes its period (a scan's frame) and shape from
+        (``learning_period`` 0)."""
         self.generator.update((k, v) for k, v in values.items()
                               if k in REFERENCE_PARAMS and v is not None)
         try:
-            waveform: Waveform | None = ReferenceConfig.of(self.generator).wave
+            reference = ReferenceConfig.of(self.generator)
+            waveform: Waveform | ScanPattern | None = reference.wave or reference.scan
         except ValueError:  # not all known yet, or a combination the generator refuses too
             waveform = None
         if waveform != self.waveform:
             self.waveform = waveform
             self.law.follow_reference(waveform)
-            if waveform is not None:
+            if isinstance(waveform, ScanPattern):
+                self.log(logging.INFO, f"reference: {waveform.kind} of {waveform.lines} lines at"
+                         f" {waveform.rate:g} Hz, a frame of {waveform.frame_period:g} s;"
+                         " learning memory cleared")
+            elif waveform is not None:
                 self.log(logging.INFO, f"reference: {waveform.kind} at {waveform.frequency:g} Hz;"
                          f" learning memory cleared")
 

@@ -18,9 +18,10 @@ learning takes the reference's period and shape from them.
 
 With several ``joints`` (a stage of several axes, on the wall clock) it runs one law a joint,
 each on its joint of ``displacement`` and ``reference`` decoupled by eq. (D1) (``coupling``),
-and publishes their commands together on ``voltage_commands`` (std_msgs/Float64MultiArray),
-no controller_state or forecast; its runtime is a MultiJointRuntime
-(piezo_control.control.joints_runtime), the learning's period is ``learning_period``'s.
+and publishes their commands together on ``voltage_commands`` (std_msgs/Float64MultiArray) and
+a controller_state a joint (frame_id the joint's name), no forecast; its runtime is a
+MultiJointRuntime (piezo_control.control.joints_runtime), the learning's period the
+generator's (a scan's frame) as for one joint.
 
 Each accepted parameter set is logged once (INFO: ``set k1: 11.0 -> 12.0``). On /diagnostics,
 once a second: the law and layers, the RMS tracking error and the time at a voltage limit of the
@@ -124,8 +125,13 @@ class ControllerNode(PiezoNode):
         if sim_time:
             raise ValueError("a controller of several joints runs on the wall clock only")
         self.joints = list(config.joints)
+        history = stream_history(self)
         self.command_publisher = self.create_publisher(Float64MultiArray, VOLTAGE_COMMANDS,
-                                                       stream_history(self))
+                                                       history)
+        self.state_publisher = self.hub.create_publisher(self, JointState, CONTROLLER_STATE,
+                                                         history)
+        self.state_writers = [cdr.JointStateWriter(STATE_FIELDS, frame_id=joint)
+                              for joint in self.joints]
         self.runtime = MultiJointRuntime(
             config, clock=time.monotonic, log=self.log_event, active=active,
             listening=lambda: self.command_publisher.get_subscription_count() > 0)
@@ -136,6 +142,7 @@ class ControllerNode(PiezoNode):
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_timer(WATCHDOG_CHECK, self._check_joints_watchdog)
         self.diagnostics = DiagnosticsPublisher(self, self._joints_report, config.joint)
+        self._follow_generator()
 
     def _on_joints_displacement(self, data: bytes | None, sample: tuple | None = None) -> None:
         if sample is None:
@@ -143,6 +150,9 @@ class ControllerNode(PiezoNode):
                             self.runtime.malformed_displacement)
         if sample is not None and (commands := self.runtime.on_displacement(*sample)) is not None:
             self.command_publisher.publish(Float64MultiArray(data=list(commands)))
+            for writer, state in zip(self.state_writers, self.runtime.states):
+                if state is not None:
+                    self.state_publisher.publish_values(None, writer.pack, sample[0], state)
             self.serving.between_samples()
 
     def _on_joints_reference(self, data: bytes | None, reference: tuple | None = None) -> None:
