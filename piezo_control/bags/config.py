@@ -17,7 +17,7 @@ class RecorderConfig(Config):
     output: str = parameter(
         "", "", "bag directory; empty: recording_<YYYY_MM_DD-HH_MM_SS>; a new value closes the"
         " current bag and records on in the new one")
-    topics: list[str] = parameter(list(interface.LOOP_TOPICS), "",
+    topics: list[str] = parameter(list(interface.RECORDED_TOPICS), "",
                                   "topics to record; relative names resolve in the node's"
                                   " namespace", read_only=True)
     qos_depth: int = parameter(1000, "", "history depth of each subscription (messages)", 1,

@@ -108,8 +108,8 @@ class ControllerConfig(Config):
                            " controller_state's frame_id", read_only=True)
     joints: list[str] = parameter(
         [JOINT], "", "several: a stage of these joints, each its own law and layers (these"
-        " parameters), commanded together on voltage_commands (std_msgs/Float64MultiArray), no"
-        " controller_state; one: joint alone, as before", read_only=True)
+        " parameters), commanded together on voltage_commands (std_msgs/Float64MultiArray), a"
+        " controller_state a joint (its frame_id); one: joint alone, as before", read_only=True)
     coupling: list[float] = parameter(
         [1.0], "", "several joints: the stage's static coupling C_hat, row-major (n x n), whose"
         " inverse decouples the references and readings, eq. (D1); [1.0]: none", read_only=True)

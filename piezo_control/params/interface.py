@@ -22,7 +22,7 @@ VOLTAGE_COMMAND_FORECAST = "voltage_command_forecast"
 CLOCK = "/clock"  # rosgraph_msgs/Clock, published by a lockstep plant
 DIAGNOSTICS = "/diagnostics"  # diagnostic_msgs/DiagnosticArray, one status per node
 
-# The loop's topics (relative names) and their types: what a recorder takes by default.
+# The loop's topics (relative names) and their types.
 TOPIC_TYPES = {
     DISPLACEMENT: "sensor_msgs/msg/JointState",
     REFERENCE: "trajectory_msgs/msg/JointTrajectory",
@@ -30,6 +30,7 @@ TOPIC_TYPES = {
     CONTROLLER_STATE: "sensor_msgs/msg/JointState",
 }
 LOOP_TOPICS = tuple(TOPIC_TYPES)
+RECORDED_TOPICS = (*LOOP_TOPICS, VOLTAGE_COMMANDS)  # what a recorder takes by default
 PER_SAMPLE_TOPICS = (DISPLACEMENT, VOLTAGE_COMMAND, CONTROLLER_STATE)  # one message a sample
 
 # controller_state's name[] (position[i] is the value of name[i]).
