@@ -64,7 +64,14 @@ def main(argv: list[str] | None = None) -> int:
     from piezo_control.analysis.identify import fit_record, write_parameter_file
     from piezo_control.analysis.identify.signals import RING_DOWN
     from piezo_control.bags.runs import read_run
+    from piezo_control.control.config import CONTROLLER_PARAMS
 
+    for option, name, value in (("--notch-quality", "notch_quality", args.notch_quality),
+                                ("--radius", "feedforward_radius", args.radius)):
+        try:  # asked for, not fitted: a value the controller refuses is an error
+            CONTROLLER_PARAMS[name].validate(value)
+        except ValueError as error:
+            return fail(f"{option}: {error}")
     try:
         run = read_run(args.bag, args.namespace)
     except (OSError, ValueError) as error:
