@@ -142,10 +142,11 @@ def test_bench_case_that_matches_nothing_names_the_cases():
 
 @pytest.mark.slow
 def test_bench_tracking_composed_runs_and_prints_its_table(ros_env, tmp_path):
-    # 1 s of learning a case: the table's rows, each beside its offline figure.
+    # 0.5 s of learning a case and as much measured (the asserts need rows, not their
+    # figures): the table's rows, each beside its offline figure.
     out = tmp_path / "tracking.json"
     done = subprocess.run([sys.executable, "-m", "piezo_control.cli", "bench", "tracking",
-                           "--duration", "1", "--nodes", "composed", "--json", str(out)],
+                           "--duration", "0.5", "--nodes", "composed", "--json", str(out)],
                           env=ros_env, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stdout + done.stderr
     rows = json.loads(out.read_text())["rows"]
