@@ -362,7 +362,7 @@ def design(stage: IdentifiedStage, progress: Callable[[str], None] = lambda _: N
     -------
     Design
     """
-    progress("the law: loop shaping on the identified mode, 0-3 samples of delay")
+    progress("the law: loop shaping on the identified mode, mass, stiffness, gain +/-20 %")
     laws, robust = robust_laws(stage)
     goal = targets(stage.noise)
     nominal = stage.preset()
