@@ -93,6 +93,7 @@ BENCHMARK_OPTIONS = {
     "plant": {"--periods"}, "offline": {"--duration", "--batch", "--batch-duration"},
     "lockstep": {"--duration", "--case"}, "control": {"--duration", "--stage", "--layer"},
     "tracking": {"--duration", "--nodes"}, "scan": {"--lines", "--frames", "--image"},
+    "restart": {"--restarts"}, "soak": {"--minutes"},
 }
 
 
