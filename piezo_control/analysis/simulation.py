@@ -15,6 +15,7 @@ import os
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 import numpy as np
 
@@ -110,8 +111,15 @@ def sensor_noise(scenario: Scenario) -> np.ndarray:
     (piezo_control.plant.stage.noise_source); zeros for a noiseless chain."""
     if not scenario.preset.chain.noisy:
         return np.zeros(scenario.samples)
-    draw = noise_source(scenario.seed)
-    return np.array([draw() for _ in range(scenario.samples)])
+    return _unit_draws(scenario.seed, scenario.samples).copy()
+
+
+@lru_cache(maxsize=16)
+def _unit_draws(seed: int, samples: int) -> np.ndarray:
+    """The first ``samples`` draws of noise_source(seed), kept: a search runs many scenarios
+    of one seed, and Python's draws cost more than the compiled loop."""
+    draw = noise_source(seed)
+    return np.array([draw() for _ in range(samples)])
 
 
 @compiled

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -60,15 +61,22 @@ class Mode:
 
     def response(self, z: np.ndarray) -> np.ndarray:
         """P(z), command to position, exactly behind the zero-order hold."""
-        from scipy.signal import cont2discrete
-
-        wn = 2.0 * math.pi * self.frequency
-        a = np.array([[0.0, 1.0], [-wn**2, -2.0 * self.damping * wn]])
-        b = np.array([[0.0], [self.ke]])
-        ad, bd, *_ = cont2discrete((a, b, np.eye(2), np.zeros((2, 1))), self.period, "zoh")
+        ad, bd = _held(self)
         # the position of (zI - A)^-1 b, by the 2 x 2 adjugate
         det = (z - ad[0, 0]) * (z - ad[1, 1]) - ad[0, 1] * ad[1, 0]
         return ((z - ad[1, 1]) * bd[0, 0] + ad[0, 1] * bd[1, 0]) / det
+
+
+@lru_cache(maxsize=256)
+def _held(mode: Mode) -> tuple[np.ndarray, np.ndarray]:
+    """The mode's state-space (A, B) behind the zero-order hold."""
+    from scipy.signal import cont2discrete
+
+    wn = 2.0 * math.pi * mode.frequency
+    a = np.array([[0.0, 1.0], [-wn**2, -2.0 * mode.damping * wn]])
+    b = np.array([[0.0], [mode.ke]])
+    ad, bd, *_ = cont2discrete((a, b, np.eye(2), np.zeros((2, 1))), mode.period, "zoh")
+    return ad, bd
 
 
 @dataclass(frozen=True)
