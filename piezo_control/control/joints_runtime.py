@@ -37,6 +37,7 @@ class MultiJointRuntime:
     def __init__(self, config: ControllerConfig, *, clock: Callable[[], float],
                  listening: Callable[[], bool], log: Log, active: bool = True) -> None:
         self.joints = tuple(config.joints)
+        self.sim_time = False  # as ControllerRuntime's: real time only
         self.decoupling = decoupling_matrix(config.coupling, len(self.joints))
         self.runtimes = [ControllerRuntime(replace(config, joint=joint), sim_time=False,
                                            clock=clock, listening=listening, log=log,

@@ -84,6 +84,9 @@ def scan_frames(parser: argparse.ArgumentParser) -> None:
                         help="frames of each run, the last one measured (default 12)")
     parser.add_argument("--image", type=Path, default=None,
                         help="a PNG of the 10 Hz raster's last frame (default none)")
+    parser.add_argument("--nodes", action="store_true",
+                        help="through the nodes (three processes, a recorded bag), not offline;"
+                             " the rasters and the spiral")
 
 
 @dataclass(frozen=True)
