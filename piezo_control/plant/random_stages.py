@@ -25,7 +25,13 @@ from dataclasses import replace
 
 from piezo_control.plant.models.lugre import LuGreParams
 from piezo_control.plant.presets import (
-    PX300, PX300_BOUC_WEN, PX300_PI, PX300_SENSOR_GAIN, Preset, perturbed, with_creep,
+    PX300,
+    PX300_BOUC_WEN,
+    PX300_PI,
+    PX300_SENSOR_GAIN,
+    Preset,
+    perturbed,
+    with_creep,
 )
 
 DESIGN_SEEDS = tuple(range(12))  # the design rules were chosen on these
