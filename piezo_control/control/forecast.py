@@ -23,31 +23,6 @@ one from up to 10 ms before a stall predicts it about as well (offline: docs/con
 tenth of the messages. In lockstep nothing is late and no forecast is made.
 """
 
-from __future__ import annotations
+from piezo_control.params.forecast import ForecastConfig
 
-from dataclasses import dataclass
-
-from piezo_control.params.spec import Config, parameter
-
-
-@dataclass(frozen=True)
-class ForecastConfig(Config):
-    """The forecast's parameters: how far ahead [s], how often [s]."""
-
-    forecast_horizon: float = parameter(
-        0.03, "s", "realtime: how far ahead a forecast (voltage_command_forecast, eq. (P1))"
-        " predicts the commands; the plant steps on them while a command is late. 0: none",
-        0.0, 0.1)
-    forecast_period: float = parameter(
-        0.01, "s", "realtime: a forecast follows the first command at least this long after the"
-        " last forecast's (each is a message); 0: every command", 0.0, 1.0)
-
-    def __post_init__(self) -> None:
-        if 0.0 < self.forecast_horizon <= self.forecast_period:
-            raise ValueError(f"forecast_horizon ({self.forecast_horizon} s) must be longer than"
-                             f" forecast_period ({self.forecast_period} s): a command late just"
-                             " before the next forecast needs the last one to reach it")
-
-    def samples(self, period: float) -> int:
-        """N of eq. (P1): the forecast's commands at sample period ``period`` [s]."""
-        return round(self.forecast_horizon / period)
+__all__ = ["ForecastConfig"]

@@ -7,7 +7,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from piezo_control.params import interface
-from piezo_control.params.spec import Config, parameter, table
+from piezo_control.params.forecast import ForecastConfig
+from piezo_control.params.spec import Config, parameter, section, table
 from piezo_control.references import excitation
 from piezo_control.references.scan import SCANS, ScanPattern
 from piezo_control.references.waveforms import (
@@ -143,6 +144,8 @@ class ExcitationConfig(Config):
         2, "", "voltage_command subscriptions (the plant's, a recorder's) to wait for: until"
         " then it holds 0 V and the program does not start, so a recorder has all of it", 1, 100,
         read_only=True)
+    # its forecasts (eq. (P1)): the program's own next commands, as the controller's spec says
+    forecast: ForecastConfig = section(ForecastConfig)
 
     @property
     def period(self) -> float:

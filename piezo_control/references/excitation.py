@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from piezo_control.params.forecast import ForecastConfig
 from piezo_control.references.waveforms import Waveform
 from piezo_control.safety.diagnostics import OK, WARN, Report
 
@@ -166,6 +167,11 @@ class ExcitationRuntime:
     the latest command (counted as late). A sample of another joint is counted and not
     answered. ``done`` once every command of the program is out.
 
+    In real time (``forecast`` given) a command every ``forecast_period`` is followed by the
+    program's own next commands (:meth:`forecast`, the layout of the controller's eq. (P1)): a
+    plant whose command is late steps on the program's command for that sample instead of
+    holding the one before, so a late command makes no held step and no kink in the record.
+
     Parameters
     ----------
     period : float
@@ -174,14 +180,19 @@ class ExcitationRuntime:
         The program's largest command [V].
     joint : str
         The joint whose displacement samples it answers.
+    forecast : ForecastConfig, optional
+        How far ahead and how often it forecasts; None (lockstep: nothing is late): never.
     """
 
-    def __init__(self, period: float, amplitude: float, joint: str) -> None:
+    def __init__(self, period: float, amplitude: float, joint: str,
+                 forecast: ForecastConfig | None = None) -> None:
         self.period = period
         self.amplitude = amplitude
         self.joint = joint
+        self.forecast_config = forecast
         self.commands = program_commands(period, amplitude)
         self.first_ns: int | None = None  # the program's first sample
+        self.forecast_ns: int | None = None  # the stamp of the last sample a forecast followed
         self.latest = -1  # the program's sample whose command went out last
         self.counts = {"answered": 0, "late": 0, "malformed": 0, "other_joint": 0}
 
@@ -231,6 +242,38 @@ class ExcitationRuntime:
             self.counts["late"] += 1
         self.latest = min(max(k, self.latest), self.commands.size - 1)
         return float(self.commands[self.latest])
+
+    def forecast(self, stamp_ns: int) -> tuple[list[int], list[float]] | None:
+        """After the command answering the sample ``stamp_ns``, if a forecast is due
+        (``forecast_period``): each later sample's time after it [ns] and the program's command
+        for it [V] (past the program's end its last, 0 V). None without a forecast config or with
+        forecast_horizon 0, before the program starts, or for a late sample (answered with a
+        newer sample's command).
+
+        Parameters
+        ----------
+        stamp_ns : int
+            The stamp of the sample just answered [ns].
+
+        Returns
+        -------
+        tuple of (list of int, list of float) or None
+            The offsets [ns] and the commands [V].
+        """
+        config = self.forecast_config
+        if config is None or self.first_ns is None or (count := config.samples(self.period)) == 0:
+            return None
+        k = round((stamp_ns - self.first_ns) * 1e-9 / self.period)
+        if k < self.latest:
+            return None
+        last = self.forecast_ns
+        if last is not None and 0 <= stamp_ns - last < (config.forecast_period
+                                                        - 0.5 * self.period) * 1e9:
+            return None
+        self.forecast_ns = stamp_ns
+        period_ns = round(self.period * 1e9)
+        ahead = np.minimum(np.arange(k + 1, k + 1 + count), self.commands.size - 1)
+        return [period_ns * (j + 1) for j in range(count)], self.commands[ahead].tolist()
 
     def malformed(self) -> None:
         """A displacement message no parser reads: counted."""

@@ -10,7 +10,10 @@ that waits for a controller). It exits once the program's last command is out. U
 lockstep plant) it only answers, and 0 V after the program until the plant's episode ends; give the
 plant a ``lockstep_duration`` longer than the program (the node says its duration at start).
 Malformed samples and samples of another joint are counted, reported on /diagnostics and not
-answered.
+answered. In real time, after a command every ``forecast_period``, it publishes
+``voltage_command_forecast`` as the controller does (eq. (P1), its layout and stamps): the
+program's own next commands, ``forecast_horizon`` of them, while someone subscribes; a plant whose
+command is late steps on the program's command for that sample, and its effort says so.
 
     piezo run plant              # or the stage's driver, on the same topics
     piezo record ident           # until the excitation ends, then Ctrl-C
@@ -33,11 +36,12 @@ from piezo_control.references.excitation import ExcitationRuntime
 from piezo_control.ros.diagnostics import DiagnosticsPublisher
 from piezo_control.ros.executor import IDLE_TIMEOUT, PiezoNode, StopFlag
 from piezo_control.ros.executor import main as run_nodes
+from piezo_control.ros.forecast_publisher import ForecastPublisher
 from piezo_control.ros.intra_process import Hub
 from piezo_control.ros.lockstep import ACK_TIMEOUT
 from piezo_control.ros.messages import read_raw, stream_history
 from piezo_control.ros.parameter_requests import ServingExecutor
-from piezo_control.ros.parameters import declare_parameters
+from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters
 
 WAITING_REPEAT = 0.01  # [s] between the 0 V commands before the first sample
 WAITING_NOTE = 3.0  # [s] after start: what the program waits for, if it has not started
@@ -55,16 +59,19 @@ class ExcitationNode(PiezoNode):
 
     def __init__(self, hub: Hub | None = None) -> None:
         super().__init__("excitation", hub)
-        config = declare_parameters(self, ExcitationConfig)
-        self.runtime = ExcitationRuntime(config.period, config.amplitude, config.joint)
+        self.config = config = declare_parameters(self, ExcitationConfig)
+        self.sim_time = bool(self.get_parameter("use_sim_time").value)
+        self.runtime = ExcitationRuntime(config.period, config.amplitude, config.joint,
+                                         None if self.sim_time else config.forecast)
         self.subscribers = config.subscribers
         self.publisher = self.hub.create_publisher(self, Float64, VOLTAGE_COMMAND,
                                                    stream_history(self))
+        self.forecast = ForecastPublisher(self, self.hub, [config.joint])
+        accept_parameter_sets(self, ExcitationConfig, self._configure)
         self.hub.create_subscription(self, JointState, DISPLACEMENT, self._on_displacement,
                                      INPUT_DEPTH)
         self.diagnostics = DiagnosticsPublisher(self, self.runtime.report, config.joint)
         self.waiting = None
-        self.sim_time = bool(self.get_parameter("use_sim_time").value)
         self.last_sample = time.monotonic()
         if not self.sim_time:
             self.waiting = self.create_timer(WAITING_REPEAT, self._hold)
@@ -121,12 +128,19 @@ class ExcitationNode(PiezoNode):
         command = self.runtime.on_displacement(sample[0], sample[1], ready)
         if command is not None:
             self._publish(command)
+            self.forecast.publish(sample[0], self.runtime.forecast(sample[0]))
         if self.runtime.done and not done:
             counts = self.runtime.counts
             self.get_logger().info(
                 f"program done: {counts['answered']} samples answered ({counts['late']} late,"
                 f" {counts['malformed'] + counts['other_joint']} dropped); stop the recorder and"
                 " run `piezo identify BAG`")
+
+    def _configure(self, changes: dict) -> None:
+        """A set of the live parameters (the forecast's); ValueError refuses it."""
+        self.config = self.config.with_changes(changes)
+        if self.runtime.forecast_config is not None:  # real time
+            self.runtime.forecast_config = self.config.forecast
 
     def _hold(self) -> None:
         """0 V until the first sample; the plant, once the listeners are there."""

@@ -1,0 +1,34 @@
+"""The command forecast's parameters (eq. (P1), piezo_control.control.forecast): how far ahead
+and how often, shared by the nodes that forecast their commands (the controller its law's, the
+excitation its program's). Here, beside the other parameter specs, so that the references (the
+excitation's configuration) take them without importing the controller.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from piezo_control.params.spec import Config, parameter
+
+
+@dataclass(frozen=True)
+class ForecastConfig(Config):
+    """The forecast's parameters: how far ahead [s], how often [s]."""
+
+    forecast_horizon: float = parameter(
+        0.03, "s", "realtime: how far ahead a forecast (voltage_command_forecast, eq. (P1))"
+        " predicts the commands; the plant steps on them while a command is late. 0: none",
+        0.0, 0.1)
+    forecast_period: float = parameter(
+        0.01, "s", "realtime: a forecast follows the first command at least this long after the"
+        " last forecast's (each is a message); 0: every command", 0.0, 1.0)
+
+    def __post_init__(self) -> None:
+        if 0.0 < self.forecast_horizon <= self.forecast_period:
+            raise ValueError(f"forecast_horizon ({self.forecast_horizon} s) must be longer than"
+                             f" forecast_period ({self.forecast_period} s): a command late just"
+                             " before the next forecast needs the last one to reach it")
+
+    def samples(self, period: float) -> int:
+        """N of eq. (P1): the forecast's commands at sample period ``period`` [s]."""
+        return round(self.forecast_horizon / period)
