@@ -10,7 +10,7 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(include=[PACKAGE, f"{PACKAGE}.*"]),
-    package_data={f"{PACKAGE}.ros": ["fastdds_localhost_udp.xml"]},
+    package_data={f"{PACKAGE}.ros": ["fastdds_localhost_udp.xml", "fastdds_hosts.xml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
@@ -26,7 +26,7 @@ setup(
     install_requires=["numpy", "numba", "PyYAML", "mcap", "rosbags", "matplotlib", "scipy"],
     extras_require={
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces"],
-        "test": ["pytest", "hypothesis", "ruff", "colcon-common-extensions"],
+        "test": ["pytest", "pytest-xdist", "hypothesis", "ruff", "colcon-common-extensions"],
     },
     zip_safe=False,  # numba's cache locator reads each source file (numerics/numba_adapter.py)
     maintainer="piezo_control maintainers",

@@ -15,6 +15,8 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line("markers", "slow: takes tens of seconds (still part of the suite)")
+    config.addinivalue_line("markers", "ros: runs nodes over real DDS (scripts/test.sh runs these"
+                            " one at a time, after the others in parallel)")
     # every skip and expected failure listed with its reason in the short summary, never silent
     config.option.reportchars = "".join(
         dict.fromkeys((config.option.reportchars or "").replace("N", "") + "sxX"))
@@ -29,6 +31,14 @@ class Resent(logging.Handler):
 
     def emit(self, record: logging.LogRecord) -> None:
         self.messages.append(record.getMessage())
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """``ros`` on every test over DDS (it takes the ``ros_env`` fixture, directly or not): their
+    timing must not share the CPUs with other tests."""
+    for item in items:
+        if "ros_env" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.ros)
 
 
 @pytest.fixture(autouse=True)
