@@ -13,18 +13,23 @@ KEYS = ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_LOCALHOST_ONLY", "ROS_STATIC_PEERS
         "FASTDDS_BUILTIN_TRANSPORTS", "FASTRTPS_DEFAULT_PROFILES_FILE", "RMW_IMPLEMENTATION")
 PROFILE = str(transport.LOCAL_UDP_PROFILE)
 UDP = {"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
+HOSTS = {"FASTRTPS_DEFAULT_PROFILES_FILE": str(transport.HOSTS_PROFILE)}  # beyond localhost
 LOCAL_UDP = {"FASTRTPS_DEFAULT_PROFILES_FILE": PROFILE,
              "ROS_AUTOMATIC_DISCOVERY_RANGE": "SYSTEM_DEFAULT"}
 
 CASES = {
-    "nothing set (the subnet)": ({}, UDP),
+    "nothing set (the subnet)": ({}, {**UDP, **HOSTS}),
     "subnet": ({"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"},
-               {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET", **UDP}),
+               {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET", **UDP, **HOSTS}),
+    "subnet with static peers": (
+        {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET", "ROS_STATIC_PEERS": "10.0.0.2"},
+        {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET", "ROS_STATIC_PEERS": "10.0.0.2", **UDP,
+         **HOSTS}),
     "localhost": ({"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}, LOCAL_UDP),
     "deprecated localhost only": ({"ROS_LOCALHOST_ONLY": "1"}, LOCAL_UDP),
     "localhost with static peers": (
         {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "ROS_STATIC_PEERS": "10.0.0.2"},
-        {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "ROS_STATIC_PEERS": "10.0.0.2"}),
+        {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "ROS_STATIC_PEERS": "10.0.0.2", **HOSTS}),
     "localhost, Fast DDS named": (
         {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "RMW_IMPLEMENTATION": "rmw_fastrtps_cpp"},
         {"RMW_IMPLEMENTATION": "rmw_fastrtps_cpp", **LOCAL_UDP}),
