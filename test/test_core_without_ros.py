@@ -17,7 +17,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 # The rooms below ros/ and cli/: none of them may import ROS.
 CORE_ROOMS = ("numerics", "plant", "control", "references", "safety", "params", "analysis",
-              "bags", "experiments")
+              "bags", "experiments", "tuning")
 
 # Runs in the child: install the refusing finder, import what it is asked to, report as JSON.
 CHILD = r"""
