@@ -92,7 +92,7 @@ BENCHMARK_OPTIONS = {
     "storm": {"--duration", "--case"}, "join": {"--duration", "--case"},
     "plant": {"--periods"}, "offline": {"--duration", "--batch", "--batch-duration"},
     "lockstep": {"--duration", "--case"}, "control": {"--duration", "--stage", "--layer"},
-    "tracking": {"--duration", "--nodes"}, "scan": {"--lines", "--frames", "--image"},
+    "tracking": {"--duration", "--nodes"}, "scan": {"--lines", "--frames", "--image", "--nodes"},
     "restart": {"--restarts"}, "soak": {"--minutes"},
 }
 

@@ -1,15 +1,49 @@
 """An XY loop over DDS: the plant of px300_xy (one displacement of joints x and y), the
-reference generator's scans (one point naming both) switched live, and the controller of both
-joints (commands together on voltage_commands)."""
+reference generator's scans (one point naming both) switched live, and the documented
+controller (config/px300_demo.yaml: adaptive law, LuGre feedforward, learning) on each joint
+(commands together on voltage_commands, a controller_state a joint, the learning's period the
+generator's frame)."""
 
 from __future__ import annotations
 
 import numpy as np
-from ros_helpers import PI_LOOP, ROOT, STARTUP_TIMEOUT, TopicLog, stop_all
+from ros_helpers import ROOT, STARTUP_TIMEOUT, TopicLog, after_plant_stalls, stop_all
 
 AMPLITUDE = 20e-6  # [m] half the span: a 40 x 40 um raster, a 40 um spiral
 XY = ("-p", "joints:=['x', 'y']")  # quoted: YAML reads a bare y as true
 SCAN = {"waveform": "raster", "amplitude": AMPLITUDE, "frequency": 2.0, "lines": 4}  # 2 s frames
+# The bound on each joint's RMS error over the raster's frame, the plant's stalls left out, as a
+# share of the span: on the wall clock a loaded machine delays commands past their sample, which
+# the adaptive law answers with overshoots. Here 0.28 % at a load average of 5 (this test) and up
+# to 5.4 % at 9 (a 2 Hz, 100 um raster with a recorder besides, 40 % of the samples lost); a
+# stage standing still would give 29 % on x.
+RASTER_RMS_SHARE = 0.10
+
+
+class StateLog:
+    """controller_state's error by joint (its frame_id), with its stamps [ns]."""
+
+    def __init__(self, client: object) -> None:
+        from sensor_msgs.msg import JointState
+
+        self.rows: dict[str, list[tuple[int, float]]] = {}
+        self.subscription = client.node.create_subscription(
+            JointState, "controller_state", self._receive, 1000, raw=True)
+
+    def _receive(self, data: bytes) -> None:
+        from piezo_control.bags import cdr
+        from piezo_control.params.interface import STATE_FIELDS
+
+        stamp_ns, _, positions = cdr.parse_joint_state(data)
+        length = int.from_bytes(data[12:16], "little")  # header.frame_id after the stamp
+        joint = data[16:15 + length].decode()
+        self.rows.setdefault(joint, []).append((stamp_ns, positions[STATE_FIELDS.index("error")]))
+
+    def take(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """By joint: (stamps [ns], errors [m]) since the last take."""
+        rows, self.rows = self.rows, {}
+        return {joint: (np.array([r[0] for r in values], dtype=np.int64),
+                        np.array([r[1] for r in values])) for joint, values in rows.items()}
 
 
 def test_an_xy_loop_follows_a_raster_then_a_spiral_switched_live(
@@ -22,11 +56,11 @@ def test_an_xy_loop_follows_a_raster_then_a_spiral_switched_live(
     scan = [arg for name, value in SCAN.items() for arg in ("-p", f"{name}:={value!r}")]
     nodes = {"plant": [*params, "-p", "preset:=px300_xy", *XY],
              "reference_generator": [*params, *XY, *scan],
-             "controller": [*params, *XY, *PI_LOOP,
-                            "-p", "coupling:=[1.0, 0.00987, 0.02007, 1.0]"]}
+             "controller": [*params, *XY, "-p", "coupling:=[1.0, 0.00987, 0.02007, 1.0]"]}
     processes = [start_node(name, args, ros_env, tmp_path / f"{name}.log")
                  for name, args in nodes.items()]
     log = TopicLog(ros_client, "displacement")
+    states = StateLog(ros_client)
     commands: list[tuple[float, ...]] = []
     command_log = ros_client.node.create_subscription(
         Float64MultiArray, "voltage_commands", lambda m: commands.append(tuple(m.data)), 1000)
@@ -35,8 +69,10 @@ def test_an_xy_loop_follows_a_raster_then_a_spiral_switched_live(
             p.read_text() for p in tmp_path.glob("*.log"))
         ros_client.spin_for(1.0)  # the start ramp
         log.take()
+        states.take()
         ros_client.spin_for(2.0)  # a frame of the raster
-        _, raster = log.take()
+        raster_stamps, raster = log.take()
+        raster_errors = states.take()
         ros_client.set_or_raise("/reference_generator", {"waveform": "spiral"})
         ros_client.spin_for(0.5)
         log.take()
@@ -47,16 +83,29 @@ def test_an_xy_loop_follows_a_raster_then_a_spiral_switched_live(
         print(f"\nraster: x {1e6 * x.min():.1f}..{1e6 * x.max():.1f} um, y {1e6 * y.min():.1f}.."
               f"{1e6 * y.max():.1f} um; spiral: radius up to"
               f" {1e6 * np.hypot(spiral['x'], spiral['y']).max():.1f} um")
-        # PI, which tolerates commands that arrive samples late (as test_ros_two_axes), and
-        # loose bounds, for a loaded 2-core machine (its stalls stop the stage where it is):
-        # each joint follows its own axis of each scan.
+        # each joint follows its own axis of each scan
         assert 1.8 * AMPLITUDE < np.ptp(x) < 2.5 * AMPLITUDE  # each line's trace and retrace
         assert 1.5 * AMPLITUDE < np.ptp(y) < 2.5 * AMPLITUDE  # the lines stepped over a frame
         radius = np.hypot(spiral["x"], spiral["y"])
         assert 0.6 * AMPLITUDE < radius.max() < 1.5 * AMPLITUDE  # the diameter is 2 AMPLITUDE
         assert radius.min() < 0.5 * AMPLITUDE  # back to the centre
+        # a controller_state a joint a sample (most of them reach this process: it is not
+        # real time); each joint tracks, the plant's stalls left out
+        assert sorted(raster_errors) == ["x", "y"]
+        stalled_ms = np.round(1e3 * raster_stamps[after_plant_stalls(raster_stamps)])
+        for joint, (stamps, errors) in raster_errors.items():
+            assert stamps.size > 0.8 * raster_stamps.size, joint  # a subscriber that keeps up
+            kept = ~np.isin(np.round((stamps - log.origin_ns) * 1e-6), stalled_ms)
+            rms = float(np.sqrt(np.mean(errors[kept] ** 2)))
+            print(f"{joint}: RMS error {1e9 * rms:.0f} nm over the raster's frame")
+            assert rms < RASTER_RMS_SHARE * 2 * AMPLITUDE, joint
     finally:
         ros_client.node.destroy_subscription(command_log)
         ros_client.node.destroy_subscription(log.subscription)
+        ros_client.node.destroy_subscription(states.subscription)
         codes = stop_all(processes)
     assert codes == [0, 0, 0]
+    # the learning took the generator's frames (learning_period 0 in the demo's file)
+    controller_log = (tmp_path / "controller.log").read_text()
+    assert "raster of 4 lines at 2 Hz, a frame of 2 s" in controller_log
+    assert "spiral of 4 lines at 2 Hz, a frame of 2 s" in controller_log

@@ -124,7 +124,8 @@ BENCHMARKS = {
                                          " the last one"), stages_and_layers)),
     "tracking": Benchmark("the tracking table in real time over DDS, beside the offline core",
                           (duration(12.0, "seconds of learning per reference"), compositions)),
-    "scan": Benchmark("rasters, a spiral and a Lissajous figure on px300_xy, offline",
+    "scan": Benchmark("rasters, a spiral and a Lissajous figure on px300_xy, offline or through"
+                      " the nodes",
                       (scan_frames,)),
 }
 
