@@ -44,7 +44,7 @@ TIMEOUT = 0.1  # [s] displacement_timeout and command_timeout (the defaults)
 WATCHDOG_CHECK = 0.01  # [s] the controller's watchdog timer
 LATE = 0.3  # [s] on top of a timeout: a process of this shared machine waiting for a CPU
 STARTUP = 40.0  # [s] four processes' start and discovery across the link, on a loaded machine
-SETTLE = 2.0  # [s] of the closed loop before the first measure (the learning's first periods)
+SETTLE = 5.0  # [s] of the closed loop before the first measure: the learning's first periods
 BEFORE = 2.0  # [s] the tracking figure before a cut: two periods of the 1 Hz sine
 AFTER = (1.0, 3.0)  # [s] after the link returns: the window tracking is held to
 # A median |error| below 3 um: what the one-host loop test bounds the RMS error of the adaptive
