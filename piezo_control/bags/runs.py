@@ -24,6 +24,10 @@ from piezo_control.params.interface import (
     VOLTAGE_COMMAND,
 )
 
+# [periods] a plant further behind skips the ticks it missed, less it publishes every one
+# (piezo_control.ros.executor.MAX_LAG): a shorter gap in the stamps is samples the bag lost
+PLANT_SKIP = 50
+
 
 def write_run(run: Run, path: str | os.PathLike[str], namespace: str = "/",
               joint: str = JOINT) -> Path:
@@ -174,11 +178,23 @@ def read_run(path: str | os.PathLike[str], namespace: str = "/", joint: str = JO
 
 
 def _held_after(stamps: np.ndarray, samples: dict[str, np.ndarray]) -> np.ndarray | None:
-    """The command the plant held over the step after each stamp: the effort of the sample
-    that follows it (NaN where that sample is not in the bag); None without efforts."""
+    """The command the plant held over the step after each stamp: the effort of the plant's
+    next sample (NaN where that one is not in the bag: the sample after it in the bag held the
+    command of a later step); None without efforts.
+
+    The plant stamps t0 + k T and publishes every k but when it skips ticks (over PLANT_SKIP
+    periods behind: its stage then takes one step to the next sample, under the command after
+    this one): the next sample in the bag is the plant's next if it is one period on or more
+    than PLANT_SKIP on. The period is the median step of the stamps."""
     if "effort" not in samples:
         return None
     sample_stamps, last = samples["stamp"], samples["stamp"].size - 1
+    if last < 1:
+        return np.full(stamps.size, np.nan)
+    period = float(np.median(np.diff(sample_stamps)))
     at = np.minimum(np.searchsorted(sample_stamps, stamps), last)  # the sample of each stamp
-    found = (sample_stamps[at] == stamps) & (at < last)  # ... and one after it
-    return np.where(found, samples["effort"][np.minimum(at + 1, last)], np.nan)
+    after = np.minimum(at + 1, last)
+    steps = np.round((sample_stamps[after] - sample_stamps[at]) / period)  # [periods] to it
+    found = ((sample_stamps[at] == stamps) & (at < last)  # ... and the plant's next after it
+             & ((steps == 1) | (steps > PLANT_SKIP)))
+    return np.where(found, samples["effort"][after], np.nan)
