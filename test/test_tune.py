@@ -32,6 +32,7 @@ from piezo_control.references.excitation import program_commands
 from piezo_control.references.waveforms import Waveform
 from piezo_control.tuning import loop
 from piezo_control.tuning.model import offline_record, rest_noise
+from piezo_control.tuning.parameter_file import yaml_value
 from piezo_control.tuning.prediction import REFERENCES, delayed_error, tracking
 
 LSB = 10.0 / 4096 / PX300_SENSOR_GAIN  # [m], the 12-bit A/D over +/-5 V
@@ -104,6 +105,13 @@ def px300_tuned(tmp_path_factory):
     output, plot = folder / "tuned.yaml", folder / "bode.png"
     return bag, output, plot, piezo.main(["tune", str(bag), "--output", str(output),
                                           "--plot", str(plot)])
+
+
+def test_the_parameter_file_reads_back_every_value_exactly():
+    """The file reproduces the design bit for bit (seven digits moved the square's error)."""
+    for value in (0.1 + 0.2, 1e-5, 2.0 / 3.0, 674809.4995150825, 1e16, -7.5, 0.003, 0.0):
+        text = yaml_value(value)
+        assert yaml.safe_load(f"v: {text}")["v"] == value and "." in text.partition("e")[0]
 
 
 def tuned_parameters(output) -> dict:

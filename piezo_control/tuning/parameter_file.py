@@ -11,13 +11,14 @@ from piezo_control.tuning.design import Design
 
 def yaml_value(value: object) -> str:
     """A value as YAML that every loader (PyYAML's 1.1, rcl's) reads back as its type: a float
-    always with a point in its mantissa, seven significant digits."""
+    always with a point in its mantissa, the shortest digits that read back as the same float
+    (the file reproduces the design bit for bit)."""
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, float):
         if not math.isfinite(value):
             raise ValueError(f"a parameter file holds finite numbers, got {value}")
-        text = f"{value:.7g}"
+        text = repr(value)
         mantissa, _, exponent = text.partition("e")
         if "." not in mantissa:
             mantissa += ".0"
