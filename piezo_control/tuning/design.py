@@ -10,19 +10,22 @@ px300_bouc_wen and px300_pi; docs/tuning.md):
    (tuning.loop) is stable with the mode's mass, stiffness and gain each +/-20 % (every
    corner) and half its damping, with ROBUST_GAIN_MARGIN nominal; among them the largest
    damping gain k1 + k2 (what rings without repeating the learning cannot take out), then the
-   least peak of T, the law's reference to the position. The design's pick must stay on the
-   +/-50 um sine with every command 3 samples late on the identified model (BOUNDED_LATE; the
-   linear loop's margins at 1-3 samples are stated, the friction's damping is not in them).
-   None stable: the same grid behind a notch (N1) at the mode.
+   least peak of T, the law's reference to the position. None stable: the same grid behind a
+   notch (N1) at the mode.
 2. The learning (eq. (L3)-(L4)): f_L and zeta_L invert T's peak, the lead is the whole samples
-   that best align L T, and Q's cutoff is the highest that keeps rho (tuning.loop.convergence)
-   below 1 - CONVERGENCE_MARGIN on every corner and with half the mode's damping, at most
+   (LEADS) that best align L T, and Q's cutoff is the highest that keeps rho
+   (tuning.loop.convergence) at or below 1 - CONVERGENCE_MARGIN at every command delay of
+   DELAYS on every corner and with half the mode's damping, where the linear loop is stable
+   there (where it is not, the friction holds the loop and rule 3's check decides), at most
    TOP_CUTOFF x the mode.
-3. The search: learning_gain on the most damping law and the least peaked, each scored on the
-   identified model and on it with the mass or the stiffness +/-20 % or half the mode's
-   damping (tuning.prediction) by
-   the geometric mean of its errors over their targets, times the square of the worst ratio
-   where that is above 1 (:func:`design_score`), the worst of the six.
+3. The search: the first SEARCHED laws of rule 1's order (of LATE_TRIED) whose loop, with rule
+   2's learning, stays bounded with every command DELAYS[-1] samples late on the identified
+   model at every corner and with half the damping (BOUNDED_LATE, step by step); each with
+   each of LEARNING_GAINS scored on the identified model and on it with the mass or the
+   stiffness +/-20 % or half the mode's damping (tuning.prediction) by the geometric mean of
+   its errors over their targets, times the square of the worst ratio where that is above 1
+   (:func:`design_score`), the worst of the six; the best still bounded late everywhere is
+   the design.
 """
 
 from __future__ import annotations
@@ -61,8 +64,10 @@ LOAD_RATES = (1.0, 0.3, 0.1)  # x load_rate: the integral action, lowered if it 
 VELOCITY_CUTOFF = (2.65, 5.0)  # x the mode: px300's 450 Hz at 170 Hz, and faster
 CUTOFFS = np.geomspace(40.0, 450.0, 40)  # [Hz], Q's candidates
 LEARNING_GAINS = (0.3, 0.45)
+LATE_TRIED = 24  # laws of rule 1's order checked bounded late, at most
+SEARCHED = 2  # laws bounded late the search tries
+LEADS = (0, 1, 2, 3)  # [samples] the learning's lead candidates
 TOP_CUTOFF = 1.35  # x the mode: Q ends at about it, where L's phase turns (docs/control.md)
-CUTOFF_SCALES = (1.0,)
 # As config/px300_demo.yaml (docs/control.md says why); rates scaled by the mode's wn^2 where
 # the law's integral actions act through the stiffness.
 PX300_WN2 = (2.0 * math.pi * 170.0) ** 2
@@ -102,10 +107,6 @@ class Learning:
     cutoff: float
     gain: float
     convergence: dict[int, float]
-
-    def with_gain(self, gain: float, cutoff: float) -> Learning:
-        """The same filter with another gain and cutoff (convergence to be evaluated)."""
-        return Learning(self.lead, self.filter_frequency, self.filter_damping, cutoff, gain, {})
 
 
 @dataclass
@@ -213,11 +214,36 @@ def robust_laws(stage: IdentifiedStage) -> tuple[list[tuple[float, loop.Law]], b
     return [(math.inf, smallest)], False
 
 
-def searched_laws(laws: list[tuple[float, loop.Law]]) -> list[loop.Law]:
-    """Rule 3's laws: the most damping, and the least peak of T if it is another."""
-    chosen = [laws[0][1]]
+def late_presets(stage: IdentifiedStage) -> list[Preset]:
+    """The identified model, on every corner of CORNERS and with LOW_DAMPING: where the loop
+    must stay bounded with its commands late."""
+    return [stage.preset()] + [stage.preset(mass, stiffness, gain)
+                               for mass, stiffness, gain in CORNERS] + [
+        stage.preset(damping=LOW_DAMPING)]
+
+
+def bounded_everywhere(stage: IdentifiedStage, params: dict[str, object]) -> bool:
+    """:func:`bounded_late` on each of :func:`late_presets`."""
+    return all(bounded_late(preset, params, stage.period) for preset in late_presets(stage))
+
+
+def searched_laws(stage: IdentifiedStage,
+                  laws: list[tuple[float, loop.Law]]) -> list[loop.Law]:
+    """Rule 3's laws: the first SEARCHED of rule 1's order (at most LATE_TRIED tried) that stay
+    bounded late on every corner with their learning at the largest gain. None bounded: the
+    most damping law and the least peak of T."""
+    gain = max(LEARNING_GAINS)
+    found: list[loop.Law] = []
+    for _, law in laws[:LATE_TRIED]:
+        params, _ = controller_parameters(stage, law, design_learning(stage, law, gain))
+        if bounded_everywhere(stage, params):
+            found.append(law)
+            if len(found) == SEARCHED:
+                break
+    if found:
+        return found
     least = min(laws, key=lambda item: item[0])[1]
-    return chosen + ([least] if least not in chosen else [])
+    return [laws[0][1]] + ([least] if least is not laws[0][1] else [])
 
 
 def bounded_late(preset: Preset, params: dict[str, object], period: float) -> bool:
@@ -234,15 +260,19 @@ def design_learning(stage: IdentifiedStage, law: loop.Law, gain: float = 0.45) -
     """Rule 2: (L4) inverting T's peak, the lead, Q's highest convergent cutoff."""
     mode = nominal_mode(stage)
     f, z = loop.unit_circle(stage.period, 800)
-    closed = [loop.tracking(m, law, z, 0) for m in _corner_modes(mode)]
-    nominal = np.abs(closed[-1])
+    nominal = np.abs(loop.tracking(mode, law, z, 0))
+    # every corner at every command delay where its linear loop is stable: the update must
+    # converge late as on time (where it is not, the friction's damping holds the loop, and
+    # bounded_late checks it)
+    closed = [loop.tracking(m, law, z, d) for m in _corner_modes(mode) for d in DELAYS
+              if loop.stable(m, law, d)]
     peak = int(np.argmax(nominal))
     f_peak = float(f[peak])
     zeta_peak = min(max(0.5 / float(nominal[peak]), 0.02), 1.0)
     cutoffs = CUTOFFS[CUTOFFS <= TOP_CUTOFF * stage.frequency]
     q = np.array([loop.q_filter(f, stage.period, cutoff) for cutoff in cutoffs])
     best: tuple[float, Learning] | None = None
-    for lead, f_scale, zeta_scale in itertools.product((0, 1, 2), (0.9, 1.0, 1.1),
+    for lead, f_scale, zeta_scale in itertools.product(LEADS, (0.9, 1.0, 1.1),
                                                        (1.0, 2.0, 3.0)):
         f_l, zeta_l = f_peak * f_scale, min(zeta_peak * zeta_scale, 5.0)
         # rho without Q on the worst corner, then with each cutoff's Q
@@ -262,12 +292,17 @@ def design_learning(stage: IdentifiedStage, law: loop.Law, gain: float = 0.45) -
 
 def learning_convergence(stage: IdentifiedStage, law: loop.Law,
                          learning: Learning) -> dict[int, float]:
-    """max rho of the learning on the nominal mode at each command delay of DELAYS."""
-    mode = nominal_mode(stage)
+    """max rho of the learning at each command delay of DELAYS, over the corners of CORNERS
+    and half the damping where the linear loop is stable at that delay (NaN: none is)."""
     f, z = loop.unit_circle(stage.period, 800)
-    return {d: float(np.max(loop.convergence(
-        f, loop.tracking(mode, law, z, d), stage.period, learning.gain, learning.lead,
-        learning.cutoff, learning.filter_frequency, learning.filter_damping))) for d in DELAYS}
+    result = {}
+    for d in DELAYS:
+        rho = [float(np.max(loop.convergence(
+            f, loop.tracking(m, law, z, d), stage.period, learning.gain, learning.lead,
+            learning.cutoff, learning.filter_frequency, learning.filter_damping)))
+            for m in _corner_modes(nominal_mode(stage)) if loop.stable(m, law, d)]
+        result[d] = max(rho, default=math.nan)
+    return result
 
 
 def controller_parameters(stage: IdentifiedStage, law: loop.Law,
@@ -371,24 +406,22 @@ def design(stage: IdentifiedStage, progress: Callable[[str], None] = lambda _: N
                            for name, factor in (("mass", 0.8), ("mass", 1.2), ("stiffness", 0.8),
                                                 ("stiffness", 1.2), ("damping", LOW_DAMPING))]
     searched = 0
-    candidates = searched_laws(laws)
+    progress(f"{DELAYS[-1]} samples of command delay on the identified model, every corner")
+    candidates = searched_laws(stage, laws)
     scored = []
     for number, law in enumerate(candidates):
-        base = design_learning(stage, law)
         progress(f"the learning and its search on the identified model: law {number + 1} of"
                  f" {len(candidates)}")
-        for gain, scale in itertools.product(LEARNING_GAINS, CUTOFF_SCALES):
-            learning = base.with_gain(gain, base.cutoff * scale)
+        for gain in LEARNING_GAINS:
+            learning = design_learning(stage, law, gain)
             params, _ = controller_parameters(stage, law, learning)
             every = tracking_batch(presets, params)
             searched += len(every) * len(every[0])
             scored.append((max(design_score(errors, goal) for errors in every), law, learning,
                            every[0]))
-    progress(f"{DELAYS[-1]} samples of command delay on the identified model")
     scored.sort(key=lambda item: item[0])
     best = next((item for item in scored
-                 if bounded_late(nominal, controller_parameters(stage, item[1], item[2])[0],
-                                 stage.period)),
+                 if bounded_everywhere(stage, controller_parameters(stage, item[1], item[2])[0])),
                 None)
     robust = robust and best is not None
     _, law, learning, predicted = best or scored[0]

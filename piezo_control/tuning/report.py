@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from piezo_control.tuning.design import Design
+from piezo_control.tuning.design import CONVERGENCE_MARGIN, Design
 
 
 def _number(value: float, unit: str = "", digits: int = 3) -> str:
@@ -51,9 +51,11 @@ def design_lines(design: Design) -> list[str]:
     lines.append(f"  learning          gain {learning.gain:g}, lead {learning.lead} samples,"
                  f" Q {learning.cutoff:.0f} Hz, L at {learning.filter_frequency:.0f} Hz"
                  f" (zeta {learning.filter_damping:.2f})")
-    lines.append("  learning's convergence margin 1 - max rho, by delay: " + ", ".join(
-        f"{d}: {1.0 - rho:+.2f}" for d, rho in learning.convergence.items())
-        + " (below 0: not learned at that delay)")
+    lines.append(f"  learning's convergence margin 1 - max rho (designed >= {CONVERGENCE_MARGIN:g}"
+                 " at every delay, on every corner where the linear loop is stable), by delay: "
+                 + ", ".join(f"{d}: " + ("linear loop unstable" if math.isnan(rho)
+                                         else f"{1.0 - rho:+.2f}")
+                             for d, rho in learning.convergence.items()))
     return lines
 
 
