@@ -71,7 +71,7 @@ from piezo_control.control.learning import (
     reference_key,
 )
 from piezo_control.control.notch import notch_steady
-from piezo_control.control.step import controller_step, forecast_commands, state_values
+from piezo_control.control.step import forecast_commands, sample_step, state_values
 from piezo_control.numerics.jit import compiled
 from piezo_control.params.interface import STATE_FIELDS
 from piezo_control.references.scan import ScanPattern
@@ -83,8 +83,8 @@ from piezo_control.references.waveforms import ReferencePoint, Waveform, extrapo
 @compiled
 def packed_step(packed_gains: np.ndarray, packed_state: np.ndarray, memory: np.ndarray,
                 position: float, velocity: float, acceleration: float, ahead: float, x1: float,
-                dt: float) -> tuple[float, ...]:
-    """:func:`~.step.controller_step` on the packed gains and state.
+                dt: float, closed: bool) -> tuple[float, ...]:
+    """:func:`~.step.sample_step` on the packed gains and state.
 
     Parameters
     ----------
@@ -102,6 +102,8 @@ def packed_step(packed_gains: np.ndarray, packed_state: np.ndarray, memory: np.n
         The displacement sample [m].
     dt : float
         The time since the last sample [s].
+    closed : bool
+        The plant applies the commands (False: no integrating, adapting or learning).
 
     Returns
     -------
@@ -112,7 +114,7 @@ def packed_step(packed_gains: np.ndarray, packed_state: np.ndarray, memory: np.n
     point = ReferencePoint(position, velocity, acceleration)
     if ahead != 0.0:
         point = extrapolated(point, ahead)
-    new = controller_step(gains, unpack_state(packed_state), point, x1, dt, memory)
+    new = sample_step(gains, unpack_state(packed_state), point, x1, dt, memory, closed)
     store_state(new, packed_state)
     return state_values(gains, new)
 
@@ -191,7 +193,7 @@ class Controller:
         changes: a step with dt < 0 runs the whole step's code and holds."""
         s, gains = self.carried_state, self.gains
         packed_step(self._packed_gains, self._packed_state.copy(), self.memory.copy(), 0.0, 0.0,
-                    0.0, 1e-3, 0.0, -1.0)
+                    0.0, 1e-3, 0.0, -1.0, True)
         for law in LAWS:
             law_gains, law_state = getattr(gains.laws, law.name), getattr(s.laws, law.name)
             law.align(law_gains, law_state, s.command, s.reference, s.x1, s.velocity,
@@ -315,8 +317,8 @@ class Controller:
                 phase=(s.learning.phase + seconds / g.period) % 1.0, collected=0.0))
 
     def step(self, reference: tuple[float, float, float], x1: float, dt: float,
-             ahead: float = 0.0) -> float:
-        """One command from one sample (see :func:`~.step.controller_step`).
+             ahead: float = 0.0, closed: bool = True) -> float:
+        """One command from one sample (see :func:`~.step.sample_step`).
 
         Parameters
         ----------
@@ -328,6 +330,9 @@ class Controller:
             The time since the last sample [s].
         ahead : float, optional
             How far [s] the reference is advanced first.
+        closed : bool, optional
+            The plant applies the commands; False (an open loop): the law neither integrates
+            nor adapts, the learning learns nothing.
 
         Returns
         -------
@@ -335,7 +340,8 @@ class Controller:
             The command [V], finite and within [voltage_min, voltage_max].
         """
         self._values = packed_step(self._packed_gains, self._packed_state, self.memory,
-                                   reference[0], reference[1], reference[2], ahead, x1, dt)
+                                   reference[0], reference[1], reference[2], ahead, x1, dt,
+                                   closed)
         return self._values[COMMAND]
 
     def forecast(self, references: np.ndarray) -> np.ndarray:

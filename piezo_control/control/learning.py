@@ -288,13 +288,31 @@ def learning_record(g: LearningGains, s: LearningState, memory: np.ndarray, erro
     LearningState
         The state after the sample.
     """
+    return recorded(g, s, memory, error, dt, saturated, True)
+
+
+@compiled
+def learning_pass(g: LearningGains, s: LearningState, memory: np.ndarray,
+                  dt: float) -> LearningState:
+    """A sample of an open loop (the plant not applying the commands): nothing stored, the
+    phase and w move on, the collection restarts as after a saturated output, but the period's
+    end does not scale c for it (the loop was not failing to act: it was not acting); the
+    memory is touched only by such a scaling an earlier saturated sample of the period owes."""
+    return recorded(g, s, memory, 0.0, dt, False, False)
+
+
+@compiled
+def recorded(g: LearningGains, s: LearningState, memory: np.ndarray, error: float, dt: float,
+             saturated: bool, learned: bool) -> LearningState:
+    """:func:`learning_record` of a sample whose error is ``learned``, else
+    :func:`learning_pass`."""
     if g.samples == 0:
         return s
     n = g.samples
     weight = clamp(s.weight + (dt if g.on else -dt) / g.period, 0.0, 1.0)
-    collected = s.collected + 1.0 if g.on and not saturated else 0.0
+    collected = s.collected + 1.0 if g.on and learned and not saturated else 0.0
     at_limit = 1.0 if g.on and (saturated or s.saturated) else 0.0
-    if g.on:
+    if g.on and learned:
         memory[1, learning_index(g, s)] = error
     phase = s.phase + dt / g.period
     if phase >= 1.0:

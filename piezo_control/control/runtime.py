@@ -13,7 +13,12 @@ One sample's path (:meth:`ControllerRuntime.on_displacement`):
    most MAX_EXTRAPOLATION; none yet, the stage held where the first sample found it; for
    ``start_ramp`` after a start or a resume the law's reference joins it from the stage;
 5. after an outage (or on activation) the law resumes bumplessly from the safe output;
-6. the law's step (:func:`piezo_control.control.step.controller_step`, which owns the output
+6. the sample's effort, when the driver gives one, says whether the plant applied the
+   commands (:func:`applied`); while it does not (its command watchdog holding 0 V after a
+   link cut, its command path not yet back) the loop is open: the law neither integrates nor
+   adapts nor learns, each such sample counted in ``open_loop``; when the effort matches again
+   the law resumes bumplessly from it;
+7. the law's step (:func:`piezo_control.control.step.controller_step`, which owns the output
    path to the clamp): (stamp, command, controller_state values) for the node to publish.
 
 The reference generator's parameters (:meth:`ControllerRuntime.on_generator_parameters`) tell
@@ -24,7 +29,8 @@ event for the log through ``log``.
 from __future__ import annotations
 
 import logging
-from collections import Counter
+import math
+from collections import Counter, deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 from typing import Any
@@ -60,10 +66,25 @@ from piezo_control.safety.displacement import (
 )
 from piezo_control.safety.watchdog import Watchdog, watched_report
 
-Sample = tuple[int, Sequence[str], Sequence[float]]  # stamp [ns], name[], position[]
+Sample = tuple[int, Sequence[str], Sequence[float], Sequence[float]]  # stamp [ns], name[],
+# position[], effort[]
 Output = tuple[int, float, tuple[float, ...]]  # stamp [ns], command [V], controller_state values
 _ERROR = STATE_FIELDS.index("error")  # xm - x [m]
 _COMMAND = STATE_FIELDS.index("command")  # [V]
+# A sample's effort is the command the plant held over the period before it: the answer to the
+# sample before, or, a command late, one of the few before that (or their forecast). An effort
+# further than EFFORT_TOLERANCE from all of the last EFFORT_WINDOW commands sent is a plant not
+# applying them.
+EFFORT_WINDOW = 3
+EFFORT_TOLERANCE = 0.01  # [V]
+
+
+def applied(effort: float, sent: Sequence[float]) -> bool:
+    """Whether ``effort`` [V], the command a plant says it held, is one of the commands ``sent``
+    [V] (within EFFORT_TOLERANCE of their range); True without any sent or a finite effort."""
+    if not sent or not math.isfinite(effort):
+        return True
+    return min(sent) - EFFORT_TOLERANCE <= effort <= max(sent) + EFFORT_TOLERANCE
 
 
 def _ignore(level: int, message: str) -> None:
@@ -146,6 +167,9 @@ class ControllerRuntime:
         self.ramp_start_ns: int | None = None
         self.references = ReferenceBuffer()
         self.pending: Sample | None = None
+        self.sent: deque[float] = deque(maxlen=EFFORT_WINDOW)  # the latest commands output [V]
+        self.open_loop = 0  # the samples the plant's effort said it was not applying the commands
+        self.opened = False  # the last sample's loop was open
         self.stepped_ns: int | None = None  # the stamp of the last sample the law ran on
         self.forecast_ns: int | None = None  # the stamp of the last sample a forecast followed
 
@@ -251,8 +275,8 @@ class ControllerRuntime:
         """Bytes no trajectory parser reads: counted with the unusable references."""
         self.dropped_reference += 1
 
-    def on_displacement(self, stamp_ns: int, names: Sequence[str],
-                        positions: Sequence[float]) -> Output | None:
+    def on_displacement(self, stamp_ns: int, names: Sequence[str], positions: Sequence[float],
+                        efforts: Sequence[float] = ()) -> Output | None:
         """A displacement message.
 
         Parameters
@@ -263,6 +287,9 @@ class ControllerRuntime:
             Its joint names.
         positions : Sequence[float]
             Its positions [m].
+        efforts : Sequence[float], optional
+            Its efforts: the command [V] the plant held over the period before the sample, as
+            the positions are ordered; empty: unknown (the loop taken as closed).
 
         Returns
         -------
@@ -271,9 +298,9 @@ class ControllerRuntime:
             sample dropped, or waiting for its reference under sim time.
         """
         if self.sim_time and not self.references.ready(stamp_ns):
-            self.pending = (stamp_ns, names, positions)  # its reference is on the way
+            self.pending = (stamp_ns, names, positions, efforts)  # its reference is on the way
             return None
-        return self._sample(stamp_ns, names, positions)
+        return self._sample(stamp_ns, names, positions, efforts)
 
     def malformed_displacement(self) -> None:
         """Bytes no JointState parser reads: counted, nothing else."""
@@ -283,13 +310,22 @@ class ControllerRuntime:
         self.dropped[reason] += 1
         self.drop_log.dropped(reason, detail)
 
-    def _sample(self, stamp_ns: int, names: Sequence[str],
-                positions: Sequence[float]) -> Output | None:
+    def _sample(self, stamp_ns: int, names: Sequence[str], positions: Sequence[float],
+                efforts: Sequence[float]) -> Output | None:
+        output = self._answer(stamp_ns, names, positions, efforts)
+        if output is not None:
+            self.sent.append(output[1])
+        return output
+
+    def _answer(self, stamp_ns: int, names: Sequence[str], positions: Sequence[float],
+                efforts: Sequence[float]) -> Output | None:
         checked = self.checks.accept(names, positions, stamp_ns, self.watchdog.expired)
         if isinstance(checked, str):
             self._drop(checked, self._foreign(names) if checked == WRONG_JOINT else "")
             return None
         x1, dt = checked
+        effort = (efforts[names.index(self.joint)]
+                  if len(efforts) == len(names) else math.nan)
         if (healthy := self.drop_log.used()) is not None:
             self.log(logging.INFO, healthy)
         self.resuming = self.watchdog.feed(self.clock()) or self.resuming
@@ -318,17 +354,31 @@ class ControllerRuntime:
             missed = (stamp_ns - self.stepped_ns) * 1e-9 - dt
             if missed > 0.5 * self.period:
                 self.law.skip(missed)
-        if self.resuming:
+        closed = applied(effort, self.sent)
+        if self.resuming or (closed and self.opened):  # from the safe output, or the effort
             if ahead != 0.0:
                 reference, ahead = tuple(extrapolated(ReferencePoint(*reference), ahead)), 0.0
-            self.law.resume_from(self.safe_output, reference, x1)
+            self.law.resume_from(self.safe_output if self.resuming else effort, reference, x1)
             self.resuming = False
+        self._say_open(not closed, effort)
         self.stepped_ns = stamp_ns
         self.samples += 1
-        command = self.law.step(reference, x1, dt, ahead)
+        command = self.law.step(reference, x1, dt, ahead, closed)
         state = self.law.state_values()
         self.health.sample(state[_ERROR], command)
         return stamp_ns, command, state
+
+    def _say_open(self, opened: bool, effort: float) -> None:
+        """Count an open loop's sample; log once when the loop opens and once when it closes."""
+        self.open_loop += opened
+        if opened and not self.opened:
+            self.log(logging.WARNING, f"the plant held {effort:g} V, not the commands sent"
+                     f" ({min(self.sent):g} V to {max(self.sent):g} V): an open loop, the law"
+                     " neither integrates nor adapts nor learns")
+        elif self.opened and not opened:
+            self.log(logging.INFO, "the plant applies the commands again: the law resumes"
+                     f" from {effort:g} V")
+        self.opened = opened
 
     def forecast(self, stamp_ns: int) -> tuple[list[int], list[float]] | None:
         """Eq. (P1) after the command the law gave the sample ``stamp_ns``, if one is due
@@ -398,6 +448,7 @@ class ControllerRuntime:
         if stopped and (message := self.drop_log.stopped(self._status().message)) is not None:
             self.log(logging.WARNING, message)
         if stopped or (not self.sim_time and (self.holding or not self.active)):
+            self.sent.append(self.safe_output)
             return self.safe_output
         return None
 
@@ -417,7 +468,8 @@ class ControllerRuntime:
 
     def _status(self) -> Report:
         total = sum(self.dropped.values()) + self.dropped_reference
-        values = {"samples": str(self.samples), "dropped_reference": str(self.dropped_reference),
+        values = {"samples": str(self.samples), "open_loop": str(self.open_loop),
+                  "dropped_reference": str(self.dropped_reference),
                   **{f"dropped_{reason}": str(n) for reason, n in self.dropped.items()}}
         return watched_report(self.watchdog, "displacement", self.safe_output, values,
                               f"running; {total} messages dropped in all")

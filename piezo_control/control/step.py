@@ -27,6 +27,7 @@ from piezo_control.control.layout import (
 from piezo_control.control.learning import (
     learning_ahead,
     learning_offset,
+    learning_pass,
     learning_record,
     learning_start,
 )
@@ -69,9 +70,22 @@ def controller_step(
     g: ControlGains, s: ControllerState, reference: ReferencePoint, x1: float, dt: float,
     memory: np.ndarray,
 ) -> ControllerState:
+    """:func:`sample_step` of a closed loop: the offline loop's step."""
+    return sample_step(g, s, reference, x1, dt, memory, True)
+
+
+@compiled
+def sample_step(
+    g: ControlGains, s: ControllerState, reference: ReferencePoint, x1: float, dt: float,
+    memory: np.ndarray, closed: bool,
+) -> ControllerState:
     """One command (the new state's ``command``) from one sample: :func:`command_step` on the
     learning state of this sample's gains, then the sample's error into the learning's
     ``memory`` (L2), which updates at a period's end (L3).
+
+    An open loop (``closed`` False: the plant is not applying the commands) neither integrates
+    nor adapts (the law's step integrates over no time) nor learns (:func:`learning_pass`):
+    its error says nothing of what the commands do.
 
     An unusable sample (a non-finite value, dt < 0), or one whose step would leave a non-finite
     state (an overflow, 0 * inf), holds the last command and changes nothing: one bad value must
@@ -91,6 +105,8 @@ def controller_step(
         The time since the last sample [s].
     memory : np.ndarray
         The learning's memory, MEMORY_ROWS x MEMORY_SAMPLES; updated.
+    closed : bool
+        The plant applies the commands.
 
     Returns
     -------
@@ -102,9 +118,12 @@ def controller_step(
             and math.isfinite(reference.acceleration)):
         return s
     learning = learning_start(g.learning, s.learning, memory)
-    ok, new = command_step(g, with_learning(s, learning), reference, x1, dt, memory)
+    ok, new = command_step(g, with_learning(s, learning), reference, x1, dt, memory,
+                           dt if closed else 0.0)
     if not ok:
         return s
+    if not closed:
+        return with_learning(new, learning_pass(g.learning, learning, memory, dt))
     return with_learning(new, learning_record(g.learning, learning, memory,
                                               reference.position - x1, dt,
                                               not g.voltage_min < new.command < g.voltage_max))
@@ -113,12 +132,14 @@ def controller_step(
 @compiled
 def command_step(
     g: ControlGains, s: ControllerState, reference: ReferencePoint, x1: float, dt: float,
-    memory: np.ndarray,
+    memory: np.ndarray, law_dt: float,
 ) -> tuple[bool, ControllerState]:
     """One sample's command: the velocity estimate, the learning's offset (L1), the feedforward
     (H1)/(H3), the law of ``g.mode`` inside the limits less u_ff, the notch (N1), the clamp.
 
-    Parameters are those of :func:`controller_step`; the memory is only read.
+    Parameters are those of :func:`controller_step`, and ``law_dt`` [s], the time the law
+    integrates over (its integrator, its estimates): dt, or 0 on an open loop. The memory is
+    only read.
 
     Returns
     -------
@@ -137,7 +158,8 @@ def command_step(
                                                    velocity * dt if s.started else 0.0, dt)
     # the law saturates (and stops integrating) where the law's share plus u_ff reach a limit
     low, high = g.voltage_min - feedforward, g.voltage_max - feedforward
-    u, laws = law_command(g.mode, g.laws, s.laws, law_reference, x1, velocity, low, high, dt)
+    u, laws = law_command(g.mode, g.laws, s.laws, law_reference, x1, velocity, low, high,
+                          law_dt)
     # the output path: what acts on the law's command before the limits goes here
     u, notch = notch_step(g.notch, s.notch, u + feedforward)
     new = ControllerState(True, velocity, laws, clamp(u, g.voltage_min, g.voltage_max),
@@ -171,7 +193,7 @@ def forecast_commands(g: ControlGains, s: ControllerState, memory: np.ndarray,
     """
     for j in range(references.shape[0]):
         point = ReferencePoint(references[j, 0], references[j, 1], references[j, 2])
-        ok, new = command_step(g, s, point, point.position, dt, memory)
+        ok, new = command_step(g, s, point, point.position, dt, memory, dt)
         if ok:
             s = with_learning(new, learning_ahead(g.learning, new.learning, dt))
         out[j] = s.command

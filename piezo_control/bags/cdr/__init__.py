@@ -21,6 +21,7 @@ from piezo_control.bags.cdr.messages import (
     pack_float64,
     parse_clock,
     parse_command_forecast,
+    parse_displacement,
     parse_float64,
     parse_joint_state,
     parse_stamp,
@@ -46,6 +47,6 @@ __all__ = [
     "BIG_ENDIAN", "BYTE_ORDERS", "COUNT", "CdrError", "CommandForecastWriter", "Cursor",
     "ENCAPSULATION", "JointStateWriter", "LITTLE_ENDIAN", "NS_PER_S", "ORIGIN", "PRIMITIVES",
     "SIZES", "TIME_FIELDS", "TrajectoryPointWriter", "pack_float64", "padding", "parse_clock",
-    "parse_command_forecast", "parse_float64", "parse_joint_state", "parse_stamp",
-    "parse_trajectory_point", "time_fields", "time_ns",
+    "parse_command_forecast", "parse_displacement", "parse_float64", "parse_joint_state",
+    "parse_stamp", "parse_trajectory_point", "time_fields", "time_ns",
 ]

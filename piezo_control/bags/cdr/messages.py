@@ -110,6 +110,25 @@ def parse_joint_state(data: bytes) -> tuple[int, list[str], tuple[float, ...]]:
     return stamp, cursor.strings(), cursor.sequence(PRIMITIVES["float64"])
 
 
+def parse_displacement(data: bytes) -> tuple[int, list[str], tuple[float, ...],
+                                              tuple[float, ...]]:
+    """sensor_msgs/JointState of the plant's displacement: :func:`parse_joint_state`'s
+    (stamp in ns, name, position) and its effort (the command [V] the plant held over the
+    period before the sample; empty if the driver gives none).
+
+    Raises
+    ------
+    CdrError
+        The bytes are no plain-CDR message of this type.
+    """
+    cursor = Cursor(data)
+    stamp = cursor.time()
+    cursor.string_span()  # frame_id
+    names, position = cursor.strings(), cursor.sequence(PRIMITIVES["float64"])
+    cursor.sequence(PRIMITIVES["float64"])  # velocity
+    return stamp, names, position, cursor.sequence(PRIMITIVES["float64"])
+
+
 def parse_trajectory_point(data: bytes) -> tuple[int, list[str], tuple[tuple[float, ...], ...]]:
     """trajectory_msgs/JointTrajectory: (header stamp in ns, joint_names, (positions, velocities,
     accelerations) of its first point); () when it has no point.

@@ -219,7 +219,7 @@ class ControllerNode(PiezoNode):
     # ``sample``, ``reference``: the parsed values, from a publisher of the process.
     def _on_displacement(self, data: bytes | None, sample: tuple | None = None) -> None:
         if sample is None:
-            sample = parsed(data, cdr.parse_joint_state, JointState,
+            sample = parsed(data, cdr.parse_displacement, JointState,
                             self.runtime.malformed_displacement)
         if sample is not None and (output := self.runtime.on_displacement(*sample)) is not None:
             self._publish(output)
