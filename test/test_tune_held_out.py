@@ -17,15 +17,12 @@ from piezo_control.tuning.model import identify_stage, offline_record
 from piezo_control.tuning.prediction import STANDARD, delayed_error, targets, tracking
 
 # The worst held-out stage's error over its target, per reference, as the design reaches it
-# (docs/tuning.md gives the figures; measured 2.62, 1.03, 0.84, 0.28, 1.36): the targets where
-# met, the reached ratio where not (the +/-50 um sine with noise, the +/-5 um one, the 25 Hz
-# triangle).
-REACHED = dict(zip(STANDARD, (2.7, 1.05, 1.0, 1.0, 1.4)))
+# (docs/tuning.md gives the figures): the targets where met, the reached ratio where not (the
+# +/-50 um sine with noise, the 25 Hz triangle: the learning convergent 0-3 samples late costs
+# Q's cutoff).
+REACHED = dict(zip(STANDARD, (2.7, 1.05, 1.0, 1.0, 2.5)))
 SINE = Waveform("sine", 50e-6, 0.0, 1.0)
 PERTURBED_REACHED = 1e-6  # [m] RMS on the +/-50 um sine, the worst perturbed held-out stage
-# The held-out stages whose tuned loop stays bounded with every command 3 samples late: not all
-# (the target missed, docs/tuning.md): the learning, designed on time, runs away on the others.
-BOUNDED_LATE_SEEDS = {1002, 1003, 1004, 1005}
 
 
 @pytest.fixture(scope="module")
@@ -52,11 +49,11 @@ def test_the_worst_held_out_stage_tracks_as_the_design_reaches(tuned):
 def test_each_tuned_loop_holds_its_stage_perturbed_and_three_samples_late(tuned):
     """Mass, stiffness and gain each +/-20 % of the true stage: the tuned loop still tracks
     the +/-50 um sine (within PERTURBED_REACHED after 12 s of learning); every command three
-    samples late: it stays bounded (design.bounded_late's measure: below learning_bound and
-    not growing)."""
+    samples late: every one stays bounded (design.bounded_late's measure: the last second's
+    RMS below BOUNDED_LATE, 30 um, and at most GROWTH, 1.2, times the second's before)."""
     perturbed_errors, late = {}, {}
     for seed, (stage, found, _) in tuned.items():
-        assert found.margins[0].stable, seed  # found.robust: 1001's pick is not, see docs
+        assert found.margins[0].stable and found.robust, seed
         for quantity in ("mass", "stiffness", "gain"):
             for percent in (-20.0, 20.0):
                 moved = perturbed(stage, quantity, percent)
@@ -68,5 +65,5 @@ def test_each_tuned_loop_holds_its_stage_perturbed_and_three_samples_late(tuned)
     assert max(perturbed_errors.values()) < PERTURBED_REACHED, perturbed_errors
     bounded = {seed for seed, (before, last) in late.items()
                if last < BOUNDED_LATE and last <= GROWTH * before}
-    assert bounded == BOUNDED_LATE_SEEDS, {seed: [round(e * 1e6, 2) for e in errors]
+    assert bounded == set(HELD_OUT_SEEDS), {seed: [round(e * 1e6, 2) for e in errors]
                                            for seed, errors in late.items()}
