@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from ros_helpers import demo_params
 
-from piezo_control.control.runtime import ControllerRuntime
+from piezo_control.control.runtime import ControllerRuntime, applied
 from piezo_control.params.interface import STATE_FIELDS
 from piezo_control.plant.presets import PX300
 from piezo_control.plant.stage import Stage
@@ -114,3 +114,14 @@ def test_an_open_loop_is_neither_integrated_adapted_nor_learned(mode):
         assert abs(rows[HEARD, 4] - rows[BACK, 4]) < 0.05  # [V]
         assert blind[HEARD, 4] - blind[BACK, 4] > 1.0  # [V] the wind-up prevented
     assert rms(rows, HEARD, HEARD + 100) < rms(blind, HEARD, HEARD + 100)
+
+
+def test_only_the_plants_0_V_hold_against_other_commands_is_an_open_loop():
+    """A late command's step on its forecast (eq. (P1)) holds a value beyond those sent (seen in
+    a two-host run: 2.47 V after commands of 0.47-2.18 V): applied. 0 V while the controller
+    sent 0 V within the last HOLD_WINDOW (its own resume from 0 V, one sample of latency):
+    applied. No effort (NaN) or no command sent yet: applied."""
+    assert applied(2.47, [0.47, 1.5, 2.18])
+    assert not applied(0.0, [0.5, 0.6, 0.7])
+    assert applied(0.0, [0.005, 0.3, 0.5])
+    assert applied(math.nan, [0.5, 0.6, 0.7]) and applied(0.0, [])

@@ -14,8 +14,8 @@ One sample's path (:meth:`ControllerRuntime.on_displacement`):
    ``start_ramp`` after a start or a resume the law's reference joins it from the stage;
 5. after an outage (or on activation) the law resumes bumplessly from the safe output;
 6. the sample's effort, when the driver gives one, says whether the plant applied the
-   commands (:func:`applied`); while it does not (its command watchdog holding 0 V after a
-   link cut, its command path not yet back) the loop is open: the law neither integrates nor
+   commands (:func:`applied`); while it holds 0 V and they are not 0 V (its command watchdog
+   after a link cut, its command path not yet back) the loop is open: the law neither integrates nor
    adapts nor learns, each such sample counted in ``open_loop``; when the effort matches again
    the law resumes bumplessly from it;
 7. the law's step (:func:`piezo_control.control.step.controller_step`, which owns the output
@@ -72,19 +72,18 @@ Output = tuple[int, float, tuple[float, ...]]  # stamp [ns], command [V], contro
 _ERROR = STATE_FIELDS.index("error")  # xm - x [m]
 _COMMAND = STATE_FIELDS.index("command")  # [V]
 # A sample's effort is the command the plant held over the period before it: the answer to the
-# sample before, or, a command late, one of the few before that (or their forecast). An effort
-# further than EFFORT_TOLERANCE from all of the last EFFORT_WINDOW commands sent is a plant not
-# applying them.
-EFFORT_WINDOW = 3
-EFFORT_TOLERANCE = 0.01  # [V]
+# sample before or, that answer late, an older one or the forecast (eq. (P1)) of it, which may
+# lie beyond the commands sent. An effort of exactly 0 V, a plant's hold (its command watchdog,
+# inactive), while none of the last HOLD_WINDOW commands sent was within HOLD_TOLERANCE of it, is
+# a plant not applying them.
+HOLD_WINDOW = 3
+HOLD_TOLERANCE = 0.01  # [V]
 
 
 def applied(effort: float, sent: Sequence[float]) -> bool:
-    """Whether ``effort`` [V], the command a plant says it held, is one of the commands ``sent``
-    [V] (within EFFORT_TOLERANCE of their range); True without any sent or a finite effort."""
-    if not sent or not math.isfinite(effort):
-        return True
-    return min(sent) - EFFORT_TOLERANCE <= effort <= max(sent) + EFFORT_TOLERANCE
+    """Whether ``effort`` [V], the command a plant says it held, says it applied the last
+    commands ``sent`` [V] (see HOLD_WINDOW); True without a command sent."""
+    return effort != 0.0 or not sent or any(abs(command) <= HOLD_TOLERANCE for command in sent)
 
 
 def _ignore(level: int, message: str) -> None:
@@ -167,7 +166,7 @@ class ControllerRuntime:
         self.ramp_start_ns: int | None = None
         self.references = ReferenceBuffer()
         self.pending: Sample | None = None
-        self.sent: deque[float] = deque(maxlen=EFFORT_WINDOW)  # the latest commands output [V]
+        self.sent: deque[float] = deque(maxlen=HOLD_WINDOW)  # the latest commands output [V]
         self.open_loop = 0  # the samples the plant's effort said it was not applying the commands
         self.opened = False  # the last sample's loop was open
         self.stepped_ns: int | None = None  # the stamp of the last sample the law ran on
