@@ -227,16 +227,14 @@ def bounded_everywhere(stage: IdentifiedStage, params: dict[str, object]) -> boo
     return all(bounded_late(preset, params, stage.period) for preset in late_presets(stage))
 
 
-def searched_laws(stage: IdentifiedStage,
-                  laws: list[tuple[float, loop.Law]]) -> list[loop.Law]:
+def searched_laws(laws: list[tuple[float, loop.Law]],
+                  bounded: Callable[[loop.Law, float], bool]) -> list[loop.Law]:
     """Rule 3's laws: the first SEARCHED of rule 1's order (at most LATE_TRIED tried) that stay
-    bounded late on every corner with their learning at the largest gain. None bounded: the
-    most damping law and the least peak of T."""
-    gain = max(LEARNING_GAINS)
+    bounded late on every corner (``bounded``, of a law and its learning's gain) at the
+    largest gain. None bounded: the most damping law and the least peak of T."""
     found: list[loop.Law] = []
     for _, law in laws[:LATE_TRIED]:
-        params, _ = controller_parameters(stage, law, design_learning(stage, law, gain))
-        if bounded_everywhere(stage, params):
+        if bounded(law, max(LEARNING_GAINS)):
             found.append(law)
             if len(found) == SEARCHED:
                 break
@@ -405,24 +403,36 @@ def design(stage: IdentifiedStage, progress: Callable[[str], None] = lambda _: N
     presets = [nominal] + [replace(nominal, model=stage.preset(**{name: factor}).model)
                            for name, factor in (("mass", 0.8), ("mass", 1.2), ("stiffness", 0.8),
                                                 ("stiffness", 1.2), ("damping", LOW_DAMPING))]
+    learned: dict[tuple[loop.Law, float], Learning] = {}
+    late: dict[tuple[loop.Law, float], bool] = {}
+
+    def learning_of(law: loop.Law, gain: float) -> Learning:
+        if (law, gain) not in learned:
+            learned[law, gain] = design_learning(stage, law, gain)
+        return learned[law, gain]
+
+    def bounded(law: loop.Law, gain: float) -> bool:
+        if (law, gain) not in late:
+            params, _ = controller_parameters(stage, law, learning_of(law, gain))
+            late[law, gain] = bounded_everywhere(stage, params)
+        return late[law, gain]
+
     searched = 0
     progress(f"{DELAYS[-1]} samples of command delay on the identified model, every corner")
-    candidates = searched_laws(stage, laws)
+    candidates = searched_laws(laws, bounded)
     scored = []
     for number, law in enumerate(candidates):
         progress(f"the learning and its search on the identified model: law {number + 1} of"
                  f" {len(candidates)}")
         for gain in LEARNING_GAINS:
-            learning = design_learning(stage, law, gain)
+            learning = learning_of(law, gain)
             params, _ = controller_parameters(stage, law, learning)
             every = tracking_batch(presets, params)
             searched += len(every) * len(every[0])
             scored.append((max(design_score(errors, goal) for errors in every), law, learning,
                            every[0]))
     scored.sort(key=lambda item: item[0])
-    best = next((item for item in scored
-                 if bounded_everywhere(stage, controller_parameters(stage, item[1], item[2])[0])),
-                None)
+    best = next((item for item in scored if bounded(item[1], item[2].gain)), None)
     robust = robust and best is not None
     _, law, learning, predicted = best or scored[0]
     learning = Learning(learning.lead, learning.filter_frequency, learning.filter_damping,

@@ -146,9 +146,8 @@ def delayed_error(preset: Preset, controller: Mapping[str, object], waveform: Wa
     pending = [0.0] * delay
     samples = round(duration / period)
     error = np.empty(samples)
-    for k in range(samples):
-        reference = waveform.evaluate(k * period)
+    for k, reference in enumerate(waveform.samples(0, samples, period)):
         pending.append(law.step(tuple(reference), reading, period))
-        error[k] = reference.position - reading
+        error[k] = reference[0] - reading
         reading = stage.step_and_measure(pending.pop(0), period)
     return error
