@@ -42,7 +42,8 @@ def design_lines(design: Design) -> list[str]:
              f" {law.velocity_cutoff:.0f} Hz, notch "
              + (f"{law.notch_frequency:.0f} Hz" if law.notch_frequency else "none"),
              f"  robust            {'yes' if design.robust else 'NO'}: linear loop stable with"
-             " mass, stiffness, gain +/-20 % and half the damping; bounded 3 samples late",
+             " mass, stiffness, gain +/-20 % and half the damping; bounded 3 samples late on"
+             " each of them on the identified model",
              "  delay [samples]   gain margin   phase margin   delay margin   stable"]
     for m in design.margins:
         lines.append(f"  {m.delay:<17} {_number(m.gain, ' dB'):<13} "
