@@ -42,7 +42,8 @@ def cut_and_deaf(mode: str, efforts: bool) -> tuple[ControllerRuntime, np.ndarra
     (the plant's watchdog holds 0 V after 0.1 s), then the samples reach the controller again
     but the plant holds 0 V for 150 ms more before it applies the commands. Each sample's
     effort (if ``efforts``) is the command the stage held over the period before it. Rows:
-    sample, reference, displacement, the runtime's open_loop count, the integrator and the
+    sample, reference, displacement, the runtime's open_loop count, the command the stage held
+    over the period after the sample, the integrator and the
     estimates after the sample (NaN where the link was cut), the learned correction's sum of
     squares [m^2]."""
     clock = Clock()
@@ -68,7 +69,7 @@ def cut_and_deaf(mode: str, efforts: bool) -> tuple[ControllerRuntime, np.ndarra
             held = sent
         elif k >= CUT + WATCHDOG:
             held = 0.0
-        rows.append((k, xm, stage.measure(), rt.open_loop, state[FIELD["integrator"]],
+        rows.append((k, xm, stage.measure(), rt.open_loop, held, state[FIELD["integrator"]],
                      *(state[FIELD[name]] for name in ESTIMATES),
                      float(np.sum(rt.law.memory[0] ** 2))))
         stage.step(held, DT)
@@ -85,9 +86,10 @@ def test_an_open_loop_is_neither_integrated_adapted_nor_learned(mode):
     """Measured (adaptive, learning on): without efforts theta3_hat winds up from -0.96 to 32
     while the plant holds 0 V, and the RMS error is 31 um over the 100 ms after the plant
     applies the commands again, 8.1 um over the 250 ms after, 0.76 um and 0.25 um over the next
-    two 250 ms; with them theta3_hat stays -0.96 and the error is 8.6 um, 0.44 um, 0.052 um,
-    0.030 um (0.053 um before the cut). PI (hysteresis feedforward): the integrator winds up
-    from 0.77 V to 4.4 V without efforts, stays 0.79 V with them."""
+    two 250 ms; with them theta3_hat stays -0.96 and the error is 36 um (the law's reference
+    joining from the stage over start_ramp, 0.1 s), 0.25 um, 0.052 um, 0.028 um (0.053 um
+    before the cut). PI (hysteresis feedforward): the integrator winds up from 0.77 V to 4.4 V
+    without efforts, stays 0.79 V with them."""
     rt_blind, blind = cut_and_deaf(mode, efforts=False)
     rt, rows = cut_and_deaf(mode, efforts=True)
     assert rt_blind.open_loop == 0 and rt_blind.report().values["open_loop"] == "0"
@@ -99,10 +101,10 @@ def test_an_open_loop_is_neither_integrated_adapted_nor_learned(mode):
     assert rt.report().values["open_loop"] == str(rt.open_loop)
     # integrator, estimates and the learned correction held through the open samples
     assert rows[CUT - 1, -1] > 0.0  # learned before the cut
-    held = rows[opened[0]:HEARD + 1, 4:]
+    held = rows[opened[0]:HEARD + 1, 5:]
     assert np.array_equal(held, np.broadcast_to(held[0], held.shape))
     if mode == "adaptive":
-        theta3 = 5 + ESTIMATES.index("theta3_hat")
+        theta3 = 6 + ESTIMATES.index("theta3_hat")
         assert abs(rows[HEARD, theta3] - rows[BACK, theta3]) < 0.1
         assert blind[HEARD, theta3] - blind[BACK, theta3] > 10.0  # the wind-up prevented
         # tracking recovered: under 1 um RMS from 100 ms after the plant applies again, under
@@ -111,9 +113,17 @@ def test_an_open_loop_is_neither_integrated_adapted_nor_learned(mode):
         assert rms(rows, HEARD + 350, 2500) < 0.1e-6 < rms(blind, HEARD + 350, 2500)
         assert rms(rows, 500, CUT) < 0.1e-6
     else:
-        assert abs(rows[HEARD, 4] - rows[BACK, 4]) < 0.05  # [V]
-        assert blind[HEARD, 4] - blind[BACK, 4] > 1.0  # [V] the wind-up prevented
-    assert rms(rows, HEARD, HEARD + 100) < rms(blind, HEARD, HEARD + 100)
+        assert abs(rows[HEARD, 5] - rows[BACK, 5]) < 0.05  # [V]
+        assert blind[HEARD, 5] - blind[BACK, 5] > 1.0  # [V] the wind-up prevented
+    # the plant takes up the commands without a jump: the open loop's held the stage where it
+    # was, and the law's reference joins the reference from there over start_ramp
+    steps = np.abs(np.diff(rows[HEARD - 1:, 4]))
+    blind_steps = np.abs(np.diff(blind[HEARD - 1:, 4]))
+    print(f"\n{mode}: largest step of the applied command after the plant hears again"
+          f" {steps.max():.3f} V ({blind_steps.max():.3f} V without efforts), peak"
+          f" {1e6 * rows[HEARD:, 2].max():.1f} um ({1e6 * blind[HEARD:, 2].max():.1f} um)")
+    assert steps.max() < 0.25 < blind_steps.max()
+    assert rows[HEARD:, 2].max() < 62e-6 < blind[HEARD:, 2].max()  # the reference: 60 um
 
 
 def test_only_the_plants_0_V_hold_against_other_commands_is_an_open_loop():

@@ -16,8 +16,10 @@ One sample's path (:meth:`ControllerRuntime.on_displacement`):
 6. the sample's effort, when the driver gives one, says whether the plant applied the
    commands (:func:`applied`); while it holds 0 V and they are not 0 V (its command watchdog
    after a link cut, its command path not yet back) the loop is open: the law neither integrates nor
-   adapts nor learns, each such sample counted in ``open_loop``; when the effort matches again
-   the law resumes bumplessly from it;
+   adapts nor learns, and its reference stays at the stage (``start_ramp``), each such sample
+   counted in ``open_loop``; once the plant applies the commands again the law goes on from its
+   held state, its reference joining the reference from the stage over ``start_ramp``, and the
+   learning waits as after an outage;
 7. the law's step (:func:`piezo_control.control.step.controller_step`, which owns the output
    path to the clamp): (stamp, command, controller_state values) for the node to publish.
 
@@ -345,7 +347,11 @@ class ControllerRuntime:
         else:
             reference = self.reference
             ahead = min(max((stamp_ns - self.reference_stamp_ns) * 1e-9, 0.0), MAX_EXTRAPOLATION)
-        if self.resuming or self.stepped_ns is None:  # a resume, the law's first sample
+        # open, it stays so while the plant holds 0 V, whatever the commands meanwhile
+        closed = effort != 0.0 if self.opened else applied(effort, self.sent)
+        # a resume, the law's first sample, an open loop: the law's reference joins from the
+        # stage (an open loop's command, the plant's once it hears it, holds the stage)
+        if self.resuming or self.stepped_ns is None or not closed:
             self._ramp_from(x1)
         if self.ramp_origin is not None:
             reference, ahead = self._ramped(self.ramp_origin, stamp_ns, reference, ahead)
@@ -353,12 +359,13 @@ class ControllerRuntime:
             missed = (stamp_ns - self.stepped_ns) * 1e-9 - dt
             if missed > 0.5 * self.period:
                 self.law.skip(missed)
-        closed = applied(effort, self.sent)
-        if self.resuming or (closed and self.opened):  # from the safe output, or the effort
+        if self.resuming:
             if ahead != 0.0:
                 reference, ahead = tuple(extrapolated(ReferencePoint(*reference), ahead)), 0.0
-            self.law.resume_from(self.safe_output if self.resuming else effort, reference, x1)
+            self.law.resume_from(self.safe_output, reference, x1)
             self.resuming = False
+        elif closed and self.opened:  # the law's state held: its commands go on without a bump
+            self.law.hold_learning(self.config.start_ramp + self.law.gains.learning.period)
         self._say_open(not closed, effort)
         self.stepped_ns = stamp_ns
         self.samples += 1
@@ -375,8 +382,8 @@ class ControllerRuntime:
                      f" ({min(self.sent):g} V to {max(self.sent):g} V): an open loop, the law"
                      " neither integrates nor adapts nor learns")
         elif self.opened and not opened:
-            self.log(logging.INFO, "the plant applies the commands again: the law resumes"
-                     f" from {effort:g} V")
+            self.log(logging.INFO, f"the plant applies the commands again ({effort:g} V): the"
+                     " law goes on from its held state")
         self.opened = opened
 
     def forecast(self, stamp_ns: int) -> tuple[list[int], list[float]] | None:
