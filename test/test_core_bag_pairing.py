@@ -68,3 +68,21 @@ def test_the_gap_a_plant_skips_is_the_deadline_loops():
     from piezo_control.ros.executor import MAX_LAG
 
     assert PLANT_SKIP == MAX_LAG
+
+
+def test_the_fits_take_a_record_with_a_lost_sample(tmp_path):
+    """`piezo identify` and `piezo tune` fit such a record: the unknown command takes the next
+    known one (commanded_samples), and the feedforward fits leave the samples around the
+    stamps' gap out (steady_samples)."""
+    from piezo_control.analysis.identify import commanded_samples, steady_samples
+
+    ticks = [k for k in range(COUNT) if k != LOST]
+    write_bag(tmp_path / "lost", ticks, [10.0 * (k - 1) if k else 0.0 for k in ticks])
+    run = read_run(tmp_path / "lost")
+    samples = commanded_samples(run.command)
+    assert samples.keep == slice(0, run.time.size - 1) and samples.filled == 1
+    before = ticks.index(LOST - 1)
+    assert samples.command[before] == samples.command[before + 1] == 10.0 * (LOST + 1)
+    assert np.all(np.isfinite(samples.command))
+    steady = steady_samples(run.time[samples.keep], samples.command, 5)
+    assert not steady[before] and not steady[before + 1] and steady[:before - 5].all()

@@ -61,7 +61,11 @@ def main(argv: list[str] | None = None) -> int:
     require(*BAGS, "scipy", for_="piezo identify")
     import numpy as np
 
-    from piezo_control.analysis.identify import fit_record, write_parameter_file
+    from piezo_control.analysis.identify import (
+        commanded_samples,
+        fit_record,
+        write_parameter_file,
+    )
     from piezo_control.analysis.identify.signals import RING_DOWN
     from piezo_control.bags.runs import read_run
     from piezo_control.control.config import CONTROLLER_PARAMS
@@ -76,17 +80,19 @@ def main(argv: list[str] | None = None) -> int:
         run = read_run(args.bag, args.namespace)
     except (OSError, ValueError) as error:
         return fail(str(error))
-    # The samples with the command held after them: a recorder may hear the samples before
-    # the commands, and the last sample's is not known.
-    known = np.flatnonzero(np.isfinite(run.command))
-    if known.size < 2 or known.size != known[-1] - known[0] + 1:
-        return fail(f"{args.bag}: no command known for {run.command.size - known.size} of its"
-                    f" {run.command.size} samples, not only at its ends")
-    if known[0]:
-        print(f"piezo identify: the first {known[0]} samples left out: recorded before the"
-              " first voltage_command", file=sys.stderr)
-    keep = slice(known[0], known[-1] + 1)
-    time, displacement, command = run.time[keep], run.displacement[keep], run.command[keep]
+    try:
+        samples = commanded_samples(run.command)
+    except ValueError as error:
+        return fail(f"{args.bag}: {error}")
+    if samples.keep.start:
+        print(f"piezo identify: the first {samples.keep.start} samples left out: recorded before"
+              " the first voltage_command", file=sys.stderr)
+    if samples.filled:
+        print(f"piezo identify: {samples.filled} samples missing from the bag: the command held"
+              " before each taken from the sample after, the feedforward fits leave them out",
+              file=sys.stderr)
+    time, displacement = run.time[samples.keep], run.displacement[samples.keep]
+    command = samples.command
     fitted = fit_record(time, displacement, command, args.radius, args.window)
     if fitted.held_share > HELD_WARN:
         print(f"piezo identify: {fitted.held_share:.1%} of the slow section's steps held the"

@@ -20,7 +20,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from piezo_control.analysis.identify import HysteresisFit, Identification, LuGreFit, fit_record
+from piezo_control.analysis.identify import (
+    HysteresisFit,
+    Identification,
+    LuGreFit,
+    commanded_samples,
+    fit_record,
+)
 from piezo_control.analysis.simulation import Run
 from piezo_control.plant.presets import PX300, Preset
 
@@ -69,14 +75,12 @@ def record_of_run(run: Run) -> Record:
     Raises
     ------
     ValueError
-        A command is missing inside the record, not only at its ends.
+        Fewer than two samples with a known command (commanded_samples: a sample missing
+        inside takes the next known command).
     """
-    known = np.flatnonzero(np.isfinite(run.command))
-    if known.size < 2 or known.size != known[-1] - known[0] + 1:
-        raise ValueError(f"no command known for {run.command.size - known.size} of its"
-                         f" {run.command.size} samples, not only at its ends")
-    keep = slice(known[0], known[-1] + 1)
-    return Record(run.time[keep] - run.time[known[0]], run.displacement[keep], run.command[keep])
+    samples = commanded_samples(run.command)
+    time = run.time[samples.keep]
+    return Record(time - time[0], run.displacement[samples.keep], samples.command)
 
 
 def offline_record(preset: Preset, period: float = 1e-3, seed: int = 0) -> Record:

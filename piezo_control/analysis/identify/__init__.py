@@ -11,13 +11,18 @@ from piezo_control.analysis.identify.dynamics import Identification, fit
 from piezo_control.analysis.identify.friction import LuGreFit, fit_lugre
 from piezo_control.analysis.identify.hysteresis import HysteresisFit, fit_hysteresis, play_outputs
 from piezo_control.analysis.identify.parameter_file import write_parameter_file
-from piezo_control.analysis.identify.record import RecordFit, fit_record
+from piezo_control.analysis.identify.record import (
+    CommandedSamples,
+    RecordFit,
+    commanded_samples,
+    fit_record,
+)
 from piezo_control.analysis.identify.sections import RecordSection, record_sections
 from piezo_control.analysis.identify.signals import DEFAULT_WINDOW, steady_samples
 
 __all__ = [
-    "DEFAULT_WINDOW", "HysteresisFit", "Identification", "LuGreFit", "ParameterSet",
-    "RecordFit", "RecordSection", "fit", "fit_hysteresis", "fit_lugre", "fit_record",
-    "parameter_set", "play_outputs", "record_sections", "steady_samples",
-    "write_parameter_file",
+    "DEFAULT_WINDOW", "CommandedSamples", "HysteresisFit", "Identification", "LuGreFit",
+    "ParameterSet", "RecordFit", "RecordSection", "commanded_samples", "fit", "fit_hysteresis",
+    "fit_lugre", "fit_record", "parameter_set", "play_outputs", "record_sections",
+    "steady_samples", "write_parameter_file",
 ]

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -19,6 +20,49 @@ from piezo_control.analysis.identify.signals import (
     record_signals,
     steady_samples,
 )
+
+
+class CommandedSamples(NamedTuple):
+    """The part of a recorded run the fits take (:func:`commanded_samples`)."""
+
+    keep: slice  # from the first sample whose command is known to the last
+    command: np.ndarray  # [V] of those samples, none unknown
+    filled: int  # samples inside whose command was unknown, given the next known one
+
+
+def commanded_samples(command: np.ndarray) -> CommandedSamples:
+    """The samples from the first to the last whose held command is known. A recorder may hear
+    the first samples before the first command, and the last sample's is never known; inside,
+    a sample's command is unknown where the sample after it (whose ``effort`` tells it) is
+    missing from the bag: it takes the next known command, and the feedforward fits leave the
+    samples around such a gap out (steady_samples).
+
+    Parameters
+    ----------
+    command : numpy.ndarray
+        Each sample's held command [V], NaN where unknown.
+
+    Returns
+    -------
+    CommandedSamples
+
+    Raises
+    ------
+    ValueError
+        Fewer than two samples with a known command.
+    """
+    known = np.flatnonzero(np.isfinite(command))
+    if known.size < 2:
+        raise ValueError(f"a command is known for {known.size} of its {command.size} samples")
+    keep = slice(int(known[0]), int(known[-1]) + 1)
+    part = command[keep]
+    unknown = ~np.isfinite(part)
+    if unknown.any():
+        following = np.minimum.accumulate(np.where(unknown, part.size, np.arange(part.size))
+                                          [::-1])[::-1]
+        part = part[following]
+    return CommandedSamples(keep, part, int(unknown.sum()))
+
 
 FEEDFORWARD_SKIP = 1.0  # [s] of a section left out of the feedforward fits: plays, z from 0
 HELD_OUT = 1.0  # [s] at the end of the feedforward section that its fits only compare on
