@@ -396,9 +396,7 @@ class ControllerRuntime:
         if (self.sim_time or count == 0 or self.stepped_ns != stamp_ns
                 or self.ramp_origin is not None):
             return None
-        last = self.forecast_ns
-        if last is not None and 0 <= stamp_ns - last < (config.forecast_period
-                                                        - 0.5 * self.period) * 1e9:
+        if not config.due(stamp_ns, self.forecast_ns, self.period):
             return None
         self.forecast_ns = stamp_ns
         period_ns = round(self.period * 1e9)

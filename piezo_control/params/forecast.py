@@ -32,3 +32,10 @@ class ForecastConfig(Config):
     def samples(self, period: float) -> int:
         """N of eq. (P1): the forecast's commands at sample period ``period`` [s]."""
         return round(self.forecast_horizon / period)
+
+    def due(self, stamp_ns: int, last_ns: int | None, period: float) -> bool:
+        """Whether the command answering the sample ``stamp_ns`` [ns] is followed by a forecast,
+        the last one having followed the sample ``last_ns`` (None: none yet), at sample period
+        ``period`` [s]: ``forecast_period`` since it, less half a period of jitter."""
+        return last_ns is None or not 0 <= stamp_ns - last_ns < (
+            self.forecast_period - 0.5 * period) * 1e9

@@ -266,9 +266,7 @@ class ExcitationRuntime:
         k = round((stamp_ns - self.first_ns) * 1e-9 / self.period)
         if k < self.latest:
             return None
-        last = self.forecast_ns
-        if last is not None and 0 <= stamp_ns - last < (config.forecast_period
-                                                        - 0.5 * self.period) * 1e9:
+        if not config.due(stamp_ns, self.forecast_ns, self.period):
             return None
         self.forecast_ns = stamp_ns
         period_ns = round(self.period * 1e9)
