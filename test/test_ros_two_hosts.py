@@ -433,10 +433,10 @@ def test_a_flapping_link_trips_no_watchdog(subnet: dict[str, object]) -> None:
         assert after_flaps[counter] == at_flaps[counter], (node, at_flaps, after_flaps)
 
 
-@pytest.mark.xfail(reason="after a cut the adaptive law's estimates wind up while the plant"
-                   " does not yet follow the commands (its voltage_command link comes back"
-                   " 0.1-0.2 s after displacement does), and take seconds to settle again"
-                   " (docs/hosts.md)")
+@pytest.mark.xfail(reason="not met in every run: after the flapping (a trip is an outage;"
+                   " 11x in a run) and, on a loaded machine, 1-3 s after the 5 s cut (3.2x in"
+                   " a run at about 60 % of the sample rate, theta3_hat no longer winding up:"
+                   " the plant's 0 V hold is an open loop for the controller) (docs/hosts.md)")
 def test_tracking_after_a_cut_within_2x_of_before(subnet: dict[str, object],
                                                   static_peers: dict[str, object]) -> None:
     """1-3 s after the link returns (and the learning's memory after its next update) the
