@@ -56,13 +56,13 @@ from piezo_control.params.interface import (
     STATE_FIELDS,
     STREAM_DEPTH,
     VOLTAGE_COMMAND,
-    VOLTAGE_COMMAND_FORECAST,
     VOLTAGE_COMMANDS,
 )
 from piezo_control.references.config import REFERENCE_PARAMS
 from piezo_control.ros.diagnostics import DiagnosticsPublisher, publisher_counts
 from piezo_control.ros.executor import PiezoNode
 from piezo_control.ros.executor import main as run_nodes
+from piezo_control.ros.forecast_publisher import ForecastPublisher
 from piezo_control.ros.intra_process import Hub
 from piezo_control.ros.messages import read_raw, stream_history
 from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters
@@ -101,10 +101,8 @@ class ControllerNode(PiezoNode):
         self.state_publisher = self.hub.create_publisher(self, JointState, CONTROLLER_STATE,
                                                          history)
         self.state_writer = cdr.JointStateWriter(STATE_FIELDS, frame_id=config.joint)
-        self.forecast_publisher = self.hub.create_publisher(
-            self, JointTrajectory, VOLTAGE_COMMAND_FORECAST, INPUT_DEPTH)
-        self.forecast_writers: dict[int, cdr.CommandForecastWriter] = {}  # by length
         self.joints = [config.joint]
+        self.forecast_publisher = ForecastPublisher(self, self.hub, self.joints)
         self.runtime = ControllerRuntime(
             config, sim_time=sim_time, clock=self._sim_now if sim_time else time.monotonic,
             listening=lambda: self.command_publisher.get_subscription_count() > 0,
@@ -234,17 +232,7 @@ class ControllerNode(PiezoNode):
     def _publish(self, output: Output) -> None:
         stamp_ns, command, state = output
         self._publish_command(command)
-        # the runtime first: it says no (lockstep, not due) for nine samples in ten, cheaper
-        # than asking rcl for the subscribers
-        if ((forecast := self.runtime.forecast(stamp_ns)) is not None
-                and self.forecast_publisher.get_subscription_count() > 0):
-            offsets, commands = forecast
-            writer = self.forecast_writers.get(len(offsets))
-            if writer is None:
-                writer = self.forecast_writers[len(offsets)] = cdr.CommandForecastWriter(
-                    self.joints, len(offsets))
-            self.forecast_publisher.publish_values((stamp_ns, self.joints, offsets, commands),
-                                                   writer.pack, stamp_ns, offsets, commands)
+        self.forecast_publisher.publish(stamp_ns, self.runtime.forecast(stamp_ns))
         self.state_publisher.publish_values(None, self.state_writer.pack, stamp_ns, state)
         if not self.runtime.sim_time:  # in lockstep the plant's turn serves them
             self.serving.between_samples()
