@@ -343,7 +343,7 @@ def test_the_controller_table_is_the_common_parameters_with_each_laws_in_place()
         "feedforward_stiction", "feedforward_stribeck_velocity",
         "notch_frequency", "notch_quality", "forecast_horizon", "forecast_period",
         "velocity_cutoff", "period", "displacement_timeout", "start_ramp", "voltage_min",
-        "voltage_max", "joint"]
+        "voltage_max", "joint", "joints", "coupling"]
     assert list(table(PIConfig)) == ["kp", "ki"]
     assert table(AdaptiveConfig).items() <= CONTROLLER_PARAMS.items()
     assert CONTROLLER_PARAMS["mode"].choices == ("pi", "adaptive")
@@ -407,8 +407,8 @@ def test_the_array_layouts_across_the_numba_boundary_round_trip():
                                                  Estimates(9.0, 10.0, 11.0, 12.0, 13.0)))
     state = ControllerState(True, 1.0, laws, 14.0,
                             ReferencePoint(15.0, 16.0, 17.0), 18.0,
-                            LearningState(19.0, 20.0, 21.0, 22.0, 23.0),
-                            tuple(float(i) for i in range(24, 32)), 32.0, 33.0, (34.0, 35.0))
+                            LearningState(19.0, 20.0, 21.0, 22.0, 23.0, 24.0),
+                            tuple(float(i) for i in range(25, 33)), 33.0, 34.0, (35.0, 36.0))
     stored = np.zeros(STATE_SIZE)
     store_state(state, stored)
     assert unpack_state(stored) == state
