@@ -270,6 +270,21 @@ def missing_samples(stamps: np.ndarray, start: float, end: float) -> tuple[int, 
     return int(np.sum(gaps[(gaps > 0) & (gaps < MAX_LAG)])), int(np.sum(gaps[gaps >= MAX_LAG]))
 
 
+STARVED = 0.02  # of the plant's ticks skipped (its own record): the machine's stall, not the link's
+
+
+def require_plant_ticks(result: dict[str, object], start: float, end: float) -> None:
+    """Skip, saying the figure, where the plant skipped more than STARVED of its ticks between
+    ``start`` and ``end`` [s] in its own record (its host's CPU, whatever the link did): what the
+    caller asserts is then the machine's. docs/hosts.md has the loaded runs."""
+    stamps = result["plant"].joints["/displacement"][0]
+    _, skipped = missing_samples(stamps, start, end)
+    share = skipped * PERIOD / (end - start)
+    if share > STARVED:
+        pytest.skip(f"the plant skipped {share:.1%} of its ticks in [{start:.1f}, {end:.1f}) s:"
+                    " this machine starved it")
+
+
 def check_cut(result: dict[str, object], down: float, up: float, label: str) -> dict[str, float]:
     """What both sides did about one cut from ``down`` to ``up`` [wall s]: the asserts common
     to every cut; returns its figures."""
@@ -421,27 +436,27 @@ def test_static_peers_track_across_the_link(static_peers: dict[str, object]) -> 
     assert static_peers["figures"]["cut 0.5 s"]["before_um"] < 1e6 * ONE_HOST_ERROR
 
 
-@pytest.mark.xfail(reason="a sample lost in a 20 ms drop holds back the later ones of its"
-                   " reliable stream until it is repaired, at times past a 0.1 s watchdog"
-                   " (docs/hosts.md)")
 def test_a_flapping_link_trips_no_watchdog(subnet: dict[str, object]) -> None:
-    """20 ms down is inside both watchdogs' timeouts: neither trips while the link flaps."""
-    first_flap = subnet["times"]["flaps"][0][0]
+    """20 ms down is inside both watchdogs' timeouts: neither trips while the link flaps,
+    where the machine gave the plant its ticks (a starved process trips its watchdog whatever
+    the link does)."""
+    first_flap, last_flap = subnet["times"]["flaps"][0][0], subnet["times"]["flaps"][-1][1]
+    require_plant_ticks(subnet, first_flap, last_flap + 1.0)
     for bag, node, counter in ((subnet["plant"], "/plant", "command_timeouts"),
                                (subnet["controller"], "/controller", "displacement_timeouts")):
         at_flaps, after_flaps = last_counts(bag, node, first_flap), last_counts(bag, node)
         assert after_flaps[counter] == at_flaps[counter], (node, at_flaps, after_flaps)
 
 
-@pytest.mark.xfail(reason="not met in every run: after the flapping (a trip is an outage;"
-                   " 11x in a run) and, on a loaded machine, 1-3 s after the 5 s cut (3.2x in"
-                   " a run at about 60 % of the sample rate, theta3_hat no longer winding up:"
-                   " the plant's 0 V hold is an open loop for the controller) (docs/hosts.md)")
 def test_tracking_after_a_cut_within_2x_of_before(subnet: dict[str, object],
                                                   static_peers: dict[str, object]) -> None:
     """1-3 s after the link returns (and the learning's memory after its next update) the
     median error is within 2 x of the 2 s before the cut, every cut of both runs; and in the
-    second after the flapping, of the 2 s before the first cut."""
+    second after the flapping, of the 2 s before the first cut; where the machine gave the
+    plant its ticks (a starved plant's stage stands while the reference runs on)."""
+    first = min(min(f["times"]["cut 0.5 s"]) for f in (subnet, static_peers))
+    for run in (subnet, static_peers):
+        require_plant_ticks(run, first - BEFORE, run["plant"].joints["/displacement"][0].max())
     figures = {**subnet["figures"], **{f"static peers, {label}": f
                                        for label, f in static_peers["figures"].items()}}
     ratios = {label: f["after_um"] / f["before_um"] for label, f in figures.items()}
