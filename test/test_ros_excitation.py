@@ -91,8 +91,11 @@ def test_in_real_time_a_plant_that_hears_no_command_steps_on_the_programs_foreca
                   ("plant", [*args, "-r", "voltage_command:=unheard"])], ros_env, tmp_path):
         recorder_log = tmp_path / "0_recorder.log"
         deadline = time.monotonic() + 60.0
-        while "(sensor_msgs/msg/JointState)" not in recorder_log.read_text():
-            assert time.monotonic() < deadline, "the recorder never heard the plant"
+        # the plant's samples and the excitation's commands both recorded: the program starts
+        # once its publisher sees the recorder (on a loaded machine well after the plant's)
+        while not all(kind in recorder_log.read_text() for kind in (
+                "(sensor_msgs/msg/JointState)", "(std_msgs/msg/Float64)")):
+            assert time.monotonic() < deadline, "the recorder never heard plant and excitation"
             time.sleep(0.1)
         time.sleep(PROGRAM_RUN)
     run = read_run(bag)
