@@ -12,7 +12,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = sorted((ROOT / "docs").glob("*.md"))
 PAGES = [ROOT / "README.md", *DOCS]
-MAX_LINES = {"README.md": 300, "control.md": 400, "performance.md": 400}
+MAX_LINES = {"README.md": 250, "control.md": 400, "performance.md": 400}
 CLOCK_OR_DATE = re.compile(r"\b([01][0-9]|2[0-3]):[0-5][0-9]\b|\b20[0-9]{2}-[01][0-9]-[0-3][0-9]\b")
 COMMIT = re.compile(r"\b(?=[0-9a-f]*[a-f])(?=[0-9a-f]*[0-9])[0-9a-f]{7,40}\b")
 DANGLING = re.compile(r"\b[Ii]ssue [0-9]+|\bSPEC\b")
