@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from piezo_control.tuning import loop
-from piezo_control.tuning.design import DELAYS, Design, nominal_mode
+from piezo_control.tuning.design import Design
+from piezo_control.tuning.loop import DELAYS, nominal_mode
 
 
 def bode_figure(design: Design, path: Path) -> Path:

@@ -39,6 +39,13 @@ import numpy as np
 
 from piezo_control.plant.presets import Preset
 from piezo_control.tuning import loop
+from piezo_control.tuning.learning_design import (
+    CONVERGENCE_MARGIN,
+    Learning,
+    design_learning,
+    learning_convergence,
+)
+from piezo_control.tuning.loop import CORNERS, DELAYS, LOW_DAMPING, corner_modes, nominal_mode
 from piezo_control.tuning.model import IdentifiedStage
 from piezo_control.tuning.prediction import (
     STANDARD,
@@ -48,26 +55,18 @@ from piezo_control.tuning.prediction import (
     worst_ratio,
 )
 
-DELAYS = (0, 1, 2, 3)  # [samples] of command delay the margins are stated for
 BOUNDED_LATE = 30e-6  # [m] RMS: the loop DELAYS[-1] samples late stays within learning_bound
 GROWTH = 1.2  # and its error grows no more than this from second to second
 LATE_DURATION = 4.0  # [s] of that run
 SINE = STANDARD["sine +/-50 um 1 Hz"]
-CORNERS = tuple(itertools.product((0.8, 1.2), repeat=3))  # mass, stiffness, gain factors
-# The sweep's damping includes the friction's at its amplitude; smaller motions ring longer.
-LOW_DAMPING = 0.5
 ROBUST_GAIN_MARGIN = 6.0  # [dB] at no extra delay, nominal
-CONVERGENCE_MARGIN = 0.1  # rho <= 1 - this on every corner
 K1 = (30.0, 60.0, 100.0, 300.0)  # [1/s]
 K2 = (5.0, 20.0, 50.0, 100.0)  # [1/s]
 LOAD_RATES = (1.0, 0.3, 0.1)  # x load_rate: the integral action, lowered if it must be
 VELOCITY_CUTOFF = (2.65, 5.0)  # x the mode: px300's 450 Hz at 170 Hz, and faster
-CUTOFFS = np.geomspace(40.0, 450.0, 40)  # [Hz], Q's candidates
 LEARNING_GAINS = (0.3, 0.45)
 LATE_TRIED = 24  # laws of rule 1's order checked bounded late, at most
 SEARCHED = 2  # laws bounded late the search tries
-LEADS = (0, 1, 2, 3)  # [samples] the learning's lead candidates
-TOP_CUTOFF = 1.35  # x the mode: Q ends at about it, where L's phase turns (docs/control.md)
 # As config/px300_demo.yaml (docs/control.md says why); rates scaled by the mode's wn^2 where
 # the law's integral actions act through the stiffness.
 PX300_WN2 = (2.0 * math.pi * 170.0) ** 2
@@ -81,32 +80,6 @@ def load_rate(stage: IdentifiedStage) -> float:
     """beta_3 [1/s^2]: px300's 1e5 x (wn / 2 pi 170 Hz)^2 (its integral action is on the
     position through the stiffness)."""
     return 1e5 * stage.wn**2 / PX300_WN2
-
-
-@dataclass(frozen=True)
-class Learning:
-    """The learning's design.
-
-    Parameters
-    ----------
-    lead : int
-        [samples].
-    filter_frequency, filter_damping : float
-        f_L [Hz], zeta_L of (L4).
-    cutoff : float
-        Q's [Hz].
-    gain : float
-        gamma.
-    convergence : dict of int to float
-        max rho at each command delay [samples].
-    """
-
-    lead: int
-    filter_frequency: float
-    filter_damping: float
-    cutoff: float
-    gain: float
-    convergence: dict[int, float]
 
 
 @dataclass
@@ -159,17 +132,6 @@ def design_score(errors: dict[str, float], goal: dict[str, float]) -> float:
     return math.exp(float(np.mean(np.log(ratios)))) * max(worst, 1.0) ** 2
 
 
-def nominal_mode(stage: IdentifiedStage) -> loop.Mode:
-    """The identified mode as tuning.loop takes it."""
-    return loop.Mode(stage.frequency, stage.damping, stage.ke, stage.period)
-
-
-def _corner_modes(mode: loop.Mode) -> list[loop.Mode]:
-    """Every corner of CORNERS, the mode at LOW_DAMPING, then the mode itself (last)."""
-    return ([mode.scaled(*corner) for corner in CORNERS] + [mode.scaled(damping=LOW_DAMPING)]
-            + [mode])
-
-
 def robust_laws(stage: IdentifiedStage) -> tuple[list[tuple[float, loop.Law]], bool]:
     """Laws of the grid, best first, as (peak |T|, law); and whether any is robust (rule 1)."""
     mode = nominal_mode(stage)
@@ -178,7 +140,7 @@ def robust_laws(stage: IdentifiedStage) -> tuple[list[tuple[float, loop.Law]], b
     theta1 = stage.wn**2
     beta3 = load_rate(stage)
     _, z = loop.unit_circle(stage.period, loop.STABILITY_POINTS)
-    plants = [m.response(z) for m in _corner_modes(mode)]
+    plants = [m.response(z) for m in corner_modes(mode)]
     nyquist = 0.5 / stage.period
 
     def score(law: loop.Law) -> float | None:
@@ -252,55 +214,6 @@ def bounded_late(preset: Preset, params: dict[str, object], period: float) -> bo
     second = round(1.0 / period)
     last, before = (float(np.sqrt(np.mean(error[-k * second:][:second] ** 2))) for k in (1, 2))
     return bool(np.isfinite(last) and last < BOUNDED_LATE and last <= GROWTH * before)
-
-
-def design_learning(stage: IdentifiedStage, law: loop.Law, gain: float = 0.45) -> Learning:
-    """Rule 2: (L4) inverting T's peak, the lead, Q's highest convergent cutoff."""
-    mode = nominal_mode(stage)
-    f, z = loop.unit_circle(stage.period, 800)
-    nominal = np.abs(loop.tracking(mode, law, z, 0))
-    # every corner at every command delay where its linear loop is stable: the update must
-    # converge late as on time (where it is not, the friction's damping holds the loop, and
-    # bounded_late checks it)
-    closed = [loop.tracking(m, law, z, d) for m in _corner_modes(mode) for d in DELAYS
-              if loop.stable(m, law, d)]
-    peak = int(np.argmax(nominal))
-    f_peak = float(f[peak])
-    zeta_peak = min(max(0.5 / float(nominal[peak]), 0.02), 1.0)
-    cutoffs = CUTOFFS[CUTOFFS <= TOP_CUTOFF * stage.frequency]
-    q = np.array([loop.q_filter(f, stage.period, cutoff) for cutoff in cutoffs])
-    best: tuple[float, Learning] | None = None
-    for lead, f_scale, zeta_scale in itertools.product(LEADS, (0.9, 1.0, 1.1),
-                                                       (1.0, 2.0, 3.0)):
-        f_l, zeta_l = f_peak * f_scale, min(zeta_peak * zeta_scale, 5.0)
-        # rho without Q on the worst corner, then with each cutoff's Q
-        bare = np.max([loop.convergence(f, t, stage.period, gain, lead, 0.0, f_l, zeta_l)
-                       for t in closed], axis=0)
-        rho = np.max(q * bare, axis=1)
-        # the highest cutoff below which every one converges
-        failing = np.flatnonzero(rho > 1.0 - CONVERGENCE_MARGIN)
-        top = (failing[0] if failing.size else cutoffs.size) - 1
-        if top >= 0 and (best is None or cutoffs[top] > best[0]):
-            best = (float(cutoffs[top]), Learning(lead, f_l, zeta_l, float(cutoffs[top]), gain,
-                                                  {}))
-    if best is None:
-        return Learning(1, 0.0, 0.0, float(CUTOFFS[0]), gain, {})
-    return best[1]
-
-
-def learning_convergence(stage: IdentifiedStage, law: loop.Law,
-                         learning: Learning) -> dict[int, float]:
-    """max rho of the learning at each command delay of DELAYS, over the corners of CORNERS
-    and half the damping where the linear loop is stable at that delay (NaN: none is)."""
-    f, z = loop.unit_circle(stage.period, 800)
-    result = {}
-    for d in DELAYS:
-        rho = [float(np.max(loop.convergence(
-            f, loop.tracking(m, law, z, d), stage.period, learning.gain, learning.lead,
-            learning.cutoff, learning.filter_frequency, learning.filter_damping)))
-            for m in _corner_modes(nominal_mode(stage)) if loop.stable(m, law, d)]
-        result[d] = max(rho, default=math.nan)
-    return result
 
 
 def controller_parameters(stage: IdentifiedStage, law: loop.Law,

@@ -22,11 +22,16 @@ rho = |Q| |alpha - gamma L_f e^{j w lead} T|, which must stay below 1 at every f
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from piezo_control.tuning.model import IdentifiedStage
 
 
 @dataclass(frozen=True)
@@ -264,3 +269,20 @@ def convergence(f: np.ndarray, t: np.ndarray, period: float, gain: float, lead: 
     shaped = gain * learning_filter(f, period, filter_frequency, filter_damping) * advance * t
     q = q_filter(f, period, cutoff) if cutoff > 0.0 else 1.0
     return q * np.abs(forgetting - shaped)
+
+
+DELAYS = (0, 1, 2, 3)  # [samples] of command delay the margins are stated for
+CORNERS = tuple(itertools.product((0.8, 1.2), repeat=3))  # mass, stiffness, gain factors
+# The sweep's damping includes the friction's at its amplitude; smaller motions ring longer.
+LOW_DAMPING = 0.5
+
+
+def nominal_mode(stage: IdentifiedStage) -> Mode:
+    """The identified mode as tuning.loop takes it."""
+    return Mode(stage.frequency, stage.damping, stage.ke, stage.period)
+
+
+def corner_modes(mode: Mode) -> list[Mode]:
+    """Every corner of CORNERS, the mode at LOW_DAMPING, then the mode itself (last)."""
+    return ([mode.scaled(*corner) for corner in CORNERS] + [mode.scaled(damping=LOW_DAMPING)]
+            + [mode])

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import math
 
-from piezo_control.tuning.design import CONVERGENCE_MARGIN, Design
+from piezo_control.tuning.design import Design
+from piezo_control.tuning.learning_design import CONVERGENCE_MARGIN
 
 
 def _number(value: float, unit: str = "", digits: int = 3) -> str:
