@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 from ros_helpers import demo_params
 
-from piezo_control.control.runtime import ControllerRuntime, applied
+from piezo_control.control.runtime import ControllerRuntime
 from piezo_control.params.interface import STATE_FIELDS
 from piezo_control.plant.presets import PX300
 from piezo_control.plant.stage import Stage
+from piezo_control.safety.plant_hold import applied
 
 DT = 1e-3
 MS = 1_000_000  # [ns]

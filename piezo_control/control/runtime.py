@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections import Counter, deque
+from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 from typing import Any
@@ -66,6 +66,7 @@ from piezo_control.safety.displacement import (
     DisplacementChecks,
     DropLog,
 )
+from piezo_control.safety.plant_hold import PlantHold
 from piezo_control.safety.watchdog import Watchdog, watched_report
 
 Sample = tuple[int, Sequence[str], Sequence[float], Sequence[float]]  # stamp [ns], name[],
@@ -73,21 +74,6 @@ Sample = tuple[int, Sequence[str], Sequence[float], Sequence[float]]  # stamp [n
 Output = tuple[int, float, tuple[float, ...]]  # stamp [ns], command [V], controller_state values
 _ERROR = STATE_FIELDS.index("error")  # xm - x [m]
 _COMMAND = STATE_FIELDS.index("command")  # [V]
-# A sample's effort is the command the plant held over the period before it: the answer to the
-# sample before or, that answer late, an older one or the forecast (eq. (P1)) of it, which may
-# lie beyond the commands sent. An effort of exactly 0 V, a plant's hold (its command watchdog,
-# inactive), while none of the last HOLD_WINDOW commands sent was within HOLD_TOLERANCE of it, is
-# a plant not applying them.
-HOLD_WINDOW = 3
-HOLD_TOLERANCE = 0.01  # [V]
-
-
-def applied(effort: float, sent: Sequence[float]) -> bool:
-    """Whether ``effort`` [V], the command a plant says it held, says it applied the last
-    commands ``sent`` [V] (see HOLD_WINDOW); True without a command sent."""
-    return effort != 0.0 or not sent or any(abs(command) <= HOLD_TOLERANCE for command in sent)
-
-
 def _ignore(level: int, message: str) -> None:
     pass
 
@@ -168,11 +154,14 @@ class ControllerRuntime:
         self.ramp_start_ns: int | None = None
         self.references = ReferenceBuffer()
         self.pending: Sample | None = None
-        self.sent: deque[float] = deque(maxlen=HOLD_WINDOW)  # the latest commands output [V]
-        self.open_loop = 0  # the samples the plant's effort said it was not applying the commands
-        self.opened = False  # the last sample's loop was open
+        self.hold = PlantHold(lambda level, message: self.log(level, message))
         self.stepped_ns: int | None = None  # the stamp of the last sample the law ran on
         self.forecast_ns: int | None = None  # the stamp of the last sample a forecast followed
+
+    @property
+    def open_loop(self) -> int:
+        """The samples the plant's effort said it was not applying the commands."""
+        return self.hold.open_samples
 
     @property
     def config(self) -> ControllerConfig:
@@ -315,7 +304,7 @@ class ControllerRuntime:
                 efforts: Sequence[float]) -> Output | None:
         output = self._answer(stamp_ns, names, positions, efforts)
         if output is not None:
-            self.sent.append(output[1])
+            self.hold.sent.append(output[1])
         return output
 
     def _answer(self, stamp_ns: int, names: Sequence[str], positions: Sequence[float],
@@ -348,7 +337,7 @@ class ControllerRuntime:
             reference = self.reference
             ahead = min(max((stamp_ns - self.reference_stamp_ns) * 1e-9, 0.0), MAX_EXTRAPOLATION)
         # open, it stays so while the plant holds 0 V, whatever the commands meanwhile
-        closed = effort != 0.0 if self.opened else applied(effort, self.sent)
+        closed = self.hold.closed(effort)
         # a resume, the law's first sample, an open loop: the law's reference joins from the
         # stage (an open loop's command, the plant's once it hears it, holds the stage)
         if self.resuming or self.stepped_ns is None or not closed:
@@ -364,27 +353,15 @@ class ControllerRuntime:
                 reference, ahead = tuple(extrapolated(ReferencePoint(*reference), ahead)), 0.0
             self.law.resume_from(self.safe_output, reference, x1)
             self.resuming = False
-        elif closed and self.opened:  # the law's state held: its commands go on without a bump
+        elif closed and self.hold.opened:  # the law's state held: its commands go on without a bump
             self.law.hold_learning(self.config.start_ramp + self.law.gains.learning.period)
-        self._say_open(not closed, effort)
+        self.hold.note(closed, effort)
         self.stepped_ns = stamp_ns
         self.samples += 1
         command = self.law.step(reference, x1, dt, ahead, closed)
         state = self.law.state_values()
         self.health.sample(state[_ERROR], command)
         return stamp_ns, command, state
-
-    def _say_open(self, opened: bool, effort: float) -> None:
-        """Count an open loop's sample; log once when the loop opens and once when it closes."""
-        self.open_loop += opened
-        if opened and not self.opened:
-            self.log(logging.WARNING, f"the plant held {effort:g} V, not the commands sent"
-                     f" ({min(self.sent):g} V to {max(self.sent):g} V): an open loop, the law"
-                     " neither integrates nor adapts nor learns")
-        elif self.opened and not opened:
-            self.log(logging.INFO, f"the plant applies the commands again ({effort:g} V): the"
-                     " law goes on from its held state")
-        self.opened = opened
 
     def forecast(self, stamp_ns: int) -> tuple[list[int], list[float]] | None:
         """Eq. (P1) after the command the law gave the sample ``stamp_ns``, if one is due
@@ -452,7 +429,7 @@ class ControllerRuntime:
         if stopped and (message := self.drop_log.stopped(self._status().message)) is not None:
             self.log(logging.WARNING, message)
         if stopped or (not self.sim_time and (self.holding or not self.active)):
-            self.sent.append(self.safe_output)
+            self.hold.sent.append(self.safe_output)
             return self.safe_output
         return None
 
