@@ -7,11 +7,11 @@ from collections.abc import Callable
 from typing import TypeVar
 
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 
 from piezo_control.bags import cdr
-from piezo_control.params.interface import REALTIME_STREAM_DEPTH, STREAM_DEPTH
+from piezo_control.params.interface import INPUT_DEPTH, REALTIME_STREAM_DEPTH, STREAM_DEPTH
 from piezo_control.ros.realtime import on_deadlines
 
 Parsed = TypeVar("Parsed")
@@ -87,3 +87,30 @@ def stream_history(node: Node) -> QoSProfile:
     if on_deadlines(node):
         return QoSProfile(depth=stream_depth(node))
     return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=stream_depth(node))
+
+
+def input_history(node: Node) -> QoSProfile:
+    """The QoS of the loop's per-sample inputs (the controller's displacement, the plant's
+    voltage_command and forecast): keep-last INPUT_DEPTH, best-effort on the wall clock and
+    reliable in lockstep.
+
+    On the wall clock the newest sample is what the loop needs. A reliable reader delivers in
+    order: every sample after a lost one waits until the writer learns of the loss and sends it
+    again, and across a link that drops for 20 ms that held a stream past the 0.1 s watchdogs
+    (docs/hosts.md). A best-effort reader matches the reliable writers and takes what comes; a
+    lost command is a stale step, counted. The writers stay reliable, so a reliable recorder
+    still gets every sample. In lockstep each step waits for its answer: nothing may be lost.
+
+    Parameters
+    ----------
+    node : Node
+        The node, its parameters declared.
+
+    Returns
+    -------
+    QoSProfile
+        Volatile, keep-last INPUT_DEPTH; best-effort on the wall clock, else reliable.
+    """
+    reliability = (ReliabilityPolicy.BEST_EFFORT if on_deadlines(node)
+                   else ReliabilityPolicy.RELIABLE)
+    return QoSProfile(depth=INPUT_DEPTH, reliability=reliability)

@@ -64,7 +64,7 @@ from piezo_control.ros.executor import PiezoNode
 from piezo_control.ros.executor import main as run_nodes
 from piezo_control.ros.forecast_publisher import ForecastPublisher
 from piezo_control.ros.intra_process import Hub
-from piezo_control.ros.messages import read_raw, stream_history
+from piezo_control.ros.messages import input_history, read_raw, stream_history
 from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters
 from piezo_control.safety.diagnostics import Report
 
@@ -109,7 +109,7 @@ class ControllerNode(PiezoNode):
             log=self.log_event, active=active)
         # Taken raw and parsed by the CDR codec: rclpy's conversions cost more than the law.
         self.hub.create_subscription(self, JointState, DISPLACEMENT, self._on_displacement,
-                                     INPUT_DEPTH)
+                                     input_history(self))
         # Under sim time the references of the next REFERENCE_LOOKAHEAD samples come at once.
         self.hub.create_subscription(self, JointTrajectory, REFERENCE, self._on_reference,
                                      STREAM_DEPTH if sim_time else INPUT_DEPTH)
@@ -134,7 +134,7 @@ class ControllerNode(PiezoNode):
             config, clock=time.monotonic, log=self.log_event, active=active,
             listening=lambda: self.command_publisher.get_subscription_count() > 0)
         self.hub.create_subscription(self, JointState, DISPLACEMENT, self._on_joints_displacement,
-                                     INPUT_DEPTH)
+                                     input_history(self))
         self.hub.create_subscription(self, JointTrajectory, REFERENCE, self._on_joints_reference,
                                      INPUT_DEPTH)
         self.create_service(Trigger, "~/reset", self._on_reset)

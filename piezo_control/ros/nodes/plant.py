@@ -42,7 +42,6 @@ from piezo_control.bags import cdr
 from piezo_control.params.interface import (
     CLOCK,
     DISPLACEMENT,
-    INPUT_DEPTH,
     REFERENCE,
     VOLTAGE_COMMAND,
     VOLTAGE_COMMAND_FORECAST,
@@ -56,7 +55,7 @@ from piezo_control.ros.executor import DeadlineLoop, PiezoNode, StopFlag
 from piezo_control.ros.executor import main as run_nodes
 from piezo_control.ros.intra_process import Hub
 from piezo_control.ros.lockstep import LockstepLoop
-from piezo_control.ros.messages import read_raw, stream_history
+from piezo_control.ros.messages import input_history, read_raw, stream_history
 from piezo_control.ros.parameter_requests import ServingExecutor
 from piezo_control.ros.parameters import accept_parameter_sets, declare_parameters
 from piezo_control.ros.timing_probe import TimingProbe
@@ -93,9 +92,9 @@ class PlantNode(PiezoNode):
         self.command_topic = VOLTAGE_COMMANDS if axes else VOLTAGE_COMMAND
         self.command_subscription = (
             self.create_subscription(Float64MultiArray, VOLTAGE_COMMANDS, self._on_commands,
-                                     INPUT_DEPTH) if axes else
+                                     input_history(self)) if axes else
             self.hub.create_subscription(self, Float64, VOLTAGE_COMMAND, self._on_command,
-                                         INPUT_DEPTH))
+                                         input_history(self)))
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.diagnostics = DiagnosticsPublisher(self, self._report, config.joint)
         if config.clock_mode is ClockMode.LOCKSTEP:
@@ -113,7 +112,7 @@ class PlantNode(PiezoNode):
                                      grace=config.command_grace)
             if not axes:
                 self.hub.create_subscription(self, JointTrajectory, VOLTAGE_COMMAND_FORECAST,
-                                             self._on_forecast, INPUT_DEPTH)
+                                             self._on_forecast, input_history(self))
         self.probe = TimingProbe(config.timing_output) if config.timing_output else None
         if self.probe is not None:
             self.loop.tick = self.probe.wrap(self.loop.tick)
