@@ -3,12 +3,15 @@ it (displacement naming both joints, a position and an effort each; reference po
 both), and a bag of such a loop is read back as a ScanRun on its pattern's frame.
 
 A bag does not say the pattern's kind, rate or lines (the generator's parameters): the reader
-is told them, takes the size and centre from the references, and finds where a frame starts by
-fitting the pattern to the references (:func:`frame_offset`).
+is told them, takes the size and centre from the references, finds where a frame starts by
+fitting the pattern to the references (:func:`frame_offset`), and keeps the span of the bag
+whose references are the pattern's (:func:`matched_span`): a bag may hold another scan too, one
+switched to live, and the samples before the first reference.
 """
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -23,12 +26,15 @@ from piezo_control.params.interface import DISPLACEMENT, REFERENCE, TOPIC_TYPES
 from piezo_control.references.scan import ScanPattern
 
 FITTED = 400  # references the frame's start is fitted on
+SPAN_TOLERANCE = 0.1  # of the size: a reference farther from the pattern is another scan's
 
 
-def write_scan_run(run: ScanRun, path: str | os.PathLike[str], namespace: str = "/") -> Path:
+def write_scan_run(run: ScanRun, path: str | os.PathLike[str], namespace: str = "/",
+                   followed_by: Sequence[ScanRun] = ()) -> Path:
     """Write ``run`` as a bag of its joints, times its sample instants from 0 (sim time):
     displacement (each effort the command held over the step that ended at the sample) and
-    reference, as the nodes' XY loop publishes them.
+    reference, as the nodes' XY loop publishes them; then each of ``followed_by`` from the
+    sample after the last one's, as scans switched live.
 
     Parameters
     ----------
@@ -38,6 +44,8 @@ def write_scan_run(run: ScanRun, path: str | os.PathLike[str], namespace: str = 
         The bag directory, new or empty.
     namespace : str, optional
         The topics' namespace; ``/`` by default.
+    followed_by : sequence of ScanRun, optional
+        Scans of the same joints after it; none by default.
 
     Returns
     -------
@@ -48,38 +56,77 @@ def write_scan_run(run: ScanRun, path: str | os.PathLike[str], namespace: str = 
     joints = list(run.joints)
     samples = cdr.JointStateWriter(joints, frame_id=joints[0], efforts=len(joints))
     references = cdr.TrajectoryPointWriter(joints)
-    points = run.pattern.points(run.time)  # xm', xm'' beside the run's xm
-    held = np.concatenate([np.zeros((len(joints), 1)), run.command[:, :-1]], axis=1)
-    stamps = np.round(run.time * 1e9).astype(np.int64).tolist()
+    start = 0.0  # [s] the instant of a scan's first sample
     with BagWriter(path) as bag:
         for topic in (DISPLACEMENT, REFERENCE):
             bag.add_topic(prefix + topic, TOPIC_TYPES[topic])
-        for k, ns in enumerate(stamps):
-            bag.write(prefix + DISPLACEMENT,
-                      samples.pack(ns, run.displacement[:, k].tolist(), held[:, k].tolist()), ns)
-            bag.write(prefix + REFERENCE, references.pack(
-                ns, run.reference[:, k].tolist(), points[:, 1, k].tolist(),
-                points[:, 2, k].tolist(), ns), ns)
+        for scan in (run, *followed_by):
+            points = scan.pattern.points(scan.time)  # xm', xm'' beside the run's xm
+            held = np.concatenate([np.zeros((len(joints), 1)), scan.command[:, :-1]], axis=1)
+            stamps = np.round((start + scan.time - scan.time[0]) * 1e9).astype(np.int64)
+            for k, ns in enumerate(stamps.tolist()):
+                bag.write(prefix + DISPLACEMENT, samples.pack(
+                    ns, scan.displacement[:, k].tolist(), held[:, k].tolist()), ns)
+                bag.write(prefix + REFERENCE, references.pack(
+                    ns, scan.reference[:, k].tolist(), points[:, 1, k].tolist(),
+                    points[:, 2, k].tolist(), ns), ns)
+            start += scan.time[-1] - scan.time[0] + (scan.time[1] - scan.time[0])
     return Path(path)
 
 
 def frame_offset(pattern: ScanPattern, time: np.ndarray, reference: np.ndarray,
-                 period: float) -> float:
+                 period: float, tolerance: float = math.inf) -> float:
     """The time [s] of a frame's start: the shift, in whole samples of ``period`` within one
     frame, that puts the pattern nearest ``reference`` (2, samples) at ``time`` [s] (least
-    squares on FITTED of them, spread over the run)."""
+    squares on FITTED of them, spread over the run, each square at most ``tolerance`` [m]
+    squared: a reference of another scan weighs the same at every shift)."""
     chosen = np.linspace(0, time.size - 1, min(FITTED, time.size)).astype(int)
     shifts = np.arange(int(round(pattern.frame_period / period))) * period
     t, r = time[chosen], reference[:, chosen]
-    cost = [float(np.sum((pattern.points(t - shift)[:, 0] - r) ** 2)) for shift in shifts]
+    cost = [float(np.sum(np.minimum((pattern.points(t - shift)[:, 0] - r) ** 2, tolerance**2)))
+            for shift in shifts]
     return float(shifts[int(np.argmin(cost))])
+
+
+def matched_span(pattern: ScanPattern, time: np.ndarray, reference: np.ndarray,
+                 tolerance: float) -> slice:
+    """The longest run of samples whose ``reference`` (2, samples) is within ``tolerance`` [m]
+    of the pattern at ``time`` [s] on both axes: the scan's span of a bag that holds others
+    too (a scan switched live, the references before)."""
+    near = np.max(np.abs(pattern.points(time)[:, 0] - reference), axis=0) <= tolerance
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], near.astype(np.int8), [0]))))
+    starts, ends = edges[::2], edges[1::2]
+    if starts.size == 0:
+        return slice(0, 0)
+    longest = int(np.argmax(ends - starts))
+    return slice(int(starts[longest]), int(ends[longest]))
+
+
+def fitted_pattern(kind: str, rate: float, lines: int, turnaround: float, retrace: bool,
+                   reference: np.ndarray, velocity: np.ndarray | None = None) -> ScanPattern:
+    """The pattern whose size and centre the references (2, samples) give: their span (a
+    raster's, a Lissajous figure's; a spiral's diameter within half a per cent); with their
+    ``velocity``, a spiral's exactly: its centre where it rests, its size the largest diameter
+    about it."""
+    low, high = reference.min(axis=1), reference.max(axis=1)
+    centre, size = (low + high) / 2.0, float(high[0] - low[0])
+    if kind == "spiral" and velocity is not None:  # at rest only at its centre, as it starts
+        centre = reference[:, int(np.argmin(np.hypot(*velocity)))]
+        size = 2.0 * float(np.max(np.hypot(*(reference - centre[:, None]))))
+    return ScanPattern(kind, size, rate, lines, turnaround, retrace,
+                       (float(centre[0]), float(centre[1])))
 
 
 def read_scan_run(path: str | os.PathLike[str], kind: str, rate: float, lines: int,
                   namespace: str = "/", joints: Sequence[str] = ("x", "y"),
                   turnaround: float = 0.2, retrace: bool = False) -> ScanRun:
-    """A bag of an XY loop as a ScanRun, its time from a frame's start (:func:`frame_offset`),
-    each sample's reference the references interpolated at its stamp.
+    """A bag of an XY loop as a ScanRun of the scan's span (:func:`matched_span`), its time
+    from a frame's start (:func:`frame_offset`), each sample's reference the references
+    interpolated at its stamp.
+
+    The pattern is fitted twice: on the samples between the first and the last reference,
+    then on the span where the first fit matches (within SPAN_TOLERANCE of its size), so that
+    a bag holding another scan too (one switched live) gives this one's frames.
 
     Parameters
     ----------
@@ -100,31 +147,37 @@ def read_scan_run(path: str | os.PathLike[str], kind: str, rate: float, lines: i
     Raises
     ------
     ValueError
-        No displacement and reference of both joints under the namespace.
+        No displacement and reference of both joints under the namespace, or none matching
+        the pattern.
     """
     tables = [load_run(path, namespace, joint) for joint in joints]
     if not all(t[DISPLACEMENT] and t[REFERENCE] for t in tables):
         raise ValueError(f"{path}: no {DISPLACEMENT} and {REFERENCE} of {', '.join(joints)}"
                          f" under namespace {namespace}")
     stamps = tables[0][DISPLACEMENT]["stamp"]
-    time = (stamps - stamps[0]) * 1e-9
-    displacement = np.array([t[DISPLACEMENT]["position"] for t in tables])
-    reference = np.array([np.interp(stamps, t[REFERENCE]["stamp"], t[REFERENCE]["position"])
-                          for t in tables])
-    if kind == "spiral":  # at rest only at its centre, where each frame starts
-        speed = np.hypot(*(np.interp(stamps, t[REFERENCE]["stamp"], t[REFERENCE]["velocity"])
-                           for t in tables))
-        centre = reference[:, int(np.argmin(speed))]
-        size = 2.0 * float(np.max(np.hypot(*(reference - centre[:, None]))))
-    else:  # a raster's, a Lissajous figure's span
-        low, high = reference.min(axis=1), reference.max(axis=1)
-        centre, size = (low + high) / 2.0, float(high[0] - low[0])
-    pattern = ScanPattern(kind, size, rate, lines, turnaround, retrace,
-                          (float(centre[0]), float(centre[1])))
-    period = float(np.median(np.diff(time)))
-    shifted = time - frame_offset(pattern, time, reference, period)
     efforts = [t[DISPLACEMENT].get("effort") for t in tables]
     command = (np.array([np.append(e[1:], np.nan) for e in efforts])
-               if all(e is not None for e in efforts) else np.full(displacement.shape, np.nan))
-    return ScanRun(shifted, reference, displacement, displacement, command, pattern,
-                   tuple(joints))
+               if all(e is not None for e in efforts) else np.full((len(joints), stamps.size),
+                                                                   np.nan))
+    referenced = ((stamps >= max(t[REFERENCE]["stamp"][0] for t in tables))
+                  & (stamps <= min(t[REFERENCE]["stamp"][-1] for t in tables)))
+    stamps, command = stamps[referenced], command[:, referenced]
+    displacement = np.array([t[DISPLACEMENT]["position"][referenced] for t in tables])
+    unmatched = f"{path}: no references of a {kind} scan at {rate:g} Hz of {lines} lines"
+    if stamps.size < 2:
+        raise ValueError(unmatched)
+    time = (stamps - stamps[0]) * 1e-9
+    reference, velocity = (np.array([np.interp(stamps, t[REFERENCE]["stamp"], t[REFERENCE][name])
+                                     for t in tables]) for name in ("position", "velocity"))
+    period = float(np.median(np.diff(time)))
+    span = slice(0, time.size)
+    for exact in (False, True):  # on all the referenced samples (their span), then on the span
+        pattern = fitted_pattern(kind, rate, lines, turnaround, retrace, reference[:, span],
+                                 velocity[:, span] if exact else None)
+        tolerance = SPAN_TOLERANCE * pattern.size
+        offset = frame_offset(pattern, time[span], reference[:, span], period, tolerance)
+        span = matched_span(pattern, time - offset, reference, tolerance)
+        if span.stop - span.start < 2:
+            raise ValueError(unmatched)
+    return ScanRun(time[span] - offset, reference[:, span], displacement[:, span],
+                   displacement[:, span], command[:, span], pattern, tuple(joints))
