@@ -8,10 +8,9 @@ One sample's path (:meth:`ControllerRuntime.on_displacement`):
    counted by reason in ``dropped`` and changes nothing else;
 3. the displacement watchdog is fed; while no one subscribes to the commands, or while
    inactive (a managed node deactivated), the output is the safe one and the law waits;
-4. the reference (:class:`ReferenceBuffer`): sim time, the one of the sample's stamp; real
-   time, the two around the sample's instant interpolated to it, or the latest advanced by at
-   most MAX_EXTRAPOLATION; none yet, the stage held where the first sample found it; for
-   ``start_ramp`` after a start or a resume the law's reference joins it from the stage;
+4. the law's reference (:class:`~piezo_control.control.law_reference.LawReference`): the
+   generator's at the sample's instant, the stage held until the first comes, joined from the
+   stage over ``start_ramp`` after a start or a resume;
 5. after an outage (or on activation) the law resumes bumplessly from the safe output;
 6. the sample's effort, when the driver gives one, says whether the plant applied the
    commands (:func:`applied`); while it holds 0 V and they are not 0 V (its command watchdog
@@ -41,24 +40,16 @@ import numpy as np
 
 from piezo_control.control.config import ControllerConfig
 from piezo_control.control.controller import Controller
+from piezo_control.control.law_reference import LawReference
 from piezo_control.control.loop_health import LoopHealth
-from piezo_control.control.reference_buffer import (
-    MAX_EXTRAPOLATION,
-    Point,
-    ReferenceBuffer,
-    joint_reference,
-)
+from piezo_control.control.reference_buffer import joint_reference
+from piezo_control.params.forecast import ForecastSchedule
 from piezo_control.params.interface import STATE_FIELDS
 from piezo_control.params.spec import changes_said
 from piezo_control.references.config import REFERENCE_PARAMS, ReferenceConfig
 from piezo_control.references.scan import ScanPattern
-from piezo_control.references.waveforms import (
-    ReferencePoint,
-    Waveform,
-    approached,
-    extrapolated,
-)
-from piezo_control.safety.diagnostics import Log, Report, SinceReport, rate_report
+from piezo_control.references.waveforms import ReferencePoint, Waveform, extrapolated
+from piezo_control.safety.diagnostics import Log, Report, SinceReport, rate_report, unlogged
 from piezo_control.safety.displacement import (
     DROP_REASONS,
     MALFORMED,
@@ -74,8 +65,6 @@ Sample = tuple[int, Sequence[str], Sequence[float], Sequence[float]]  # stamp [n
 Output = tuple[int, float, tuple[float, ...]]  # stamp [ns], command [V], controller_state values
 _ERROR = STATE_FIELDS.index("error")  # xm - x [m]
 _COMMAND = STATE_FIELDS.index("command")  # [V]
-def _ignore(level: int, message: str) -> None:
-    pass
 
 
 class ControllerRuntime:
@@ -110,7 +99,7 @@ class ControllerRuntime:
 
     def __init__(self, config: ControllerConfig, *, sim_time: bool,
                  clock: Callable[[], float], listening: Callable[[], bool],
-                 log: Log = _ignore, active: bool = True) -> None:
+                 log: Log = unlogged, active: bool = True) -> None:
         self.law = Controller(config)
         self.active = active
         self.sim_time = sim_time
@@ -146,17 +135,11 @@ class ControllerRuntime:
         self.since_report = SinceReport()
         self.samples = 0  # the samples the law ran on
         self.resuming = False  # the next sample the law runs on resumes from the safe output
-        self.reference: Point | None = None  # the latest
-        self.reference_stamp_ns = 0
-        self.held_target = False  # the reference is the position the first sample found
-        # start_ramp: the position the law's reference leaves from, and the ramp's first stamp
-        self.ramp_origin: float | None = None
-        self.ramp_start_ns: int | None = None
-        self.references = ReferenceBuffer()
+        self.target = LawReference(self.sim_time, lambda: self.law.config.start_ramp)
         self.pending: Sample | None = None
         self.hold = PlantHold(lambda level, message: self.log(level, message))
         self.stepped_ns: int | None = None  # the stamp of the last sample the law ran on
-        self.forecast_ns: int | None = None  # the stamp of the last sample a forecast followed
+        self.forecasts = ForecastSchedule(self.period)
 
     @property
     def open_loop(self) -> int:
@@ -217,8 +200,7 @@ class ControllerRuntime:
         self.generator.update((k, v) for k, v in values.items()
                               if k in REFERENCE_PARAMS and v is not None)
         try:
-            reference = ReferenceConfig.of(self.generator)
-            waveform: Waveform | ScanPattern | None = reference.wave or reference.scan
+            waveform: Waveform | ScanPattern | None = ReferenceConfig.of(self.generator).pattern
         except ValueError:  # not all known yet, or a combination the generator refuses too
             waveform = None
         if waveform != self.waveform:
@@ -249,14 +231,10 @@ class ControllerRuntime:
                 self.log(logging.WARNING, f"reference dropped: {self._foreign(names)}")
             return None
         self.foreign_reference = False
-        if self.held_target:  # the held position gives way to the first reference: join it
-            self.held_target = False
-            self._ramp_from(self.reference[0])
-        self.reference, self.reference_stamp_ns = reference, stamp_ns
-        self.references.add(stamp_ns, reference)
+        self.target.add(stamp_ns, reference)
         if not self.sim_time:
             return None
-        if self.pending is None or not self.references.ready(self.pending[0]):
+        if self.pending is None or not self.target.references.ready(self.pending[0]):
             return None
         pending, self.pending = self.pending, None
         return self._sample(*pending)
@@ -287,7 +265,7 @@ class ControllerRuntime:
             What to publish: (stamp [ns], command [V], controller_state values); None for a
             sample dropped, or waiting for its reference under sim time.
         """
-        if self.sim_time and not self.references.ready(stamp_ns):
+        if self.sim_time and not self.target.references.ready(stamp_ns):
             self.pending = (stamp_ns, names, positions, efforts)  # its reference is on the way
             return None
         return self._sample(stamp_ns, names, positions, efforts)
@@ -326,24 +304,15 @@ class ControllerRuntime:
             return stamp_ns, self.safe_output, tuple(state)
         if not self.heard and not self._hear():
             return stamp_ns, self.safe_output, self.law.state_values()
-        if self.reference is None:  # a fixed target: the integrator and estimates cannot drift
-            self.reference, self.reference_stamp_ns = (x1, 0.0, 0.0), stamp_ns
-            self.held_target = True
-        if self.sim_time:
-            reference, ahead = self.references.take(stamp_ns)
-        elif (reference := self.references.at(stamp_ns)) is not None:
-            ahead = 0.0
-        else:
-            reference = self.reference
-            ahead = min(max((stamp_ns - self.reference_stamp_ns) * 1e-9, 0.0), MAX_EXTRAPOLATION)
+        self.target.hold(x1, stamp_ns)
+        reference, ahead = self.target.at(stamp_ns)
         # open, it stays so while the plant holds 0 V, whatever the commands meanwhile
         closed = self.hold.closed(effort)
         # a resume, the law's first sample, an open loop: the law's reference joins from the
         # stage (an open loop's command, the plant's once it hears it, holds the stage)
         if self.resuming or self.stepped_ns is None or not closed:
-            self._ramp_from(x1)
-        if self.ramp_origin is not None:
-            reference, ahead = self._ramped(self.ramp_origin, stamp_ns, reference, ahead)
+            self.target.ramp_from(x1)
+        reference, ahead = self.target.ramped(stamp_ns, reference, ahead)
         if self.stepped_ns is not None:  # a gap dt does not cover: the learning keeps its phase
             missed = (stamp_ns - self.stepped_ns) * 1e-9 - dt
             if missed > 0.5 * self.period:
@@ -368,38 +337,13 @@ class ControllerRuntime:
         (``forecast_period``): each predicted command's time after that sample [ns] and the
         commands [V]. None in lockstep, with forecast_horizon 0, if the law did not run on that
         sample or is on its start ramp."""
-        config = self.law.config.forecast
-        count = config.samples(self.period)
-        if (self.sim_time or count == 0 or self.stepped_ns != stamp_ns
-                or self.ramp_origin is not None):
+        if self.sim_time or self.stepped_ns != stamp_ns or self.target.ramping:
             return None
-        if not config.due(stamp_ns, self.forecast_ns, self.period):
+        if (offsets := self.forecasts.offsets(self.law.config.forecast, stamp_ns)) is None:
             return None
-        self.forecast_ns = stamp_ns
-        period_ns = round(self.period * 1e9)
-        references = np.empty((count, 3))
-        if not self.references.ahead(stamp_ns, period_ns, references):
-            references[:] = (self.reference[0], 0.0, 0.0)  # a held target
-        commands = self.law.forecast(references).tolist()
-        return [period_ns * (j + 1) for j in range(count)], commands
-
-    def _ramp_from(self, position: float) -> None:
-        """Start the law's reference at ``position`` [m] at the next sample (start_ramp); real
-        time only: lockstep starts all at sim time 0, as the offline loop it equals."""
-        if self.config.start_ramp > 0.0 and not self.sim_time:
-            self.ramp_origin, self.ramp_start_ns = position, None
-
-    def _ramped(self, origin: float, stamp_ns: int, reference: Point,
-                ahead: float) -> tuple[Point, float]:
-        """The law's (reference, ahead) on the ramp from ``origin``; the reference once over."""
-        if self.ramp_start_ns is None:
-            self.ramp_start_ns = stamp_ns
-        elapsed, duration = (stamp_ns - self.ramp_start_ns) * 1e-9, self.config.start_ramp
-        if elapsed >= duration:
-            self.ramp_origin = None
-            return reference, ahead
-        target = extrapolated(ReferencePoint(*reference), ahead)
-        return tuple(approached(origin, target, elapsed, duration)), 0.0
+        references = np.empty((len(offsets), 3))
+        self.target.ahead(stamp_ns, offsets[0], references)
+        return offsets, self.law.forecast(references).tolist()
 
     def _foreign(self, names: Sequence[str]) -> str:
         """A message naming other joints, said with both names."""

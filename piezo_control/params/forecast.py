@@ -39,3 +39,29 @@ class ForecastConfig(Config):
         ``period`` [s]: ``forecast_period`` since it, less half a period of jitter."""
         return last_ns is None or not 0 <= stamp_ns - last_ns < (
             self.forecast_period - 0.5 * period) * 1e9
+
+
+class ForecastSchedule:
+    """Which commands a forecast follows (:meth:`ForecastConfig.due`), and its commands'
+    offsets: what the controller and the excitation share.
+
+    Parameters
+    ----------
+    period : float
+        The sample period [s].
+    """
+
+    def __init__(self, period: float) -> None:
+        self.period = period
+        self.last_ns: int | None = None  # the stamp of the last sample a forecast followed
+
+    def offsets(self, config: ForecastConfig, stamp_ns: int) -> list[int] | None:
+        """If a forecast follows the command answering the sample ``stamp_ns`` [ns] (then
+        remembered as the last), its commands' times after that sample [ns]; else None (also
+        with no forecast configured)."""
+        count = config.samples(self.period)
+        if count == 0 or not config.due(stamp_ns, self.last_ns, self.period):
+            return None
+        self.last_ns = stamp_ns
+        period_ns = round(self.period * 1e9)
+        return [period_ns * (j + 1) for j in range(count)]

@@ -20,7 +20,7 @@ from piezo_control.plant.config import PlantConfig
 from piezo_control.plant.load_schedule import begun
 from piezo_control.plant.stage import Stage
 from piezo_control.safety.command_input import CommandInput, Contents
-from piezo_control.safety.diagnostics import OK, Log, Report
+from piezo_control.safety.diagnostics import OK, Log, Report, unlogged
 from piezo_control.safety.publishers import PublisherWatch
 
 
@@ -46,7 +46,7 @@ class PlantRuntime:
     def __init__(self, config: PlantConfig, log: Log | None = None, active: bool = True) -> None:
         self.config = config
         self.active = active
-        self.log: Log = (lambda level, message: None) if log is None else log
+        self.log: Log = unlogged if log is None else log
         self.period = config.period  # [s] rate is read-only
         self.model = config.model()
         self.input = CommandInput(config.command_timeout, config.joint, config.period)

@@ -113,6 +113,11 @@ class ReferenceConfig(Config):
         object.__setattr__(self, "scan", None)
 
     @property
+    def pattern(self) -> Waveform | ScanPattern:
+        """The waveform, or the scan's pattern."""
+        return self.wave or self.scan
+
+    @property
     def period(self) -> float:
         """The reference period 1 / rate [s]."""
         return 1.0 / self.rate

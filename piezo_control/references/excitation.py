@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from piezo_control.params.forecast import ForecastConfig
+from piezo_control.params.forecast import ForecastConfig, ForecastSchedule
 from piezo_control.references.waveforms import Waveform
 from piezo_control.safety.diagnostics import OK, WARN, Report
 
@@ -192,7 +192,7 @@ class ExcitationRuntime:
         self.forecast_config = forecast
         self.commands = program_commands(period, amplitude)
         self.first_ns: int | None = None  # the program's first sample
-        self.forecast_ns: int | None = None  # the stamp of the last sample a forecast followed
+        self.forecasts = ForecastSchedule(self.period)
         self.latest = -1  # the program's sample whose command went out last
         self.counts = {"answered": 0, "late": 0, "malformed": 0, "other_joint": 0}
 
@@ -261,17 +261,13 @@ class ExcitationRuntime:
             The offsets [ns] and the commands [V].
         """
         config = self.forecast_config
-        if config is None or self.first_ns is None or (count := config.samples(self.period)) == 0:
+        if config is None or self.first_ns is None:
             return None
         k = round((stamp_ns - self.first_ns) * 1e-9 / self.period)
-        if k < self.latest:
+        if k < self.latest or (offsets := self.forecasts.offsets(config, stamp_ns)) is None:
             return None
-        if not config.due(stamp_ns, self.forecast_ns, self.period):
-            return None
-        self.forecast_ns = stamp_ns
-        period_ns = round(self.period * 1e9)
-        ahead = np.minimum(np.arange(k + 1, k + 1 + count), self.commands.size - 1)
-        return [period_ns * (j + 1) for j in range(count)], self.commands[ahead].tolist()
+        ahead = np.minimum(np.arange(k + 1, k + 1 + len(offsets)), self.commands.size - 1)
+        return offsets, self.commands[ahead].tolist()
 
     def malformed(self) -> None:
         """A displacement message no parser reads: counted."""

@@ -22,7 +22,7 @@ from piezo_control.params.spec import changes_said
 from piezo_control.references.config import ReferenceConfig
 from piezo_control.references.scan import ScanPattern, scan_point
 from piezo_control.references.waveforms import ReferencePoint
-from piezo_control.safety.diagnostics import Log
+from piezo_control.safety.diagnostics import Log, unlogged
 
 AHEAD = 1000  # [samples] computed at once under sim time, where /clock asks for a few at a time
 PHASED = ("sine", "square", "triangle")  # waveforms whose phase a change of frequency keeps
@@ -53,7 +53,7 @@ class ReferenceRuntime:
         self.scans = scans
         self._check_scan(config)
         self.config = config
-        self.log: Log = (lambda level, message: None) if log is None else log
+        self.log: Log = unlogged if log is None else log
         self.log(logging.INFO, self.describe())
         self.period = config.period  # [s] rate is read-only
         self.lookahead = lookahead

@@ -12,6 +12,10 @@ OK, WARN, ERROR = 0, 1, 2  # the levels of diagnostic_msgs/DiagnosticStatus
 Log = Callable[[int, str], None]  # (logging level, message): what a node should log
 
 
+def unlogged(level: int, message: str) -> None:
+    """The Log of a runtime no one reads: it keeps nothing."""
+
+
 @dataclass(frozen=True)
 class Report:
     """One DiagnosticStatus: level (OK/WARN/ERROR), a message, named values.
