@@ -287,12 +287,12 @@ def test_a_stalled_controller_is_stepped_through_on_its_forecast(system: System)
     assert np.max(np.abs(state["error"])) < 2e-6  # holding 50 um
 
 
-def test_parameter_storm_no_torn_sets_and_few_stale_samples(system: System) -> None:
+def test_parameter_storm_every_set_answered_none_torn_the_loop_running(system: System) -> None:
     """200 atomic sets a second for 10 s, each a pair (kp, ki = R kp) of several kp. Every set is
     answered and accepted. Every sample's effective gains, recovered from controller_state (kp =
     (command - integrator) / error, ki = its integrator step / (error dt)), must come from one
-    pair: ki / kp = R. The storm adds few stale plant steps to what the machine costs the loop
-    without it."""
+    pair: ki / kp = R. The loop keeps running through it (its stale share is the benchmark's:
+    `piezo bench storm`)."""
     from piezo_control.cli.bench.storm import ParameterStorm
 
     client, diag = system.client, system.diagnostics
