@@ -302,3 +302,18 @@ def test_compiled_models_equal_their_python_source(tmp_path):
         subprocess.run([sys.executable, "-c", RUN, str(path)], check=True, timeout=300,
                        env={**os.environ, **env})
     assert np.array_equal(np.load(pure), np.load(compiled))
+
+
+def test_the_plant_runs_a_drawn_stage_by_its_seed():
+    """`stage_seed` gives the plant node the family's stage of that seed (its perturbation on
+    top, its own noise), the stage `piezo tune` is tried on; a stage of several axes refuses it."""
+    from piezo_control.plant.config import PlantConfig
+    from piezo_control.plant.random_stages import draw_stage
+
+    drawn = draw_stage(1003)
+    assert PlantConfig.of({"stage_seed": 1003}).model() == drawn
+    assert PlantConfig.of({"stage_seed": 1003, "perturbation": "mass+20"}).model() == perturbed(
+        drawn, "mass", 20.0)
+    assert PlantConfig.of({"stage_seed": 1003}).model() != PlantConfig.of({}).model()
+    with pytest.raises(ValueError, match="stage_seed"):
+        PlantConfig.of({"stage_seed": 3, "preset": "px300_xy"})

@@ -11,7 +11,8 @@ from piezo_control.params import interface
 from piezo_control.params.spec import Config, parameter, table
 from piezo_control.plant.axes import MULTI_AXIS_PRESETS, MultiAxisPreset, is_multi_axis
 from piezo_control.plant.load_schedule import parse_load_schedule
-from piezo_control.plant.presets import PRESETS, Preset, get_preset, perturbations
+from piezo_control.plant.presets import PRESETS, Preset, get_preset, perturbations, perturbed_by
+from piezo_control.plant.random_stages import draw_stage
 
 
 class ClockMode(StrEnum):
@@ -49,6 +50,11 @@ class PlantConfig(Config):
                             " axes: piezo_control.plant.axes, its axes named by joints)",
                             choices=(*sorted(PRESETS), *sorted(MULTI_AXIS_PRESETS)),
                             read_only=True)
+    stage_seed: int = parameter(
+        -1, "", "a stage drawn from the model family by this seed instead of preset"
+        " (piezo_control.plant.random_stages: one stage a seed, for trying piezo tune on stages"
+        " no one tuned), its own sensor noise unless sensor_noise is set; -1: the preset",
+        -1, 2**31 - 1, read_only=True)
     perturbation: str = parameter(
         "", "", "the preset's quantities scaled, '<quantity><+|-><percent>' space-separated, e.g."
         " 'mass+20 gain-20'; quantities mass, gain, hysteresis, stiffness; empty: none",
@@ -117,6 +123,9 @@ class PlantConfig(Config):
         object.__setattr__(self, "load_steps", parse_load_schedule(self.load_schedule))
         perturbations(self.perturbation)
         if is_multi_axis(self.preset):
+            if self.stage_seed >= 0:
+                raise ValueError(f"stage_seed draws a stage of one axis: preset {self.preset}"
+                                 " has several")
             self._check_axes()
         if not self.command_grace < 0.5 / self.rate:
             raise ValueError(f"command_grace must be below half the period ({0.5 / self.rate:g}"
@@ -167,7 +176,10 @@ class PlantConfig(Config):
         Preset
             ``preset`` with ``perturbation``, ``signal_chain`` and ``sensor_noise`` applied.
         """
-        preset = get_preset(self.preset, self.perturbation)
+        if self.stage_seed >= 0:
+            preset = perturbed_by(draw_stage(self.stage_seed), self.perturbation)
+        else:
+            preset = get_preset(self.preset, self.perturbation)
         if not self.signal_chain:
             preset = preset.without_chain()
         if self.sensor_noise > 0.0:

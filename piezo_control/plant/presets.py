@@ -361,6 +361,11 @@ def get_preset(name: str, perturbation: str = "") -> Preset:
         preset = PRESETS[name]
     except KeyError:
         raise ValueError(f"unknown preset {name!r}; known: {', '.join(sorted(PRESETS))}") from None
+    return perturbed_by(preset, perturbation)
+
+
+def perturbed_by(preset: Preset, perturbation: str) -> Preset:
+    """``preset`` with ``perturbation`` (as :func:`perturbations` reads it) applied."""
     for quantity, percent in perturbations(perturbation):
         preset = perturbed(preset, quantity, percent)
     return preset
