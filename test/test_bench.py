@@ -161,3 +161,25 @@ def test_bench_tracking_composed_runs_and_prints_its_table(ros_env, tmp_path):
     bandwidths = [r for r in rows if "bandwidth_hz" in r]
     assert [r["controller"] for r in bandwidths] == [
         "pi", "pi, gains x3 behind a notch", "adaptive + feedforward"]
+
+
+def test_bench_tune_takes_stages_by_seed_and_the_fast_triangle_on_its_lines():
+    """`piezo bench tune`'s stages (px300, or a seed the plant draws by stage_seed) and its
+    measure: the 25 Hz triangle's error only where the reference is within the central 80 % of
+    its span, every other reference's all of it. (The live run itself is `piezo tune --live`'s,
+    test_tune_live.py, then the loop's.)"""
+    from piezo_control.cli.bench.tune import line_error, stages
+    from piezo_control.plant.random_stages import draw_stage
+    from piezo_control.tuning.prediction import FAST_TRIANGLE, STANDARD
+
+    (px300, _, none), (drawn, stage, args) = stages(["px300", "1003"])
+    assert (px300, none, drawn, args) == ("px300", [], "random1003", ["-p", "stage_seed:=1003"])
+    assert stage == draw_stage(1003)
+    with pytest.raises(SystemExit, match="px300 nor a seed"):
+        stages(["px301"])
+    amplitude = STANDARD[FAST_TRIANGLE].amplitude
+    reference = np.array([0.0, 0.79, 0.81, -0.79, -0.81, 1.0]) * amplitude
+    error = np.arange(6.0)
+    record = {"reference": reference, "error": error}
+    assert line_error(FAST_TRIANGLE, record).tolist() == [0.0, 1.0, 3.0]
+    assert line_error(next(iter(STANDARD)), record).tolist() == error.tolist()

@@ -1,7 +1,7 @@
 """`piezo bench NAME`: the timing figures of docs/performance.md (storm, join: of docs/safety.md;
 host: the machine's own, before any node); control and tracking: the tracking tables of
-docs/control.md (RMS errors, not timings), offline and in real time; scan: the scan table of
-docs/scanning.md.
+docs/control.md (RMS errors, not timings), offline and in real time; tune: docs/tuning.md's
+tuned tracking in real time; scan: the scan table of docs/scanning.md.
 
 Each prints a table and writes it as JSON (``--json``, default ``bench_<name>.json``), and runs
 the naive way beside the package's: the default SingleThreadedExecutor instead of the
@@ -77,6 +77,12 @@ def compositions(parser: argparse.ArgumentParser) -> None:
                              " (repeatable; default both)")
 
 
+def tuned_stages(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--stage", action="append",
+                        help="px300 or a seed of the model family (the plant's stage_seed;"
+                             " repeatable; default px300 and the held-out seeds 1000-1005)")
+
+
 def scan_frames(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--lines", type=int, default=100,
                         help="lines of a raster's frame (default 100)")
@@ -124,6 +130,9 @@ BENCHMARKS = {
                                          " the last one"), stages_and_layers)),
     "tracking": Benchmark("the tracking table in real time over DDS, beside the offline core",
                           (duration(12.0, "seconds of learning per reference"), compositions)),
+    "tune": Benchmark("piezo tune --live and the loop it tunes in real time, on px300 and on"
+                      " stages of the family no one tuned",
+                      (duration(12.0, "seconds of learning per reference"), tuned_stages)),
     "scan": Benchmark("rasters, a spiral and a Lissajous figure on px300_xy, offline or through"
                       " the nodes",
                       (scan_frames,)),
