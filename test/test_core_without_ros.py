@@ -1,5 +1,5 @@
-"""Every module of the core's rooms (everything but piezo_control.ros and piezo_control.cli)
-imports and runs with no ROS at all.
+"""Every module of the core's rooms (every room but piezo_control.ros and piezo_control.cli, and
+the modules beside the rooms) imports and runs with no ROS at all.
 
 Each check runs in a fresh interpreter whose import system refuses rclpy, the rcl and rmw
 layers, rosidl, builtin_interfaces and every message, service and interface package, and
@@ -15,9 +15,12 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-# The rooms below ros/ and cli/: none of them may import ROS.
-CORE_ROOMS = ("numerics", "plant", "control", "references", "safety", "params", "analysis",
-              "bags", "experiments", "tuning")
+PACKAGE = ROOT / "piezo_control"
+# Every room but ros/ and cli/, and the modules beside the rooms: none of them may import ROS.
+CORE_ROOMS = tuple(sorted(p.name for p in PACKAGE.iterdir()
+                          if (p / "__init__.py").exists() and p.name not in ("ros", "cli")))
+BESIDE_ROOMS = [f"piezo_control.{p.stem}" for p in sorted(PACKAGE.glob("*.py"))
+                if p.stem != "__init__"]
 
 # Runs in the child: install the refusing finder, import what it is asked to, report as JSON.
 CHILD = r"""
@@ -109,11 +112,12 @@ def run_child(extra: list[str], simulate: bool) -> dict:
 
 
 def test_every_module_of_the_core_rooms_imports_and_simulates_without_ros():
-    result = run_child([], simulate=True)
+    result = run_child(BESIDE_ROOMS, simulate=True)
     assert not result["errors"], result["errors"]
     assert not result["attempts"], f"a ROS-free module tried to import {result['attempts']}"
     assert not result["loaded"]
-    assert set(result["imported"]) >= set().union(
+    assert {"control", "plant", "safety"} <= set(CORE_ROOMS)
+    assert set(result["imported"]) >= set(BESIDE_ROOMS).union(
         *(modules_in(f"piezo_control/{room}") for room in CORE_ROOMS))
     assert result["samples"] == 1000
     # a loop that tracks: the error is a small part of the 10 um sine (0 V would leave all of it)
