@@ -164,9 +164,8 @@ def closed_loop_outage(mode: str) -> tuple[np.ndarray, np.ndarray]:
 @pytest.mark.parametrize("mode", ["pi", "adaptive"])
 def test_resume_after_an_outage_without_jump_or_windup(mode):
     """'No jump': the first command after the outage is the held 0 V, the command then moves
-    by the law's own per-sample steps, and the stage returns to 50 um without overshoot. The
-    unguarded loop (the law's state from before the outage, the velocity differenced across
-    it) jumps from 0 to about 4 V in one sample and overshoots to about 89 um."""
+    by the law's own per-sample steps, its reference joining 50 um from the stage over
+    start_ramp, and the stage returns to 50 um overshooting it by less than 4 um."""
     commands, x = closed_loop_outage(mode)
     # holding 50 um (the adaptive law 0.14 um off still: theta3_hat adapts since its start) on
     # about 3.125 V, the spring's 4 N: the bristles carry the rest, which depends on the path
@@ -178,12 +177,12 @@ def test_resume_after_an_outage_without_jump_or_windup(mode):
     steps = np.abs(np.diff(commands[1500:]))
     print(f"\n{mode}: largest command step after the resume {steps.max():.3f} V, peak"
           f" {1e6 * x[1500:].max():.2f} um")
-    # the law's reference joins 50 um over start_ramp: measured 0.08 V (PI), 0.09 V (adaptive);
-    # without the ramp 0.21 V (PI: ki e dt at 50 um) and 0.14 V
-    assert steps.max() < 0.25
+    # the law's reference joins 50 um over start_ramp: measured 0.081 V (PI), 0.072 V
+    # (adaptive); without the ramp 0.208 V (PI: ki e dt at 50 um) and 0.17 V
+    assert steps.max() < 0.12
     assert x[1500:].max() < 54e-6  # measured 53.4 um (PI, behind the ramp), 50.1 um (adaptive)
     settled = np.flatnonzero(np.abs(x[1500:] - 50e-6) < 1e-6)[0] * DT
-    assert settled < 0.2  # measured 52 ms (PI), 76 ms (adaptive)
+    assert settled < 0.15  # measured 79 ms (PI), 93 ms (adaptive)
 
 
 def test_command_input_holds_counts_and_drops_to_zero():
