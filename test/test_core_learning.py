@@ -185,10 +185,13 @@ def test_the_output_limits_hold_with_every_layer_at_its_extreme():
         **{f"feedforward_weight_{i}": 1e7 * (-1) ** i for i in range(PLAYS)},
         "learning_filter_frequency": 20.0, "learning_filter_damping": 10.0,
         "notch_frequency": 170.0, "notch_quality": 0.5})
+    commands = []
     for k in range(3000):
         point = (rng.normal(0.0, 1e-4), rng.normal(0.0, 0.1), rng.normal(0.0, 100.0))
-        command = controller.step(point, rng.normal(0.0, 1e-4), DT)
-        assert -7.5 <= command <= 7.5
+        commands.append(controller.step(point, rng.normal(0.0, 1e-4), DT))
+    # driven to both limits and never past them (NaN fails the comparison)
+    assert all(-7.5 <= command <= 7.5 for command in commands)
+    assert min(commands) == -7.5 and max(commands) == 7.5
 
 
 def test_the_feedforward_sits_inside_the_law_clamp():

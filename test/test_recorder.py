@@ -174,6 +174,7 @@ def test_records_everything_at_1khz(tmp_path: Path, ros_env: dict[str, str]) -> 
     printed = {topic: int(n) for topic, n in COUNT_LINE.findall(log)}
     assert published == 3.0 * RATE
     assert printed == dict.fromkeys(TYPES, published), log  # nothing lost
+    assert is_complete(output / f"{output.name}_0.mcap")  # closed: it ends with its footer
 
     metadata = yaml.safe_load((output / METADATA_FILE).read_text())
     info = metadata["rosbag2_bagfile_information"]
