@@ -158,3 +158,14 @@ def test_other_encapsulations_are_refused() -> None:
     xcdr2 = b"\x00\x07\x00\x00" + cdr.pack_float64(1.0)[4:]
     with pytest.raises(cdr.CdrError, match="not plain CDR"):
         cdr.parse_float64(xcdr2)
+
+
+def test_another_encapsulation_is_read_through_rclpy_first() -> None:
+    """What a node does with it (ros/messages.read_raw): rclpy re-encodes it as plain CDR for
+    the parser; bytes neither reads are a CdrError, which the node counts as malformed."""
+    from piezo_control.ros.messages import read_raw
+
+    xcdr2 = b"\x00\x07\x00\x00" + cdr.pack_float64(2.5)[4:]
+    assert read_raw(xcdr2, cdr.parse_float64, Float64) == 2.5
+    with pytest.raises(cdr.CdrError, match="no JointState"):
+        read_raw(b"garbage!", cdr.parse_joint_state, JointState)
