@@ -188,20 +188,21 @@ def stage_run(preset, volts_per_period, rest_command):
 
 def test_stage_matches_radau_on_fig2_scenario():
     """Fig. 2: PAPER, u = 5 sin(2 pi t) V held per 1 ms period, 2 s from rest.
-    Measured when written: max error 0.0143 % of peak |x| (peak 0.519 m of drift)."""
+    Measured: max error 0.0143 % of peak |x| (peak 0.519 m of drift); docs/control.md: 0.02 %."""
     volts = [5.0 * math.sin(2.0 * math.pi * k * PERIOD) for k in range(2000)]
     y0, x_stage = stage_run(PAPER, volts, 0.0)
     assert y0[:3] == (0.0, 0.0, 0.0)
     x_ref = radau_reference(PAPER.model, y0, volts)
     peak = np.max(np.abs(x_ref))
     assert 0.3 < peak < 0.7  # the free mass slides ~0.5 m: the printed model has no spring
-    assert np.max(np.abs(x_stage - x_ref)) <= 1e-3 * peak
+    assert np.max(np.abs(x_stage - x_ref)) <= 2e-4 * peak
 
 
 def test_stage_matches_radau_on_px300_without_chain():
     """PX300 physics, chain off: u = 75 + 75 sin(2 pi t) actuator volts, from reset(75).
     One full 1 Hz cycle (1 s: the error is evenly spread, its maximum is at t = 0.12 s; 2 s would
-    cost 35 s of Radau). Measured when written: max error 0.065 % of peak |x| (227 um)."""
+    cost 35 s of Radau). Measured: max error 0.065 % of peak |x| (227 um); docs/control.md:
+    0.1 %."""
     preset = PX300.without_chain()
     p = preset.model
     volts = [75.0 + 75.0 * math.sin(2.0 * math.pi * k * PERIOD) for k in range(1000)]

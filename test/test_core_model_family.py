@@ -1,6 +1,7 @@
 """Core tests of the family of stage models (piezo_control.plant.models.family): each preset's loop
-width and first mode against its calibration (piezo_control.plant.presets), the perturbations,
-passivity, the exact per-period solution against scipy's Radau, one kernel for every kind."""
+width and first mode against its calibration (piezo_control.plant.presets) and as docs/control.md's
+table of the stage models prints them, the perturbations, passivity, the exact per-period
+solution against scipy's Radau, one kernel for every kind."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import os
 import subprocess
 import sys
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,6 +28,14 @@ from piezo_control.references.waveforms import Waveform
 
 MODELS = ["px300", "px300_bouc_wen", "px300_pi"]
 ALL = [*MODELS, *(f"{name}_creep" for name in MODELS)]
+CONTROL_DOC = Path(__file__).resolve().parents[1] / "docs" / "control.md"
+
+
+def doc_row(name: str) -> list[str]:
+    """The cells of the preset's row in docs/control.md's table of the stage models."""
+    row = next(line for line in CONTROL_DOC.read_text().splitlines()
+               if line.startswith(f"| `{name}` |"))
+    return [cell.strip() for cell in row.strip("|").split("|")]
 
 
 def mode_of(name: str, perturbation: str = "") -> Mechanics:
@@ -51,6 +61,7 @@ def test_loop_width_is_the_calibrated_one(name):
         assert expected + 0.005 < width < expected + 0.02
     else:
         assert width == pytest.approx(expected, abs=5e-4)
+    assert f"{100.0 * width:.1f}" == doc_row(name)[4]  # the docs' "loop width [%]"
 
 
 @pytest.mark.parametrize("name", ALL)
@@ -58,6 +69,7 @@ def test_first_mode_is_the_stage_resonance(name):
     """170 Hz undamped, damping ratio 0.05 (Bouc-Wen, PI: exactly, the fit is exact for a
     linear mode) or the LuGre's presliding mode (k + sigma0, damped by its bristle)."""
     frequency, damping = first_mode(PRESETS[name])
+    assert f"{frequency:.1f}, {damping:.3f}" == doc_row(name)[5]  # the docs' "first mode"
     if isinstance(PRESETS[name].model, LuGreParams):
         assert 165.0 < frequency < 172.0 and 0.04 < damping < 0.08
     elif name.endswith("_creep"):  # the creep's drift in the fit
