@@ -108,3 +108,98 @@ def test_learning_period_0_takes_the_generators_scan_frame_and_a_new_scan_clears
     spiral = [runtime.law.gains.learning for runtime in both.runtimes]
     assert [g.period for g in spiral] == [0.4, 0.4]
     assert all(s.key != r.key for s, r in zip(spiral, raster))
+
+
+def test_the_forecast_of_several_joints_is_each_joints_on_one_schedule() -> None:
+    config = ControllerConfig.of({**DEMO, "learning": "none", "joints": ["x", "y"],
+                                  "coupling": COUPLING, "start_ramp": 0.005})
+    options = {"clock": time.monotonic, "listening": lambda: True}
+    both = MultiJointRuntime(config, log=lambda level, message: None, **options)
+    alone = [ControllerRuntime(ControllerConfig.of({  # each joint alone, a forecast when asked
+        **DEMO, "learning": "none", "joint": joint, "start_ramp": 0.005, "forecast_period": 0.0}),
+        sim_time=False, **options) for joint in ("x", "y")]
+    d = np.linalg.inv(np.reshape(COUPLING, (2, 2)))
+    due = []
+    for k in range(60):
+        t = k * 1e-3
+        point = ((20e-6 * np.sin(20 * t), 10e-6 * t), (4e-4 * np.cos(20 * t), 1e-5), (0.0, 0.0))
+        both.on_reference(k * 1_000_000, ["x", "y"], point)
+        own = tuple(tuple(d @ np.array(row)) for row in point)
+        # at k = 35 y's reading is NaN (D m is NaN on both): the sample dropped, no forecast
+        readings = (1e-6 * k, np.nan if k == 35 else -0.5e-6 * k)
+        decoupled = tuple(d @ np.array(readings))
+        both.on_displacement(k * 1_000_000, ["x", "y"], readings)
+        forecast = both.forecast(k * 1_000_000)
+        for runtime in alone:
+            runtime.on_reference(k * 1_000_000, ["x", "y"], own)
+            runtime.on_displacement(k * 1_000_000, ["x", "y"], decoupled)
+        if forecast is None:
+            continue
+        due.append(k)
+        # each joint's commands those its runtime forecasts alone, point-major (to the rounding
+        # of D m, here a product of another shape)
+        offsets, commands = forecast
+        for i, runtime in enumerate(alone):
+            own_offsets, own_commands = runtime.forecast(k * 1_000_000)
+            assert offsets == own_offsets and len(commands) == 2 * len(offsets)
+            np.testing.assert_allclose(commands[i::2], own_commands, rtol=1e-12, atol=0.0)
+    # after the start ramp every forecast_period (10 samples); the one the drop left out
+    # follows the next sample, the schedule from it
+    assert due == [5, 15, 25, 36, 46, 56]
+
+
+def test_forecast_period_is_the_joints_schedule_and_checked_as_for_one() -> None:
+    config = ControllerConfig.of({**DEMO, "joints": ["x", "y"], "coupling": COUPLING})
+    said: list[str] = []
+    both = MultiJointRuntime(config, clock=time.monotonic, listening=lambda: True,
+                             log=lambda level, message: said.append(message))
+    both.configure({"forecast_period": 0.02})
+    assert both.config.forecast.forecast_period == 0.02
+    assert "set forecast_period: 0.01 -> 0.02" in said
+    assert [r.law.config.forecast.forecast_period for r in both.runtimes] == [0.0, 0.0]
+    with pytest.raises(ValueError, match="must be longer than forecast_period"):
+        both.configure({"forecast_horizon": 0.015})  # a set each joint alone would take
+    assert [r.law.config.forecast.forecast_horizon for r in both.runtimes] == [0.03, 0.03]
+
+
+def test_a_late_step_of_several_axes_takes_each_axis_forecast_command() -> None:
+    runtime = MultiAxisPlantRuntime(PlantConfig.of({"preset": "px300_xy"}))
+    runtime.tick(0, 0.0, 0)
+    runtime.on_commands([1.0, -2.0], 0.0)
+    runtime.tick(1, 1e-3, 1_000_000)
+    offsets = [1_000_000, 2_000_000]
+    commands = [1.5, -2.5, 1.75, -2.75]  # point-major: (x, y) at +1 ms, at +2 ms
+    runtime.on_forecast(1_000_000, lambda: (["x", "y"], offsets, commands))
+    runtime.on_commands([1.1, -2.1], 1e-3)  # the answer to sample 1
+    runtime.tick(2, 2e-3, 2_000_000)  # answered: its commands
+    assert runtime.applied == (1.1, -2.1)
+    runtime.tick(3, 3e-3, 3_000_000)  # sample 2's commands late: those forecast for it
+    assert runtime.applied == (1.5, -2.5)
+    runtime.on_forecast(9_000_000, lambda: (["x", "y"], offsets, commands))  # from the future
+    runtime.on_forecast(2_000_000, lambda: (["y", "x"], offsets, commands))  # other joints
+    runtime.tick(4, 4e-3, 4_000_000)  # late again, the newest forecast refused: held
+    assert runtime.applied == (1.1, -2.1)
+    values = runtime.report().values
+    assert values["x.forecast_steps"] == values["y.forecast_steps"] == "1"
+    assert values["x.dropped_forecasts"] == values["y.dropped_forecasts"] == "2"
+
+
+def test_a_forecast_of_several_joints_is_a_joint_trajectory_with_an_effort_a_joint() -> None:
+    from builtin_interfaces.msg import Duration
+    from rclpy.serialization import deserialize_message
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    from piezo_control.bags import cdr
+
+    offsets, commands = [1_000_000, 2_000_000], [1.5, -2.5, 1.75, -2.75]
+    msg = JointTrajectory(joint_names=["x", "y"], points=[
+        JointTrajectoryPoint(effort=commands[2 * j:2 * j + 2],
+                             time_from_start=Duration(nanosec=offset))
+        for j, offset in enumerate(offsets)])
+    msg.header.stamp.nanosec = 7
+    data = cdr.CommandForecastWriter(["x", "y"], 2).pack(7, offsets, commands)
+    assert deserialize_message(data, JointTrajectory) == msg
+    assert cdr.parse_command_forecast(data, efforts=2) == (7, ["x", "y"], offsets, commands)
+    with pytest.raises(cdr.CdrError, match="without effort a joint"):
+        cdr.parse_command_forecast(cdr.CommandForecastWriter(["x"], 2).pack(7, offsets, [1, 2]),
+                                   efforts=2)

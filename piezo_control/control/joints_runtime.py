@@ -6,11 +6,14 @@ A displacement message naming every joint gives each runtime the decoupled readi
 reference point naming every joint the decoupled references D r (xm, xm', xm'' alike); each
 runtime then decides as it does alone (its checks, watchdog, start ramp, learning: its period
 the generator's frame with ``learning_period`` 0), and the sample's commands go out together,
-a joint whose runtime dropped the sample holding its last.
+a joint whose runtime dropped the sample holding its last. So do the forecasts (eq. (P1)):
+every ``forecast_period`` one of every joint, on one schedule (each joint's runtime forecasts
+whenever asked), so that none is left out when the joints' runtimes part.
 """
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 from typing import Any
@@ -38,12 +41,20 @@ class MultiJointRuntime:
                  listening: Callable[[], bool], log: Log, active: bool = True) -> None:
         self.joints = tuple(config.joints)
         self.sim_time = False  # as ControllerRuntime's: real time only
+        self.config, self.log = config, log
         self.decoupling = decoupling_matrix(config.coupling, len(self.joints))
-        self.runtimes = [ControllerRuntime(replace(config, joint=joint), sim_time=False,
+        self.runtimes = [ControllerRuntime(self._joint_config(config, joint), sim_time=False,
                                            clock=clock, listening=listening, log=log,
                                            active=active) for joint in self.joints]
+        self.forecast_ns: int | None = None  # the stamp of the last sample a forecast followed
         self.commands = [runtime.safe_output for runtime in self.runtimes]
         self.states: list[tuple[float, ...] | None] = [None] * len(self.joints)
+
+    @staticmethod
+    def _joint_config(config: ControllerConfig, joint: str) -> ControllerConfig:
+        """A joint's runtime's: ``config`` on ``joint``, a forecast whenever asked."""
+        return replace(config, joint=joint,
+                       forecast=replace(config.forecast, forecast_period=0.0))
 
     def _decoupled(self, names: Sequence[str],
                    rows: Sequence[Sequence[float]]) -> tuple[list[float], ...]:
@@ -74,6 +85,22 @@ class MultiJointRuntime:
             if output is not None:
                 self.commands[i] = output[1]
         return tuple(self.commands)
+
+    def forecast(self, stamp_ns: int) -> tuple[list[int], list[float]] | None:
+        """Eq. (P1) of every joint after the commands of the sample ``stamp_ns``, if one is due
+        (``forecast_period``): each point's time after that sample [ns] and the commands [V],
+        point-major (a point's of every joint, in ``joints`` order). None if none is due or a
+        joint's runtime gives none (it dropped the sample, or is on its start ramp)."""
+        forecast = self.config.forecast
+        if not forecast.due(stamp_ns, self.forecast_ns, self.config.period):
+            return None
+        joints = []
+        for runtime in self.runtimes:
+            if (joint := runtime.forecast(stamp_ns)) is None:
+                return None
+            joints.append(joint[1])
+        self.forecast_ns = stamp_ns
+        return joint[0], [command for point in zip(*joints) for command in point]
 
     def on_reference(self, stamp_ns: int, names: Sequence[str],
                      point: Sequence[Sequence[float]]) -> None:
@@ -108,11 +135,19 @@ class MultiJointRuntime:
         return tuple(self.commands)
 
     def configure(self, changes: Mapping[str, Any]) -> None:
-        """One parameter set on every joint, all or nothing (the same configuration checks)."""
+        """One parameter set on every joint, all or nothing (the same configuration checks);
+        ``forecast_period`` is this runtime's schedule (logged here)."""
+        config = self.config.with_changes(changes)  # refused before any applies
+        joint_changes = {name: value for name, value in changes.items()
+                         if name != "forecast_period"}
         for runtime in self.runtimes:
-            runtime.law.config.with_changes(changes)  # refused before any applies
+            runtime.law.config.with_changes(joint_changes)
+        before, self.config = self.config.forecast.forecast_period, config
         for runtime in self.runtimes:
-            runtime.configure(changes)
+            runtime.configure(joint_changes)
+        if config.forecast.forecast_period != before:
+            self.log(logging.INFO, f"set forecast_period: {before!r} ->"
+                     f" {config.forecast.forecast_period!r}")
 
     def reset(self) -> None:
         for runtime in self.runtimes:

@@ -5,21 +5,24 @@ As :class:`~.runtime.PlantRuntime` does for one axis: a tick at t_k = k T advanc
 [t_k-1, t_k] under the commands held (each axis's :class:`~piezo_control.safety.CommandInput`:
 its latest finite command, 0 V once none came for ``command_timeout``) and gives the sensors'
 readings. The commands come together, one message of one entry an axis (voltage_commands);
-inactive, the stage holds 0 V.
+inactive, the stage holds 0 V. So do the controller's forecasts (eq. (P1)): one message naming
+every joint, each point a command a joint; a step whose commands are late takes, on each axis,
+the one predicted for it.
 """
 
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import replace
+from functools import cache
 from typing import Any
 
 import numpy as np
 
 from piezo_control.plant.axes import MultiAxisStage
 from piezo_control.plant.config import PlantConfig
-from piezo_control.safety.command_input import CommandInput
+from piezo_control.safety.command_input import CommandInput, Contents
 from piezo_control.safety.diagnostics import OK, Log, Report
 from piezo_control.safety.publishers import PublisherWatch
 
@@ -118,6 +121,40 @@ class MultiAxisPlantRuntime:
         """A message no Float64MultiArray of one entry an axis: dropped on every axis."""
         for command_input in self.inputs:
             command_input.malformed()
+
+    def on_forecast(self, stamp_ns: int, contents: Callable[[], Contents]) -> None:
+        """A voltage_command_forecast (eq. (P1)) of the sample stamped ``stamp_ns``, naming
+        every joint in ``joints`` order, each point's commands one a joint: each axis's input
+        keeps its joint's (read once, when a late command first needs them); refused on every
+        axis (counted) if no sample of that stamp was published yet, as for one axis.
+
+        Parameters
+        ----------
+        stamp_ns : int
+            The stamp of the sample the forecast follows [ns].
+        contents : callable () -> Contents
+            Reads the joint names, offsets [ns] and commands [V] (point-major) when needed.
+        """
+        if stamp_ns > self.inputs[0].sample_ns:
+            self.malformed_forecast()
+            return
+        read = cache(contents)
+        for i, command_input in enumerate(self.inputs):
+            command_input.forecast.receive(stamp_ns, lambda i=i: self._joint_forecast(read(), i))
+
+    def _joint_forecast(self, contents: Contents, axis: int) -> Contents:
+        """Joint ``axis``'s part of a forecast of every joint; ValueError for another one."""
+        names, offsets, commands = contents
+        n = len(self.joints)
+        if tuple(names) != self.joints or len(commands) != n * len(offsets):
+            raise ValueError(f"a forecast of {', '.join(names)} with {len(commands)} commands"
+                             f" for {len(offsets)} points")
+        return [self.joints[axis]], offsets, commands[axis::n]
+
+    def malformed_forecast(self) -> None:
+        """Bytes whose header no parser reads: counted with each axis's forecasts refused."""
+        for command_input in self.inputs:
+            command_input.forecast.refuse()
 
     def tick(self, k: int, now: float, stamp_ns: int) -> tuple[float, ...] | None:
         """Sample k: advance the stage to t_k under the held commands (from k = 1; 0 V while

@@ -1,7 +1,8 @@
 """The publisher of ``voltage_command_forecast`` (trajectory_msgs/JointTrajectory, eq. (P1)):
 a forecast packed by the CDR codec (:class:`~piezo_control.bags.cdr.CommandForecastWriter`, one
 writer a length), published only while someone subscribes (the plant does). The excitation node
-publishes its program's next commands with it; the layout is the controller's."""
+publishes its program's next commands with it; the layout is the controller's. A forecast of
+several joints names them all, each point holding a command a joint."""
 
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ Forecast = tuple[list[int], list[float]]
 
 
 class ForecastPublisher:
-    """``voltage_command_forecast`` of one joint (the module's docstring).
+    """``voltage_command_forecast`` of its joints (the module's docstring).
 
     Parameters
     ----------
@@ -28,7 +29,7 @@ class ForecastPublisher:
     hub : Hub
         Its hub (in-process handover, or DDS).
     joints : sequence of str
-        The joint, as ``joint_names``.
+        The joint (or joints), as ``joint_names``.
     """
 
     def __init__(self, node: Node, hub: Hub, joints: Sequence[str]) -> None:
@@ -46,7 +47,7 @@ class ForecastPublisher:
         stamp_ns : int
             The stamp of the sample whose command the forecast follows [ns] (``header.stamp``).
         forecast : Forecast or None
-            The offsets [ns] and the commands [V].
+            The offsets [ns] and the commands [V] (of several joints: point-major).
         """
         # the runtime first (it says no for most samples), cheaper than asking rcl
         if forecast is None or self.publisher.get_subscription_count() == 0:

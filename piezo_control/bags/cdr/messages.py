@@ -162,14 +162,18 @@ def parse_trajectory_point(data: bytes) -> tuple[int, list[str], tuple[tuple[flo
     return stamp, names, tuple(cursor.sequence(float64) for _ in range(3))
 
 
-def parse_command_forecast(data: bytes) -> tuple[int, list[str], list[int], list[float]]:
+def parse_command_forecast(data: bytes,
+                           efforts: int = 1) -> tuple[int, list[str], list[int], list[float]]:
     """trajectory_msgs/JointTrajectory as a command forecast (eq. (P1)): (header stamp in ns,
-    joint_names, each point's time_from_start in ns, each point's first effort [V]).
+    joint_names, each point's time_from_start in ns, each point's first ``efforts`` efforts
+    [V], one point's after another's).
 
     Parameters
     ----------
     data : bytes
         The serialized message, its encapsulation first.
+    efforts : int, optional
+        The commands a point: one a joint of a forecast of several joints; 1 by default.
 
     Returns
     -------
@@ -180,12 +184,12 @@ def parse_command_forecast(data: bytes) -> tuple[int, list[str], list[int], list
     offsets : list of int
         Each point's time_from_start [ns].
     commands : list of float
-        Each point's first effort [V].
+        Each point's first ``efforts`` efforts [V].
 
     Raises
     ------
     CdrError
-        The bytes are no plain-CDR message of this type, or a point has no effort.
+        The bytes are no plain-CDR message of this type, or a point has fewer efforts.
     """
     cursor = Cursor(data)
     stamp = cursor.time()
@@ -197,9 +201,10 @@ def parse_command_forecast(data: bytes) -> tuple[int, list[str], list[int], list
         for _ in range(3):  # positions, velocities, accelerations
             cursor.sequence(float64)
         effort = cursor.sequence(float64)
-        if not effort:
-            raise CdrError(f"a forecast point without effort at byte {cursor.pos}")
-        commands.append(effort[0])
+        if len(effort) < efforts:
+            raise CdrError(f"a forecast point without effort{'' if efforts == 1 else ' a joint'}"
+                           f" at byte {cursor.pos}")
+        commands.extend(effort[:efforts])
         offsets.append(cursor.time())
     return stamp, names, offsets, commands
 
@@ -279,19 +284,20 @@ class TrajectoryPointWriter:
 
 
 class CommandForecastWriter:
-    """trajectory_msgs/JointTrajectory of fixed ``names`` (one joint) with ``count`` points, each
-    only an effort (the predicted command [V]) and its time_from_start:
+    """trajectory_msgs/JointTrajectory of fixed ``names`` with ``count`` points, each only an
+    effort (the predicted command [V] of each joint) and its time_from_start:
     ``pack(stamp_ns, offsets_ns, commands)`` (eq. (P1)).
 
     Parameters
     ----------
     names : sequence of str
-        The joint.
+        The joints (one, or those of a stage of several axes).
     count : int
         The points a message.
     """
 
     def __init__(self, names: Sequence[str], count: int) -> None:
+        self.joints = len(names)
         template = MessageTemplate()
         template.time()
         template.string("")
@@ -300,14 +306,18 @@ class CommandForecastWriter:
         for _ in range(count):
             for _ in range(3):  # positions, velocities, accelerations
                 template.count(0)
-            template.sequence(PRIMITIVES["float64"], 1)  # effort
+            template.sequence(PRIMITIVES["float64"], self.joints)  # effort
             template.time()  # time_from_start
         self._struct, self._fixed = template.packer()
 
     def pack(self, stamp_ns: int, offsets_ns: Sequence[int], commands: Sequence[float]) -> bytes:
-        """One message: the stamp [ns], each point's time after it [ns] and command [V]."""
+        """One message: the stamp [ns], each point's time after it [ns] and commands [V] (a
+        joint's after another's in each point: point j's are commands[n j:n (j + 1)] of n
+        joints)."""
         head, *between, tail = self._fixed  # before each effort and each time_from_start
         values: list[Any] = [head, *time_fields(stamp_ns)]
-        for j, (offset, command) in enumerate(zip(offsets_ns, commands)):
-            values += [between[2 * j], command, between[2 * j + 1], *time_fields(offset)]
+        n = self.joints
+        for j, offset in enumerate(offsets_ns):
+            values += [between[2 * j], *commands[n * j:n * (j + 1)], between[2 * j + 1],
+                       *time_fields(offset)]
         return self._struct.pack(*values, tail)

@@ -18,10 +18,11 @@ learning takes the reference's period and shape from them.
 
 With several ``joints`` (a stage of several axes, on the wall clock) it runs one law a joint,
 each on its joint of ``displacement`` and ``reference`` decoupled by eq. (D1) (``coupling``),
-and publishes their commands together on ``voltage_commands`` (std_msgs/Float64MultiArray) and
-a controller_state a joint (frame_id the joint's name), no forecast; its runtime is a
-MultiJointRuntime (piezo_control.control.joints_runtime), the learning's period the
-generator's (a scan's frame) as for one joint.
+and publishes their commands together on ``voltage_commands`` (std_msgs/Float64MultiArray), a
+controller_state a joint (frame_id the joint's name) and the forecast of every joint (its
+joint_names ``joints``, each point a command a joint); its runtime is a MultiJointRuntime
+(piezo_control.control.joints_runtime), the learning's period the generator's (a scan's frame)
+as for one joint.
 
 Each accepted parameter set is logged once (INFO: ``set k1: 11.0 -> 12.0``). On /diagnostics,
 once a second: the law and layers, the RMS tracking error and the time at a voltage limit of the
@@ -130,6 +131,7 @@ class ControllerNode(PiezoNode):
                                                          history)
         self.state_writers = [cdr.JointStateWriter(STATE_FIELDS, frame_id=joint)
                               for joint in self.joints]
+        self.forecast_publisher = ForecastPublisher(self, self.hub, self.joints)
         self.runtime = MultiJointRuntime(
             config, clock=time.monotonic, log=self.log_event, active=active,
             listening=lambda: self.command_publisher.get_subscription_count() > 0)
@@ -148,6 +150,7 @@ class ControllerNode(PiezoNode):
                             self.runtime.malformed_displacement)
         if sample is not None and (commands := self.runtime.on_displacement(*sample)) is not None:
             self.command_publisher.publish(Float64MultiArray(data=list(commands)))
+            self.forecast_publisher.publish(sample[0], self.runtime.forecast(sample[0]))
             for writer, state in zip(self.state_writers, self.runtime.states):
                 if state is not None:
                     self.state_publisher.publish_values(None, writer.pack, sample[0], state)

@@ -23,14 +23,16 @@ acknowledged them. With ``lockstep_start: on_request`` it runs one episode per
 
 A ``preset`` of several axes (piezo_control.plant.axes) runs on the wall clock: ``displacement``
 names all of ``joints``, a position and an effort each, and the commands come together on
-``voltage_commands`` (std_msgs/Float64MultiArray, one entry a joint); its runtime is a
-MultiAxisPlantRuntime (piezo_control.plant.axes_runtime).
+``voltage_commands`` (std_msgs/Float64MultiArray, one entry a joint), the forecast naming all of
+``joints`` too (a command a joint in each point); its runtime is a MultiAxisPlantRuntime
+(piezo_control.plant.axes_runtime).
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import replace
+from functools import partial
 
 from rclpy.duration import Duration
 from sensor_msgs.msg import JointState
@@ -90,6 +92,9 @@ class PlantNode(PiezoNode):
         self.displacement_writer = cdr.JointStateWriter(self.joints, frame_id=config.joint,
                                                         efforts=len(self.joints))
         self.command_topic = VOLTAGE_COMMANDS if axes else VOLTAGE_COMMAND
+        # a forecast of several joints has a command a joint in each point
+        self.parse_forecast = (partial(cdr.parse_command_forecast, efforts=len(self.joints))
+                               if axes else cdr.parse_command_forecast)
         self.command_subscription = (
             self.create_subscription(Float64MultiArray, VOLTAGE_COMMANDS, self._on_commands,
                                      input_history(self)) if axes else
@@ -110,9 +115,8 @@ class PlantNode(PiezoNode):
             self.loop = DeadlineLoop(self, config.rate, self._tick_axes if axes else self._tick,
                                      ready=lambda: self.runtime.ready_to_step,
                                      grace=config.command_grace)
-            if not axes:
-                self.hub.create_subscription(self, JointTrajectory, VOLTAGE_COMMAND_FORECAST,
-                                             self._on_forecast, input_history(self))
+            self.hub.create_subscription(self, JointTrajectory, VOLTAGE_COMMAND_FORECAST,
+                                         self._on_forecast, input_history(self))
         self.probe = TimingProbe(config.timing_output) if config.timing_output else None
         if self.probe is not None:
             self.loop.tick = self.probe.wrap(self.loop.tick)
@@ -181,7 +185,7 @@ class PlantNode(PiezoNode):
             self.runtime.malformed_forecast()
             return
         self.runtime.on_forecast(
-            stamp_ns, lambda: read_raw(data, cdr.parse_command_forecast, JointTrajectory)[1:])
+            stamp_ns, lambda: read_raw(data, self.parse_forecast, JointTrajectory)[1:])
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         if isinstance(self.loop, LockstepLoop) and self.loop.running:
