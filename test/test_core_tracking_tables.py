@@ -99,9 +99,12 @@ def test_every_layer_on_every_stage_as_the_docs_say(figures):
     # um, it oscillates
     for stage in ("px300_bouc_wen", "px300_bouc_wen_creep"):
         assert all(40e3 < nm < 100e3 for nm in figures[stage, "pi + feedforward + learning"])
-    # and is 8-19x worse on the Prandtl-Ishlinskii ones, on the +/-50 um sine and the triangle
-    worse = [ratios(figures, stage, "pi + feedforward + learning")[i]
-             for stage in ("px300_pi", "px300_pi_creep") for i in (0, 3)]
+    # and is 8-19x worse on the Prandtl-Ishlinskii ones, on the +/-50 um sine and the triangle,
+    # better than on px300 on the small sine and the square
+    on_pi = [ratios(figures, stage, "pi + feedforward + learning")
+             for stage in ("px300_pi", "px300_pi_creep")]
+    worse = [ratio[i] for ratio in on_pi for i in (0, 3)]
     assert round(min(worse)) == 8 and round(max(worse)) == 19
+    assert max(ratio[i] for ratio in on_pi for i in (1, 2)) < 1.0
     # PI behind the notch is within 1.25x everywhere
     assert max(max(ratios(figures, stage, PI_NOTCH)) for stage in stages) < 1.255
