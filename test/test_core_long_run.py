@@ -79,7 +79,7 @@ def test_long_run_estimates_do_not_drift(run: Run) -> None:
     loaded, unloaded = half_minute_ends(run, "theta3_hat")
     print(f"\ntheta3_hat at the end of each loaded half-minute {np.round(loaded, 2).tolist()},"
           f" of each unloaded {np.round(unloaded, 2).tolist()} m/s^2")
-    # measured 78.8-79.2 (3 % under F_L / m) and -1.2 to -0.6
+    # measured 78.6-79.1 (3 % under F_L / m) and -1.1 to -0.6
     assert np.all(np.abs(loaded / LOAD_ESTIMATE - 1.0) < 0.05)
     assert np.all(np.abs(unloaded) < 0.02 * LOAD_ESTIMATE)
     # no drift over the 30 minutes: like half-minutes within 1 % of F_L / m (measured 0.7 %)
