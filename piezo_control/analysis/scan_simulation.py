@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from piezo_control.analysis.scan_coupling import COMMAND, FREQUENCY, PERIODS, coupling_column
 from piezo_control.control.axes import MultiAxisController
 from piezo_control.params.spec import Value
 from piezo_control.plant.axes import MultiAxisPreset, MultiAxisStage
@@ -139,12 +140,14 @@ def simulate_scan(scenario: ScanScenario) -> ScanRun:
                    scenario.preset.joints)
 
 
-def identify_coupling(preset: MultiAxisPreset, command: float = 3.0, frequency: float = 2.0,
-                      periods: int = 3, period: float = 1e-3) -> np.ndarray:
+def identify_coupling(preset: MultiAxisPreset, command: float = COMMAND,
+                      frequency: float = FREQUENCY, periods: int = PERIODS,
+                      period: float = 1e-3) -> np.ndarray:
     """C_hat of eq. (C1) from an open-loop excitation of one axis at a time: axis j under a
     sine of ``command`` [V] at ``frequency`` [Hz] (slow: the coupled mode passes its static
-    gain), the others at 0 V; C_hat[i, j] is the least-squares slope of sensor i's reading over
-    sensor j's, the first period left out (the start from rest).
+    gain), the others at 0 V, each from rest on a stage of its own; C_hat[i, j] is the
+    least-squares slope of sensor i's reading over sensor j's, the first period left out (the
+    start from rest; :func:`~.scan_coupling.coupling_column`).
 
     Parameters
     ----------
@@ -176,9 +179,5 @@ def identify_coupling(preset: MultiAxisPreset, command: float = 3.0, frequency: 
             readings[:, k] = stage.measure()
             commands[j] = sine[k]
             stage.step(commands, period)
-        driven = readings[j, kept] - readings[j, kept].mean()
-        for i in range(n):
-            if i != j:
-                other = readings[i, kept] - readings[i, kept].mean()
-                estimate[i, j] = float(driven @ other / (driven @ driven))
+        estimate[:, j] = coupling_column(readings[:, kept], j)
     return estimate

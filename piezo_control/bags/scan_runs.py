@@ -20,7 +20,7 @@ import numpy as np
 
 from piezo_control.analysis.scan_simulation import ScanRun
 from piezo_control.bags import cdr
-from piezo_control.bags.reader import load_run
+from piezo_control.bags.reader import load_run, read_bag
 from piezo_control.bags.writer import BagWriter
 from piezo_control.params.interface import DISPLACEMENT, REFERENCE, TOPIC_TYPES
 from piezo_control.references.scan import ScanPattern
@@ -181,3 +181,48 @@ def read_scan_run(path: str | os.PathLike[str], kind: str, rate: float, lines: i
             raise ValueError(unmatched)
     return ScanRun(time[span] - offset, reference[:, span], displacement[:, span],
                    displacement[:, span], command[:, span], pattern, tuple(joints))
+
+
+def displacement_joints(path: str | os.PathLike[str], namespace: str = "/") -> list[str]:
+    """The joints the bag's first displacement names ([] without one): several for a stage of
+    several axes."""
+    topic = namespace.rstrip("/") + "/" + DISPLACEMENT
+    for _, _, _, data in read_bag(path, [topic]):
+        return list(cdr.parse_joint_state(data)[1])
+    return []
+
+
+def write_axes_record(path: str | os.PathLike[str], joints: Sequence[str], readings: np.ndarray,
+                      commands: np.ndarray, period: float, namespace: str = "/") -> Path:
+    """An open-loop record of several axes as the plant publishes it: displacement of
+    ``joints``, ``readings`` (axes, samples) [m] at k ``period`` [s], each effort the command
+    of ``commands`` (axes, samples) [V] held over the step that ended at the sample."""
+    topic = namespace.rstrip("/") + "/" + DISPLACEMENT
+    writer = cdr.JointStateWriter(list(joints), frame_id=joints[0], efforts=len(joints))
+    held = np.concatenate([np.zeros((len(joints), 1)), commands[:, :-1]], axis=1)
+    with BagWriter(path) as bag:
+        bag.add_topic(topic, TOPIC_TYPES[DISPLACEMENT])
+        for k in range(readings.shape[1]):
+            ns = round(k * period * 1e9)
+            bag.write(topic, writer.pack(ns, readings[:, k].tolist(), held[:, k].tolist()), ns)
+    return Path(path)
+
+
+def read_axes_record(path: str | os.PathLike[str], joints: Sequence[str],
+                     namespace: str = "/") -> tuple[np.ndarray, np.ndarray, float]:
+    """An open-loop record of several axes: the readings (axes, samples) [m], the commands
+    (axes, samples) [V] each held over the step after its sample (the next sample's effort;
+    the last sample left out), and the median sample period [s].
+
+    Raises
+    ------
+    ValueError
+        No displacement of every joint with efforts under the namespace.
+    """
+    tables = [load_run(path, namespace, joint)[DISPLACEMENT] for joint in joints]
+    if not all(t and t.get("effort") is not None and t["stamp"].size > 2 for t in tables):
+        raise ValueError(f"{path}: no {DISPLACEMENT} of {', '.join(joints)} with the commands"
+                         f" held (efforts) under namespace {namespace}")
+    readings = np.array([t["position"][:-1] for t in tables])
+    commands = np.array([t["effort"][1:] for t in tables])
+    return readings, commands, float(np.median(np.diff(tables[0]["stamp"]))) * 1e-9

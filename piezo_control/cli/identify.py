@@ -16,6 +16,10 @@ the RMS of each fit, and for eq. (10) of a free run with the fitted values. The 
 what the controller takes: a fit above its quality bound, or a value out of its parameter's
 range, is left out, said in one line and in the file (piezo_control.analysis.identify.acceptance);
 ``feedforward`` is set to the model that explains the record best where the controller takes it.
+
+A bag whose displacement names several joints (a stage of several axes) gives their coupling
+instead (eq. (C1), piezo_control.analysis.scan_coupling): from a record driving one axis at a
+time, the others at 0 V, the file holds the controller's ``joints`` and ``coupling``.
 """
 
 from __future__ import annotations
@@ -68,6 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     from piezo_control.analysis.identify.signals import RING_DOWN
     from piezo_control.bags.runs import read_run
+    from piezo_control.bags.scan_runs import displacement_joints
     from piezo_control.control.config import CONTROLLER_PARAMS
 
     for option, name, value in (("--notch-quality", "notch_quality", args.notch_quality),
@@ -77,6 +82,8 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError as error:
             return fail(f"{option}: {error}")
     try:
+        if len(joints := displacement_joints(args.bag, args.namespace)) > 1:
+            return identify_coupling(args, joints)
         run = read_run(args.bag, args.namespace)
     except (OSError, ValueError) as error:
         return fail(str(error))
@@ -136,5 +143,20 @@ def main(argv: list[str] | None = None) -> int:
                       "feedforward": written.feedforward}, indent=2))
     if mode:
         print(json.dumps({"resonance": asdict(mode)}, indent=2))
+    print(f"wrote {args.output}")
+    return 0
+
+
+def identify_coupling(args: argparse.Namespace, joints: list[str]) -> int:
+    """A bag of several joints: their coupling C_hat (eq. (C1)) from an open-loop record
+    driving one axis at a time (piezo_control.analysis.scan_coupling), as the controller's
+    ``joints`` and ``coupling``."""
+    from piezo_control.analysis.scan_coupling import coupling_from_record, write_coupling_file
+    from piezo_control.bags.scan_runs import read_axes_record
+
+    readings, commands, period = read_axes_record(args.bag, joints, args.namespace)
+    coupling = coupling_from_record(readings, commands, period)
+    write_coupling_file(args.output, joints, coupling)
+    print(json.dumps({"joints": joints, "coupling": coupling.ravel().tolist()}, indent=2))
     print(f"wrote {args.output}")
     return 0
