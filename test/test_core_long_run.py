@@ -66,7 +66,7 @@ def test_long_run_stays_finite_bounded_and_tracks(run: Run) -> None:
     # load steps' transients included.
     for alike in (rms[0::2], rms[1::2]):
         assert np.all(np.abs(alike / alike[0] - 1.0) < 0.03)
-    assert np.all(rms < 4.5e-6)  # tracking: the -60 +/- 40 um sine, at 0 V, is 72 um RMS
+    assert np.all(rms < 4.5e-6)  # tracking: the -60 +/- 40 um sine, at 0 V, is 66 um RMS
 
 
 @pytest.mark.slow
