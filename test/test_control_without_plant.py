@@ -13,6 +13,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from test_architecture import imported_modules  # relative imports resolved
+
 ROOT = Path(__file__).resolve().parent.parent
 
 # What the controller must not load: the simulated stage, offline analysis, plotting, fitting, ROS.
@@ -50,23 +52,11 @@ def test_the_controller_and_its_runtime_load_no_simulator_matplotlib_scipy_or_ro
     assert forbidden_in(modules) == []
 
 
-def imported_names(node: ast.AST, module: str) -> list[str]:
-    """What an import statement of ``module`` (dotted; a package's is "<package>.__init__")
-    names, a relative import resolved, each name of a ``from`` import as a module too."""
-    if isinstance(node, ast.Import):
-        return [alias.name for alias in node.names]
-    if not isinstance(node, ast.ImportFrom):
-        return []
-    base = ".".join([*module.split(".")[:-node.level], *filter(None, [node.module])]
-                    if node.level else [node.module or ""])
-    return [base, *(f"{base}.{alias.name}" for alias in node.names)]
-
-
 def test_no_module_of_the_control_room_names_the_simulator_matplotlib_or_scipy():
     for path in (ROOT / "piezo_control" / "control").rglob("*.py"):
         module = ".".join(path.relative_to(ROOT).with_suffix("").parts)
         for node in ast.walk(ast.parse(path.read_text())):
-            names = imported_names(node, module)
+            names = imported_modules(node, module)
             assert forbidden_in(names) == [], f"{path.relative_to(ROOT)}:{node.lineno}"
 
 
@@ -74,8 +64,8 @@ def test_the_name_check_resolves_relative_and_package_imports():
     module = "piezo_control.control.runtime"
     for source in ("from ..plant import stage", "from piezo_control import plant",
                    "from ..analysis.simulation import simulate", "import scipy.signal"):
-        assert forbidden_in(imported_names(ast.parse(source).body[0], module)), source
-    assert not forbidden_in(imported_names(ast.parse("from .laws import pi").body[0], module))
+        assert forbidden_in(imported_modules(ast.parse(source).body[0], module)), source
+    assert not forbidden_in(imported_modules(ast.parse("from .laws import pi").body[0], module))
 
 
 def test_the_check_sees_the_simulator_where_it_is_loaded():
