@@ -2,7 +2,8 @@
 outside the loop: plant (px300_xy), reference_generator and controller in three processes at
 normal priority with config/px300_demo.yaml on each axis, the coupling identified offline
 (eq. (D1)), ``learning_period`` 0 (the learning takes the generator's frame); a recorder in a
-fourth process writes the bag, read back as `piezo analyze --scan` reads it
+fourth process writes the bag of the scan's topics (displacement, reference, voltage_commands),
+read back as `piezo analyze --scan` reads it
 (piezo_control.bags.scan_runs), its last whole frame measured after ``--frames`` frames.
 
 Each row says the share of the 1 kHz samples the plant published over the run (its stamps: a
@@ -28,12 +29,15 @@ from piezo_control.bags.scan_runs import read_scan_run
 from piezo_control.cli.bench.common import PERIOD, finish
 from piezo_control.experiments.scanning import NANO, PATH_TARGET, RASTERS, SIZE
 from piezo_control.params.files import config_file
-from piezo_control.params.interface import DISPLACEMENT, VOLTAGE_COMMANDS
+from piezo_control.params.interface import DISPLACEMENT, REFERENCE, VOLTAGE_COMMANDS
 from piezo_control.plant.axes import PX300_XY
 from piezo_control.ros.processes import running
 
 STARTUP = 60.0  # [s] at most for the plant to start sampling (it says so), the frames after
 XY = "joints:=['x', 'y']"  # quoted: YAML reads a bare y as true
+# What the recorder takes: the scan and its commands, not controller_state (2 kHz for two
+# joints, which would double the recorder's share of the two CPUs the loop runs on)
+RECORDED = f"topics:=['{DISPLACEMENT}', '{REFERENCE}', '{VOLTAGE_COMMANDS}']"
 SPIRAL = ("spiral", 25.0, 25, PATH_TARGET)  # (kind, rate [Hz], turns a frame, target)
 
 
@@ -50,7 +54,7 @@ def record(kind: str, rate: float, lines: int, frames: int, bag: Path, log_dir: 
     params = ["--params-file", str(config_file("px300_demo.yaml"))]
     scan = ["-p", f"waveform:={kind}", "-p", f"amplitude:={SIZE / 2!r}", "-p",
             f"frequency:={rate!r}", "-p", f"lines:={lines}"]
-    nodes = [("recorder", ["-p", f"output:={bag}"]),
+    nodes = [("recorder", ["-p", f"output:={bag}", "-p", RECORDED]),
              ("plant", [*params, "-p", "preset:=px300_xy", "-p", XY]),
              ("reference_generator", [*params, "-p", XY, *scan]),
              ("controller", [*params, "-p", XY, "-p", coupling, "-p", "learning_period:=0.0"])]
