@@ -1,11 +1,13 @@
 """Property tests (hypothesis) of the core controller: whatever the inputs, finite or not, and
 whatever valid gains, the command is finite and inside the voltage limits, and the adaptive
-estimates stay inside their projection bounds."""
+estimates stay inside their projection bounds; an initial estimate outside its bound is
+refused."""
 
 from __future__ import annotations
 
 import math
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -95,3 +97,12 @@ def test_unusable_samples_change_nothing(
             continue
         assert ctl.step(reference, x1, dt) == before["command"]
         assert ctl.state() == before
+
+
+def test_an_initial_estimate_outside_its_bound_is_refused() -> None:
+    """Below 1 the bound is theta_bound itself: an initial estimate beyond it would put the first
+    step onto the bound; on it, it is taken."""
+    with pytest.raises(ValueError, match=r"theta3_initial \(0.8\) must lie within its bound"):
+        Controller({"mode": "adaptive", "theta_bound": 0.5, "theta3_initial": 0.8})
+    assert Controller({"mode": "adaptive", "theta_bound": 0.5,
+                       "theta3_initial": 0.5}).state()["theta3_hat"] == 0.5
