@@ -104,13 +104,15 @@ class Link:
         return time.time()
 
     def up(self) -> float:
-        """The link back; the wall time it carries again. A downed end loses its routes: the
+        """The link back; the wall time its ``ip`` command began: the link was down until then,
+        and carries some milliseconds later (on a loaded machine the command's return comes
+        later still, after the nodes have talked again). A downed end loses its routes: the
         multicast route comes back with it."""
+        restoring = time.time()
         ip("-n", self.a, "link", "set", self.a_end, "up")
-        restored = time.time()
         if self.multicast:
             self.route_multicast(True)
-        return restored
+        return restoring
 
     def remove(self) -> None:
         """Both namespaces; the veth pair and addresses go with them."""
@@ -291,13 +293,16 @@ def check_cut(result: dict[str, object], down: float, up: float, label: str) -> 
     plant, controller = result["plant"], result["controller"]
     # The plant's watchdog: the command it held (its samples' effort) went to 0 V within
     # command_timeout of the cut, and stayed there until the link came back.
-    stamps, _, x = plant.joints["/displacement"]
+    stamps, log_times, x = plant.joints["/displacement"]
     cut = (stamps > down) & (stamps < up)
     held = stamps[cut & (x["effort"] == 0.0)] if "effort" in x else np.array([])
     assert held.size, f"{label}: the plant never held 0 V during the cut"
     plant_hold = held[0] - down
     assert plant_hold < TIMEOUT + LATE, f"{label}: plant at 0 V {plant_hold:.3f} s after the cut"
-    assert np.all(x["effort"][cut & (stamps > held[0] + LATE)] == 0.0)
+    moved = cut & (stamps > held[0] + LATE) & (x["effort"] != 0.0)
+    assert not moved.any(), (f"{label}: the plant applied commands during the cut: at"
+                             f" {stamps[moved][:5] - down} s, published"
+                             f" {log_times[moved][:5] - stamps[moved][:5]} s after their stamps")
     # The controller's watchdog: 0 V published within displacement_timeout and the check.
     times, commands = controller.commands
     zero = times[(times > down) & (times < up) & (commands == 0.0)]
@@ -425,8 +430,12 @@ def test_a_flapping_link_holds_the_loop_and_its_stale_steps_are_counted(
     lost, _ = missing_samples(seen, first_flap - 1.0, first_flap)
     assert lost == 0
     lost, skipped = missing_samples(seen, first_flap, last_flap + 0.2)
+    published = plant.joints["/displacement"][0]
+    published = published[(published >= first_flap) & (published < last_flap + 0.2)]
+    unrecorded = np.setdiff1d(published, seen).size
     print(f"\nflapping: {len(flaps)} times {1e3 * down_every:.0f} ms down, {stale} stale plant"
-          f" steps, {lost} samples lost in short gaps, {skipped} in long ones")
+          f" steps, {lost} samples lost in short gaps, {skipped} in long ones, {unrecorded} of"
+          f" the plant's {published.size} not in the controller's bag")
     assert lost + skipped <= len(flaps) * (down_every + LATE) / PERIOD
 
 
@@ -436,19 +445,19 @@ def test_static_peers_track_across_the_link(static_peers: dict[str, object]) -> 
     assert static_peers["figures"]["cut 0.5 s"]["before_um"] < 1e6 * ONE_HOST_ERROR
 
 
-@pytest.mark.xfail(reason="an open defect: a sample lost in a 20 ms drop holds back the later"
-                   " ones of its reliable stream until the repair, at times past the 0.1 s"
-                   " watchdog (a trip in some quiet runs too; docs/hosts.md)")
 def test_a_flapping_link_trips_no_watchdog(subnet: dict[str, object]) -> None:
-    """20 ms down is inside both watchdogs' timeouts: neither trips while the link flaps,
-    where the machine gave the plant its ticks (a starved process trips its watchdog whatever
-    the link does)."""
+    """20 ms down is inside both watchdogs' timeouts, and the loop's inputs are best-effort (a
+    sample lost in a drop holds back none after it, as a reliable reader's would until the
+    repair): neither watchdog trips while the link flaps, where the machine gave the plant its
+    ticks (a starved process trips its watchdog whatever the link does)."""
     first_flap, last_flap = subnet["times"]["flaps"][0][0], subnet["times"]["flaps"][-1][1]
-    require_plant_ticks(subnet, first_flap, last_flap + 1.0)
+    trips = {}
     for bag, node, counter in ((subnet["plant"], "/plant", "command_timeouts"),
                                (subnet["controller"], "/controller", "displacement_timeouts")):
-        at_flaps, after_flaps = last_counts(bag, node, first_flap), last_counts(bag, node)
-        assert after_flaps[counter] == at_flaps[counter], (node, at_flaps, after_flaps)
+        trips[node] = last_counts(bag, node)[counter] - last_counts(bag, node, first_flap)[counter]
+    print(f"\nflapping: watchdog trips {trips} in {len(subnet['times']['flaps'])} flaps")
+    require_plant_ticks(subnet, first_flap, last_flap + 1.0)
+    assert trips == {"/plant": 0, "/controller": 0}
 
 
 def test_tracking_after_a_cut_within_2x_of_before(subnet: dict[str, object],
