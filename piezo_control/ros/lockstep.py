@@ -65,9 +65,10 @@ CLOCK_EVERY = 10
 REFERENCE_LOOKAHEAD = 2 * CLOCK_EVERY  # [samples] references sent ahead of each /clock
 # [s] of wall time between two turns of the executor when every answer is in at once (nodes
 # handing samples over in the process): parameter requests, services and timers are served
-# meanwhile. A turn takes at least one empty spin_once (about 60 us) and up to SERVE_BUDGET, the
-# parameter requests included: 5 % at most.
-SERVE_EVERY = 1e-2
+# meanwhile. A turn took about 1.1 ms (the parameter services looked at, SERVE_BUDGET of
+# callbacks, the diagnostics timers due): every 10 ms that was a tenth of an episode, every
+# 25 ms it is 4-5 %, and a request from outside still waits 25 ms at most.
+SERVE_EVERY = 2.5e-2
 # A turn runs the callbacks due, one a spin_once(0), up to SERVE_LIMIT or for SERVE_BUDGET of
 # wall time: an empty spin_once(0) and a short callback take alike (30-50 us), so the time spent
 # is what ends a turn; ending it at the first slow call left requests waiting behind callbacks
