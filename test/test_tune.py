@@ -28,10 +28,10 @@ from piezo_control.plant.random_stages import (
     draw_stage,
 )
 from piezo_control.plant.stage import Stage
-from piezo_control.references.excitation import program_commands
+from piezo_control.references.excitation import program_commands, resonance_command
 from piezo_control.references.waveforms import Waveform
 from piezo_control.tuning import loop
-from piezo_control.tuning.model import offline_record, rest_noise
+from piezo_control.tuning.model import command_delay, offline_record, rest_noise
 from piezo_control.tuning.parameter_file import yaml_value
 from piezo_control.tuning.prediction import REFERENCES, delayed_error, tracking
 
@@ -78,6 +78,17 @@ def test_the_sensor_noise_is_measured_from_the_rests(noise):
     measured = rest_noise(record, LSB)
     sigma = noise / PX300_SENSOR_GAIN
     assert measured == pytest.approx(sigma, rel=0.1, abs=3e-9)
+
+
+@pytest.mark.parametrize("delay", [0, 1, 2, 3])
+def test_the_command_delay_is_told_from_the_sweeps_phase(delay):
+    """The sweep through px300 with every command ``delay`` samples late (the reading shifted
+    against the command): the phase against the mode's says how many."""
+    t = np.arange(10000) * 1e-3
+    u = resonance_command(t)
+    x = open_loop_run(PX300, u).displacement
+    late = x[:x.size - delay]  # x at k responds to u at k - delay
+    assert command_delay(u[delay:], late, 1e-3, 169.6, 0.06) == delay
 
 
 def test_the_loop_analysis_says_what_the_core_does_with_commands_late():

@@ -53,7 +53,8 @@ def test_each_tuned_loop_holds_its_stage_perturbed_and_three_samples_late(tuned)
     RMS below BOUNDED_LATE, 30 um, and at most GROWTH, 1.2, times the second's before)."""
     perturbed_errors, late = {}, {}
     for seed, (stage, found, _) in tuned.items():
-        assert found.margins[0].stable and found.robust, seed
+        # the offline record applies each command at its own sample: the tune says so
+        assert found.stage.delay == 0 and found.margins[0].stable and found.robust, seed
         for quantity in ("mass", "stiffness", "gain"):
             for percent in (-20.0, 20.0):
                 moved = perturbed(stage, quantity, percent)

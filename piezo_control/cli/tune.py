@@ -3,11 +3,12 @@ record (`piezo run excitation`'s, piezo_control.references.excitation), designed
 identified model (piezo_control.tuning, docs/tuning.md).
 
 It fits the record (eq. (10), the first mode, both feedforwards, the sensor noise from the
-rests), designs the adaptive law for 0-3 samples of command delay with the mode's mass,
-stiffness and gain +/-20 %, the learning from the identified loop's own response, and picks
-among the few best by offline runs of the identified model. It prints the model, the margins
-and the tracking it predicts on the standard references, writes the parameter file (each value
-commented with where it came from) and, with ``--plot``, the designed loop's Bode plot.
+rests, the command delay from the sweep's phase), designs the adaptive law for that delay
+and the learning convergent at it and every later one up to 3 samples, with the mode's mass,
+stiffness and gain +/-20 %, and picks among the few best by offline runs of the identified
+model. It prints the model, the margins and the tracking it predicts on the standard
+references, writes the parameter file (each value commented with where it came from) and, with
+``--plot``, the designed loop's Bode plot.
 
     piezo run plant                     # or the stage's driver
     piezo record ident & piezo run excitation

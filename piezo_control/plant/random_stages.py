@@ -14,7 +14,8 @@ The sensor is zeroed where the stage rests at 0 V of command (mid-travel), as on
 
 Two sets of seeds, kept apart: DESIGN_SEEDS are the ones every design rule of
 piezo_control.tuning was chosen on (with px300, px300_bouc_wen and px300_pi); HELD_OUT_SEEDS
-are looked at only by the test of the tuned tracking (test/test_tune_held_out.py).
+are looked at only by the test of the tuned tracking (test/test_tune_held_out.py); FRESH_SEEDS
+only by the figures of docs/tuning.md, once a design is done (no test, no choice).
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ from piezo_control.plant.presets import (
 
 DESIGN_SEEDS = tuple(range(12))  # the design rules were chosen on these
 HELD_OUT_SEEDS = tuple(range(1000, 1006))  # no design choice looked at these
+FRESH_SEEDS = tuple(range(3000, 3006))  # nor at these, nor any test
 
 MODE_RANGE = (120.0, 400.0)  # [Hz], first mode
 DAMPING_RANGE = (0.02, 0.2)  # damping ratio of the first mode

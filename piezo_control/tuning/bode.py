@@ -40,7 +40,7 @@ def bode_figure(design: Design, path: Path) -> Path:
         values = loop.loop_gain(mode, law, z, delay)
         gain.semilogx(f, 20 * np.log10(np.abs(values)), label=f"L, {delay} samples late")
         phase.semilogx(f, np.degrees(np.unwrap(np.angle(values))), label=f"{delay} samples")
-    t = loop.tracking(mode, law, z, 0)
+    t = loop.tracking(mode, law, z, stage.delay)
     gain.semilogx(f, 20 * np.log10(np.abs(t)), "k--", label="T (law's reference to position)")
     gain.axhline(0.0, color="grey", lw=0.5)
     gain.axvline(stage.frequency, color="grey", ls=":", lw=0.8)

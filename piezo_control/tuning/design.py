@@ -7,17 +7,17 @@ Rules (chosen on the design stages of piezo_control.plant.random_stages.DESIGN_S
 px300_bouc_wen and px300_pi; docs/tuning.md):
 
 1. The law (eq. (15)): of a grid of k1, k2, velocity_cutoff and beta_3, those whose linear loop
-   (tuning.loop) is stable with the mode's mass, stiffness and gain each +/-20 % (every
-   corner) and half its damping, with ROBUST_GAIN_MARGIN nominal; among them the largest
-   damping gain k1 + k2 (what rings without repeating the learning cannot take out), then the
-   least peak of T, the law's reference to the position. None stable: the same grid behind a
-   notch (N1) at the mode.
+   (tuning.loop) is stable at the command delay the record shows (IdentifiedStage.delay) with
+   the mode's mass, stiffness and gain each +/-20 % (every corner) and half its damping, with
+   ROBUST_GAIN_MARGIN nominal; among them the largest damping gain k1 + k2 (what rings
+   without repeating the learning cannot take out), then the least peak of T, the law's
+   reference to the position. None stable: the same grid behind a notch (N1) at the mode.
 2. The learning (eq. (L3)-(L4)): f_L and zeta_L invert T's peak, the lead is the whole samples
    (LEADS) that best align L T, and Q's cutoff is the highest that keeps rho
-   (tuning.loop.convergence) at or below 1 - CONVERGENCE_MARGIN at every command delay of
-   DELAYS on every corner and with half the mode's damping, where the linear loop is stable
-   there (where it is not, the friction holds the loop and rule 3's check decides), at most
-   TOP_CUTOFF x the mode.
+   (tuning.loop.convergence) at or below 1 - CONVERGENCE_MARGIN at the record's command delay
+   and every later one of DELAYS, on every corner and with half the mode's damping, where the
+   linear loop is stable there (where it is not, the friction holds the loop and rule 3's
+   check decides), at most TOP_CUTOFF x the mode.
 3. The search: the first SEARCHED laws of rule 1's order (of LATE_TRIED) whose loop, with rule
    2's learning, stays bounded with every command DELAYS[-1] samples late on the identified
    model at every corner and with half the damping (BOUNDED_LATE, step by step); each with
@@ -140,14 +140,15 @@ def robust_laws(stage: IdentifiedStage) -> tuple[list[tuple[float, loop.Law]], b
     theta1 = stage.wn**2
     beta3 = load_rate(stage)
     _, z = loop.unit_circle(stage.period, loop.STABILITY_POINTS)
-    plants = [m.response(z) for m in corner_modes(mode)]
+    # at the delay the record shows
+    plants = [m.response(z) * z ** (-float(stage.delay)) for m in corner_modes(mode)]
     nyquist = 0.5 / stage.period
 
     def score(law: loop.Law) -> float | None:
         c = law.controller(z, stage.period)
         if not all(loop.encircles_nothing(1.0 + c * plant) for plant in plants):
             return None
-        if loop.margins(mode, law, 0).gain < ROBUST_GAIN_MARGIN:
+        if loop.margins(mode, law, stage.delay).gain < ROBUST_GAIN_MARGIN:
             return None
         t = law.forward(z, stage.period) * plants[-1] / (1.0 + c * plants[-1])
         return float(np.max(np.abs(t)))

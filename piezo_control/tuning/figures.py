@@ -1,7 +1,7 @@
 """The figures of docs/tuning.md: each stage's identification record made offline, tuned from it
 alone, then run on the true stage; the hand-tuned demo beside it on px300.
 
-    python -m piezo_control.tuning.figures [design|held-out|px300]...   # all three by default
+    python -m piezo_control.tuning.figures [px300|design|held-out|fresh]...   # all by default
 """
 
 from __future__ import annotations
@@ -11,14 +11,19 @@ import sys
 import time
 
 from piezo_control.plant.presets import PX300, PX300_BOUC_WEN, PX300_PI, Preset
-from piezo_control.plant.random_stages import DESIGN_SEEDS, HELD_OUT_SEEDS, draw_stage
+from piezo_control.plant.random_stages import (
+    DESIGN_SEEDS,
+    FRESH_SEEDS,
+    HELD_OUT_SEEDS,
+    draw_stage,
+)
 from piezo_control.tuning.blas import one_blas_thread
 from piezo_control.tuning.design import design
 from piezo_control.tuning.model import identify_stage, offline_record
 from piezo_control.tuning.prediction import STANDARD, targets, tracking
 
 SETS = {"px300": (PX300, PX300_BOUC_WEN, PX300_PI),
-        "design": DESIGN_SEEDS, "held-out": HELD_OUT_SEEDS}
+        "design": DESIGN_SEEDS, "held-out": HELD_OUT_SEEDS, "fresh": FRESH_SEEDS}
 
 
 def tuned_row(stage: Preset, seed: int = 0) -> tuple[dict[str, float], dict[str, float], float]:
@@ -52,6 +57,9 @@ def main(argv: list[str] | None = None) -> int:
             errors, goal, seconds = tuned_row(stage, item if isinstance(item, int) else 0)
             rows.append((stage.name, errors, goal, seconds))
         print(f"\n{chosen}:\n" + "\n".join(markdown(rows)))
+        for name, pick in (("median", statistics.median), ("worst", max)):
+            print(f"{name} [nm]: " + ", ".join(
+                f"{pick(errors[r] for _, errors, _, _ in rows) * 1e9:.0f}" for r in STANDARD))
         ratios = {r: [errors[r] / goal[r] for _, errors, goal, _ in rows] for r in STANDARD}
         print("worst / median over target: " + ", ".join(
             f"{max(v):.2f} / {statistics.median(v):.2f}" for v in ratios.values()), flush=True)

@@ -1,7 +1,8 @@
 """The learning's design from the identified loop (rule 2 of piezo_control.tuning.design): the
 learning filter (L4) inverting the peak of T, the law's reference to the position, the lead in
 whole samples, and Q's highest cutoff at which the repetitive update (L3) converges, rho <=
-1 - CONVERGENCE_MARGIN, at every command delay of DELAYS on every corner of the mode."""
+1 - CONVERGENCE_MARGIN, at the command delay the record shows (IdentifiedStage.delay) and every
+later one of DELAYS, on every corner of the mode."""
 
 from __future__ import annotations
 
@@ -51,12 +52,12 @@ def design_learning(stage: IdentifiedStage, law: loop.Law, gain: float = 0.45) -
     """Rule 2: (L4) inverting T's peak, the lead, Q's highest convergent cutoff."""
     mode = nominal_mode(stage)
     f, z = loop.unit_circle(stage.period, 800)
-    nominal = np.abs(loop.tracking(mode, law, z, 0))
-    # every corner at every command delay where its linear loop is stable: the update must
-    # converge late as on time (where it is not, the friction's damping holds the loop, and
-    # bounded_late checks it)
+    nominal = np.abs(loop.tracking(mode, law, z, stage.delay))
+    # every corner at the record's delay and every later one where its linear loop is stable:
+    # the update must converge late as on time (where the linear loop is not stable, the
+    # friction's damping holds it, and bounded_late checks it)
     closed = [loop.tracking(m, law, z, d) for m in corner_modes(mode) for d in DELAYS
-              if loop.stable(m, law, d)]
+              if d >= stage.delay and loop.stable(m, law, d)]
     peak = int(np.argmax(nominal))
     f_peak = float(f[peak])
     zeta_peak = min(max(0.5 / float(nominal[peak]), 0.02), 1.0)

@@ -202,6 +202,9 @@ class IdentifiedStage:
         The sensor noise's standard deviation [m].
     lsb : float
         The A/D's step in displacement [m].
+    delay : int, optional
+        The samples by which the stage applies each command late, as the sweep's phase shows
+        it against the mode's (:func:`command_delay`); 0 by default.
     """
 
     period: float
@@ -214,6 +217,7 @@ class IdentifiedStage:
     mode_source: str
     noise: float
     lsb: float
+    delay: int = 0
 
     @property
     def sliding_stiffness(self) -> float:
@@ -280,6 +284,31 @@ class IdentifiedStage:
         return zeroed(base).with_sensor_noise(self.noise * PX300.chain.sensor.gain)
 
 
+MOST_DELAY = 3  # [samples] the delays command_delay tells apart (0 to this)
+
+
+def command_delay(command: np.ndarray, displacement: np.ndarray, period: float,
+                  frequency: float, damping: float) -> int:
+    """The whole samples d by which each command comes late: of 0 to MOST_DELAY, the d whose
+    phase, the mode's behind the zero-order hold times z^-d, is nearest the sweep's measured
+    phase (the H1 estimate), weighted by its coherence, over the bins within a factor
+    RESONANCE_SPAN of the mode (the magnitude fit of the mode sees no delay)."""
+    from piezo_control.analysis.frequency_response import RESONANCE_SPAN, estimate
+    from piezo_control.tuning.loop import Mode
+
+    g = estimate(command, displacement, period)
+    near = (g.frequency > frequency / RESONANCE_SPAN) & (g.frequency < frequency * RESONANCE_SPAN)
+    f, measured, weight = g.frequency[near], g.response[near], g.coherence[near]
+    z = np.exp(2j * math.pi * f * period)
+    mode = Mode(frequency, damping, 1.0, period).response(z)
+
+    def mismatch(d: int) -> float:
+        phase = np.angle(measured / (mode * z ** (-float(d))))
+        return float(np.sum(weight * (1.0 - np.cos(phase))))
+
+    return min(range(MOST_DELAY + 1), key=mismatch)
+
+
 def identify_stage(record: Record) -> IdentifiedStage:
     """Every fit of the record (piezo_control.analysis.identify.fit_record, identify_resonance)
     and its sensor noise.
@@ -299,9 +328,12 @@ def identify_stage(record: Record) -> IdentifiedStage:
     fitted = fit_record(time, x1, u, RADIUS)
     dynamics = fitted.dynamics
     period = record.period
+    sweep = fitted.sections["resonance"].of(u, x1)
+    delay = 0
     try:
-        mode = identify_resonance(*fitted.sections["resonance"].of(u, x1), period)
+        mode = identify_resonance(*sweep, period)
         frequency, damping, gain, source = mode.frequency, mode.damping, mode.gain, "sweep"
+        delay = command_delay(*sweep, period, frequency, damping)
     except ValueError:  # no peak inside the sweep's band: the mode of eq. (10)
         wn = math.sqrt(max(dynamics.theta1, 1.0))
         frequency, gain, source = wn / (2.0 * math.pi), dynamics.ke / wn**2, "eq. (10)"
@@ -315,4 +347,4 @@ def identify_stage(record: Record) -> IdentifiedStage:
     chain = PX300.chain
     lsb = (chain.adc.high - chain.adc.low) / 2**chain.adc.bits / chain.sensor.gain
     return IdentifiedStage(period, dynamics, lugre, fitted.hysteresis, frequency,
-                           damping, gain, source, rest_noise(record, lsb), lsb)
+                           damping, gain, source, rest_noise(record, lsb), lsb, delay)

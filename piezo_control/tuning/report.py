@@ -24,7 +24,8 @@ def identified_lines(design: Design) -> list[str]:
              " um/V (eq. (10))",
              f"  KE                {s.ke:.4g} m/(s^2 V)",
              f"  sensor noise      {s.noise * 1e9:.1f} nm RMS (from the rests),"
-             f" A/D step {s.lsb * 1e9:.1f} nm"]
+             f" A/D step {s.lsb * 1e9:.1f} nm",
+             f"  command delay     {s.delay} samples (the sweep's phase against the mode's)"]
     if stage.lugre is not None:
         f = stage.lugre
         lines.append(f"  friction (H3-H4)  s0 {f.bristle_stiffness:.4g} V/m, fc {f.coulomb:.3g} V,"
@@ -42,9 +43,9 @@ def design_lines(design: Design) -> list[str]:
              f"  law               k1 {law.k1:g} 1/s, k2 {law.k2:g} 1/s, velocity filter"
              f" {law.velocity_cutoff:.0f} Hz, notch "
              + (f"{law.notch_frequency:.0f} Hz" if law.notch_frequency else "none"),
-             f"  robust            {'yes' if design.robust else 'NO'}: linear loop stable with"
-             " mass, stiffness, gain +/-20 % and half the damping; bounded 3 samples late on"
-             " each of them on the identified model",
+             f"  robust            {'yes' if design.robust else 'NO'}: linear loop stable at the"
+             " record's delay with mass, stiffness, gain +/-20 % and half the damping;"
+             " bounded 3 samples late on each of them on the identified model",
              "  delay [samples]   gain margin   phase margin   delay margin   stable"]
     for m in design.margins:
         lines.append(f"  {m.delay:<17} {_number(m.gain, ' dB'):<13} "
@@ -54,7 +55,8 @@ def design_lines(design: Design) -> list[str]:
                  f" Q {learning.cutoff:.0f} Hz, L at {learning.filter_frequency:.0f} Hz"
                  f" (zeta {learning.filter_damping:.2f})")
     lines.append(f"  learning's convergence margin 1 - max rho (designed >= {CONVERGENCE_MARGIN:g}"
-                 " at every delay, on every corner where the linear loop is stable), by delay: "
+                 f" at the record's delay, {design.stage.delay}, and every later one, on every"
+                 " corner where the linear loop is stable), by delay: "
                  + ", ".join(f"{d}: " + ("linear loop unstable" if math.isnan(rho)
                                          else f"{1.0 - rho:+.2f}")
                              for d, rho in learning.convergence.items()))
