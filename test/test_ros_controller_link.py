@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import random
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +22,7 @@ def test_law_waits_for_a_command_subscriber_then_starts_from_0V(
         ros_env: dict[str, str], tmp_path: Path) -> None:
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64
+    from trajectory_msgs.msg import JointTrajectory
 
     from piezo_control.ros.client import RosClient
     from piezo_control.ros.processes import start_node, stop
@@ -58,13 +60,24 @@ def test_law_waits_for_a_command_subscriber_then_starts_from_0V(
                 client.spin_once(max(0.0, start + n * 1e-3 - time.monotonic()))
 
         log = tmp_path / "controller.log"
-        for _ in range(round(STARTUP_TIMEOUT)):  # until the controller takes samples
-            publish_for(1.0)
-            if "the law waits" in log.read_text():
-                break
-        publish_for(1.0)  # the reference generator's 50 um reaches it meanwhile
+
+        def publish_until(done: Callable[[], bool]) -> None:
+            """Samples until ``done()`` (asked every 0.1 s): what the test waits for is what
+            the controller answered, never a count of messages in a wall-clock time."""
+            deadline = time.monotonic() + STARTUP_TIMEOUT
+            while not done():
+                assert time.monotonic() < deadline, log.read_text()
+                publish_for(0.1)
+
+        # the controller's answers once the generator's 50 um is on the graph (this process
+        # has it): the law, unheard, must integrate none of that error
+        referenced: list[int] = []
+        client.node.create_subscription(
+            JointTrajectory, "/reference",
+            lambda _: referenced or referenced.append(len(states)), 10)
+        publish_until(lambda: "the law waits" in log.read_text() and bool(referenced)
+                      and len(states) - referenced[0] >= 200)
         unheard = np.array(states)
-        assert unheard.shape[0] > 500, log.read_text()
         # nobody heard it: 0 V and nothing integrated, 50 um of error notwithstanding
         assert np.all(unheard[:, 1] == 0.0) and np.all(unheard[:, 2] == 0.0)
 
@@ -72,11 +85,17 @@ def test_law_waits_for_a_command_subscriber_then_starts_from_0V(
         client.node.create_subscription(Float64, "/voltage_command",
                                         lambda m: commands.append(m.data), 1000)
         states.clear()
-        publish_for(1.0)
+
+        def joined_for_a_while() -> bool:
+            """The law runs, its commands arrive, and 200 answers followed its reference's
+            joining the generator's."""
+            running = [i for i, row in enumerate(states) if row[1] != 0.0]
+            return bool(running and commands) and sum(
+                row[0] == HOLD for row in states[running[0]:]) >= 200
+
+        publish_until(joined_for_a_while)
         heard = np.array(states)
-        running = np.flatnonzero(heard[:, 1] != 0.0)
-        assert running.size > 100 and commands  # the law runs, and its commands arrive
-        first = running[0]
+        first = np.flatnonzero(heard[:, 1] != 0.0)[0]
         # from the stage's 0 um onto the reference it had all along, over start_ramp (0.1 s;
         # test_core_controller_runtime times it): no 50 um step, however late the first
         # reference came. Per ms of stamps the law's reference rises at most 1.5 um (a quintic
@@ -85,8 +104,8 @@ def test_law_waits_for_a_command_subscriber_then_starts_from_0V(
         assert heard[first, 0] < 0.1 * HOLD
         ramp = heard[first - 1:joined + 1]
         assert np.all(np.diff(ramp[:, 0]) / np.maximum(np.diff(ramp[:, 3]), 1e-3) < 1.5e-3)
-        # PI resumed from 0 V (its first output 0 V, then small steps behind the ramp), not
-        # started afresh (kp e + ki e dt = 0.83 V at once at 50 um)
+        # PI resumed from 0 V (its first command off 0 V a small step, then small steps behind
+        # the ramp), not started afresh (kp e + ki e dt = 0.83 V at once at 50 um)
         assert abs(heard[first, 1]) < 0.5
         # then the law's own steps, per sample period (a row this process or the controller
         # missed spans several: the integrator integrates over the stamps' interval)

@@ -259,9 +259,8 @@ def test_lockstep_loop_serves_parameters_mid_episode(ros_env, ros_client, tmp_pa
         for kp in (11000.0, 13000.0):
             ros_client.set_or_raise("/controller", {"kp": kp})
             assert ros_client.get_parameters("/controller", ["kp"]) == {"kp": kp}
-        before = state.rows[-1][0]
-        ros_client.spin_for(1.0)
-        assert state.rows[-1][0] > before + 0.5  # sim time ran on meanwhile
+        before = state.rows[-1][0]  # sim time runs on after them
+        assert ros_client.spin_until(lambda: state.rows[-1][0] > before + 0.5, 30.0)
     finally:
         code = stop(process)
         ros_client.node.destroy_subscription(state.subscription)

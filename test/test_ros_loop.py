@@ -30,6 +30,7 @@ from ros_helpers import (
 
 CONTROLLER = "/controller"
 SETTLE = 1.0  # [s] discarded at the start of a tracking window
+RECORD_TIMEOUT = 30.0  # [s] of wall time for a record's span of stamps
 # Offline (analysis.simulation: the demo plant and reference, these gains and modes, 5 s, the
 # controller's error from 1 s on) the RMS errors are 3.57 um (PI) and 1.39 um (adaptive); the
 # bounds, about 2 x those, leave room for the late commands of a loaded machine.
@@ -59,8 +60,17 @@ def system(ros_env: dict[str, str], ros_client: object,
 
 
 def record(system: System, seconds: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """controller_state over ``seconds`` of the loop's stamps, its sample time, however much
+    wall time the machine takes to give them (a loop that stopped fails after RECORD_TIMEOUT):
+    (stamps [s], one array per field)."""
     system.state.take()
-    system.client.spin_for(seconds)
+
+    def spanned() -> bool:
+        rows = system.state.rows
+        return len(rows) > 1 and rows[-1][0] - rows[0][0] >= seconds
+
+    assert system.client.spin_until(spanned, RECORD_TIMEOUT), (
+        f"the loop gave no {seconds:g} s of samples")
     return system.state.take()
 
 
@@ -144,9 +154,8 @@ def test_atomic_set_with_one_bad_value_changes_none(system: System) -> None:
     [(successful, reason)] = system.client.set_parameters(CONTROLLER, bad, atomically=True)
     assert not successful and reason
     assert get(system, "kp", "ki", "k1") == before
-    stamps, state = record(system, 0.2)
-    # the loop runs on (rows this busy process received over the window; it may miss some)
-    assert stamps[-1] - stamps[0] > 0.15 and np.all(np.isfinite(state["command"]))
+    _, state = record(system, 0.2)
+    assert np.all(np.isfinite(state["command"]))  # the loop ran on over the record's 0.2 s
 
 
 def test_malformed_input_is_dropped_and_nodes_survive(system: System) -> None:
@@ -167,12 +176,12 @@ def test_malformed_input_is_dropped_and_nodes_survive(system: System) -> None:
         reference.publish(JointTrajectory(joint_names=["stage"], points=[point]))
     reference.publish(JointTrajectory(joint_names=["stage"]))
     command.publish(Float64(data=math.inf))
-    stamps, state = record(system, 1.5)
+    _, state = record(system, 1.5)
     for publisher in (displacement, reference, command):
         node.destroy_publisher(publisher)
-    assert all(p.poll() is None for p in system.processes)
-    assert stamps.size > 1000 and np.all(np.isfinite(state["command"]))
-    assert np.max(np.abs(state["error"])) < 50e-6
+    assert all(p.poll() is None for p in system.processes)  # and the loop ran on for 1.5 s
+    assert np.all(np.isfinite(state["command"]))
+    assert np.max(np.abs(state["error"])) < 25e-6  # PI still tracks: 0 V would give 50 um
 
 
 def test_reference_generator_refuses_bad_values_and_keeps_publishing(system: System) -> None:
@@ -189,8 +198,9 @@ def test_reference_generator_refuses_bad_values_and_keeps_publishing(system: Sys
         node, {"amplitude": 10e-6, "waveform": "sawtooth"}, atomically=True)
     assert not successful
     assert system.client.get_parameters(node, names) == before
-    stamps, state = record(system, 0.5)
-    assert stamps.size > 300 and np.ptp(state["reference"]) > 50e-6  # still the 50 um sine
+    _, state = record(system, 0.5)
+    # still the +/-50 um 1 Hz sine: half a period of it spans at least its amplitude
+    assert np.ptp(state["reference"]) > 45e-6
 
 
 def test_limits_are_never_widened_at_run_time(system: System) -> None:
@@ -326,5 +336,5 @@ def test_reset_services(system: System) -> None:
     for name, value in initial.items():
         assert np.all(state[name][last] == value), name
     assert plant_steps[-1] < 3000  # steps counted from the reset: at most 2 s at 1 kHz
-    assert stamps.size > 1000 and np.all(np.isfinite(state["command"]))
+    assert np.all(np.isfinite(state["command"]))
     assert settled_rms(stamps, state) < RMS_BOUND["pi"]
