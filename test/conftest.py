@@ -17,6 +17,9 @@ def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line("markers", "slow: takes tens of seconds (still part of the suite)")
     config.addinivalue_line("markers", "ros: runs nodes over real DDS (scripts/test.sh runs these"
                             " one at a time, after the others in parallel)")
+    config.addinivalue_line("markers", "load_tolerant: over DDS, but nothing it asserts depends"
+                            " on the machine's load (a benchmark's smoke run): not `ros`, so it"
+                            " runs beside the offline tests")
     # every skip and expected failure listed with its reason in the short summary, never silent
     config.option.reportchars = "".join(
         dict.fromkeys((config.option.reportchars or "").replace("N", "") + "sxX"))
@@ -34,10 +37,11 @@ class Resent(logging.Handler):
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """``ros`` on every test over DDS (it takes the ``ros_env`` fixture, directly or not): their
-    timing must not share the CPUs with other tests."""
+    """``ros`` on every test over DDS (it takes the ``ros_env`` fixture, directly or not) but the
+    ``load_tolerant`` ones: their timing must not share the CPUs with other tests."""
     for item in items:
-        if "ros_env" in getattr(item, "fixturenames", ()):
+        if ("ros_env" in getattr(item, "fixturenames", ())
+                and item.get_closest_marker("load_tolerant") is None):
             item.add_marker(pytest.mark.ros)
 
 

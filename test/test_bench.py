@@ -92,6 +92,7 @@ LOOP_CASES = {
 
 
 @pytest.mark.slow
+@pytest.mark.load_tolerant  # a smoke run: it asserts the tables' rows, not their figures
 def test_bench_loop_storm_join_and_lockstep_run_and_print_their_tables(ros_env, tmp_path):
     # In child processes: rclpy needs real file descriptors, which pytest's capture replaces.
     rows = {}

@@ -93,7 +93,7 @@ BENCHMARK_OPTIONS = {
     "plant": {"--periods"}, "offline": {"--duration", "--batch", "--batch-duration"},
     "lockstep": {"--duration", "--case"}, "control": {"--duration", "--stage", "--layer"},
     "tracking": {"--duration", "--nodes"}, "scan": {"--lines", "--frames", "--image", "--nodes"},
-    "restart": {"--restarts"}, "soak": {"--minutes"},
+    "restart": {"--restarts"}, "soak": {"--minutes"}, "tune": {"--duration", "--stage"},
 }
 
 

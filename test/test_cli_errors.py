@@ -143,4 +143,4 @@ def test_an_unknown_benchmark_is_one_line_naming_the_benchmarks() -> None:
     line = one_error_line(piezo("bench", "frobnicate", "--duration", "1"))
     assert line == ("error: piezo bench: no benchmark 'frobnicate'; the benchmarks: host, loop,"
                     " storm, join, restart, soak, plant, offline, lockstep, control, tracking,"
-                    " scan")
+                    " tune, scan")

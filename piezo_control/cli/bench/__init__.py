@@ -130,7 +130,7 @@ BENCHMARKS = {
                                          " the last one"), stages_and_layers)),
     "tracking": Benchmark("the tracking table in real time over DDS, beside the offline core",
                           (duration(12.0, "seconds of learning per reference"), compositions)),
-    "tune": Benchmark("piezo tune --live and the loop it tunes in real time, on px300 and on"
+    "tune": Benchmark("piezo tune live on a running plant, then the loop it tunes, on px300 and on"
                       " stages of the family no one tuned",
                       (duration(12.0, "seconds of learning per reference"), tuned_stages)),
     "scan": Benchmark("rasters, a spiral and a Lissajous figure on px300_xy, offline or through"
