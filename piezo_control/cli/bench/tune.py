@@ -111,7 +111,7 @@ def stage_rows(name: str, preset: Preset, plant_args: list[str], learning: float
                                  "rms_nm": 1e9 * rms, "target_nm": 1e9 * goals[reference],
                                  "offline_nm": 1e9 * offline[reference],
                                  "received": int(record["stamp"].size),
-                                 "stale_steps": int(record.get("stale", -1)),
+                                 "stale_steps": int(record.get("stale_steps", -1)),
                                  "tune_wall_s": round(tune_wall, 1)})
             finally:
                 client.close()
