@@ -1,11 +1,14 @@
 """An XY loop over DDS: the plant of px300_xy (one displacement of joints x and y), the
 reference generator's scans (one point naming both) switched live, and the controller of both
-joints (commands together on voltage_commands, a controller_state a joint, the learning's
-period the generator's frame), recorded and analysed from the bag."""
+joints (commands together on voltage_commands, a forecast of both, a controller_state a joint,
+the learning's period the generator's frame), recorded and analysed from the bag; the
+controller stalled for 30 ms, the plant steps through on each axis's forecast."""
 
 from __future__ import annotations
 
 import json
+import signal
+import time
 from collections import Counter
 
 import numpy as np
@@ -38,6 +41,13 @@ RECORDED = "topics:=['displacement', 'reference', 'voltage_commands']"
 # stalls in (the plant ran over most of the frame): below the 29 % of the span a stage standing
 # still would give on x.
 RECORDED_RMS_SHARE = 0.25
+STALL = 0.03  # [s] the controller's process stopped: within its forecast's 30 ms
+
+
+def plant_counts(diagnostics: object, client: object) -> dict[str, int]:
+    """The counters of the plant's next report, by name (``x.stale``, ...)."""
+    return {key: int(value) for key, value in diagnostics.fresh(client, "/plant").items()
+            if value.isdigit()}
 
 
 class StateLog:
@@ -69,6 +79,7 @@ class StateLog:
 def test_an_xy_loop_follows_a_raster_then_a_spiral_switched_live(
         ros_env, ros_client, tmp_path) -> None:
     from std_msgs.msg import Float64MultiArray
+    from test_ros_faults import Diagnostics
 
     from piezo_control.ros.processes import start_node, stop
 
@@ -88,6 +99,7 @@ def test_an_xy_loop_follows_a_raster_then_a_spiral_switched_live(
     commands: list[tuple[float, ...]] = []
     command_log = ros_client.node.create_subscription(
         Float64MultiArray, "voltage_commands", lambda m: commands.append(tuple(m.data)), 1000)
+    diagnostics = Diagnostics(ros_client)
     try:
         assert ros_client.spin_until(lambda: len(log.rows) > 500, STARTUP_TIMEOUT), "\n".join(
             p.read_text() for p in tmp_path.glob("*.log"))
@@ -101,7 +113,14 @@ def test_an_xy_loop_follows_a_raster_then_a_spiral_switched_live(
         ros_client.set_or_raise("/reference_generator", {"waveform": "spiral"})
         ros_client.spin_for(0.5)
         log.take()
-        ros_client.spin_for(2.0)  # out and back in: a frame of the spiral
+        start = time.monotonic()
+        before = plant_counts(diagnostics, ros_client)
+        controller = processes[list(nodes).index("controller")]
+        controller.send_signal(signal.SIGSTOP)  # as a host's stall
+        time.sleep(STALL)
+        controller.send_signal(signal.SIGCONT)
+        after = plant_counts(diagnostics, ros_client)
+        ros_client.spin_for(max(2.0 - (time.monotonic() - start), 0.0))  # a frame of the spiral
         _, spiral = log.take()
         assert log.names == ["x", "y"] and commands and all(len(c) == 2 for c in commands)
         x, y = raster["x"], raster["y"]
@@ -128,11 +147,20 @@ def test_an_xy_loop_follows_a_raster_then_a_spiral_switched_live(
         print(f"RMS errors over the raster's frame, {np.mean(~stalled):.0%} of it out of the"
               f" plant's stalls: {', '.join(f'{j} {1e9 * v:.0f} nm' for j, v in rms.items())}")
     finally:
+        ros_client.node.destroy_subscription(diagnostics.subscription)
         ros_client.node.destroy_subscription(command_log)
         ros_client.node.destroy_subscription(log.subscription)
         ros_client.node.destroy_subscription(states.subscription)
         codes = stop_all([recorder, *processes])
     assert codes == [0, 0, 0, 0] and recorder_code == 0
+    # through the stall each axis stepped on the commands the controller forecast for it
+    delta = {key: after[key] - before[key] for key in after}
+    print(f"controller stopped {1e3 * STALL:.0f} ms: " + ", ".join(
+        f"{joint} {delta[f'{joint}.stale']} stale steps, {delta[f'{joint}.forecast_steps']} on"
+        " its forecast" for joint in ("x", "y")))
+    for joint in ("x", "y"):
+        assert 10 <= delta[f"{joint}.forecast_steps"] <= delta[f"{joint}.stale"]
+        assert after[f"{joint}.dropped_forecasts"] == 0
     # the learning took the generator's frames (learning_period 0 in the demo's file; PI's
     # learning is none here, the period is followed all the same)
     controller_log = (tmp_path / "controller.log").read_text()
