@@ -4,7 +4,7 @@ recorded or not, against the default executor and against new processes per run.
 gives its speed as a share of the offline core's, measured first in the same run, which carries
 to another machine better than a multiple of real time. `piezo run loop` as a user runs it is
 also timed as a whole process: a 30 s and a 5 s episode (whatever ``--duration``), 25 s of sim
-time over the difference of the two processes' wall times (the median of three pairs)."""
+time over the difference of the two processes' wall times (the median of five pairs)."""
 
 from __future__ import annotations
 
@@ -77,7 +77,7 @@ def unrecorded_lockstep_row(scene: Scenario) -> dict[str, Any]:
 WHOLE_PROCESS_EPISODES = (5.0, 30.0)
 # pairs of them, in turn: a process's start varies by tenths of a second (a 25 s episode is
 # about half a second), so the figure is the median of the pairs' differences
-WHOLE_PROCESS_PAIRS = 3
+WHOLE_PROCESS_PAIRS = 5
 
 
 def user_loop_process(duration: float, record: bool) -> dict[str, float]:
