@@ -275,14 +275,15 @@ def missing_samples(stamps: np.ndarray, start: float, end: float) -> tuple[int, 
 STARVED = 0.02  # of the plant's ticks skipped (its own record): the machine's stall, not the link's
 
 
-def require_plant_ticks(result: dict[str, object], start: float, end: float) -> None:
-    """Skip, saying the figure, where the plant skipped more than STARVED of its ticks between
-    ``start`` and ``end`` [s] in its own record (its host's CPU, whatever the link did): what the
-    caller asserts is then the machine's. docs/hosts.md has the loaded runs."""
+def require_plant_ticks(result: dict[str, object], start: float, end: float,
+                        starved: float = STARVED) -> None:
+    """Skip, saying the figure, where the plant skipped more than ``starved`` of its ticks
+    between ``start`` and ``end`` [s] in its own record (its host's CPU, whatever the link did):
+    what the caller asserts is then the machine's. docs/hosts.md has the loaded runs."""
     stamps = result["plant"].joints["/displacement"][0]
     _, skipped = missing_samples(stamps, start, end)
     share = skipped * PERIOD / (end - start)
-    if share > STARVED:
+    if share > starved:
         pytest.skip(f"the plant skipped {share:.1%} of its ticks in [{start:.1f}, {end:.1f}) s:"
                     " this machine starved it")
 
@@ -448,15 +449,16 @@ def test_static_peers_track_across_the_link(static_peers: dict[str, object]) -> 
 def test_a_flapping_link_trips_no_watchdog(subnet: dict[str, object]) -> None:
     """20 ms down is inside both watchdogs' timeouts, and the loop's inputs are best-effort (a
     sample lost in a drop holds back none after it, as a reliable reader's would until the
-    repair): neither watchdog trips while the link flaps, where the machine gave the plant its
-    ticks (a starved process trips its watchdog whatever the link does)."""
+    repair): neither watchdog trips while the link flaps, where the machine gave the plant every
+    tick (a stall of the MAX_LAG periods the plant skips at once, beside a drop and the ip
+    command's time, reaches the 0.1 s timeout whatever the link does)."""
     first_flap, last_flap = subnet["times"]["flaps"][0][0], subnet["times"]["flaps"][-1][1]
     trips = {}
     for bag, node, counter in ((subnet["plant"], "/plant", "command_timeouts"),
                                (subnet["controller"], "/controller", "displacement_timeouts")):
         trips[node] = last_counts(bag, node)[counter] - last_counts(bag, node, first_flap)[counter]
     print(f"\nflapping: watchdog trips {trips} in {len(subnet['times']['flaps'])} flaps")
-    require_plant_ticks(subnet, first_flap, last_flap + 1.0)
+    require_plant_ticks(subnet, first_flap, last_flap + 1.0, starved=0.0)
     assert trips == {"/plant": 0, "/controller": 0}
 
 
