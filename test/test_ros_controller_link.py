@@ -101,7 +101,7 @@ def test_law_waits_for_a_command_subscriber_then_starts_from_0V(
         # reference came. Per ms of stamps the law's reference rises at most 1.5 um (a quintic
         # over 0.1 s: 0.94 um; rows this process missed under load span several ms)
         joined = first + np.flatnonzero(heard[first:, 0] == HOLD)[0]
-        assert heard[first, 0] < 0.1 * HOLD
+        assert heard[first, 0] < 0.1 * HOLD, heard[max(first - 30, 0):first + 3]
         ramp = heard[first - 1:joined + 1]
         assert np.all(np.diff(ramp[:, 0]) / np.maximum(np.diff(ramp[:, 3]), 1e-3) < 1.5e-3)
         # PI resumed from 0 V (its first command off 0 V a small step, then small steps behind
