@@ -23,6 +23,7 @@ import numpy as np
 from piezo_control.control.axes import decoupled, decoupling_matrix
 from piezo_control.control.config import ControllerConfig
 from piezo_control.control.runtime import ControllerRuntime
+from piezo_control.params.forecast import ForecastSchedule
 from piezo_control.safety.diagnostics import Log, Report
 
 
@@ -46,7 +47,7 @@ class MultiJointRuntime:
         self.runtimes = [ControllerRuntime(self._joint_config(config, joint), sim_time=False,
                                            clock=clock, listening=listening, log=log,
                                            active=active) for joint in self.joints]
-        self.forecast_ns: int | None = None  # the stamp of the last sample a forecast followed
+        self.forecasts = ForecastSchedule(config.period)  # one schedule for every joint
         self.commands = [runtime.safe_output for runtime in self.runtimes]
         self.states: list[tuple[float, ...] | None] = [None] * len(self.joints)
 
@@ -91,15 +92,14 @@ class MultiJointRuntime:
         (``forecast_period``): each point's time after that sample [ns] and the commands [V],
         point-major (a point's of every joint, in ``joints`` order). None if none is due or a
         joint's runtime gives none (it dropped the sample, or is on its start ramp)."""
-        forecast = self.config.forecast
-        if not forecast.due(stamp_ns, self.forecast_ns, self.config.period):
+        if not self.forecasts.due(self.config.forecast, stamp_ns):
             return None
         joints = []
         for runtime in self.runtimes:
             if (joint := runtime.forecast(stamp_ns)) is None:
                 return None
             joints.append(joint[1])
-        self.forecast_ns = stamp_ns
+        self.forecasts.last_ns = stamp_ns
         return joint[0], [command for point in zip(*joints) for command in point]
 
     def on_reference(self, stamp_ns: int, names: Sequence[str],

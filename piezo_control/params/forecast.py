@@ -55,12 +55,17 @@ class ForecastSchedule:
         self.period = period
         self.last_ns: int | None = None  # the stamp of the last sample a forecast followed
 
+    def due(self, config: ForecastConfig, stamp_ns: int) -> bool:
+        """Whether a forecast follows the command answering the sample ``stamp_ns`` [ns]
+        (:meth:`ForecastConfig.due` after ``last_ns``); nothing remembered."""
+        return config.due(stamp_ns, self.last_ns, self.period)
+
     def offsets(self, config: ForecastConfig, stamp_ns: int) -> list[int] | None:
         """If a forecast follows the command answering the sample ``stamp_ns`` [ns] (then
         remembered as the last), its commands' times after that sample [ns]; else None (also
         with no forecast configured)."""
         count = config.samples(self.period)
-        if count == 0 or not config.due(stamp_ns, self.last_ns, self.period):
+        if count == 0 or not self.due(config, stamp_ns):
             return None
         self.last_ns = stamp_ns
         period_ns = round(self.period * 1e9)
