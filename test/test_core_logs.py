@@ -7,6 +7,7 @@ from __future__ import annotations
 import logging
 
 from piezo_control.control.runtime import ControllerRuntime
+from piezo_control.plant.random_stages import draw_stage
 from piezo_control.plant.runtime import PlantRuntime
 from piezo_control.references.config import ReferenceConfig
 from piezo_control.references.runtime import ReferenceRuntime
@@ -85,6 +86,11 @@ def test_each_new_drop_reason_is_said_with_its_count():
     loop.run(1)
     assert loop.log.warnings() == [
         "displacement dropped: malformed (bytes that are no JointState), 3 so far"]
+
+
+def test_a_plant_of_a_drawn_stage_says_which_stage_it_drew():
+    said = PlantRuntime.of({"stage_seed": 1003}).sampling()
+    assert said.startswith(f"sampling random1003 ({draw_stage(1003).description}) at 1000 Hz")
 
 
 def test_the_plant_says_when_its_watchdog_trips_and_when_commands_return():

@@ -78,7 +78,9 @@ class PlantRuntime:
     def sampling(self) -> str:
         """What the node says as sampling starts."""
         config = self.config
-        return (f"sampling {config.preset} at {config.rate:g} Hz ({config.clock_mode.value});"
+        stage = (config.preset if config.stage_seed < 0
+                 else f"{self.model.name} ({self.model.description})")  # the drawn stage's physics
+        return (f"sampling {stage} at {config.rate:g} Hz ({config.clock_mode.value});"
                 f" no voltage_command for {config.command_timeout:g} s and the stage gets 0 V")
 
     def activate(self) -> None:
