@@ -52,6 +52,7 @@ AFTER = (1.0, 3.0)  # [s] after the link returns: the window tracking is held to
 # RMS on a quiet machine).
 ONE_HOST_ERROR = 3e-6  # [m]
 FLAP = (0.02, 0.2, 10.0)  # [s] down, every, for
+ARP_RETRY_MS = 10  # the veth ends' address resolution asked again after this (Link.create)
 RECORDED = ["/displacement", "/reference", "/voltage_command", "/controller_state",
                "/diagnostics"]
 
@@ -85,6 +86,12 @@ class Link:
                                  (self.b, self.b_end, self.addresses[1])):
             ip("-n", ns, "link", "set", "lo", "up")
             ip("-n", ns, "addr", "add", f"{address}/24", "dev", end)
+            # An end that comes up asks for its peer's address at once; where that request or
+            # its reply is lost as the ends come up (1 in 80 flaps here), the kernel asks again
+            # only after retrans_time_ms, 1 s by default: one direction of the link carries
+            # nothing until then, or until the next flap, and both watchdogs trip.
+            ip("netns", "exec", ns, "sysctl", "-q", "-w",
+               f"net.ipv4.neigh.{end}.retrans_time_ms={ARP_RETRY_MS}")
             ip("-n", ns, "link", "set", end, "up")
         self.route_multicast(True)
 
@@ -446,16 +453,13 @@ def test_static_peers_track_across_the_link(static_peers: dict[str, object]) -> 
     assert static_peers["figures"]["cut 0.5 s"]["before_um"] < 1e6 * ONE_HOST_ERROR
 
 
-@pytest.mark.xfail(reason="an open defect: with the inputs best-effort a watchdog still trips"
-                   " now and then while the link flaps, on a quiet machine with the plant given"
-                   " every tick (1 of each in 50 flaps; the cause is not found: docs/hosts.md)",
-                   strict=False)
 def test_a_flapping_link_trips_no_watchdog(subnet: dict[str, object]) -> None:
-    """20 ms down is inside both watchdogs' timeouts, and the loop's inputs are best-effort (a
+    """20 ms down is inside both watchdogs' timeouts, the loop's inputs are best-effort (a
     sample lost in a drop holds back none after it, as a reliable reader's would until the
-    repair): neither watchdog trips while the link flaps, where the machine gave the plant every
-    tick (a stall of the MAX_LAG periods the plant skips at once, beside a drop and the ip
-    command's time, reaches the 0.1 s timeout whatever the link does)."""
+    repair) and the ends ask for each other's address again within ARP_RETRY_MS: neither
+    watchdog trips while the link flaps, where the machine gave the plant every tick (a stall
+    of the MAX_LAG periods the plant skips at once, beside a drop and the ip command's time,
+    reaches the 0.1 s timeout whatever the link does)."""
     first_flap, last_flap = subnet["times"]["flaps"][0][0], subnet["times"]["flaps"][-1][1]
     trips = {}
     for bag, node, counter in ((subnet["plant"], "/plant", "command_timeouts"),
