@@ -10,6 +10,7 @@ import json
 import signal
 import time
 from collections import Counter
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -36,12 +37,41 @@ SCAN = {"waveform": "raster", "amplitude": AMPLITUDE, "frequency": 2.0, "lines":
 # span, is PI's of the single-axis loop (FIG9_RMS_SHARE: 2 x the worst offline case).
 RASTER_RMS_SHARE = FIG9_RMS_SHARE["pi"]
 # What the recorder takes: the scan and its commands (controller_state, 2 kHz, this process reads)
-RECORDED = "topics:=['displacement', 'reference', 'voltage_commands']"
+RECORDED_TOPICS = ("displacement", "reference", "voltage_commands")
+RECORDED = f"topics:={list(RECORDED_TOPICS)}"
 # The bound on each joint's RMS error in the recorded frame, measured from outside the loop, its
 # stalls in (the plant ran over most of the frame): below the 29 % of the span a stage standing
 # still would give on x.
 RECORDED_RMS_SHARE = 0.25
 STALL = 0.03  # [s] the controller's process stopped: within its forecast's 30 ms
+
+
+def recording(client: object, recorder_log: Path, timeout: float) -> bool:
+    """Whether the recorder subscribed to each of its topics within ``timeout`` [s] (it does
+    once its graph shows a publisher; under load DDS discovers one process seconds after
+    another: 3 s between two topics' starts in one bag)."""
+    wanted = [f"recording /{topic} (" for topic in RECORDED_TOPICS]
+    deadline = time.monotonic() + timeout
+    while not all(line in recorder_log.read_text() for line in wanted):
+        if time.monotonic() > deadline:
+            return False
+        client.spin_for(0.1)
+    return True
+
+
+def recorded_together(bag: Path, topics: tuple[str, ...]) -> tuple[Counter, str]:
+    """Each topic's messages in the bag from the first log time all have a message by, and
+    what each topic's start was: the samples and the commands the loop gave over one span
+    (the recorder starts each topic when it discovers its publisher)."""
+    times: dict[str, list[int]] = {topic: [] for topic in topics}
+    for topic, _, log_time_ns, _ in read_bag(bag, topics):
+        times[topic].append(log_time_ns)
+    firsts = {topic: stamps[0] for topic, stamps in times.items() if stamps}
+    start = max(firsts.values()) if len(firsts) == len(topics) else 2**63
+    starts = ", ".join(f"{topic} from {1e-9 * (first - min(firsts.values())):.2f} s"
+                       for topic, first in firsts.items())
+    return Counter({topic: sum(t >= start for t in stamps)
+                    for topic, stamps in times.items()}), starts
 
 
 def plant_counts(diagnostics: object, client: object) -> dict[str, int]:
@@ -103,6 +133,8 @@ def test_an_xy_loop_follows_a_raster_then_a_spiral_switched_live(
     try:
         assert ros_client.spin_until(lambda: len(log.rows) > 500, STARTUP_TIMEOUT), "\n".join(
             p.read_text() for p in tmp_path.glob("*.log"))
+        assert recording(ros_client, tmp_path / "recorder.log", STARTUP_TIMEOUT), (
+            tmp_path / "recorder.log").read_text()
         ros_client.spin_for(1.0)  # the start ramp
         log.take()
         states.take()
@@ -167,9 +199,10 @@ def test_an_xy_loop_follows_a_raster_then_a_spiral_switched_live(
     assert "raster of 4 lines at 2 Hz, a frame of 2 s" in controller_log
     assert "spiral of 4 lines at 2 Hz, a frame of 2 s" in controller_log
     # piezo analyze --scan on the recorded bag: the commands in it, each joint tracking
-    counts = Counter(topic for topic, *_ in read_bag(bag))
+    counts, starts = recorded_together(bag, ("/displacement", "/voltage_commands"))
+    print(f"recorded over one span: {dict(counts)} ({starts})")
     # (a controller that falls behind under load drops samples: 78 % of them answered at 11)
-    assert counts["/voltage_commands"] > 0.5 * counts["/displacement"] > 250
+    assert counts["/voltage_commands"] > 0.5 * counts["/displacement"] > 250, (counts, starts)
     out = tmp_path / "analysis"
     assert cli.main(["analyze", "--scan", "raster", "--scan-rate", "2", "--scan-lines", "4",
                      "--out", str(out), str(bag)]) == 0
