@@ -87,7 +87,7 @@ class Link:
             ip("-n", ns, "link", "set", "lo", "up")
             ip("-n", ns, "addr", "add", f"{address}/24", "dev", end)
             # An end that comes up asks for its peer's address at once; where that request or
-            # its reply is lost as the ends come up (1 in 80 flaps here), the kernel asks again
+            # its reply is lost as the ends come up (3 of 250 flaps here), the kernel asks again
             # only after retrans_time_ms, 1 s by default: one direction of the link carries
             # nothing until then, or until the next flap, and both watchdogs trip.
             ip("netns", "exec", ns, "sysctl", "-q", "-w",
