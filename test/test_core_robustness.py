@@ -1,10 +1,12 @@
 """Offline robustness beyond the tracking tables (test_core_tracking_tables.py asserts those,
-every layer on every stage on the four periodic references, learned).
+every layer on every stage of the tables on the four periodic references, learned).
 
-Under a constant 10 um reference (nothing to learn: the learning is off) docs/control.md's
-limits say which stages the demo's PI cannot hold, and that PI behind the notch
-(config/px300_pi_notch.yaml) and the best controller (config/px300_demo.yaml) hold on all 48
-perturbed stages; and the best controller rides out a burst of late commands."""
+The 48 perturbed stages (each stage model with each quantity +/-20 %): learned on the four
+periodic references of the tables, the best controller (config/px300_demo.yaml) and PI behind
+the notch (config/px300_pi_notch.yaml) as docs/control.md says beside the stage table. Under a
+constant 10 um reference (nothing to learn: the learning is off) docs/control.md's limits say
+which stages the demo's PI cannot hold, and that those two hold on all 48; and the best
+controller rides out a burst of late commands."""
 
 from __future__ import annotations
 
@@ -13,7 +15,13 @@ import pytest
 
 from piezo_control.analysis.simulation import Scenario, simulate
 from piezo_control.control.controller import Controller
-from piezo_control.experiments.beyond import PI_NOTCH, SKIPPED, layer_parameters
+from piezo_control.experiments.beyond import (
+    PI_NOTCH,
+    REFERENCES,
+    SKIPPED,
+    layer_parameters,
+    table,
+)
 from piezo_control.params.files import config_parameters
 from piezo_control.plant.presets import PERTURBATIONS, PRESETS, get_preset
 from piezo_control.plant.stage import Stage
@@ -22,6 +30,8 @@ from piezo_control.references.waveforms import Waveform
 BASES = [base for base in PRESETS if base not in SKIPPED]
 STAGES = [(base, "") for base in BASES] + [(base, f"{quantity}{sign}20") for base in BASES
                                            for quantity in PERTURBATIONS for sign in "+-"]
+PERTURBED = [f"{base}:{p}" for base, p in STAGES if p]
+BEST = "adaptive + feedforward + learning"
 HOLD = Waveform("constant", 0.0, 10e-6, 0.0)
 DT = 1e-3  # [s]
 CHAIN = get_preset("px300").chain
@@ -42,7 +52,43 @@ def held_ptp(layer: str) -> dict[str, float]:
             for base, perturbation in STAGES}
 
 
-@pytest.mark.parametrize("layer", ["adaptive + feedforward + learning", PI_NOTCH])
+def learned(layer: str) -> tuple[list[float], dict[str, list[float]]]:
+    """RMS errors [nm] on each reference of the tables, learned as there (12 s, the error over
+    the 13th second; piezo_control.experiments.beyond): px300's, and each perturbed stage's."""
+    columns = [f"{reference} [nm]" for reference in REFERENCES]
+    rows = {row["stage"]: [row[column] for column in columns]
+            for row in table(["px300", *PERTURBED], [layer])}
+    px300 = rows.pop("px300")
+    assert len(rows) == 48
+    return px300, rows
+
+
+def worst_ratios(px300: list[float], rows: dict[str, list[float]]) -> dict[str, float]:
+    """Each stage's largest figure over px300's of the same reference."""
+    return {stage: max(nm / p for nm, p in zip(figures, px300)) for stage, figures in rows.items()}
+
+
+def test_learned_the_best_controller_tracks_every_perturbed_stage_as_the_docs_say():
+    """None unstable (at most 0.4 um RMS; the +/-50 um sine at 0 V is 35 um), within 2x of
+    px300 on 32 of the 48, at worst 16x: px300_bouc_wen with stiffness -20 % on the +/-50 um
+    sine (380 nm), where the table's stages are all within 2x."""
+    px300, rows = learned(BEST)
+    worst = worst_ratios(px300, rows)
+    over = {stage for stage, ratio in worst.items() if ratio > 2.0}
+    assert len(over) == 16 and all(stage.startswith(("px300_bouc_wen", "px300_pi"))
+                                   for stage in over)
+    assert max(worst, key=worst.get) == "px300_bouc_wen stiffness-20"
+    assert round(max(worst.values())) == 16
+    assert max(max(figures) for figures in rows.values()) < 400.0
+
+
+def test_learned_pi_behind_the_notch_is_within_1_35x_on_every_perturbed_stage():
+    """As within 1.25x on the table's stages (measured at most 1.3499x, px300_pi_creep with
+    gain -20 %)."""
+    assert max(worst_ratios(*learned(PI_NOTCH)).values()) < 1.35
+
+
+@pytest.mark.parametrize("layer", [BEST, PI_NOTCH])
 def test_a_constant_reference_is_held_on_every_perturbed_stage(layer):
     """Held: within 3 A/D steps peak to peak (measured at most 3 steps, on the stiffness -20 %
     stages; the +/-2.4 um limit cycle of an unstable loop is 80)."""
