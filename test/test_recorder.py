@@ -196,8 +196,11 @@ def test_records_everything_at_1khz(tmp_path: Path, ros_env: dict[str, str]) -> 
 
 
 def test_sigkill_loses_at_most_the_last_second(tmp_path: Path, ros_env: dict[str, str]) -> None:
+    """What the writer had flushed (every flush_period, 0.5 s) survives the kill: keeping all, the
+    recorder is given every message, so the bag is a gapless prefix on any load. The 1 s bounds
+    are live: they leave the recorder 0.5 s of stall past its flush period."""
     output = tmp_path / "killed"
-    recorder = start_recorder(output, ros_env, tmp_path / "recorder.log")
+    recorder = start_recorder(output, ros_env, tmp_path / "recorder.log", keep_all=True)
     try:
         publisher, started = start_publisher(4.0, ros_env)
         time.sleep(2.5)
