@@ -41,6 +41,10 @@ class LawReference:
         # start_ramp: the position the law's reference leaves from, and the ramp's first stamp
         self.ramp_origin: float | None = None
         self.ramp_start_ns: int | None = None
+        # The ramp's compiled calls loaded now: numba loads each at its first call, 10-30 ms,
+        # and at the law's first sample the controller would skip the samples meanwhile.
+        if not sim_time:
+            approached(0.0, extrapolated(ReferencePoint(0.0, 0.0, 0.0), 0.0), 0.0, 1.0)
 
     @property
     def ramping(self) -> bool:
