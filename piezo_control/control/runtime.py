@@ -176,7 +176,7 @@ class ControllerRuntime:
         is logged once (INFO)."""
         before = self.law.config
         self.law.configure(changes)
-        if (said := changes_said(before, self.law.config)) is not None:
+        if (said := changes_said(before, self.law.config, changes.keys())) is not None:
             self.log(logging.INFO, f"set {said}")
         self._say_whether_it_acts()
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any, TypeVar
@@ -291,8 +291,13 @@ class Config:
         """
         return _replaced(self, validated(table(type(self)), changes))
 
-    def values(self) -> dict[str, Value]:
+    def values(self, names: Collection[str] | None = None) -> dict[str, Value]:
         """Every parameter by name, as ROS holds it (a choice as its string).
+
+        Parameters
+        ----------
+        names : collection of str, optional
+            Only these parameters (the sections holding none are not looked at); None: all.
 
         Returns
         -------
@@ -301,30 +306,35 @@ class Config:
         """
         out: dict[str, Value] = {}
         for item in _parameter_fields(type(self)):
-            value = getattr(self, item.name)
             if _SECTION in item.metadata:
-                out.update(value.values())
-            else:
+                if names is None or not table(item.metadata[_SECTION]).keys().isdisjoint(names):
+                    out.update(getattr(self, item.name).values(names))
+            elif names is None or item.name in names:
+                value = getattr(self, item.name)
                 out[item.name] = value.value if isinstance(value, Enum) else value
         return out
 
 
-def changes_said(old: Config, new: Config) -> str | None:
+def changes_said(old: Config, new: Config, names: Collection[str] | None = None) -> str | None:
     """An accepted set as one line for the log: ``k1: 11.0 -> 12.0, mode: pi -> adaptive``.
 
     Parameters
     ----------
     old, new : Config
         The configuration before and after the set.
+    names : collection of str, optional
+        The parameters the set gave, the only ones :meth:`Config.with_changes` changes: only
+        they are compared (a storm's sets of two gains then skip the whole configuration's
+        values); None: all.
 
     Returns
     -------
     str or None
         Each parameter whose value changed, ``name: old -> new``, in field order; None if none.
     """
-    before = old.values()
+    before = old.values(names)
     said = [f"{name}: {_said(before[name])} -> {_said(value)}"
-            for name, value in new.values().items() if value != before[name]]
+            for name, value in new.values(names).items() if value != before[name]]
     return ", ".join(said) or None
 
 
