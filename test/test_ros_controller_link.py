@@ -16,6 +16,9 @@ import numpy as np
 from ros_helpers import PI_LOOP, ROOT, STARTUP_TIMEOUT
 
 HOLD = 50e-6  # [m] the constant reference; the "stage" stays at 0, so the error is 50 um
+# [s] a sample waits this long at most for the controller's row of the one before (less than
+# its displacement_timeout, 0.1 s: the watchdog never trips), then goes anyway
+ANSWER_WAIT = 0.05
 
 
 def test_law_waits_for_a_command_subscriber_then_starts_from_0V(
@@ -49,7 +52,10 @@ def test_law_waits_for_a_command_subscriber_then_starts_from_0V(
         k = 0
 
         def publish_for(seconds: float) -> None:
-            """Samples at about 1 kHz (stamps 1 ms apart), spinning between them."""
+            """Samples 1 ms apart in stamps, at most one a ms, each followed by a wait for the
+            controller's row of it (ANSWER_WAIT at most), spinning: the controller, whose input
+            keeps only the newest, then skips none however loaded the machine, so its rows
+            follow each other and the law's first ones are its start ramp's."""
             nonlocal k
             start, n = time.monotonic(), 0
             while time.monotonic() - start < seconds:
@@ -57,7 +63,9 @@ def test_law_waits_for_a_command_subscriber_then_starts_from_0V(
                 sample.header.stamp.sec, sample.header.stamp.nanosec = divmod(k * 1_000_000,
                                                                               10**9)
                 displacement.publish(sample)
-                client.spin_once(max(0.0, start + n * 1e-3 - time.monotonic()))
+                client.spin_until(lambda: bool(states) and states[-1][3] > (k - 0.5) * 1e-3,
+                                  ANSWER_WAIT)
+                client.spin_for(start + n * 1e-3 - time.monotonic())
 
         log = tmp_path / "controller.log"
 
