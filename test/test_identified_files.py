@@ -97,7 +97,10 @@ def test_the_other_hysteresis_models_get_the_feedforward_that_fits_them(identifi
     pi = identified["pi"]
     assert pi["values"]["feedforward"] == "hysteresis"  # the better of the two held out
     assert "piezo identify: feedforward hysteresis explains the record best" in pi["said"]
-    assert "free run" in dict(LEFT_OUT.findall(pi["said"]))["eq. (10)"]
+    left_out = dict(LEFT_OUT.findall(pi["said"]))
+    assert set(left_out) == {"eq. (10)", "lugre"}  # docs/identification.md's table
+    assert "free run" in left_out["eq. (10)"]
+    assert "feedforward_stribeck_velocity must be <= 10" in left_out["lugre"]
     assert set(dict(LEFT_OUT.findall(identified["bouc_wen"]["said"]))) == {"feedforward"}
 
 
