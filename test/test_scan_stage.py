@@ -14,13 +14,17 @@ from piezo_control.plant.stage import Stage
 
 
 def test_an_uncoupled_axis_reads_what_the_single_axis_stage_reads() -> None:
-    stage, single = MultiAxisStage(PX300_XY.uncoupled()), Stage(PX300)
+    """Each axis: x is px300 itself, y px300 with its own mass and loop (docs/scanning.md)."""
+    stage = MultiAxisStage(PX300_XY.uncoupled())
+    singles = [Stage(PX300), Stage(PX300_XY.axes[1])]
     commands = 4.0 * np.sin(2.0 * np.pi * 7.0 * np.arange(400) * 1e-3)
     for u in commands:
-        assert stage.measure()[0] == single.measure()
+        assert list(stage.measure()) == [single.measure() for single in singles]
         stage.step(np.array([u, -u]), 1e-3)
-        single.step(u, 1e-3)
-    assert stage.own_displacement[0] == single.displacement
+        for single, command in zip(singles, (u, -u)):
+            single.step(command, 1e-3)
+    assert list(stage.own_displacement) == [single.displacement for single in singles]
+    assert singles[1].displacement != singles[0].displacement  # y is not x mirrored
 
 
 def test_the_static_coupling_is_identified_one_axis_at_a_time() -> None:
