@@ -38,6 +38,11 @@ class ParameterStorm:
         self.original = client.get_parameters("/controller", ["kp", "ki"])
         self.ratio = float(self.original["ki"]) / float(self.original["kp"])
         self.kps = [float(self.original["kp"]) * f for f in STORM_FACTORS]
+        # made once: a request's messages cost the client's process more than sending it, and
+        # that process shares the loop's CPUs (a set is serialized as it is sent)
+        self.requests = [SetParametersAtomically.Request(parameters=[
+            Parameter(name="kp", value=to_parameter_value(kp)),
+            Parameter(name="ki", value=to_parameter_value(self.ratio * kp))]) for kp in self.kps]
         # its replies kept as the services keep their requests (rclpy's parameter QoS, depth
         # 1000): the default depth of 10 drops replies a busy client has not taken yet
         self.service = client.node.create_client(SetParametersAtomically,
@@ -57,12 +62,8 @@ class ParameterStorm:
             if time.monotonic() < due:
                 self.client.spin_once(min(due - time.monotonic(), 0.005))
                 continue
-            kp = self.kps[k % len(self.kps)]
-            request = SetParametersAtomically.Request(parameters=[
-                Parameter(name="kp", value=to_parameter_value(kp)),
-                Parameter(name="ki", value=to_parameter_value(self.ratio * kp))])
             sent = time.monotonic()
-            futures.append(self.service.call_async(request))
+            futures.append(self.service.call_async(self.requests[k % len(self.requests)]))
             if answered is not None:
                 futures[-1].add_done_callback(
                     lambda _, sent=sent: answered(time.monotonic() - sent))
