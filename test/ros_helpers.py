@@ -11,6 +11,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 STARTUP_TIMEOUT = 30.0  # [s] process start, imports and DDS discovery on a loaded 2-core machine
+RECORD_TIMEOUT = 30.0  # [s] of wall time for a span of stamps (TopicLog.span)
 
 
 class TopicLog:
@@ -44,6 +45,18 @@ class TopicLog:
         rows, self.rows = self.rows, []
         data = np.array(rows, dtype=float).reshape(-1, 1 + len(self.names))
         return data[:, 0], {name: data[:, 1 + i] for i, name in enumerate(self.names)}
+
+    def span(self, client: object, seconds: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """What comes from now over ``seconds`` of the messages' stamps, however much wall
+        time the machine takes to give them (a topic that stopped fails after RECORD_TIMEOUT):
+        as :meth:`take`."""
+        self.take()
+
+        def spanned() -> bool:
+            return len(self.rows) > 1 and self.rows[-1][0] - self.rows[0][0] >= seconds
+
+        assert client.spin_until(spanned, RECORD_TIMEOUT), f"no {seconds:g} s of samples came"
+        return self.take()
 
 
 def after_plant_stalls(stamps: np.ndarray, window: float = 0.1) -> np.ndarray:

@@ -30,7 +30,6 @@ from ros_helpers import (
 
 CONTROLLER = "/controller"
 SETTLE = 1.0  # [s] discarded at the start of a tracking window
-RECORD_TIMEOUT = 30.0  # [s] of wall time for a record's span of stamps
 # Offline (analysis.simulation: the demo plant and reference, these gains and modes, 5 s, the
 # controller's error from 1 s on) the RMS errors are 3.57 um (PI) and 1.39 um (adaptive); the
 # bounds, about 2 x those, leave room for the late commands of a loaded machine.
@@ -60,18 +59,8 @@ def system(ros_env: dict[str, str], ros_client: object,
 
 
 def record(system: System, seconds: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """controller_state over ``seconds`` of the loop's stamps, its sample time, however much
-    wall time the machine takes to give them (a loop that stopped fails after RECORD_TIMEOUT):
-    (stamps [s], one array per field)."""
-    system.state.take()
-
-    def spanned() -> bool:
-        rows = system.state.rows
-        return len(rows) > 1 and rows[-1][0] - rows[0][0] >= seconds
-
-    assert system.client.spin_until(spanned, RECORD_TIMEOUT), (
-        f"the loop gave no {seconds:g} s of samples")
-    return system.state.take()
+    """controller_state over ``seconds`` of the loop's stamps (TopicLog.span)."""
+    return system.state.span(system.client, seconds)
 
 
 def settled_rms(stamps: np.ndarray, state: dict[str, np.ndarray]) -> float:
