@@ -26,6 +26,13 @@ px300_bouc_wen and px300_pi; docs/tuning.md):
    its errors over their targets, times the square of the worst ratio where that is above 1
    (:func:`design_score`), the worst of the six; the best still bounded late everywhere is
    the design.
+4. The higher-Q learning: for the design's law and gain, the learning convergent at the
+   record's delay alone (rule 2 with one delay: Q's cutoff as high as that delay allows, where
+   one lead for four delays keeps it lower). It replaces rule 2's only where its rho at
+   DELAYS[-1] is below 1 on every corner where the linear loop is stable there (cheap, first),
+   it scores better (rule 3), and the loop with it stays bounded with every command 1 to
+   DELAYS[-1] samples late on every corner for LONG_LATE_DURATION (:func:`bounded_long`): a
+   learning that does not converge late runs away slowly, after rule 3's 4 s.
 """
 
 from __future__ import annotations
@@ -58,6 +65,10 @@ from piezo_control.tuning.prediction import (
 BOUNDED_LATE = 30e-6  # [m] RMS: the loop DELAYS[-1] samples late stays within learning_bound
 GROWTH = 1.2  # and its error grows no more than this from second to second
 LATE_DURATION = 4.0  # [s] of that run
+# [s] of rule 4's run: the learning convergent on time alone ran away 3 samples late in the
+# 5th-12th second on the design stages where it did (px300, seeds 0 and 9)
+LONG_LATE_DURATION = 16.0
+SETTLED = 4  # [s]: rule 4's growth is the last second's over this second's
 SINE = STANDARD["sine +/-50 um 1 Hz"]
 ROBUST_GAIN_MARGIN = 6.0  # [dB] at no extra delay, nominal
 K1 = (30.0, 60.0, 100.0, 300.0)  # [1/s]
@@ -217,6 +228,20 @@ def bounded_late(preset: Preset, params: dict[str, object], period: float) -> bo
     return bool(np.isfinite(last) and last < BOUNDED_LATE and last <= GROWTH * before)
 
 
+def bounded_long(preset: Preset, params: dict[str, object], period: float,
+                 delay: int) -> bool:
+    """Rule 4's check: the loop on ``preset`` with every command ``delay`` samples late, for
+    LONG_LATE_DURATION on the +/-50 um sine: the last second's RMS error below BOUNDED_LATE and
+    at most GROWTH x both the second's before and the SETTLED-th second's (a slow runaway)."""
+    error = delayed_error(preset, params, SINE, LONG_LATE_DURATION, delay, period)
+    second = round(1.0 / period)
+    rms = np.sqrt(np.mean(error[:error.size // second * second].reshape(-1, second) ** 2,
+                          axis=1))
+    last = float(rms[-1])
+    return bool(np.isfinite(last) and last < BOUNDED_LATE
+                and last <= GROWTH * min(rms[-2], rms[SETTLED - 1]))
+
+
 def controller_parameters(stage: IdentifiedStage, law: loop.Law,
                           learning: Learning) -> tuple[dict[str, object], dict[str, str]]:
     """Every parameter of the controller for the design, with where each came from."""
@@ -265,7 +290,9 @@ def controller_parameters(stage: IdentifiedStage, law: loop.Law,
         "learning_gain": (learning.gain, "gamma: searched on the identified model"),
         "learning_lead": (learning.lead * stage.period, "whole samples aligning L T's phase"),
         "learning_cutoff": (learning.cutoff, f"Q: highest with rho <= {1 - CONVERGENCE_MARGIN:g}"
-                            " on mass, stiffness, gain +/-20 %"),
+                            " on mass, stiffness, gain +/-20 % at"
+                            f" {learning.delays[0]}-{learning.delays[-1]} samples of command"
+                            " delay"),
         "learning_bound": (30e-6, "B, a margin on the correction (as the demo)"),
         "learning_filter_frequency": (learning.filter_frequency, "f_L: T's peak (its inverse)"),
         "learning_filter_damping": (learning.filter_damping, "zeta_L: 1-3 x T's peak damping"),
@@ -295,8 +322,31 @@ def controller_parameters(stage: IdentifiedStage, law: loop.Law,
     return params, {name: why for name, (_, why) in values.items()}
 
 
+def higher_learning(stage: IdentifiedStage, law: loop.Law, learning: Learning, score: float,
+                    presets: list[Preset],
+                    goal: dict[str, float]) -> tuple[Learning, dict[str, float]] | None:
+    """Rule 4 for the design's ``law`` and ``learning`` (of rule 3's ``score`` on ``presets``):
+    the learning convergent at the record's delay alone and its predicted errors, where it
+    passes; None where it does not."""
+    higher = design_learning(stage, law, learning.gain, (stage.delay,))
+    if higher.cutoff <= learning.cutoff:
+        return None
+    # NaN (no corner's linear loop stable that late) passes: the runs late decide
+    if learning_convergence(stage, law, higher)[DELAYS[-1]] >= 1.0:
+        return None
+    params, _ = controller_parameters(stage, law, higher)
+    every = tracking_batch(presets, params)
+    if max(design_score(errors, goal) for errors in every) >= score:
+        return None
+    later = [d for d in reversed(DELAYS) if d > stage.delay]
+    if not all(bounded_long(preset, params, stage.period, d)
+               for d in later for preset in late_presets(stage)):
+        return None
+    return higher, every[0]
+
+
 def design(stage: IdentifiedStage, progress: Callable[[str], None] = lambda _: None) -> Design:
-    """The controller for ``stage``: rules 1-3 of the module.
+    """The controller for ``stage``: rules 1-4 of the module.
 
     Parameters
     ----------
@@ -348,10 +398,13 @@ def design(stage: IdentifiedStage, progress: Callable[[str], None] = lambda _: N
     scored.sort(key=lambda item: item[0])
     best = next((item for item in scored if bounded(item[1], item[2].gain)), None)
     robust = robust and best is not None
-    _, law, learning, predicted = best or scored[0]
-    learning = Learning(learning.lead, learning.filter_frequency, learning.filter_damping,
-                        learning.cutoff, learning.gain,
-                        learning_convergence(stage, law, learning))
+    score, law, learning, predicted = best or scored[0]
+    if robust:
+        progress("the learning convergent on time alone: its rho and runs late, every corner")
+        higher = higher_learning(stage, law, learning, score, presets, goal)
+        if higher is not None:
+            learning, predicted = higher
+    learning = replace(learning, convergence=learning_convergence(stage, law, learning))
     params, reasons = controller_parameters(stage, law, learning)
     mode = nominal_mode(stage)
     return Design(stage, law, learning, [loop.margins(mode, law, d) for d in DELAYS], robust,

@@ -38,6 +38,8 @@ class Learning:
         gamma.
     convergence : dict of int to float
         max rho at each command delay [samples].
+    delays : tuple of int
+        The command delays [samples] it was designed convergent at.
     """
 
     lead: int
@@ -46,18 +48,23 @@ class Learning:
     cutoff: float
     gain: float
     convergence: dict[int, float]
+    delays: tuple[int, ...] = ()
 
 
-def design_learning(stage: IdentifiedStage, law: loop.Law, gain: float = 0.45) -> Learning:
-    """Rule 2: (L4) inverting T's peak, the lead, Q's highest convergent cutoff."""
+def design_learning(stage: IdentifiedStage, law: loop.Law, gain: float = 0.45,
+                    delays: tuple[int, ...] | None = None) -> Learning:
+    """Rule 2: (L4) inverting T's peak, the lead, Q's highest cutoff convergent at ``delays``
+    (by default the record's delay and every later one of DELAYS)."""
     mode = nominal_mode(stage)
     f, z = loop.unit_circle(stage.period, 800)
     nominal = np.abs(loop.tracking(mode, law, z, stage.delay))
     # every corner at the record's delay and every later one where its linear loop is stable:
     # the update must converge late as on time (where the linear loop is not stable, the
     # friction's damping holds it, and bounded_late checks it)
-    closed = [loop.tracking(m, law, z, d) for m in corner_modes(mode) for d in DELAYS
-              if d >= stage.delay and loop.stable(m, law, d)]
+    if delays is None:
+        delays = tuple(d for d in DELAYS if d >= stage.delay)
+    closed = [loop.tracking(m, law, z, d) for m in corner_modes(mode) for d in delays
+              if loop.stable(m, law, d)]
     peak = int(np.argmax(nominal))
     f_peak = float(f[peak])
     zeta_peak = min(max(0.5 / float(nominal[peak]), 0.02), 1.0)
@@ -76,9 +83,9 @@ def design_learning(stage: IdentifiedStage, law: loop.Law, gain: float = 0.45) -
         top = (failing[0] if failing.size else cutoffs.size) - 1
         if top >= 0 and (best is None or cutoffs[top] > best[0]):
             best = (float(cutoffs[top]), Learning(lead, f_l, zeta_l, float(cutoffs[top]), gain,
-                                                  {}))
+                                                  {}, delays))
     if best is None:
-        return Learning(1, 0.0, 0.0, float(CUTOFFS[0]), gain, {})
+        return Learning(1, 0.0, 0.0, float(CUTOFFS[0]), gain, {}, delays)
     return best[1]
 
 

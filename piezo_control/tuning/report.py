@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from piezo_control.tuning.design import Design
+from piezo_control.tuning.design import DELAYS, LONG_LATE_DURATION, Design
 from piezo_control.tuning.learning_design import CONVERGENCE_MARGIN
 
 
@@ -54,9 +54,12 @@ def design_lines(design: Design) -> list[str]:
     lines.append(f"  learning          gain {learning.gain:g}, lead {learning.lead} samples,"
                  f" Q {learning.cutoff:.0f} Hz, L at {learning.filter_frequency:.0f} Hz"
                  f" (zeta {learning.filter_damping:.2f})")
+    designed = ("the record's delay alone, bounded later by runs of"
+                f" {LONG_LATE_DURATION:g} s" if learning.delays == (design.stage.delay,)
+                and design.stage.delay < DELAYS[-1] else "the record's delay and every later one")
     lines.append(f"  learning's convergence margin 1 - max rho (designed >= {CONVERGENCE_MARGIN:g}"
-                 f" at the record's delay, {design.stage.delay}, and every later one, on every"
-                 " corner where the linear loop is stable), by delay: "
+                 f" at {designed} (record: {design.stage.delay}), on every corner where the"
+                 " linear loop is stable), by delay: "
                  + ", ".join(f"{d}: " + ("linear loop unstable" if math.isnan(rho)
                                          else f"{1.0 - rho:+.2f}")
                              for d, rho in learning.convergence.items()))
