@@ -184,26 +184,6 @@ def test_a_late_step_of_several_axes_takes_each_axis_forecast_command() -> None:
     assert values["x.dropped_forecasts"] == values["y.dropped_forecasts"] == "2"
 
 
-def test_a_tick_after_skipped_ticks_steps_the_stage_through_them() -> None:
-    runtime = MultiAxisPlantRuntime(PlantConfig.of({"preset": "px300_xy"}))
-    stage = MultiAxisStage(PX300_XY)
-    held = [(0.0, 0.0), (1.0, -2.0), (1.1, -2.1)]  # over the step after samples 0, 1, 2
-    for k in range(3):
-        if k:
-            runtime.on_commands(held[k - 1], 1e-3 * k)
-            stage.step(np.array(held[k - 1]), 1e-3)
-        assert runtime.tick(k, 1e-3 * k, k * 1_000_000) == tuple(stage.measure())
-    runtime.on_commands(held[2], 2e-3)
-    # forecast after sample 2's command: those answering samples 3 and 4, point-major
-    runtime.on_forecast(2_000_000, lambda: (["x", "y"], [1_000_000, 2_000_000],
-                                            [1.5, -2.5, 1.75, -2.75]))
-    readings = runtime.tick(6, 6e-3, 6_000_000)  # the loop skipped samples 3, 4 and 5
-    for commands in (held[2], (1.5, -2.5), (1.75, -2.75), (1.75, -2.75)):  # 5: none forecast
-        stage.step(np.array(commands), 1e-3)
-    assert readings == tuple(stage.measure()) and runtime.applied == (1.75, -2.75)
-    assert runtime.report().values["x.steps"] == "3"  # the skipped samples are no steps
-
-
 def test_a_forecast_of_several_joints_is_a_joint_trajectory_with_an_effort_a_joint() -> None:
     from builtin_interfaces.msg import Duration
     from rclpy.serialization import deserialize_message

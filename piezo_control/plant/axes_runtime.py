@@ -8,12 +8,6 @@ readings. The commands come together, one message of one entry an axis (voltage_
 inactive, the stage holds 0 V. So do the controller's forecasts (eq. (P1)): one message naming
 every joint, each point a command a joint; a step whose commands are late takes, on each axis,
 the one predicted for it.
-
-A tick after ticks the loop skipped (it fell too far behind real time) first steps the stage
-through them, each axis on its predicted command where the newest forecast has one, else on
-the one held: the stage at the sample stamped t_k is where it is at t_k, as a stage whose
-samples came late, not one that stood still while the scan moved on (a 10 Hz raster crosses its
-100 um in the 50 ms such a skip lasts).
 """
 
 from __future__ import annotations
@@ -86,7 +80,6 @@ class MultiAxisPlantRuntime:
         """The stage at rest at 0 V with fresh noise sequences, the inputs cleared."""
         self.stage = MultiAxisStage(self.model, seed=self.config.seed)
         self.applied = (0.0,) * len(self.joints)  # [V] held over the latest step
-        self.ticked: int | None = None  # the index of the latest tick since the restart
         for command_input in self.inputs:
             command_input.reset()
 
@@ -175,27 +168,11 @@ class MultiAxisPlantRuntime:
             if sum(command_input.watchdog.trips for command_input in self.inputs) > trips:
                 self.log(logging.WARNING, f"no voltage_commands for over"
                          f" {self.config.command_timeout:g} s: an axis gets 0 V")
-            if self.ticked is not None:
-                self._step_through_skipped(k, stamp_ns)
-        self.ticked = k
         if not self.active:
             return None
         for command_input in self.inputs:
             command_input.sampled(stamp_ns)
         return tuple(float(reading) for reading in self.stage.measure())
-
-    def _step_through_skipped(self, k: int, stamp_ns: int) -> None:
-        """The steps after the samples the loop skipped before tick ``k`` (stamped
-        ``stamp_ns``), each axis on the command its forecast predicts for that sample, else on
-        the one it held over the step before (0 V while inactive or after its timeout)."""
-        period_ns = round(self.period * 1e9)
-        for j in range(self.ticked + 1, k):
-            sample_ns = stamp_ns - (k - j) * period_ns
-            self.applied = tuple(
-                0.0 if not self.active or command_input.watchdog.expired else
-                held if (predicted := command_input.forecast.command_for(sample_ns)) is None
-                else predicted for command_input, held in zip(self.inputs, self.applied))
-            self.stage.step(np.array(self.applied), self.period)
 
     def report(self) -> Report:
         """The worst of the axes' command inputs' reports, each axis's values by joint, with
