@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import random
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -38,8 +39,6 @@ class FakePublisher:
 
     def match(self, count: int) -> None:
         """DDS matched (or unmatched) subscribers outside: ``count`` of them now."""
-        from types import SimpleNamespace
-
         self.outside = count
         self.event_callbacks.matched(SimpleNamespace(current_count=count))
 
@@ -140,6 +139,73 @@ def test_readers_get_the_values_packed_and_bytes_only_where_needed(hub):
     plant.publishers["displacement"].match(1)
     displacement.publish_values((2, ["stage"], (3.5,)), lambda: pack(2))
     assert packed == [1, 2] and plant.publishers["displacement"].sent == [b"x2"]
+
+
+def test_a_recount_hears_an_outside_subscriber_whose_matched_event_waits(hub):
+    """In a lockstep episode the executor turns seldom, and a matched event can wait behind
+    seconds of timers: the composition's recount at each turn takes DDS's own count."""
+    plant = FakeNode()
+    displacement = hub.create_publisher(plant, object, "displacement", 10)
+    plant.publishers["displacement"].outside = 1  # matched by DDS, its event not yet served
+    displacement.publish(b"x0")
+    assert plant.publishers["displacement"].sent == []
+    hub.recount()
+    displacement.publish(b"x1")
+    assert plant.publishers["displacement"].sent == [b"x1"]
+    plant.publishers["displacement"].outside = 0  # and gone
+    hub.recount()
+    displacement.publish(b"x2")
+    assert plant.publishers["displacement"].sent == [b"x1"]
+
+
+class FakeClock:
+    def __init__(self) -> None:
+        self.set_to: list[int] = []
+
+    def set_ros_time_override(self, time: object) -> None:
+        self.set_to.append(time.nanoseconds)
+
+
+class SimTimeNode(FakeNode):
+    """A node on sim time: its /clock subscription (its time source's) and its clock."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.subscriptions = [SimpleNamespace(topic_name="/clock")]
+        self.clock = FakeClock()
+
+    def get_parameter(self, name: str) -> SimpleNamespace:
+        return SimpleNamespace(value=True)
+
+    def destroy_subscription(self, subscription: object) -> None:
+        self.subscriptions.remove(subscription)
+
+    def get_clock(self) -> FakeClock:
+        return self.clock
+
+
+def test_the_composed_clocks_are_set_before_a_turn_not_at_each_clock():
+    """Each setting of a node's clock queues an event in the executor: set at each /clock (one
+    every ten lockstep samples), three clocks queued more than the episode's turns served, and
+    every other event waited behind them. SimClock takes each /clock at once (``seconds``) and
+    sets the clocks when the executor turns (``push``), once per change."""
+    from piezo_control.ros.nodes.loop import SimClock
+
+    FakeNode.graph.clear()
+    hub = intra_process.Hub(["/clock"])
+    nodes = [SimTimeNode() for _ in range(3)]
+    sim_clock = SimClock(nodes, hub)
+    assert all(node.subscriptions == [] for node in nodes)  # /clock comes through the hub
+    clock = hub.create_publisher(nodes[0], object, "/clock", 10)
+    for ns in (10_000_000, 20_000_000):
+        clock.publish_values(ns, bytes)
+    assert sim_clock.seconds() == 0.02
+    assert all(node.clock.set_to == [] for node in nodes)
+    sim_clock.push()
+    sim_clock.push()  # nothing new
+    clock.publish_values(0, bytes)  # a new episode: back to 0
+    sim_clock.push()
+    assert all(node.clock.set_to == [20_000_000, 0] for node in nodes)
 
 
 def test_without_a_composition_nodes_get_rclpy_endpoints():

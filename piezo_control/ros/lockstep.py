@@ -182,6 +182,12 @@ class LockstepLoop:
         ``in_process()``: whether every link of the protocol, the plant's and the other nodes'
         among themselves, is handed over in this process (a composition): then no DDS match is
         waited for once the plant's links are in; None: never.
+
+    Attributes
+    ----------
+    before_turn : callable
+        Called before each turn of the executor (a composition sets its nodes' clocks there,
+        nodes/loop.py); by default nothing.
     """
 
     def __init__(self, node: PiezoNode, rate: float, tick: Callable[[int, int], None],
@@ -206,6 +212,7 @@ class LockstepLoop:
         self.episode_publisher = node.create_publisher(DiagnosticStatus, "~/lockstep_episode",
                                                        LATCHED)
         self.clock = Clock()
+        self.before_turn: Callable[[], None] = lambda: None
         self._last_warning = -float("inf")
 
     def _clock_bytes(self) -> bytes:
@@ -244,7 +251,7 @@ class LockstepLoop:
             return
         while not stop:
             if self.requested is None:
-                executor.spin_once(timeout_sec=POLL)
+                self._spin(executor, POLL)
                 continue
             samples, self.requested = self.requested, None
             self._episode(executor, stop, samples)
@@ -283,9 +290,13 @@ class LockstepLoop:
             print(summary, flush=True)
             self.episode_publisher.publish(summary.to_status(self.node.get_fully_qualified_name()))
 
-    @staticmethod
-    def _serve(executor: ServingExecutor) -> None:
+    def _spin(self, executor: ServingExecutor, timeout: float) -> None:
+        self.before_turn()
+        executor.spin_once(timeout_sec=timeout)
+
+    def _serve(self, executor: ServingExecutor) -> None:
         end = time.perf_counter() + SERVE_BUDGET
+        self.before_turn()
         executor.between_samples()
         for _ in range(SERVE_LIMIT):
             executor.spin_once(timeout_sec=0.0)
@@ -298,10 +309,10 @@ class LockstepLoop:
                     " lockstep_subscribers displacement subscriptions")
         while not stop and not (self.peers_ready()
                                 and self.clock_publisher.get_subscription_count() > 0):
-            executor.spin_once(timeout_sec=POLL)
+            self._spin(executor, POLL)
         settle_end = time.monotonic() + (0.0 if self.in_process() else SETTLE)
         while not stop and (left := settle_end - time.monotonic()) > 0.0:
-            executor.spin_once(timeout_sec=min(left, POLL))
+            self._spin(executor, min(left, POLL))
         if not stop:
             logger.info("lockstep: peers matched, sim time starts at 0")
         return not stop
@@ -320,7 +331,7 @@ class LockstepLoop:
             if now >= repeat:
                 self.clock_publisher.publish(self.clock)
                 repeat = now + CLOCK_REPEAT
-            executor.spin_once(timeout_sec=min(deadline, repeat) - now)
+            self._spin(executor, min(deadline, repeat) - now)
         return True
 
     def _wait_for_acknowledgement(self, executor: ServingExecutor, stop: StopFlag) -> None:
@@ -337,7 +348,7 @@ class LockstepLoop:
                     f"lockstep: samples still unacknowledged after {ACK_TIMEOUT} s; a subscriber"
                     " (a recorder) may miss the last ones")
                 return
-            executor.spin_once(timeout_sec=0.0)
+            self._spin(executor, 0.0)
 
     def _timed_out(self, k: int) -> None:
         self.timeouts += 1

@@ -34,6 +34,7 @@ from piezo_control.references.config import REFERENCE_PARAMS
 from piezo_control.ros.executor import DeadlineLoop, PiezoNode
 from piezo_control.ros.executor import main as run_nodes
 from piezo_control.ros.intra_process import Hub
+from piezo_control.ros.lockstep import LockstepLoop
 from piezo_control.ros.nodes.controller import ControllerNode
 from piezo_control.ros.nodes.plant import PlantNode
 from piezo_control.ros.nodes.recorder import RecorderNode
@@ -103,8 +104,14 @@ class FollowerTicks:
 
 class SimClock:
     """The plant's /clock for the nodes of the process on sim time, instead of their time
-    sources' DDS subscriptions: one in-process reader sets every node's clock, and ``seconds``
-    reads the last time without a call into rclpy (the controller's watchdog clock).
+    sources' DDS subscriptions: one in-process reader takes each /clock, ``seconds`` reads the
+    last time without a call into rclpy (the controller's watchdog clock), and :meth:`push`
+    sets the nodes' clocks to it before each turn of the executor, where all that reads them
+    runs (timers, diagnostics, parameter events). Each setting of a clock queues an event in the
+    executor (its timers' clock-jump handling), and in a lockstep episode the executor turns
+    every SERVE_EVERY only (ros/lockstep.py): set at each /clock, the clocks queued events
+    faster than the turns took them, and every other event waited behind them, an outside
+    subscriber's match for over a minute (it heard nothing meanwhile).
 
     Parameters
     ----------
@@ -116,6 +123,7 @@ class SimClock:
 
     def __init__(self, nodes: list[PiezoNode], hub: Hub) -> None:
         self.ns = 0  # an unset ROS time override reads 0 too
+        self.pushed_ns = 0  # the time the clocks were set to
         self.clocks = []
         for node in nodes:
             if not node.get_parameter("use_sim_time").value:
@@ -128,7 +136,7 @@ class SimClock:
             hub.add_reader(nodes[0], interface.CLOCK, self.set)
 
     def set(self, data: bytes | None, ns: int | None = None) -> None:
-        """Set every node's clock to a /clock.
+        """Take a /clock.
 
         Parameters
         ----------
@@ -138,6 +146,12 @@ class SimClock:
             [ns] its time, from a publisher of the process; None: read from ``data``.
         """
         self.ns = cdr.parse_clock(data) if ns is None else ns
+
+    def push(self) -> None:
+        """Set every node's clock to the last /clock, if it changed since."""
+        if self.ns == self.pushed_ns:
+            return
+        self.pushed_ns = self.ns
         time = Time(nanoseconds=self.ns, clock_type=ClockType.ROS_TIME)
         for clock in self.clocks:
             clock.set_ros_time_override(time)
@@ -190,6 +204,12 @@ def compose(nodes: list[PiezoNode], hub: Hub, wall_clock: bool = True) -> Iterat
         controller.runtime.clock = sim_clock.seconds
     if isinstance(plant.loop, DeadlineLoop) and reference_generator.loop is not None:
         plant.loop.tick = FollowerTicks(reference_generator.loop, plant.loop.tick)
+    if isinstance(plant.loop, LockstepLoop):
+        def before_turn() -> None:  # what the executor's events would bring late in an episode
+            sim_clock.push()
+            hub.recount()
+
+        plant.loop.before_turn = before_turn
     record = container.config.record
     recorder = None
     if record:  # wall-clock timers, as the recorder's own process has them
