@@ -90,8 +90,8 @@ class Link:
             # its reply is lost as the ends come up (3 of 250 flaps here), the kernel asks again
             # only after retrans_time_ms, 1 s by default: one direction of the link carries
             # nothing until then, or until the next flap, and both watchdogs trip.
-            ip("netns", "exec", ns, "sysctl", "-q", "-w",
-               f"net.ipv4.neigh.{end}.retrans_time_ms={ARP_RETRY_MS}")
+            ip("-n", ns, "ntable", "change", "name", "arp_cache", "dev", end, "retrans",
+               str(ARP_RETRY_MS))  # net.ipv4.neigh.<end>.retrans_time_ms
             ip("-n", ns, "link", "set", end, "up")
         self.route_multicast(True)
 
