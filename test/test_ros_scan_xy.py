@@ -159,9 +159,9 @@ def test_an_xy_loop_follows_a_raster_then_a_spiral_switched_live(
         print(f"\nraster: x {1e6 * x.min():.1f}..{1e6 * x.max():.1f} um, y {1e6 * y.min():.1f}.."
               f"{1e6 * y.max():.1f} um; spiral: radius up to"
               f" {1e6 * np.hypot(spiral['x'], spiral['y']).max():.1f} um")
-        # each joint follows its own axis of each scan
-        assert 1.8 * AMPLITUDE < np.ptp(x) < 2.5 * AMPLITUDE  # each line's trace and retrace
-        assert 1.5 * AMPLITUDE < np.ptp(y) < 2.5 * AMPLITUDE  # the lines stepped over a frame
+        # each joint follows its own axis of each scan (within it: below, out of the stalls)
+        assert 1.8 * AMPLITUDE < np.ptp(x)  # each line's trace and retrace
+        assert 1.5 * AMPLITUDE < np.ptp(y)  # the lines stepped over a frame
         radius = np.hypot(spiral["x"], spiral["y"])
         assert 0.6 * AMPLITUDE < radius.max() < 1.5 * AMPLITUDE  # the diameter is 2 AMPLITUDE
         assert radius.min() < 0.5 * AMPLITUDE  # back to the centre
@@ -214,6 +214,9 @@ def test_an_xy_loop_follows_a_raster_then_a_spiral_switched_live(
     if np.mean(~stalled) < 0.5:
         pytest.skip(f"the plant stalled over {np.mean(stalled):.0%} of the raster's frame: the"
                     " machine's load, not the loop, would be measured")
+    # each joint within its axis of the raster where the plant ran (after a stall the stage
+    # swings to meet a reference that moved on: 56 um on x's 40 um at a load average of 7)
+    assert np.ptp(x[~stalled]) < 2.5 * AMPLITUDE and np.ptp(y[~stalled]) < 2.5 * AMPLITUDE
     assert all(value < RASTER_RMS_SHARE * 2 * AMPLITUDE for value in rms.values()), rms
     assert all(recorded[f"{joint}_rms_nm"] < 1e9 * RECORDED_RMS_SHARE * 2 * AMPLITUDE
                for joint in ("x", "y"))
