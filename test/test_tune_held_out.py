@@ -12,7 +12,13 @@ from piezo_control.plant.presets import perturbed
 from piezo_control.plant.random_stages import HELD_OUT_SEEDS, draw_stage
 from piezo_control.references.waveforms import Waveform
 from piezo_control.tuning.blas import one_blas_thread
-from piezo_control.tuning.design import BOUNDED_LATE, GROWTH, LATE_DURATION, design
+from piezo_control.tuning.design import (
+    BOUNDED_LATE,
+    GROWTH,
+    LONG_LATE_DURATION,
+    SETTLED,
+    design,
+)
 from piezo_control.tuning.model import identify_stage, offline_record
 from piezo_control.tuning.prediction import STANDARD, delayed_error, targets, tracking
 
@@ -49,8 +55,9 @@ def test_the_worst_held_out_stage_tracks_as_the_design_reaches(tuned):
 def test_each_tuned_loop_holds_its_stage_perturbed_and_three_samples_late(tuned):
     """Mass, stiffness and gain each +/-20 % of the true stage: the tuned loop still tracks
     the +/-50 um sine (within PERTURBED_REACHED after 12 s of learning); every command three
-    samples late: every one stays bounded (design.bounded_late's measure: the last second's
-    RMS below BOUNDED_LATE, 30 um, and at most GROWTH, 1.2, times the second's before)."""
+    samples late for LONG_LATE_DURATION, 16 s: every one stays bounded (design.bounded_long's
+    measure: the last second's RMS below BOUNDED_LATE, 30 um, and at most GROWTH, 1.2, times
+    the second's before and the SETTLED-th second's, so that a slow runaway shows)."""
     perturbed_errors, late = {}, {}
     for seed, (stage, found, _) in tuned.items():
         # the offline record applies each command at its own sample: the tune says so
@@ -60,11 +67,11 @@ def test_each_tuned_loop_holds_its_stage_perturbed_and_three_samples_late(tuned)
                 moved = perturbed(stage, quantity, percent)
                 error = tracking(moved, found.parameters, (next(iter(STANDARD)),))
                 perturbed_errors[seed, quantity, percent] = max(error.values())
-        error = delayed_error(stage, found.parameters, SINE, LATE_DURATION, 3)
+        error = delayed_error(stage, found.parameters, SINE, LONG_LATE_DURATION, 3)
         late[seed] = [float(np.sqrt(np.mean(error[k:k + 1000] ** 2)))
-                      for k in (error.size - 2000, error.size - 1000)]
+                      for k in ((SETTLED - 1) * 1000, error.size - 2000, error.size - 1000)]
     assert max(perturbed_errors.values()) < PERTURBED_REACHED, perturbed_errors
-    bounded = {seed for seed, (before, last) in late.items()
-               if last < BOUNDED_LATE and last <= GROWTH * before}
+    bounded = {seed for seed, (settled, before, last) in late.items()
+               if last < BOUNDED_LATE and last <= GROWTH * before and last <= GROWTH * settled}
     assert bounded == set(HELD_OUT_SEEDS), {seed: [round(e * 1e6, 2) for e in errors]
                                            for seed, errors in late.items()}
