@@ -166,7 +166,7 @@ class Controller:
         self.config = (config if isinstance(config, ControllerConfig)
                        else ControllerConfig.of(config))
         self._reference = (0.0, 0.0)  # reference_key of the waveform followed
-        self._packed_gains = pack_gains(self.gains)
+        self._make_gains()
         self._packed_state = np.zeros(STATE_SIZE)
         self.memory = np.zeros((MEMORY_ROWS, MEMORY_SAMPLES))
         self.reset()
@@ -175,7 +175,13 @@ class Controller:
     @property
     def gains(self) -> ControlGains:
         """The step's gains of the configuration and the reference followed."""
-        return control_gains(self.config, *self._reference)
+        return self._gains
+
+    def _make_gains(self) -> None:
+        """The gains (made once a change: a parameter set reads them several times) and their
+        array, after a change of the configuration or of the reference followed."""
+        self._gains = control_gains(self.config, *self._reference)
+        self._packed_gains = pack_gains(self._gains)
 
     @property
     def carried_state(self) -> ControllerState:
@@ -229,7 +235,7 @@ class Controller:
         """
         new = self.config.with_changes(changes)
         old, self.config = self.config, new
-        self._packed_gains = pack_gains(self.gains)
+        self._make_gains()
         changed = [law for law, before, after in zip(LAWS, old.law_sections, new.law_sections)
                    if after is not before]
         if changed:
@@ -253,7 +259,7 @@ class Controller:
             The generator's waveform, or its scan (the period its frame); None: unknown.
         """
         self._reference = reference_key(waveform)
-        self._packed_gains = pack_gains(self.gains)
+        self._make_gains()
 
     def _align(self) -> None:
         """Seed the law of the configuration so its first output equals the last one (unless
