@@ -141,7 +141,7 @@ def test_cost_a_take_is_cheaper_than_an_executor_of_its_own(ros_client):
     requests = ParameterRequests(node)
     executor = EventsExecutor()
     try:
-        takes = _fastest(lambda: requests.answer(sets_only=False))
+        takes = _fastest(lambda: requests.answer(sets_only=False, now=0.0))
         executor.add_node(requests.host)
         spins = _fastest(lambda: executor.spin_once(timeout_sec=0.0))
         print(f"\nsix takes {takes * 1e6:.1f} us, an empty EventsExecutor.spin_once(0)"

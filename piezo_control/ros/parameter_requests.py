@@ -74,15 +74,20 @@ class ParameterRequests:
         services = [s for s in self.host.services if s.srv_type in PARAMETER_SERVICES]
         self._all = [(request_taker(s), s) for s in services]
         self._sets = [(take, s) for take, s in self._all if s.srv_type in SETS]
+        # [s] time.monotonic() until when each set service is looked at in a look at the sets
+        self._set_active_until = {s: 0.0 for _, s in self._sets}
 
-    def answer(self, sets_only: bool) -> bool:
+    def answer(self, sets_only: bool, now: float) -> bool:
         """Answer the requests pending at each service: the oldest, then more while
         ANSWER_BUDGET lasts (a backlog, after the loop fell behind, drains at several a look).
 
         Parameters
         ----------
         sets_only : bool
-            Look at the two set services only.
+            Look only at the set services that had a request in the last SETS_ACTIVE (a storm
+            of one kind of set takes nothing from the other's service at every sample).
+        now : float
+            [s] time.monotonic() of the look.
 
         Returns
         -------
@@ -92,11 +97,14 @@ class ParameterRequests:
         set_taken = False
         end = time.perf_counter() + ANSWER_BUDGET
         for take, service in self._sets if sets_only else self._all:
+            if sets_only and self._set_active_until[service] <= now:
+                continue
             while (taken := take())[0] is not None:
                 request, header = taken
                 response = service.callback(request, service.srv_type.Response())
                 if service.srv_type in SETS:
                     set_taken = True
+                    self._set_active_until[service] = now + SETS_ACTIVE
                     self._explain(request, response)
                 service.send_response(response, header)
                 if time.perf_counter() >= end:
@@ -107,14 +115,16 @@ class ParameterRequests:
                  response: SetParameters.Response | SetParametersAtomically.Response) -> None:
         """A refusal of a string for a float parameter says how to write the float."""
         if isinstance(response, SetParametersAtomically.Response):  # one result: the first
+            if response.result.successful:
+                return
             reasons = (wrong_type_reason(self.node, p) for p in request.parameters)
             pairs = [(response.result, next((r for r in reasons if r is not None), None))]
         else:
             pairs = [(result, wrong_type_reason(self.node, p))
-                     for result, p in zip(response.results, request.parameters)]
+                     for result, p in zip(response.results, request.parameters)
+                     if not result.successful]
         for result, reason in pairs:
-            if (reason is not None and not result.successful
-                    and result.reason.startswith("Wrong parameter type")):
+            if reason is not None and result.reason.startswith("Wrong parameter type"):
                 result.reason = reason
 
     def destroy(self) -> None:
@@ -196,7 +206,7 @@ class ServingExecutor:
         if not sets_only:
             self._next_look = now + SERVE_PERIOD
         for requests in self.requests:
-            if requests.answer(sets_only):
+            if requests.answer(sets_only, now):
                 self._sets_active_until = now + SETS_ACTIVE
 
     def shutdown(self) -> None:
