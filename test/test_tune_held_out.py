@@ -14,11 +14,17 @@ from piezo_control.references.waveforms import Waveform
 from piezo_control.tuning.blas import one_blas_thread
 from piezo_control.tuning.design import (
     BOUNDED_LATE,
+    DELAYS,
     GROWTH,
     LONG_LATE_DURATION,
     SETTLED,
+    bounded_late,
+    bounded_long,
+    controller_parameters,
     design,
+    late_presets,
 )
+from piezo_control.tuning.learning_design import design_learning
 from piezo_control.tuning.model import identify_stage, offline_record
 from piezo_control.tuning.prediction import STANDARD, delayed_error, targets, tracking
 
@@ -75,3 +81,24 @@ def test_each_tuned_loop_holds_its_stage_perturbed_and_three_samples_late(tuned)
                if last < BOUNDED_LATE and last <= GROWTH * before and last <= GROWTH * settled}
     assert bounded == set(HELD_OUT_SEEDS), {seed: [round(e * 1e6, 2) for e in errors]
                                            for seed, errors in late.items()}
+
+
+def test_the_learning_convergent_on_time_alone_is_refused_where_it_runs_away_late(tuned):
+    """Rule 4 on held-out 1000: the learning convergent at the record's delay alone (a higher
+    Q) holds the true stage 3 samples late through 4 s and runs away after (measured 21 um RMS
+    in its 7th second, 109 um in its 8th); the 16 s runs of design.bounded_long refuse it on
+    some corner of the identified model that the 4 s check passes, so the design keeps rule
+    2's learning."""
+    stage, found, _ = tuned[1000]
+    identified = found.stage
+    higher = design_learning(identified, found.law, found.learning.gain, (identified.delay,))
+    assert higher.cutoff > found.learning.cutoff
+    params, _ = controller_parameters(identified, found.law, higher)
+    error = delayed_error(stage, params, SINE, LONG_LATE_DURATION, 3)
+    rms = np.sqrt(np.mean(error.reshape(-1, 1000) ** 2, axis=1))
+    assert rms[SETTLED - 1] < BOUNDED_LATE and rms[SETTLED - 1] <= GROWTH * rms[SETTLED - 2]
+    assert rms[-1] > BOUNDED_LATE, rms
+    assert any(bounded_late(preset, params, identified.period)
+               and not bounded_long(preset, params, identified.period, DELAYS[-1])
+               for preset in late_presets(identified))
+    assert found.learning.delays == DELAYS
