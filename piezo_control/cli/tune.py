@@ -4,9 +4,10 @@ identified model (piezo_control.tuning, docs/tuning.md).
 
 It fits the record (eq. (10), the first mode, both feedforwards, the sensor noise from the
 rests, the command delay from the sweep's phase), designs the adaptive law for that delay
-and the learning convergent at it and every later one up to 3 samples, with the mode's mass,
-stiffness and gain +/-20 %, and picks among the few best by offline runs of the identified
-model. It prints the model, the margins and the tracking it predicts on the standard
+and the learning convergent at it and every later one up to 3 samples (at it alone, a higher Q,
+only where that converges 3 samples late and stays bounded 1-3 samples late for 16 s), with the
+mode's mass, stiffness and gain +/-20 %, and picks among the few best by offline runs of the
+identified model. It prints the model, the margins and the tracking it predicts on the standard
 references, writes the parameter file (each value commented with where it came from) and, with
 ``--plot``, the designed loop's Bode plot.
 
