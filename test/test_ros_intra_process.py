@@ -141,23 +141,6 @@ def test_readers_get_the_values_packed_and_bytes_only_where_needed(hub):
     assert packed == [1, 2] and plant.publishers["displacement"].sent == [b"x2"]
 
 
-def test_a_recount_hears_an_outside_subscriber_whose_matched_event_waits(hub):
-    """In a lockstep episode the executor turns seldom, and a matched event can wait behind
-    seconds of timers: the composition's recount at each turn takes DDS's own count."""
-    plant = FakeNode()
-    displacement = hub.create_publisher(plant, object, "displacement", 10)
-    plant.publishers["displacement"].outside = 1  # matched by DDS, its event not yet served
-    displacement.publish(b"x0")
-    assert plant.publishers["displacement"].sent == []
-    hub.recount()
-    displacement.publish(b"x1")
-    assert plant.publishers["displacement"].sent == [b"x1"]
-    plant.publishers["displacement"].outside = 0  # and gone
-    hub.recount()
-    displacement.publish(b"x2")
-    assert plant.publishers["displacement"].sent == [b"x1"]
-
-
 class FakeClock:
     def __init__(self) -> None:
         self.set_to: list[int] = []
@@ -173,6 +156,8 @@ class SimTimeNode(FakeNode):
         super().__init__()
         self.subscriptions = [SimpleNamespace(topic_name="/clock")]
         self.clock = FakeClock()
+        self.due = False  # its timer is due, the executor has yet to run it
+        self.timers = [SimpleNamespace(clock=self.clock, is_ready=lambda: self.due)]
 
     def get_parameter(self, name: str) -> SimpleNamespace:
         return SimpleNamespace(value=True)
@@ -185,10 +170,11 @@ class SimTimeNode(FakeNode):
 
 
 def test_the_composed_clocks_are_set_before_a_turn_not_at_each_clock():
-    """Each setting of a node's clock queues an event in the executor: set at each /clock (one
-    every ten lockstep samples), three clocks queued more than the episode's turns served, and
-    every other event waited behind them. SimClock takes each /clock at once (``seconds``) and
-    sets the clocks when the executor turns (``push``), once per change."""
+    """Each setting of a node's clock queues an event in the executor, and a call of each timer
+    due: set at each /clock (one every ten lockstep samples), three clocks queued more than the
+    episode's turns served, and every other event waited behind them. SimClock takes each
+    /clock at once (``seconds``) and sets the clocks when the executor turns (``push``), once
+    per change, and not while a timer due has yet to run."""
     from piezo_control.ros.nodes.loop import SimClock
 
     FakeNode.graph.clear()
@@ -203,6 +189,11 @@ def test_the_composed_clocks_are_set_before_a_turn_not_at_each_clock():
     assert all(node.clock.set_to == [] for node in nodes)
     sim_clock.push()
     sim_clock.push()  # nothing new
+    clock.publish_values(30_000_000, bytes)
+    nodes[1].due = True
+    sim_clock.push()  # held: a timer due at 20 ms has not run
+    assert all(node.clock.set_to == [20_000_000] for node in nodes)
+    nodes[1].due = False
     clock.publish_values(0, bytes)  # a new episode: back to 0
     sim_clock.push()
     assert all(node.clock.set_to == [20_000_000, 0] for node in nodes)

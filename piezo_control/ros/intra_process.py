@@ -91,9 +91,7 @@ class InProcessPublisher:
 
     It counts the subscribers outside the process from the publisher's matched events, so one
     is served from the sample DDS matches it (a lockstep run passes hundreds of samples in the
-    time a polled count would be trusted), and from DDS's own count at each :meth:`recount`:
-    in a lockstep episode the executor turns every few tens of ms only, and its events can
-    wait behind seconds of the nodes' timers, so a composition recounts at each turn.
+    time a polled count would be trusted).
 
     Parameters
     ----------
@@ -121,10 +119,6 @@ class InProcessPublisher:
 
     def _matched(self, info: QoSPublisherMatchedInfo) -> None:
         self._outside = info.current_count
-
-    def recount(self) -> None:
-        """Take the subscribers outside the process from DDS's count now."""
-        self._outside = self.publisher.get_subscription_count()
 
     def publish(self, msg: Any) -> None:
         """A message, or its CDR bytes, to every reader of the hub, and to DDS if a subscriber
@@ -198,7 +192,6 @@ class Hub:
         self.topics = frozenset(topics)
         self.readers: dict[str, list[Reader]] = {}
         self.byte_readers: dict[str, list[Reader]] = {}  # per topic: the readers needing bytes
-        self.publishers: list[InProcessPublisher] = []
         self._passive: dict[str, int] = {}  # per topic: how many of its first readers are passive
 
     def composed(self, node: Node, topic: str) -> str | None:
@@ -243,17 +236,8 @@ class Hub:
         resolved = self.composed(node, topic)
         if resolved is None:
             return DdsPublisher(node.create_publisher(msg_type, topic, qos))
-        publisher = InProcessPublisher(node, msg_type, topic, qos,
-                                       self.readers.setdefault(resolved, []),
-                                       self.byte_readers.setdefault(resolved, []))
-        self.publishers.append(publisher)
-        return publisher
-
-    def recount(self) -> None:
-        """Every in-process publisher takes its subscribers outside from DDS's count now (a
-        lockstep composition, at each turn of its executor)."""
-        for publisher in self.publishers:
-            publisher.recount()
+        return InProcessPublisher(node, msg_type, topic, qos, self.readers.setdefault(resolved, []),
+                                  self.byte_readers.setdefault(resolved, []))
 
     def create_subscription(self, node: Node, msg_type: type, topic: str, callback: Reader,
                             qos: QoSProfile | int, *, passive: bool = False) -> Subscribed:

@@ -186,8 +186,8 @@ class LockstepLoop:
     Attributes
     ----------
     before_turn : callable
-        Called before each turn of the executor (a composition sets its nodes' clocks and
-        recounts its outside subscribers there, nodes/loop.py); by default nothing.
+        Called before each turn of the executor (a composition sets its nodes' clocks there,
+        nodes/loop.py); by default nothing.
     """
 
     def __init__(self, node: PiezoNode, rate: float, tick: Callable[[int, int], None],

@@ -106,12 +106,14 @@ class SimClock:
     """The plant's /clock for the nodes of the process on sim time, instead of their time
     sources' DDS subscriptions: one in-process reader takes each /clock, ``seconds`` reads the
     last time without a call into rclpy (the controller's watchdog clock), and :meth:`push`
-    sets the nodes' clocks to it before each turn of the executor, where all that reads them
-    runs (timers, diagnostics, parameter events). Each setting of a clock queues an event in the
-    executor (its timers' clock-jump handling), and in a lockstep episode the executor turns
-    every SERVE_EVERY only (ros/lockstep.py): set at each /clock, the clocks queued events
-    faster than the turns took them, and every other event waited behind them, an outside
-    subscriber's match for over a minute (it heard nothing meanwhile).
+    sets the nodes' clocks to it before a turn of the executor, where all that reads them runs
+    (timers, diagnostics, parameter events), once the timers due at the time set before have
+    run. Each setting of a clock queues an event in the executor (its timers' clock-jump
+    handling) and one more call of every timer due, run or not, and in a lockstep episode the
+    executor turns every SERVE_EVERY only (ros/lockstep.py), for a callback or two: set at each
+    /clock, the clocks queued events far faster than the turns took them, and every other event
+    waited behind them, an outside subscriber's match for over a minute (it heard nothing
+    meanwhile). Sim time then moves the timers at the pace the turns serve them.
 
     Parameters
     ----------
@@ -125,6 +127,7 @@ class SimClock:
         self.ns = 0  # an unset ROS time override reads 0 too
         self.pushed_ns = 0  # the time the clocks were set to
         self.clocks = []
+        self.nodes = []  # those on sim time
         for node in nodes:
             if not node.get_parameter("use_sim_time").value:
                 continue
@@ -132,6 +135,7 @@ class SimClock:
                 if subscription.topic_name == interface.CLOCK:
                     node.destroy_subscription(subscription)
             self.clocks.append(node.get_clock())
+            self.nodes.append(node)
         if self.clocks:
             hub.add_reader(nodes[0], interface.CLOCK, self.set)
 
@@ -148,8 +152,11 @@ class SimClock:
         self.ns = cdr.parse_clock(data) if ns is None else ns
 
     def push(self) -> None:
-        """Set every node's clock to the last /clock, if it changed since."""
-        if self.ns == self.pushed_ns:
+        """Set every node's clock to the last /clock, if it changed since and no timer on sim
+        time is still due (the executor has yet to run it)."""
+        if self.ns == self.pushed_ns or any(
+                timer.is_ready() for node in self.nodes for timer in node.timers
+                if timer.clock is node.get_clock()):
             return
         self.pushed_ns = self.ns
         time = Time(nanoseconds=self.ns, clock_type=ClockType.ROS_TIME)
@@ -205,11 +212,7 @@ def compose(nodes: list[PiezoNode], hub: Hub, wall_clock: bool = True) -> Iterat
     if isinstance(plant.loop, DeadlineLoop) and reference_generator.loop is not None:
         plant.loop.tick = FollowerTicks(reference_generator.loop, plant.loop.tick)
     if isinstance(plant.loop, LockstepLoop):
-        def before_turn() -> None:  # what the executor's events would bring late in an episode
-            sim_clock.push()
-            hub.recount()
-
-        plant.loop.before_turn = before_turn
+        plant.loop.before_turn = sim_clock.push
     record = container.config.record
     recorder = None
     if record:  # wall-clock timers, as the recorder's own process has them
