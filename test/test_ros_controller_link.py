@@ -16,8 +16,8 @@ import numpy as np
 from ros_helpers import PI_LOOP, ROOT, STARTUP_TIMEOUT
 
 HOLD = 50e-6  # [m] the constant reference; the "stage" stays at 0, so the error is 50 um
-# [s] a sample waits this long at most for the controller's row of the one before (less than
-# its displacement_timeout, 0.1 s: the watchdog never trips), then goes anyway
+# [s] a sample's longest wait for the controller's row of it (under its displacement_timeout,
+# 0.1 s: the watchdog never trips); then the next goes anyway
 ANSWER_WAIT = 0.05
 
 

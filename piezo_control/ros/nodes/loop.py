@@ -104,16 +104,14 @@ class FollowerTicks:
 
 class SimClock:
     """The plant's /clock for the nodes of the process on sim time, instead of their time
-    sources' DDS subscriptions: one in-process reader takes each /clock, ``seconds`` reads the
-    last time without a call into rclpy (the controller's watchdog clock), and :meth:`push`
-    sets the nodes' clocks to it before a turn of the executor, where all that reads them runs
-    (timers, diagnostics, parameter events), once the timers due at the time set before have
-    run. Each setting of a clock queues an event in the executor (its timers' clock-jump
-    handling) and one more call of every timer due, run or not, and in a lockstep episode the
-    executor turns every SERVE_EVERY only (ros/lockstep.py), for a callback or two: set at each
-    /clock, the clocks queued events far faster than the turns took them, and every other event
-    waited behind them, an outside subscriber's match for over a minute (it heard nothing
-    meanwhile). Sim time then moves the timers at the pace the turns serve them.
+    sources' DDS subscriptions: one in-process reader takes each /clock, and ``seconds`` reads
+    the last without a call into rclpy (the controller's watchdog clock). :meth:`push` sets the
+    nodes' clocks to it before a turn of the executor, where all that reads them runs (timers,
+    diagnostics, parameter events), once the timers due at the time set before have run: each
+    setting queues in the executor an event per clock and a call of every timer due, run or
+    not, and an episode's turns (every SERVE_EVERY, ros/lockstep.py) serve a callback or two.
+    Set at each /clock, the queue outgrew the turns and every other event waited behind it (an
+    outside subscriber's match for over a minute: it heard nothing meanwhile).
 
     Parameters
     ----------
