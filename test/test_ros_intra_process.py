@@ -15,7 +15,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import yaml
-from ros_helpers import ROOT, TopicLog
+from ros_helpers import ROOT, TopicLog, after_plant_stalls
 
 from piezo_control.bags import cdr
 from piezo_control.ros import intra_process
@@ -241,7 +241,14 @@ def test_loop_in_real_time_closes_the_loop_for_outside_subscribers(ros_env, ros_
         assert steps.min() > 0.5
         state_stamps, values = state.take()
         assert state_stamps.size > 1 and np.all(np.diff(state_stamps) > 0.5e-3)
-        assert float(np.sqrt(np.mean(values["error"] ** 2))) < 7.5e-6  # as test_ros_loop
+        # The demo's controller tracks: after a second of start (its ramp) and away from the
+        # plant's stalls (the machine's), within 1 um RMS (0.028 um as the demo's table
+        # says; 0 V gives 35 um, PI 3.6 um).
+        keep = (state_stamps >= state_stamps[0] + 1.0) & ~after_plant_stalls(state_stamps)
+        assert keep.sum() > 100, "the plant skipped ticks throughout: the machine had no CPU"
+        rms = float(np.sqrt(np.mean(values["error"][keep] ** 2)))
+        print(f"tracking outside: {rms * 1e9:.0f} nm RMS")
+        assert rms < 1e-6
         # Parameters of the composed nodes, set and read while the loop runs.
         ros_client.set_or_raise("/controller", {"kp": 12000.0})
         assert ros_client.get_parameters("/controller", ["kp"]) == {"kp": 12000.0}
