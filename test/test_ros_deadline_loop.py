@@ -156,33 +156,3 @@ def test_catching_up_a_tick_waits_up_to_a_period_while_the_inputs_come():
     assert budgets[1] > 2 * GRACE and budgets[2] > 2 * GRACE  # catching up, inputs came
     assert budgets[3] == pytest.approx(GRACE, abs=1e-9)  # the last one did not come
     assert budgets == pytest.approx({0: GRACE, 1: PERIOD, 2: PERIOD, 3: GRACE}, abs=1e-9)
-
-
-def test_without_wait_behind_a_tick_more_than_a_period_behind_does_not_wait():
-    """wait_behind False (the plant of several axes): more than a period behind, a tick takes
-    its input if it came and does not wait for it; within a period, the grace."""
-    executor, stop = Executor(), Stop()
-    ready = {"value": True}
-    budgets: dict[int, float] = {}
-    ticks: list[int] = []
-
-    def tick(k: int, stamp_ns: int) -> None:
-        ticks.append(k)
-        ready["value"] = False
-        if k == 0:  # a stall of three periods
-            time.sleep(3 * PERIOD)
-        stop.stopped = k == 3
-
-    loop = DeadlineLoop(Node(), 1.0 / PERIOD, tick, ready=lambda: ready["value"], grace=GRACE,
-                        wait_behind=False)
-    wait_for_ready = loop._wait_for_ready
-
-    def recorded(executor_: object, until: float) -> bool:
-        budgets[len(ticks)] = until - time.monotonic()
-        return wait_for_ready(executor_, until)
-
-    loop._wait_for_ready = recorded
-    loop.run(executor, stop)
-    assert ticks == [0, 1, 2, 3]
-    # tick 1 two periods behind, tick 2 one (not more), tick 3 on time after tick 2's grace
-    assert budgets == pytest.approx({0: GRACE, 1: 0.0, 2: GRACE, 3: GRACE}, abs=1e-9)

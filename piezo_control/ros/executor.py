@@ -85,8 +85,7 @@ class DeadlineLoop:
     At a deadline where ``ready()`` is false the loop serves callbacks until it is true, for up
     to ``grace`` seconds past the deadline, or past its wake-up if it woke later, then ticks
     (the stamp stays the deadline's). More than a period behind, while each tick had its input,
-    it waits up to a period: the producer, held off with it, answers from a backlog; or, without
-    ``wait_behind``, not at all.
+    it waits up to a period: the producer, held off with it, answers from a backlog.
     A thread at SCHED_FIFO (PIEZO_REALTIME=1) sleeps through the last FINE_WINDOW instead
     (clock_nanosleep, woken on time at its priority): short waits in a row would poll, taking a
     CPU from every normal process; a callback that comes meanwhile is served after the tick.
@@ -109,16 +108,11 @@ class DeadlineLoop:
         ``ready()``: whether the next tick's input is in; None: never waited for.
     grace : float, optional
         [s] how long a tick waits for ``ready()``.
-    wait_behind : bool, optional
-        More than a period behind, a tick waits for its input as above (True, the default) or
-        not (False): waiting, a loop whose producer answers a round trip in over a period
-        stays behind until it skips max_lag periods at once.
     """
 
     def __init__(
         self, node: Node, rate: float, tick: Callable[[int, int], None], max_lag: int = MAX_LAG,
         precise: bool = True, ready: Callable[[], bool] | None = None, grace: float = 0.0,
-        wait_behind: bool = True,
     ) -> None:
         self.node = node
         self.period = 1.0 / rate
@@ -128,7 +122,6 @@ class DeadlineLoop:
         self.skipped = 0
         self.ready = ready
         self.grace = grace
-        self.wait_behind = wait_behind
 
     def run(self, executor: ServingExecutor, stop: StopFlag) -> None:
         """Tick until ``stop``.
@@ -168,8 +161,8 @@ class DeadlineLoop:
                 # takes what came meanwhile, and in catching up waits for each answer
                 now = time.monotonic()
                 catching_up = now - deadline > self.period
-                wait = (0.0 if catching_up and not self.wait_behind else self.period
-                        if self.grace > 0.0 and answered and catching_up else self.grace)
+                wait = (self.period if self.grace > 0.0 and answered and catching_up
+                        else self.grace)
                 answered = self._wait_for_ready(executor, max(deadline, now) + wait)
             self.tick(k, clock_origin_ns + round((deadline - t0) * 1e9))
             executor.between_samples()

@@ -112,13 +112,9 @@ class PlantNode(PiezoNode):
             if on_request:
                 self.create_service(Trigger, "~/run_episode", self._on_run_episode)
         else:
-            # Several axes: more than a period behind, no wait for the commands (the forecast's
-            # then). Waiting for each, on a loaded machine the loop fell 50 periods behind every
-            # few dozen ticks and skipped 51-66 ms at once, where a scan moves the stage tens
-            # of micrometres (docs/scanning.md).
             self.loop = DeadlineLoop(self, config.rate, self._tick_axes if axes else self._tick,
                                      ready=lambda: self.runtime.ready_to_step,
-                                     grace=config.command_grace, wait_behind=not axes)
+                                     grace=config.command_grace)
             self.hub.create_subscription(self, JointTrajectory, VOLTAGE_COMMAND_FORECAST,
                                          self._on_forecast, input_history(self))
         self.probe = TimingProbe(config.timing_output) if config.timing_output else None
