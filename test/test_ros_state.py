@@ -27,7 +27,7 @@ class Requests:
         self.looks: list[bool] = []  # sets_only of each look
         self.set_pending = set_pending
 
-    def answer(self, sets_only: bool) -> bool:
+    def answer(self, sets_only: bool, now: float) -> bool:
         self.looks.append(sets_only)
         taken, self.set_pending = self.set_pending, False
         return taken
