@@ -139,7 +139,8 @@ def test_bench_case_that_matches_nothing_names_the_cases():
         "piezo bench: no case matches --case no such case; the cases: events executor,"
         " normal priority; single executor, normal priority; events executor, normal priority,"
         " outside subscriber and recorder; events executor, normal priority, plant and"
-        " controller on one CPU (PIEZO_LOOP_CPU=auto)"]
+        " controller on one CPU (PIEZO_LOOP_CPU=auto); controller main thread per set, normal"
+        " priority"]
 
 
 @pytest.mark.slow

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import tempfile
 import time
 from collections.abc import Callable, Iterator
@@ -19,13 +20,24 @@ from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.qos import qos_profile_parameters
 from sensor_msgs.msg import JointState
 
-from piezo_control.cli.bench.common import Case, chosen, finish, package_realtime, priority
-from piezo_control.cli.bench.loop import measure_loop
+from piezo_control.cli.bench.common import (
+    Case,
+    chosen,
+    environment,
+    finish,
+    package_realtime,
+    priority,
+)
+from piezo_control.cli.bench.loop import WARMUP, loop_nodes, loop_statistics, measure_loop
+from piezo_control.params.files import config_file
 from piezo_control.ros.client import RosClient, to_parameter_value
+from piezo_control.ros.processes import running
 
 STORM_RATE = 200.0  # [1/s] atomic parameter sets: the storm the loop must ride out
 STORM_FACTORS = (0.5, 0.75, 1.0, 1.25)  # the storm's kp values, times the running kp
 ANSWERS_TIMEOUT = 30.0  # [s] after the last set, for the answers of a controller behind
+# quiet windows and storm windows in turn, so that a loaded machine's drift falls on both
+COST_ROUNDS = 4
 
 
 class ParameterStorm:
@@ -109,6 +121,67 @@ def parameter_storm(rate: float = STORM_RATE, outside: bool = False
         client.close()
 
 
+def main_thread_seconds(pid: int) -> float:
+    """CPU seconds the process's main thread has run (its schedstat, in nanoseconds)."""
+    return int(Path(f"/proc/{pid}/task/{pid}/schedstat").read_text().split()[0]) * 1e-9
+
+
+def measure_cost_per_set(duration: float, log_dir: Path) -> dict[str, Any]:
+    """What one set costs the controller's main thread, the one that runs its loop: the loop's
+    three processes at normal priority, COST_ROUNDS quiet windows of ``duration`` /
+    COST_ROUNDS s and as many of STORM_RATE sets a second, in turn; the storm windows' CPU
+    less the quiet windows' rate over their length, per set answered. The plant's stale share
+    of both windows beside it."""
+    timing = log_dir / "timing_cost_per_set.npz"
+    nodes = loop_nodes(["--params-file", str(config_file("px300_demo.yaml"))], timing, False,
+                       None)
+    domain = os.environ.get("ROS_DOMAIN_ID") or str(201 + os.getpid() % 30)
+    window, windows = duration / COST_ROUNDS, {"quiet": [], "storm": []}
+    answered = 0
+    with environment(PIEZO_EXECUTOR="events", PIEZO_REALTIME="0", ROS_DOMAIN_ID=domain), \
+            running(nodes, log_dir=log_dir) as processes:
+        client, samples = RosClient("piezo_bench_storm"), []
+        try:
+            started = client.node.create_subscription(JointState, "/displacement",
+                                                      samples.append, 10, raw=True)
+            if not client.spin_until(lambda: len(samples) > 0, 60.0):
+                raise RuntimeError(f"loop did not start; see {log_dir}")
+            client.node.destroy_subscription(started)  # no 1 kHz topic in this process
+            time.sleep(WARMUP)
+            storm, controller = ParameterStorm(client), processes[-1].pid
+            for _ in range(COST_ROUNDS):
+                for name in windows:
+                    start, cpu = time.monotonic(), main_thread_seconds(controller)
+                    if name == "quiet":
+                        client.spin_for(window)
+                    else:
+                        futures = storm.send(round(window * STORM_RATE))
+                        client.spin_until(lambda: all(f.done() for f in futures),
+                                          ANSWERS_TIMEOUT)
+                        answered += sum(f.result() is not None for f in futures)
+                    windows[name].append((start, time.monotonic(),
+                                          main_thread_seconds(controller) - cpu))
+            storm.close()
+            load_average = os.getloadavg()[0]
+        finally:
+            client.close()
+    data = np.load(timing)
+    row: dict[str, Any] = {}
+    for name, spans in windows.items():
+        seconds = sum(end - start for start, end, _ in spans)
+        row[f"{name}_s"], row[f"{name}_main_cpu_s"] = seconds, sum(c for _, _, c in spans)
+        row[f"{name}_stale_pct"] = sum(
+            loop_statistics(data["ticks"], data["arrivals"], start, end)["stale_pct"]
+            * (end - start) for start, end, _ in spans) / seconds
+    quiet_rate = row["quiet_main_cpu_s"] / row["quiet_s"]
+    row["sets_answered"] = answered
+    row["main_thread_us_per_set"] = 1e6 * (
+        row["storm_main_cpu_s"] - quiet_rate * row["storm_s"]) / max(answered, 1)
+    row["quiet_main_thread_pct"] = 100.0 * quiet_rate
+    row["load_average"] = load_average
+    return row
+
+
 def run(args: argparse.Namespace) -> int:
     """The loop (as the loop benchmark's idle rows) during a parameter storm of STORM_RATE
     atomic sets a second; this process only sends the sets, so the loop's figures are the
@@ -129,6 +202,9 @@ def run(args: argparse.Namespace) -> int:
                   " (PIEZO_LOOP_CPU=auto)",
                   partial(measure_loop, args.duration, "events", 0, log_dir, False,
                           activity=parameter_storm, loop_cpu="auto")))
+    # What one set costs the controller's loop thread (its per-thread CPU time)
+    cases.append(("controller main thread per set, normal priority",
+                  partial(measure_cost_per_set, args.duration, log_dir)))
     rows = []
     for description, measure in chosen(cases, args.case):
         print(f"storm: {description}, {STORM_RATE:g} sets/s for {args.duration:g} s ...",
