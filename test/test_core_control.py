@@ -39,7 +39,8 @@ from piezo_control.control.layout import (
 from piezo_control.control.learning import LearningState
 from piezo_control.control.step import filtered_velocity
 from piezo_control.numerics.packing import layout, replacing
-from piezo_control.params.spec import Config, ParamSpec, section, table, validated
+from piezo_control.params.config import Config, section, table
+from piezo_control.params.spec import ParamSpec, validated
 from piezo_control.references.waveforms import ReferencePoint
 
 DT = 1e-3

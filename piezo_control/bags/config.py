@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from piezo_control.params import interface
-from piezo_control.params.spec import Config, parameter, table
+from piezo_control.params.config import Config, parameter, table
 
 
 @dataclass(frozen=True)

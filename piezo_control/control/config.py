@@ -20,8 +20,8 @@ from piezo_control.control.laws.registry import LAWS
 from piezo_control.control.learning import MEMORY_SAMPLES, LearningConfig
 from piezo_control.control.notch import NotchConfig
 from piezo_control.numerics.bounds import clamp
+from piezo_control.params.config import Config, parameter, section, table
 from piezo_control.params.interface import JOINT
-from piezo_control.params.spec import Config, parameter, section, table
 
 
 class LawChoice(StrEnum):
@@ -78,7 +78,7 @@ class ControllerConfig(Config):
     joint : str
         The joint controlled.
 
-    Build one with :meth:`~piezo_control.params.spec.Config.of`; ValueError names a bad value.
+    Build one with :meth:`~piezo_control.params.config.Config.of`; ValueError names a bad value.
     """
 
     mode: Mode = parameter(  # type: ignore[valid-type]

@@ -40,7 +40,8 @@ from typing import NamedTuple
 import numpy as np
 
 from piezo_control.numerics.jit import compiled
-from piezo_control.params.spec import BIG, Config, parameter
+from piezo_control.params.config import Config, parameter
+from piezo_control.params.spec import BIG
 from piezo_control.references.waveforms import ReferencePoint, extrapolated
 
 PLAYS = 8

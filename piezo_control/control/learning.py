@@ -46,7 +46,7 @@ import numpy as np
 
 from piezo_control.numerics.bounds import clamp
 from piezo_control.numerics.jit import compiled
-from piezo_control.params.spec import Config, parameter
+from piezo_control.params.config import Config, parameter
 from piezo_control.references.scan import ScanPattern
 from piezo_control.references.waveforms import Waveform
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from piezo_control.control.learning import Biquad
 from piezo_control.numerics.jit import compiled
-from piezo_control.params.spec import Config, parameter
+from piezo_control.params.config import Config, parameter
 
 
 @dataclass(frozen=True)

@@ -43,9 +43,9 @@ from piezo_control.control.controller import Controller
 from piezo_control.control.law_reference import LawReference
 from piezo_control.control.loop_health import LoopHealth
 from piezo_control.control.reference_buffer import joint_reference
+from piezo_control.params.config import changes_said
 from piezo_control.params.forecast import ForecastSchedule
 from piezo_control.params.interface import STATE_FIELDS
-from piezo_control.params.spec import changes_said
 from piezo_control.references.config import REFERENCE_PARAMS, ReferenceConfig
 from piezo_control.references.scan import ScanPattern
 from piezo_control.references.waveforms import ReferencePoint, Waveform, extrapolated

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from piezo_control.params.spec import Config, parameter
+from piezo_control.params.config import Config, parameter
 
 
 @dataclass(frozen=True)

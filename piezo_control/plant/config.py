@@ -8,7 +8,7 @@ from dataclasses import dataclass, field, replace
 from enum import StrEnum
 
 from piezo_control.params import interface
-from piezo_control.params.spec import Config, parameter, table
+from piezo_control.params.config import Config, parameter, table
 from piezo_control.plant.axes import MULTI_AXIS_PRESETS, MultiAxisPreset, is_multi_axis
 from piezo_control.plant.load_schedule import parse_load_schedule
 from piezo_control.plant.presets import PRESETS, Preset, get_preset, perturbations, perturbed_by

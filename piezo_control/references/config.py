@@ -7,8 +7,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from piezo_control.params import interface
+from piezo_control.params.config import Config, parameter, section, table
 from piezo_control.params.forecast import ForecastConfig
-from piezo_control.params.spec import Config, parameter, section, table
 from piezo_control.references import excitation
 from piezo_control.references.scan import SCANS, ScanPattern
 from piezo_control.references.waveforms import (

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from piezo_control.params.spec import changes_said
+from piezo_control.params.config import changes_said
 from piezo_control.references.config import ReferenceConfig
 from piezo_control.references.scan import ScanPattern, scan_point
 from piezo_control.references.waveforms import ReferencePoint

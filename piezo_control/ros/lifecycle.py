@@ -24,7 +24,7 @@ from typing import Any
 
 from rclpy.lifecycle import LifecycleNodeMixin, LifecycleState, TransitionCallbackReturn
 
-from piezo_control.params.spec import Config
+from piezo_control.params.config import Config
 from piezo_control.ros.executor import IDLE_TIMEOUT, PiezoNode, StopFlag
 from piezo_control.ros.intra_process import Hub
 from piezo_control.ros.parameter_requests import ServingExecutor

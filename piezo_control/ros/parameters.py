@@ -26,7 +26,8 @@ from rcl_interfaces.msg import Parameter as ParameterMsg
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from piezo_control.params.spec import Config, ParamSpec, table
+from piezo_control.params.config import Config, table
+from piezo_control.params.spec import ParamSpec
 from piezo_control.ros.rclpy_adapter import launch_values
 
 _INT64_MAX = 2**63 - 1

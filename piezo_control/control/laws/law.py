@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
-from piezo_control.params.spec import Config
+from piezo_control.params.config import Config
 
 
 class LawSetting(NamedTuple):

@@ -8,7 +8,8 @@ from typing import NamedTuple
 from piezo_control.control.laws.law import Law, LawConfig, LawSetting
 from piezo_control.numerics.bounds import clamp
 from piezo_control.numerics.jit import compiled
-from piezo_control.params.spec import BIG, parameter
+from piezo_control.params.config import parameter
+from piezo_control.params.spec import BIG
 from piezo_control.references.waveforms import ReferencePoint
 
 

@@ -29,7 +29,7 @@ from rclpy.time import Time
 
 from piezo_control.bags import cdr
 from piezo_control.params import interface
-from piezo_control.params.spec import Config, parameter
+from piezo_control.params.config import Config, parameter
 from piezo_control.references.config import REFERENCE_PARAMS
 from piezo_control.ros.executor import DeadlineLoop, PiezoNode
 from piezo_control.ros.executor import main as run_nodes
