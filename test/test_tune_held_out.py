@@ -12,19 +12,18 @@ from piezo_control.plant.presets import perturbed
 from piezo_control.plant.random_stages import HELD_OUT_SEEDS, draw_stage
 from piezo_control.references.waveforms import Waveform
 from piezo_control.tuning.blas import one_blas_thread
-from piezo_control.tuning.design import (
+from piezo_control.tuning.design import controller_parameters, design
+from piezo_control.tuning.late_check import (
     BOUNDED_LATE,
-    DELAYS,
     GROWTH,
     LONG_LATE_DURATION,
     SETTLED,
     bounded_late,
     bounded_long,
-    controller_parameters,
-    design,
     late_presets,
 )
 from piezo_control.tuning.learning_design import design_learning
+from piezo_control.tuning.loop import DELAYS
 from piezo_control.tuning.model import identify_stage, offline_record
 from piezo_control.tuning.prediction import STANDARD, delayed_error, targets, tracking
 
@@ -61,7 +60,7 @@ def test_the_worst_held_out_stage_tracks_as_the_design_reaches(tuned):
 def test_each_tuned_loop_holds_its_stage_perturbed_and_three_samples_late(tuned):
     """Mass, stiffness and gain each +/-20 % of the true stage: the tuned loop still tracks
     the +/-50 um sine (within PERTURBED_REACHED after 12 s of learning); every command three
-    samples late for LONG_LATE_DURATION, 16 s: every one stays bounded (design.bounded_long's
+    samples late for LONG_LATE_DURATION, 16 s: every one stays bounded (late_check.bounded_long's
     measure: the last second's RMS below BOUNDED_LATE, 30 um, and at most GROWTH, 1.2, times
     the second's before and the SETTLED-th second's, so that a slow runaway shows)."""
     perturbed_errors, late = {}, {}
@@ -86,7 +85,7 @@ def test_each_tuned_loop_holds_its_stage_perturbed_and_three_samples_late(tuned)
 def test_the_learning_convergent_on_time_alone_is_refused_where_it_runs_away_late(tuned):
     """Rule 4 on held-out 1000: the learning convergent at the record's delay alone (a higher
     Q) holds the true stage 3 samples late through 4 s and runs away after (measured 21 um RMS
-    in its 7th second, 109 um in its 8th); the 16 s runs of design.bounded_long refuse it on
+    in its 7th second, 109 um in its 8th); the 16 s runs of late_check.bounded_long refuse it on
     some corner of the identified model that the 4 s check passes, so the design keeps rule
     2's learning."""
     stage, found, _ = tuned[1000]

@@ -31,8 +31,9 @@ px300_bouc_wen and px300_pi; docs/tuning.md):
    one lead for four delays keeps it lower). It replaces rule 2's only where its rho at
    DELAYS[-1] is below 1 on every corner where the linear loop is stable there (cheap, first),
    it scores better (rule 3), and the loop with it stays bounded with every command 1 to
-   DELAYS[-1] samples late on every corner for LONG_LATE_DURATION (:func:`bounded_long`): a
-   learning that does not converge late runs away slowly, after rule 3's 4 s.
+   DELAYS[-1] samples late on every corner for LONG_LATE_DURATION
+   (piezo_control.tuning.late_check.bounded_long): a learning that does not converge late runs
+   away slowly, after rule 3's 4 s.
 """
 
 from __future__ import annotations
@@ -46,30 +47,26 @@ import numpy as np
 
 from piezo_control.plant.presets import Preset
 from piezo_control.tuning import loop
+from piezo_control.tuning.late_check import (
+    bounded_everywhere,
+    bounded_long,
+    late_presets,
+)
 from piezo_control.tuning.learning_design import (
     CONVERGENCE_MARGIN,
     Learning,
     design_learning,
     learning_convergence,
 )
-from piezo_control.tuning.loop import CORNERS, DELAYS, LOW_DAMPING, corner_modes, nominal_mode
+from piezo_control.tuning.loop import DELAYS, LOW_DAMPING, corner_modes, nominal_mode
 from piezo_control.tuning.model import IdentifiedStage
 from piezo_control.tuning.prediction import (
     STANDARD,
-    delayed_error,
     targets,
     tracking_batch,
     worst_ratio,
 )
 
-BOUNDED_LATE = 30e-6  # [m] RMS: the loop DELAYS[-1] samples late stays within learning_bound
-GROWTH = 1.2  # and its error grows no more than this from second to second
-LATE_DURATION = 4.0  # [s] of that run
-# [s] of rule 4's run: the learning convergent on time alone ran away 3 samples late in the
-# 5th-12th second on the design stages where it did (px300, seeds 0 and 9)
-LONG_LATE_DURATION = 16.0
-SETTLED = 4  # [s]: rule 4's growth is the last second's over this second's
-SINE = STANDARD["sine +/-50 um 1 Hz"]
 ROBUST_GAIN_MARGIN = 6.0  # [dB] at no extra delay, nominal
 K1 = (30.0, 60.0, 100.0, 300.0)  # [1/s]
 K2 = (5.0, 20.0, 50.0, 100.0)  # [1/s]
@@ -188,19 +185,6 @@ def robust_laws(stage: IdentifiedStage) -> tuple[list[tuple[float, loop.Law]], b
     return [(math.inf, smallest)], False
 
 
-def late_presets(stage: IdentifiedStage) -> list[Preset]:
-    """The identified model, on every corner of CORNERS and with LOW_DAMPING: where the loop
-    must stay bounded with its commands late."""
-    return [stage.preset()] + [stage.preset(mass, stiffness, gain)
-                               for mass, stiffness, gain in CORNERS] + [
-        stage.preset(damping=LOW_DAMPING)]
-
-
-def bounded_everywhere(stage: IdentifiedStage, params: dict[str, object]) -> bool:
-    """:func:`bounded_late` on each of :func:`late_presets`."""
-    return all(bounded_late(preset, params, stage.period) for preset in late_presets(stage))
-
-
 def searched_laws(laws: list[tuple[float, loop.Law]],
                   bounded: Callable[[loop.Law, float], bool]) -> list[loop.Law]:
     """Rule 3's laws: the first SEARCHED of rule 1's order (at most LATE_TRIED tried) that stay
@@ -216,30 +200,6 @@ def searched_laws(laws: list[tuple[float, loop.Law]],
         return found
     least = min(laws, key=lambda item: item[0])[1]
     return [laws[0][1]] + ([least] if least is not laws[0][1] else [])
-
-
-def bounded_late(preset: Preset, params: dict[str, object], period: float) -> bool:
-    """The loop on ``preset`` with every command DELAYS[-1] samples late stays bounded on the
-    +/-50 um sine: the RMS error of its last second below BOUNDED_LATE (the learning's bound;
-    a runaway ends at the limits, 100 um off) and not above GROWTH x the second's before."""
-    error = delayed_error(preset, params, SINE, LATE_DURATION, DELAYS[-1], period)
-    second = round(1.0 / period)
-    last, before = (float(np.sqrt(np.mean(error[-k * second:][:second] ** 2))) for k in (1, 2))
-    return bool(np.isfinite(last) and last < BOUNDED_LATE and last <= GROWTH * before)
-
-
-def bounded_long(preset: Preset, params: dict[str, object], period: float,
-                 delay: int) -> bool:
-    """Rule 4's check: the loop on ``preset`` with every command ``delay`` samples late, for
-    LONG_LATE_DURATION on the +/-50 um sine: the last second's RMS error below BOUNDED_LATE and
-    at most GROWTH x both the second's before and the SETTLED-th second's (a slow runaway)."""
-    error = delayed_error(preset, params, SINE, LONG_LATE_DURATION, delay, period)
-    second = round(1.0 / period)
-    rms = np.sqrt(np.mean(error[:error.size // second * second].reshape(-1, second) ** 2,
-                          axis=1))
-    last = float(rms[-1])
-    return bool(np.isfinite(last) and last < BOUNDED_LATE
-                and last <= GROWTH * min(rms[-2], rms[SETTLED - 1]))
 
 
 def controller_parameters(stage: IdentifiedStage, law: loop.Law,

@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import math
 
-from piezo_control.tuning.design import DELAYS, LONG_LATE_DURATION, Design
+from piezo_control.tuning.design import Design
+from piezo_control.tuning.late_check import LONG_LATE_DURATION
 from piezo_control.tuning.learning_design import CONVERGENCE_MARGIN
+from piezo_control.tuning.loop import DELAYS
 
 
 def _number(value: float, unit: str = "", digits: int = 3) -> str:
