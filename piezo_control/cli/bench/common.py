@@ -108,6 +108,12 @@ def timed(run: Callable[[], object], repeats: int = 1) -> tuple[float, float]:
     return float(np.median(cpu)), float(np.median(wall))
 
 
+def bench_domain() -> str:
+    """The benchmark's ROS_DOMAIN_ID: the one set, else one of its own (another loop on the
+    machine, a test or a demo, on the same domain would answer its plant too)."""
+    return os.environ.get("ROS_DOMAIN_ID") or str(201 + os.getpid() % 30)
+
+
 @contextmanager
 def environment(**values: str) -> Iterator[None]:
     """The environment variables set to ``values`` for the block, then restored."""

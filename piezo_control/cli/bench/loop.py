@@ -25,6 +25,7 @@ from sensor_msgs.msg import JointState
 from piezo_control.cli.bench.common import (
     PERIOD,
     Case,
+    bench_domain,
     chosen,
     cpu_times,
     environment,
@@ -157,9 +158,7 @@ def measure_loop(duration: float, executor: str, busy: int, log_dir: Path,
             f"_{loop_cpu or 'any'}")
     timing = log_dir / f"timing_{case}.npz"
     nodes = loop_nodes(params, timing, composed, log_dir / f"bag_{case}" if record else None)
-    # A domain of its own unless one is set: another loop on the machine (a test, a demo) on
-    # the same domain would answer this plant too.
-    domain = os.environ.get("ROS_DOMAIN_ID") or str(201 + os.getpid() % 30)
+    domain = bench_domain()
     with busy_processes(busy), \
             environment(PIEZO_EXECUTOR=executor, PIEZO_REALTIME=str(int(realtime)),
                         PIEZO_IDLE_POLL=str(int(idle_poll)), PIEZO_LOOP_CPU=loop_cpu,

@@ -16,7 +16,7 @@ import numpy as np
 from sensor_msgs.msg import JointState
 
 from piezo_control.bags import cdr
-from piezo_control.cli.bench.common import PERIOD, environment, finish
+from piezo_control.cli.bench.common import PERIOD, bench_domain, environment, finish
 from piezo_control.params.files import config_file
 from piezo_control.params.interface import STATE_FIELDS
 from piezo_control.ros.client import RosClient
@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
              ("reference_generator", [*params, "-p", "waveform:=constant", "-p",
                                       f"offset:={HOLD}"]),
              ("controller", [*params, *CONTROLLER])]
-    domain = os.environ.get("ROS_DOMAIN_ID") or str(201 + os.getpid() % 30)
+    domain = bench_domain()
     rows: list[dict[str, Any]] = []
     with environment(ROS_DOMAIN_ID=domain), running(nodes, log_dir=log_dir) as processes:
         client, state = RosClient("piezo_bench_restart"), []

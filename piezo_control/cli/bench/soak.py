@@ -18,7 +18,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 
 from piezo_control.bags import cdr
 from piezo_control.bags.reader import read_bag
-from piezo_control.cli.bench.common import PERIOD, environment, finish
+from piezo_control.cli.bench.common import PERIOD, bench_domain, environment, finish
 from piezo_control.cli.bench.storm import ParameterStorm
 from piezo_control.params.files import config_file
 from piezo_control.ros.client import RosClient
@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     bag = log_dir / "bag"
     nodes = [("recorder", ["-p", f"output:={bag}"]), ("reference_generator", params),
              ("controller", params), ("plant", params)]
-    domain = os.environ.get("ROS_DOMAIN_ID") or str(201 + os.getpid() % 30)
+    domain = bench_domain()
     rows: list[dict[str, Any]] = []
     with environment(ROS_DOMAIN_ID=domain, PIEZO_REALTIME="0", PIEZO_LOOP_CPU="off"), \
             running(nodes, log_dir=log_dir) as processes:

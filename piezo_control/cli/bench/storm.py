@@ -22,6 +22,7 @@ from sensor_msgs.msg import JointState
 
 from piezo_control.cli.bench.common import (
     Case,
+    bench_domain,
     chosen,
     environment,
     finish,
@@ -135,7 +136,7 @@ def measure_cost_per_set(duration: float, log_dir: Path) -> dict[str, Any]:
     timing = log_dir / "timing_cost_per_set.npz"
     nodes = loop_nodes(["--params-file", str(config_file("px300_demo.yaml"))], timing, False,
                        None)
-    domain = os.environ.get("ROS_DOMAIN_ID") or str(201 + os.getpid() % 30)
+    domain = bench_domain()
     window, windows = duration / COST_ROUNDS, {"quiet": [], "storm": []}
     answered = 0
     with environment(PIEZO_EXECUTOR="events", PIEZO_REALTIME="0", ROS_DOMAIN_ID=domain), \
