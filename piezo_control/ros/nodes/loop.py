@@ -109,9 +109,8 @@ class SimClock:
     nodes' clocks to it before a turn of the executor, where all that reads them runs (timers,
     diagnostics, parameter events), once the timers due at the time set before have run: each
     setting queues in the executor an event per clock and a call of every timer due, run or
-    not, and an episode's turns (every SERVE_EVERY, ros/lockstep.py) serve a callback or two.
-    Set at each /clock, the queue outgrew the turns and every other event waited behind it (an
-    outside subscriber's match for over a minute: it heard nothing meanwhile).
+    not, and an episode's turns (every SERVE_EVERY, ros/lockstep.py) serve a callback or two:
+    set at each /clock, the queue would outgrow the turns and every other event wait behind it.
 
     Parameters
     ----------
